@@ -1,0 +1,32 @@
+# The estimated real-world lighting (paper Section 5.2): distant white light as spherical
+# harmonics l(z), plus the readouts robot perception and AR renderers need.
+# header.frame_id: the frame the SH and dominant_direction are expressed in (the world frame);
+# header.stamp: the stamp of the camera frame the estimate was made from.
+std_msgs/Header header
+
+# Number of SH bands (4 = degrees 0..3 = 16 coefficients).
+uint8 sh_bands
+
+# Monochrome SH of incident radiance, sh_bands^2 coefficients. Real, orthonormal SH (the integral
+# of Y_lm^2 over the sphere is 1), ordered (l,m) = (0,0),(1,-1),(1,0),(1,1),(2,-2),...,(3,3),
+# without the Condon-Shortley phase: Y_1,-1 = 0.488603*y, Y_1,0 = 0.488603*z, Y_1,1 = 0.488603*x.
+float32[] sh_coefficients
+
+# The same light per color channel in ARCore's ambient spherical-harmonics layout: bands 0..2
+# (9 coefficients), interleaved r,g,b per coefficient, same basis and ordering as above.
+float32[27] ambient_sh_rgb
+
+# Unit vector toward the dominant light, in header.frame_id (the world frame).
+geometry_msgs/Vector3 dominant_direction
+# The same direction in the camera optical frame of this estimate's image.
+string camera_frame_id
+geometry_msgs/Vector3 dominant_direction_camera
+
+# Radiance of the dominant light along dominant_direction (renderer units: linear, as the image).
+float32 intensity
+# RMS residual of the least-squares fit T*l = Ic, in linear intensity units.
+float32 residual
+# 0 = do not use, 1 = fully trusted; from residual, sample count and conditioning.
+float32 confidence
+# Number of pixels (rows of T) the fit used.
+uint32 sample_count

@@ -1,0 +1,143 @@
+//! Parameter files (`config/*.yaml`): one file per setup, one top-level section per stage
+//! (`sensor`, `fusion`, `depth_filter`, `illumination`, `compositor`). Each stage library defines
+//! its section as a serde struct whose `Default` holds the paper's values, so a missing key means
+//! "the paper's value" and a misspelt key is an error that names it (`deny_unknown_fields`).
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+
+/// Why a parameter file could not be used; every variant names the file and, where it can, the key.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config file {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("config file {path} is not valid YAML: {message}")]
+    Syntax { path: PathBuf, message: String },
+    #[error("config file {path}: the top level must be a mapping of stage sections (sensor:, fusion:, …)")]
+    NotAMapping { path: PathBuf },
+    #[error("config file {path}: key `{key}`: {message}")]
+    Key { path: PathBuf, key: String, message: String },
+    #[error("config file {path}: key `{key}` = {value}: {reason}")]
+    Invalid { path: PathBuf, key: String, value: String, reason: String },
+}
+
+/// A loaded parameter file.
+#[derive(Debug, Clone)]
+pub struct ConfigFile {
+    path: PathBuf,
+    root: serde_yaml::Mapping,
+}
+
+impl ConfigFile {
+    /// Reads and parses `path`.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Io { path: path.to_owned(), source })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses YAML text; `path` is only used in messages.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let value: serde_yaml::Value = serde_yaml::from_str(text)
+            .map_err(|e| ConfigError::Syntax { path: path.to_owned(), message: e.to_string() })?;
+        let root = match value {
+            serde_yaml::Value::Mapping(m) => m,
+            serde_yaml::Value::Null => serde_yaml::Mapping::new(),
+            _ => return Err(ConfigError::NotAMapping { path: path.to_owned() }),
+        };
+        Ok(Self { path: path.to_owned(), root })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The names of the top-level sections present.
+    pub fn sections(&self) -> Vec<String> {
+        self.root.keys().filter_map(|k| k.as_str().map(str::to_owned)).collect()
+    }
+
+    /// Deserializes section `name` (the stage's defaults when the section is absent); errors name
+    /// the full key path, e.g. `depth_filter.merge.lambda_d`.
+    pub fn section<T: DeserializeOwned + Default>(&self, name: &str) -> Result<T, ConfigError> {
+        match self.root.get(name) {
+            None | Some(serde_yaml::Value::Null) => Ok(T::default()),
+            Some(v) => serde_path_to_error::deserialize(v.clone()).map_err(|e| {
+                let inner = e.path().to_string();
+                let key = if inner == "." { name.to_owned() } else { format!("{name}.{inner}") };
+                ConfigError::Key { path: self.path.clone(), key, message: e.inner().to_string() }
+            }),
+        }
+    }
+
+    /// Builds the error for a value that parsed but is impossible (a negative window size …).
+    pub fn invalid(&self, key: &str, value: impl std::fmt::Display, reason: &str) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.clone(),
+            key: key.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, Deserialize, PartialEq)]
+    #[serde(default, deny_unknown_fields)]
+    struct Merge {
+        lambda_d: f32,
+        k: u32,
+    }
+    impl Default for Merge {
+        fn default() -> Self {
+            Self { lambda_d: 0.05, k: 20 }
+        }
+    }
+    #[derive(Debug, Deserialize, PartialEq, Default)]
+    #[serde(default, deny_unknown_fields)]
+    struct Filter {
+        merge: Merge,
+    }
+
+    fn parse(text: &str) -> ConfigFile {
+        ConfigFile::parse(text, Path::new("config/test.yaml")).unwrap()
+    }
+
+    #[test]
+    fn missing_section_and_keys_take_defaults() {
+        let f = parse("depth_filter:\n  merge:\n    k: 10\n");
+        let got: Filter = f.section("depth_filter").unwrap();
+        assert_eq!(got.merge, Merge { lambda_d: 0.05, k: 10 });
+        let absent: Filter = f.section("nothing").unwrap();
+        assert_eq!(absent, Filter::default());
+    }
+
+    #[test]
+    fn misspelt_key_is_named_with_its_path() {
+        let f = parse("depth_filter:\n  merge:\n    lamda_d: 0.1\n");
+        let err = f.section::<Filter>("depth_filter").unwrap_err().to_string();
+        assert!(err.contains("config/test.yaml"), "{err}");
+        assert!(err.contains("`depth_filter.merge.lamda_d`") || err.contains("depth_filter.merge"), "{err}");
+        assert!(err.contains("unknown field `lamda_d`"), "{err}");
+    }
+
+    #[test]
+    fn wrong_type_is_named_with_its_path() {
+        let f = parse("depth_filter:\n  merge:\n    k: twenty\n");
+        let err = f.section::<Filter>("depth_filter").unwrap_err().to_string();
+        assert!(err.contains("`depth_filter.merge.k`"), "{err}");
+    }
+
+    #[test]
+    fn bad_yaml_and_non_mapping_are_rejected() {
+        let err = ConfigFile::parse("a: [1, 2", Path::new("x.yaml")).unwrap_err();
+        assert!(matches!(err, ConfigError::Syntax { .. }));
+        let err = ConfigFile::parse("- 1\n- 2\n", Path::new("x.yaml")).unwrap_err();
+        assert!(err.to_string().contains("mapping"));
+        let err = ConfigFile::load(Path::new("/nonexistent/arlight.yaml")).unwrap_err();
+        assert!(err.to_string().contains("/nonexistent/arlight.yaml"));
+    }
+}

@@ -1,0 +1,8 @@
+//! Frame ids (REP 103/105). The world frame is z up, metres; camera frames are optical frames
+//! (x right, y down, z forward), as REP 103 asks for `*_optical_frame`.
+
+/// The fixed world frame the volume V and all poses live in (REP 105 calls it `map`/`odom`; we
+/// publish one tracked frame, so one name).
+pub const WORLD: &str = "world";
+/// The color camera's optical frame. Depth is registered to color, so it is also the depth frame.
+pub const CAMERA_OPTICAL: &str = "camera_color_optical_frame";

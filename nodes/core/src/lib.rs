@@ -1,0 +1,30 @@
+//! arlight-core: the types every stage of the pipeline shares, and nothing that knows about ROS.
+//!
+//! The pipeline follows Fig. 2b of Gruber, Ventura, Schmalstieg, "Image-Space Illumination for
+//! Augmented Reality in Dynamic Environments" (IEEE VR 2015): sensor → fusion (volume V, Gv) →
+//! depth filter (D′, D″, D‴ → Gr) → illumination (Rd, Ri, SH light l) → compositor (Id, Ii).
+//!
+//! - [`camera`]: pinhole intrinsics and the REP 103 optical frame convention.
+//! - [`image`]: planar image containers, depth in metres with NaN for "no measurement" (REP 118).
+//! - [`gbuffer`]: the geometry buffers Gv, Gr and the auxiliary orthographic buffers.
+//! - [`pose`]: SE(3) poses named `t_a_b` (maps points from frame b into frame a) and TUM files.
+//! - [`sh`]: the real spherical-harmonics basis (4 bands, 16 coefficients) used end to end.
+//! - [`light`]: the lighting estimate the illumination stage produces.
+//! - [`config`]: YAML parameter files with errors that name the offending key.
+//! - [`stage`]: the typed-inputs → typed-outputs interface every stage library implements.
+pub mod camera;
+pub mod config;
+pub mod frames;
+pub mod gbuffer;
+pub mod image;
+pub mod light;
+pub mod pose;
+pub mod sh;
+pub mod stage;
+
+pub use camera::Intrinsics;
+pub use gbuffer::{GBuffer, PixelSource, Projection};
+pub use image::{ColorImage, DepthImage, Image};
+pub use light::LightEstimate;
+pub use pose::Se3;
+pub use stage::Stage;

@@ -1,0 +1,192 @@
+//! Real spherical harmonics, 4 bands (degrees 0..3, 16 coefficients), the basis in which the
+//! paper stores radiance transfer Rd(x, z) and the light l(z) (Sections 5.1–5.2).
+//!
+//! Convention, fixed across the project, its messages and its ground-truth files:
+//! orthonormal (∫ Y_lm² dω = 1), ordered (l, m) = (0,0), (1,−1), (1,0), (1,1), (2,−2) … (3,3),
+//! no Condon–Shortley phase: Y₁,₋₁ = 0.488603·y, Y₁,₀ = 0.488603·z, Y₁,₁ = 0.488603·x. This is
+//! the convention of `../shared/data/mitsuba/*/lights.json`, checked by a test below.
+use glam::Vec3;
+
+/// Number of bands the pipeline uses (the paper's 4 bands).
+pub const BANDS: usize = 4;
+/// Number of coefficients of [`BANDS`] bands.
+pub const COEFFS: usize = BANDS * BANDS;
+
+/// Coefficients of a function on the sphere in the basis above.
+pub type ShCoeffs = [f32; COEFFS];
+
+/// Index of (l, m) in the coefficient array.
+pub const fn index(l: usize, m: isize) -> usize {
+    (l * l) as usize + (l as isize + m) as usize
+}
+
+/// The 16 basis functions at a unit direction `d`.
+#[inline]
+pub fn basis(d: Vec3) -> ShCoeffs {
+    let (x, y, z) = (d.x, d.y, d.z);
+    let (x2, y2, z2) = (x * x, y * y, z * z);
+    [
+        0.282_094_8,
+        0.488_602_5 * y,
+        0.488_602_5 * z,
+        0.488_602_5 * x,
+        1.092_548_4 * x * y,
+        1.092_548_4 * y * z,
+        0.315_391_57 * (3.0 * z2 - 1.0),
+        1.092_548_4 * x * z,
+        0.546_274_2 * (x2 - y2),
+        0.590_043_6 * y * (3.0 * x2 - y2),
+        2.890_611_4 * x * y * z,
+        0.457_045_8 * y * (5.0 * z2 - 1.0),
+        0.373_176_33 * z * (5.0 * z2 - 3.0),
+        0.457_045_8 * x * (5.0 * z2 - 1.0),
+        1.445_305_7 * z * (x2 - y2),
+        0.590_043_6 * x * (x2 - 3.0 * y2),
+    ]
+}
+
+/// The function with coefficients `c` evaluated at unit direction `d`.
+#[inline]
+pub fn evaluate(c: &ShCoeffs, d: Vec3) -> f32 {
+    basis(d).iter().zip(c).map(|(b, c)| b * c).sum()
+}
+
+/// Band of each coefficient index.
+pub const fn band_of(i: usize) -> usize {
+    match i {
+        0 => 0,
+        1..=3 => 1,
+        4..=8 => 2,
+        _ => 3,
+    }
+}
+
+/// Zonal coefficients of the clamped cosine max(0, cos θ) convolved per band, Â_l = √(4π/(2l+1))·
+/// (its band-l zonal coefficient): π, 2π/3, π/4, 0. Multiplying band l of a radiance SH by Â_l
+/// gives the irradiance SH (Ramamoorthi & Hanrahan 2001); band 3 of a clamped cosine is zero,
+/// which is why a diffuse surface cannot reveal band 3 of the light.
+pub const CLAMPED_COSINE_BAND: [f32; BANDS] =
+    [std::f32::consts::PI, 2.0 * std::f32::consts::PI / 3.0, std::f32::consts::PI / 4.0, 0.0];
+
+/// Irradiance E(n) = ∫ L(ω) max(0, ω·n) dω of the radiance with SH `radiance`, as SH.
+pub fn irradiance_from_radiance(radiance: &ShCoeffs) -> ShCoeffs {
+    std::array::from_fn(|i| radiance[i] * CLAMPED_COSINE_BAND[band_of(i)])
+}
+
+/// `n` directions spread evenly over the unit sphere (spherical Fibonacci lattice), each standing
+/// for 4π/n steradians. Deterministic, so quadrature in tests and ground truth is repeatable.
+pub fn fibonacci_sphere(n: usize) -> Vec<Vec3> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32)
+        })
+        .collect()
+}
+
+/// Projects `f` onto the basis by quadrature over `n` Fibonacci directions.
+pub fn project(f: impl Fn(Vec3) -> f32, n: usize) -> ShCoeffs {
+    let mut acc = [0f64; COEFFS];
+    for d in fibonacci_sphere(n) {
+        let v = f(d) as f64;
+        for (a, b) in acc.iter_mut().zip(basis(d)) {
+            *a += v * b as f64;
+        }
+    }
+    let w = 4.0 * std::f64::consts::PI / n as f64;
+    std::array::from_fn(|i| (acc[i] * w) as f32)
+}
+
+/// The rgb SH in ARCore's ambient layout: bands 0..2 (9 coefficients), interleaved r, g, b.
+pub fn to_arcore_rgb(r: &ShCoeffs, g: &ShCoeffs, b: &ShCoeffs) -> [f32; 27] {
+    std::array::from_fn(|i| [r, g, b][i % 3][i / 3])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+
+    #[test]
+    fn basis_is_orthonormal() {
+        let dirs = fibonacci_sphere(20_000);
+        let w = 4.0 * std::f64::consts::PI / dirs.len() as f64;
+        for i in 0..COEFFS {
+            for j in 0..COEFFS {
+                let s: f64 = dirs.iter().map(|&d| (basis(d)[i] * basis(d)[j]) as f64).sum::<f64>() * w;
+                let expected = if i == j { 1.0 } else { 0.0 };
+                assert_abs_diff_eq!(s, expected, epsilon = 2e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn index_ordering() {
+        assert_eq!(index(0, 0), 0);
+        assert_eq!(index(1, -1), 1);
+        assert_eq!(index(1, 1), 3);
+        assert_eq!(index(2, -2), 4);
+        assert_eq!(index(3, 3), 15);
+        // No Condon–Shortley phase: Y₁,₁ is +x.
+        assert!(basis(Vec3::X)[index(1, 1)] > 0.0);
+        assert!(basis(Vec3::Y)[index(1, -1)] > 0.0);
+    }
+
+    #[test]
+    fn projection_reconstructs_a_band_limited_function() {
+        let truth: ShCoeffs = std::array::from_fn(|i| ((i as f32) * 0.37).sin());
+        let back = project(|d| evaluate(&truth, d), 50_000);
+        for (a, b) in truth.iter().zip(&back) {
+            assert_abs_diff_eq!(a, b, epsilon = 2e-3);
+        }
+    }
+
+    #[test]
+    fn irradiance_of_constant_radiance_is_pi() {
+        let radiance = project(|_| 1.0, 10_000);
+        let e = irradiance_from_radiance(&radiance);
+        assert_abs_diff_eq!(evaluate(&e, Vec3::Z), std::f32::consts::PI, epsilon = 1e-3);
+        // Against direct quadrature of the clamped cosine for a directional lobe.
+        let lobe = |d: Vec3| (d.dot(Vec3::new(0.0, 0.6, 0.8)).max(0.0)).powi(2);
+        let e = irradiance_from_radiance(&project(lobe, 40_000));
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let dirs = fibonacci_sphere(40_000);
+        let direct: f32 = dirs.iter().map(|&d| lobe(d) * d.dot(n).max(0.0)).sum::<f32>() * 4.0
+            * std::f32::consts::PI
+            / dirs.len() as f32;
+        // Band-limited (4 bands) approximation of a sharp lobe: a few percent.
+        assert_abs_diff_eq!(evaluate(&e, n), direct, epsilon = 0.03 * direct);
+    }
+
+    #[test]
+    fn matches_mitsuba_light_sh_convention() {
+        // lights.json of the Mitsuba sequence: a 0.5×0.5 m lamp of radiance 40 at 2 m toward
+        // (−0.4545, −0.4545, 0.7660) plus a constant environment of 0.08. A small-lamp approximation
+        // (solid angle A/d²) in our basis must reproduce its coefficients, signs and ordering.
+        let truth: [f32; 16] = [
+            0.978018, -0.54389, 0.916669, -0.54389, 0.54712, -0.922113, 0.581395, -0.922113, 0.0,
+            -0.264475, 1.091847, -0.958979, -0.04495, -0.958979, 0.0, 0.264475,
+        ];
+        let dir = Vec3::new(-0.454519, -0.454519, 0.766044);
+        let solid_angle = 0.25 / 4.0;
+        let mut ours = basis(dir).map(|b| 40.0 * solid_angle * b);
+        ours[0] += 0.08 * (4.0 * std::f32::consts::PI).sqrt();
+        for (i, (a, b)) in truth.iter().zip(&ours).enumerate() {
+            assert_abs_diff_eq!(*a, *b, epsilon = 0.06 * a.abs().max(0.1));
+            assert_eq!(a.signum() == b.signum() || a.abs() < 1e-3, true, "coefficient {i}");
+        }
+    }
+
+    #[test]
+    fn arcore_layout_interleaves_rgb() {
+        let r: ShCoeffs = std::array::from_fn(|i| i as f32);
+        let g = r.map(|v| v + 100.0);
+        let b = r.map(|v| v + 200.0);
+        let a = to_arcore_rgb(&r, &g, &b);
+        assert_eq!(&a[..6], &[0.0, 100.0, 200.0, 1.0, 101.0, 201.0]);
+        assert_eq!(a[26], 208.0);
+    }
+}

@@ -1,0 +1,24 @@
+# Source this file to get arlight's ROS 2 environment in a shell:  . tools/env.sh
+# It only sets variables; `tools/setup.sh` (run by ./arlight and make) installs what they point at.
+# Why each variable: README, section "ROS 2 toolchain".
+_arlight_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
+export ARLIGHT_ROOT="$_arlight_root"
+export ARLIGHT_PREFIX="$_arlight_root/.ros/venv"
+export ROS_DISTRO=jazzy ROS_VERSION=2 ROS_PYTHON_VERSION=3
+export AMENT_PREFIX_PATH="$ARLIGHT_PREFIX"
+export CMAKE_PREFIX_PATH="$ARLIGHT_PREFIX"
+_arlight_ld="$ARLIGHT_PREFIX/lib"
+for _d in "$ARLIGHT_PREFIX"/lib/python3.11/site-packages/ros_*.libs; do
+  [ -d "$_d" ] && _arlight_ld="$_arlight_ld:$_d"
+done
+export LD_LIBRARY_PATH="$_arlight_ld${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+export PYTHONPATH="$ARLIGHT_PREFIX/lib/python3.11/site-packages"
+export PATH="$ARLIGHT_PREFIX/bin:$PATH"
+export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-47}"
+export ROS_LOG_DIR="$_arlight_root/target/ros-log"
+export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
+unset _arlight_root _arlight_ld _d
