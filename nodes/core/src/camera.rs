@@ -36,13 +36,23 @@ impl Default for Intrinsics {
 impl Intrinsics {
     /// 640×480, fx = fy = 525, principal point at the image centre (319.5, 239.5).
     pub const fn kinect_vga() -> Self {
-        Self { width: 640, height: 480, fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5 }
+        Self {
+            width: 640,
+            height: 480,
+            fx: 525.0,
+            fy: 525.0,
+            cx: 319.5,
+            cy: 239.5,
+        }
     }
 
     /// Rejects intrinsics that would produce NaN or infinite geometry downstream.
     pub fn validate(&self) -> Result<(), IntrinsicsError> {
         if self.width == 0 || self.height == 0 {
-            return Err(IntrinsicsError::EmptySize { width: self.width, height: self.height });
+            return Err(IntrinsicsError::EmptySize {
+                width: self.width,
+                height: self.height,
+            });
         }
         for (name, value) in [("fx", self.fx), ("fy", self.fy)] {
             if !(value.is_finite() && value > 0.0) {
@@ -90,7 +100,12 @@ impl Intrinsics {
 
     /// Row-major 3×3 K matrix, as sensor_msgs/CameraInfo's `k` holds it.
     pub fn k_matrix(&self) -> [f64; 9] {
-        let (fx, fy, cx, cy) = (self.fx as f64, self.fy as f64, self.cx as f64, self.cy as f64);
+        let (fx, fy, cx, cy) = (
+            self.fx as f64,
+            self.fy as f64,
+            self.cx as f64,
+            self.cy as f64,
+        );
         [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
     }
 
@@ -147,16 +162,44 @@ mod tests {
     fn validate_rejects_impossible_intrinsics() {
         let mut k = Intrinsics::kinect_vga();
         k.fx = 0.0;
-        assert_eq!(k.validate(), Err(IntrinsicsError::BadFocal { name: "fx", value: 0.0 }));
-        let k = Intrinsics { width: 0, ..Intrinsics::kinect_vga() };
-        assert!(matches!(k.validate(), Err(IntrinsicsError::EmptySize { .. })));
-        let k = Intrinsics { cy: f32::NAN, ..Intrinsics::kinect_vga() };
-        assert!(matches!(k.validate(), Err(IntrinsicsError::BadPrincipal { name: "cy", .. })));
+        assert_eq!(
+            k.validate(),
+            Err(IntrinsicsError::BadFocal {
+                name: "fx",
+                value: 0.0
+            })
+        );
+        let k = Intrinsics {
+            width: 0,
+            ..Intrinsics::kinect_vga()
+        };
+        assert!(matches!(
+            k.validate(),
+            Err(IntrinsicsError::EmptySize { .. })
+        ));
+        let k = Intrinsics {
+            cy: f32::NAN,
+            ..Intrinsics::kinect_vga()
+        };
+        assert!(matches!(
+            k.validate(),
+            Err(IntrinsicsError::BadPrincipal { name: "cy", .. })
+        ));
     }
 
     #[test]
     fn k_matrix_round_trips() {
-        let k = Intrinsics { width: 320, height: 240, fx: 300.0, fy: 301.0, cx: 160.5, cy: 120.0 };
-        assert_eq!(Intrinsics::from_k_matrix(320, 240, &k.k_matrix()).unwrap(), k);
+        let k = Intrinsics {
+            width: 320,
+            height: 240,
+            fx: 300.0,
+            fy: 301.0,
+            cx: 160.5,
+            cy: 120.0,
+        };
+        assert_eq!(
+            Intrinsics::from_k_matrix(320, 240, &k.k_matrix()).unwrap(),
+            k
+        );
     }
 }

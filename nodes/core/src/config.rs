@@ -9,15 +9,27 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     #[error("cannot read config file {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("config file {path} is not valid YAML: {message}")]
     Syntax { path: PathBuf, message: String },
     #[error("config file {path}: the top level must be a mapping of stage sections (sensor:, fusion:, …)")]
     NotAMapping { path: PathBuf },
     #[error("config file {path}: key `{key}`: {message}")]
-    Key { path: PathBuf, key: String, message: String },
+    Key {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
     #[error("config file {path}: key `{key}` = {value}: {reason}")]
-    Invalid { path: PathBuf, key: String, value: String, reason: String },
+    Invalid {
+        path: PathBuf,
+        key: String,
+        value: String,
+        reason: String,
+    },
 }
 
 /// A loaded parameter file.
@@ -30,21 +42,33 @@ pub struct ConfigFile {
 impl ConfigFile {
     /// Reads and parses `path`.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     /// Parses YAML text; `path` is only used in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let value: serde_yaml::Value = serde_yaml::from_str(text)
-            .map_err(|e| ConfigError::Syntax { path: path.to_owned(), message: e.to_string() })?;
+        let value: serde_yaml::Value =
+            serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?;
         let root = match value {
             serde_yaml::Value::Mapping(m) => m,
             serde_yaml::Value::Null => serde_yaml::Mapping::new(),
-            _ => return Err(ConfigError::NotAMapping { path: path.to_owned() }),
+            _ => {
+                return Err(ConfigError::NotAMapping {
+                    path: path.to_owned(),
+                })
+            }
         };
-        Ok(Self { path: path.to_owned(), root })
+        Ok(Self {
+            path: path.to_owned(),
+            root,
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -53,7 +77,10 @@ impl ConfigFile {
 
     /// The names of the top-level sections present.
     pub fn sections(&self) -> Vec<String> {
-        self.root.keys().filter_map(|k| k.as_str().map(str::to_owned)).collect()
+        self.root
+            .keys()
+            .filter_map(|k| k.as_str().map(str::to_owned))
+            .collect()
     }
 
     /// Deserializes section `name` (the stage's defaults when the section is absent); errors name
@@ -63,8 +90,16 @@ impl ConfigFile {
             None | Some(serde_yaml::Value::Null) => Ok(T::default()),
             Some(v) => serde_path_to_error::deserialize(v.clone()).map_err(|e| {
                 let inner = e.path().to_string();
-                let key = if inner == "." { name.to_owned() } else { format!("{name}.{inner}") };
-                ConfigError::Key { path: self.path.clone(), key, message: e.inner().to_string() }
+                let key = if inner == "." {
+                    name.to_owned()
+                } else {
+                    format!("{name}.{inner}")
+                };
+                ConfigError::Key {
+                    path: self.path.clone(),
+                    key,
+                    message: e.inner().to_string(),
+                }
             }),
         }
     }
@@ -93,7 +128,10 @@ mod tests {
     }
     impl Default for Merge {
         fn default() -> Self {
-            Self { lambda_d: 0.05, k: 20 }
+            Self {
+                lambda_d: 0.05,
+                k: 20,
+            }
         }
     }
     #[derive(Debug, Deserialize, PartialEq, Default)]
@@ -110,7 +148,13 @@ mod tests {
     fn missing_section_and_keys_take_defaults() {
         let f = parse("depth_filter:\n  merge:\n    k: 10\n");
         let got: Filter = f.section("depth_filter").unwrap();
-        assert_eq!(got.merge, Merge { lambda_d: 0.05, k: 10 });
+        assert_eq!(
+            got.merge,
+            Merge {
+                lambda_d: 0.05,
+                k: 10
+            }
+        );
         let absent: Filter = f.section("nothing").unwrap();
         assert_eq!(absent, Filter::default());
     }
@@ -120,7 +164,10 @@ mod tests {
         let f = parse("depth_filter:\n  merge:\n    lamda_d: 0.1\n");
         let err = f.section::<Filter>("depth_filter").unwrap_err().to_string();
         assert!(err.contains("config/test.yaml"), "{err}");
-        assert!(err.contains("`depth_filter.merge.lamda_d`") || err.contains("depth_filter.merge"), "{err}");
+        assert!(
+            err.contains("`depth_filter.merge.lamda_d`") || err.contains("depth_filter.merge"),
+            "{err}"
+        );
         assert!(err.contains("unknown field `lamda_d`"), "{err}");
     }
 

@@ -15,7 +15,13 @@ pub enum Projection {
     /// Parallel projection: `pixels_per_metre` in x and y, pixel (cx, cy) on the view axis.
     /// The auxiliary buffers of V are orthographic so that one buffer covers a whole side of the
     /// workspace without perspective foreshortening.
-    Orthographic { width: u32, height: u32, pixels_per_metre: Vec2, cx: f32, cy: f32 },
+    Orthographic {
+        width: u32,
+        height: u32,
+        pixels_per_metre: Vec2,
+        cx: f32,
+        cy: f32,
+    },
 }
 
 impl Projection {
@@ -31,9 +37,12 @@ impl Projection {
     pub fn unproject(&self, u: f32, v: f32, d: f32) -> Vec3 {
         match *self {
             Projection::Perspective(k) => k.unproject(u, v, d),
-            Projection::Orthographic { pixels_per_metre: s, cx, cy, .. } => {
-                Vec3::new((u - cx) / s.x, (v - cy) / s.y, d)
-            }
+            Projection::Orthographic {
+                pixels_per_metre: s,
+                cx,
+                cy,
+                ..
+            } => Vec3::new((u - cx) / s.x, (v - cy) / s.y, d),
         }
     }
 
@@ -42,9 +51,12 @@ impl Projection {
     pub fn project(&self, p: Vec3) -> Option<(Vec2, f32)> {
         match *self {
             Projection::Perspective(k) => k.project(p).map(|uv| (uv, p.z)),
-            Projection::Orthographic { pixels_per_metre: s, cx, cy, .. } => {
-                Some((Vec2::new(p.x * s.x + cx, p.y * s.y + cy), p.z))
-            }
+            Projection::Orthographic {
+                pixels_per_metre: s,
+                cx,
+                cy,
+                ..
+            } => Some((Vec2::new(p.x * s.x + cx, p.y * s.y + cy), p.z)),
         }
     }
 }
@@ -98,7 +110,14 @@ pub struct GBuffer {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GBufferError {
     #[error("G-buffer `{view}`: {part} is {got_w}x{got_h} but the projection is {w}x{h}")]
-    SizeMismatch { view: String, part: &'static str, got_w: u32, got_h: u32, w: u32, h: u32 },
+    SizeMismatch {
+        view: String,
+        part: &'static str,
+        got_w: u32,
+        got_h: u32,
+        w: u32,
+        h: u32,
+    },
 }
 
 impl GBuffer {
@@ -117,10 +136,22 @@ impl GBuffer {
             _ => Ok(()),
         };
         check("depth", Some((self.depth.width(), self.depth.height())))?;
-        check("normals", Some((self.normals.width(), self.normals.height())))?;
-        check("weights", self.weights.as_ref().map(|i| (i.width(), i.height())))?;
-        check("color", self.color.as_ref().map(|i| (i.width(), i.height())))?;
-        check("mask", self.source.as_ref().map(|i| (i.width(), i.height())))
+        check(
+            "normals",
+            Some((self.normals.width(), self.normals.height())),
+        )?;
+        check(
+            "weights",
+            self.weights.as_ref().map(|i| (i.width(), i.height())),
+        )?;
+        check(
+            "color",
+            self.color.as_ref().map(|i| (i.width(), i.height())),
+        )?;
+        check(
+            "mask",
+            self.source.as_ref().map(|i| (i.width(), i.height())),
+        )
     }
 
     /// The world point of pixel (u, v), or `None` where there is no surface.
@@ -158,7 +189,11 @@ mod tests {
 
     #[test]
     fn validate_names_the_wrong_part() {
-        let k = Intrinsics { width: 4, height: 2, ..Intrinsics::kinect_vga() };
+        let k = Intrinsics {
+            width: 4,
+            height: 2,
+            ..Intrinsics::kinect_vga()
+        };
         let mut g = GBuffer {
             view: "camera".into(),
             projection: Projection::Perspective(k),

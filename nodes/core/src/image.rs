@@ -18,13 +18,22 @@ pub struct Image<T> {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ImageError {
     #[error("image data holds {got} pixels but {width}x{height} needs {expected}: check the width, height and encoding")]
-    SizeMismatch { width: u32, height: u32, expected: usize, got: usize },
+    SizeMismatch {
+        width: u32,
+        height: u32,
+        expected: usize,
+        got: usize,
+    },
 }
 
 impl<T: Clone> Image<T> {
     /// An image filled with `value`.
     pub fn filled(width: u32, height: u32, value: T) -> Self {
-        Self { width, height, data: vec![value; width as usize * height as usize] }
+        Self {
+            width,
+            height,
+            data: vec![value; width as usize * height as usize],
+        }
     }
 }
 
@@ -33,9 +42,18 @@ impl<T> Image<T> {
     pub fn from_vec(width: u32, height: u32, data: Vec<T>) -> Result<Self, ImageError> {
         let expected = width as usize * height as usize;
         if data.len() != expected {
-            return Err(ImageError::SizeMismatch { width, height, expected, got: data.len() });
+            return Err(ImageError::SizeMismatch {
+                width,
+                height,
+                expected,
+                got: data.len(),
+            });
         }
-        Ok(Self { width, height, data })
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
     }
 
     /// Builds an image by evaluating `f(u, v)` at every pixel.
@@ -46,7 +64,11 @@ impl<T> Image<T> {
                 data.push(f(u, v));
             }
         }
-        Self { width, height, data }
+        Self {
+            width,
+            height,
+            data,
+        }
     }
 
     pub fn width(&self) -> u32 {
@@ -92,7 +114,11 @@ impl<T> Image<T> {
     }
     /// Applies `f` to every pixel, keeping the size.
     pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> Image<U> {
-        Image { width: self.width, height: self.height, data: self.data.iter().map(f).collect() }
+        Image {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(f).collect(),
+        }
     }
 }
 
@@ -107,7 +133,10 @@ impl DepthImage {
     /// Decodes integer depth with `scale` units per metre (1000 for 16UC1 millimetres, 5000 for
     /// TUM RGB-D PNGs); 0 becomes NaN.
     pub fn from_u16(width: u32, height: u32, raw: &[u16], scale: f32) -> Result<Self, ImageError> {
-        let data = raw.iter().map(|&d| if d == 0 { f32::NAN } else { d as f32 / scale }).collect();
+        let data = raw
+            .iter()
+            .map(|&d| if d == 0 { f32::NAN } else { d as f32 / scale })
+            .collect();
         Self::from_vec(width, height, data)
     }
 
@@ -147,7 +176,15 @@ mod tests {
     #[test]
     fn from_vec_rejects_wrong_length() {
         let err = Image::from_vec(4, 3, vec![0u8; 11]).unwrap_err();
-        assert_eq!(err, ImageError::SizeMismatch { width: 4, height: 3, expected: 12, got: 11 });
+        assert_eq!(
+            err,
+            ImageError::SizeMismatch {
+                width: 4,
+                height: 3,
+                expected: 12,
+                got: 11
+            }
+        );
         assert!(err.to_string().contains("4x3"));
     }
 

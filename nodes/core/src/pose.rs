@@ -22,11 +22,17 @@ impl Default for Se3 {
 }
 
 impl Se3 {
-    pub const IDENTITY: Self = Self { rotation: DQuat::IDENTITY, translation: DVec3::ZERO };
+    pub const IDENTITY: Self = Self {
+        rotation: DQuat::IDENTITY,
+        translation: DVec3::ZERO,
+    };
 
     /// A transform from a rotation (normalised here, as file data rarely is exactly) and translation.
     pub fn new(rotation: DQuat, translation: DVec3) -> Self {
-        Self { rotation: rotation.normalize(), translation }
+        Self {
+            rotation: rotation.normalize(),
+            translation,
+        }
     }
 
     /// The camera pose that sits at `eye` and looks at `target` with the world's z axis up, in the
@@ -41,7 +47,10 @@ impl Se3 {
 
     pub fn inverse(&self) -> Self {
         let r = self.rotation.conjugate();
-        Self { rotation: r, translation: -(r * self.translation) }
+        Self {
+            rotation: r,
+            translation: -(r * self.translation),
+        }
     }
 
     #[inline]
@@ -57,7 +66,10 @@ impl Se3 {
     /// The f32 affine transform the per-pixel kernels use.
     pub fn to_affine(&self) -> Affine3A {
         let m = DMat3::from_quat(self.rotation).as_mat3();
-        Affine3A { matrix3: Mat3A::from(m), translation: Vec3A::from(self.translation.as_vec3()) }
+        Affine3A {
+            matrix3: Mat3A::from(m),
+            translation: Vec3A::from(self.translation.as_vec3()),
+        }
     }
 
     /// Rotation angle of `self⁻¹ · other` in radians (for tracking and relocalisation gates).
@@ -91,9 +103,16 @@ pub struct StampedPose {
 #[derive(Debug, thiserror::Error)]
 pub enum TumError {
     #[error("cannot read TUM trajectory {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}:{line}: {reason}; a TUM trajectory line is `timestamp tx ty tz qx qy qz qw`")]
-    Parse { path: String, line: usize, reason: String },
+    Parse {
+        path: String,
+        line: usize,
+        reason: String,
+    },
 }
 
 /// Parses TUM trajectory text; `#` lines and blank lines are comments. `origin` names the source
@@ -105,14 +124,20 @@ pub fn parse_tum_trajectory(text: &str, origin: &str) -> Result<Vec<StampedPose>
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let err = |reason: String| TumError::Parse { path: origin.into(), line: i + 1, reason };
+        let err = |reason: String| TumError::Parse {
+            path: origin.into(),
+            line: i + 1,
+            reason,
+        };
         let fields: Vec<&str> = line.split_whitespace().collect();
         if fields.len() != 8 {
             return Err(err(format!("expected 8 numbers, found {}", fields.len())));
         }
         let mut v = [0f64; 8];
         for (slot, f) in v.iter_mut().zip(&fields) {
-            *slot = f.parse().map_err(|_| err(format!("`{f}` is not a number")))?;
+            *slot = f
+                .parse()
+                .map_err(|_| err(format!("`{f}` is not a number")))?;
             if !slot.is_finite() {
                 return Err(err(format!("`{f}` is not finite")));
             }
@@ -122,7 +147,10 @@ pub fn parse_tum_trajectory(text: &str, origin: &str) -> Result<Vec<StampedPose>
             return Err(err("quaternion has zero length".into()));
         }
         let t_world_camera = Se3::new(q, DVec3::new(v[1], v[2], v[3]));
-        out.push(StampedPose { stamp: v[0], t_world_camera });
+        out.push(StampedPose {
+            stamp: v[0],
+            t_world_camera,
+        });
     }
     Ok(out)
 }
@@ -130,8 +158,10 @@ pub fn parse_tum_trajectory(text: &str, origin: &str) -> Result<Vec<StampedPose>
 /// Reads a TUM trajectory file.
 pub fn read_tum_trajectory(path: &Path) -> Result<Vec<StampedPose>, TumError> {
     let shown = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|source| TumError::Io { path: shown.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| TumError::Io {
+        path: shown.clone(),
+        source,
+    })?;
     parse_tum_trajectory(&text, &shown)
 }
 
@@ -155,7 +185,10 @@ mod tests {
     use approx::assert_abs_diff_eq;
 
     fn sample() -> Se3 {
-        Se3::new(DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -0.2, 1.1), DVec3::new(1.0, -2.0, 0.5))
+        Se3::new(
+            DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -0.2, 1.1),
+            DVec3::new(1.0, -2.0, 0.5),
+        )
     }
 
     #[test]
@@ -171,7 +204,11 @@ mod tests {
         let (a, b) = (sample(), Se3::new(DQuat::from_rotation_z(0.5), DVec3::X));
         let p = DVec3::new(0.2, 0.3, 0.4);
         let direct = a.transform_point(b.transform_point(p));
-        assert_abs_diff_eq!((a * b).transform_point(p).distance(direct), 0.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(
+            (a * b).transform_point(p).distance(direct),
+            0.0,
+            epsilon = 1e-12
+        );
         let f = (a * b).to_affine().transform_point3(p.as_vec3());
         assert_abs_diff_eq!(f.as_dvec3().distance(direct), 0.0, epsilon = 1e-5);
     }
@@ -182,7 +219,11 @@ mod tests {
         let target = DVec3::new(0.0, 0.0, 0.45);
         let t = Se3::look_at(eye, target, DVec3::Z).unwrap();
         let forward = t.transform_vector(DVec3::Z);
-        assert_abs_diff_eq!(forward.dot((target - eye).normalize()), 1.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(
+            forward.dot((target - eye).normalize()),
+            1.0,
+            epsilon = 1e-12
+        );
         // Image "down" (optical +y) points downward in the world.
         assert!(t.transform_vector(DVec3::Y).z < 0.0);
         assert!(Se3::look_at(DVec3::ZERO, DVec3::Z, DVec3::Z).is_none());
@@ -191,14 +232,23 @@ mod tests {
     #[test]
     fn tum_text_round_trips() {
         let poses = vec![
-            StampedPose { stamp: 1700000000.0, t_world_camera: sample() },
-            StampedPose { stamp: 1700000000.033333, t_world_camera: Se3::IDENTITY },
+            StampedPose {
+                stamp: 1700000000.0,
+                t_world_camera: sample(),
+            },
+            StampedPose {
+                stamp: 1700000000.033333,
+                t_world_camera: Se3::IDENTITY,
+            },
         ];
         let back = parse_tum_trajectory(&format_tum_trajectory(&poses), "mem").unwrap();
         assert_eq!(back.len(), 2);
         for (a, b) in poses.iter().zip(&back) {
             assert_abs_diff_eq!(a.stamp, b.stamp, epsilon = 1e-6);
-            let d = a.t_world_camera.translation.distance(b.t_world_camera.translation);
+            let d = a
+                .t_world_camera
+                .translation
+                .distance(b.t_world_camera.translation);
             assert!(d < 1e-8);
             assert!(a.t_world_camera.rotation_angle_to(&b.t_world_camera) < 1e-6);
         }

@@ -65,8 +65,12 @@ pub const fn band_of(i: usize) -> usize {
 /// (its band-l zonal coefficient): π, 2π/3, π/4, 0. Multiplying band l of a radiance SH by Â_l
 /// gives the irradiance SH (Ramamoorthi & Hanrahan 2001); band 3 of a clamped cosine is zero,
 /// which is why a diffuse surface cannot reveal band 3 of the light.
-pub const CLAMPED_COSINE_BAND: [f32; BANDS] =
-    [std::f32::consts::PI, 2.0 * std::f32::consts::PI / 3.0, std::f32::consts::PI / 4.0, 0.0];
+pub const CLAMPED_COSINE_BAND: [f32; BANDS] = [
+    std::f32::consts::PI,
+    2.0 * std::f32::consts::PI / 3.0,
+    std::f32::consts::PI / 4.0,
+    0.0,
+];
 
 /// Irradiance E(n) = ∫ L(ω) max(0, ω·n) dω of the radiance with SH `radiance`, as SH.
 pub fn irradiance_from_radiance(radiance: &ShCoeffs) -> ShCoeffs {
@@ -116,7 +120,11 @@ mod tests {
         let w = 4.0 * std::f64::consts::PI / dirs.len() as f64;
         for i in 0..COEFFS {
             for j in 0..COEFFS {
-                let s: f64 = dirs.iter().map(|&d| (basis(d)[i] * basis(d)[j]) as f64).sum::<f64>() * w;
+                let s: f64 = dirs
+                    .iter()
+                    .map(|&d| (basis(d)[i] * basis(d)[j]) as f64)
+                    .sum::<f64>()
+                    * w;
                 let expected = if i == j { 1.0 } else { 0.0 };
                 assert_abs_diff_eq!(s, expected, epsilon = 2e-3);
             }
@@ -154,7 +162,11 @@ mod tests {
         let e = irradiance_from_radiance(&project(lobe, 40_000));
         let n = Vec3::new(0.0, 0.6, 0.8);
         let dirs = fibonacci_sphere(40_000);
-        let direct: f32 = dirs.iter().map(|&d| lobe(d) * d.dot(n).max(0.0)).sum::<f32>() * 4.0
+        let direct: f32 = dirs
+            .iter()
+            .map(|&d| lobe(d) * d.dot(n).max(0.0))
+            .sum::<f32>()
+            * 4.0
             * std::f32::consts::PI
             / dirs.len() as f32;
         // Band-limited (4 bands) approximation of a sharp lobe: a few percent.
@@ -176,7 +188,11 @@ mod tests {
         ours[0] += 0.08 * (4.0 * std::f32::consts::PI).sqrt();
         for (i, (a, b)) in truth.iter().zip(&ours).enumerate() {
             assert_abs_diff_eq!(*a, *b, epsilon = 0.06 * a.abs().max(0.1));
-            assert_eq!(a.signum() == b.signum() || a.abs() < 1e-3, true, "coefficient {i}");
+            assert_eq!(
+                a.signum() == b.signum() || a.abs() < 1e-3,
+                true,
+                "coefficient {i}"
+            );
         }
     }
 

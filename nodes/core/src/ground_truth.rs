@@ -1,0 +1,144 @@
+//! Ground-truth lighting files (`lights.json` beside a TUM-layout dataset): the schema the
+//! Mitsuba 3 reference sequence in `../shared/data/mitsuba/` uses, which our own synthetic
+//! renderer writes too, so one reader serves both and evaluation compares like with like.
+//! SH coefficients follow [`crate::sh`] (checked against this file by a test there).
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The whole `lights.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LightsFile {
+    /// Free-text statement of the conventions, kept so the file documents itself.
+    #[serde(default)]
+    pub conventions: serde_json::Map<String, serde_json::Value>,
+    /// Linear radiance × exposure = the image's linear value before sRGB encoding.
+    pub exposure: f64,
+    /// Origin of the dominant light direction (the scene centre, world frame).
+    pub reference_point_world: [f64; 3],
+    pub lights: Vec<Lamp>,
+    /// Frame index where the active lamp changes (dynamic lighting), if it does.
+    pub dominant_switch_frame: Option<usize>,
+    pub frames: Vec<FrameLight>,
+}
+
+/// One light: a rectangular area lamp (`type` starts with `area_rectangle`) or the constant
+/// environment (`constant_environment`); the geometry fields exist for lamps only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Lamp {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub color_rgb: [f64; 3],
+    pub radiance_rgb: [f64; 3],
+    /// First and last frame index (inclusive) in which the light is on.
+    pub active_frames: [usize; 2],
+    #[serde(flatten)]
+    pub area: Option<AreaLamp>,
+    /// Environment only: irradiance of the unoccluded environment on any surface.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub irradiance_unoccluded_rgb: Option<[f64; 3]>,
+}
+
+/// Geometry and ground-truth SH of a rectangular area lamp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AreaLamp {
+    pub center_world: [f64; 3],
+    pub emitting_normal_world: [f64; 3],
+    pub size_m: [f64; 2],
+    /// π · area · radiance.
+    pub power_rgb: [f64; 3],
+    pub azimuth_deg: f64,
+    pub elevation_deg: f64,
+    pub distance_m: f64,
+    /// Unit vector from the reference point toward the lamp centre, world frame.
+    pub direction_world: [f64; 3],
+    /// Incident-radiance SH at the reference point of this lamp plus the environment, per channel.
+    pub sh_world_rgb: Vec<[f64; 3]>,
+}
+
+/// The light as seen from one frame's camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameLight {
+    pub index: usize,
+    pub timestamp: f64,
+    pub active_light: String,
+    pub dominant_light_dir_world: [f64; 3],
+    pub dominant_light_dir_camera: [f64; 3],
+    pub light_center_camera: [f64; 3],
+    /// The incident-radiance SH rotated into the camera optical frame, per channel.
+    pub sh_camera_rgb: Vec<[f64; 3]>,
+}
+
+/// Why a lights file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum GroundTruthError {
+    #[error("cannot read ground-truth light file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("ground-truth light file {path} does not follow the lights.json schema: {message}")]
+    Schema { path: PathBuf, message: String },
+}
+
+impl LightsFile {
+    pub fn load(path: &Path) -> Result<Self, GroundTruthError> {
+        let text = std::fs::read_to_string(path).map_err(|source| GroundTruthError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mut de = serde_json::Deserializer::from_str(&text);
+        serde_path_to_error::deserialize(&mut de).map_err(|e| GroundTruthError::Schema {
+            path: path.to_owned(),
+            message: format!("at `{}`: {}", e.path(), e.inner()),
+        })
+    }
+
+    /// The ground truth of the frame with this stamp (within half a frame at 30 Hz).
+    pub fn frame_at(&self, stamp: f64) -> Option<&FrameLight> {
+        self.frames
+            .iter()
+            .min_by(|a, b| {
+                (a.timestamp - stamp)
+                    .abs()
+                    .total_cmp(&(b.timestamp - stamp).abs())
+            })
+            .filter(|f| (f.timestamp - stamp).abs() < 1.0 / 60.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mitsuba() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/data/mitsuba/desk_front_left/lights.json")
+    }
+
+    #[test]
+    fn reads_the_mitsuba_lights() {
+        let f = LightsFile::load(&mitsuba()).unwrap();
+        assert_eq!(f.lights.len(), 2);
+        assert_eq!(f.frames.len(), 30);
+        let lamp = f.lights[0].area.as_ref().unwrap();
+        assert_eq!(lamp.sh_world_rgb.len(), 16);
+        assert_eq!(lamp.size_m, [0.5, 0.5]);
+        assert!(f.lights[1].area.is_none());
+        assert_eq!(f.lights[1].radiance_rgb, [0.08; 3]);
+        assert_eq!(f.reference_point_world, [0.0, 0.0, 0.45]);
+        let fr = f.frame_at(1700000000.0333).unwrap();
+        assert_eq!(fr.index, 1);
+        assert!(f.frame_at(1800000000.0).is_none());
+    }
+
+    #[test]
+    fn schema_errors_name_the_field() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("lights.json");
+        std::fs::write(&p, r#"{"exposure": "bright"}"#).unwrap();
+        let err = LightsFile::load(&p).unwrap_err().to_string();
+        assert!(err.contains("exposure"), "{err}");
+        assert!(err.contains("lights.json"), "{err}");
+    }
+}
