@@ -1,0 +1,6 @@
+//! arlight-ros: everything that touches r2r. Stage libraries know nothing of ROS; this crate
+//! converts between their types and ROS messages, picks QoS, reads parameters, and runs a stage as
+//! a node (nvblox_ros's role for nvblox).
+pub mod convert;
+pub mod params;
+pub mod qos;

@@ -1,0 +1,190 @@
+//! ROS parameters from a stage's config struct. Every key of the stage's YAML section (with the
+//! paper's values as defaults) becomes a ROS parameter named by its dotted path
+//! (`merge.lambda_d`), so `--ros-args -p merge.lambda_d:=0.03` and a params file override it, and
+//! the parameter services show the values in force. One generic mapping instead of a hand-written
+//! list per node means a new config field is a ROS parameter without further code.
+use r2r::{Parameter, ParameterValue};
+use serde::{de::DeserializeOwned, Serialize};
+use serde_yaml::{Mapping, Value};
+
+/// Why parameters could not be turned into a stage config.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamError {
+    #[error("parameter `{key}`: {message}")]
+    Invalid { key: String, message: String },
+    #[error("parameter `{key}` has no place in this node's config: known parameters are {known}")]
+    Unknown { key: String, known: String },
+}
+
+/// Flattens a config into (dotted key, value) pairs, in declaration order.
+pub fn flatten<C: Serialize>(config: &C) -> Vec<(String, ParameterValue)> {
+    let mut out = Vec::new();
+    let value = serde_yaml::to_value(config).unwrap_or(Value::Null);
+    flatten_into("", &value, &mut out);
+    out
+}
+
+fn flatten_into(prefix: &str, v: &Value, out: &mut Vec<(String, ParameterValue)>) {
+    match v {
+        Value::Mapping(m) => {
+            for (k, child) in m {
+                let key = match k.as_str() {
+                    Some(k) if prefix.is_empty() => k.to_owned(),
+                    Some(k) => format!("{prefix}.{k}"),
+                    None => continue,
+                };
+                flatten_into(&key, child, out);
+            }
+        }
+        Value::Tagged(t) => flatten_into(prefix, &t.value, out),
+        other => out.push((prefix.to_owned(), to_param(other))),
+    }
+}
+
+fn to_param(v: &Value) -> ParameterValue {
+    match v {
+        Value::Bool(b) => ParameterValue::Bool(*b),
+        Value::Number(n) if n.is_i64() || n.is_u64() => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
+        Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap_or(f64::NAN)),
+        Value::String(s) => ParameterValue::String(s.clone()),
+        Value::Sequence(seq) if seq.iter().all(Value::is_f64) || seq.iter().all(Value::is_number) && !seq.is_empty() => {
+            if seq.iter().all(|x| x.is_i64()) {
+                ParameterValue::IntegerArray(seq.iter().filter_map(Value::as_i64).collect())
+            } else {
+                ParameterValue::DoubleArray(seq.iter().filter_map(Value::as_f64).collect())
+            }
+        }
+        Value::Sequence(seq) if seq.iter().all(Value::is_bool) && !seq.is_empty() => {
+            ParameterValue::BoolArray(seq.iter().filter_map(Value::as_bool).collect())
+        }
+        Value::Sequence(seq) => ParameterValue::StringArray(
+            seq.iter().map(|x| serde_yaml::to_string(x).unwrap_or_default().trim().to_owned()).collect(),
+        ),
+        _ => ParameterValue::NotSet,
+    }
+}
+
+fn to_yaml(p: &ParameterValue) -> Value {
+    match p {
+        ParameterValue::NotSet => Value::Null,
+        ParameterValue::Bool(b) => Value::Bool(*b),
+        ParameterValue::Integer(i) => Value::Number((*i).into()),
+        ParameterValue::Double(d) => Value::Number((*d).into()),
+        ParameterValue::String(s) => Value::String(s.clone()),
+        ParameterValue::BoolArray(v) => Value::Sequence(v.iter().map(|b| Value::Bool(*b)).collect()),
+        ParameterValue::ByteArray(v) => Value::Sequence(v.iter().map(|b| Value::Number((*b).into())).collect()),
+        ParameterValue::IntegerArray(v) => Value::Sequence(v.iter().map(|i| Value::Number((*i).into())).collect()),
+        ParameterValue::DoubleArray(v) => Value::Sequence(v.iter().map(|d| Value::Number((*d).into())).collect()),
+        ParameterValue::StringArray(v) => Value::Sequence(v.iter().map(|s| Value::String(s.clone())).collect()),
+    }
+}
+
+fn set_path(root: &mut Value, key: &str, value: Value) {
+    let mut cur = root;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        if !cur.is_mapping() {
+            *cur = Value::Mapping(Mapping::new());
+        }
+        let map = cur.as_mapping_mut().expect("made a mapping above");
+        let k = Value::String((*part).to_owned());
+        if i + 1 == parts.len() {
+            map.insert(k, value);
+            return;
+        }
+        cur = map.entry(k).or_insert(Value::Mapping(Mapping::new()));
+    }
+}
+
+/// Applies parameter `overrides` (dotted keys) to `base` and deserializes the result; an unknown
+/// key or a value of the wrong type is an error naming the parameter.
+pub fn apply<C: Serialize + DeserializeOwned>(
+    base: &C,
+    overrides: &[(String, ParameterValue)],
+) -> Result<C, ParamError> {
+    let known = flatten(base);
+    let mut tree = serde_yaml::to_value(base).map_err(|e| ParamError::Invalid { key: String::new(), message: e.to_string() })?;
+    for (key, value) in overrides {
+        if !known.iter().any(|(k, _)| k == key) {
+            let names: Vec<&str> = known.iter().map(|(k, _)| k.as_str()).collect();
+            return Err(ParamError::Unknown { key: key.clone(), known: names.join(", ") });
+        }
+        set_path(&mut tree, key, to_yaml(value));
+    }
+    serde_path_to_error::deserialize(tree).map_err(|e| ParamError::Invalid {
+        key: e.path().to_string(),
+        message: e.inner().to_string(),
+    })
+}
+
+/// Declares every config key as a parameter of `node`, taking command-line overrides
+/// (`--ros-args -p key:=value`, already loaded by rcl) into the returned config. Parameters the
+/// node was given that the config does not know are reported, not ignored.
+pub fn declare<C: Serialize + DeserializeOwned>(node: &r2r::Node, base: &C) -> Result<C, ParamError> {
+    let mut params = node.params.lock().unwrap_or_else(|e| e.into_inner());
+    let overrides: Vec<(String, ParameterValue)> = params
+        .iter()
+        .filter(|(k, _)| k.as_str() != "use_sim_time")
+        .map(|(k, p)| (k.clone(), p.value.clone()))
+        .collect();
+    let config = apply(base, &overrides)?;
+    for (key, value) in flatten(&config) {
+        params.insert(key, Parameter::new(value));
+    }
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, Serialize, Deserialize, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct Merge {
+        k: u32,
+        lambda_d: f32,
+    }
+    #[derive(Debug, Serialize, Deserialize, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct Cfg {
+        merge: Merge,
+        mode: String,
+        enabled: bool,
+    }
+    fn base() -> Cfg {
+        Cfg { merge: Merge { k: 20, lambda_d: 0.05 }, mode: "full".into(), enabled: true }
+    }
+
+    #[test]
+    fn flatten_names_nested_keys() {
+        let f = flatten(&base());
+        let keys: Vec<&str> = f.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["merge.k", "merge.lambda_d", "mode", "enabled"]);
+        assert_eq!(f[0].1, ParameterValue::Integer(20));
+        assert_eq!(f[3].1, ParameterValue::Bool(true));
+    }
+
+    #[test]
+    fn overrides_apply_with_numeric_coercion() {
+        let got = apply(
+            &base(),
+            &[("merge.lambda_d".into(), ParameterValue::Double(0.03)), ("merge.k".into(), ParameterValue::Integer(10))],
+        )
+        .unwrap();
+        assert_eq!(got.merge, Merge { k: 10, lambda_d: 0.03 });
+        // An integer given for a float parameter (`-p merge.lambda_d:=1`) is accepted.
+        let got = apply(&base(), &[("merge.lambda_d".into(), ParameterValue::Integer(1))]).unwrap();
+        assert_eq!(got.merge.lambda_d, 1.0);
+    }
+
+    #[test]
+    fn unknown_and_mistyped_parameters_are_named() {
+        let e = apply(&base(), &[("merge.lamda".into(), ParameterValue::Double(1.0))]).unwrap_err().to_string();
+        assert!(e.contains("merge.lamda") && e.contains("merge.lambda_d"), "{e}");
+        let e = apply(&base(), &[("merge.k".into(), ParameterValue::String("x".into()))]).unwrap_err().to_string();
+        assert!(e.contains("merge.k"), "{e}");
+        let e = apply(&base(), &[("merge.k".into(), ParameterValue::Integer(-3))]).unwrap_err().to_string();
+        assert!(e.contains("merge.k"), "{e}");
+    }
+}
