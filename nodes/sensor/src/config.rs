@@ -1,0 +1,254 @@
+//! The `sensor:` section of a parameter file, and [`open_source`], which turns it into a
+//! [`FrameSource`]. Keys are flat so each one maps to one ROS parameter of the node.
+use crate::error::SourceError;
+use crate::frame::FrameSource;
+use crate::pacer::{Pacing, RateMode};
+use crate::tum::calibration::{IntrinsicsPreset, TUM_DEPTH_SCALE};
+use crate::tum::{TumOptions, TumSource};
+use arlight_core::config::{ConfigError, ConfigFile};
+use arlight_core::{frames, Intrinsics};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Where frames come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceKind {
+    /// A TUM RGB-D dataset folder.
+    #[default]
+    Tum,
+    /// A built-in scene of the synthetic renderer.
+    Synthetic,
+    /// A live OpenNI2 device.
+    Openni2,
+    /// A `.oni` recording.
+    Oni,
+}
+
+impl SourceKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Tum => "tum",
+            Self::Synthetic => "synthetic",
+            Self::Openni2 => "openni2",
+            Self::Oni => "oni",
+        }
+    }
+}
+
+/// `sensor:` parameters. `Default` plays a TUM folder in real time with TUM's conventions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorConfig {
+    pub source: SourceKind,
+    /// Dataset folder (tum), recording (oni), device URI (openni2) or scene name (synthetic).
+    /// Relative paths are taken from the working directory.
+    pub path: Option<PathBuf>,
+    /// Camera preset when the folder has no calibration.yaml and `intrinsics` is not set.
+    pub intrinsics_preset: IntrinsicsPreset,
+    /// Explicit `{width, height, fx, fy, cx, cy}`; a folder's calibration.yaml still wins.
+    pub intrinsics: Option<Intrinsics>,
+    /// Depth PNG units per metre (TUM: 5000), unless calibration.yaml sets `depth_scale`.
+    pub depth_scale: f32,
+    /// Largest color–depth stamp difference that still pairs (TUM associate.py: 0.02 s).
+    pub association_tolerance_s: f64,
+    pub rate: RateMode,
+    /// Real-time speed factor (2 = twice as fast as recorded).
+    pub speed: f64,
+    /// Frame rate of `rate: fixed`.
+    pub fixed_rate_hz: f64,
+    /// Start again from the first frame at the end of a recording.
+    #[serde(rename = "loop")]
+    pub loop_playback: bool,
+    pub color_frame_id: String,
+    /// Depth is registered to color, so by default both share the color optical frame.
+    pub depth_frame_id: String,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self {
+            source: SourceKind::Tum,
+            path: None,
+            intrinsics_preset: IntrinsicsPreset::Auto,
+            intrinsics: None,
+            depth_scale: TUM_DEPTH_SCALE,
+            association_tolerance_s: 0.02,
+            rate: RateMode::RealTime,
+            speed: 1.0,
+            fixed_rate_hz: 30.0,
+            loop_playback: false,
+            color_frame_id: frames::CAMERA_OPTICAL.into(),
+            depth_frame_id: frames::CAMERA_OPTICAL.into(),
+        }
+    }
+}
+
+impl SensorConfig {
+    /// Reads and checks the `sensor:` section; errors name the file and the key.
+    pub fn load(file: &ConfigFile) -> Result<Self, ConfigError> {
+        let cfg: Self = file.section("sensor")?;
+        cfg.validate().map_err(|e| match e {
+            SourceError::Option { key, value, reason } => {
+                file.invalid(&format!("sensor.{key}"), value, reason)
+            }
+            other => file.invalid("sensor", "", &other.to_string()),
+        })?;
+        Ok(cfg)
+    }
+
+    /// Rejects values that parse but cannot work (a zero speed, a negative tolerance …).
+    pub fn validate(&self) -> Result<(), SourceError> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let checks: [(&'static str, String, bool, &'static str); 4] = [
+            (
+                "depth_scale",
+                self.depth_scale.to_string(),
+                positive(self.depth_scale as f64),
+                "must be finite and positive (depth PNG units per metre)",
+            ),
+            (
+                "association_tolerance_s",
+                self.association_tolerance_s.to_string(),
+                self.association_tolerance_s.is_finite() && self.association_tolerance_s >= 0.0,
+                "must be a finite number of seconds ≥ 0",
+            ),
+            (
+                "speed",
+                self.speed.to_string(),
+                positive(self.speed),
+                "must be finite and positive (1 = as recorded)",
+            ),
+            (
+                "fixed_rate_hz",
+                self.fixed_rate_hz.to_string(),
+                positive(self.fixed_rate_hz) && self.fixed_rate_hz <= 1e6,
+                "must be a positive frame rate up to 1e6 Hz",
+            ),
+        ];
+        for (key, value, ok, reason) in checks {
+            if !ok {
+                return Err(SourceError::Option { key, value, reason });
+            }
+        }
+        if let Some(k) = self.intrinsics {
+            k.validate().map_err(|e| SourceError::Intrinsics {
+                origin: "sensor.intrinsics".into(),
+                reason: e.to_string(),
+            })?;
+        }
+        Ok(())
+    }
+
+    /// The pacing the `rate`, `speed` and `fixed_rate_hz` keys describe (after [`Self::validate`]).
+    pub fn pacing(&self) -> Pacing {
+        match self.rate {
+            RateMode::RealTime => Pacing::RealTime { speed: self.speed },
+            RateMode::Fixed => Pacing::Fixed {
+                period: Duration::from_secs_f64(1.0 / self.fixed_rate_hz),
+            },
+            RateMode::AsFastAsPossible => Pacing::AsFastAsPossible,
+            RateMode::SingleStep => Pacing::SingleStep,
+        }
+    }
+
+    /// The options of the `tum` source.
+    pub fn tum_options(&self) -> TumOptions {
+        TumOptions {
+            preset: self.intrinsics_preset,
+            intrinsics: self.intrinsics,
+            depth_scale: self.depth_scale,
+            association_tolerance_s: self.association_tolerance_s,
+        }
+    }
+}
+
+/// Opens the source `cfg` describes.
+pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceError> {
+    cfg.validate()?;
+    match cfg.source {
+        SourceKind::Tum => {
+            let path = cfg.path.as_ref().ok_or(SourceError::MissingPath {
+                kind: "tum",
+                what: "a TUM RGB-D dataset folder",
+            })?;
+            Ok(Box::new(TumSource::open(path, &cfg.tum_options())?))
+        }
+        other => Err(SourceError::NotAvailable { kind: other.name() }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn parse(text: &str) -> Result<SensorConfig, ConfigError> {
+        SensorConfig::load(&ConfigFile::parse(text, Path::new("config/desk.yaml")).unwrap())
+    }
+
+    #[test]
+    fn defaults_are_tum_real_time() {
+        let cfg = parse("fusion: {}\n").unwrap();
+        assert_eq!(cfg, SensorConfig::default());
+        assert_eq!(cfg.pacing(), Pacing::RealTime { speed: 1.0 });
+        assert_eq!(cfg.color_frame_id, "camera_color_optical_frame");
+        assert_eq!(cfg.tum_options(), TumOptions::default());
+    }
+
+    #[test]
+    fn keys_parse() {
+        let cfg = parse(
+            "sensor:\n  source: tum\n  path: /data/fr1_xyz\n  intrinsics_preset: fr1\n  rate: fixed\n  fixed_rate_hz: 10\n  loop: true\n  intrinsics: {width: 320, height: 240, fx: 260, fy: 260, cx: 160, cy: 120}\n",
+        )
+        .unwrap();
+        assert_eq!(cfg.intrinsics_preset, IntrinsicsPreset::Fr1);
+        assert!(cfg.loop_playback);
+        assert_eq!(cfg.intrinsics.unwrap().width, 320);
+        assert_eq!(
+            cfg.pacing(),
+            Pacing::Fixed {
+                period: Duration::from_millis(100)
+            }
+        );
+    }
+
+    #[test]
+    fn misspelt_and_impossible_keys_are_named() {
+        let err = parse("sensor:\n  sped: 2\n").unwrap_err().to_string();
+        assert!(err.contains("unknown field `sped`"), "{err}");
+        let err = parse("sensor:\n  speed: 0\n").unwrap_err().to_string();
+        assert!(
+            err.contains("config/desk.yaml") && err.contains("`sensor.speed` = 0"),
+            "{err}"
+        );
+        let err = parse("sensor:\n  rate: turbo\n").unwrap_err().to_string();
+        assert!(err.contains("sensor.rate"), "{err}");
+        let err =
+            parse("sensor:\n  intrinsics: {width: 640, height: 480, fx: 0, fy: 1, cx: 0, cy: 0}\n")
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("fx = 0"), "{err}");
+    }
+
+    #[test]
+    fn unbuilt_sources_say_so() {
+        for kind in [SourceKind::Synthetic, SourceKind::Openni2, SourceKind::Oni] {
+            let cfg = SensorConfig {
+                source: kind,
+                ..Default::default()
+            };
+            let err = open_source(&cfg).err().unwrap().to_string();
+            assert!(
+                err.contains(kind.name()) && err.contains("not available in this build yet"),
+                "{err}"
+            );
+        }
+        let err = open_source(&SensorConfig::default())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("sensor.path"), "{err}");
+    }
+}

@@ -1,0 +1,23 @@
+//! arlight-sensor: the first stage of Fig. 2b — RGB-D frames from any source, in the shape the
+//! sensor node publishes them. No ROS here: the node (arlight-ros) only copies what this crate
+//! hands it into messages, so every source and every encoding is tested without DDS.
+//!
+//! - [`frame`]: [`RgbdFrame`] and the [`FrameSource`] interface every source implements.
+//! - [`tum`]: TUM RGB-D dataset folders (rgb.txt, depth.txt, groundtruth.txt, calibration.yaml).
+//! - [`encoding`]: the topic contract's pixel encodings (rgb8, 16UC1 mm, 32FC1 m, CameraInfo).
+//! - [`pacer`]: when each frame is due (real time, fixed rate, as fast as possible, single step).
+//! - [`config`]: the `sensor:` section of a parameter file and [`open_source`], which turns it
+//!   into a source.
+//! - [`error`]: [`SourceError`], which names the offending file and the fix.
+pub mod config;
+pub mod encoding;
+pub mod error;
+pub mod frame;
+pub mod pacer;
+pub mod tum;
+
+pub use config::{open_source, SensorConfig, SourceKind};
+pub use error::SourceError;
+pub use frame::{FrameSource, GroundTruth, RgbdFrame};
+pub use pacer::{Pace, Pacer, RateMode};
+pub use tum::{TumOptions, TumSource};

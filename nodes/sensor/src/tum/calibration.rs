@@ -1,0 +1,255 @@
+//! Which camera a TUM folder was recorded with. In order of precedence: a `calibration.yaml` in
+//! the folder (flat keys `fx fy cx cy width height depth_scale`, other keys ignored — it travels
+//! with the images, so it wins), explicit `sensor.intrinsics`, then a preset: the published
+//! calibrations of the TUM RGB-D Freiburg 1/2/3 color cameras, or the ROS default.
+use crate::error::SourceError;
+use arlight_core::Intrinsics;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// TUM's depth PNG scale: a value of 5000 is one metre.
+pub const TUM_DEPTH_SCALE: f32 = 5000.0;
+
+/// A named camera calibration (TUM RGB-D "file formats" page, color cameras at 640×480).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntrinsicsPreset {
+    /// `fr1`/`fr2`/`fr3` from a `freiburg1/2/3` in the folder name (TUM's own naming,
+    /// `rgbd_dataset_freiburg1_xyz`), the ROS default otherwise.
+    #[default]
+    Auto,
+    Fr1,
+    Fr2,
+    Fr3,
+    /// fx = fy = 525, principal point at the image centre: what TUM recommends when unsure.
+    RosDefault,
+}
+
+impl IntrinsicsPreset {
+    /// Replaces `Auto` by the preset the folder name implies.
+    pub fn resolve(self, folder: &Path) -> Self {
+        if self != Self::Auto {
+            return self;
+        }
+        let name = folder
+            .file_name()
+            .map(|n| n.to_string_lossy().to_lowercase())
+            .unwrap_or_default();
+        [
+            ("freiburg1", Self::Fr1),
+            ("freiburg2", Self::Fr2),
+            ("freiburg3", Self::Fr3),
+        ]
+        .into_iter()
+        .find(|(tag, _)| name.contains(tag))
+        .map_or(Self::RosDefault, |(_, p)| p)
+    }
+
+    /// fx, fy, cx, cy of the preset (`Auto` as the ROS default; call [`Self::resolve`] first).
+    pub fn intrinsics(self) -> Intrinsics {
+        let (fx, fy, cx, cy) = match self {
+            Self::Fr1 => (517.3, 516.5, 318.6, 255.3),
+            Self::Fr2 => (520.9, 521.0, 325.1, 249.7),
+            Self::Fr3 => (535.4, 539.2, 320.1, 247.6),
+            Self::Auto | Self::RosDefault => (525.0, 525.0, 319.5, 239.5),
+        };
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx,
+            fy,
+            cx,
+            cy,
+        }
+    }
+
+    /// The published plumb_bob coefficients: fr1 and fr2 images are not undistorted, fr3 are.
+    pub fn distortion(self) -> [f64; 5] {
+        match self {
+            Self::Fr1 => [0.2624, -0.9531, -0.0054, 0.0026, 1.1633],
+            Self::Fr2 => [0.2312, -0.7849, -0.0033, -0.0001, 0.9172],
+            Self::Fr3 | Self::Auto | Self::RosDefault => [0.0; 5],
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Fr1 => "fr1",
+            Self::Fr2 => "fr2",
+            Self::Fr3 => "fr3",
+            Self::RosDefault => "ros_default",
+        }
+    }
+}
+
+/// The camera a folder's images are read with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub intrinsics: Intrinsics,
+    pub distortion: [f64; 5],
+    /// Depth PNG units per metre.
+    pub depth_scale: f32,
+    /// Where the calibration came from, for error messages ("preset fr1", a file path …).
+    pub origin: String,
+}
+
+/// The keys of `calibration.yaml` we read; serde skips the others (camera_model, fps, …).
+#[derive(Deserialize)]
+struct CalibrationFile {
+    fx: f32,
+    fy: f32,
+    cx: f32,
+    cy: f32,
+    width: u32,
+    height: u32,
+    depth_scale: Option<f32>,
+}
+
+fn check_depth_scale(scale: f32) -> Result<f32, String> {
+    if scale.is_finite() && scale > 0.0 {
+        Ok(scale)
+    } else {
+        Err(format!(
+            "depth_scale = {scale} must be finite and positive (depth PNG units per metre, {TUM_DEPTH_SCALE} for TUM)"
+        ))
+    }
+}
+
+/// Reads a folder's `calibration.yaml`; its `depth_scale`, when absent, is `default_scale`.
+pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, SourceError> {
+    let bad = |reason: String| SourceError::Calibration {
+        path: path.to_owned(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let de = serde_yaml::Deserializer::from_str(&text);
+    let file: CalibrationFile = serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e.path().to_string();
+        if key == "." {
+            bad(e.inner().to_string())
+        } else {
+            bad(format!("key `{key}`: {}", e.inner()))
+        }
+    })?;
+    let intrinsics = Intrinsics {
+        width: file.width,
+        height: file.height,
+        fx: file.fx,
+        fy: file.fy,
+        cx: file.cx,
+        cy: file.cy,
+    };
+    intrinsics.validate().map_err(|e| bad(e.to_string()))?;
+    let depth_scale = check_depth_scale(file.depth_scale.unwrap_or(default_scale)).map_err(bad)?;
+    Ok(Camera {
+        intrinsics,
+        distortion: [0.0; 5],
+        depth_scale,
+        origin: path.display().to_string(),
+    })
+}
+
+/// The camera of `folder`: its calibration.yaml, else `explicit`, else `preset`.
+pub fn resolve_camera(
+    folder: &Path,
+    explicit: Option<Intrinsics>,
+    preset: IntrinsicsPreset,
+    depth_scale: f32,
+) -> Result<Camera, SourceError> {
+    let file = folder.join("calibration.yaml");
+    if file.is_file() {
+        return read_calibration(&file, depth_scale);
+    }
+    let (intrinsics, distortion, origin) = match explicit {
+        Some(k) => (k, [0.0; 5], "sensor.intrinsics".to_owned()),
+        None => {
+            let p = preset.resolve(folder);
+            (
+                p.intrinsics(),
+                p.distortion(),
+                format!("preset {}", p.name()),
+            )
+        }
+    };
+    let invalid = |reason: String| SourceError::Intrinsics {
+        origin: origin.clone(),
+        reason,
+    };
+    intrinsics.validate().map_err(|e| invalid(e.to_string()))?;
+    let depth_scale = check_depth_scale(depth_scale).map_err(invalid)?;
+    Ok(Camera {
+        intrinsics,
+        distortion,
+        depth_scale,
+        origin,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_preset_follows_the_tum_folder_name() {
+        let p = IntrinsicsPreset::Auto;
+        assert_eq!(
+            p.resolve(Path::new("/data/rgbd_dataset_freiburg1_xyz")),
+            IntrinsicsPreset::Fr1
+        );
+        assert_eq!(
+            p.resolve(Path::new("rgbd_dataset_Freiburg3_long_office")),
+            IntrinsicsPreset::Fr3
+        );
+        assert_eq!(
+            p.resolve(Path::new("/tmp/mine")),
+            IntrinsicsPreset::RosDefault
+        );
+        assert_eq!(
+            IntrinsicsPreset::Fr2.resolve(Path::new("freiburg1")),
+            IntrinsicsPreset::Fr2
+        );
+    }
+
+    #[test]
+    fn presets_hold_the_published_values() {
+        let k = IntrinsicsPreset::Fr2.intrinsics();
+        assert_eq!((k.fx, k.fy, k.cx, k.cy), (520.9, 521.0, 325.1, 249.7));
+        assert_eq!(
+            IntrinsicsPreset::RosDefault.intrinsics(),
+            Intrinsics::kinect_vga()
+        );
+        assert_eq!(IntrinsicsPreset::Fr1.distortion()[0], 0.2624);
+        assert_eq!(IntrinsicsPreset::Fr3.distortion(), [0.0; 5]);
+    }
+
+    #[test]
+    fn calibration_file_wins_and_ignores_other_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("calibration.yaml"),
+            "# note\ncamera_model: pinhole\nwidth: 320\nheight: 240\nfx: 300\nfy: 301\ncx: 160\ncy: 120\ndistortion: [0, 0, 0, 0, 0]\n",
+        )
+        .unwrap();
+        let cam = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 5000.0).unwrap();
+        assert_eq!((cam.intrinsics.width, cam.intrinsics.fy), (320, 301.0));
+        assert_eq!(cam.depth_scale, 5000.0);
+        assert!(cam.origin.ends_with("calibration.yaml"));
+    }
+
+    #[test]
+    fn explicit_intrinsics_beat_the_preset() {
+        let dir = tempfile::tempdir().unwrap();
+        let k = Intrinsics {
+            fx: 600.0,
+            ..Intrinsics::kinect_vga()
+        };
+        let cam = resolve_camera(dir.path(), Some(k), IntrinsicsPreset::Fr1, 1000.0).unwrap();
+        assert_eq!(cam.intrinsics, k);
+        assert_eq!(cam.depth_scale, 1000.0);
+        let cam = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 5000.0).unwrap();
+        assert_eq!(cam.origin, "preset fr1");
+        let err = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 0.0).unwrap_err();
+        assert!(err.to_string().contains("depth_scale = 0"), "{err}");
+    }
+}
