@@ -4,3 +4,6 @@
 pub mod convert;
 pub mod params;
 pub mod qos;
+
+/// The r2r this crate was built against, so node code uses exactly the same bindings.
+pub use r2r;

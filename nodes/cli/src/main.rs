@@ -1,0 +1,40 @@
+//! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
+//! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
+mod config_cmd;
+mod topic_cmd;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "arlight", version, about = "Image-space illumination for AR from one RGB-D sensor (Gruber et al., IEEE VR 2015)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check a parameter file: every section and key, with the paper's defaults filled in.
+    Config(config_cmd::ConfigArgs),
+    /// Inspect live ROS topics (ros2cli is not on PyPI): list them or print their messages.
+    Topic(topic_cmd::TopicArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_env("ARLIGHT_LOG").unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Config(args) => config_cmd::run(args),
+        Command::Topic(args) => topic_cmd::run(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("arlight: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

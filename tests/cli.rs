@@ -1,0 +1,74 @@
+//! The `arlight` program as a user meets it: its help lists the subcommands that exist, and bad
+//! parameter files are refused with messages that name the file and the key.
+use std::process::Command;
+
+fn arlight(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_arlight")).args(args).output().expect("run arlight");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// Subcommand names from clap's help text ("Commands:" section).
+fn subcommands(help: &str) -> Vec<String> {
+    help.lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .filter(|c| c != "help")
+        .collect()
+}
+
+#[test]
+fn help_lists_the_subcommands_and_each_has_help() {
+    let (ok, out, _) = arlight(&["--help"]);
+    assert!(ok);
+    let cmds = subcommands(&out);
+    for expected in ["config", "topic"] {
+        assert!(cmds.iter().any(|c| c == expected), "`{expected}` missing from {cmds:?}");
+    }
+    for c in &cmds {
+        let (ok, out, err) = arlight(&[c, "--help"]);
+        assert!(ok, "`arlight {c} --help` failed: {err}");
+        assert!(out.contains("Usage: arlight"), "{out}");
+    }
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn config_check_names_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_yaml = write(dir.path(), "broken.yaml", "sensor: [1, 2\n");
+    let (ok, _, err) = arlight(&["config", "check", &bad_yaml]);
+    assert!(!ok);
+    assert!(err.contains("broken.yaml") && err.contains("not valid YAML"), "{err}");
+
+    let unknown = write(dir.path(), "unknown.yaml", "sensr:\n  source: tum\n");
+    let (ok, _, err) = arlight(&["config", "check", &unknown]);
+    assert!(!ok);
+    assert!(err.contains("`sensr`") && err.contains("depth_filter"), "{err}");
+
+    let (ok, _, err) = arlight(&["config", "check", "/nonexistent/x.yaml"]);
+    assert!(!ok);
+    assert!(err.contains("/nonexistent/x.yaml"), "{err}");
+}
+
+#[test]
+fn shipped_config_files_are_valid() {
+    let config_dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(config_dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            let (ok, out, err) = arlight(&["config", "check", &path.display().to_string()]);
+            assert!(ok, "{}: {err}", path.display());
+            assert!(out.contains(": ok"));
+            checked += 1;
+        }
+    }
+    assert!(checked >= 1, "no config/*.yaml found");
+}

@@ -1,0 +1,53 @@
+//! Helpers shared by the ROS graph tests: discovery waits with deadlines instead of sleeps, and
+//! topic names unique per test so tests running in parallel never see each other's messages.
+#![allow(dead_code)] // each test binary uses a different subset
+
+use arlight_ros::r2r;
+use futures::{FutureExt, Stream, StreamExt};
+use std::time::{Duration, Instant};
+
+/// A topic name no other test (or test run) uses.
+pub fn unique_topic(base: &str) -> String {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!("arlight_test/{base}_{}_{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+}
+
+/// A node of its own for one test.
+pub fn node(name: &str) -> r2r::Node {
+    let ctx = r2r::Context::create().expect("ROS context (run the tests through `make test`)");
+    r2r::Node::create(ctx, &format!("{name}_{}", std::process::id()), "").expect("node")
+}
+
+/// Spins `nodes` until `done()` holds; panics with `what` after `limit`. With no nodes to spin
+/// (publisher-only nodes have nothing to wait on; DDS discovery runs on its own threads) it
+/// polls every 10 ms.
+pub fn spin_until(nodes: &mut [&mut r2r::Node], limit: Duration, what: &str, mut done: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !done() {
+        assert!(start.elapsed() < limit, "timed out after {limit:?} waiting for {what}");
+        if nodes.is_empty() {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        for n in nodes.iter_mut() {
+            n.spin_once(Duration::from_millis(10));
+        }
+    }
+}
+
+/// The next item of a subscription stream, spinning `nodes` meanwhile.
+pub fn next_message<T, S: Stream<Item = T> + Unpin>(
+    nodes: &mut [&mut r2r::Node],
+    stream: &mut S,
+    limit: Duration,
+    what: &str,
+) -> T {
+    let mut got = None;
+    spin_until(nodes, limit, what, || {
+        if got.is_none() {
+            got = stream.next().now_or_never().flatten();
+        }
+        got.is_some()
+    });
+    got.expect("spin_until returned")
+}
