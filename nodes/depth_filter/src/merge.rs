@@ -37,10 +37,9 @@ impl DepthMerge {
     ) -> Result<(), FilterError> {
         same_size("Ic", intensity, "Dc", dc)?;
         same_size("Dv", dv, "Dc", dc)?;
-        let (width, height) = (dc.width(), dc.height());
-        fit(out, width, height, f32::NAN);
+        fit(out, dc.width(), dc.height(), f32::NAN);
         par_rows(out, &self.window, scratch, |u, v, support| {
-            self.merge_pixel(dc, intensity, dv, u, v, width, height, support)
+            self.merge_pixel(dc, intensity, dv, (u, v), support)
         });
         Ok(())
     }
@@ -60,17 +59,13 @@ impl DepthMerge {
     /// - Dc(p) missing and ΩI(p) empty (no similar measured neighbour): Dv(p) if valid — a hole
     ///   the sensor cannot see but the volume has — else missing (NaN). So where Dc and Dv are
     ///   both missing, p is filled only from sensor neighbours of similar intensity.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn merge_pixel(
         &self,
         dc: &DepthImage,
         intensity: &Image<f32>,
         dv: &DepthImage,
-        u: u32,
-        v: u32,
-        width: u32,
-        height: u32,
+        (u, v): (u32, u32),
         support: &mut Vec<f32>,
     ) -> f32 {
         let (dc_s, dv_s, i_s) = (dc.as_slice(), dv.as_slice(), intensity.as_slice());
@@ -86,7 +81,7 @@ impl DepthMerge {
         }
         let i_p = i_s[p];
         let mut agreeing = 0usize;
-        self.window.for_each(u, v, width, height, |q| {
+        self.window.for_each(u, v, dc.width(), dc.height(), |q| {
             let dc_q = dc_s[q];
             if is_depth(dc_q) && (i_s[q] - i_p).abs() < self.lambda_i {
                 support.push(dc_q);
