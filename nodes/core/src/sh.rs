@@ -17,7 +17,7 @@ pub type ShCoeffs = [f32; COEFFS];
 
 /// Index of (l, m) in the coefficient array.
 pub const fn index(l: usize, m: isize) -> usize {
-    (l * l) as usize + (l as isize + m) as usize
+    l * l + (l as isize + m) as usize
 }
 
 /// The 16 basis functions at a unit direction `d`.
@@ -188,9 +188,8 @@ mod tests {
         ours[0] += 0.08 * (4.0 * std::f32::consts::PI).sqrt();
         for (i, (a, b)) in truth.iter().zip(&ours).enumerate() {
             assert_abs_diff_eq!(*a, *b, epsilon = 0.06 * a.abs().max(0.1));
-            assert_eq!(
+            assert!(
                 a.signum() == b.signum() || a.abs() < 1e-3,
-                true,
                 "coefficient {i}"
             );
         }
