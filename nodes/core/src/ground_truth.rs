@@ -2,6 +2,9 @@
 //! Mitsuba 3 reference sequence in `../shared/data/mitsuba/` uses, which our own synthetic
 //! renderer writes too, so one reader serves both and evaluation compares like with like.
 //! SH coefficients follow [`crate::sh`] (checked against this file by a test there).
+use crate::light::LightEstimate;
+use crate::sh::{self, ShCoeffs, COEFFS};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -94,6 +97,33 @@ impl LightsFile {
         })
     }
 
+    /// The true light of `frame` as a [`LightEstimate`] (what `ground_truth/light` publishes):
+    /// the active lamp's incident-radiance SH at the reference point (lamp + environment; the
+    /// monochrome SH is the mean of r, g, b as our lamps are white), its directions, radiance as
+    /// intensity, confidence 1. `None` when the frame names a lamp the file does not describe.
+    pub fn true_light(&self, frame: &FrameLight) -> Option<LightEstimate> {
+        let lamp = self.lights.iter().find(|l| l.name == frame.active_light)?;
+        let area = lamp.area.as_ref()?;
+        if area.sh_world_rgb.len() != COEFFS {
+            return None;
+        }
+        let channel =
+            |c: usize| -> ShCoeffs { std::array::from_fn(|i| area.sh_world_rgb[i][c] as f32) };
+        let (r, g, b) = (channel(0), channel(1), channel(2));
+        let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        Some(LightEstimate {
+            stamp: frame.timestamp,
+            sh_world: std::array::from_fn(|i| (r[i] + g[i] + b[i]) / 3.0),
+            ambient_sh_rgb: sh::to_arcore_rgb(&r, &g, &b),
+            dominant_direction_world: v(frame.dominant_light_dir_world).normalize_or_zero(),
+            dominant_direction_camera: v(frame.dominant_light_dir_camera).normalize_or_zero(),
+            intensity: (lamp.radiance_rgb.iter().sum::<f64>() / 3.0) as f32,
+            residual: 0.0,
+            confidence: 1.0,
+            sample_count: 0,
+        })
+    }
+
     /// The ground truth of the frame with this stamp (within half a frame at 30 Hz).
     pub fn frame_at(&self, stamp: f64) -> Option<&FrameLight> {
         self.frames
@@ -130,6 +160,13 @@ mod tests {
         let fr = f.frame_at(1700000000.0333).unwrap();
         assert_eq!(fr.index, 1);
         assert!(f.frame_at(1800000000.0).is_none());
+        let truth = f.true_light(fr).unwrap();
+        assert_eq!(truth.sh_world[0], 0.978018);
+        assert_eq!(truth.intensity, 40.0);
+        // The true SH, evaluated toward the lamp, is larger than away from it.
+        let toward = sh::evaluate(&truth.sh_world, truth.dominant_direction_world);
+        assert!(toward > sh::evaluate(&truth.sh_world, -truth.dominant_direction_world) + 1.0);
+        assert_eq!(truth.ambient_sh_rgb[3..6], [-0.54389; 3]);
     }
 
     #[test]
