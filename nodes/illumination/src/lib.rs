@@ -1,0 +1,5 @@
+pub mod directions;
+pub mod hull;
+pub mod random;
+pub mod transfer;
+pub mod visibility;

@@ -1,0 +1,156 @@
+//! Visibility K(x, ωj) of the SSDO-style test (Section 5.1, Fig. 5a): a sample point yj near x is
+//! projected into a G-buffer to find the surface sj there; when sj is closer to that buffer's
+//! camera than yj, something lies between and light from ωj is (partly) blocked. Every buffer —
+//! the main Gr and the auxiliary ones around the frustum — is tested the same way through its
+//! [`Projection`] and `t_world_view`, so occluders outside the camera's view block light too.
+use arlight_core::{GBuffer, Projection};
+use glam::{Affine3A, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// How a blocked direction is weighted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VisibilityMode {
+    /// Eq 8: K rises from 0 to 1 with the angle between ωj and the direction tj to the occluder,
+    /// which removes the false self-occlusion of a binary test (Fig. 5c → 5d).
+    #[default]
+    Continuous,
+    /// K = 0 whenever the depth test fails (standard SSDO; for comparison).
+    Binary,
+}
+
+/// Eq 8: K(x, ωj) = min(χ, 1 − tj·ωj)/χ with tj = (sj − x)/|sj − x|. An occluder exactly along
+/// ωj gives 0; one at an angle whose 1 − cos exceeds χ does not block at all. `s` at `x` carries no
+/// direction and does not block.
+#[inline]
+pub fn k_eq8(x: Vec3, s: Vec3, omega: Vec3, chi: f32) -> f32 {
+    match (s - x).try_normalize() {
+        Some(t) => chi.min(1.0 - t.dot(omega)) / chi,
+        None => 1.0,
+    }
+}
+
+/// One G-buffer prepared for depth tests of world points.
+#[derive(Debug, Clone)]
+pub struct OcclusionView<'a> {
+    buffer: &'a GBuffer,
+    view_from_world: Affine3A,
+    world_from_view: Affine3A,
+}
+
+impl<'a> OcclusionView<'a> {
+    pub fn new(buffer: &'a GBuffer) -> Self {
+        let world_from_view = buffer.t_world_view.to_affine();
+        Self {
+            buffer,
+            view_from_world: world_from_view.inverse(),
+            world_from_view,
+        }
+    }
+
+    pub fn buffer(&self) -> &GBuffer {
+        self.buffer
+    }
+
+    /// The world point sj of the surface that hides world point `y` in this view — the buffer's
+    /// surface at y's pixel, closer to the view by more than `bias` metres along its axis — or
+    /// `None` when y is visible, off the buffer, behind a perspective view, or over a hole.
+    #[inline]
+    pub fn occluder(&self, y: Vec3, bias: f32) -> Option<Vec3> {
+        let projection: &Projection = &self.buffer.projection;
+        let (uv, depth_y) = projection.project(self.view_from_world.transform_point3(y))?;
+        let (u, v) = (uv.x.round(), uv.y.round());
+        let depth_s = *self.buffer.depth.get_checked(u as i64, v as i64)?;
+        (depth_s < depth_y - bias).then(|| {
+            self.world_from_view
+                .transform_point3(projection.unproject(u, v, depth_s))
+        })
+    }
+}
+
+/// The buffers a sample point is tested against, and how a failed test is weighted.
+#[derive(Debug, Clone)]
+pub struct Occluders<'a> {
+    views: Vec<OcclusionView<'a>>,
+    mode: VisibilityMode,
+    chi: f32,
+    bias: f32,
+}
+
+impl<'a> Occluders<'a> {
+    /// `views`: Gr first, then any auxiliary buffers; `chi` from eq 9; `bias` in metres.
+    pub fn new(views: Vec<OcclusionView<'a>>, mode: VisibilityMode, chi: f32, bias: f32) -> Self {
+        Self {
+            views,
+            mode,
+            chi,
+            bias,
+        }
+    }
+
+    /// K(x, ωj) for the sample point `y` = x + r·ωj: the smallest over all buffers (the most
+    /// blocking one wins); 1 where no buffer sees an occluder.
+    #[inline]
+    pub fn k(&self, x: Vec3, y: Vec3, omega: Vec3) -> f32 {
+        let mut k = 1.0f32;
+        for view in &self.views {
+            if let Some(s) = view.occluder(y, self.bias) {
+                k = k.min(match self.mode {
+                    VisibilityMode::Binary => 0.0,
+                    VisibilityMode::Continuous => k_eq8(x, s, omega, self.chi),
+                });
+                if k == 0.0 {
+                    break;
+                }
+            }
+        }
+        k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arlight_core::{Image, Intrinsics, Se3};
+
+    #[test]
+    fn k_is_zero_along_the_occluder_and_one_far_from_it() {
+        let chi = 0.97;
+        let x = Vec3::ZERO;
+        assert_eq!(k_eq8(x, Vec3::Z, Vec3::Z, chi), 0.0);
+        assert_eq!(k_eq8(x, Vec3::X, Vec3::Z, chi), 1.0);
+        let k45 = k_eq8(x, Vec3::new(1.0, 0.0, 1.0), Vec3::Z, chi);
+        assert!((k45 - (1.0 - 0.5f32.sqrt()) / chi).abs() < 1e-5, "{k45}");
+        assert_eq!(k_eq8(x, x, Vec3::Z, chi), 1.0);
+    }
+
+    #[test]
+    fn a_wall_in_front_blocks_a_point_behind_it() {
+        let k = Intrinsics {
+            width: 8,
+            height: 8,
+            fx: 8.0,
+            fy: 8.0,
+            cx: 3.5,
+            cy: 3.5,
+        };
+        let wall = GBuffer {
+            view: "camera".into(),
+            projection: Projection::Perspective(k),
+            t_world_view: Se3::IDENTITY,
+            depth: Image::filled(8, 8, 1.0),
+            normals: Image::filled(8, 8, Vec3::NEG_Z),
+            weights: None,
+            color: None,
+            source: None,
+        };
+        let view = OcclusionView::new(&wall);
+        let s = view.occluder(Vec3::new(0.0, 0.0, 2.0), 0.01).unwrap();
+        assert!(s.abs_diff_eq(Vec3::new(0.0, 0.0, 1.0), 0.1), "{s}");
+        assert!(view.occluder(Vec3::new(0.0, 0.0, 0.995), 0.01).is_none());
+        assert!(view.occluder(Vec3::new(0.0, 0.0, -1.0), 0.01).is_none());
+        assert!(view.occluder(Vec3::new(50.0, 0.0, 2.0), 0.01).is_none());
+        let occ = Occluders::new(vec![view], VisibilityMode::Binary, 0.97, 0.01);
+        assert_eq!(occ.k(Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, 2.0), Vec3::NEG_Z), 0.0);
+    }
+}
