@@ -1,10 +1,12 @@
 //! The `sensor:` section of a parameter file, and [`open_source`], which turns it into a
 //! [`FrameSource`]. Keys are flat so each one maps to one ROS parameter of the node.
-use crate::error::SourceError;
+use crate::error::{InvalidOption, SourceError};
 use crate::frame::FrameSource;
 use crate::pacer::{Pacing, RateMode};
-use crate::tum::calibration::{IntrinsicsPreset, TUM_DEPTH_SCALE};
-use crate::tum::{TumOptions, TumSource};
+use crate::tum::calibration::{
+    check_depth_scale, check_intrinsics, IntrinsicsPreset, TUM_DEPTH_SCALE,
+};
+use crate::tum::{TumOptions, TumSource, TOLERANCE_RULE};
 use arlight_core::config::{ConfigError, ConfigFile};
 use arlight_core::{frames, Intrinsics};
 use serde::{Deserialize, Serialize};
@@ -89,54 +91,47 @@ impl SensorConfig {
     /// Reads and checks the `sensor:` section; errors name the file and the key.
     pub fn load(file: &ConfigFile) -> Result<Self, ConfigError> {
         let cfg: Self = file.section("sensor")?;
-        cfg.validate().map_err(|e| match e {
-            SourceError::Option { key, value, reason } => {
-                file.invalid(&format!("sensor.{key}"), value, reason)
-            }
-            other => file.invalid("sensor", "", &other.to_string()),
-        })?;
+        cfg.validate()
+            .map_err(|e| file.invalid(&format!("sensor.{}", e.key), e.value, &e.reason))?;
         Ok(cfg)
     }
 
     /// Rejects values that parse but cannot work (a zero speed, a negative tolerance …).
-    pub fn validate(&self) -> Result<(), SourceError> {
+    pub fn validate(&self) -> Result<(), InvalidOption> {
+        check_depth_scale(self.depth_scale)?;
+        if let Some(k) = &self.intrinsics {
+            check_intrinsics(k)?;
+        }
         let positive = |x: f64| x.is_finite() && x > 0.0;
-        let checks: [(&'static str, String, bool, &'static str); 4] = [
-            (
-                "depth_scale",
-                self.depth_scale.to_string(),
-                positive(self.depth_scale as f64),
-                "must be finite and positive (depth PNG units per metre)",
-            ),
+        let tol = self.association_tolerance_s;
+        let checks = [
             (
                 "association_tolerance_s",
-                self.association_tolerance_s.to_string(),
-                self.association_tolerance_s.is_finite() && self.association_tolerance_s >= 0.0,
-                "must be a finite number of seconds ≥ 0",
+                tol,
+                tol.is_finite() && tol >= 0.0,
+                TOLERANCE_RULE,
             ),
             (
                 "speed",
-                self.speed.to_string(),
+                self.speed,
                 positive(self.speed),
                 "must be finite and positive (1 = as recorded)",
             ),
             (
                 "fixed_rate_hz",
-                self.fixed_rate_hz.to_string(),
+                self.fixed_rate_hz,
                 positive(self.fixed_rate_hz) && self.fixed_rate_hz <= 1e6,
                 "must be a positive frame rate up to 1e6 Hz",
             ),
         ];
         for (key, value, ok, reason) in checks {
             if !ok {
-                return Err(SourceError::Option { key, value, reason });
+                return Err(InvalidOption {
+                    key,
+                    value: value.to_string(),
+                    reason: reason.into(),
+                });
             }
-        }
-        if let Some(k) = self.intrinsics {
-            k.validate().map_err(|e| SourceError::Intrinsics {
-                origin: "sensor.intrinsics".into(),
-                reason: e.to_string(),
-            })?;
         }
         Ok(())
     }

@@ -3,6 +3,15 @@
 //! pointing the sensor at a folder they just downloaded or rendered.
 use std::path::PathBuf;
 
+/// A `sensor.*` parameter that parsed but cannot work (a zero speed, a negative tolerance …).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`sensor.{key}` = {value}: {reason}")]
+pub struct InvalidOption {
+    pub key: &'static str,
+    pub value: String,
+    pub reason: String,
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
     #[error("sensor source `{kind}` is not available in this build yet: use `source: tum` with a TUM RGB-D folder")]
@@ -35,15 +44,8 @@ pub enum SourceError {
     #[error("calibration {path}: {reason}; fix the key there (flat keys fx fy cx cy width height depth_scale) or delete the file to use `sensor.intrinsics`")]
     Calibration { path: PathBuf, reason: String },
 
-    #[error("sensor intrinsics ({origin}): {reason}; fix `sensor.intrinsics` or choose a preset (fr1, fr2, fr3, ros_default)")]
-    Intrinsics { origin: String, reason: String },
-
-    #[error("`sensor.{key}` = {value}: {reason}")]
-    Option {
-        key: &'static str,
-        value: String,
-        reason: &'static str,
-    },
+    #[error(transparent)]
+    Option(#[from] InvalidOption),
 
     #[error("no frames in {path}: {reason}")]
     NoFrames { path: PathBuf, reason: String },
@@ -72,4 +74,25 @@ pub enum SourceError {
         expected_height: u32,
         origin: String,
     },
+}
+
+impl SourceError {
+    /// A short stable label for skip counters and the node's summary line.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Self::NotAvailable { .. } => "not_available",
+            Self::MissingPath { .. } | Self::Option(_) => "bad_parameter",
+            Self::FolderMissing { .. } => "missing_folder",
+            Self::Io { .. } => "unreadable_file",
+            Self::ListLine { .. } => "bad_list_line",
+            Self::Calibration { .. } => "bad_calibration",
+            Self::NoFrames { .. } => "no_frames",
+            Self::Trajectory(_) => "bad_groundtruth",
+            Self::Lights(_) => "bad_lights",
+            Self::Decode { .. } => "corrupt_image",
+            Self::ColorFormat { .. } => "wrong_color_format",
+            Self::DepthFormat { .. } => "wrong_depth_format",
+            Self::Size { .. } => "wrong_image_size",
+        }
+    }
 }

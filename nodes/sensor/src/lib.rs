@@ -6,6 +6,7 @@
 //! - [`tum`]: TUM RGB-D dataset folders (rgb.txt, depth.txt, groundtruth.txt, calibration.yaml).
 //! - [`encoding`]: the topic contract's pixel encodings (rgb8, 16UC1 mm, 32FC1 m, CameraInfo).
 //! - [`pacer`]: when each frame is due (real time, fixed rate, as fast as possible, single step).
+//! - [`playback`]: the node's loop without ROS — skip and count bad frames, loop, pace.
 //! - [`config`]: the `sensor:` section of a parameter file and [`open_source`], which turns it
 //!   into a source.
 //! - [`error`]: [`SourceError`], which names the offending file and the fix.
@@ -14,10 +15,12 @@ pub mod encoding;
 pub mod error;
 pub mod frame;
 pub mod pacer;
+pub mod playback;
 pub mod tum;
 
 pub use config::{open_source, SensorConfig, SourceKind};
-pub use error::SourceError;
+pub use error::{InvalidOption, SourceError};
 pub use frame::{FrameSource, GroundTruth, RgbdFrame};
-pub use pacer::{Pace, Pacer, RateMode};
+pub use pacer::{Pace, Pacer, Pacing, RateMode};
+pub use playback::{Playback, PlaybackStats, Step};
 pub use tum::{TumOptions, TumSource};

@@ -2,7 +2,7 @@
 //! the folder (flat keys `fx fy cx cy width height depth_scale`, other keys ignored — it travels
 //! with the images, so it wins), explicit `sensor.intrinsics`, then a preset: the published
 //! calibrations of the TUM RGB-D Freiburg 1/2/3 color cameras, or the ROS default.
-use crate::error::SourceError;
+use crate::error::{InvalidOption, SourceError};
 use arlight_core::Intrinsics;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -106,14 +106,36 @@ struct CalibrationFile {
     depth_scale: Option<f32>,
 }
 
-fn check_depth_scale(scale: f32) -> Result<f32, String> {
-    if scale.is_finite() && scale > 0.0 {
+const DEPTH_SCALE_RULE: &str =
+    "must be finite and positive (depth PNG units per metre, 5000 for TUM)";
+
+fn depth_scale_ok(scale: f32) -> bool {
+    scale.is_finite() && scale > 0.0
+}
+
+/// Checks a configured depth scale (`sensor.depth_scale`).
+pub fn check_depth_scale(scale: f32) -> Result<f32, InvalidOption> {
+    if depth_scale_ok(scale) {
         Ok(scale)
     } else {
-        Err(format!(
-            "depth_scale = {scale} must be finite and positive (depth PNG units per metre, {TUM_DEPTH_SCALE} for TUM)"
-        ))
+        Err(InvalidOption {
+            key: "depth_scale",
+            value: scale.to_string(),
+            reason: DEPTH_SCALE_RULE.into(),
+        })
     }
+}
+
+/// Checks explicit intrinsics (`sensor.intrinsics`).
+pub fn check_intrinsics(k: &Intrinsics) -> Result<(), InvalidOption> {
+    k.validate().map_err(|e| InvalidOption {
+        key: "intrinsics",
+        value: format!(
+            "{{width: {}, height: {}, fx: {}, fy: {}, cx: {}, cy: {}}}",
+            k.width, k.height, k.fx, k.fy, k.cx, k.cy
+        ),
+        reason: e.to_string(),
+    })
 }
 
 /// Reads a folder's `calibration.yaml`; its `depth_scale`, when absent, is `default_scale`.
@@ -141,7 +163,11 @@ pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, Sourc
         cy: file.cy,
     };
     intrinsics.validate().map_err(|e| bad(e.to_string()))?;
-    let depth_scale = check_depth_scale(file.depth_scale.unwrap_or(default_scale)).map_err(bad)?;
+    let depth_scale = match file.depth_scale {
+        Some(s) if depth_scale_ok(s) => s,
+        Some(s) => return Err(bad(format!("depth_scale = {s} {DEPTH_SCALE_RULE}"))),
+        None => check_depth_scale(default_scale)?,
+    };
     Ok(Camera {
         intrinsics,
         distortion: [0.0; 5],
@@ -150,7 +176,8 @@ pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, Sourc
     })
 }
 
-/// The camera of `folder`: its calibration.yaml, else `explicit`, else `preset`.
+/// The camera of `folder`: its calibration.yaml, else `explicit`, else `preset`; `depth_scale`
+/// unless calibration.yaml sets one.
 pub fn resolve_camera(
     folder: &Path,
     explicit: Option<Intrinsics>,
@@ -162,22 +189,17 @@ pub fn resolve_camera(
         return read_calibration(&file, depth_scale);
     }
     let (intrinsics, distortion, origin) = match explicit {
-        Some(k) => (k, [0.0; 5], "sensor.intrinsics".to_owned()),
+        Some(k) => {
+            check_intrinsics(&k)?;
+            (k, [0.0; 5], "sensor.intrinsics".to_owned())
+        }
         None => {
             let p = preset.resolve(folder);
-            (
-                p.intrinsics(),
-                p.distortion(),
-                format!("preset {}", p.name()),
-            )
+            let origin = format!("preset {}", p.name());
+            (p.intrinsics(), p.distortion(), origin)
         }
     };
-    let invalid = |reason: String| SourceError::Intrinsics {
-        origin: origin.clone(),
-        reason,
-    };
-    intrinsics.validate().map_err(|e| invalid(e.to_string()))?;
-    let depth_scale = check_depth_scale(depth_scale).map_err(invalid)?;
+    let depth_scale = check_depth_scale(depth_scale)?;
     Ok(Camera {
         intrinsics,
         distortion,
@@ -250,6 +272,17 @@ mod tests {
         let cam = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 5000.0).unwrap();
         assert_eq!(cam.origin, "preset fr1");
         let err = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 0.0).unwrap_err();
-        assert!(err.to_string().contains("depth_scale = 0"), "{err}");
+        assert_eq!(
+            err.to_string(),
+            "`sensor.depth_scale` = 0: must be finite and positive (depth PNG units per metre, 5000 for TUM)"
+        );
+        let bad = Intrinsics { fy: f32::NAN, ..k };
+        let err = resolve_camera(dir.path(), Some(bad), IntrinsicsPreset::Fr1, 5000.0).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("`sensor.intrinsics` = {width: 640"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("fy = NaN"), "{err}");
     }
 }

@@ -10,7 +10,7 @@ pub mod decode;
 pub mod lists;
 pub mod trajectory;
 
-use crate::error::SourceError;
+use crate::error::{InvalidOption, SourceError};
 use crate::frame::{FrameSource, GroundTruth, RgbdFrame};
 use arlight_core::ground_truth::LightsFile;
 use arlight_core::{Image, Intrinsics};
@@ -55,6 +55,9 @@ pub struct TumSource {
     cursor: usize,
 }
 
+/// What `association_tolerance_s` must be.
+pub(crate) const TOLERANCE_RULE: &str = "must be a finite number of seconds ≥ 0";
+
 const LISTS_FIX: &str = "a TUM folder holds rgb.txt and depth.txt (or associations.txt): is `sensor.path` the dataset's top folder?";
 
 fn read_text(path: &Path) -> Result<String, SourceError> {
@@ -98,11 +101,12 @@ impl TumSource {
     pub fn open(folder: &Path, options: &TumOptions) -> Result<Self, SourceError> {
         let tolerance = options.association_tolerance_s;
         if !(tolerance.is_finite() && tolerance >= 0.0) {
-            return Err(SourceError::Option {
+            return Err(InvalidOption {
                 key: "association_tolerance_s",
                 value: tolerance.to_string(),
-                reason: "must be a finite number of seconds ≥ 0",
-            });
+                reason: TOLERANCE_RULE.into(),
+            }
+            .into());
         }
         if !folder.is_dir() {
             return Err(SourceError::FolderMissing {
