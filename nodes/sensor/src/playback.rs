@@ -11,8 +11,9 @@ use std::time::Instant;
 /// What the next call produced.
 #[derive(Debug)]
 pub enum Step {
-    /// A frame to publish at `pace`.
-    Frame { frame: RgbdFrame, pace: Pace },
+    /// A frame to publish at `pace` (boxed: a frame with ground truth is ~280 bytes of fields,
+    /// the other steps a few).
+    Frame { frame: Box<RgbdFrame>, pace: Pace },
     /// A frame that could not be read; log the error and call again.
     Skipped(SourceError),
     /// The recording ended (and loop mode is off, or a whole pass yielded no frame).
@@ -87,7 +88,10 @@ impl Playback {
                 self.frames_this_pass += 1;
                 self.stats.frames += 1;
                 let pace = self.pacer.deadline(frame.stamp, now);
-                Step::Frame { frame, pace }
+                Step::Frame {
+                    frame: Box::new(frame),
+                    pace,
+                }
             }
             Ok(None) if self.loop_playback && self.frames_this_pass > 0 => {
                 self.frames_this_pass = 0;
