@@ -1,0 +1,220 @@
+//! Projective integration of a depth frame into V (KinectFusion, Newcombe et al. 2011, eqs 6–11;
+//! the paper's "Reconstruct" pass): each voxel in the truncation band of the frame's surface gets
+//! the projective signed distance η = D(π(p_c)) − z(p_c) of its centre, truncated to
+//! F = min(1, η/µ) and skipped where η < −µ (behind the surface, unseen), and folded into a running
+//! weighted average with +1 weight per frame up to the cap.
+//!
+//! **Only where it matters.** Sweeping all 16.7 M voxels of a 256³ volume per frame would spend
+//! most of the time on empty space and on voxels outside the frustum. As InfiniTAM's allocation
+//! pass does for its hash table, each pixel first marks the 8³ blocks its ray crosses within ±µ of
+//! the measured depth; only the marked blocks are then integrated, voxel by voxel, in parallel.
+//! A marked block's voxels in front of the band (η > µ) are updated to F = 1, which carves free
+//! space near surfaces; far free space stays unobserved.
+use crate::config::{DepthRange, BLOCK};
+use crate::volume::TsdfVolume;
+use arlight_core::{DepthImage, Intrinsics, Se3};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use tracing::info_span;
+
+/// Per-frame weight of a measurement (KinectFusion's uniform W_Rk = 1): the depth filter's
+/// `min_weight` counts frames on this scale.
+pub const FRAME_WEIGHT: f32 = 1.0;
+
+/// The projective signed distance η of a voxel at camera-frame depth `z` seen at measured depth
+/// `depth` (KinectFusion eq 6 with z-distance, as InfiniTAM): positive in front of the surface.
+#[inline]
+pub fn projective_sdf(depth: f32, z: f32) -> f32 {
+    depth - z
+}
+
+/// Folds one truncated measurement `f` with weight `w` into a voxel's running average (F, W)
+/// (KinectFusion eqs 11–12), the weight capped at `max_weight`.
+#[inline]
+pub fn fuse_voxel(tsdf: &mut f32, weight: &mut f32, f: f32, w: f32, max_weight: f32) {
+    let total = *weight + w;
+    *tsdf = (*tsdf * *weight + f * w) / total;
+    *weight = total.min(max_weight);
+}
+
+/// What one integration touched (for the log and the benchmark's "only where it matters").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IntegrationStats {
+    /// 8³ blocks in the truncation band of some pixel.
+    pub blocks: usize,
+    /// Voxels that received a measurement.
+    pub voxels: usize,
+}
+
+/// Integrates depth frames into a [`TsdfVolume`].
+#[derive(Debug, Clone, Copy)]
+pub struct ProjectiveIntegrator {
+    depth_range: DepthRange,
+}
+
+impl ProjectiveIntegrator {
+    /// An integrator that ignores depths outside `depth_range`.
+    pub fn new(depth_range: DepthRange) -> Self {
+        Self { depth_range }
+    }
+
+    /// A measured depth this integrator trusts.
+    #[inline]
+    fn usable(&self, z: f32) -> bool {
+        z.is_finite() && z >= self.depth_range.min && z <= self.depth_range.max
+    }
+
+    /// Integrates `depth` (metres, NaN = none), seen by `intrinsics` at `t_world_camera`, into
+    /// `volume`. The depth image must have the intrinsics' size (the stage checks).
+    pub fn integrate(
+        &self,
+        volume: &mut TsdfVolume,
+        depth: &DepthImage,
+        intrinsics: &Intrinsics,
+        t_world_camera: &Se3,
+    ) -> IntegrationStats {
+        let _span = info_span!("integrate").entered();
+        let marked = self.mark_band_blocks(volume, depth, intrinsics, t_world_camera);
+        let t_camera_world = t_world_camera.inverse().to_affine();
+        let (g, blocks) = volume.blocks_mut();
+        let mu = g.truncation;
+        let (width, height) = (depth.width() as f32, depth.height() as f32);
+        let voxels = blocks
+            .filter(|(b, _)| marked[*b].load(Ordering::Relaxed))
+            .map(|(b, (tsdf, weight))| {
+                let mut updated = 0;
+                for (local, (f_old, w_old)) in tsdf.iter_mut().zip(weight.iter_mut()).enumerate() {
+                    let p =
+                        t_camera_world.transform_point3(g.voxel_centre(g.block_voxel(b, local)));
+                    let Some(uv) = intrinsics.project(p) else {
+                        continue;
+                    };
+                    let (u, v) = (uv.x.round(), uv.y.round());
+                    if u < 0.0 || v < 0.0 || u >= width || v >= height {
+                        continue;
+                    }
+                    let z = *depth.get(u as u32, v as u32);
+                    if !self.usable(z) {
+                        continue;
+                    }
+                    let eta = projective_sdf(z, p.z);
+                    if eta < -mu {
+                        continue;
+                    }
+                    fuse_voxel(
+                        f_old,
+                        w_old,
+                        (eta / mu).min(1.0),
+                        FRAME_WEIGHT,
+                        g.max_weight,
+                    );
+                    updated += 1;
+                }
+                updated
+            });
+        let voxels = voxels.sum();
+        let blocks = marked.iter().filter(|m| m.load(Ordering::Relaxed)).count();
+        IntegrationStats { blocks, voxels }
+    }
+
+    /// Marks the blocks each pixel's ray crosses within ±µ (in depth) of its measurement, sampled
+    /// every half block along the ray so no block the band passes through is skipped.
+    fn mark_band_blocks(
+        &self,
+        volume: &TsdfVolume,
+        depth: &DepthImage,
+        intrinsics: &Intrinsics,
+        t_world_camera: &Se3,
+    ) -> Vec<AtomicBool> {
+        let g = volume.geometry();
+        let nb = g.blocks_per_axis() as usize;
+        let marked: Vec<AtomicBool> = (0..nb * nb * nb).map(|_| AtomicBool::new(false)).collect();
+        let to_world = t_world_camera.to_affine();
+        let mu = g.truncation;
+        let half_block = 0.5 * BLOCK as f32 * g.voxel_size;
+        let width = depth.width() as usize;
+        if width == 0 {
+            return marked;
+        }
+        depth
+            .as_slice()
+            .par_chunks(width)
+            .enumerate()
+            .for_each(|(v, row)| {
+                for (u, &z) in row.iter().enumerate() {
+                    if !self.usable(z) {
+                        continue;
+                    }
+                    let ray = intrinsics.unproject(u as f32, v as f32, 1.0);
+                    // Depth step that moves half a block along this ray.
+                    let dz = half_block / ray.length();
+                    let steps = (2.0 * mu / dz).ceil() as u32;
+                    for s in 0..=steps {
+                        let zs = (z - mu + s as f32 * dz).min(z + mu);
+                        if let Some(b) = g.block_of(to_world.transform_point3(ray * zs)) {
+                            marked[b].store(true, Ordering::Relaxed);
+                        }
+                    }
+                }
+            });
+        marked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::VolumeConfig;
+    use arlight_core::Image;
+    use glam::{UVec3, Vec3};
+
+    #[test]
+    fn running_average_converges_and_caps_the_weight() {
+        let (mut f, mut w) = (1.0, 0.0);
+        fuse_voxel(&mut f, &mut w, 0.5, 1.0, 3.0);
+        assert_eq!((f, w), (0.5, 1.0));
+        fuse_voxel(&mut f, &mut w, -0.5, 1.0, 3.0);
+        assert_eq!((f, w), (0.0, 2.0));
+        for _ in 0..10 {
+            fuse_voxel(&mut f, &mut w, 0.2, 1.0, 3.0);
+        }
+        assert_eq!(w, 3.0);
+        assert!((f - 0.2).abs() < 0.02, "{f}");
+    }
+
+    #[test]
+    fn a_wall_is_integrated_in_its_band_only() {
+        let config = VolumeConfig {
+            resolution: 64,
+            size_m: 2.0,
+            centre: [0.0, 0.0, 1.0],
+            ..VolumeConfig::default()
+        };
+        let mut volume = TsdfVolume::new(&config).unwrap();
+        let k = Intrinsics::kinect_vga().downsampled(2);
+        let depth = Image::filled(k.width, k.height, 1.2);
+        let stats = ProjectiveIntegrator::new(DepthRange::default()).integrate(
+            &mut volume,
+            &depth,
+            &k,
+            &Se3::IDENTITY,
+        );
+        // A 2 m × 2 m volume, the wall at z = 1.2 spans a slab of blocks, not the whole volume.
+        assert!(stats.blocks > 0 && stats.blocks < 8 * 8 * 3, "{stats:?}");
+        assert_eq!(stats.voxels, volume.observed_voxels());
+        let g = *volume.geometry();
+        // The voxel centred nearest the wall on the optical axis has F ≈ (1.2 − z)/µ.
+        let v = UVec3::new(32, 32, 38);
+        let z = g.voxel_centre(v).z;
+        let s = volume.voxel(v).unwrap();
+        assert!(
+            (s.tsdf - (1.2 - z) / g.truncation).abs() < 1e-4,
+            "{s:?} z={z}"
+        );
+        assert_eq!(s.weight, 1.0);
+        // Behind the band nothing was written.
+        let behind = volume.voxel(UVec3::new(32, 32, 50)).unwrap();
+        assert_eq!(behind.weight, 0.0);
+        assert!(volume.sample(Vec3::new(0.0, 0.0, 1.2)).is_some());
+    }
+}

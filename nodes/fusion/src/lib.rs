@@ -1,0 +1,21 @@
+//! arlight-fusion: the object-space half of the geometry (paper Section 4, Fig. 2c; "Reconstruct"
+//! and "Surface" in Table 1), a KinectFusion-style volume V that gives camera tracking,
+//! relocalisation, the view-aligned geometry buffer Gv = (Dv, Nv, weights) the depth filter fuses
+//! with the raw depth, and the auxiliary orthographic buffers the illumination stage tests
+//! occluders against. No ROS.
+//!
+//! - [`volume`]: [`TsdfVolume`], V: truncated signed distance + weight, block-major, trilinear.
+//! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band.
+//! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view.
+//! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
+pub mod config;
+pub mod integrate;
+pub mod raycast;
+pub mod views;
+pub mod volume;
+
+pub use config::{FusionConfig, InvalidParameter};
+pub use integrate::{IntegrationStats, ProjectiveIntegrator};
+pub use raycast::{RaycastView, Raycaster};
+pub use views::aux_views;
+pub use volume::{TsdfSample, TsdfVolume, VolumeGeometry};

@@ -1,0 +1,182 @@
+//! Surface extraction from V by raycasting (KinectFusion Section 3.5; the paper's "Surface" pass):
+//! Gv = (Dv, Nv) in the camera's view for the depth filter and ICP, and the orthographic auxiliary
+//! buffers for the illumination stage — one marcher for both projections.
+//!
+//! Each pixel's ray is `o + t·d` with o = unproject(u, v, 0) and d = unproject(u, v, 1) − o in the
+//! view frame, so t is the depth along the view axis for either projection (for a pinhole o is
+//! the optical centre; for a parallel projection d is the view axis). The ray is clipped to the
+//! workspace cube, then marched:
+//! - where V is unobserved, by the truncation distance µ (empty-space skipping: a surface is
+//!   always preceded by at least µ of observed positive band);
+//! - where F > 0, by F·µ (F is a distance to the surface in units of µ), at least half a voxel;
+//! - at the first + → − sign change, the zero crossing is refined by two secant steps on the
+//!   trilinear F (KinectFusion's t* = t − Δt·F₊/(F₊ − F₋)).
+//!
+//! A ray that meets the back of a surface (a − sample not preceded by a + one) has no surface.
+use crate::volume::TsdfVolume;
+use arlight_core::{GBuffer, Image, Projection, Se3};
+use glam::{Affine3A, Vec3};
+use rayon::prelude::*;
+use tracing::info_span;
+
+/// One view to raycast.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RaycastView {
+    /// The G-buffer's view name ("camera", "left", "right", "top", "light").
+    pub view: String,
+    pub projection: Projection,
+    /// Maps the view frame into the world.
+    pub t_world_view: Se3,
+    /// Depths (along the view axis) searched for a surface.
+    pub near: f32,
+    pub far: f32,
+}
+
+/// A surface hit of one ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hit {
+    depth: f32,
+    normal_world: Vec3,
+    weight: f32,
+}
+
+/// Raycasts [`TsdfVolume`]s into G-buffers.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Raycaster;
+
+impl Raycaster {
+    /// The G-buffer of `view`: depth along the view axis, unit normals (TSDF gradient) rotated into
+    /// the view frame, interpolated voxel weights; NaN depth and normals, weight 0, where the ray
+    /// finds no surface.
+    pub fn raycast(&self, volume: &TsdfVolume, view: &RaycastView) -> GBuffer {
+        let _span = info_span!("raycast", view = %view.view).entered();
+        let (width, height) = view.projection.size();
+        let to_world = view.t_world_view.to_affine();
+        let rotate_to_view = to_world.matrix3.transpose();
+        let hits: Vec<Option<Hit>> = (0..width as usize * height as usize)
+            .into_par_iter()
+            .map(|i| {
+                let (u, v) = ((i % width as usize) as f32, (i / width as usize) as f32);
+                march(volume, view, &to_world, u, v)
+            })
+            .collect();
+        let nan = Vec3::splat(f32::NAN);
+        let at = |u: u32, v: u32| hits[v as usize * width as usize + u as usize];
+        GBuffer {
+            view: view.view.clone(),
+            projection: view.projection,
+            t_world_view: view.t_world_view,
+            depth: Image::from_fn(width, height, |u, v| at(u, v).map_or(f32::NAN, |h| h.depth)),
+            normals: Image::from_fn(width, height, |u, v| {
+                at(u, v).map_or(nan, |h| rotate_to_view * h.normal_world)
+            }),
+            weights: Some(Image::from_fn(width, height, |u, v| {
+                at(u, v).map_or(0.0, |h| h.weight)
+            })),
+            color: None,
+            source: None,
+        }
+    }
+}
+
+/// The [t_min, t_max] of `o + t·d` inside the box `lo..hi` (slab method), `None` if it misses.
+fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
+    let inv = d.recip();
+    let (a, b) = ((lo - o) * inv, (hi - o) * inv);
+    let (t0, t1) = (a.min(b).max_element(), a.max(b).min_element());
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// Marches pixel (u, v)'s ray (see the module docs).
+fn march(
+    volume: &TsdfVolume,
+    view: &RaycastView,
+    to_world: &Affine3A,
+    u: f32,
+    v: f32,
+) -> Option<Hit> {
+    let o_view = view.projection.unproject(u, v, 0.0);
+    let d_view = view.projection.unproject(u, v, 1.0) - o_view;
+    let (o, d) = (
+        to_world.transform_point3(o_view),
+        to_world.transform_vector3(d_view),
+    );
+    let (lo, hi) = volume.bounds();
+    let (t0, t1) = clip_to_box(o, d, lo, hi)?;
+    let (mut t, t_end) = (t0.max(view.near), t1.min(view.far));
+    // World distance per unit of t.
+    let scale = d.length();
+    let mu = volume.truncation() / scale;
+    let min_step = 0.5 * volume.voxel_size() / scale;
+    let mut previous: Option<(f32, f32)> = None;
+    while t <= t_end {
+        match volume.sample(o + d * t) {
+            None => {
+                previous = None;
+                t += mu;
+            }
+            Some(s) if s.tsdf < 0.0 => {
+                let (tp, fp) = previous?;
+                return refine(volume, o, d, (tp, fp), (t, s.tsdf));
+            }
+            Some(s) => {
+                previous = Some((t, s.tsdf));
+                t += (s.tsdf * mu).max(min_step);
+            }
+        }
+    }
+    None
+}
+
+/// The zero crossing between a positive sample `(t₊, F₊)` and a negative one `(t₋, F₋)`: two
+/// secant (regula falsi) steps on the trilinear F, then the hit's normal and weight.
+fn refine(
+    volume: &TsdfVolume,
+    o: Vec3,
+    d: Vec3,
+    (mut tp, mut fp): (f32, f32),
+    (mut tn, mut f_n): (f32, f32),
+) -> Option<Hit> {
+    let secant = |tp: f32, fp: f32, tn: f32, f_n: f32| tp + (tn - tp) * fp / (fp - f_n);
+    for _ in 0..2 {
+        let t = secant(tp, fp, tn, f_n);
+        match volume.sample(o + d * t) {
+            Some(s) if s.tsdf >= 0.0 => (tp, fp) = (t, s.tsdf),
+            Some(s) => (tn, f_n) = (t, s.tsdf),
+            None => break,
+        }
+    }
+    let t = secant(tp, fp, tn, f_n);
+    let p = o + d * t;
+    let weight = volume.sample(p)?.weight;
+    let normal_world = volume.gradient(p)?;
+    Some(Hit {
+        depth: t,
+        normal_world,
+        weight,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_clipping_finds_entry_and_exit() {
+        let (t0, t1) = clip_to_box(
+            Vec3::new(0.0, 0.0, -2.0),
+            Vec3::Z,
+            Vec3::splat(-1.0),
+            Vec3::splat(1.0),
+        )
+        .unwrap();
+        assert_eq!((t0, t1), (1.0, 3.0));
+        assert!(clip_to_box(
+            Vec3::new(3.0, 0.0, -2.0),
+            Vec3::Z,
+            Vec3::splat(-1.0),
+            Vec3::ONE
+        )
+        .is_none());
+    }
+}

@@ -1,0 +1,282 @@
+//! The volume V (paper Section 4, "conventional volumetric filtering" [9]; KinectFusion's TSDF):
+//! a dense cube of voxels holding a truncated signed distance F ∈ [−1, 1] (in units of the
+//! truncation distance µ, positive in front of the surface) and its running-average weight W.
+//!
+//! **Layout.** Planar `Vec<f32>`s (one for F, one for W: the layout a WGSL storage buffer binds),
+//! stored block-major in 8³ blocks ([`BLOCK`]): a block's 512 voxels are contiguous, so
+//! integration hands whole blocks to rayon (no two threads touch one voxel) and the 8 corners of a
+//! trilinear sample are usually one or two cache lines apart.
+//!
+//! **Grid.** Voxel (i, j, k) is centred at `origin + (i + ½, j + ½, k + ½)·voxel_size`; a world
+//! point's continuous grid coordinate is `(p − origin)/voxel_size − ½`, integer at voxel centres.
+use crate::config::{InvalidParameter, VolumeConfig, BLOCK};
+use glam::{UVec3, Vec3};
+use rayon::prelude::*;
+
+const BLOCK_VOXELS: usize = (BLOCK * BLOCK * BLOCK) as usize;
+
+/// A trilinearly interpolated voxel value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TsdfSample {
+    /// F in units of µ, in [−1, 1].
+    pub tsdf: f32,
+    /// Integration weight (≈ frames that observed the surface, up to the cap).
+    pub weight: f32,
+}
+
+/// Where the grid sits and how big it is; `Copy`, so the integrator reads it while the voxels are
+/// mutably borrowed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumeGeometry {
+    /// Voxels per axis.
+    pub resolution: u32,
+    /// Voxel edge length in metres.
+    pub voxel_size: f32,
+    /// World position of the grid's min corner.
+    pub origin: Vec3,
+    /// The truncation distance µ in metres.
+    pub truncation: f32,
+    /// Cap on the running-average weight.
+    pub max_weight: f32,
+}
+
+impl VolumeGeometry {
+    /// Blocks per axis.
+    pub fn blocks_per_axis(&self) -> u32 {
+        self.resolution / BLOCK
+    }
+
+    /// World corners (min, max) of the workspace cube.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let size = self.voxel_size * self.resolution as f32;
+        (self.origin, self.origin + Vec3::splat(size))
+    }
+
+    /// Storage index of voxel (i, j, k) (block-major, see the module docs).
+    #[inline]
+    pub fn index(&self, v: UVec3) -> usize {
+        let (b, l) = (v / BLOCK, v % BLOCK);
+        let local = ((l.x * BLOCK + l.y) * BLOCK + l.z) as usize;
+        self.block_index(b) * BLOCK_VOXELS + local
+    }
+
+    #[inline]
+    fn block_index(&self, b: UVec3) -> usize {
+        let nb = self.blocks_per_axis() as usize;
+        (b.x as usize * nb + b.y as usize) * nb + b.z as usize
+    }
+
+    /// The voxel (i, j, k) stored at entry `local` of block `block` (inverse of [`Self::index`]).
+    #[inline]
+    pub fn block_voxel(&self, block: usize, local: usize) -> UVec3 {
+        let nb = self.blocks_per_axis() as usize;
+        let b = UVec3::new(
+            (block / (nb * nb)) as u32,
+            (block / nb % nb) as u32,
+            (block % nb) as u32,
+        );
+        let l = local as u32;
+        b * BLOCK + UVec3::new(l / (BLOCK * BLOCK), l / BLOCK % BLOCK, l % BLOCK)
+    }
+
+    /// World position of voxel (i, j, k)'s centre.
+    #[inline]
+    pub fn voxel_centre(&self, v: UVec3) -> Vec3 {
+        self.origin + (v.as_vec3() + 0.5) * self.voxel_size
+    }
+
+    /// The block holding world point `p`, `None` outside the workspace.
+    #[inline]
+    pub fn block_of(&self, p: Vec3) -> Option<usize> {
+        let g = ((p - self.origin) / self.voxel_size).floor();
+        if g.min_element() < 0.0 || g.max_element() >= self.resolution as f32 {
+            return None;
+        }
+        Some(self.block_index(g.as_uvec3() / BLOCK))
+    }
+}
+
+/// The TSDF volume V.
+#[derive(Debug, Clone)]
+pub struct TsdfVolume {
+    geometry: VolumeGeometry,
+    tsdf: Vec<f32>,
+    weight: Vec<f32>,
+}
+
+impl TsdfVolume {
+    /// An empty volume (F = 1, W = 0 everywhere: "not observed") placed and sized by `config`.
+    pub fn new(config: &VolumeConfig) -> Result<Self, InvalidParameter> {
+        config.validate()?;
+        let n = config.resolution as usize;
+        let voxel_size = config.size_m / config.resolution as f32;
+        Ok(Self {
+            geometry: VolumeGeometry {
+                resolution: config.resolution,
+                voxel_size,
+                origin: Vec3::from(config.centre) - Vec3::splat(config.size_m / 2.0),
+                truncation: config.truncation_voxels * voxel_size,
+                max_weight: config.max_weight,
+            },
+            tsdf: vec![1.0; n * n * n],
+            weight: vec![0.0; n * n * n],
+        })
+    }
+
+    /// Forgets every observation (the node's reset service).
+    pub fn reset(&mut self) {
+        self.tsdf.fill(1.0);
+        self.weight.fill(0.0);
+    }
+
+    pub fn geometry(&self) -> &VolumeGeometry {
+        &self.geometry
+    }
+    /// Voxel edge length in metres.
+    pub fn voxel_size(&self) -> f32 {
+        self.geometry.voxel_size
+    }
+    /// The truncation distance µ in metres.
+    pub fn truncation(&self) -> f32 {
+        self.geometry.truncation
+    }
+    /// World corners (min, max) of the workspace cube.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.geometry.bounds()
+    }
+    /// World centre of the workspace cube.
+    pub fn centre(&self) -> Vec3 {
+        let (lo, hi) = self.bounds();
+        (lo + hi) / 2.0
+    }
+    /// Number of voxels with a non-zero weight (observed at least once).
+    pub fn observed_voxels(&self) -> usize {
+        self.weight.iter().filter(|&&w| w > 0.0).count()
+    }
+    /// Whether nothing has been integrated yet.
+    pub fn is_empty(&self) -> bool {
+        self.weight.iter().all(|&w| w == 0.0)
+    }
+
+    /// (F, W) of voxel (i, j, k), `None` outside the grid.
+    pub fn voxel(&self, v: UVec3) -> Option<TsdfSample> {
+        (v.max_element() < self.geometry.resolution).then(|| {
+            let i = self.geometry.index(v);
+            TsdfSample {
+                tsdf: self.tsdf[i],
+                weight: self.weight[i],
+            }
+        })
+    }
+
+    /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
+    /// of the 8 surrounding voxels is unobserved (W = 0), so an unobserved voxel's F = 1 never
+    /// blends into a surface.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> Option<TsdfSample> {
+        let g = &self.geometry;
+        let c = (p - g.origin) / g.voxel_size - 0.5;
+        let base = c.floor();
+        if base.min_element() < 0.0 || base.max_element() + 1.0 >= g.resolution as f32 {
+            return None;
+        }
+        let f = c - base;
+        let base = base.as_uvec3();
+        let (mut tsdf, mut weight) = (0.0, 0.0);
+        for corner in 0..8u32 {
+            let d = UVec3::new(corner & 1, (corner >> 1) & 1, corner >> 2);
+            let i = g.index(base + d);
+            let w = self.weight[i];
+            if w == 0.0 {
+                return None;
+            }
+            let t = Vec3::select(d.cmpeq(UVec3::ZERO), 1.0 - f, f);
+            let k = t.x * t.y * t.z;
+            tsdf += k * self.tsdf[i];
+            weight += k * w;
+        }
+        Some(TsdfSample { tsdf, weight })
+    }
+
+    /// The TSDF gradient direction at `p` by central differences of trilinear samples one voxel
+    /// apart (KinectFusion's surface normal: it points away from the surface into free space,
+    /// towards the sensors that observed it). `None` where a sample is missing or it vanishes.
+    pub fn gradient(&self, p: Vec3) -> Option<Vec3> {
+        let h = self.geometry.voxel_size;
+        let diff = |axis: Vec3| -> Option<f32> {
+            Some(self.sample(p + axis * h)?.tsdf - self.sample(p - axis * h)?.tsdf)
+        };
+        Vec3::new(diff(Vec3::X)?, diff(Vec3::Y)?, diff(Vec3::Z)?).try_normalize()
+    }
+
+    /// The integrator's view: the geometry and the blocks as `(block, (F, W))`, 512 voxels each
+    /// in storage order ([`VolumeGeometry::block_voxel`] names them), for rayon.
+    pub(crate) fn blocks_mut(
+        &mut self,
+    ) -> (
+        VolumeGeometry,
+        impl IndexedParallelIterator<Item = (usize, (&mut [f32], &mut [f32]))>,
+    ) {
+        let blocks = self
+            .tsdf
+            .par_chunks_mut(BLOCK_VOXELS)
+            .zip(self.weight.par_chunks_mut(BLOCK_VOXELS))
+            .enumerate();
+        (self.geometry, blocks)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> TsdfVolume {
+        TsdfVolume::new(&VolumeConfig {
+            resolution: 16,
+            size_m: 1.6,
+            centre: [0.0, 0.0, 0.0],
+            ..VolumeConfig::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn placement_follows_the_config() {
+        let v = small();
+        assert_eq!(v.voxel_size(), 0.1);
+        assert_eq!(v.bounds(), (Vec3::splat(-0.8), Vec3::splat(0.8)));
+        assert!((v.truncation() - 0.4).abs() < 1e-6);
+        assert!(v.is_empty());
+        assert_eq!(v.geometry().block_of(Vec3::splat(0.79)), Some(7));
+        assert_eq!(v.geometry().block_of(Vec3::new(0.0, 0.0, 0.81)), None);
+    }
+
+    #[test]
+    fn block_layout_round_trips() {
+        let g = *small().geometry();
+        for v in [UVec3::ZERO, UVec3::new(15, 3, 9), UVec3::new(8, 8, 7)] {
+            let i = g.index(v);
+            assert_eq!(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS), v);
+        }
+    }
+
+    #[test]
+    fn trilinear_sample_is_exact_on_a_linear_field_and_none_where_unobserved() {
+        let mut v = small();
+        assert!(v.sample(Vec3::ZERO).is_none());
+        let g = *v.geometry();
+        // F = x / µ, a plane at x = 0 facing +x.
+        for i in 0..v.tsdf.len() {
+            let p = g.voxel_centre(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS));
+            v.tsdf[i] = p.x / g.truncation;
+            v.weight[i] = 3.0;
+        }
+        let s = v.sample(Vec3::new(0.13, -0.2, 0.31)).unwrap();
+        assert!((s.tsdf - 0.13 / 0.4).abs() < 1e-5, "{s:?}");
+        assert!((s.weight - 3.0).abs() < 1e-5);
+        let n = v.gradient(Vec3::new(0.05, 0.1, 0.0)).unwrap();
+        assert!(n.dot(Vec3::X) > 0.9999, "{n}");
+        // Outside the outermost voxel centres there is nothing to interpolate.
+        assert!(v.sample(Vec3::splat(0.79)).is_none());
+    }
+}
