@@ -12,7 +12,7 @@ use crate::trajectory;
 use crate::truth;
 use arlight_core::ground_truth::FrameLight;
 use arlight_core::{ColorImage, DepthImage, Image, Intrinsics, Se3};
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
 /// How frames are rendered.
@@ -139,14 +139,9 @@ impl Renderer {
     pub fn render_at(&self, index: usize, t_world_camera: Se3) -> RenderedFrame {
         let _span = tracing::info_span!("synth_render", frame = index).entered();
         let stamp = trajectory::stamp(index);
-        let lamp = self.schedule.active(index).1;
-        let time = (stamp - trajectory::FIRST_STAMP) as f32;
-        let geo = FrameGeometry::new(&self.scene, lamp, time);
+        let (geo, origin, rot) = self.frame_setup(index, &t_world_camera);
         let k = self.settings.intrinsics;
         let (w, h) = (k.width, k.height);
-        let cam = t_world_camera.to_affine();
-        let origin = Vec3::from(cam.translation);
-        let rot = cam.matrix3;
         let mut color = vec![[0u8; 3]; k.pixel_count()];
         let mut depth = vec![f32::NAN; k.pixel_count()];
         let mut cos_view = vec![0f32; k.pixel_count()];
@@ -158,15 +153,7 @@ impl Renderer {
             .for_each(|(v, ((crow, drow), vrow))| {
                 for u in 0..w as usize {
                     let pixel = (v * w as usize + u) as u64;
-                    let px = self.shade_pixel(
-                        &geo,
-                        origin,
-                        rot.into(),
-                        u as f32,
-                        v as f32,
-                        pixel,
-                        index,
-                    );
+                    let px = self.shade_pixel(&geo, origin, rot, u as f32, v as f32, pixel, index);
                     crow[u] = px.color;
                     drow[u] = px.depth;
                     vrow[u] = px.cos_view;
@@ -203,29 +190,51 @@ impl Renderer {
         }
     }
 
+    /// Only the exact z-depth of frame `index` seen from `t_world_camera` (one ray per pixel):
+    /// what geometry checks and a depth-only sensor stream need, at a fraction of the cost.
+    pub fn depth_at(&self, index: usize, t_world_camera: Se3) -> DepthImage {
+        let (geo, origin, rot) = self.frame_setup(index, &t_world_camera);
+        let k = self.settings.intrinsics;
+        let mut depth = vec![f32::NAN; k.pixel_count()];
+        depth
+            .par_chunks_mut(k.width as usize)
+            .enumerate()
+            .for_each(|(v, row)| {
+                for (u, d) in row.iter_mut().enumerate() {
+                    let (d_cam, ray) = camera_ray(&k, origin, rot, u as f32, v as f32);
+                    *d = geo.trace(&ray).map_or(f32::NAN, |s| s.t() / d_cam.length());
+                }
+            });
+        Image::from_vec(k.width, k.height, depth).expect("buffer sized from intrinsics")
+    }
+
+    /// The frame's geometry (objects at the frame's time, its lamp) and the camera centre and
+    /// rotation in f32.
+    fn frame_setup(&self, index: usize, t_world_camera: &Se3) -> (FrameGeometry, Vec3, Mat3) {
+        let lamp = self.schedule.active(index).1;
+        let time = (trajectory::stamp(index) - trajectory::FIRST_STAMP) as f32;
+        let cam = t_world_camera.to_affine();
+        (
+            FrameGeometry::new(&self.scene, lamp, time),
+            Vec3::from(cam.translation),
+            Mat3::from(cam.matrix3),
+        )
+    }
+
     /// Depth, view cosine and colour of one pixel.
     #[allow(clippy::too_many_arguments)]
     fn shade_pixel(
         &self,
         geo: &FrameGeometry,
         origin: Vec3,
-        rot: glam::Mat3,
+        rot: Mat3,
         u: f32,
         v: f32,
         pixel: u64,
         frame: usize,
     ) -> Pixel {
         let k = &self.settings.intrinsics;
-        let ray_at = |du: f32, dv: f32| {
-            let d_cam = Vec3::new((u + du - k.cx) / k.fx, (v + dv - k.cy) / k.fy, 1.0);
-            (
-                d_cam,
-                Ray {
-                    origin,
-                    dir: (rot * d_cam).normalize(),
-                },
-            )
-        };
+        let ray_at = |du: f32, dv: f32| camera_ray(k, origin, rot, u + du, v + dv);
         // Depth: the ray through the pixel centre (README: integer (u, v) is a pixel centre).
         let (d_cam, centre) = ray_at(0.0, 0.0);
         let first = geo.trace(&centre);
@@ -261,6 +270,18 @@ impl Renderer {
             cos_view,
         }
     }
+}
+
+/// The camera ray through image point (u, v): its optical-frame direction with z = 1 (so that
+/// z-depth = distance / |d_cam|) and the unit world ray.
+#[inline]
+fn camera_ray(k: &Intrinsics, origin: Vec3, rot: Mat3, u: f32, v: f32) -> (Vec3, Ray) {
+    let d_cam = Vec3::new((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+    let ray = Ray {
+        origin,
+        dir: (rot * d_cam).normalize(),
+    };
+    (d_cam, ray)
 }
 
 struct Pixel {

@@ -79,9 +79,11 @@ pub fn frame_light(
         active_light: name.clone(),
         dominant_light_dir_world: v3(dir),
         dominant_light_dir_camera: v3(to_cam(dir)),
-        // The reference file's convention: the lamp centre relative to the reference point, in
-        // camera axes (= distance × the camera-frame direction).
-        light_center_camera: v3(to_cam(lamp.center - scene.reference())),
+        // The lamp centre as a point in the camera frame (T_camera_world · centre).
+        light_center_camera: v3(t_world_camera
+            .inverse()
+            .transform_point(lamp.center.as_dvec3())
+            .as_vec3()),
         sh_camera_rgb: incident_sh(scene, lamp, r_cw),
     }
 }
@@ -106,7 +108,7 @@ pub fn lights_file(
                 None => [0, last],
             };
             let radiance = lamp.radiance.as_dvec3();
-            let area = lamp.area() as f64;
+            let area = scene.lamp.size[0] as f64 * scene.lamp.size[1] as f64;
             Lamp {
                 name: name.clone(),
                 kind: "area_rectangle (one-sided, Lambertian emitter)".into(),
