@@ -1,5 +1,38 @@
+//! arlight-illumination: the illumination stage (paper Section 5.1–5.2, eqs 6–9; "RadTransfer"
+//! and "LightEst" in Table 1). Image-space radiance transfer in the SSDO style with the paper's
+//! continuous visibility K, projected into per-pixel SH, and the probeless least-squares estimate
+//! of the distant light l from the camera image. No ROS.
+//!
+//! - [`estimator`]: [`LightEstimator`], the stage (`IlluminationInput` → `LightEstimate`).
+//! - [`directions`]: the N jittered directions ωj, their SH weights, χ (eq 9), per-block offsets.
+//! - [`hull`]: the spherical Delaunay triangulation Ψ of eq 9 (convex hull of the directions).
+//! - [`visibility`]: K(x, ωj) (eq 8) and the depth test against Gr and the auxiliary buffers.
+//! - [`transfer`]: the transfer vectors T(x) (eqs 6–7), Full and Fast (OursFast) modes.
+//! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
+//! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
+//! - [`readout`]: dominant-light readouts: `band1` (the paper's), `peak`, `directional_ambient`.
+//! - [`temporal`]: exponential forgetting of the fit across frames.
+//! - [`config`]: the `illumination` parameter section.
+//! - [`error`]: why a frame was rejected.
+//! - [`random`]: the deterministic jitter source.
+pub mod config;
 pub mod directions;
+pub mod error;
+pub mod estimator;
 pub mod hull;
 pub mod random;
+pub mod readout;
+pub mod selection;
+pub mod solve;
+pub mod temporal;
 pub mod transfer;
 pub mod visibility;
+
+pub use config::{IlluminationConfig, InvalidParameter};
+pub use directions::SamplingPattern;
+pub use error::IlluminationError;
+pub use estimator::{IlluminationInput, LightEstimator};
+pub use readout::{Dominant, Readout};
+pub use solve::{LightSolution, NormalEquations};
+pub use transfer::{RadianceTransfer, Surface, TransferImage, TransferMode};
+pub use visibility::{k_eq8, Occluders, OcclusionView, VisibilityMode};

@@ -1,0 +1,243 @@
+//! The `illumination` section of a parameter file. Defaults are the measured best (README table)
+//! where the paper gives no value; a missing key means the default, a misspelt one is an error
+//! naming it.
+//!
+//! ```yaml
+//! illumination:
+//!   n_directions: 64          # N of eqs 6–9
+//!   sample_radius: 0.25       # metres, largest |yj − x|
+//!   visibility: continuous    # eq 8 (K/χ) | binary
+//!   mode: full                # full | fast (4×4 subsampling, OursFast)
+//!   use_aux: true             # test yj against the auxiliary buffers too
+//!   max_samples: 2000         # M rows of T per frame
+//!   static_only: false
+//!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
+//!   time_constant: 0.1        # seconds, forgetting of the fit
+//! ```
+use crate::readout::Readout;
+use crate::transfer::TransferMode;
+use crate::visibility::VisibilityMode;
+use arlight_core::config::{ConfigError, ConfigFile};
+use serde::{Deserialize, Serialize};
+
+/// The section's name in a parameter file (and the stage's name).
+pub const SECTION: &str = "illumination";
+
+/// The whole `illumination` section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IlluminationConfig {
+    /// N sampling directions over the sphere (about half face any normal).
+    pub n_directions: u32,
+    /// Seed of the jittered directions and the per-block displacements.
+    pub seed: u64,
+    /// Largest displacement |yj − x| in metres.
+    pub sample_radius: f32,
+    /// Metres by which sj must be in front of yj to occlude (depth noise, quantisation).
+    pub bias: f32,
+    pub visibility: VisibilityMode,
+    pub mode: TransferMode,
+    /// Test sample points against the auxiliary buffers of the input as well as Gr.
+    pub use_aux: bool,
+    /// M: rows of T per frame, spread over the image.
+    pub max_samples: u32,
+    /// Frames with fewer usable samples get confidence 0.
+    pub min_samples: u32,
+    /// Only pixels the depth filter marked Static (volume geometry, fused normals).
+    pub static_only: bool,
+    /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
+    pub saturated: u8,
+    /// 8-bit value every channel must exceed (black pixels carry no shading either).
+    pub black: u8,
+    /// Largest angle between a normal and the direction to the camera (grazing normals are noisy).
+    pub max_view_angle_deg: f32,
+    /// Largest second difference of inverse depth, relative (0 on any plane): drops depth edges.
+    pub max_edge: f32,
+    pub readout: Readout,
+    /// τ of the temporal filter in seconds (0 = none).
+    pub time_constant: f64,
+    /// λ of the Tikhonov prior on the higher bands (module `solve`).
+    pub regularization: f64,
+}
+
+impl Default for IlluminationConfig {
+    fn default() -> Self {
+        Self {
+            n_directions: 64,
+            seed: 1,
+            sample_radius: 0.25,
+            bias: 0.01,
+            visibility: VisibilityMode::Continuous,
+            mode: TransferMode::Full,
+            use_aux: true,
+            max_samples: 2000,
+            min_samples: 32,
+            static_only: false,
+            saturated: 250,
+            black: 3,
+            max_view_angle_deg: 75.0,
+            max_edge: 0.02,
+            readout: Readout::DirectionalAmbient,
+            time_constant: 0.1,
+            regularization: 1e-3,
+        }
+    }
+}
+
+/// A parameter value that parsed but cannot work; `key` is relative to the section.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[error("{SECTION}.{key} = {value}: {reason}")]
+pub struct InvalidParameter {
+    pub key: &'static str,
+    pub value: String,
+    pub reason: &'static str,
+}
+
+fn check(
+    ok: bool,
+    key: &'static str,
+    value: impl ToString,
+    reason: &'static str,
+) -> Result<(), InvalidParameter> {
+    if ok {
+        Ok(())
+    } else {
+        Err(InvalidParameter {
+            key,
+            value: value.to_string(),
+            reason,
+        })
+    }
+}
+
+impl IlluminationConfig {
+    /// Reads the `illumination` section of `file` and validates it; errors name the file and
+    /// the full key, e.g. `illumination.sample_radius`.
+    pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {
+        let config: Self = file.section(SECTION)?;
+        config
+            .validate()
+            .map_err(|e| file.invalid(&format!("{SECTION}.{}", e.key), e.value, e.reason))?;
+        Ok(config)
+    }
+
+    /// Rejects values the stage cannot work with, naming the first offending key.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        check(
+            (8..=4096).contains(&self.n_directions),
+            "n_directions",
+            self.n_directions,
+            "between 8 and 4096 directions",
+        )?;
+        check(
+            self.sample_radius.is_finite() && self.sample_radius > 0.0,
+            "sample_radius",
+            self.sample_radius,
+            "a radius in metres, finite and positive",
+        )?;
+        check(
+            self.bias.is_finite() && self.bias >= 0.0,
+            "bias",
+            self.bias,
+            "a depth in metres, finite and not negative",
+        )?;
+        check(
+            self.min_samples >= 1,
+            "min_samples",
+            self.min_samples,
+            "at least 1",
+        )?;
+        check(
+            self.max_samples >= self.min_samples,
+            "max_samples",
+            self.max_samples,
+            "must be at least min_samples",
+        )?;
+        check(
+            self.black < self.saturated,
+            "black",
+            self.black,
+            "must be below `saturated`, or no pixel qualifies",
+        )?;
+        check(
+            self.max_view_angle_deg > 0.0 && self.max_view_angle_deg <= 90.0,
+            "max_view_angle_deg",
+            self.max_view_angle_deg,
+            "an angle in degrees in (0, 90]",
+        )?;
+        check(
+            self.max_edge.is_finite() && self.max_edge > 0.0,
+            "max_edge",
+            self.max_edge,
+            "a relative inverse-depth curvature, finite and positive",
+        )?;
+        check(
+            self.time_constant.is_finite() && self.time_constant >= 0.0,
+            "time_constant",
+            self.time_constant,
+            "seconds, finite and not negative (0 disables the filter)",
+        )?;
+        check(
+            self.regularization.is_finite() && self.regularization >= 0.0,
+            "regularization",
+            self.regularization,
+            "finite and not negative",
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn parse(text: &str) -> Result<IlluminationConfig, ConfigError> {
+        IlluminationConfig::from_file(&ConfigFile::parse(text, Path::new("cfg.yaml"))?)
+    }
+
+    #[test]
+    fn defaults_are_valid_and_partial_sections_keep_them() {
+        assert_eq!(IlluminationConfig::default().validate(), Ok(()));
+        assert_eq!(parse("other: {}\n").unwrap(), IlluminationConfig::default());
+        let c = parse("illumination:\n  mode: fast\n  readout: band1\n  visibility: binary\n")
+            .unwrap();
+        assert_eq!(c.mode, TransferMode::Fast);
+        assert_eq!(c.readout, Readout::Band1);
+        assert_eq!(c.visibility, VisibilityMode::Binary);
+        assert_eq!(c.n_directions, 64);
+    }
+
+    #[test]
+    fn impossible_values_are_rejected_naming_the_key() {
+        type Spoil = fn(&mut IlluminationConfig);
+        let cases: [(&str, Spoil); 10] = [
+            ("n_directions", |c| c.n_directions = 3),
+            ("sample_radius", |c| c.sample_radius = 0.0),
+            ("bias", |c| c.bias = f32::NAN),
+            ("min_samples", |c| c.min_samples = 0),
+            ("max_samples", |c| c.max_samples = 5),
+            ("black", |c| c.black = 255),
+            ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
+            ("max_edge", |c| c.max_edge = -1.0),
+            ("time_constant", |c| c.time_constant = f64::INFINITY),
+            ("regularization", |c| c.regularization = -1e-3),
+        ];
+        for (key, spoil) in cases {
+            let mut c = IlluminationConfig::default();
+            spoil(&mut c);
+            let err = c.validate().unwrap_err();
+            assert_eq!(err.key, key);
+            assert!(err.to_string().starts_with(&format!("illumination.{key} = ")));
+        }
+    }
+
+    #[test]
+    fn file_errors_name_file_and_full_key() {
+        let err = parse("illumination:\n  sample_radius: -1\n").unwrap_err().to_string();
+        assert!(err.contains("cfg.yaml") && err.contains("`illumination.sample_radius`"), "{err}");
+        let err = parse("illumination:\n  readout: brightest\n").unwrap_err().to_string();
+        assert!(err.contains("illumination.readout"), "{err}");
+        let err = parse("illumination:\n  n_direction: 8\n").unwrap_err().to_string();
+        assert!(err.contains("unknown field `n_direction`"), "{err}");
+    }
+}

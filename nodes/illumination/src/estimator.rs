@@ -1,0 +1,224 @@
+//! The illumination stage: Gr (+ auxiliary buffers, pose, stamp) in, [`LightEstimate`] out —
+//! sample selection → radiance transfer T at the samples → normal equations of T·l = Ic →
+//! temporal filter → regularised solve → dominant-light readout → confidence.
+//!
+//! Unknown albedo: Ic = A·T·l, and one white light cannot be told from a lighter surface, so
+//! the fit returns A·l (per channel for the rgb SH). The dominant direction and the ratio of
+//! directional to ambient light survive unchanged; absolute intensities are albedo-scaled.
+use crate::config::{IlluminationConfig, SECTION};
+use crate::directions::SamplingPattern;
+use crate::error::IlluminationError;
+use crate::readout::dominant;
+use crate::selection::select_samples;
+use crate::solve::{LightSolution, NormalEquations};
+use crate::temporal::TemporalFilter;
+use crate::transfer::RadianceTransfer;
+use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, Projection, Se3, Stage};
+use glam::Vec3;
+use tracing::info_span;
+
+/// Candidate directions of the readout searches (≈ 4.5° apart, then refined locally).
+const SEARCH_DIRECTIONS: usize = 2048;
+
+/// One frame for the illumination stage.
+#[derive(Debug, Clone)]
+pub struct IlluminationInput {
+    /// Gr from the depth filter: perspective, with color Ic and (ideally) the static mask.
+    pub gr: GBuffer,
+    /// Auxiliary buffers of the volume (left, right, top, light view), any projection.
+    pub aux: Vec<GBuffer>,
+    /// The tracked pose of this frame; it replaces Gr's `t_world_view` (the node takes it from tf).
+    pub t_world_camera: Se3,
+    /// Seconds, the stamp of Gr.
+    pub stamp: f64,
+}
+
+/// The light estimator (Section 5.2) with its temporal state.
+#[derive(Debug, Clone)]
+pub struct LightEstimator {
+    config: IlluminationConfig,
+    transfer: RadianceTransfer,
+    search: Vec<Vec3>,
+    temporal: TemporalFilter,
+}
+
+impl LightEstimator {
+    /// An estimator with `config`, rejected when [`IlluminationConfig::validate`] rejects it.
+    pub fn new(config: IlluminationConfig) -> Result<Self, IlluminationError> {
+        config.validate()?;
+        let pattern = SamplingPattern::new(config.n_directions as usize, config.seed)?;
+        Ok(Self {
+            transfer: RadianceTransfer::new(
+                pattern,
+                config.sample_radius,
+                config.bias,
+                config.visibility,
+            ),
+            search: fibonacci_sphere(SEARCH_DIRECTIONS),
+            temporal: TemporalFilter::new(config.time_constant),
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &IlluminationConfig {
+        &self.config
+    }
+
+    pub fn transfer(&self) -> &RadianceTransfer {
+        &self.transfer
+    }
+
+    /// Forgets the temporal state.
+    pub fn reset(&mut self) {
+        self.temporal.reset();
+    }
+
+    /// This frame's normal equations alone (no temporal state), from Gr at its own
+    /// `t_world_view`: selected samples, their T and Ic.
+    pub fn frame_equations(
+        &self,
+        gr: &GBuffer,
+        aux: &[GBuffer],
+    ) -> Result<NormalEquations, IlluminationError> {
+        let intrinsics = check_inputs(gr, aux)?;
+        let aux = if self.config.use_aux { aux } else { &[] };
+        let samples = {
+            let _span = info_span!("select_samples").entered();
+            select_samples(gr, &intrinsics, self.config.mode, &self.config)
+        };
+        let cells: Vec<_> = samples.iter().map(|s| s.cell).collect();
+        let t = self.transfer.transfer_at(gr, aux, self.config.mode, &cells);
+        let mut eq = NormalEquations::default();
+        for (t, s) in t.iter().zip(&samples) {
+            eq.add_row(t, s.ic);
+        }
+        Ok(eq)
+    }
+
+    /// The filtered estimate after folding in `input`.
+    pub fn estimate(&mut self, input: IlluminationInput) -> Result<LightEstimate, IlluminationError> {
+        let _span = info_span!("illumination").entered();
+        let IlluminationInput {
+            mut gr,
+            aux,
+            t_world_camera,
+            stamp,
+        } = input;
+        gr.t_world_view = t_world_camera;
+        let frame = self.frame_equations(&gr, &aux)?;
+        let filtered = self.temporal.update(stamp, &frame);
+        let _span = info_span!("light_solve").entered();
+        Ok(light_estimate(
+            filtered,
+            filtered.solve(self.config.regularization).as_ref(),
+            &self.config,
+            &self.search,
+            t_world_camera,
+            stamp,
+            frame.rows,
+        ))
+    }
+}
+
+/// The estimate from solved normal equations; confidence 0 (and the default light) without a
+/// solution, a dominant light, or `min_samples` rows in this frame.
+fn light_estimate(
+    eq: &NormalEquations,
+    solution: Option<&LightSolution>,
+    config: &IlluminationConfig,
+    search: &[Vec3],
+    t_world_camera: Se3,
+    stamp: f64,
+    frame_rows: f64,
+) -> LightEstimate {
+    let empty = LightEstimate {
+        stamp,
+        sample_count: frame_rows as u32,
+        ..LightEstimate::default()
+    };
+    let Some(s) = solution else {
+        return empty;
+    };
+    let Some(d) = dominant(config.readout, eq, &s.l[0], search) else {
+        return LightEstimate {
+            sh_world: s.l[0],
+            ..empty
+        };
+    };
+    let camera = t_world_camera
+        .rotation
+        .conjugate()
+        .mul_vec3(d.direction.as_dvec3())
+        .as_vec3();
+    let fresh = frame_rows >= config.min_samples as f64;
+    LightEstimate {
+        stamp,
+        sh_world: s.l[0],
+        ambient_sh_rgb: to_arcore_rgb(&s.l[1], &s.l[2], &s.l[3]),
+        dominant_direction_world: d.direction,
+        dominant_direction_camera: camera,
+        intensity: d.intensity,
+        residual: s.residual_rms[0],
+        confidence: if fresh && d.intensity > 0.0 {
+            confidence(s, eq.rows, config.min_samples)
+        } else {
+            0.0
+        },
+        sample_count: eq.rows.round() as u32,
+    }
+}
+
+/// Confidence in [0, 1]: the product of a fit term 1/(1 + (rel/0.3)²) with rel the RMS residual
+/// relative to the RMS intensity, a count term rows/(rows + min_samples), and a conditioning
+/// term rising from 0 at λmin/λmax = 10⁻⁶ to 1 at 10⁻² (bands 0–2). Never NaN.
+pub fn confidence(s: &LightSolution, rows: f64, min_samples: u32) -> f32 {
+    let rel = s.residual_rms[0] / s.intensity_rms[0].max(f32::MIN_POSITIVE);
+    let fit = 1.0 / (1.0 + (rel / 0.3).powi(2));
+    let count = (rows / (rows + min_samples as f64)) as f32;
+    let conditioning = ((s.conditioning.max(1e-30).log10() + 6.0) / 4.0).clamp(0.0, 1.0);
+    let c = fit * count * conditioning;
+    if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Gr must be a valid perspective buffer with color; aux buffers must be valid.
+fn check_inputs(gr: &GBuffer, aux: &[GBuffer]) -> Result<Intrinsics, IlluminationError> {
+    let Projection::Perspective(k) = gr.projection else {
+        return Err(IlluminationError::NotPerspective {
+            view: gr.view.clone(),
+        });
+    };
+    k.validate()?;
+    gr.validate().map_err(IlluminationError::Gr)?;
+    if gr.color.is_none() {
+        return Err(IlluminationError::NoColor {
+            view: gr.view.clone(),
+        });
+    }
+    for (index, a) in aux.iter().enumerate() {
+        a.validate().map_err(|source| IlluminationError::Aux {
+            index,
+            view: a.view.clone(),
+            source,
+        })?;
+    }
+    Ok(k)
+}
+
+impl Stage for LightEstimator {
+    type Input = IlluminationInput;
+    type Output = LightEstimate;
+    type Error = IlluminationError;
+
+    fn name(&self) -> &'static str {
+        SECTION
+    }
+
+    fn process(&mut self, input: IlluminationInput) -> Result<LightEstimate, IlluminationError> {
+        self.estimate(input)
+    }
+}

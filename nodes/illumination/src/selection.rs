@@ -1,0 +1,188 @@
+//! Which pixels of Gr become rows of T·l = Ic (Section 5.2), and their linear intensities.
+//! A row is only as good as its geometry and its color: valid depth and normal, not saturated
+//! (clipped shading) or black, optionally Static only (fused volume normals rather than per-frame
+//! ones), no depth edge (the normal and the SSDO samples straddle two surfaces there) and no
+//! grazing normal (its depth-derived normal is the noisiest). At most M are kept, spread evenly
+//! over the image in scan order.
+use crate::config::IlluminationConfig;
+use crate::solve::CHANNELS;
+use crate::transfer::TransferMode;
+use arlight_core::{GBuffer, Intrinsics, PixelSource};
+use std::sync::OnceLock;
+
+/// One row of the fit: a cell of the transfer grid and its intensities ([`CHANNELS`] order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub cell: (u32, u32),
+    pub ic: [f32; CHANNELS],
+}
+
+/// The sRGB transfer function inverted: 8-bit code → linear value in [0, 1].
+pub fn srgb_to_linear(code: u8) -> f32 {
+    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
+    LUT.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let c = i as f32 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        })
+    })[code as usize]
+}
+
+/// Linear Rec. 709 luminance, r, g, b of an sRGB pixel: the right-hand sides of the fit.
+pub fn linear_intensity(rgb: [u8; 3]) -> [f32; CHANNELS] {
+    let [r, g, b] = rgb.map(srgb_to_linear);
+    [0.2126 * r + 0.7152 * g + 0.0722 * b, r, g, b]
+}
+
+/// The samples of `gr` (perspective, with color) on `mode`'s grid, per the module's rules.
+pub fn select_samples(
+    gr: &GBuffer,
+    intrinsics: &Intrinsics,
+    mode: TransferMode,
+    config: &IlluminationConfig,
+) -> Vec<Sample> {
+    let Some(color) = &gr.color else {
+        return Vec::new();
+    };
+    let (w, h) = (gr.depth.width(), gr.depth.height());
+    let (gw, gh) = mode.grid_size(w, h);
+    let min_cos = config.max_view_angle_deg.to_radians().cos();
+    let candidates: Vec<Sample> = (0..gh)
+        .flat_map(|j| (0..gw).map(move |i| (i, j)))
+        .filter_map(|(i, j)| {
+            let (u, v) = mode.grid_pixel(i, j, w, h);
+            let source = gr.source.as_ref().map(|s| *s.get(u, v));
+            let usable = match source {
+                Some(PixelSource::Invalid) => false,
+                Some(PixelSource::Dynamic) | None => !config.static_only,
+                Some(PixelSource::Static) => true,
+            };
+            let rgb = *color.get(u, v);
+            let exposed = rgb.iter().all(|&c| c <= config.saturated)
+                && rgb.iter().all(|&c| c > config.black);
+            (usable
+                && exposed
+                && facing(gr, intrinsics, u, v, min_cos)
+                && !on_edge(gr, u, v, config.max_edge))
+            .then(|| Sample {
+                cell: (i, j),
+                ic: linear_intensity(rgb),
+            })
+        })
+        .collect();
+    spread(candidates, config.max_samples as usize)
+}
+
+/// At most `max` of `items`, evenly spaced in their order.
+fn spread<T: Copy>(items: Vec<T>, max: usize) -> Vec<T> {
+    if items.len() <= max {
+        return items;
+    }
+    (0..max).map(|k| items[k * items.len() / max]).collect()
+}
+
+/// Whether pixel (u, v) has a finite depth and a normal within the view-angle limit.
+fn facing(gr: &GBuffer, k: &Intrinsics, u: u32, v: u32, min_cos: f32) -> bool {
+    let z = *gr.depth.get(u, v);
+    let n = *gr.normals.get(u, v);
+    let ray = k.unproject(u as f32, v as f32, 1.0).normalize();
+    z.is_finite() && z > 0.0 && n.is_finite() && -n.dot(ray) >= min_cos
+}
+
+/// Whether (u, v) is on or next to a depth discontinuity: a neighbour is missing, or the second
+/// difference of inverse depth (exactly 0 on a plane under perspective) exceeds `max_edge`
+/// relative to the pixel's own inverse depth.
+fn on_edge(gr: &GBuffer, u: u32, v: u32, max_edge: f32) -> bool {
+    let q = |du: i64, dv: i64| {
+        gr.depth
+            .get_checked(u as i64 + du, v as i64 + dv)
+            .filter(|z| z.is_finite() && **z > 0.0)
+            .map(|z| 1.0 / z)
+    };
+    let (Some(c), Some(l), Some(r), Some(t), Some(b)) = (q(0, 0), q(-1, 0), q(1, 0), q(0, -1), q(0, 1))
+    else {
+        return true;
+    };
+    let curvature = (l + r - 2.0 * c).abs().max((t + b - 2.0 * c).abs());
+    curvature > max_edge * c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arlight_core::{Image, Projection, Se3};
+    use glam::Vec3;
+
+    fn plane(w: u32, h: u32) -> (GBuffer, Intrinsics) {
+        let k = Intrinsics {
+            width: w,
+            height: h,
+            fx: 20.0,
+            fy: 20.0,
+            cx: (w as f32 - 1.0) / 2.0,
+            cy: (h as f32 - 1.0) / 2.0,
+        };
+        let gr = GBuffer {
+            view: "camera".into(),
+            projection: Projection::Perspective(k),
+            t_world_view: Se3::IDENTITY,
+            depth: Image::filled(w, h, 1.0),
+            normals: Image::filled(w, h, Vec3::NEG_Z),
+            weights: None,
+            color: Some(Image::filled(w, h, [128; 3])),
+            source: Some(Image::filled(w, h, PixelSource::Static)),
+        };
+        (gr, k)
+    }
+
+    #[test]
+    fn srgb_decoding_matches_the_standard() {
+        assert_eq!(srgb_to_linear(0), 0.0);
+        assert_eq!(srgb_to_linear(255), 1.0);
+        assert!((srgb_to_linear(128) - 0.2158).abs() < 1e-3);
+        let [y, r, g, b] = linear_intensity([255, 255, 255]);
+        assert!((y - 1.0).abs() < 1e-5 && r == 1.0 && g == 1.0 && b == 1.0);
+    }
+
+    #[test]
+    fn rejects_edges_borders_clipped_dynamic_and_keeps_at_most_m() {
+        let (mut gr, k) = plane(20, 10);
+        let mut config = IlluminationConfig::default();
+        // Borders lack a neighbour: 18 × 8 interior pixels.
+        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 18 * 8);
+        // A step in depth at u = 10 removes the columns beside it.
+        for v in 0..10 {
+            for u in 10..20 {
+                gr.depth.set(u, v, 1.5);
+            }
+        }
+        let s = select_samples(&gr, &k, TransferMode::Full, &config);
+        assert!(s.iter().all(|s| s.cell.0 != 9 && s.cell.0 != 10));
+        assert_eq!(s.len(), 16 * 8);
+        let color = gr.color.as_mut().unwrap();
+        color.set(5, 5, [255, 100, 100]);
+        color.set(6, 5, [0, 0, 9]);
+        gr.source.as_mut().unwrap().set(7, 5, PixelSource::Dynamic);
+        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 16 * 8 - 2);
+        config.static_only = true;
+        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 16 * 8 - 3);
+        config.max_samples = 10;
+        let s = select_samples(&gr, &k, TransferMode::Full, &config);
+        assert_eq!(s.len(), 10);
+        assert!(s.last().unwrap().cell.1 >= 7, "spread over the rows: {:?}", s.last());
+    }
+
+    #[test]
+    fn grazing_normals_are_dropped() {
+        let (mut gr, k) = plane(8, 8);
+        gr.normals.set(3, 3, Vec3::new(0.99, 0.0, -0.14).normalize());
+        let config = IlluminationConfig::default();
+        let s = select_samples(&gr, &k, TransferMode::Full, &config);
+        assert!(!s.iter().any(|s| s.cell == (3, 3)));
+        assert_eq!(s.len(), 6 * 6 - 1);
+    }
+}
