@@ -23,4 +23,5 @@ pub use error::{InvalidOption, SourceError};
 pub use frame::{FrameSource, GroundTruth, RgbdFrame};
 pub use pacer::{Pace, Pacer, Pacing, RateMode};
 pub use playback::{Playback, PlaybackStats, Step};
+pub use tum::calibration::IntrinsicsPreset;
 pub use tum::{TumOptions, TumSource};
