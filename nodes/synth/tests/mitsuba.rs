@@ -84,8 +84,10 @@ fn color_is_close_to_mitsuba() {
             mad / n,
             bias / n
         );
-        assert!(mad / n < 6.0, "{}", mad / n);
-        assert!((bias / n).abs() < 4.0, "{}", bias / n);
+        // Measured 1.2–1.6 levels (our 16 spp noise plus Mitsuba's 64 spp noise; Mitsuba's
+        // Gaussian pixel filter vs our box filter at edges).
+        assert!(mad / n < 3.0, "{}", mad / n);
+        assert!((bias / n).abs() < 1.0, "{}", bias / n);
     }
 }
 
