@@ -66,6 +66,12 @@ pub struct SensorConfig {
     pub color_frame_id: String,
     /// Depth is registered to color, so by default both share the color optical frame.
     pub depth_frame_id: String,
+    /// Camera topics with reliable QoS instead of ROS's sensor-data profile (best effort): for
+    /// recording and for `rate: as_fast_as_possible` pipelines that must not lose a frame.
+    pub reliable: bool,
+    /// Hold each frame until at least this many subscribers listen on the color topic, so a
+    /// graph that is still starting loses nothing (0 = publish regardless).
+    pub wait_for_subscribers: usize,
 }
 
 impl Default for SensorConfig {
@@ -83,6 +89,8 @@ impl Default for SensorConfig {
             loop_playback: false,
             color_frame_id: frames::CAMERA_OPTICAL.into(),
             depth_frame_id: frames::CAMERA_OPTICAL.into(),
+            reliable: false,
+            wait_for_subscribers: 0,
         }
     }
 }

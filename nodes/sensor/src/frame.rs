@@ -1,8 +1,7 @@
 //! One RGB-D frame and the interface every source (TUM folder, OpenNI2 device, .oni file,
 //! synthetic scene) implements, so the sensor node has one loop whatever the source.
 use crate::error::SourceError;
-use arlight_core::ground_truth::FrameLight;
-use arlight_core::{ColorImage, DepthImage, Intrinsics, Se3};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, LightEstimate, Se3};
 
 /// A color image and the depth image registered to it (same camera, same pixel grid).
 #[derive(Debug, Clone, PartialEq)]
@@ -22,8 +21,9 @@ pub struct RgbdFrame {
 pub struct GroundTruth {
     /// Maps points of the camera optical frame into the world frame.
     pub t_world_camera: Se3,
-    /// The light as seen from this frame (`lights.json`), when the dataset has one.
-    pub light: Option<FrameLight>,
+    /// The true light of this frame (`lights.json`, via `LightsFile::true_light`), in the same
+    /// shape as the illumination stage's estimate so evaluation compares like with like.
+    pub light: Option<LightEstimate>,
 }
 
 /// A source of RGB-D frames.

@@ -1,17 +1,16 @@
 //! arlight-sensor: the first stage of Fig. 2b — RGB-D frames from any source, in the shape the
 //! sensor node publishes them. No ROS here: the node (arlight-ros) only copies what this crate
-//! hands it into messages, so every source and every encoding is tested without DDS.
+//! hands it into messages (arlight-ros `convert` holds the one pixel-encoding implementation), so
+//! every source is tested without DDS.
 //!
 //! - [`frame`]: [`RgbdFrame`] and the [`FrameSource`] interface every source implements.
 //! - [`tum`]: TUM RGB-D dataset folders (rgb.txt, depth.txt, groundtruth.txt, calibration.yaml).
-//! - [`encoding`]: the topic contract's pixel encodings (rgb8, 16UC1 mm, 32FC1 m, CameraInfo).
 //! - [`pacer`]: when each frame is due (real time, fixed rate, as fast as possible, single step).
 //! - [`playback`]: the node's loop without ROS — skip and count bad frames, loop, pace.
 //! - [`config`]: the `sensor:` section of a parameter file and [`open_source`], which turns it
 //!   into a source.
 //! - [`error`]: [`SourceError`], which names the offending file and the fix.
 pub mod config;
-pub mod encoding;
 pub mod error;
 pub mod frame;
 pub mod pacer;

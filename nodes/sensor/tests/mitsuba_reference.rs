@@ -102,12 +102,21 @@ fn ground_truth_pose_and_light_are_attached() {
     assert!(gt.t_world_camera.rotation_angle_to(&pose) < 1e-9);
     assert_eq!(gt.t_world_camera.translation.x, -0.583212959);
     let light = gt.light.expect("lights.json is attached");
-    assert_eq!(light.index, 0);
-    assert_eq!(light.timestamp, stamp);
-    assert_eq!(light.active_light, "front_left");
-    assert_eq!(light.sh_camera_rgb.len(), 16);
+    assert_eq!(light.stamp, stamp);
+    assert_eq!(light.sh_world[0], 0.978018);
+    assert_eq!(light.confidence, 1.0);
+    let toward_lamp = glam::Vec3::new(-0.454519, -0.454519, 0.766044);
+    assert!(light.dominant_direction_world.distance(toward_lamp) < 1e-5);
+    // lights.json, frame 0: the same direction in the camera optical frame.
+    let camera = glam::Vec3::new(-0.253736, -0.467312, -0.846899);
+    assert!(light.dominant_direction_camera.distance(camera) < 1e-5);
     let f29 = src.read_frame(29).unwrap().unwrap();
-    assert_eq!(f29.ground_truth.unwrap().light.unwrap().index, 29);
+    let l29 = f29.ground_truth.unwrap().light.unwrap();
+    assert_eq!(l29.stamp, f29.stamp);
+    assert!(
+        l29.dominant_direction_camera.distance(camera) > 0.05,
+        "the camera moved"
+    );
 }
 
 /// World points of every `stride`-th valid pixel, under `t_world_camera`.

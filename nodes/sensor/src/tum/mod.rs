@@ -214,8 +214,7 @@ impl TumSource {
                 light: self
                     .lights
                     .as_ref()
-                    .and_then(|l| l.frame_at(stamp))
-                    .cloned(),
+                    .and_then(|l| l.frame_at(stamp).and_then(|f| l.true_light(f))),
             });
         Ok(Some(RgbdFrame {
             stamp,
