@@ -81,7 +81,8 @@ impl ProjectiveIntegrator {
         let (width, height) = (depth.width() as f32, depth.height() as f32);
         let voxels = blocks
             .filter(|(b, _)| marked[*b].load(Ordering::Relaxed))
-            .map(|(b, (tsdf, weight))| {
+            .map(|(b, ((tsdf, weight), observed))| {
+                *observed = true;
                 let mut updated = 0;
                 for (local, (f_old, w_old)) in tsdf.iter_mut().zip(weight.iter_mut()).enumerate() {
                     let p =

@@ -6,16 +6,19 @@
 //!
 //! - [`volume`]: [`TsdfVolume`], V: truncated signed distance + weight, block-major, trilinear.
 //! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band.
+//! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
 pub mod config;
 pub mod integrate;
+pub mod pyramid;
 pub mod raycast;
 pub mod views;
 pub mod volume;
 
 pub use config::{FusionConfig, InvalidParameter};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};
+pub use pyramid::DepthPyramid;
 pub use raycast::{RaycastView, Raycaster};
 pub use views::aux_views;
 pub use volume::{TsdfSample, TsdfVolume, VolumeGeometry};

@@ -6,13 +6,17 @@
 //! view frame, so t is the depth along the view axis for either projection (for a pinhole o is
 //! the optical centre; for a parallel projection d is the view axis). The ray is clipped to the
 //! workspace cube, then marched:
-//! - where V is unobserved, by the truncation distance µ (empty-space skipping: a surface is
-//!   always preceded by at least µ of observed positive band);
+//! - through blocks no truncation band reached, by the truncation distance µ (empty-space
+//!   skipping: every observed surface lies in an observed block); through unobserved voxels of
+//!   observed blocks in half voxels, where a grazing view may have left a band thinner than µ;
 //! - where F > 0, by F·µ (F is a distance to the surface in units of µ), at least half a voxel;
+//! - when such a step lands outside the observed band, the step is re-marched in half voxels
+//!   ([`fine_search`]: F is projective, so it can overestimate the distance along other rays);
 //! - at the first + → − sign change, the zero crossing is refined by two secant steps on the
 //!   trilinear F (KinectFusion's t* = t − Δt·F₊/(F₊ − F₋)).
 //!
-//! A ray that meets the back of a surface (a − sample not preceded by a + one) has no surface.
+//! A ray that starts behind a surface has none; one that enters negative F straight from
+//! unobserved space meets a surface whose free side no camera saw ([`observed_boundary`]).
 use crate::volume::TsdfVolume;
 use arlight_core::{GBuffer, Image, Projection, Se3};
 use glam::{Affine3A, Vec3};
@@ -109,15 +113,30 @@ fn march(
     let mu = volume.truncation() / scale;
     let min_step = 0.5 * volume.voxel_size() / scale;
     let mut previous: Option<(f32, f32)> = None;
+    let mut last_unobserved: Option<f32> = None;
     while t <= t_end {
         match volume.sample(o + d * t) {
             None => {
-                previous = None;
-                t += mu;
+                if let Some(last) = previous.take() {
+                    // The F·µ step left the observed band: the surface may lie in between.
+                    match fine_search(volume, o, d, last, t, min_step) {
+                        Ok(hit) => return hit,
+                        Err(resume) => t = resume,
+                    }
+                }
+                last_unobserved = Some(t);
+                t += if volume.block_observed(o + d * t) {
+                    min_step
+                } else {
+                    mu
+                };
             }
             Some(s) if s.tsdf < 0.0 => {
-                let (tp, fp) = previous?;
-                return refine(volume, o, d, (tp, fp), (t, s.tsdf));
+                return match (previous, last_unobserved) {
+                    (Some(last), _) => refine(volume, o, d, last, (t, s.tsdf)),
+                    (None, Some(tu)) => observed_boundary(volume, o, d, tu, t, min_step),
+                    (None, None) => None,
+                };
             }
             Some(s) => {
                 previous = Some((t, s.tsdf));
@@ -126,6 +145,53 @@ fn march(
         }
     }
     None
+}
+
+/// A ray that goes from unobserved space straight into negative F meets a surface whose free side
+/// no camera observed (its rays had no depth beyond it: a sphere's top seen against the void, a
+/// table's underside): the observed band behind a surface starts at the surface, so the surface is
+/// taken where observation starts, found in half-voxel `step`s from `t_unobserved` to `t_inside`.
+/// This is what an occlusion buffer must see (the auxiliary views look at V from sides no camera
+/// took), and a camera ray rarely meets it.
+fn observed_boundary(
+    volume: &TsdfVolume,
+    o: Vec3,
+    d: Vec3,
+    t_unobserved: f32,
+    t_inside: f32,
+    step: f32,
+) -> Option<Hit> {
+    let mut t = t_unobserved + step;
+    while t < t_inside && volume.sample(o + d * t).is_none() {
+        t += step;
+    }
+    let t = t.min(t_inside);
+    hit_at(volume, o + d * t, t)
+}
+
+/// Re-marches `(t₊, F₊)..t_stop` in `step`s after a step from a positive sample landed outside
+/// the observed band. F is a projective distance, measured along the rays of the cameras that
+/// observed the surface, so along another ray it can exceed the distance to the surface — at
+/// grazing angles by more than the thin negative band behind it. `Ok` with the surface (or `None`
+/// at a back face) when a zero crossing is found; `Err(t)` with where coarse marching resumes.
+fn fine_search(
+    volume: &TsdfVolume,
+    o: Vec3,
+    d: Vec3,
+    (mut tp, mut fp): (f32, f32),
+    t_stop: f32,
+    step: f32,
+) -> Result<Option<Hit>, f32> {
+    let mut t = tp + step;
+    while t < t_stop {
+        match volume.sample(o + d * t) {
+            None => return Err(t),
+            Some(s) if s.tsdf < 0.0 => return Ok(refine(volume, o, d, (tp, fp), (t, s.tsdf))),
+            Some(s) => (tp, fp) = (t, s.tsdf),
+        }
+        t += step;
+    }
+    Err(t_stop)
 }
 
 /// The zero crossing between a positive sample `(t₊, F₊)` and a negative one `(t₋, F₋)`: two
@@ -147,13 +213,15 @@ fn refine(
         }
     }
     let t = secant(tp, fp, tn, f_n);
-    let p = o + d * t;
-    let weight = volume.sample(p)?.weight;
-    let normal_world = volume.gradient(p)?;
+    hit_at(volume, o + d * t, t)
+}
+
+/// The hit at world point `p`, ray depth `t`: its normal and weight from V.
+fn hit_at(volume: &TsdfVolume, p: Vec3, t: f32) -> Option<Hit> {
     Some(Hit {
         depth: t,
-        normal_world,
-        weight,
+        normal_world: volume.gradient(p)?,
+        weight: volume.sample(p)?.weight,
     })
 }
 

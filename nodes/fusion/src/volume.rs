@@ -102,6 +102,9 @@ pub struct TsdfVolume {
     geometry: VolumeGeometry,
     tsdf: Vec<f32>,
     weight: Vec<f32>,
+    /// Per block: whether any frame's truncation band reached it. Raycasting crosses blocks no
+    /// band reached by the truncation distance and observed blocks in half voxels.
+    observed_blocks: Vec<bool>,
 }
 
 impl TsdfVolume {
@@ -120,6 +123,7 @@ impl TsdfVolume {
             },
             tsdf: vec![1.0; n * n * n],
             weight: vec![0.0; n * n * n],
+            observed_blocks: vec![false; n * n * n / BLOCK_VOXELS],
         })
     }
 
@@ -127,6 +131,7 @@ impl TsdfVolume {
     pub fn reset(&mut self) {
         self.tsdf.fill(1.0);
         self.weight.fill(0.0);
+        self.observed_blocks.fill(false);
     }
 
     pub fn geometry(&self) -> &VolumeGeometry {
@@ -158,6 +163,14 @@ impl TsdfVolume {
         self.weight.iter().all(|&w| w == 0.0)
     }
 
+    /// Whether some frame's truncation band reached the block holding `p` (false outside).
+    #[inline]
+    pub fn block_observed(&self, p: Vec3) -> bool {
+        self.geometry
+            .block_of(p)
+            .is_some_and(|b| self.observed_blocks[b])
+    }
+
     /// (F, W) of voxel (i, j, k), `None` outside the grid.
     pub fn voxel(&self, v: UVec3) -> Option<TsdfSample> {
         (v.max_element() < self.geometry.resolution).then(|| {
@@ -169,11 +182,10 @@ impl TsdfVolume {
         })
     }
 
-    /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
-    /// of the 8 surrounding voxels is unobserved (W = 0), so an unobserved voxel's F = 1 never
-    /// blends into a surface.
+    /// The storage indices and trilinear coefficients of the 8 voxels around world point `p`;
+    /// `None` outside the outermost voxel centres.
     #[inline]
-    pub fn sample(&self, p: Vec3) -> Option<TsdfSample> {
+    fn corners(&self, p: Vec3) -> Option<[(usize, f32); 8]> {
         let g = &self.geometry;
         let c = (p - g.origin) / g.voxel_size - 0.5;
         let base = c.floor();
@@ -182,45 +194,64 @@ impl TsdfVolume {
         }
         let f = c - base;
         let base = base.as_uvec3();
-        let (mut tsdf, mut weight) = (0.0, 0.0);
-        for corner in 0..8u32 {
+        Some(std::array::from_fn(|corner| {
+            let corner = corner as u32;
             let d = UVec3::new(corner & 1, (corner >> 1) & 1, corner >> 2);
-            let i = g.index(base + d);
+            let t = Vec3::select(d.cmpeq(UVec3::ZERO), 1.0 - f, f);
+            (g.index(base + d), t.x * t.y * t.z)
+        }))
+    }
+
+    /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
+    /// of the 8 surrounding voxels is unobserved (W = 0), so an unobserved voxel's F = 1 never
+    /// blends into a surface.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> Option<TsdfSample> {
+        let (mut tsdf, mut weight) = (0.0, 0.0);
+        for (i, k) in self.corners(p)? {
             let w = self.weight[i];
             if w == 0.0 {
                 return None;
             }
-            let t = Vec3::select(d.cmpeq(UVec3::ZERO), 1.0 - f, f);
-            let k = t.x * t.y * t.z;
             tsdf += k * self.tsdf[i];
             weight += k * w;
         }
         Some(TsdfSample { tsdf, weight })
     }
 
-    /// The TSDF gradient direction at `p` by central differences of trilinear samples one voxel
-    /// apart (KinectFusion's surface normal: it points away from the surface into free space,
-    /// towards the sensors that observed it). `None` where a sample is missing or it vanishes.
+    /// The TSDF gradient direction at `p` by central differences one voxel apart (KinectFusion's
+    /// surface normal: it points away from the surface into free space, towards the sensors that
+    /// observed it). Differentiates the stored F with unobserved voxels at their initial F = 1
+    /// ("free"), so a surface at the edge of the observed band — seen only at a grazing angle —
+    /// still has a normal. `None` outside the grid or where the gradient vanishes.
     pub fn gradient(&self, p: Vec3) -> Option<Vec3> {
         let h = self.geometry.voxel_size;
-        let diff = |axis: Vec3| -> Option<f32> {
-            Some(self.sample(p + axis * h)?.tsdf - self.sample(p - axis * h)?.tsdf)
+        let f = |q: Vec3| -> Option<f32> {
+            Some(
+                self.corners(q)?
+                    .iter()
+                    .map(|&(i, k)| k * self.tsdf[i])
+                    .sum(),
+            )
         };
+        let diff = |axis: Vec3| Some(f(p + axis * h)? - f(p - axis * h)?);
         Vec3::new(diff(Vec3::X)?, diff(Vec3::Y)?, diff(Vec3::Z)?).try_normalize()
     }
 
-    /// The integrator's view: the geometry and the blocks as `(block, (F, W))`, 512 voxels each
-    /// in storage order ([`VolumeGeometry::block_voxel`] names them), for rayon.
+    /// The integrator's view: the geometry and the blocks as `(block, (F, W, observed))`, 512
+    /// voxels each in storage order ([`VolumeGeometry::block_voxel`] names them), for rayon.
+    #[allow(clippy::type_complexity)]
     pub(crate) fn blocks_mut(
         &mut self,
     ) -> (
         VolumeGeometry,
-        impl IndexedParallelIterator<Item = (usize, (&mut [f32], &mut [f32]))>,
+        impl IndexedParallelIterator<Item = (usize, ((&mut [f32], &mut [f32]), &mut bool))>,
     ) {
         let blocks = self
             .tsdf
             .par_chunks_mut(BLOCK_VOXELS)
             .zip(self.weight.par_chunks_mut(BLOCK_VOXELS))
+            .zip(self.observed_blocks.par_iter_mut())
             .enumerate();
         (self.geometry, blocks)
     }

@@ -1,0 +1,243 @@
+//! The tracking input (KinectFusion Section 3.2, "surface measurement"): the depth frame
+//! bilateral-filtered, then halved twice into a 3-level pyramid, each level with its camera-frame
+//! points and normals. ICP runs coarse to fine over it.
+use crate::config::{BilateralConfig, DepthRange};
+use arlight_core::{DepthImage, Image, Intrinsics};
+use glam::Vec3;
+use rayon::prelude::*;
+use tracing::info_span;
+
+/// Pyramid levels (level 0 is the full-size frame; each next level halves the size).
+pub const LEVELS: usize = 3;
+
+/// A pixel's depth that tracking uses: finite and within the sensor's range.
+#[inline]
+fn usable(z: f32, range: &DepthRange) -> bool {
+    z.is_finite() && z >= range.min && z <= range.max
+}
+
+/// One level of the pyramid.
+#[derive(Debug, Clone)]
+pub struct PyramidLevel {
+    /// The camera at this level ([`Intrinsics::downsampled`]).
+    pub intrinsics: Intrinsics,
+    /// Filtered depth, NaN = none.
+    pub depth: DepthImage,
+    /// Camera-frame points, NaN where there is no depth.
+    pub points: Image<Vec3>,
+    /// Unit camera-frame normals facing the camera, NaN where a neighbour is missing or across a
+    /// depth edge.
+    pub normals: Image<Vec3>,
+}
+
+/// The 3-level depth pyramid of one frame.
+#[derive(Debug, Clone)]
+pub struct DepthPyramid {
+    levels: Vec<PyramidLevel>,
+}
+
+impl DepthPyramid {
+    /// Filters `depth` (seen by `intrinsics`, same size) with `bilateral` and builds the levels;
+    /// depths outside `range` are dropped first.
+    pub fn new(
+        depth: &DepthImage,
+        intrinsics: &Intrinsics,
+        bilateral: &BilateralConfig,
+        range: &DepthRange,
+    ) -> Self {
+        let _span = info_span!("depth_pyramid").entered();
+        let clipped = depth.map(|&z| if usable(z, range) { z } else { f32::NAN });
+        let max_step = 3.0 * bilateral.sigma_depth;
+        let mut current = bilateral_filter(&clipped, bilateral);
+        let mut levels = Vec::with_capacity(LEVELS);
+        for level in 0..LEVELS {
+            let k = intrinsics.downsampled(level as u32);
+            let next = (level + 1 < LEVELS).then(|| half_size(&current, max_step));
+            let (points, normals) = points_and_normals(&current, &k, max_step);
+            levels.push(PyramidLevel {
+                intrinsics: k,
+                depth: current,
+                points,
+                normals,
+            });
+            match next {
+                Some(n) => current = n,
+                None => break,
+            }
+        }
+        Self { levels }
+    }
+
+    /// Level `l` (0 = full size).
+    pub fn level(&self, l: usize) -> &PyramidLevel {
+        &self.levels[l]
+    }
+
+    /// Pixels with a point and a normal at level 0 (the denominator of the inlier ratio).
+    pub fn valid_pixels(&self) -> usize {
+        self.levels[0]
+            .normals
+            .as_slice()
+            .iter()
+            .filter(|n| n.is_finite())
+            .count()
+    }
+}
+
+/// The edge-preserving bilateral filter (Tomasi and Manduchi; KinectFusion eq 2): a weighted mean
+/// of valid neighbours within `radius`, weighted by exp(−Δpx²/2σs² − Δz²/2σd²). Missing pixels
+/// stay missing (no hole filling: ICP must not match invented surface).
+pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthImage {
+    let (w, h) = (depth.width(), depth.height());
+    if config.radius == 0 || w == 0 {
+        return depth.clone();
+    }
+    let r = config.radius as i64;
+    let inv_s = 1.0 / (2.0 * config.sigma_space * config.sigma_space);
+    let inv_d = 1.0 / (2.0 * config.sigma_depth * config.sigma_depth);
+    let mut out = Image::filled(w, h, f32::NAN);
+    out.as_mut_slice()
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each(|(v, row)| {
+            for (u, o) in row.iter_mut().enumerate() {
+                let z0 = *depth.get(u as u32, v as u32);
+                if !z0.is_finite() {
+                    continue;
+                }
+                let (mut sum, mut norm) = (0.0, 0.0);
+                for dv in -r..=r {
+                    for du in -r..=r {
+                        let Some(&z) = depth.get_checked(u as i64 + du, v as i64 + dv) else {
+                            continue;
+                        };
+                        if !z.is_finite() {
+                            continue;
+                        }
+                        let dz = z - z0;
+                        let k = (-((du * du + dv * dv) as f32) * inv_s - dz * dz * inv_d).exp();
+                        sum += k * z;
+                        norm += k;
+                    }
+                }
+                *o = sum / norm;
+            }
+        });
+    out
+}
+
+/// Halves a depth image for the next pyramid level (KinectFusion's block average): each output
+/// pixel is the mean of its 2×2 block when all four have depth within `max_step` of each other,
+/// missing otherwise — a block straddling an edge or a hole becomes a hole, not a flying pixel.
+/// Matches [`Intrinsics::downsampled`]'s pixel-centre convention.
+pub fn half_size(depth: &DepthImage, max_step: f32) -> DepthImage {
+    let (w, h) = ((depth.width() / 2).max(1), (depth.height() / 2).max(1));
+    Image::from_fn(w, h, |u, v| {
+        let block = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(du, dv)| {
+            depth
+                .get_checked((2 * u + du) as i64, (2 * v + dv) as i64)
+                .copied()
+                .unwrap_or(f32::NAN)
+        });
+        let (lo, hi) = block
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &z| {
+                (lo.min(z), hi.max(z))
+            });
+        if block.iter().all(|z| z.is_finite()) && hi - lo <= max_step {
+            block.iter().sum::<f32>() / 4.0
+        } else {
+            f32::NAN
+        }
+    })
+}
+
+/// Camera-frame points of `depth` and their normals by central differences,
+/// n = normalize((X(v+1) − X(v−1)) × (X(u+1) − X(u−1))), which faces the camera. A normal needs
+/// all four neighbours, each within `max_step` in depth of the centre: no normals across edges.
+pub fn points_and_normals(
+    depth: &DepthImage,
+    intrinsics: &Intrinsics,
+    max_step: f32,
+) -> (Image<Vec3>, Image<Vec3>) {
+    let nan = Vec3::splat(f32::NAN);
+    let points = Image::from_fn(depth.width(), depth.height(), |u, v| {
+        let z = *depth.get(u, v);
+        if z.is_finite() {
+            intrinsics.unproject(u as f32, v as f32, z)
+        } else {
+            nan
+        }
+    });
+    let normals = Image::from_fn(depth.width(), depth.height(), |u, v| {
+        let c = *points.get(u, v);
+        let at = |du: i64, dv: i64| {
+            points
+                .get_checked(u as i64 + du, v as i64 + dv)
+                .copied()
+                .filter(|p| p.is_finite() && (p.z - c.z).abs() <= max_step)
+        };
+        if !c.is_finite() {
+            return nan;
+        }
+        match (at(1, 0), at(-1, 0), at(0, 1), at(0, -1)) {
+            (Some(r), Some(l), Some(d), Some(t)) => {
+                (d - t).cross(r - l).try_normalize().unwrap_or(nan)
+            }
+            _ => nan,
+        }
+    });
+    (points, normals)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fronto_parallel_wall_has_normals_facing_the_camera_at_every_level() {
+        let k = Intrinsics::kinect_vga().downsampled(1);
+        let depth = Image::filled(k.width, k.height, 1.5);
+        let pyr = DepthPyramid::new(
+            &depth,
+            &k,
+            &BilateralConfig::default(),
+            &DepthRange::default(),
+        );
+        for l in 0..LEVELS {
+            let level = pyr.level(l);
+            assert_eq!(level.depth.width(), k.width >> l);
+            let n = *level.normals.get(10, 10);
+            assert!(n.dot(-Vec3::Z) > 0.9999, "level {l}: {n}");
+            let p = *level.points.get(3, 4);
+            assert!((p.z - 1.5).abs() < 1e-5);
+        }
+        // The border lacks a neighbour, so it has no normal.
+        assert!(pyr.level(0).normals.get(0, 5).is_nan());
+        assert_eq!(
+            pyr.valid_pixels(),
+            ((k.width - 2) * (k.height - 2)) as usize
+        );
+    }
+
+    #[test]
+    fn bilateral_keeps_edges_and_holes() {
+        let depth = Image::from_fn(8, 4, |u, v| match (u, v) {
+            (0, 0) => f32::NAN,
+            (u, _) if u < 4 => 1.0,
+            _ => 2.0,
+        });
+        let out = bilateral_filter(&depth, &BilateralConfig::default());
+        assert!(out.get(0, 0).is_nan());
+        assert!((out.get(3, 2) - 1.0).abs() < 1e-4);
+        assert!((out.get(4, 2) - 2.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn half_size_drops_blocks_across_edges() {
+        let depth = Image::from_fn(4, 2, |u, _| if u < 3 { 1.0 } else { 2.0 });
+        let half = half_size(&depth, 0.09);
+        assert_eq!(*half.get(0, 0), 1.0);
+        assert!(half.get(1, 0).is_nan());
+    }
+}

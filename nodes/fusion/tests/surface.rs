@@ -1,0 +1,167 @@
+//! V against the Mitsuba ground truth: frames integrated at their true poses, then raycast —
+//! Gv's depth, its normals, and the orthographic top buffer.
+mod common;
+
+use arlight_core::{GBuffer, Se3};
+use arlight_fusion::config::AuxConfig;
+use arlight_fusion::{aux_views, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume};
+use common::*;
+use glam::{DVec3, Vec3};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// Frames 0, 3, … 27 integrated at their true poses into a 128³ volume at 320×240: built once
+/// and shared by the tests of this file.
+fn fused() -> &'static TsdfVolume {
+    static VOLUME: OnceLock<TsdfVolume> = OnceLock::new();
+    VOLUME.get_or_init(|| {
+        let (k, frames) = frames(0..FRAMES, 1);
+        let mut volume = TsdfVolume::new(&desk_volume(128)).unwrap();
+        let integrator = ProjectiveIntegrator::new(depth_range());
+        let start = Instant::now();
+        for f in frames.iter().step_by(3) {
+            let stats = integrator.integrate(&mut volume, &f.depth, &k, &f.t_world_camera);
+            assert!(stats.voxels > 10_000, "{stats:?}");
+        }
+        eprintln!("integrated 10 frames in {:?}", start.elapsed());
+        volume
+    })
+}
+
+fn camera_raycast(frame: usize) -> (GBuffer, Frame) {
+    let (k, mut f) = frames(frame..frame + 1, 1);
+    let f = f.remove(0);
+    let start = Instant::now();
+    let gv = Raycaster.raycast(
+        fused(),
+        &RaycastView::camera(k, f.t_world_camera, depth_range()),
+    );
+    eprintln!("raycast 320x240 in {:?}", start.elapsed());
+    gv.validate().unwrap();
+    (gv, f)
+}
+
+fn percentile(mut v: Vec<f32>, p: f32) -> f32 {
+    v.sort_by(f32::total_cmp);
+    v[((v.len() - 1) as f32 * p).round() as usize]
+}
+
+#[test]
+fn raycast_depth_matches_the_true_depth() {
+    // Frame 13 is not among the integrated ones: V predicts a new view.
+    let (gv, truth) = camera_raycast(13);
+    let (lo, hi) = fused().bounds();
+    let (mut errors, mut inside) = (Vec::new(), 0usize);
+    for (i, (&dv, &d)) in gv
+        .depth
+        .as_slice()
+        .iter()
+        .zip(truth.depth.as_slice())
+        .enumerate()
+    {
+        let (u, v) = (i as u32 % gv.depth.width(), i as u32 / gv.depth.width());
+        let p = truth
+            .t_world_camera
+            .to_affine()
+            .transform_point3(gv.projection.unproject(u as f32, v as f32, d));
+        // Truth surfaces inside the workspace, away from its faces.
+        if !(d.is_finite() && p.cmpgt(lo + 0.05).all() && p.cmplt(hi - 0.05).all()) {
+            continue;
+        }
+        inside += 1;
+        if dv.is_finite() {
+            errors.push((dv - d).abs());
+        }
+    }
+    let coverage = errors.len() as f32 / inside as f32;
+    let within_5mm = errors.iter().filter(|&&e| e < 0.005).count() as f32 / errors.len() as f32;
+    let median = percentile(errors.clone(), 0.5);
+    eprintln!(
+        "Dv vs truth: {} px, coverage {coverage:.3}, median {:.2} mm, p95 {:.2} mm, within 5 mm {within_5mm:.3}",
+        errors.len(),
+        median * 1e3,
+        percentile(errors.clone(), 0.95) * 1e3
+    );
+    assert!(coverage > 0.95, "coverage {coverage}");
+    assert!(within_5mm >= 0.95, "{within_5mm}");
+    assert!(median < 0.002, "median {median}");
+    // Weights count the frames that saw a surface.
+    let w = gv.weights.as_ref().unwrap();
+    let max_w = w.as_slice().iter().cloned().fold(0.0, f32::max);
+    assert!((5.0..=10.01).contains(&max_w), "max weight {max_w}");
+}
+
+#[test]
+fn floor_normals_point_up() {
+    let (gv, truth) = camera_raycast(13);
+    let r = truth.t_world_camera.to_affine().matrix3;
+    let mut angles = Vec::new();
+    for v in 0..gv.depth.height() {
+        for u in 0..gv.depth.width() {
+            let Some(p) = gv.world_point(u, v) else {
+                continue;
+            };
+            // The floor, away from the box standing on it and the table legs.
+            if p.z.abs() < 0.01 && p.x < 0.3 && p.x.abs() < 0.9 && p.y.abs() < 0.9 {
+                let n = r * *gv.normals.get(u, v);
+                angles.push(n.dot(Vec3::Z).clamp(-1.0, 1.0).acos().to_degrees());
+            }
+        }
+    }
+    let (median, p95) = (
+        percentile(angles.clone(), 0.5),
+        percentile(angles.clone(), 0.95),
+    );
+    eprintln!(
+        "floor normals: {} px, median {median:.2}°, p95 {p95:.2}°",
+        angles.len()
+    );
+    assert!(angles.len() > 2000, "{}", angles.len());
+    assert!(median < 2.0 && p95 < 4.0, "median {median}° p95 {p95}°");
+}
+
+#[test]
+fn top_buffer_sees_the_table_from_above() {
+    let volume = fused();
+    let (_, truth) = camera_raycast(13);
+    let aux = AuxConfig {
+        size: 128,
+        ..AuxConfig::default()
+    };
+    let views = aux_views(volume, &aux, &truth.t_world_camera, None);
+    let top = views.iter().find(|v| v.view == "top").unwrap();
+    let start = Instant::now();
+    let g = Raycaster.raycast(volume, top);
+    eprintln!("top raycast 128x128 in {:?}", start.elapsed());
+    g.validate().unwrap();
+    let t_view_world: Se3 = g.t_world_view.inverse();
+    // The surface height seen from above at world (x, y).
+    // The surface height and world normal seen from above at world (x, y).
+    let seen_at = |x: f64, y: f64| -> (f32, Vec3) {
+        let p = t_view_world
+            .transform_point(DVec3::new(x, y, 0.0))
+            .as_vec3();
+        let (uv, _) = g.projection.project(p).unwrap();
+        let (u, v) = (uv.x.round() as u32, uv.y.round() as u32);
+        let n = g.t_world_view.to_affine().matrix3 * *g.normals.get(u, v);
+        let z = g.world_point(u, v).map_or(f32::NAN, |p| p.z);
+        eprintln!("top view at ({x}, {y}): z = {z:.4}, normal {n:.3}");
+        (z, n)
+    };
+    // The table top (z = 0.40) in two free corners: flat, facing up.
+    for (x, y) in [(0.35, -0.25), (-0.4, 0.25)] {
+        let (z, n) = seen_at(x, y);
+        assert!(
+            (z - 0.40).abs() < 0.005 && n.z > 0.995,
+            "({x}, {y}): {z} {n}"
+        );
+    }
+    // The sphere's top (0.80), whose free side above only grazing rays saw: the observed boundary.
+    let (z, _) = seen_at(0.18, 0.05);
+    assert!((z - 0.80).abs() < 0.015, "sphere top at {z}");
+    // Orthographic: one buffer spans the whole workspace footprint.
+    assert!(matches!(
+        g.projection,
+        arlight_core::Projection::Orthographic { .. }
+    ));
+}
