@@ -4,21 +4,33 @@
 //! with the raw depth, and the auxiliary orthographic buffers the illumination stage tests
 //! occluders against. No ROS.
 //!
+//! - [`fusion`]: [`Fusion`], the stage: depth in, pose + status + Gv + auxiliary buffers out.
+//! - [`tracking`]: [`Tracker`], loss detection and relocalisation around ICP.
+//! - [`icp`]: [`IcpTracker`], coarse-to-fine point-to-plane ICP with a conditioning check.
 //! - [`volume`]: [`TsdfVolume`], V: truncated signed distance + weight, block-major, trilinear.
 //! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band.
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
+//! - [`config`]: the `fusion` parameter section; [`error`]: why a frame was rejected.
 pub mod config;
+pub mod error;
+pub mod fusion;
+pub mod icp;
 pub mod integrate;
 pub mod pyramid;
 pub mod raycast;
+pub mod tracking;
 pub mod views;
 pub mod volume;
 
 pub use config::{FusionConfig, InvalidParameter};
+pub use error::FusionError;
+pub use fusion::{Fusion, FusionInput, FusionOutput};
+pub use icp::{IcpOutcome, IcpResult, IcpTracker};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};
 pub use pyramid::DepthPyramid;
 pub use raycast::{RaycastView, Raycaster};
+pub use tracking::{Tracker, TrackingReport, TrackingStatus};
 pub use views::aux_views;
 pub use volume::{TsdfSample, TsdfVolume, VolumeGeometry};

@@ -1,0 +1,201 @@
+//! The fusion stage (Fig. 2c): depth in; the tracked pose, its status, Gv and the auxiliary
+//! buffers out. Per frame: build the tracking pyramid, track against the previous frame's Gv (or
+//! bootstrap the first frame's pose), integrate when the pose is trusted, raycast Gv at the
+//! pose, and every few frames the auxiliary views.
+use crate::config::{FusionConfig, InvalidParameter, SECTION};
+use crate::error::FusionError;
+use crate::icp::IcpResult;
+use crate::integrate::ProjectiveIntegrator;
+use crate::pyramid::DepthPyramid;
+use crate::raycast::{RaycastView, Raycaster};
+use crate::tracking::{Tracker, TrackingStatus};
+use crate::views::aux_views;
+use crate::volume::TsdfVolume;
+use arlight_core::{DepthImage, GBuffer, Intrinsics, Se3, Stage};
+use glam::DVec3;
+use tracing::info_span;
+
+/// One frame for fusion.
+#[derive(Debug, Clone)]
+pub struct FusionInput {
+    /// Dc, metres, NaN = no measurement.
+    pub depth: DepthImage,
+    /// The depth camera, whose size the depth image must have.
+    pub intrinsics: Intrinsics,
+    /// The source's ground-truth pose of this frame, when it has one. Used to bootstrap the
+    /// first frame (after start or reset) instead of `fusion.initial_pose`; ignored afterwards.
+    pub first_pose: Option<Se3>,
+    /// The dominant light's direction (world, from the scene towards the light) from the latest
+    /// illumination estimate, for the "light" auxiliary view.
+    pub light_direction: Option<DVec3>,
+}
+
+/// What fusion produced for one frame.
+#[derive(Debug, Clone)]
+pub struct FusionOutput {
+    /// The camera pose of this frame (the last good one when not tracked).
+    pub t_world_camera: Se3,
+    pub status: TrackingStatus,
+    /// The alignment behind `status` (`None` when bootstrapped).
+    pub icp: Option<IcpResult>,
+    /// Gv: V raycast at `t_world_camera` (view "camera", weights = integration weight).
+    pub gv: GBuffer,
+    /// The auxiliary orthographic buffers, on the frames they were updated; empty otherwise or
+    /// when disabled.
+    pub aux: Vec<GBuffer>,
+}
+
+/// The fusion stage: owns V and the tracking state.
+#[derive(Debug)]
+pub struct Fusion {
+    config: FusionConfig,
+    volume: TsdfVolume,
+    integrator: ProjectiveIntegrator,
+    tracker: Tracker,
+    /// Gv of the previous frame: the model the next frame is tracked against.
+    previous_gv: Option<GBuffer>,
+    frames: u64,
+}
+
+impl Fusion {
+    /// A stage with `config`, rejected when [`FusionConfig::validate`] rejects it. Allocates V
+    /// (4·2 bytes per voxel: 128 MiB at 256³).
+    pub fn new(config: FusionConfig) -> Result<Self, InvalidParameter> {
+        config.validate()?;
+        Ok(Self {
+            volume: TsdfVolume::new(&config.volume)?,
+            integrator: ProjectiveIntegrator::new(config.depth_range),
+            tracker: Tracker::new(&config.tracking),
+            previous_gv: None,
+            frames: 0,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &FusionConfig {
+        &self.config
+    }
+
+    /// The volume V.
+    pub fn volume(&self) -> &TsdfVolume {
+        &self.volume
+    }
+
+    /// Clears V and tracking: the next frame bootstraps again (the node's reset service).
+    pub fn reset(&mut self) {
+        self.volume.reset();
+        self.tracker = Tracker::new(&self.config.tracking);
+        self.previous_gv = None;
+        self.frames = 0;
+    }
+
+    /// Processes one frame (see the module docs). Errors, before touching any state, when the
+    /// intrinsics are impossible, the depth image's size differs from them, or no pixel has a
+    /// usable depth.
+    pub fn fuse(&mut self, input: FusionInput) -> Result<FusionOutput, FusionError> {
+        let _span = info_span!("fusion", frame = self.frames).entered();
+        let FusionInput {
+            depth,
+            intrinsics: k,
+            first_pose,
+            light_direction,
+        } = input;
+        check_input(&depth, &k, &self.config)?;
+        let pyramid = DepthPyramid::new(
+            &depth,
+            &k,
+            &self.config.tracking.bilateral,
+            &self.config.depth_range,
+        );
+        let range = self.config.depth_range;
+        let report = match (self.tracker.last_good(), self.previous_gv.take()) {
+            (Some(last_good), previous) => {
+                let predicted = previous
+                    .filter(|gv| gv.projection == arlight_core::Projection::Perspective(k))
+                    .unwrap_or_else(|| {
+                        Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range))
+                    });
+                let volume = &self.volume;
+                self.tracker.track(&pyramid, &predicted, |pose| {
+                    Raycaster.raycast(volume, &RaycastView::camera(k, *pose, range))
+                })
+            }
+            (None, _) => self
+                .tracker
+                .bootstrap(first_pose.unwrap_or_else(|| self.config.initial_pose.to_se3())),
+        };
+        if report.status.integrates() {
+            self.integrator
+                .integrate(&mut self.volume, &depth, &k, &report.t_world_camera);
+        }
+        let gv = Raycaster.raycast(
+            &self.volume,
+            &RaycastView::camera(k, report.t_world_camera, range),
+        );
+        let aux_config = &self.config.aux;
+        let aux = if aux_config.enabled && self.frames % aux_config.every_n_frames as u64 == 0 {
+            aux_views(
+                &self.volume,
+                aux_config,
+                &report.t_world_camera,
+                light_direction,
+            )
+            .iter()
+            .map(|view| Raycaster.raycast(&self.volume, view))
+            .collect()
+        } else {
+            Vec::new()
+        };
+        self.previous_gv = Some(gv.clone());
+        self.frames += 1;
+        Ok(FusionOutput {
+            t_world_camera: report.t_world_camera,
+            status: report.status,
+            icp: report.icp,
+            gv,
+            aux,
+        })
+    }
+}
+
+impl Stage for Fusion {
+    type Input = FusionInput;
+    type Output = FusionOutput;
+    type Error = FusionError;
+
+    fn name(&self) -> &'static str {
+        SECTION
+    }
+
+    fn process(&mut self, input: FusionInput) -> Result<FusionOutput, FusionError> {
+        self.fuse(input)
+    }
+}
+
+fn check_input(
+    depth: &DepthImage,
+    k: &Intrinsics,
+    config: &FusionConfig,
+) -> Result<(), FusionError> {
+    k.validate()?;
+    if (depth.width(), depth.height()) != (k.width, k.height) {
+        return Err(FusionError::SizeMismatch {
+            got_w: depth.width(),
+            got_h: depth.height(),
+            w: k.width,
+            h: k.height,
+        });
+    }
+    let r = config.depth_range;
+    if !depth
+        .as_slice()
+        .iter()
+        .any(|&z| z.is_finite() && z >= r.min && z <= r.max)
+    {
+        return Err(FusionError::NoDepth {
+            min: r.min,
+            max: r.max,
+        });
+    }
+    Ok(())
+}
