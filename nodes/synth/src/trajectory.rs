@@ -29,9 +29,9 @@ pub fn pose(scene: &Scene, i: usize) -> Se3 {
                     * (o.height_freq_deg.to_radians() * k + o.height_phase_rad).sin();
             let roll = o.roll_amplitude_deg.to_radians() * (o.roll_freq_deg.to_radians() * k).sin();
             let eye = DVec3::new(target.x + r * az.cos(), target.y + r * az.sin(), h);
-            look_at(eye, target) * Se3::new(DQuat::from_rotation_z(roll), DVec3::ZERO)
+            canonical(look_at(eye, target) * Se3::new(DQuat::from_rotation_z(roll), DVec3::ZERO))
         }
-        CameraPath::Static { eye } => look_at(DVec3::from(eye.map(f64::from)), target),
+        CameraPath::Static { eye } => canonical(look_at(DVec3::from(eye.map(f64::from)), target)),
     }
 }
 
@@ -40,6 +40,15 @@ fn look_at(eye: DVec3, target: DVec3) -> Se3 {
     Se3::look_at(eye, target, DVec3::Z)
         .or_else(|| Se3::look_at(eye, target, DVec3::Y))
         .unwrap_or(Se3::new(DQuat::IDENTITY, eye))
+}
+
+/// The same rotation with qw ≥ 0, the sign the Mitsuba reference (and most TUM files) print.
+fn canonical(t: Se3) -> Se3 {
+    if t.rotation.w < 0.0 {
+        Se3::new(-t.rotation, t.translation)
+    } else {
+        t
+    }
 }
 
 #[cfg(test)]
@@ -65,6 +74,11 @@ mod tests {
             let dt = ours.translation.distance(t.t_world_camera.translation);
             let dr = ours.rotation_angle_to(&t.t_world_camera).to_degrees();
             assert!(dt < 1e-6 && dr < 1e-4, "frame {i}: {dt} m, {dr}°");
+            // The same quaternion sign as the reference file, so the text diffs cleanly.
+            assert!(
+                ours.rotation.dot(t.t_world_camera.rotation) > 0.0,
+                "frame {i}"
+            );
         }
     }
 
