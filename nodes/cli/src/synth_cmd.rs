@@ -1,0 +1,67 @@
+//! `arlight synth`: renders a built-in (or file) scene with the `arlight-synth` path tracer into a
+//! TUM RGB-D folder with ground truth (poses, calibration, lights.json, objects.json).
+use anyhow::{Context, Result};
+use arlight_synth::{write_dataset, DatasetOptions, DepthNoise, RenderSettings};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct SynthArgs {
+    /// Built-in scene (desk, sphere, clutter, desk_dynamic, plant_leaves_view) or a scene .yaml path.
+    #[arg(long, default_value = "desk")]
+    scene: String,
+    /// Lamp placement (left, front_left, front, front_right, right) or `switch` (moves halfway).
+    #[arg(long, default_value = "front_left")]
+    light: String,
+    /// Number of frames (30 Hz stamps).
+    #[arg(long, default_value_t = 60)]
+    frames: usize,
+    /// Depth noise: `none` or `kinect` (the exact depth is then kept in depth_gt/).
+    #[arg(long, default_value = "none")]
+    noise: DepthNoise,
+    /// Seed of the renderer's per-pixel random streams (same seed, same images).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = RenderSettings::default().spp)]
+    spp: u32,
+    /// Write into a folder that is not empty.
+    #[arg(long)]
+    force: bool,
+    /// Output folder (TUM RGB-D layout).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn run(args: SynthArgs) -> Result<()> {
+    let opts = DatasetOptions {
+        scene: args.scene,
+        light: args.light,
+        frames: args.frames,
+        settings: RenderSettings {
+            spp: args.spp,
+            seed: args.seed,
+            noise: args.noise,
+            ..RenderSettings::default()
+        },
+        out: args.out,
+        force: args.force,
+    };
+    let bar = ProgressBar::new(opts.frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {elapsed} (eta {eta})")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("rendering {} / {}", opts.scene, opts.light));
+    let summary = write_dataset(&opts, |done, _| bar.set_position(done as u64))?;
+    bar.finish();
+    println!(
+        "wrote {} frames to {} ({:.2} s per frame)",
+        summary.frames,
+        summary.out.display(),
+        summary.seconds_per_frame
+    );
+    Ok(())
+}
