@@ -2,6 +2,8 @@
 //! section with the defaults filled in, or the first error naming the file and key.
 use anyhow::Result;
 use arlight_core::config::{ConfigError, ConfigFile};
+use arlight_depth_filter::DepthFilterConfig;
+use arlight_sensor::SensorConfig;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
@@ -22,7 +24,12 @@ pub const SECTIONS: [&str; 5] = ["sensor", "fusion", "depth_filter", "illuminati
 
 /// The effective YAML of one section, or an error naming the bad key.
 fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Value>, ConfigError> {
+    let yaml = |v: Result<serde_yaml::Value, serde_yaml::Error>| {
+        v.map(Some).map_err(|e| file.invalid(section, "(section)", &e.to_string()))
+    };
     match section {
+        "sensor" => yaml(serde_yaml::to_value(SensorConfig::load(file)?)),
+        "depth_filter" => yaml(serde_yaml::to_value(DepthFilterConfig::from_file(file)?)),
         _ => Ok(None),
     }
 }

@@ -1,6 +1,8 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
 mod config_cmd;
+mod node_cmd;
+mod synth_cmd;
 mod topic_cmd;
 
 use clap::{Parser, Subcommand};
@@ -16,6 +18,10 @@ struct Cli {
 enum Command {
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
     Config(config_cmd::ConfigArgs),
+    /// Run one stage of the pipeline as a ROS 2 node.
+    Node(node_cmd::NodeArgs),
+    /// Render a synthetic RGB-D scene with ground truth into a TUM folder.
+    Synth(synth_cmd::SynthArgs),
     /// Inspect live ROS topics (ros2cli is not on PyPI): list them or print their messages.
     Topic(topic_cmd::TopicArgs),
 }
@@ -28,6 +34,8 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(args) => config_cmd::run(args),
+        Command::Node(args) => node_cmd::run(args),
+        Command::Synth(args) => synth_cmd::run(args),
         Command::Topic(args) => topic_cmd::run(args),
     };
     match result {

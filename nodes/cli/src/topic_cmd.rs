@@ -69,7 +69,9 @@ fn echo(node: &mut r2r::Node, topic: &str, count: Option<usize>, timeout: f64, m
             bail!("no publisher of {topic} appeared within {timeout} s: check the name with `arlight topic list`");
         }
     };
-    let qos = arlight_ros::qos::sensor_data();
+    let publishers = node.get_publishers_info_by_topic(&full_name(topic), false)?;
+    let offered: Vec<&r2r::QosProfile> = publishers.iter().map(|p| &p.qos_profile).collect();
+    let qos = arlight_ros::qos::matching(&offered);
     let mut sub = node
         .subscribe_untyped(topic, &msg_type, qos)
         .with_context(|| format!("cannot subscribe to {topic} of type {msg_type} (is its package in the prefix?)"))?;

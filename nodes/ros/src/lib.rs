@@ -2,8 +2,12 @@
 //! converts between their types and ROS messages, picks QoS, reads parameters, and runs a stage as
 //! a node (nvblox_ros's role for nvblox).
 pub mod convert;
+pub mod depth_filter_node;
 pub mod params;
 pub mod qos;
+pub mod runner;
+pub mod sensor_node;
+pub mod sync;
 
 /// The r2r this crate was built against, so node code uses exactly the same bindings.
 pub use r2r;

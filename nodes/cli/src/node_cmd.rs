@@ -1,0 +1,40 @@
+//! `arlight node <stage>`: runs one stage as a ROS 2 node. Arguments after `--ros-args` go to
+//! rcl as with any ROS node: `-r from:=to` remaps, `-r __ns:=/robot1` namespaces, `-p key:=value`
+//! overrides a parameter (every key of the stage's config section is one).
+use anyhow::Result;
+use arlight_ros::{depth_filter_node, sensor_node};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// Stage names as in the config sections and node names.
+#[derive(Clone, Copy, ValueEnum)]
+#[value(rename_all = "snake_case")]
+enum StageName {
+    /// RGB-D frames from a TUM folder (OpenNI2, .oni and synthetic sources follow).
+    Sensor,
+    /// D′ merge, D″ joint bilateral median, D‴ median → Gr on `filter/gbuffer`.
+    DepthFilter,
+}
+
+#[derive(Args)]
+pub struct NodeArgs {
+    stage: StageName,
+    /// Parameter file (config/*.yaml); its section for this stage sets the parameters.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// `--ros-args …`: remaps, namespace, parameter overrides (read by rcl).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    ros_args: Vec<String>,
+}
+
+pub fn run(args: NodeArgs) -> Result<()> {
+    if let Some(first) = args.ros_args.first().filter(|a| *a != "--ros-args") {
+        anyhow::bail!("unexpected argument `{first}`: ROS arguments start with --ros-args");
+    }
+    let config = args.config.as_deref();
+    match args.stage {
+        StageName::Sensor => sensor_node::run(config).map(|_| ())?,
+        StageName::DepthFilter => depth_filter_node::run(config).map(|_| ())?,
+    }
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! The dynamic depth filtering node (Section 4, "DynGeo"): pairs the sensor's color, depth and
+//! camera_info with fusion's Gv by exact stamp, runs D′ → D″ → D‴ and publishes Gr on
+//! `filter/gbuffer`. While no fusion node publishes `fusion/gbuffer` (or it misses a frame), the
+//! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
+//! the camera frame as world (logged once).
+use crate::runner::{self, NodeError};
+use crate::sync::{stamp_ns, time_from_ns, ExactSync};
+use crate::{convert, qos};
+use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
+use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
+use futures::{FutureExt, Stream, StreamExt};
+use r2r::{arlight_msgs, sensor_msgs};
+use std::path::Path;
+use std::time::Duration;
+
+/// One part of a frame set, by slot.
+enum Part {
+    /// Ic and the frame id of the camera it came from.
+    Color(ColorImage, String),
+    Depth(DepthImage),
+    Info(Intrinsics),
+    Gv(GBuffer),
+}
+const COLOR: usize = 0;
+const DEPTH: usize = 1;
+const INFO: usize = 2;
+const GV: usize = 3;
+/// A frame whose Gv has not arrived after this many newer frames is filtered without it.
+const GV_PATIENCE: usize = 3;
+
+/// Counts for the log and the tests.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct FilterStats {
+    pub published: usize,
+    pub without_gv: usize,
+    pub rejected: usize,
+}
+
+/// Drains every message a stream has ready into the synchroniser, converting with `conv`.
+fn drain<M, S: Stream<Item = M> + Unpin>(
+    stream: &mut S,
+    sync: &mut ExactSync<Part, 4>,
+    slot: usize,
+    stamp: impl Fn(&M) -> i64,
+    conv: impl Fn(&M) -> Result<Part, convert::ConvertError>,
+    ready: &mut Vec<(i64, [Option<Part>; 4])>,
+    stats: &mut FilterStats,
+) {
+    while let Some(Some(m)) = stream.next().now_or_never() {
+        match conv(&m) {
+            Ok(part) => ready.extend(sync.add(stamp(&m), slot, part)),
+            Err(e) => {
+                stats.rejected += 1;
+                tracing::warn!("dropping a malformed message: {e}");
+            }
+        }
+    }
+}
+
+/// Runs the node until SIGINT.
+pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
+    let mut sn = runner::start::<DepthFilterConfig, _>("depth_filter", "depth_filter", config_file, DepthFilterConfig::validate)?;
+    let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid { node: "depth_filter".into(), reason: e.to_string() })?;
+    let n = &mut sn.node;
+    let mut color = n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", qos::sensor_data())?;
+    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", qos::sensor_data())?;
+    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", qos::sensor_data())?;
+    let mut gv = n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+    let out = n.create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
+    let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
+    let mut stats = FilterStats::default();
+    let mut warned_no_pose = false;
+    tracing::info!(node = %sn.name(), "depth filter node started");
+
+    while !sn.shutting_down() {
+        sn.spin(Duration::from_millis(50));
+        // Gv is awaited only while some fusion node publishes it.
+        let fusion_up = sn.node.get_publishers_info_by_topic("fusion/gbuffer", false).map(|p| !p.is_empty()).unwrap_or(false);
+        sync.set_required(GV, fusion_up);
+        let mut ready = Vec::new();
+        let st = &mut stats;
+        drain(&mut color, &mut sync, COLOR, |m| stamp_ns(&m.header.stamp), |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())), &mut ready, st);
+        drain(&mut depth, &mut sync, DEPTH, |m| stamp_ns(&m.header.stamp), |m| convert::depth_from_msg(m).map(Part::Depth), &mut ready, st);
+        drain(&mut info, &mut sync, INFO, |m| stamp_ns(&m.header.stamp), |m| convert::camera_info_from_msg(m).map(Part::Info), &mut ready, st);
+        drain(&mut gv, &mut sync, GV, |m| stamp_ns(&m.header.stamp), |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(g)), &mut ready, st);
+        while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
+            ready.push(set);
+        }
+        for (stamp, [c, d, i, g]) in ready {
+            let (Some(Part::Color(c, frame_id)), Some(Part::Depth(d)), Some(Part::Info(k))) = (c, d, i) else { continue };
+            let volume = match g {
+                Some(Part::Gv(g)) => Some(g),
+                _ => None,
+            };
+            if volume.is_none() {
+                stats.without_gv += 1;
+                if !warned_no_pose {
+                    tracing::warn!("no Gv for this frame: filtering Dc alone, Gr in the camera frame (start fusion for poses)");
+                    warned_no_pose = true;
+                }
+            }
+            let t_world_camera = volume.as_ref().map(|g| g.t_world_view).unwrap_or(Se3::IDENTITY);
+            match filter.process(FilterInput { depth: d, color: c, intrinsics: k, t_world_camera, volume }) {
+                Ok(gr) => {
+                    let mut msg = convert::gbuffer_msg(&gr, 0.0, &frame_id);
+                    msg.header.stamp = time_from_ns(stamp);
+                    out.publish(&msg)?;
+                    stats.published += 1;
+                }
+                Err(e) => {
+                    stats.rejected += 1;
+                    tracing::warn!("frame {stamp} ns not filtered: {e}");
+                }
+            }
+        }
+    }
+    tracing::info!(published = stats.published, without_gv = stats.without_gv, rejected = stats.rejected, dropped = sync.dropped(), "depth filter node stopped");
+    Ok(stats)
+}

@@ -1,0 +1,85 @@
+//! The generic part of every stage node: load the stage's config section (paper defaults where
+//! the file is silent), create the r2r node (rcl applies `--ros-args` remaps, `__ns` and
+//! `__node`), expose every config key as a ROS parameter with command-line overrides applied,
+//! and stop cleanly on SIGINT/SIGTERM. A stage node is then only its topics and its loop.
+use crate::params::{self, ParamError};
+use arlight_core::config::{ConfigError, ConfigFile};
+use serde::{de::DeserializeOwned, Serialize};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Why a node could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("node `{node}`: {0}", node = .1)]
+    Param(ParamError, String),
+    #[error("node `{node}`: parameters: {reason}")]
+    Invalid { node: String, reason: String },
+    #[error("cannot start ROS 2 ({0}): run through ./arlight or source tools/env.sh")]
+    Ros(#[from] r2r::Error),
+}
+
+/// A started node with its effective configuration.
+pub struct StageNode<C> {
+    pub node: r2r::Node,
+    pub config: C,
+    shutdown: Arc<AtomicBool>,
+}
+
+/// Starts node `name` with section `section` of `config_file` (or the defaults). `validate`
+/// rejects values that parse but cannot work, after command-line overrides are applied.
+pub fn start<C, E>(
+    name: &str,
+    section: &str,
+    config_file: Option<&Path>,
+    validate: impl Fn(&C) -> Result<(), E>,
+) -> Result<StageNode<C>, NodeError>
+where
+    C: Serialize + DeserializeOwned + Default,
+    E: std::fmt::Display,
+{
+    let base: C = match config_file {
+        Some(path) => ConfigFile::load(path)?.section(section)?,
+        None => C::default(),
+    };
+    let ctx = r2r::Context::create()?;
+    let node = r2r::Node::create(ctx, name, "")?;
+    let config = params::declare(&node, &base).map_err(|e| NodeError::Param(e, name.into()))?;
+    validate(&config).map_err(|e| NodeError::Invalid { node: name.into(), reason: e.to_string() })?;
+    Ok(StageNode { node, config, shutdown: shutdown_flag() })
+}
+
+/// One process-wide flag set by SIGINT/SIGTERM (a launcher stops its nodes with SIGINT).
+fn shutdown_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst)) {
+            tracing::warn!("cannot install the SIGINT handler ({e}); stop the node with SIGKILL");
+        }
+        flag
+    })
+    .clone()
+}
+
+impl<C> StageNode<C> {
+    /// True once the process was asked to stop.
+    pub fn shutting_down(&self) -> bool {
+        self.shutdown.load(Ordering::SeqCst)
+    }
+
+    /// Processes ROS events for up to `timeout` (returns early when one arrives).
+    pub fn spin(&mut self, timeout: Duration) {
+        self.node.spin_once(timeout);
+    }
+
+    /// The node's fully qualified name, for logs.
+    pub fn name(&self) -> String {
+        self.node.fully_qualified_name().unwrap_or_else(|_| "?".into())
+    }
+}

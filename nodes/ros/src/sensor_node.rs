@@ -1,0 +1,108 @@
+//! The sensor driver node (first node of Fig. 2b): any [`FrameSource`] onto the topic contract —
+//! `camera/color/image_raw` (rgb8), `camera/depth/image_raw` (16UC1 mm), `camera/depth/image`
+//! (32FC1 m), both `camera_info`s (depth is registered to color), and for sources with ground
+//! truth `ground_truth/pose` and `ground_truth/light`. All names are relative, so a namespace
+//! or remap works. Frames that fail to read are logged and skipped; the node keeps serving.
+use crate::runner::{self, NodeError, StageNode};
+use crate::{convert, qos};
+use arlight_core::frames;
+use arlight_sensor::playback::{Playback, PlaybackStats, Step};
+use arlight_sensor::{open_source, Pace, RgbdFrame, SensorConfig};
+use futures::{FutureExt, StreamExt};
+use r2r::{geometry_msgs, sensor_msgs, std_msgs, Publisher};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The node's publishers, created once.
+struct Outputs {
+    color: Publisher<sensor_msgs::msg::Image>,
+    color_info: Publisher<sensor_msgs::msg::CameraInfo>,
+    depth_raw: Publisher<sensor_msgs::msg::Image>,
+    depth: Publisher<sensor_msgs::msg::Image>,
+    depth_info: Publisher<sensor_msgs::msg::CameraInfo>,
+    gt_pose: Publisher<geometry_msgs::msg::PoseStamped>,
+    gt_light: Publisher<r2r::arlight_msgs::msg::LightEstimate>,
+}
+
+/// Runs the sensor node until the source ends (without `loop`) or SIGINT.
+pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
+    let mut sn: StageNode<SensorConfig> = runner::start("sensor", "sensor", config_file, SensorConfig::validate)?;
+    let cfg = sn.config.clone();
+    let source = open_source(&cfg).map_err(|e| NodeError::Invalid { node: "sensor".into(), reason: e.to_string() })?;
+    let frames = source.len_hint();
+    let mut playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
+    let camera_qos = if cfg.reliable { qos::stage_output() } else { qos::sensor_data() };
+    let n = &mut sn.node;
+    let out = Outputs {
+        color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,
+        color_info: n.create_publisher("camera/color/camera_info", camera_qos.clone())?,
+        depth_raw: n.create_publisher("camera/depth/image_raw", camera_qos.clone())?,
+        depth: n.create_publisher("camera/depth/image", camera_qos.clone())?,
+        depth_info: n.create_publisher("camera/depth/camera_info", camera_qos)?,
+        gt_pose: n.create_publisher("ground_truth/pose", qos::stage_output())?,
+        gt_light: n.create_publisher("ground_truth/light", qos::stage_output())?,
+    };
+    // Single-step mode: each std_msgs/Empty on `sensor/step` releases one frame. Subscribed in
+    // every mode so the node's wait set is never empty.
+    let mut step = n.subscribe::<std_msgs::msg::Empty>("sensor/step", qos::stage_output())?;
+    tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
+
+    while !sn.shutting_down() {
+        let (frame, pace) = match playback.next(Instant::now()) {
+            Step::Frame { frame, pace } => (frame, pace),
+            Step::Skipped(e) => {
+                tracing::warn!("skipping a frame: {e}");
+                continue;
+            }
+            Step::End => break,
+        };
+        // Serve ROS events until the frame is due (or a step request came) and enough
+        // subscribers listen (`wait_for_subscribers`: no frame is published into the void).
+        let (mut requested, mut held) = (false, false);
+        loop {
+            if sn.shutting_down() {
+                break;
+            }
+            let listeners = out.color.get_inter_process_subscription_count().unwrap_or(0);
+            let wait = match pace {
+                Pace::At(t) => t.saturating_duration_since(Instant::now()),
+                Pace::OnRequest if requested => Duration::ZERO,
+                Pace::OnRequest => Duration::from_millis(100),
+            };
+            if wait.is_zero() && listeners >= cfg.wait_for_subscribers {
+                break;
+            }
+            held |= wait.is_zero();
+            sn.spin(wait.clamp(Duration::from_millis(1), Duration::from_millis(100)));
+            while let Some(Some(_)) = step.next().now_or_never() {
+                requested = true;
+            }
+        }
+        if sn.shutting_down() {
+            break;
+        }
+        publish(&out, &playback.source().intrinsics(), &frame, &cfg)?;
+        if held {
+            // Held back for subscribers: the schedule restarts here instead of bursting.
+            playback.restart_pacing();
+        }
+    }
+    tracing::info!("sensor node stopped: {}", playback.stats());
+    Ok(playback.stats().clone())
+}
+
+fn publish(out: &Outputs, k: &arlight_core::Intrinsics, f: &RgbdFrame, cfg: &SensorConfig) -> Result<(), r2r::Error> {
+    let (cf, df) = (cfg.color_frame_id.as_str(), cfg.depth_frame_id.as_str());
+    out.color_info.publish(&convert::camera_info_msg(k, f.stamp, cf))?;
+    out.depth_info.publish(&convert::camera_info_msg(k, f.stamp, df))?;
+    out.color.publish(&convert::color_msg(&f.color, f.stamp, cf))?;
+    out.depth_raw.publish(&convert::depth_mm_msg(&f.depth, f.stamp, df))?;
+    out.depth.publish(&convert::depth_m_msg(&f.depth, f.stamp, df))?;
+    if let Some(gt) = &f.ground_truth {
+        out.gt_pose.publish(&convert::pose_stamped_msg(&gt.t_world_camera, f.stamp, frames::WORLD))?;
+        if let Some(light) = &gt.light {
+            out.gt_light.publish(&convert::light_msg(light, frames::WORLD, cf))?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,117 @@
+//! Exact-time synchronisation of several topics (message_filters' ExactTime policy): stages
+//! downstream of the sensor pair messages by identical header stamps, since every stage stamps
+//! its output with the stamp of the depth frame it came from. Incomplete sets older than
+//! `max_pending` newer stamps are dropped and counted, so a lost message costs one frame, not
+//! memory.
+use std::collections::BTreeMap;
+
+/// A stamp as integer nanoseconds: exact comparison, no float keys.
+pub type StampNs = i64;
+
+/// Nanoseconds of a ROS time.
+pub fn stamp_ns(t: &r2r::builtin_interfaces::msg::Time) -> StampNs {
+    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
+}
+
+/// The ROS time of a stamp, exactly (the inverse of [`stamp_ns`]), so outputs carry their
+/// input's stamp bit for bit.
+pub fn time_from_ns(ns: StampNs) -> r2r::builtin_interfaces::msg::Time {
+    r2r::builtin_interfaces::msg::Time {
+        sec: ns.div_euclid(1_000_000_000) as i32,
+        nanosec: ns.rem_euclid(1_000_000_000) as u32,
+    }
+}
+
+/// Collects up to `N` parts per stamp; a set is complete when every required part is present.
+pub struct ExactSync<T, const N: usize> {
+    pending: BTreeMap<StampNs, [Option<T>; N]>,
+    required: [bool; N],
+    max_pending: usize,
+    dropped: usize,
+}
+
+impl<T, const N: usize> ExactSync<T, N> {
+    /// `required[i]` says whether part i must be present for a set to complete.
+    pub fn new(required: [bool; N], max_pending: usize) -> Self {
+        Self { pending: BTreeMap::new(), required, max_pending: max_pending.max(1), dropped: 0 }
+    }
+
+    /// Adds part `slot` of the set at `stamp`; returns the complete set when this completed it.
+    /// A duplicate part replaces the earlier one (a republished message).
+    pub fn add(&mut self, stamp: StampNs, slot: usize, part: T) -> Option<(StampNs, [Option<T>; N])> {
+        let entry = self.pending.entry(stamp).or_insert_with(|| std::array::from_fn(|_| None));
+        entry[slot] = Some(part);
+        let complete = entry.iter().zip(&self.required).all(|(p, &req)| p.is_some() || !req);
+        let done = if complete { self.pending.remove(&stamp).map(|set| (stamp, set)) } else { None };
+        while self.pending.len() > self.max_pending {
+            self.pending.pop_first();
+            self.dropped += 1;
+        }
+        done
+    }
+
+    /// Takes the oldest set that has every required part but lacks optional ones, once `newer`
+    /// complete-or-not sets exist after it (the optional producer did not answer in time).
+    pub fn take_stale(&mut self, newer: usize) -> Option<(StampNs, [Option<T>; N])> {
+        if self.pending.len() <= newer {
+            return None;
+        }
+        let (&stamp, set) = self.pending.iter().next()?;
+        let ready = set.iter().zip(&self.required).all(|(p, &req)| p.is_some() || !req);
+        ready.then(|| (stamp, self.pending.remove(&stamp).expect("key just seen")))
+    }
+
+    /// Sets dropped incomplete so far.
+    pub fn dropped(&self) -> usize {
+        self.dropped
+    }
+
+    /// Makes part `slot` required or optional (a producer appeared or went away).
+    pub fn set_required(&mut self, slot: usize, required: bool) {
+        self.required[slot] = required;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_only_identical_stamps() {
+        let mut s: ExactSync<&str, 2> = ExactSync::new([true, true], 10);
+        assert!(s.add(100, 0, "color@100").is_none());
+        assert!(s.add(101, 1, "depth@101").is_none());
+        let (stamp, set) = s.add(100, 1, "depth@100").unwrap();
+        assert_eq!(stamp, 100);
+        assert_eq!(set, [Some("color@100"), Some("depth@100")]);
+    }
+
+    #[test]
+    fn old_incomplete_sets_are_dropped_and_counted() {
+        let mut s: ExactSync<u32, 2> = ExactSync::new([true, true], 3);
+        for t in 0..5 {
+            s.add(t, 0, t as u32);
+        }
+        assert_eq!(s.dropped(), 2);
+        assert!(s.add(0, 1, 0).is_none(), "stamp 0 was evicted; a late part starts a new set");
+        assert!(s.add(4, 1, 4).is_some());
+    }
+
+    #[test]
+    fn optional_part_times_out_as_stale() {
+        // color, depth required; Gv optional.
+        let mut s: ExactSync<u8, 3> = ExactSync::new([true, true, false], 10);
+        s.set_required(2, true);
+        assert!(s.add(1, 0, 0).is_none());
+        assert!(s.add(1, 1, 1).is_none(), "Gv required while fusion runs");
+        assert!(s.take_stale(2).is_none());
+        s.add(2, 0, 0);
+        s.add(3, 0, 0);
+        s.set_required(2, false);
+        let (stamp, set) = s.take_stale(2).unwrap();
+        assert_eq!((stamp, set), (1, [Some(0), Some(1), None]));
+        let t = r2r::builtin_interfaces::msg::Time { sec: 2, nanosec: 5 };
+        assert_eq!(stamp_ns(&t), 2_000_000_005);
+        assert_eq!(time_from_ns(stamp_ns(&t)), t);
+    }
+}
