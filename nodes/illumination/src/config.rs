@@ -12,9 +12,10 @@
 //!   max_samples: 2000         # M rows of T per frame
 //!   static_only: false
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
+//!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 0.1        # seconds, forgetting of the fit
 //! ```
-use crate::readout::Readout;
+use crate::readout::{AmbientModel, Readout};
 use crate::transfer::TransferMode;
 use crate::visibility::VisibilityMode;
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -45,6 +46,8 @@ pub struct IlluminationConfig {
     pub min_samples: u32,
     /// Only pixels the depth filter marked Static (volume geometry, fused normals).
     pub static_only: bool,
+    /// Weight rows so every normal direction counts equally (module `selection`).
+    pub balance_normals: bool,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
     pub saturated: u8,
     /// 8-bit value every channel must exceed (black pixels carry no shading either).
@@ -54,6 +57,8 @@ pub struct IlluminationConfig {
     /// Largest second difference of inverse depth, relative (0 on any plane): drops depth edges.
     pub max_edge: f32,
     pub readout: Readout,
+    /// Ambient part of the directional + ambient model (all readouts' intensity).
+    pub ambient: AmbientModel,
     /// τ of the temporal filter in seconds (0 = none).
     pub time_constant: f64,
     /// λ of the Tikhonov prior on the higher bands (module `solve`).
@@ -73,11 +78,13 @@ impl Default for IlluminationConfig {
             max_samples: 2000,
             min_samples: 32,
             static_only: false,
+            balance_normals: true,
             saturated: 250,
             black: 3,
             max_view_angle_deg: 75.0,
             max_edge: 0.02,
             readout: Readout::DirectionalAmbient,
+            ambient: AmbientModel::SkyGround,
             time_constant: 0.1,
             regularization: 1e-3,
         }
@@ -199,8 +206,8 @@ mod tests {
     fn defaults_are_valid_and_partial_sections_keep_them() {
         assert_eq!(IlluminationConfig::default().validate(), Ok(()));
         assert_eq!(parse("other: {}\n").unwrap(), IlluminationConfig::default());
-        let c = parse("illumination:\n  mode: fast\n  readout: band1\n  visibility: binary\n")
-            .unwrap();
+        let c =
+            parse("illumination:\n  mode: fast\n  readout: band1\n  visibility: binary\n").unwrap();
         assert_eq!(c.mode, TransferMode::Fast);
         assert_eq!(c.readout, Readout::Band1);
         assert_eq!(c.visibility, VisibilityMode::Binary);
@@ -227,17 +234,28 @@ mod tests {
             spoil(&mut c);
             let err = c.validate().unwrap_err();
             assert_eq!(err.key, key);
-            assert!(err.to_string().starts_with(&format!("illumination.{key} = ")));
+            assert!(err
+                .to_string()
+                .starts_with(&format!("illumination.{key} = ")));
         }
     }
 
     #[test]
     fn file_errors_name_file_and_full_key() {
-        let err = parse("illumination:\n  sample_radius: -1\n").unwrap_err().to_string();
-        assert!(err.contains("cfg.yaml") && err.contains("`illumination.sample_radius`"), "{err}");
-        let err = parse("illumination:\n  readout: brightest\n").unwrap_err().to_string();
+        let err = parse("illumination:\n  sample_radius: -1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("cfg.yaml") && err.contains("`illumination.sample_radius`"),
+            "{err}"
+        );
+        let err = parse("illumination:\n  readout: brightest\n")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("illumination.readout"), "{err}");
-        let err = parse("illumination:\n  n_direction: 8\n").unwrap_err().to_string();
+        let err = parse("illumination:\n  n_direction: 8\n")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("unknown field `n_direction`"), "{err}");
     }
 }

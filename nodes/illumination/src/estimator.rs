@@ -91,13 +91,16 @@ impl LightEstimator {
         let t = self.transfer.transfer_at(gr, aux, self.config.mode, &cells);
         let mut eq = NormalEquations::default();
         for (t, s) in t.iter().zip(&samples) {
-            eq.add_row(t, s.ic);
+            eq.add_weighted_row(t, s.ic, s.weight);
         }
         Ok(eq)
     }
 
     /// The filtered estimate after folding in `input`.
-    pub fn estimate(&mut self, input: IlluminationInput) -> Result<LightEstimate, IlluminationError> {
+    pub fn estimate(
+        &mut self,
+        input: IlluminationInput,
+    ) -> Result<LightEstimate, IlluminationError> {
         let _span = info_span!("illumination").entered();
         let IlluminationInput {
             mut gr,
@@ -140,7 +143,7 @@ fn light_estimate(
     let Some(s) = solution else {
         return empty;
     };
-    let Some(d) = dominant(config.readout, eq, &s.l[0], search) else {
+    let Some(d) = dominant(config.readout, eq, &s.l[0], config.ambient, search) else {
         return LightEstimate {
             sh_world: s.l[0],
             ..empty

@@ -32,7 +32,7 @@ pub use config::{IlluminationConfig, InvalidParameter};
 pub use directions::SamplingPattern;
 pub use error::IlluminationError;
 pub use estimator::{IlluminationInput, LightEstimator};
-pub use readout::{Dominant, Readout};
+pub use readout::{AmbientModel, Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
 pub use transfer::{RadianceTransfer, Surface, TransferImage, TransferMode};
 pub use visibility::{k_eq8, Occluders, OcclusionView, VisibilityMode};

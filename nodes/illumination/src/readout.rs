@@ -2,13 +2,15 @@
 //! coefficients; measured on one view of a diffuse scene that is off by 60°+, because band-2/3
 //! energy the view cannot separate aliases into band 1. So besides `band1` there are:
 //! - `peak`: where the reconstructed radiance l(ω) is largest;
-//! - `directional_ambient`: one directional light of strength a toward ω plus constant ambient b,
-//!   fitted through the same transfer (visibility included): Ic(x) ≈ T(x)·(a·Y(ω) + b·√(4π)·e₀),
-//!   the best ω by residual. Its least squares needs only the normal equations (TᵀT, TᵀIc), so
-//!   each candidate direction costs O(16²), not O(M).
+//! - `directional_ambient`: one directional light of strength a toward ω plus ambient light
+//!   (constant, or sky + ground hemispheres: [`AmbientModel`]) fitted through the same transfer,
+//!   visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
+//!   squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
+//!   O(16²), not O(M).
 use crate::solve::NormalEquations;
 use arlight_core::sh::{basis, evaluate, ShCoeffs, COEFFS};
 use glam::Vec3;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Which dominant-direction readout the estimate reports.
@@ -24,14 +26,152 @@ pub enum Readout {
     DirectionalAmbient,
 }
 
+/// The ambient part of the directional + ambient model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AmbientModel {
+    /// One constant radiance b over the whole sphere.
+    Constant,
+    /// Separate constant radiances over the upper (sky) and lower (ground) hemisphere of the
+    /// world (z up): the floor's bounce light comes from below with its own strength, which a
+    /// single constant cannot express and which otherwise drags the directional light down.
+    #[default]
+    SkyGround,
+}
+
+/// SH of the indicator of the upper hemisphere z > 0: zonal, l₀ = √π, l₁₀ = √(3π)/2,
+/// l₂₀ = 0, l₃₀ = −√(7π)/8.
+const SKY: ShCoeffs = {
+    let mut c = [0.0; COEFFS];
+    c[0] = 1.772_453_8;
+    c[2] = 1.534_990_1;
+    c[12] = -0.586_176_8;
+    c
+};
+
+impl AmbientModel {
+    /// The SH of each ambient term at radiance 1.
+    pub fn terms(self) -> Vec<ShCoeffs> {
+        match self {
+            AmbientModel::Constant => {
+                let mut constant = [0.0; COEFFS];
+                constant[0] = AMBIENT_L0 as f32;
+                vec![constant]
+            }
+            AmbientModel::SkyGround => {
+                let ground = std::array::from_fn(|i| if i == 0 { SKY[0] } else { -SKY[i] });
+                vec![SKY, ground]
+            }
+        }
+    }
+}
+
 /// A dominant light: unit direction toward it (world) and its strength a (the SH of the light
 /// is a·Y(ω): radiance × solid angle, times albedo — module [`crate::solve`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dominant {
     pub direction: Vec3,
     pub intensity: f32,
-    /// Constant ambient radiance b of the same fit.
+    /// Mean ambient radiance of the same fit (over the sphere).
     pub ambient: f32,
+}
+
+/// The directional + ambient model through the normal equations: Ic ≈ T·(a·Y(ω) + Σk bk·Hk)
+/// with a > 0, bk ≥ 0 (non-negative least squares by enumerating the ambient terms' active
+/// sets, at most 4 tiny solves).
+#[derive(Debug, Clone)]
+pub struct DirectionalAmbientFit<'a> {
+    eq: &'a NormalEquations,
+    /// Hk and TᵀT·Hk.
+    ambient: Vec<([f64; COEFFS], [f64; COEFFS])>,
+}
+
+/// One fitted model: strength a, ambient radiances bk, sum of squared residuals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelFit {
+    pub a: f64,
+    pub b: Vec<f64>,
+    pub sse: f64,
+}
+
+impl<'a> DirectionalAmbientFit<'a> {
+    pub fn new(eq: &'a NormalEquations, model: AmbientModel) -> Self {
+        let ambient = model
+            .terms()
+            .into_iter()
+            .map(|h| {
+                let h = h.map(f64::from);
+                (h, gram_times(eq, &h))
+            })
+            .collect();
+        Self { eq, ambient }
+    }
+
+    /// The best non-negative fit with the directional term toward `omega`; `None` when no
+    /// positive directional term fits.
+    pub fn fit(&self, omega: Vec3) -> Option<ModelFit> {
+        let y = basis(omega).map(f64::from);
+        let gy = gram_times(self.eq, &y);
+        let columns: Vec<(&[f64; COEFFS], &[f64; COEFFS])> = std::iter::once((&y, &gy))
+            .chain(self.ambient.iter().map(|(h, gh)| (h, gh)))
+            .collect();
+        let k = columns.len();
+        (0..1usize << (k - 1))
+            .filter_map(|mask| {
+                let active: Vec<usize> = std::iter::once(0)
+                    .chain((1..k).filter(|i| mask >> (i - 1) & 1 == 1))
+                    .collect();
+                let n = active.len();
+                let a =
+                    DMatrix::from_fn(n, n, |r, c| dot(columns[active[r]].0, columns[active[c]].1));
+                let r = DVector::from_fn(n, |i, _| dot(&self.eq.rhs[0], columns[active[i]].0));
+                let x = a.clone().cholesky()?.solve(&r);
+                if x.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || x[0] <= 0.0 {
+                    return None;
+                }
+                let sse = (self.eq.sq[0] - 2.0 * x.dot(&r) + x.dot(&(&a * &x))).max(0.0);
+                let mut b = vec![0.0; k - 1];
+                for (i, &col) in active.iter().enumerate().skip(1) {
+                    b[col - 1] = x[i];
+                }
+                Some(ModelFit { a: x[0], b, sse })
+            })
+            .min_by(|p, q| p.sse.total_cmp(&q.sse))
+    }
+
+    /// The best model over `candidates`, refined locally.
+    pub fn best(&self, candidates: &[Vec3]) -> Option<Dominant> {
+        let direction = search(candidates, |d| self.fit(d).map(|f| -f.sse))?;
+        self.dominant(direction)
+    }
+
+    /// The fit along `direction` as a [`Dominant`] (strength 0 when none fits).
+    pub fn dominant(&self, direction: Vec3) -> Option<Dominant> {
+        let fit = self.fit(direction);
+        let (a, ambient) = fit.map_or((0.0, 0.0), |f| {
+            let mean = self
+                .ambient
+                .iter()
+                .zip(&f.b)
+                .map(|((h, _), b)| b * h[0])
+                .sum::<f64>()
+                / AMBIENT_L0;
+            (f.a, mean)
+        });
+        Some(Dominant {
+            direction,
+            intensity: a as f32,
+            ambient: ambient as f32,
+        })
+    }
+}
+
+fn gram_times(eq: &NormalEquations, v: &[f64; COEFFS]) -> [f64; COEFFS] {
+    std::array::from_fn(|i| dot(&eq.gram[i], v))
+}
+
+fn dot(a: &[f64; COEFFS], b: &[f64; COEFFS]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// √(4π): SH coefficient l₀ of a constant radiance of 1.
@@ -47,66 +187,21 @@ pub fn peak_direction(l: &ShCoeffs, candidates: &[Vec3]) -> Option<Vec3> {
     search(candidates, |d| Some(evaluate(l, d) as f64))
 }
 
-/// Least-squares a ≥ 0, b ≥ 0 of Ic ≈ a·T·Y(ω) + b·T·(√(4π)e₀) on luminance (channel 0), and the
-/// sum of squared residuals; `None` when no positive directional term fits.
-pub fn fit_directional_ambient(eq: &NormalEquations, omega: Vec3) -> Option<(f64, f64, f64)> {
-    let y = basis(omega).map(f64::from);
-    let gy: [f64; COEFFS] = std::array::from_fn(|i| eq.gram[i].iter().zip(&y).map(|(g, y)| g * y).sum());
-    let sdd: f64 = gy.iter().zip(&y).map(|(a, b)| a * b).sum();
-    let sda = AMBIENT_L0 * gy[0];
-    let saa = AMBIENT_L0 * AMBIENT_L0 * eq.gram[0][0];
-    let sdi: f64 = eq.rhs[0].iter().zip(&y).map(|(a, b)| a * b).sum();
-    let sai = AMBIENT_L0 * eq.rhs[0][0];
-    let sse = |a: f64, b: f64| {
-        (eq.sq[0] - 2.0 * (a * sdi + b * sai) + a * a * sdd + 2.0 * a * b * sda + b * b * saa)
-            .max(0.0)
-    };
-    let det = sdd * saa - sda * sda;
-    let joint = (det > 1e-12 * sdd * saa).then(|| {
-        (
-            (sdi * saa - sai * sda) / det,
-            (sai * sdd - sdi * sda) / det,
-        )
-    });
-    let (a, b) = match joint {
-        Some((a, b)) if a >= 0.0 && b >= 0.0 => (a, b),
-        // The unconstrained optimum has b < 0 (or is degenerate): the best with b = 0.
-        _ => ((sdd > 0.0).then(|| sdi / sdd)?, 0.0),
-    };
-    (a > 0.0 && a.is_finite()).then(|| (a, b, sse(a, b)))
-}
-
-/// The best directional + ambient model over `candidates`, refined locally.
-pub fn directional_ambient(eq: &NormalEquations, candidates: &[Vec3]) -> Option<Dominant> {
-    let score = |d| fit_directional_ambient(eq, d).map(|(_, _, sse)| -sse);
-    let direction = search(candidates, score)?;
-    let (a, b, _) = fit_directional_ambient(eq, direction)?;
-    Some(Dominant {
-        direction,
-        intensity: a as f32,
-        ambient: b as f32,
-    })
-}
-
 /// The dominant light by `readout`; its strength from the directional + ambient fit along the
 /// chosen direction (0 when none fits), so intensities compare across readouts.
 pub fn dominant(
     readout: Readout,
     eq: &NormalEquations,
     l: &ShCoeffs,
+    ambient: AmbientModel,
     candidates: &[Vec3],
 ) -> Option<Dominant> {
-    let direction = match readout {
-        Readout::Band1 => band1_direction(l)?,
-        Readout::Peak => peak_direction(l, candidates)?,
-        Readout::DirectionalAmbient => return directional_ambient(eq, candidates),
-    };
-    let (a, b) = fit_directional_ambient(eq, direction).map_or((0.0, 0.0), |(a, b, _)| (a, b));
-    Some(Dominant {
-        direction,
-        intensity: a as f32,
-        ambient: b as f32,
-    })
+    let model = DirectionalAmbientFit::new(eq, ambient);
+    match readout {
+        Readout::Band1 => model.dominant(band1_direction(l)?),
+        Readout::Peak => model.dominant(peak_direction(l, candidates)?),
+        Readout::DirectionalAmbient => model.best(candidates),
+    }
 }
 
 /// argmax of `score` over `candidates`, then a pattern search around it with halving steps from
@@ -124,7 +219,9 @@ fn search(candidates: &[Vec3], score: impl Fn(Vec3) -> Option<f64>) -> Option<Ve
             .iter()
             .filter_map(|&m| {
                 let d = (best + m * step).normalize();
-                score(d).filter(|s| s.is_finite() && *s > best_score).map(|s| (d, s))
+                score(d)
+                    .filter(|s| s.is_finite() && *s > best_score)
+                    .map(|s| (d, s))
             })
             .max_by(|a, b| a.1.total_cmp(&b.1));
         match improved {
@@ -165,19 +262,56 @@ mod tests {
         let candidates = fibonacci_sphere(1024);
         assert!(angle(band1_direction(&l).unwrap(), light) < 1.0);
         assert!(angle(peak_direction(&l, &candidates).unwrap(), light) < 1.0);
-        let d = directional_ambient(&eq, &candidates).unwrap();
-        assert!(angle(d.direction, light) < 0.2, "{}", angle(d.direction, light));
-        assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
-        assert!((d.ambient - 0.1).abs() < 0.01, "{}", d.ambient);
-        let via = dominant(Readout::Peak, &eq, &l, &candidates).unwrap();
+        for model in [AmbientModel::Constant, AmbientModel::SkyGround] {
+            let d = dominant(Readout::DirectionalAmbient, &eq, &l, model, &candidates).unwrap();
+            assert!(
+                angle(d.direction, light) < 0.2,
+                "{}",
+                angle(d.direction, light)
+            );
+            assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
+            assert!((d.ambient - 0.1).abs() < 0.01, "{model:?}: {}", d.ambient);
+        }
+        let via = dominant(Readout::Peak, &eq, &l, AmbientModel::Constant, &candidates).unwrap();
         assert!((via.intensity - 2.0).abs() < 0.05);
+    }
+
+    #[test]
+    fn ground_light_is_told_apart_from_the_lamp() {
+        // Lamp plus a bright ground (bounce) hemisphere: sky + ground recovers the lamp exactly.
+        let light = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let mut eq = NormalEquations::default();
+        let mut l = basis(light).map(|y| 2.0 * y);
+        for (li, g) in l.iter_mut().zip(AmbientModel::SkyGround.terms()[1]) {
+            *li += 0.3 * g;
+        }
+        for n in fibonacci_sphere(400) {
+            let t = irradiance_from_radiance(&basis(n));
+            let ic: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum();
+            eq.add_row(&t, [ic; 4]);
+        }
+        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::SkyGround);
+        let d = fit.best(&fibonacci_sphere(1024)).unwrap();
+        assert!(
+            angle(d.direction, light) < 0.5,
+            "{}",
+            angle(d.direction, light)
+        );
+        let f = fit.fit(light).unwrap();
+        assert!(
+            (f.b[0]).abs() < 0.01 && (f.b[1] - 0.3).abs() < 0.01,
+            "{f:?}"
+        );
     }
 
     #[test]
     fn no_light_gives_no_direction() {
         let eq = equations(Vec3::Z, 0.0, 0.0);
-        assert!(directional_ambient(&eq, &fibonacci_sphere(64)).is_none());
+        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::Constant);
+        assert!(fit.best(&fibonacci_sphere(64)).is_none());
         assert!(band1_direction(&[0.0; COEFFS]).is_none());
-        assert!(directional_ambient(&NormalEquations::default(), &fibonacci_sphere(64)).is_none());
+        let empty = NormalEquations::default();
+        let fit = DirectionalAmbientFit::new(&empty, AmbientModel::SkyGround);
+        assert!(fit.best(&fibonacci_sphere(64)).is_none());
     }
 }

@@ -2,20 +2,34 @@
 //! A row is only as good as its geometry and its color: valid depth and normal, not saturated
 //! (clipped shading) or black, optionally Static only (fused volume normals rather than per-frame
 //! ones), no depth edge (the normal and the SSDO samples straddle two surfaces there) and no
-//! grazing normal (its depth-derived normal is the noisiest). At most M are kept, spread evenly
-//! over the image in scan order.
+//! grazing normal (its depth-derived normal is the noisiest).
+//!
+//! Normal balancing (ours): the fit recovers l as a function of the normal, but a view of a room
+//! is mostly floor — one normal, thousands of pixels whose differences are lamp falloff, bounce
+//! light and shadows, none of which a distant light explains. Left alone they outvote the few
+//! pixels (a sphere, a box side) that actually constrain the direction. So candidates are binned
+//! by normal, each bin gets an equal share of the M rows (water-filling: small bins keep all), and
+//! with `balance_normals` every bin's rows are weighted to equal total weight. Within a bin the
+//! rows are spread evenly over the image in scan order.
 use crate::config::IlluminationConfig;
 use crate::solve::CHANNELS;
 use crate::transfer::TransferMode;
+use arlight_core::sh::fibonacci_sphere;
 use arlight_core::{GBuffer, Intrinsics, PixelSource};
+use glam::Vec3;
 use std::sync::OnceLock;
 
-/// One row of the fit: a cell of the transfer grid and its intensities ([`CHANNELS`] order).
+/// One row of the fit: a cell of the transfer grid, its intensities ([`CHANNELS`] order) and its
+/// least-squares weight (mean 1 over a frame's rows).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     pub cell: (u32, u32),
     pub ic: [f32; CHANNELS],
+    pub weight: f32,
 }
+
+/// Normal bins of the balancing (≈ 25° apart).
+const NORMAL_BINS: usize = 64;
 
 /// The sRGB transfer function inverted: 8-bit code → linear value in [0, 1].
 pub fn srgb_to_linear(code: u8) -> f32 {
@@ -51,7 +65,9 @@ pub fn select_samples(
     let (w, h) = (gr.depth.width(), gr.depth.height());
     let (gw, gh) = mode.grid_size(w, h);
     let min_cos = config.max_view_angle_deg.to_radians().cos();
-    let candidates: Vec<Sample> = (0..gh)
+    let bins = fibonacci_sphere(NORMAL_BINS);
+    let mut by_normal: Vec<Vec<Sample>> = vec![Vec::new(); NORMAL_BINS];
+    let candidates = (0..gh)
         .flat_map(|j| (0..gw).map(move |i| (i, j)))
         .filter_map(|(i, j)| {
             let (u, v) = mode.grid_pixel(i, j, w, h);
@@ -62,19 +78,70 @@ pub fn select_samples(
                 Some(PixelSource::Static) => true,
             };
             let rgb = *color.get(u, v);
-            let exposed = rgb.iter().all(|&c| c <= config.saturated)
-                && rgb.iter().all(|&c| c > config.black);
+            let exposed =
+                rgb.iter().all(|&c| c <= config.saturated) && rgb.iter().all(|&c| c > config.black);
             (usable
                 && exposed
                 && facing(gr, intrinsics, u, v, min_cos)
                 && !on_edge(gr, u, v, config.max_edge))
-            .then(|| Sample {
-                cell: (i, j),
-                ic: linear_intensity(rgb),
+            .then(|| {
+                let sample = Sample {
+                    cell: (i, j),
+                    ic: linear_intensity(rgb),
+                    weight: 1.0,
+                };
+                (nearest(&bins, *gr.normals.get(u, v)), sample)
             })
-        })
+        });
+    for (bin, sample) in candidates {
+        by_normal[bin].push(sample);
+    }
+    balance(
+        by_normal,
+        config.max_samples as usize,
+        config.balance_normals,
+    )
+}
+
+/// The index of the direction in `bins` closest to `n`.
+fn nearest(bins: &[Vec3], n: Vec3) -> usize {
+    (0..bins.len())
+        .max_by(|&a, &b| bins[a].dot(n).total_cmp(&bins[b].dot(n)))
+        .unwrap_or(0)
+}
+
+/// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
+/// the rest on); with `weighted`, each bin's rows share an equal total weight.
+fn balance(bins: Vec<Vec<Sample>>, max: usize, weighted: bool) -> Vec<Sample> {
+    let mut sizes: Vec<usize> = bins.iter().map(Vec::len).filter(|&n| n > 0).collect();
+    sizes.sort_unstable();
+    let (mut quota, mut left, mut open) = (usize::MAX, max, sizes.len());
+    for &n in &sizes {
+        let share = left / open;
+        if n > share {
+            quota = share;
+            break;
+        }
+        left -= n;
+        open -= 1;
+    }
+    let kept: Vec<Vec<Sample>> = bins
+        .into_iter()
+        .filter(|b| !b.is_empty())
+        .map(|b| spread(b, quota))
         .collect();
-    spread(candidates, config.max_samples as usize)
+    let total: usize = kept.iter().map(Vec::len).sum();
+    let per_bin = total as f32 / kept.len().max(1) as f32;
+    kept.into_iter()
+        .flat_map(|b| {
+            let w = if weighted {
+                per_bin / b.len() as f32
+            } else {
+                1.0
+            };
+            b.into_iter().map(move |s| Sample { weight: w, ..s })
+        })
+        .collect()
 }
 
 /// At most `max` of `items`, evenly spaced in their order.
@@ -103,7 +170,8 @@ fn on_edge(gr: &GBuffer, u: u32, v: u32, max_edge: f32) -> bool {
             .filter(|z| z.is_finite() && **z > 0.0)
             .map(|z| 1.0 / z)
     };
-    let (Some(c), Some(l), Some(r), Some(t), Some(b)) = (q(0, 0), q(-1, 0), q(1, 0), q(0, -1), q(0, 1))
+    let (Some(c), Some(l), Some(r), Some(t), Some(b)) =
+        (q(0, 0), q(-1, 0), q(1, 0), q(0, -1), q(0, 1))
     else {
         return true;
     };
@@ -153,7 +221,10 @@ mod tests {
         let (mut gr, k) = plane(20, 10);
         let mut config = IlluminationConfig::default();
         // Borders lack a neighbour: 18 × 8 interior pixels.
-        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 18 * 8);
+        assert_eq!(
+            select_samples(&gr, &k, TransferMode::Full, &config).len(),
+            18 * 8
+        );
         // A step in depth at u = 10 removes the columns beside it.
         for v in 0..10 {
             for u in 10..20 {
@@ -167,19 +238,30 @@ mod tests {
         color.set(5, 5, [255, 100, 100]);
         color.set(6, 5, [0, 0, 9]);
         gr.source.as_mut().unwrap().set(7, 5, PixelSource::Dynamic);
-        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 16 * 8 - 2);
+        assert_eq!(
+            select_samples(&gr, &k, TransferMode::Full, &config).len(),
+            16 * 8 - 2
+        );
         config.static_only = true;
-        assert_eq!(select_samples(&gr, &k, TransferMode::Full, &config).len(), 16 * 8 - 3);
+        assert_eq!(
+            select_samples(&gr, &k, TransferMode::Full, &config).len(),
+            16 * 8 - 3
+        );
         config.max_samples = 10;
         let s = select_samples(&gr, &k, TransferMode::Full, &config);
         assert_eq!(s.len(), 10);
-        assert!(s.last().unwrap().cell.1 >= 7, "spread over the rows: {:?}", s.last());
+        assert!(
+            s.last().unwrap().cell.1 >= 7,
+            "spread over the rows: {:?}",
+            s.last()
+        );
     }
 
     #[test]
     fn grazing_normals_are_dropped() {
         let (mut gr, k) = plane(8, 8);
-        gr.normals.set(3, 3, Vec3::new(0.99, 0.0, -0.14).normalize());
+        gr.normals
+            .set(3, 3, Vec3::new(0.99, 0.0, -0.14).normalize());
         let config = IlluminationConfig::default();
         let s = select_samples(&gr, &k, TransferMode::Full, &config);
         assert!(!s.iter().any(|s| s.cell == (3, 3)));

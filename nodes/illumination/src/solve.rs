@@ -66,26 +66,42 @@ pub struct LightSolution {
 impl NormalEquations {
     /// Adds one row: transfer vector `t` with intensities `ic` ([`CHANNELS`] order).
     pub fn add_row(&mut self, t: &ShCoeffs, ic: [f32; CHANNELS]) {
+        self.add_weighted_row(t, ic, 1.0);
+    }
+
+    /// Adds one row with least-squares weight `w` (it counts as `w` rows).
+    pub fn add_weighted_row(&mut self, t: &ShCoeffs, ic: [f32; CHANNELS], w: f32) {
+        let w = w as f64;
         for (row, &ti) in self.gram.iter_mut().zip(t) {
             for (g, &tj) in row.iter_mut().zip(t) {
-                *g += ti as f64 * tj as f64;
+                *g += w * ti as f64 * tj as f64;
             }
         }
         for ((rhs, sq), &i) in self.rhs.iter_mut().zip(&mut self.sq).zip(&ic) {
             for (r, &ti) in rhs.iter_mut().zip(t) {
-                *r += ti as f64 * i as f64;
+                *r += w * ti as f64 * i as f64;
             }
-            *sq += i as f64 * i as f64;
+            *sq += w * i as f64 * i as f64;
         }
-        self.rows += 1.0;
+        self.rows += w;
     }
 
     /// `self = factor·self + other` (exponential forgetting).
     pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
-        for (a, b) in self.gram.iter_mut().flatten().zip(other.gram.iter().flatten()) {
+        for (a, b) in self
+            .gram
+            .iter_mut()
+            .flatten()
+            .zip(other.gram.iter().flatten())
+        {
             *a = factor * *a + b;
         }
-        for (a, b) in self.rhs.iter_mut().flatten().zip(other.rhs.iter().flatten()) {
+        for (a, b) in self
+            .rhs
+            .iter_mut()
+            .flatten()
+            .zip(other.rhs.iter().flatten())
+        {
             *a = factor * *a + b;
         }
         for (a, b) in self.sq.iter_mut().zip(&other.sq) {
@@ -169,7 +185,8 @@ mod tests {
 
     #[test]
     fn recovers_bands_0_to_2_from_all_normals() {
-        let truth: ShCoeffs = std::array::from_fn(|i| if i < 9 { 0.3 - 0.05 * i as f32 } else { 0.0 });
+        let truth: ShCoeffs =
+            std::array::from_fn(|i| if i < 9 { 0.3 - 0.05 * i as f32 } else { 0.0 });
         let mut eq = NormalEquations::default();
         for n in fibonacci_sphere(500) {
             let t = clamped_cosine(n);
@@ -183,7 +200,11 @@ mod tests {
         }
         assert!(s.residual_rms[0] < 1e-3);
         // Band 2 of a clamped cosine is (π/4)/π of band 0: λmin/λmax = 1/16.
-        assert!((s.conditioning - 1.0 / 16.0).abs() < 0.005, "{}", s.conditioning);
+        assert!(
+            (s.conditioning - 1.0 / 16.0).abs() < 0.005,
+            "{}",
+            s.conditioning
+        );
         // Band 3 is invisible to a clamped cosine: the prior keeps it at zero.
         assert!(s.l[0][9..].iter().all(|v| v.abs() < 1e-3));
     }

@@ -5,8 +5,8 @@
 //! A is left to the light solve ([`crate::solve`]), which fits A·l. Everything is in the world
 //! frame (points and normals rotated by Gr's `t_world_view`), so l is the world's light.
 use crate::directions::SamplingPattern;
-use crate::visibility::{OcclusionView, Occluders, VisibilityMode};
-use arlight_core::sh::{ShCoeffs, COEFFS};
+use crate::visibility::{Occluders, OcclusionView, VisibilityMode};
+use arlight_core::sh::{basis, irradiance_from_radiance, ShCoeffs, COEFFS};
 use arlight_core::{GBuffer, Image};
 use glam::{Affine3A, Vec3};
 use rayon::prelude::*;
@@ -102,13 +102,14 @@ impl RadianceTransfer {
     }
 
     /// T(x) of eqs 6–7 for surface `s`, with the displacements of block position `block`.
-    pub fn transfer_t(
-        &self,
-        occluders: &Occluders,
-        s: Surface,
-        block: (u32, u32),
-    ) -> ShCoeffs {
-        let mut t = [0f32; COEFFS];
+    ///
+    /// Evaluated as Σj K·cos·Y·dω = ∫ max(0, ω·n) Y dω − Σj (1 − K)·cos·Y·dω: the unoccluded
+    /// clamped cosine has an exact SH projection (Â_b·Y(n) per band b, Ramamoorthi & Hanrahan),
+    /// so only the blocked part is left to the N-direction quadrature. An open surface then gets
+    /// its exact transfer instead of a 30-direction estimate of it, whose band-2 error otherwise
+    /// biases the light's elevation; and unblocked directions cost no SH arithmetic.
+    pub fn transfer_t(&self, occluders: &Occluders, s: Surface, block: (u32, u32)) -> ShCoeffs {
+        let mut t = irradiance_from_radiance(&basis(s.n));
         let offsets = self.pattern.offsets(block.0, block.1);
         let directions = self.pattern.omega().iter().zip(self.pattern.weights());
         for ((&omega, weight), &fraction) in directions.zip(offsets) {
@@ -117,10 +118,10 @@ impl RadianceTransfer {
                 continue;
             }
             let y = s.x + omega * (self.sample_radius * fraction);
-            let k = occluders.k(s.x, y, omega);
-            if k > 0.0 {
+            let blocked = 1.0 - occluders.k(s.x, y, omega);
+            if blocked > 0.0 {
                 for (tz, yz) in t.iter_mut().zip(weight) {
-                    *tz += k * cosine * yz;
+                    *tz -= blocked * cosine * yz;
                 }
             }
         }
@@ -128,7 +129,12 @@ impl RadianceTransfer {
     }
 
     /// T on `mode`'s grid over the whole of Gr (for the compositor and the benchmark).
-    pub fn transfer_image(&self, gr: &GBuffer, aux: &[GBuffer], mode: TransferMode) -> TransferImage {
+    pub fn transfer_image(
+        &self,
+        gr: &GBuffer,
+        aux: &[GBuffer],
+        mode: TransferMode,
+    ) -> TransferImage {
         let _span = info_span!("radiance_transfer", ?mode).entered();
         let (w, h) = (gr.depth.width(), gr.depth.height());
         let (gw, gh) = mode.grid_size(w, h);
@@ -195,7 +201,6 @@ pub fn surface(gr: &GBuffer, world_from_view: &Affine3A, u: u32, v: u32) -> Opti
 #[cfg(test)]
 mod tests {
     use super::*;
-    use arlight_core::sh::{basis, irradiance_from_radiance};
 
     #[test]
     fn grid_of_fast_mode_covers_gr() {
@@ -224,6 +229,10 @@ mod tests {
         let ours: f32 = t.iter().zip(&light).map(|(a, b)| a * b).sum();
         assert!((ours - e).abs() < 0.06 * e.abs().max(0.5), "{ours} vs {e}");
         // Band 0: ∫ max(0, cos) Y₀₀ = π·Y₀₀.
-        assert!((t[0] - std::f32::consts::PI * 0.282_094_8).abs() < 0.03, "{}", t[0]);
+        assert!(
+            (t[0] - std::f32::consts::PI * 0.282_094_8).abs() < 0.03,
+            "{}",
+            t[0]
+        );
     }
 }

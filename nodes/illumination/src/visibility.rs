@@ -151,6 +151,13 @@ mod tests {
         assert!(view.occluder(Vec3::new(0.0, 0.0, -1.0), 0.01).is_none());
         assert!(view.occluder(Vec3::new(50.0, 0.0, 2.0), 0.01).is_none());
         let occ = Occluders::new(vec![view], VisibilityMode::Binary, 0.97, 0.01);
-        assert_eq!(occ.k(Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, 2.0), Vec3::NEG_Z), 0.0);
+        assert_eq!(
+            occ.k(
+                Vec3::new(0.0, 0.0, 3.0),
+                Vec3::new(0.0, 0.0, 2.0),
+                Vec3::NEG_Z
+            ),
+            0.0
+        );
     }
 }

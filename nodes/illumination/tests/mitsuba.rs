@@ -1,0 +1,150 @@
+//! Light estimation on the Mitsuba reference (30 frames, one 0.5 m lamp 2 m from the desk, true
+//! depth and poses, downsampled 4× to 160×120): dominant-direction error of every readout against
+//! lights.json, per frame and temporally filtered, and the default stage end to end.
+mod common;
+
+use arlight_core::sh::fibonacci_sphere;
+use arlight_core::Stage;
+use arlight_illumination::readout::dominant;
+use arlight_illumination::temporal::TemporalFilter;
+use arlight_illumination::{
+    AmbientModel, IlluminationConfig, IlluminationInput, LightEstimator, Readout, TransferMode,
+    VisibilityMode,
+};
+use common::{angle_deg, mitsuba_frames, quantile, Frame};
+
+const READOUTS: [Readout; 3] = [Readout::Band1, Readout::Peak, Readout::DirectionalAmbient];
+
+/// Per-frame errors (degrees) of each readout, with the filter's τ = `time_constant`.
+fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
+    let estimator = LightEstimator::new(config).unwrap();
+    let search = fibonacci_sphere(2048);
+    let mut filter = TemporalFilter::new(config.time_constant);
+    let mut out: [Vec<f32>; 3] = Default::default();
+    for f in frames {
+        let frame = estimator.frame_equations(&f.gr, &[]).unwrap();
+        let eq = filter.update(f.stamp, &frame).clone();
+        let l = eq.solve(config.regularization).unwrap().l[0];
+        for (errs, readout) in out.iter_mut().zip(READOUTS) {
+            let d = dominant(readout, &eq, &l, config.ambient, &search).unwrap();
+            errs.push(angle_deg(d.direction, f.light_world));
+        }
+    }
+    out
+}
+
+#[test]
+fn dominant_direction_accuracy_per_readout() {
+    let frames = mitsuba_frames(2);
+    let base = IlluminationConfig::default();
+    let variants = [
+        (
+            "full, continuous K, per frame",
+            IlluminationConfig {
+                time_constant: 0.0,
+                ..base
+            },
+        ),
+        ("full, continuous K, filtered τ", base),
+        (
+            "fast, continuous K, per frame",
+            IlluminationConfig {
+                time_constant: 0.0,
+                mode: TransferMode::Fast,
+                ..base
+            },
+        ),
+        (
+            "fast, continuous K, filtered τ",
+            IlluminationConfig {
+                mode: TransferMode::Fast,
+                ..base
+            },
+        ),
+        (
+            "full, constant ambient, filtered τ",
+            IlluminationConfig {
+                ambient: AmbientModel::Constant,
+                ..base
+            },
+        ),
+        (
+            "full, binary K, per frame",
+            IlluminationConfig {
+                time_constant: 0.0,
+                visibility: VisibilityMode::Binary,
+                ..base
+            },
+        ),
+    ];
+    eprintln!(
+        "\n{:<34} {:>20} {:>20} {:>24}",
+        "variant (median / p90 °)", "band1", "peak", "directional_ambient"
+    );
+    let mut medians = Vec::new();
+    for (name, config) in variants {
+        let e = errors(&frames, config);
+        let cell = |v: &Vec<f32>| format!("{:.1} / {:.1}", quantile(v, 0.5), quantile(v, 0.9));
+        eprintln!(
+            "{name:<34} {:>20} {:>20} {:>24}",
+            cell(&e[0]),
+            cell(&e[1]),
+            cell(&e[2])
+        );
+        medians.push(e.map(|v| quantile(&v, 0.5)));
+    }
+    // The readout this crate adds beats the paper's band-1 readout by far.
+    assert!(medians[1][2] < 0.5 * medians[1][0], "{medians:?}");
+}
+
+#[test]
+fn fast_follows_full_at_320x240() {
+    // At 160×120 Fast keeps only a 40×30 grid; at 320×240 (80×60) it has the samples it has at
+    // VGA relative to M, so compare there.
+    let frames = mitsuba_frames(1);
+    let full = errors(&frames, IlluminationConfig::default())[2].clone();
+    let fast = errors(
+        &frames,
+        IlluminationConfig {
+            mode: TransferMode::Fast,
+            ..Default::default()
+        },
+    )[2]
+    .clone();
+    let (a, b) = (quantile(&full, 0.5), quantile(&fast, 0.5));
+    eprintln!("320x240 directional_ambient median: full {a:.1}°, fast {b:.1}°");
+    assert!((a - b).abs() < 4.0, "full {a}°, fast {b}°");
+}
+
+#[test]
+fn default_stage_meets_the_desk_goal() {
+    let frames = mitsuba_frames(2);
+    let mut stage = LightEstimator::new(IlluminationConfig::default()).unwrap();
+    let mut errs = Vec::new();
+    for f in frames {
+        let pose = f.gr.t_world_view;
+        let input = IlluminationInput {
+            t_world_camera: pose,
+            gr: f.gr,
+            aux: vec![],
+            stamp: f.stamp,
+        };
+        let e = stage.process(input).unwrap();
+        assert!(
+            e.confidence > 0.0 && e.confidence <= 1.0,
+            "{}",
+            e.confidence
+        );
+        assert!(e
+            .sh_world
+            .iter()
+            .chain(&e.ambient_sh_rgb)
+            .all(|v| v.is_finite()));
+        let back = pose.rotation.as_quat() * e.dominant_direction_camera;
+        assert!(back.abs_diff_eq(e.dominant_direction_world, 1e-4), "{back}");
+        errs.push(angle_deg(e.dominant_direction_world, f.light_world));
+    }
+    let (median, p90) = (quantile(&errs, 0.5), quantile(&errs, 0.9));
+    eprintln!("default stage: median {median:.1}°, p90 {p90:.1}°");
+    assert!(median < 15.0, "median {median}° (p90 {p90}°)");
+}
