@@ -78,7 +78,7 @@ pub fn mitsuba_frames(level: u32) -> Vec<Frame> {
         .collect()
 }
 
-fn linear_to_srgb(x: f32) -> u8 {
+pub fn linear_to_srgb(x: f32) -> u8 {
     let c = if x <= 0.0031308 {
         12.92 * x
     } else {
