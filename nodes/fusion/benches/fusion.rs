@@ -1,1 +1,64 @@
-fn main() {}
+//! Integrate, raycast and ICP at 640×480 into a 256³ volume over the 2 m desk workspace, on the
+//! Mitsuba reference sequence: `cargo bench -p arlight-fusion`.
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use arlight_fusion::config::FusionConfig;
+use arlight_fusion::{
+    DepthPyramid, IcpTracker, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
+};
+use common::*;
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn steps(c: &mut Criterion) {
+    let config = FusionConfig::default();
+    let (k, frames) = frames(0..10, 0);
+    let mut volume = TsdfVolume::new(&desk_volume(256)).expect("default volume is valid");
+    let integrator = ProjectiveIntegrator::new(config.depth_range);
+    for f in &frames[..9] {
+        integrator.integrate(&mut volume, &f.depth, &k, &f.t_world_camera);
+    }
+    let (prev, next) = (&frames[8], &frames[9]);
+    let stats = integrator.integrate(&mut volume.clone(), &next.depth, &k, &next.t_world_camera);
+    eprintln!(
+        "one frame touches {} blocks, {} voxels of 16.7 M",
+        stats.blocks, stats.voxels
+    );
+
+    let mut scratch = volume.clone();
+    c.bench_function("integrate 640x480 into 256^3", |b| {
+        b.iter(|| integrator.integrate(&mut scratch, &next.depth, &k, &next.t_world_camera))
+    });
+    let view = RaycastView::camera(k, prev.t_world_camera, config.depth_range);
+    c.bench_function("raycast Gv 640x480 from 256^3", |b| {
+        b.iter(|| Raycaster.raycast(&volume, &view))
+    });
+    let model = Raycaster.raycast(&volume, &view);
+    c.bench_function("depth pyramid (bilateral + 3 levels) 640x480", |b| {
+        b.iter(|| {
+            DepthPyramid::new(
+                &next.depth,
+                &k,
+                &config.tracking.bilateral,
+                &config.depth_range,
+            )
+        })
+    });
+    let pyramid = DepthPyramid::new(
+        &next.depth,
+        &k,
+        &config.tracking.bilateral,
+        &config.depth_range,
+    );
+    let icp = IcpTracker::new(&config.tracking);
+    c.bench_function("ICP 640x480, 3 levels x [10, 5, 4]", |b| {
+        b.iter(|| icp.align(&pyramid, &model, prev.t_world_camera))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = steps
+}
+criterion_main!(benches);

@@ -13,6 +13,7 @@
 //!     max_condition: 1.0e5            # of the 6×6 normal equations
 //!     min_inlier_ratio: 0.3
 //!     max_rmse: 0.02                  # metres, point-to-plane
+//!     max_final_step: 1.0e-3          # last step at full size: ICP must have settled
 //!     max_step_translation: 0.15      # metres per frame
 //!     max_step_rotation_deg: 20.0
 //!     keyframes: 8
@@ -120,6 +121,9 @@ pub struct TrackingConfig {
     pub min_inlier_ratio: f32,
     /// Largest point-to-plane RMS residual of a tracked frame (metres).
     pub max_rmse: f32,
+    /// Largest last Gauss–Newton step at full size (|ω| in radians + |τ| in metres) of a settled
+    /// alignment: a larger one means ICP was still sliding after its iterations.
+    pub max_final_step: f64,
     /// Largest motion between consecutive frames believed (metres); a larger ICP step is a
     /// false convergence, not a camera that moved that fast.
     pub max_step_translation: f32,
@@ -142,6 +146,7 @@ impl Default for TrackingConfig {
             max_condition: 1.0e5,
             min_inlier_ratio: 0.3,
             max_rmse: 0.02,
+            max_final_step: 1.0e-3,
             max_step_translation: 0.15,
             max_step_rotation_deg: 20.0,
             keyframes: 8,
@@ -248,7 +253,9 @@ impl VolumeConfig {
     /// Rejects a volume that cannot be allocated or has no truncation band.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         check(
-            self.resolution >= BLOCK && self.resolution <= 1024 && self.resolution % BLOCK == 0,
+            self.resolution >= BLOCK
+                && self.resolution <= 1024
+                && self.resolution.is_multiple_of(BLOCK),
             "volume.resolution",
             self.resolution,
             "voxels per axis must be a multiple of 8 between 8 and 1024 (64, 128, 256, 512 …)",
@@ -342,6 +349,12 @@ impl FusionConfig {
             "tracking.max_rmse",
             t.max_rmse,
             "residual bound must be finite and positive (metres)",
+        )?;
+        check(
+            t.max_final_step.is_finite() && t.max_final_step > 0.0,
+            "tracking.max_final_step",
+            t.max_final_step,
+            "settling bound must be finite and positive (radians + metres)",
         )?;
         check_positive(
             "tracking.max_step_translation",

@@ -133,19 +133,20 @@ impl Fusion {
             &RaycastView::camera(k, report.t_world_camera, range),
         );
         let aux_config = &self.config.aux;
-        let aux = if aux_config.enabled && self.frames % aux_config.every_n_frames as u64 == 0 {
-            aux_views(
-                &self.volume,
-                aux_config,
-                &report.t_world_camera,
-                light_direction,
-            )
-            .iter()
-            .map(|view| Raycaster.raycast(&self.volume, view))
-            .collect()
-        } else {
-            Vec::new()
-        };
+        let aux =
+            if aux_config.enabled && self.frames.is_multiple_of(aux_config.every_n_frames as u64) {
+                aux_views(
+                    &self.volume,
+                    aux_config,
+                    &report.t_world_camera,
+                    light_direction,
+                )
+                .iter()
+                .map(|view| Raycaster.raycast(&self.volume, view))
+                .collect()
+            } else {
+                Vec::new()
+            };
         self.previous_gv = Some(gv.clone());
         self.frames += 1;
         Ok(FusionOutput {

@@ -36,6 +36,9 @@ pub enum IcpOutcome {
     Degenerate,
     /// Fewer than [`MIN_PAIRS`] pairs passed the gates; the pose is the last one solved.
     TooFewPairs,
+    /// The last full-size step was still larger than `max_final_step`: ICP was sliding (a jump
+    /// it is slowly following, or an oscillation), not settled; the pose is the last one solved.
+    NotConverged,
 }
 
 /// The result of aligning one frame.
@@ -73,15 +76,29 @@ impl NormalEquations {
         }
     }
 
+    #[inline]
     fn add_pair(&mut self, p: Vec3, q: Vec3, n: Vec3) {
         let (p, n) = (p.as_dvec3(), n.as_dvec3());
         let r = (p - q.as_dvec3()).dot(n);
         let c = p.cross(n);
-        let j = Vector6::new(c.x, c.y, c.z, n.x, n.y, n.z);
-        self.jtj += j * j.transpose();
-        self.jtr += j * r;
+        let j = [c.x, c.y, c.z, n.x, n.y, n.z];
+        // Plain loops over the upper triangle: twice fewer products than the full outer
+        // product, and no generic matrix code in the per-pixel loop.
+        for a in 0..6 {
+            for b in a..6 {
+                self.jtj[(a, b)] += j[a] * j[b];
+            }
+            self.jtr[a] += j[a] * r;
+        }
         self.r2 += r * r;
         self.pairs += 1;
+    }
+
+    /// JᵀJ with its lower triangle filled from the upper one.
+    fn symmetric(&self) -> Matrix6<f64> {
+        let mut m = self.jtj;
+        m.fill_lower_triangle_with_upper_triangle();
+        m
     }
 
     fn merge(mut self, other: Self) -> Self {
@@ -94,7 +111,7 @@ impl NormalEquations {
 
     /// λmax/λmin of JᵀJ (∞ when singular).
     fn condition(&self) -> f64 {
-        let eig = SymmetricEigen::new(self.jtj).eigenvalues;
+        let eig = SymmetricEigen::new(self.symmetric()).eigenvalues;
         let (lo, hi) = (eig.min(), eig.max());
         if lo <= 0.0 {
             f64::INFINITY
@@ -111,6 +128,7 @@ pub struct IcpTracker {
     distance_gate: f32,
     cos_normal_gate: f32,
     max_condition: f64,
+    max_final_step: f64,
 }
 
 impl IcpTracker {
@@ -120,6 +138,7 @@ impl IcpTracker {
             distance_gate: config.distance_gate,
             cos_normal_gate: config.normal_gate_deg.to_radians().cos(),
             max_condition: config.max_condition,
+            max_final_step: config.max_final_step,
         }
     }
 
@@ -131,6 +150,7 @@ impl IcpTracker {
         let mut t_model_camera = t_world_model.inverse() * initial;
         let mut worst_condition: f64 = 1.0;
         let mut outcome = IcpOutcome::Converged;
+        let mut final_step = 0.0;
         'levels: for level in (0..LEVELS).rev() {
             for _ in 0..self.iterations[level] {
                 let eq = self.associate(frame.level(level), model, &t_model_camera);
@@ -145,7 +165,7 @@ impl IcpTracker {
                     t_model_camera = t_world_model.inverse() * initial;
                     break 'levels;
                 }
-                let Some(xi) = eq.jtj.cholesky().map(|c| c.solve(&(-eq.jtr))) else {
+                let Some(xi) = eq.symmetric().cholesky().map(|c| c.solve(&(-eq.jtr))) else {
                     outcome = IcpOutcome::Degenerate;
                     t_model_camera = t_world_model.inverse() * initial;
                     break 'levels;
@@ -153,10 +173,14 @@ impl IcpTracker {
                 let omega = DVec3::new(xi[0], xi[1], xi[2]);
                 let tau = DVec3::new(xi[3], xi[4], xi[5]);
                 t_model_camera = Se3::new(DQuat::from_scaled_axis(omega), tau) * t_model_camera;
-                if omega.length() + tau.length() < CONVERGED_STEP {
+                final_step = omega.length() + tau.length();
+                if final_step < CONVERGED_STEP {
                     break;
                 }
             }
+        }
+        if outcome == IcpOutcome::Converged && final_step > self.max_final_step {
+            outcome = IcpOutcome::NotConverged;
         }
         let last = self.associate(frame.level(0), model, &t_model_camera);
         let valid = frame.valid_pixels().max(1);

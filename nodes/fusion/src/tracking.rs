@@ -3,8 +3,8 @@
 //!
 //! Every frame is aligned by [`IcpTracker`] to V's raycast from the last good pose. The result is
 //! believed only if the system was well conditioned, enough of the frame associated
-//! (`min_inlier_ratio`), the residual is small (`max_rmse`) and the step from the last good pose
-//! is one a hand-held camera makes in a frame (`max_step_*`). Otherwise:
+//! (`min_inlier_ratio`), the residual is small (`max_rmse`), ICP settled (`max_final_step`) and the
+//! step from the last good pose is one a hand-held camera makes in a frame (`max_step_*`). Otherwise:
 //! - an ill-conditioned system is **degenerate**: the pose stays at the last good one, nothing is
 //!   integrated, and the next frame tries again;
 //! - anything else is **lost**: the pose stays, nothing is integrated (a wrong pose would write
@@ -153,7 +153,7 @@ impl Tracker {
         let c = &self.config;
         match r.outcome {
             IcpOutcome::Degenerate => return Verdict::Degenerate,
-            IcpOutcome::TooFewPairs => return Verdict::Reject,
+            IcpOutcome::TooFewPairs | IcpOutcome::NotConverged => return Verdict::Reject,
             IcpOutcome::Converged => {}
         }
         let step = r.t_world_camera.translation.distance(from.translation);

@@ -96,6 +96,9 @@ impl VolumeGeometry {
     }
 }
 
+/// One block's voxels as the integrator writes them: (F, W) slices and the observed flag.
+pub(crate) type BlockMut<'a> = ((&'a mut [f32], &'a mut [f32]), &'a mut bool);
+
 /// The TSDF volume V.
 #[derive(Debug, Clone)]
 pub struct TsdfVolume {
@@ -240,12 +243,11 @@ impl TsdfVolume {
 
     /// The integrator's view: the geometry and the blocks as `(block, (F, W, observed))`, 512
     /// voxels each in storage order ([`VolumeGeometry::block_voxel`] names them), for rayon.
-    #[allow(clippy::type_complexity)]
     pub(crate) fn blocks_mut(
         &mut self,
     ) -> (
         VolumeGeometry,
-        impl IndexedParallelIterator<Item = (usize, ((&mut [f32], &mut [f32]), &mut bool))>,
+        impl IndexedParallelIterator<Item = (usize, BlockMut<'_>)>,
     ) {
         let blocks = self
             .tsdf

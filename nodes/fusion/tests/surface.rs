@@ -28,17 +28,22 @@ fn fused() -> &'static TsdfVolume {
     })
 }
 
-fn camera_raycast(frame: usize) -> (GBuffer, Frame) {
-    let (k, mut f) = frames(frame..frame + 1, 1);
-    let f = f.remove(0);
-    let start = Instant::now();
-    let gv = Raycaster.raycast(
-        fused(),
-        &RaycastView::camera(k, f.t_world_camera, depth_range()),
-    );
-    eprintln!("raycast 320x240 in {:?}", start.elapsed());
-    gv.validate().unwrap();
-    (gv, f)
+/// Gv at frame 13's true pose (not among the integrated frames: V predicts a new view) and the
+/// frame itself, computed once.
+fn camera_raycast() -> &'static (GBuffer, Frame) {
+    static GV: OnceLock<(GBuffer, Frame)> = OnceLock::new();
+    GV.get_or_init(|| {
+        let (k, mut f) = frames(13..14, 1);
+        let f = f.remove(0);
+        let start = Instant::now();
+        let gv = Raycaster.raycast(
+            fused(),
+            &RaycastView::camera(k, f.t_world_camera, depth_range()),
+        );
+        eprintln!("raycast 320x240 in {:?}", start.elapsed());
+        gv.validate().unwrap();
+        (gv, f)
+    })
 }
 
 fn percentile(mut v: Vec<f32>, p: f32) -> f32 {
@@ -48,8 +53,7 @@ fn percentile(mut v: Vec<f32>, p: f32) -> f32 {
 
 #[test]
 fn raycast_depth_matches_the_true_depth() {
-    // Frame 13 is not among the integrated ones: V predicts a new view.
-    let (gv, truth) = camera_raycast(13);
+    let (gv, truth) = camera_raycast();
     let (lo, hi) = fused().bounds();
     let (mut errors, mut inside) = (Vec::new(), 0usize);
     for (i, (&dv, &d)) in gv
@@ -93,7 +97,7 @@ fn raycast_depth_matches_the_true_depth() {
 
 #[test]
 fn floor_normals_point_up() {
-    let (gv, truth) = camera_raycast(13);
+    let (gv, truth) = camera_raycast();
     let r = truth.t_world_camera.to_affine().matrix3;
     let mut angles = Vec::new();
     for v in 0..gv.depth.height() {
@@ -123,7 +127,7 @@ fn floor_normals_point_up() {
 #[test]
 fn top_buffer_sees_the_table_from_above() {
     let volume = fused();
-    let (_, truth) = camera_raycast(13);
+    let (_, truth) = camera_raycast();
     let aux = AuxConfig {
         size: 128,
         ..AuxConfig::default()
