@@ -194,9 +194,9 @@ mod tests {
             eq.add_row(&t, [ic, ic, 2.0 * ic, 0.0]);
         }
         let s = eq.solve(1e-6).unwrap();
-        for i in 0..9 {
-            assert!((s.l[0][i] - truth[i]).abs() < 2e-3, "{i}: {}", s.l[0][i]);
-            assert!((s.l[2][i] - 2.0 * truth[i]).abs() < 4e-3);
+        for (i, &want) in truth.iter().enumerate().take(OBSERVABLE) {
+            assert!((s.l[0][i] - want).abs() < 2e-3, "{i}: {}", s.l[0][i]);
+            assert!((s.l[2][i] - 2.0 * want).abs() < 4e-3);
         }
         assert!(s.residual_rms[0] < 1e-3);
         // Band 2 of a clamped cosine is (π/4)/π of band 0: λmin/λmax = 1/16.

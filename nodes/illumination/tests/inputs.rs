@@ -147,12 +147,7 @@ fn a_switched_lamp_is_followed_within_ten_frames() {
         let mut gr = f.gr.clone();
         gr.color = Some(t.map(|t| {
             let v: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum::<f32>() * 0.6;
-            let c = if v.is_finite() {
-                v.clamp(0.0, 1.0).powf(1.0 / 2.2)
-            } else {
-                0.0
-            };
-            [(c * 255.0).round() as u8; 3]
+            [common::linear_to_srgb(if v.is_finite() { v } else { 0.0 }); 3]
         }));
         let e = run(&mut stage, gr, f.stamp);
         last.push(angle_deg(e.dominant_direction_world, lamp));
