@@ -1,6 +1,7 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
 mod config_cmd;
+mod demo;
 mod node_cmd;
 mod synth_cmd;
 mod topic_cmd;
@@ -18,6 +19,8 @@ struct Cli {
 enum Command {
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
     Config(config_cmd::ConfigArgs),
+    /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
+    Demo(demo::DemoArgs),
     /// Run one stage of the pipeline as a ROS 2 node.
     Node(node_cmd::NodeArgs),
     /// Render a synthetic RGB-D scene with ground truth into a TUM folder.
@@ -34,6 +37,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(args) => config_cmd::run(args),
+        Command::Demo(args) => demo::run(args),
         Command::Node(args) => node_cmd::run(args),
         Command::Synth(args) => synth_cmd::run(args),
         Command::Topic(args) => topic_cmd::run(args),

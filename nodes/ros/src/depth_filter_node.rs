@@ -61,10 +61,14 @@ fn drain<M, S: Stream<Item = M> + Unpin>(
 pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
     let mut sn = runner::start::<DepthFilterConfig, _>("depth_filter", "depth_filter", config_file, DepthFilterConfig::validate)?;
     let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid { node: "depth_filter".into(), reason: e.to_string() })?;
+    // Camera topics: the QoS the driver offers (reliable drivers lose nothing to us).
+    let Some(camera_qos) = sn.wait_for_publisher_qos("camera/color/image_raw") else {
+        return Ok(FilterStats::default());
+    };
     let n = &mut sn.node;
-    let mut color = n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", qos::sensor_data())?;
-    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", qos::sensor_data())?;
-    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", qos::sensor_data())?;
+    let mut color = n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos.clone())?;
+    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
+    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
     let mut gv = n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
     let out = n.create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
@@ -75,7 +79,7 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
         // Gv is awaited only while some fusion node publishes it.
-        let fusion_up = sn.node.get_publishers_info_by_topic("fusion/gbuffer", false).map(|p| !p.is_empty()).unwrap_or(false);
+        let fusion_up = sn.has_publisher("fusion/gbuffer");
         sync.set_required(GV, fusion_up);
         let mut ready = Vec::new();
         let st = &mut stats;

@@ -15,21 +15,32 @@ pub const fn stage_output() -> QosProfile {
     QosProfile::default().keep_last(5).reliable().volatile()
 }
 
+/// Camera topics of a recording played for processing (`sensor.reliable: true`): reliable and
+/// keep-all, so a slow subscriber delays the publisher instead of losing frames (DDS's own back
+/// pressure). Not for live sensors, where the next frame is worth more than a late one.
+pub fn lossless() -> QosProfile {
+    QosProfile::default().keep_all().reliable().volatile()
+}
+
 /// Latched data: the last value is delivered to subscribers that join later.
 pub const fn latched() -> QosProfile {
     QosProfile::default().keep_last(1).reliable().transient_local()
 }
 
-/// The QoS a generic subscriber (echo, recorder) should request so that it matches every current
-/// publisher and loses nothing it can avoid losing: reliable when all publishers are reliable,
-/// best effort otherwise; transient-local when all publishers keep history for late joiners.
+/// The QoS a generic subscriber (echo, recorder, a stage's camera inputs) should request so that
+/// it matches every current publisher and loses nothing it can avoid losing: reliable and
+/// keep-all when all publishers are reliable, best effort keep-last otherwise; transient-local
+/// when all publishers keep history for late joiners.
 /// ros2cli's echo and rosbag2's recorder adapt to the publishers the same way.
 /// `publishers` are the offered profiles (`Node::get_publishers_info_by_topic(..).qos_profile`).
 pub fn matching(publishers: &[&QosProfile]) -> QosProfile {
     use r2r::qos::{DurabilityPolicy, ReliabilityPolicy};
     let all = |f: &dyn Fn(&QosProfile) -> bool| !publishers.is_empty() && publishers.iter().all(|p| f(p));
-    let mut q = QosProfile::default().keep_last(10);
-    q = if all(&|p| p.reliability == ReliabilityPolicy::Reliable) { q.reliable() } else { q.best_effort() };
+    let mut q = if all(&|p| p.reliability == ReliabilityPolicy::Reliable) {
+        QosProfile::default().keep_all().reliable()
+    } else {
+        QosProfile::default().keep_last(5).best_effort()
+    };
     if all(&|p| p.durability == DurabilityPolicy::TransientLocal) {
         q = q.transient_local();
     }
@@ -45,6 +56,7 @@ mod tests {
     fn matching_follows_the_weakest_publisher() {
         let (sensor, stage, latch) = (sensor_data(), stage_output(), latched());
         assert_eq!(matching(&[&stage]).reliability, ReliabilityPolicy::Reliable);
+        assert_eq!(matching(&[&lossless()]).history, r2r::qos::HistoryPolicy::KeepAll);
         assert_eq!(matching(&[&stage, &sensor]).reliability, ReliabilityPolicy::BestEffort);
         assert_eq!(matching(&[&latch]).durability, DurabilityPolicy::TransientLocal);
         assert_eq!(matching(&[&latch, &stage]).durability, DurabilityPolicy::Volatile);

@@ -83,3 +83,44 @@ impl<C> StageNode<C> {
         self.node.fully_qualified_name().unwrap_or_else(|_| "?".into())
     }
 }
+
+impl<C> StageNode<C> {
+    /// The absolute name of a relative topic in this node's namespace (remap rules given to
+    /// rcl are not applied here: graph queries with remapped names need the remapped name).
+    pub fn resolve(&self, topic: &str) -> String {
+        if topic.starts_with('/') {
+            return topic.to_owned();
+        }
+        match self.node.namespace() {
+            Ok(ns) if ns != "/" => format!("{ns}/{topic}"),
+            _ => format!("/{topic}"),
+        }
+    }
+
+    /// True while some node publishes `topic`.
+    pub fn has_publisher(&self, topic: &str) -> bool {
+        self.node.get_publishers_info_by_topic(&self.resolve(topic), false).is_ok_and(|p| !p.is_empty())
+    }
+
+    /// Waits until `topic` has a publisher, then returns the QoS that matches all of them
+    /// ([`crate::qos::matching`]): reliable from a reliable driver, best effort from a
+    /// sensor-data one. `None` when shutdown came first.
+    pub fn wait_for_publisher_qos(&self, topic: &str) -> Option<r2r::QosProfile> {
+        let name = self.resolve(topic);
+        let mut logged = false;
+        while !self.shutting_down() {
+            if let Ok(p) = self.node.get_publishers_info_by_topic(&name, false) {
+                if !p.is_empty() {
+                    let offered: Vec<&r2r::QosProfile> = p.iter().map(|e| &e.qos_profile).collect();
+                    return Some(crate::qos::matching(&offered));
+                }
+            }
+            if !logged {
+                tracing::info!("waiting for a publisher of {name}");
+                logged = true;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        None
+    }
+}

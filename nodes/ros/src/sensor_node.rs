@@ -24,14 +24,31 @@ struct Outputs {
     gt_light: Publisher<r2r::arlight_msgs::msg::LightEstimate>,
 }
 
-/// Runs the sensor node until the source ends (without `loop`) or SIGINT.
+impl Outputs {
+    /// Subscribers every frame reaches: the fewest over color, metric depth and color
+    /// camera_info, the three a stage needs together (a frame whose depth found no subscriber
+    /// yet would be lost to it).
+    fn listeners(&self) -> usize {
+        [
+            self.color.get_inter_process_subscription_count(),
+            self.depth.get_inter_process_subscription_count(),
+            self.color_info.get_inter_process_subscription_count(),
+        ]
+        .into_iter()
+        .map(|c| c.unwrap_or(0))
+        .min()
+        .unwrap_or(0)
+    }
+}
+
+/// Runs the sensor node until SIGINT (at the end of a recording it keeps serving).
 pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     let mut sn: StageNode<SensorConfig> = runner::start("sensor", "sensor", config_file, SensorConfig::validate)?;
     let cfg = sn.config.clone();
     let source = open_source(&cfg).map_err(|e| NodeError::Invalid { node: "sensor".into(), reason: e.to_string() })?;
     let frames = source.len_hint();
     let mut playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
-    let camera_qos = if cfg.reliable { qos::stage_output() } else { qos::sensor_data() };
+    let camera_qos = if cfg.reliable { qos::lossless() } else { qos::sensor_data() };
     let n = &mut sn.node;
     let out = Outputs {
         color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,
@@ -54,7 +71,15 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 tracing::warn!("skipping a frame: {e}");
                 continue;
             }
-            Step::End => break,
+            Step::End => {
+                // Stay up: reliable subscribers may still be receiving the last frames, which a
+                // publisher that exits takes with it. A launcher or Ctrl-C stops the node.
+                tracing::info!("end of the recording ({}); serving until stopped", playback.stats());
+                while !sn.shutting_down() {
+                    sn.spin(Duration::from_millis(100));
+                }
+                break;
+            }
         };
         // Serve ROS events until the frame is due (or a step request came) and enough
         // subscribers listen (`wait_for_subscribers`: no frame is published into the void).
@@ -63,7 +88,7 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
             if sn.shutting_down() {
                 break;
             }
-            let listeners = out.color.get_inter_process_subscription_count().unwrap_or(0);
+            let listeners = out.listeners();
             let wait = match pace {
                 Pace::At(t) => t.saturating_duration_since(Instant::now()),
                 Pace::OnRequest if requested => Duration::ZERO,

@@ -1,0 +1,108 @@
+//! The demo's observer node: subscribes to what the graph publishes (camera, Gr, ground truth),
+//! pairs messages by exact stamp and hands each complete frame to the report. It is an ordinary
+//! subscriber, so what it sees is what any user's node would see.
+use arlight_core::{ColorImage, DepthImage, GBuffer, LightEstimate};
+use arlight_ros::sync::{stamp_ns, ExactSync};
+use arlight_ros::{convert, qos, r2r};
+use futures::{FutureExt, Stream, StreamExt};
+use std::time::{Duration, Instant};
+
+/// One frame as the graph delivered it.
+pub struct Observed {
+    pub stamp_ns: i64,
+    pub color: ColorImage,
+    pub depth: DepthImage,
+    pub gr: GBuffer,
+    pub truth: Option<LightEstimate>,
+    /// Time from the color image's arrival to Gr's arrival: the depth filter's latency.
+    pub filter_latency: Duration,
+}
+
+enum Part {
+    Color(ColorImage, Instant),
+    Depth(DepthImage),
+    Gr(GBuffer, Instant),
+    Truth(LightEstimate),
+}
+
+pub struct Collector {
+    node: r2r::Node,
+    color: Box<dyn Stream<Item = r2r::sensor_msgs::msg::Image> + Unpin>,
+    depth: Box<dyn Stream<Item = r2r::sensor_msgs::msg::Image> + Unpin>,
+    gr: Box<dyn Stream<Item = r2r::arlight_msgs::msg::GBuffer> + Unpin>,
+    truth: Box<dyn Stream<Item = r2r::arlight_msgs::msg::LightEstimate> + Unpin>,
+    /// Subscribed so the sensor counts this observer among the listeners of all its camera
+    /// topics (it holds frames until every stage listens on color, depth and camera_info).
+    _info: Box<dyn Stream<Item = r2r::sensor_msgs::msg::CameraInfo> + Unpin>,
+    sync: ExactSync<Part, 4>,
+    pub malformed: usize,
+}
+
+impl Collector {
+    pub fn new() -> anyhow::Result<Self> {
+        let ctx = r2r::Context::create()?;
+        let mut node = r2r::Node::create(ctx, "demo_collector", "")?;
+        // Keep-all reliable: the observer must see every frame the graph produced.
+        let q = qos::lossless;
+        Ok(Self {
+            color: Box::new(node.subscribe("camera/color/image_raw", q())?),
+            depth: Box::new(node.subscribe("camera/depth/image", q())?),
+            gr: Box::new(node.subscribe("filter/gbuffer", q())?),
+            truth: Box::new(node.subscribe("ground_truth/light", q())?),
+            _info: Box::new(node.subscribe("camera/color/camera_info", q())?),
+            node,
+            sync: ExactSync::new([true, true, true, false], 64),
+            malformed: 0,
+        })
+    }
+
+    /// Serves ROS events for up to `timeout` and returns the frames completed meanwhile.
+    pub fn poll(&mut self, timeout: Duration) -> Vec<Observed> {
+        self.node.spin_once(timeout);
+        let now = Instant::now();
+        let mut done = Vec::new();
+        let mut bad = 0;
+        let mut add = |sync: &mut ExactSync<Part, 4>, stamp, slot, part: Result<Part, convert::ConvertError>| match part {
+            Ok(p) => done.extend(sync.add(stamp, slot, p)),
+            Err(e) => {
+                bad += 1;
+                tracing::warn!("demo: malformed message: {e}");
+            }
+        };
+        // Ground truth first: a frame completes when Gr arrives, and its truth is published before.
+        while let Some(Some(m)) = self.truth.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), 3, convert::light_from_msg(&m).map(Part::Truth));
+        }
+        while let Some(Some(m)) = self.color.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), 0, convert::color_from_msg(&m).map(|c| Part::Color(c, now)));
+        }
+        while let Some(Some(m)) = self.depth.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), 1, convert::depth_from_msg(&m).map(Part::Depth));
+        }
+        while let Some(Some(m)) = self.gr.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), 2, convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)));
+        }
+        self.malformed += bad;
+        done.into_iter()
+            .filter_map(|(stamp_ns, [c, d, g, t])| match (c, d, g) {
+                (Some(Part::Color(color, t_color)), Some(Part::Depth(depth)), Some(Part::Gr(gr, t_gr))) => Some(Observed {
+                    stamp_ns,
+                    color,
+                    depth,
+                    gr,
+                    truth: match t {
+                        Some(Part::Truth(l)) => Some(l),
+                        _ => None,
+                    },
+                    filter_latency: t_gr.saturating_duration_since(t_color),
+                }),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Frames the synchroniser gave up on (a part never arrived).
+    pub fn dropped(&self) -> usize {
+        self.sync.dropped()
+    }
+}

@@ -1,0 +1,228 @@
+//! `arlight demo`: the README's first command. Renders (or loads from cache) the default synthetic
+//! sequence, launches every stage node that exists as its own process, observes the topics like
+//! any user's node would, and leaves in one folder the per-frame pictures and a report — every
+//! number from this run. Stages that are not built yet are named as such, never faked.
+mod collect;
+mod pictures;
+mod stats;
+
+use anyhow::{bail, Context, Result};
+use arlight_core::image::Image;
+use arlight_synth::{write_dataset, DatasetOptions, DepthNoise, RenderSettings};
+use clap::Args;
+use collect::{Collector, Observed};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Output folder (pictures, report); created, replaced files of earlier runs.
+    #[arg(long, default_value = "out/demo")]
+    out: PathBuf,
+    /// Built-in scene of the synthetic renderer.
+    #[arg(long, default_value = "desk")]
+    scene: String,
+    /// Lamp placement or `switch`.
+    #[arg(long, default_value = "front_left")]
+    light: String,
+    #[arg(long, default_value_t = 30)]
+    frames: usize,
+    /// Samples per pixel of the renderer.
+    #[arg(long, default_value_t = RenderSettings::default().spp)]
+    spp: u32,
+    /// Parameter file for the nodes.
+    #[arg(long, default_value = "config/demo.yaml")]
+    config: PathBuf,
+}
+
+/// Renders the sequence once per set of options into a cache folder, so a second demo starts at once.
+fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
+    let key = format!("{}_{}_{}f_kinect_{}spp", args.scene, args.light, args.frames, args.spp);
+    let dir = cache_root.join(key);
+    if dir.join("complete").is_file() {
+        println!("synthetic sequence: {} (cached)", dir.display());
+        return Ok(dir);
+    }
+    let opts = DatasetOptions {
+        scene: args.scene.clone(),
+        light: args.light.clone(),
+        frames: args.frames,
+        settings: RenderSettings { spp: args.spp, noise: DepthNoise::Kinect, ..RenderSettings::default() },
+        out: dir.clone(),
+        force: true,
+    };
+    let bar = ProgressBar::new(args.frames as u64);
+    bar.set_style(ProgressStyle::with_template("rendering {msg} [{bar:40}] {pos}/{len} ({elapsed})")?.progress_chars("=> "));
+    bar.set_message(format!("{} / {}", args.scene, args.light));
+    let summary = write_dataset(&opts, |done, _| bar.set_position(done as u64))?;
+    bar.finish();
+    println!("synthetic sequence: {} ({:.2} s per frame)", dir.display(), summary.seconds_per_frame);
+    std::fs::write(dir.join("complete"), format!("{:.3} s per frame\n", summary.seconds_per_frame))?;
+    Ok(dir)
+}
+
+/// A node process of the graph, stopped with SIGINT like a launcher would.
+struct NodeProcess {
+    name: &'static str,
+    child: Child,
+}
+
+impl Drop for NodeProcess {
+    /// A demo that fails part-way leaves no node behind.
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+impl NodeProcess {
+    fn start(name: &'static str, args: &[&str], log: &Path) -> Result<Self> {
+        let exe = std::env::current_exe()?;
+        let file = std::fs::File::create(log).with_context(|| format!("cannot create {}", log.display()))?;
+        let child = Command::new(exe)
+            .arg("node")
+            .arg(name)
+            .args(args)
+            .stdout(file.try_clone()?)
+            .stderr(file)
+            .spawn()
+            .with_context(|| format!("cannot start the {name} node"))?;
+        Ok(Self { name, child })
+    }
+
+    fn stop(&mut self) -> Result<std::process::ExitStatus> {
+        if self.child.try_wait()?.is_none() {
+            // SIGINT: the node's handler finishes the frame and logs its summary.
+            unsafe { libc::kill(self.child.id() as i32, libc::SIGINT) };
+            let until = Instant::now() + Duration::from_secs(10);
+            while self.child.try_wait()?.is_none() {
+                if Instant::now() > until {
+                    self.child.kill()?;
+                    bail!("the {} node did not stop within 10 s of SIGINT and was killed", self.name);
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        Ok(self.child.wait()?)
+    }
+}
+
+pub fn run(args: DemoArgs) -> Result<()> {
+    let root = std::env::var("ARLIGHT_ROOT").map(PathBuf::from).unwrap_or_else(|_| PathBuf::from("."));
+    let data = dataset(&args, &root.join("target/demo-cache"))?;
+    let frames_dir = args.out.join("frames");
+    std::fs::create_dir_all(&frames_dir).with_context(|| format!("cannot create {}", frames_dir.display()))?;
+    let config = args.config.display().to_string();
+    let path_param = format!("path:={}", data.display());
+
+    // The observer subscribes first, so the sensor (wait_for_subscribers: 2) holds the first
+    // frame until the filter and the observer listen: nothing is published into the void.
+    let mut collector = Collector::new()?;
+    let mut filter = NodeProcess::start("depth_filter", &["--config", &config], &args.out.join("depth_filter.log"))?;
+    let mut sensor =
+        NodeProcess::start("sensor", &["--config", &config, "--ros-args", "-p", &path_param], &args.out.join("sensor.log"))?;
+    println!("graph: sensor → depth_filter (fusion, illumination, compositor: not built yet); logs in {}", args.out.display());
+
+    let start = Instant::now();
+    let mut observed = Vec::new();
+    let mut last_frame = Instant::now();
+    while observed.len() < args.frames {
+        for f in collector.poll(Duration::from_millis(50)) {
+            write_frame_picture(&f, observed.len(), &frames_dir)?;
+            observed.push(summarise(&f, &data)?);
+            last_frame = Instant::now();
+        }
+        if let Some(status) = sensor.child.try_wait()? {
+            bail!("the sensor node exited early ({status}); see {}", args.out.join("sensor.log").display());
+        }
+        // The sensor holds frames until every node listens and the transport is lossless, so a
+        // long silence means a node is stuck, not that frames were dropped.
+        if last_frame.elapsed() > Duration::from_secs(60) {
+            bail!("no frame for 60 s after {} of {}; see the logs in {}", observed.len(), args.frames, args.out.display());
+        }
+    }
+    let sensor_status = sensor.stop()?;
+    let filter_status = filter.stop()?;
+    if !sensor_status.success() {
+        bail!("the sensor node failed ({sensor_status}); see {}", args.out.join("sensor.log").display());
+    }
+    let report = report(&args, &data, &observed, collector.dropped() + collector.malformed, start.elapsed(), filter_status.success());
+    let path = args.out.join("report.md");
+    std::fs::write(&path, &report)?;
+    println!("{report}");
+    println!("wrote {} and {} frame pictures in {}", path.display(), observed.len(), frames_dir.display());
+    Ok(())
+}
+
+/// What the report says about one frame.
+struct FrameSummary {
+    stamp: f64,
+    dc: stats::DepthQuality,
+    gr: stats::DepthQuality,
+    /// Gr on the pixels Dc measured: what the filter did to measured depth, hole filling aside.
+    gr_on_dc: stats::DepthQuality,
+    static_fraction: f64,
+    latency_ms: f64,
+    true_light_camera: Option<glam::Vec3>,
+}
+
+fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
+    let stamp = f.stamp_ns as f64 * 1e-9;
+    let truth_path = data.join("depth_gt").join(arlight_synth::dataset::frame_file(stamp));
+    let truth = arlight_sensor::tum::decode::read_depth(&truth_path, arlight_synth::dataset::DEPTH_SCALE)?;
+    let mask = f.gr.source.as_ref().context("Gr without a mask")?;
+    let valid = mask.as_slice().iter().filter(|s| **s != arlight_core::PixelSource::Invalid).count();
+    let stat = mask.as_slice().iter().filter(|s| **s == arlight_core::PixelSource::Static).count();
+    Ok(FrameSummary {
+        stamp,
+        dc: stats::depth_quality(&f.depth, &truth, None),
+        gr: stats::depth_quality(&f.gr.depth, &truth, None),
+        gr_on_dc: stats::depth_quality(&f.gr.depth, &truth, Some(&f.depth)),
+        static_fraction: stat as f64 / valid.max(1) as f64,
+        latency_ms: f.filter_latency.as_secs_f64() * 1e3,
+        true_light_camera: f.truth.as_ref().map(|l| l.dominant_direction_camera),
+    })
+}
+
+fn write_frame_picture(f: &Observed, index: usize, dir: &Path) -> Result<()> {
+    let (near, far) = (0.5, 3.5);
+    let dc = pictures::depth_picture(&f.depth, near, far);
+    let gr = pictures::depth_picture(&f.gr.depth, near, far);
+    let mask = f.gr.source.as_ref().map(pictures::mask_picture).unwrap_or_else(|| Image::filled(dc.width(), dc.height(), [0; 3]));
+    let panel = pictures::tile(&[&f.color, &dc, &gr, &mask], 2);
+    pictures::save_png(&panel, &dir.join(format!("{index:04}.png")))
+}
+
+fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wall: Duration, filter_ok: bool) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# arlight demo report\n");
+    let _ = writeln!(s, "Scene `{}`, lamp `{}`, {} frames rendered with Kinect-like depth noise: `{}`.", args.scene, args.light, args.frames, data.display());
+    let _ = writeln!(s, "Graph: `sensor` → `depth_filter`, each its own process over ROS 2 (Fast DDS, localhost). Not built yet, so not run: fusion (Gv, tracking), illumination (light estimate), compositor (AR frame). Without Gv the filter runs its missing-volume policy (D″, D‴ on Dc, every pixel dynamic).\n");
+    let _ = writeln!(s, "Frames through the graph: {} of {}; incomplete or malformed: {lost}; wall time {:.1} s; depth filter exited cleanly: {filter_ok}.\n", frames.len(), args.frames, wall.as_secs_f64());
+    let col = |f: fn(&FrameSummary) -> f64| frames.iter().map(f).collect::<Vec<_>>();
+    let dc_err = stats::median(&col(|f| f.dc.mean_abs_error));
+    let gr_err = stats::median(&col(|f| f.gr.mean_abs_error));
+    let _ = writeln!(s, "| median over frames | raw depth Dc | filtered Gr |\n|---|---|---|");
+    let _ = writeln!(s, "| coverage of the true surface | {:.1} % | {:.1} % |", 100.0 * stats::median(&col(|f| f.dc.coverage)), 100.0 * stats::median(&col(|f| f.gr.coverage)));
+    let gr_on_dc = stats::median(&col(|f| f.gr_on_dc.mean_abs_error));
+    let _ = writeln!(s, "| mean abs depth error vs noiseless depth, all covered pixels | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_err);
+    let _ = writeln!(s, "| the same on the pixels Dc measured (like for like) | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_on_dc);
+    let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Depth filter latency (color arrival → Gr arrival), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)));
+    let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | Dc | Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
+    let _ = writeln!(s, "| # | stamp | Dc cover | Gr cover | Dc err mm | Gr err mm | Gr err on Dc px mm | static % | latency ms | true light dir (camera) |\n|---|---|---|---|---|---|---|---|---|---|");
+    for (i, f) in frames.iter().enumerate() {
+        let light = f.true_light_camera.map(|d| format!("({:.3}, {:.3}, {:.3})", d.x, d.y, d.z)).unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            s,
+            "| {i} | {:.6} | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {light} |",
+            f.stamp, 100.0 * f.dc.coverage, 100.0 * f.gr.coverage, 1e3 * f.dc.mean_abs_error, 1e3 * f.gr.mean_abs_error, 1e3 * f.gr_on_dc.mean_abs_error, 100.0 * f.static_fraction, f.latency_ms
+        );
+    }
+    let _ = writeln!(s, "\nEstimated light direction: not available until the illumination node exists.");
+    s
+}
