@@ -34,7 +34,7 @@ fn passes(c: &mut Criterion) {
     });
     let denoise = JointBilateralMedian::new(&config.denoise);
     c.bench_function("denoise_d2 640x480", |b| {
-        b.iter(|| denoise.denoise_d2(&d1, &intensity, &mut d2, &mut scratch))
+        b.iter(|| denoise.denoise_d2(&d1, &dc, &intensity, &mut d2, &mut scratch))
     });
     let cleanup = MedianCleanup::new(&config.cleanup);
     c.bench_function("cleanup_d3 640x480", |b| {
