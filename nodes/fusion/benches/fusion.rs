@@ -5,7 +5,7 @@ mod common;
 
 use arlight_fusion::config::FusionConfig;
 use arlight_fusion::{
-    DepthPyramid, IcpTracker, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
+    DepthPyramid, EmptySpace, IcpTracker, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
 };
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -30,10 +30,21 @@ fn steps(c: &mut Criterion) {
         b.iter(|| integrator.integrate(&mut scratch, &next.depth, &k, &next.t_world_camera))
     });
     let view = RaycastView::camera(k, prev.t_world_camera, config.depth_range);
-    c.bench_function("raycast Gv 640x480 from 256^3", |b| {
-        b.iter(|| Raycaster.raycast(&volume, &view))
-    });
+    // Block skipping against the straightforward µ-stepping marcher, in the same run.
+    for (name, empty_space) in [
+        ("skip blocks", EmptySpace::SkipBlocks),
+        ("step truncation (reference)", EmptySpace::StepTruncation),
+    ] {
+        c.bench_function(&format!("raycast Gv 640x480 from 256^3, {name}"), |b| {
+            b.iter(|| Raycaster.raycast_with(&volume, &view, empty_space))
+        });
+    }
     let model = Raycaster.raycast(&volume, &view);
+    let reference = Raycaster.raycast_with(&volume, &view, EmptySpace::StepTruncation);
+    eprintln!(
+        "skip blocks vs step truncation: depth within 1 mm on {:.4} of the pixels",
+        depth_agreement(&model, &reference)
+    );
     c.bench_function("depth pyramid (bilateral + 3 levels) 640x480", |b| {
         b.iter(|| {
             DepthPyramid::new(

@@ -10,7 +10,8 @@
 //! - [`volume`]: [`TsdfVolume`], V: truncated signed distance + weight, block-major, trilinear.
 //! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band.
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
-//! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view.
+//! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view;
+//!   `traverse`, its empty-space skipping over the block grid.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
 //! - [`config`]: the `fusion` parameter section; [`error`]: why a frame was rejected.
 pub mod config;
@@ -21,6 +22,7 @@ pub mod integrate;
 pub mod pyramid;
 pub mod raycast;
 pub mod tracking;
+mod traverse;
 pub mod views;
 pub mod volume;
 
@@ -30,7 +32,7 @@ pub use fusion::{Fusion, FusionInput, FusionOutput};
 pub use icp::{IcpOutcome, IcpResult, IcpTracker};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};
 pub use pyramid::DepthPyramid;
-pub use raycast::{RaycastView, Raycaster};
+pub use raycast::{EmptySpace, RaycastView, Raycaster};
 pub use tracking::{Tracker, TrackingReport, TrackingStatus};
 pub use views::aux_views;
 pub use volume::{TsdfSample, TsdfVolume, VolumeGeometry};

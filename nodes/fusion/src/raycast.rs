@@ -6,8 +6,10 @@
 //! view frame, so t is the depth along the view axis for either projection (for a pinhole o is
 //! the optical centre; for a parallel projection d is the view axis). The ray is clipped to the
 //! workspace cube, then marched:
-//! - through blocks no truncation band reached, by the truncation distance µ (empty-space
-//!   skipping: every observed surface lies in an observed block); through unobserved voxels of
+//! - through blocks no truncation band reached, by the truncation distance µ (every observed
+//!   surface lies in an observed block) — without sampling them: a block traversal (`traverse`)
+//!   finds the next observed block and the march resumes at its first µ step there, so the
+//!   samples are those of plain µ stepping ([`EmptySpace`]); through unobserved voxels of
 //!   observed blocks in half voxels, where a grazing view may have left a band thinner than µ;
 //! - where F > 0, by F·µ (F is a distance to the surface in units of µ), at least half a voxel;
 //! - when such a step lands outside the observed band, the step is re-marched in half voxels
@@ -17,6 +19,7 @@
 //!
 //! A ray that starts behind a surface has none; one that enters negative F straight from
 //! unobserved space meets a surface whose free side no camera saw ([`observed_boundary`]).
+use crate::traverse::next_observed_block;
 use crate::volume::TsdfVolume;
 use arlight_core::{GBuffer, Image, Projection, Se3};
 use glam::{Affine3A, Vec3};
@@ -44,6 +47,19 @@ struct Hit {
     weight: f32,
 }
 
+/// How a ray crosses the blocks no truncation band reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EmptySpace {
+    /// By block traversal to the next observed block, then on to the first of the µ steps
+    /// below that lies in it: the same samples as `StepTruncation`, without sampling V where no
+    /// sample exists. What [`Raycaster::raycast`] does.
+    #[default]
+    SkipBlocks,
+    /// In steps of the truncation distance µ, sampling V at each: the straightforward marcher,
+    /// kept as the reference the block skipping is tested against and benchmarked with.
+    StepTruncation,
+}
+
 /// Raycasts [`TsdfVolume`]s into G-buffers.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Raycaster;
@@ -53,6 +69,16 @@ impl Raycaster {
     /// the view frame, interpolated voxel weights; NaN depth and normals, weight 0, where the ray
     /// finds no surface.
     pub fn raycast(&self, volume: &TsdfVolume, view: &RaycastView) -> GBuffer {
+        self.raycast_with(volume, view, EmptySpace::SkipBlocks)
+    }
+
+    /// [`Self::raycast`] crossing unobserved blocks as `empty_space` says.
+    pub fn raycast_with(
+        &self,
+        volume: &TsdfVolume,
+        view: &RaycastView,
+        empty_space: EmptySpace,
+    ) -> GBuffer {
         let _span = info_span!("raycast", view = %view.view).entered();
         let (width, height) = view.projection.size();
         let to_world = view.t_world_view.to_affine();
@@ -61,7 +87,7 @@ impl Raycaster {
             .into_par_iter()
             .map(|i| {
                 let (u, v) = ((i % width as usize) as f32, (i / width as usize) as f32);
-                march(volume, view, &to_world, u, v)
+                march(volume, view, &to_world, empty_space, u, v)
             })
             .collect();
         let nan = Vec3::splat(f32::NAN);
@@ -96,6 +122,7 @@ fn march(
     volume: &TsdfVolume,
     view: &RaycastView,
     to_world: &Affine3A,
+    empty_space: EmptySpace,
     u: f32,
     v: f32,
 ) -> Option<Hit> {
@@ -125,11 +152,20 @@ fn march(
                     }
                 }
                 last_unobserved = Some(t);
-                t += if volume.block_observed(o + d * t) {
-                    min_step
+                if volume.block_observed(o + d * t) {
+                    t += min_step;
+                } else if empty_space == EmptySpace::StepTruncation {
+                    t += mu;
                 } else {
-                    mu
-                };
+                    // The µ steps the reference would take up to the next observed block, without
+                    // its samples (all unobserved): the same samples follow, bit for bit.
+                    let entry = next_observed_block(volume, o, d, t, t_end)?;
+                    t += mu;
+                    while t < entry {
+                        last_unobserved = Some(t);
+                        t += mu;
+                    }
+                }
             }
             Some(s) if s.tsdf < 0.0 => {
                 return match (previous, last_unobserved) {

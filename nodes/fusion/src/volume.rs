@@ -15,6 +15,16 @@ use rayon::prelude::*;
 
 const BLOCK_VOXELS: usize = (BLOCK * BLOCK * BLOCK) as usize;
 
+/// `v.floor()`, inlined: on the baseline x86-64 target (no SSE4.1 `roundps`) `f32::floor` is a
+/// libm call, which made it the largest single cost of a trilinear sample in the raycaster.
+/// Exact for |x| < 2³¹ (truncation, then one down where that rounded a negative value up); grid
+/// coordinates are far inside that, and larger ones saturate to a value outside the grid.
+#[inline]
+pub(crate) fn floor(v: Vec3) -> Vec3 {
+    let t = v.as_ivec3().as_vec3();
+    t - Vec3::select(v.cmplt(t), Vec3::ONE, Vec3::ZERO)
+}
+
 /// A trilinearly interpolated voxel value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TsdfSample {
@@ -60,8 +70,9 @@ impl VolumeGeometry {
         self.block_index(b) * BLOCK_VOXELS + local
     }
 
+    /// Storage index of block (bi, bj, bk) in the grid of [`Self::blocks_per_axis`]³ blocks.
     #[inline]
-    fn block_index(&self, b: UVec3) -> usize {
+    pub(crate) fn block_index(&self, b: UVec3) -> usize {
         let nb = self.blocks_per_axis() as usize;
         (b.x as usize * nb + b.y as usize) * nb + b.z as usize
     }
@@ -88,7 +99,7 @@ impl VolumeGeometry {
     /// The block holding world point `p`, `None` outside the workspace.
     #[inline]
     pub fn block_of(&self, p: Vec3) -> Option<usize> {
-        let g = ((p - self.origin) / self.voxel_size).floor();
+        let g = floor((p - self.origin) / self.voxel_size);
         if g.min_element() < 0.0 || g.max_element() >= self.resolution as f32 {
             return None;
         }
@@ -174,6 +185,13 @@ impl TsdfVolume {
             .is_some_and(|b| self.observed_blocks[b])
     }
 
+    /// Whether some frame's truncation band reached block (bi, bj, bk) (the block traversal's
+    /// query, which walks the block grid itself).
+    #[inline]
+    pub(crate) fn block_observed_at(&self, b: UVec3) -> bool {
+        self.observed_blocks[self.geometry.block_index(b)]
+    }
+
     /// (F, W) of voxel (i, j, k), `None` outside the grid.
     pub fn voxel(&self, v: UVec3) -> Option<TsdfSample> {
         (v.max_element() < self.geometry.resolution).then(|| {
@@ -191,7 +209,7 @@ impl TsdfVolume {
     fn corners(&self, p: Vec3) -> Option<[(usize, f32); 8]> {
         let g = &self.geometry;
         let c = (p - g.origin) / g.voxel_size - 0.5;
-        let base = c.floor();
+        let base = floor(c);
         if base.min_element() < 0.0 || base.max_element() + 1.0 >= g.resolution as f32 {
             return None;
         }
@@ -282,6 +300,25 @@ mod tests {
         assert!(v.is_empty());
         assert_eq!(v.geometry().block_of(Vec3::splat(0.79)), Some(7));
         assert_eq!(v.geometry().block_of(Vec3::new(0.0, 0.0, 0.81)), None);
+    }
+
+    #[test]
+    fn inlined_floor_is_floor() {
+        for x in [
+            -2.5,
+            -1.0,
+            -0.5,
+            -1e-7,
+            0.0,
+            1e-7,
+            0.5,
+            1.0,
+            255.99,
+            1e6 + 0.5,
+        ] {
+            let v = Vec3::new(x, -x, x * 3.0);
+            assert_eq!(floor(v), v.floor(), "{v}");
+        }
     }
 
     #[test]

@@ -4,7 +4,9 @@ mod common;
 
 use arlight_core::{GBuffer, Se3};
 use arlight_fusion::config::AuxConfig;
-use arlight_fusion::{aux_views, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume};
+use arlight_fusion::{
+    aux_views, EmptySpace, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
+};
 use common::*;
 use glam::{DVec3, Vec3};
 use std::sync::OnceLock;
@@ -168,4 +170,39 @@ fn top_buffer_sees_the_table_from_above() {
         g.projection,
         arlight_core::Projection::Orthographic { .. }
     ));
+}
+
+/// The raycast that skips unobserved blocks finds what plain µ stepping finds (it takes the same
+/// samples; only where a point on a block face rounds into the other block may one differ), in
+/// the camera's perspective view and in the orthographic top view.
+#[test]
+fn block_skipping_raycast_equals_the_stepping_one() {
+    let volume = fused();
+    let (_, truth) = camera_raycast();
+    let aux = AuxConfig {
+        size: 128,
+        ..AuxConfig::default()
+    };
+    let top = aux_views(volume, &aux, &truth.t_world_camera, None)
+        .into_iter()
+        .find(|v| v.view == "top")
+        .unwrap();
+    // Frame 13's view, not one V was integrated from, and the orthographic top view.
+    let camera = RaycastView::camera(
+        intrinsics().downsampled(1),
+        truth.t_world_camera,
+        depth_range(),
+    );
+    for view in [camera, top] {
+        let fast = Raycaster.raycast(volume, &view);
+        let reference = Raycaster.raycast_with(volume, &view, EmptySpace::StepTruncation);
+        let agreement = depth_agreement(&fast, &reference);
+        eprintln!(
+            "{}: {} px with a surface, agreement {agreement:.5}",
+            view.view,
+            reference.depth.valid_count()
+        );
+        assert!(reference.depth.valid_count() > reference.depth.as_slice().len() / 20);
+        assert!(agreement >= 0.999, "{}: {agreement}", view.view);
+    }
 }

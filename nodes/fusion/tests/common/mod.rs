@@ -4,7 +4,7 @@
 #![allow(dead_code)] // each test binary uses a different part
 
 use arlight_core::pose::read_tum_trajectory;
-use arlight_core::{DepthImage, Intrinsics, Se3};
+use arlight_core::{DepthImage, GBuffer, Intrinsics, Se3};
 use arlight_fusion::config::{DepthRange, VolumeConfig};
 use arlight_fusion::pyramid::half_size;
 use std::path::{Path, PathBuf};
@@ -70,4 +70,17 @@ pub fn desk_volume(resolution: u32) -> VolumeConfig {
 
 pub fn depth_range() -> DepthRange {
     DepthRange::default()
+}
+
+/// The fraction of pixels where `a` and `b` agree: both without a surface, or both with one
+/// within 1 mm in depth.
+pub fn depth_agreement(a: &GBuffer, b: &GBuffer) -> f32 {
+    let agree = a
+        .depth
+        .as_slice()
+        .iter()
+        .zip(b.depth.as_slice())
+        .filter(|(&x, &y)| (x.is_nan() && y.is_nan()) || (x - y).abs() <= 1e-3)
+        .count();
+    agree as f32 / a.depth.as_slice().len() as f32
 }
