@@ -26,7 +26,8 @@
 //! surface its median is that side's depth, a few pixels' slope away.
 use crate::config::DenoiseConfig;
 use crate::error::{same_size, FilterError};
-use crate::window::{fit, is_depth, par_rows, window_median, Scratch, Window};
+use crate::median::median;
+use crate::window::{fit, is_depth, par_rows, Scratch, Window};
 use arlight_core::{DepthImage, Image};
 
 /// The D″ pass with its parameters (k, λI, subsampling and the depth guard's λD).
@@ -57,7 +58,7 @@ impl JointBilateralMedian {
     /// D″(p) = median{D′(q) : q ∈ ΩI(p)} (eq 4) for every pixel p, including those D′ left
     /// missing: ΩI(p) is the (subsampled) window's pixels q with a valid D′(q) and
     /// |Ic(p) − Ic(q)| < λI, so a depth edge that lies off the color edge is voted back onto it.
-    /// With the depth guard, ΩD(p) replaces ΩI(p) where [`Self::keeps_own_surface`] says so;
+    /// With the depth guard, ΩD(p) replaces ΩI(p) where [`SurfaceCounts::keeps_own_surface`] says so;
     /// `dc` is the measured depth Dc the guard protects. NaN where the support is empty. `out` is
     /// resized to D′'s size if needed.
     pub fn denoise_d2(
@@ -74,55 +75,62 @@ impl JointBilateralMedian {
         let (i, z) = (intensity.as_slice(), d1.as_slice());
         par_rows(out, &self.window, scratch, |u, v, samples| {
             let p = d1.index(u, v);
-            let similar = |q: usize| (i[q] - i[p]).abs() < self.lambda_i;
             let z_p = dc.as_slice()[p];
-            match self.guard {
-                Some(lambda_d)
-                    if is_depth(z_p)
-                        && self.keeps_own_surface(d1, (u, v), z_p, lambda_d, similar) =>
-                {
-                    window_median(&self.window, d1, u, v, samples, |q| {
-                        similar(q) && (z[q] - z_p).abs() < lambda_d
-                    })
+            let guard = self.guard.filter(|_| is_depth(z_p));
+            // One pass gathers ΩI(p) and, for the guard, the surface counts.
+            let mut counts = SurfaceCounts::default();
+            self.window.for_each(u, v, d1.width(), d1.height(), |q| {
+                let z_q = z[q];
+                if !is_depth(z_q) {
+                    return;
                 }
-                _ => window_median(&self.window, d1, u, v, samples, similar),
+                let similar = (i[q] - i[p]).abs() < self.lambda_i;
+                if similar {
+                    samples.push(z_q);
+                }
+                if let Some(lambda_d) = guard {
+                    counts.add((z_q - z_p).abs() < lambda_d, similar);
+                }
+            });
+            if let Some(lambda_d) = guard.filter(|_| counts.keeps_own_surface()) {
+                samples.retain(|z_q| (z_q - z_p).abs() < lambda_d);
             }
+            median(samples).unwrap_or(f32::NAN)
         });
         Ok(())
     }
+}
 
-    /// Whether the guard keeps p on the surface of its measured depth `z_p`: false only when the
-    /// color says `z_p` belongs to another surface. The window's valid D′(q) split into p's
-    /// surface C (within λD of `z_p`) and the others O; fC and fO are the fractions of each
-    /// with p's intensity (`similar`). A misregistered depth edge shows as fC < fO/2: p's depth
-    /// is mostly carried by pixels of another color, while the pixels of p's color mostly have
-    /// another depth — there eq 4 votes p onto its color's surface. A similar-colored surface
-    /// behind an edge has fC ≈ fO: there is no color edge to align to, and p keeps its surface.
-    fn keeps_own_surface(
-        &self,
-        d1: &DepthImage,
-        (u, v): (u32, u32),
-        z_p: f32,
-        lambda_d: f32,
-        similar: impl Fn(usize) -> bool,
-    ) -> bool {
-        let z = d1.as_slice();
-        let (mut own, mut own_similar, mut other, mut other_similar) = (0u32, 0u32, 0u32, 0u32);
-        self.window.for_each(u, v, d1.width(), d1.height(), |q| {
-            if !is_depth(z[q]) {
-                return;
-            }
-            let s = u32::from(similar(q));
-            if (z[q] - z_p).abs() < lambda_d {
-                own += 1;
-                own_similar += s;
-            } else {
-                other += 1;
-                other_similar += s;
-            }
-        });
+/// The guard's census of p's window: its valid D′(q) split into p's surface C (within λD of the
+/// measured Dc(p)) and the others O, each counted in all and with p's intensity.
+#[derive(Debug, Default)]
+struct SurfaceCounts {
+    own: u32,
+    own_similar: u32,
+    other: u32,
+    other_similar: u32,
+}
+
+impl SurfaceCounts {
+    fn add(&mut self, own_surface: bool, similar: bool) {
+        let (all, with_p_color) = if own_surface {
+            (&mut self.own, &mut self.own_similar)
+        } else {
+            (&mut self.other, &mut self.other_similar)
+        };
+        *all += 1;
+        *with_p_color += u32::from(similar);
+    }
+
+    /// Whether the guard keeps p on the surface of its measured depth: false only when the color
+    /// says that depth belongs to another surface. With fC, fO the fractions of C and O that have
+    /// p's intensity, a misregistered depth edge shows as fC < fO/2: p's depth is mostly carried
+    /// by pixels of another color, while the pixels of p's color mostly have another depth —
+    /// there eq 4 votes p onto its color's surface. A similar-colored surface behind an edge has
+    /// fC ≈ fO: there is no color edge to align to, and p keeps its surface (ΩD).
+    fn keeps_own_surface(&self) -> bool {
         // fC ≥ fO / 2, cross-multiplied; with no other surface nothing can pull p away.
-        other == 0 || 2 * own_similar * other >= other_similar * own
+        self.other == 0 || 2 * self.own_similar * self.other >= self.other_similar * self.own
     }
 }
 
