@@ -6,7 +6,12 @@ export ARLIGHT_ROOT="$_arlight_root"
 export ARLIGHT_PREFIX="$_arlight_root/.ros/venv"
 export ROS_DISTRO=jazzy ROS_VERSION=2 ROS_PYTHON_VERSION=3
 export AMENT_PREFIX_PATH="$ARLIGHT_PREFIX"
-export CMAKE_PREFIX_PATH="$ARLIGHT_PREFIX"
+# r2r keys its generated bindings on AMENT_PREFIX_PATH/CMAKE_PREFIX_PATH/IDL_PACKAGE_FILTER only,
+# not on the .msg files: a second CMAKE_PREFIX_PATH entry named after the hash of our built
+# interface packages (tools/setup.sh's stamps) makes it regenerate when msgs/ changes. The entry
+# is a folder that does not exist, which CMake and r2r skip.
+_arlight_ifaces="$(cat "$_arlight_root"/.ros/stamps/msgs-* 2>/dev/null | sha256sum | cut -c1-12)"
+export CMAKE_PREFIX_PATH="$ARLIGHT_PREFIX:$_arlight_root/.ros/interfaces-$_arlight_ifaces"
 _arlight_ld="$ARLIGHT_PREFIX/lib"
 for _d in "$ARLIGHT_PREFIX"/lib/python3.11/site-packages/ros_*.libs; do
   [ -d "$_d" ] && _arlight_ld="$_arlight_ld:$_d"
@@ -21,4 +26,4 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-47}"
 export ROS_LOG_DIR="$_arlight_root/target/ros-log"
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
-unset _arlight_root _arlight_ld _d
+unset _arlight_root _arlight_ld _d _arlight_ifaces

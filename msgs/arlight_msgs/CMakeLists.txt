@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GBuffer.msg"
   "msg/GBufferArray.msg"
   "msg/LightEstimate.msg"
+  "msg/TrackingStatus.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)

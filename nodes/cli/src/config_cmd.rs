@@ -3,6 +3,8 @@
 use anyhow::Result;
 use arlight_core::config::{ConfigError, ConfigFile};
 use arlight_depth_filter::DepthFilterConfig;
+use arlight_fusion::FusionConfig;
+use arlight_illumination::IlluminationConfig;
 use arlight_sensor::SensorConfig;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -29,7 +31,9 @@ fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Valu
     };
     match section {
         "sensor" => yaml(serde_yaml::to_value(SensorConfig::load(file)?)),
+        "fusion" => yaml(serde_yaml::to_value(FusionConfig::from_file(file)?)),
         "depth_filter" => yaml(serde_yaml::to_value(DepthFilterConfig::from_file(file)?)),
+        "illumination" => yaml(serde_yaml::to_value(IlluminationConfig::from_file(file)?)),
         _ => Ok(None),
     }
 }

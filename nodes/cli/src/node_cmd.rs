@@ -2,7 +2,7 @@
 //! rcl as with any ROS node: `-r from:=to` remaps, `-r __ns:=/robot1` namespaces, `-p key:=value`
 //! overrides a parameter (every key of the stage's config section is one).
 use anyhow::Result;
-use arlight_ros::{depth_filter_node, sensor_node};
+use arlight_ros::{depth_filter_node, fusion_node, illumination_node, sensor_node};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -12,8 +12,12 @@ use std::path::PathBuf;
 enum StageName {
     /// RGB-D frames from a TUM folder (OpenNI2, .oni and synthetic sources follow).
     Sensor,
+    /// TSDF volume V, ICP tracking, raycast Gv and auxiliary buffers; /tf and fusion/*.
+    Fusion,
     /// D′ merge, D″ joint bilateral median, D‴ median → Gr on `filter/gbuffer`.
     DepthFilter,
+    /// SSDO radiance transfer (K, χ) and the SH light fit → illumination/light.
+    Illumination,
 }
 
 #[derive(Args)]
@@ -34,7 +38,9 @@ pub fn run(args: NodeArgs) -> Result<()> {
     let config = args.config.as_deref();
     match args.stage {
         StageName::Sensor => sensor_node::run(config).map(|_| ())?,
+        StageName::Fusion => fusion_node::run(config)?,
         StageName::DepthFilter => depth_filter_node::run(config).map(|_| ())?,
+        StageName::Illumination => illumination_node::run(config)?,
     }
     Ok(())
 }

@@ -169,8 +169,45 @@ pub fn luma(rgb: [u8; 3]) -> f32 {
     0.299 * rgb[0] as f32 + 0.587 * rgb[1] as f32 + 0.114 * rgb[2] as f32
 }
 
+/// 8-bit sRGB code → linear value in [0, 1] (IEC 61966-2-1), through a 256-entry table: the
+/// light fit decodes every pixel of Ic, the renderer's tests every pixel of a reference.
+pub fn srgb_to_linear(code: u8) -> f32 {
+    static LUT: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    LUT.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let c = i as f32 / 255.0;
+            if c <= 0.040_45 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        })
+    })[code as usize]
+}
+
+/// Linear value → 8-bit sRGB (IEC 61966-2-1), clipped to [0, 1] first, rounded to nearest; the
+/// inverse of [`srgb_to_linear`] up to quantisation.
+pub fn linear_to_srgb8(linear: f32) -> u8 {
+    let x = linear.clamp(0.0, 1.0);
+    let s = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn srgb_round_trips_clips_and_matches_the_standard() {
+        for v in 0..=255u8 {
+            assert_eq!(linear_to_srgb8(srgb_to_linear(v)), v);
+        }
+        assert_eq!(linear_to_srgb8(7.0), 255);
+        assert_eq!(linear_to_srgb8(-1.0), 0);
+        assert_eq!(linear_to_srgb8(0.08), 80);
+        assert_eq!(srgb_to_linear(0), 0.0);
+        assert_eq!(srgb_to_linear(255), 1.0);
+        assert!((srgb_to_linear(128) - 0.2158).abs() < 1e-3);
+    }
+
     use super::*;
 
     #[test]

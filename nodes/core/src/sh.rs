@@ -104,6 +104,21 @@ pub fn project(f: impl Fn(Vec3) -> f32, n: usize) -> ShCoeffs {
     std::array::from_fn(|i| (acc[i] * w) as f32)
 }
 
+/// The direction of pixel (u, v) of a `width × height` equirectangular image of the world sphere:
+/// longitude φ = atan2(y, x) from −π at the left edge to π at the right, latitude from +z (up, the
+/// top row) to −z (the bottom row), pixel centres at half-pixel offsets.
+pub fn equirect_direction(u: u32, v: u32, width: u32, height: u32) -> Vec3 {
+    let phi = ((u as f32 + 0.5) / width as f32 * 2.0 - 1.0) * std::f32::consts::PI;
+    let theta = (v as f32 + 0.5) / height as f32 * std::f32::consts::PI;
+    Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+}
+
+/// The function with coefficients `c` as an equirectangular image (see [`equirect_direction`]):
+/// how a person looks at an estimated environment light.
+pub fn equirect(c: &ShCoeffs, width: u32, height: u32) -> crate::Image<f32> {
+    crate::Image::from_fn(width, height, |u, v| evaluate(c, equirect_direction(u, v, width, height)))
+}
+
 /// The rgb SH in ARCore's ambient layout: bands 0..2 (9 coefficients), interleaved r, g, b.
 pub fn to_arcore_rgb(r: &ShCoeffs, g: &ShCoeffs, b: &ShCoeffs) -> [f32; 27] {
     std::array::from_fn(|i| [r, g, b][i % 3][i / 3])
@@ -193,6 +208,24 @@ mod tests {
                 "coefficient {i}"
             );
         }
+    }
+
+    #[test]
+    fn equirect_peaks_toward_the_light() {
+        let toward = Vec3::new(-0.454519, -0.454519, 0.766044);
+        let c = project(|d| d.dot(toward).max(0.0).powi(4), 20_000);
+        let img = equirect(&c, 64, 32);
+        let (mut best, mut at) = (f32::MIN, (0, 0));
+        for v in 0..32 {
+            for u in 0..64 {
+                if *img.get(u, v) > best {
+                    (best, at) = (*img.get(u, v), (u, v));
+                }
+            }
+        }
+        let d = equirect_direction(at.0, at.1, 64, 32);
+        assert!(d.dot(toward) > 0.99, "peak at {d}");
+        assert!(equirect_direction(0, 0, 64, 32).z > 0.99, "top row looks up");
     }
 
     #[test]

@@ -17,7 +17,6 @@ use crate::transfer::TransferMode;
 use arlight_core::sh::fibonacci_sphere;
 use arlight_core::{GBuffer, Intrinsics, PixelSource};
 use glam::Vec3;
-use std::sync::OnceLock;
 
 /// One row of the fit: a cell of the transfer grid, its intensities ([`CHANNELS`] order) and its
 /// least-squares weight (mean 1 over a frame's rows).
@@ -31,20 +30,7 @@ pub struct Sample {
 /// Normal bins of the balancing (≈ 25° apart).
 const NORMAL_BINS: usize = 64;
 
-/// The sRGB transfer function inverted: 8-bit code → linear value in [0, 1].
-pub fn srgb_to_linear(code: u8) -> f32 {
-    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
-    LUT.get_or_init(|| {
-        std::array::from_fn(|i| {
-            let c = i as f32 / 255.0;
-            if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }
-        })
-    })[code as usize]
-}
+pub use arlight_core::image::srgb_to_linear;
 
 /// Linear Rec. 709 luminance, r, g, b of an sRGB pixel: the right-hand sides of the fit.
 pub fn linear_intensity(rgb: [u8; 3]) -> [f32; CHANNELS] {
@@ -207,14 +193,6 @@ mod tests {
         (gr, k)
     }
 
-    #[test]
-    fn srgb_decoding_matches_the_standard() {
-        assert_eq!(srgb_to_linear(0), 0.0);
-        assert_eq!(srgb_to_linear(255), 1.0);
-        assert!((srgb_to_linear(128) - 0.2158).abs() < 1e-3);
-        let [y, r, g, b] = linear_intensity([255, 255, 255]);
-        assert!((y - 1.0).abs() < 1e-5 && r == 1.0 && g == 1.0 && b == 1.0);
-    }
 
     #[test]
     fn rejects_edges_borders_clipped_dynamic_and_keeps_at_most_m() {

@@ -3,6 +3,8 @@
 //! a node (nvblox_ros's role for nvblox).
 pub mod convert;
 pub mod depth_filter_node;
+pub mod fusion_node;
+pub mod illumination_node;
 pub mod params;
 pub mod qos;
 pub mod runner;

@@ -25,19 +25,45 @@ struct Outputs {
 }
 
 impl Outputs {
-    /// Subscribers every frame reaches: the fewest over color, metric depth and color
-    /// camera_info, the three a stage needs together (a frame whose depth found no subscriber
-    /// yet would be lost to it).
-    fn listeners(&self) -> usize {
+    /// Subscriber counts of the camera topics, in a fixed order.
+    fn subscriber_counts(&self) -> [usize; 5] {
         [
             self.color.get_inter_process_subscription_count(),
-            self.depth.get_inter_process_subscription_count(),
             self.color_info.get_inter_process_subscription_count(),
+            self.depth_raw.get_inter_process_subscription_count(),
+            self.depth.get_inter_process_subscription_count(),
+            self.depth_info.get_inter_process_subscription_count(),
         ]
-        .into_iter()
         .map(|c| c.unwrap_or(0))
-        .min()
-        .unwrap_or(0)
+    }
+}
+
+/// Decides when the expected subscribers listen (`wait_for_subscribers`): once some camera topic
+/// has that many subscribers and no camera topic's count changed for [`SETTLE`] — a node creates
+/// its subscriptions together, so the settle time lets its other topics match too (a frame whose
+/// depth found no subscriber yet would be lost to it).
+struct ListenerGate {
+    wanted: usize,
+    last: [usize; 5],
+    since: Instant,
+}
+
+const SETTLE: Duration = Duration::from_millis(500);
+
+impl ListenerGate {
+    fn new(wanted: usize) -> Self {
+        Self { wanted, last: [0; 5], since: Instant::now() }
+    }
+
+    fn open(&mut self, counts: [usize; 5]) -> bool {
+        if self.wanted == 0 {
+            return true;
+        }
+        if counts != self.last {
+            self.last = counts;
+            self.since = Instant::now();
+        }
+        counts.iter().max().copied().unwrap_or(0) >= self.wanted && self.since.elapsed() >= SETTLE
     }
 }
 
@@ -62,6 +88,7 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     // Single-step mode: each std_msgs/Empty on `sensor/step` releases one frame. Subscribed in
     // every mode so the node's wait set is never empty.
     let mut step = n.subscribe::<std_msgs::msg::Empty>("sensor/step", qos::stage_output())?;
+    let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
     while !sn.shutting_down() {
@@ -88,13 +115,13 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
             if sn.shutting_down() {
                 break;
             }
-            let listeners = out.listeners();
+            let listening = gate.open(out.subscriber_counts());
             let wait = match pace {
                 Pace::At(t) => t.saturating_duration_since(Instant::now()),
                 Pace::OnRequest if requested => Duration::ZERO,
                 Pace::OnRequest => Duration::from_millis(100),
             };
-            if wait.is_zero() && listeners >= cfg.wait_for_subscribers {
+            if wait.is_zero() && listening {
                 break;
             }
             held |= wait.is_zero();

@@ -69,8 +69,9 @@ pub struct SensorConfig {
     /// Camera topics with reliable QoS instead of ROS's sensor-data profile (best effort): for
     /// recording and for `rate: as_fast_as_possible` pipelines that must not lose a frame.
     pub reliable: bool,
-    /// Hold each frame until at least this many subscribers listen on the color topic, so a
-    /// graph that is still starting loses nothing (0 = publish regardless).
+    /// Hold each frame until some camera topic has at least this many subscribers and the counts
+    /// have settled (0.5 s unchanged), so a graph that is still starting loses nothing
+    /// (0 = publish regardless).
     pub wait_for_subscribers: usize,
 }
 

@@ -290,39 +290,4 @@ struct Pixel {
     cos_view: f32,
 }
 
-/// Linear value → 8-bit sRGB (IEC 61966-2-1), clipped to [0, 1] first, rounded to nearest.
-pub fn srgb8(linear: f32) -> u8 {
-    let x = linear.clamp(0.0, 1.0);
-    let s = if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0 + 0.5) as u8
-}
-
-/// 8-bit sRGB → linear, the inverse of [`srgb8`] up to quantisation.
-pub fn srgb_to_linear(v: u8) -> f32 {
-    let s = v as f32 / 255.0;
-    if s <= 0.040_45 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn srgb_round_trips_and_clips() {
-        for v in [0u8, 1, 10, 128, 200, 255] {
-            assert_eq!(srgb8(srgb_to_linear(v)), v);
-        }
-        assert_eq!(srgb8(7.0), 255);
-        assert_eq!(srgb8(-1.0), 0);
-        // The environment radiance 0.08 of the reference scene seen directly.
-        assert_eq!(srgb8(0.08), 80);
-    }
-}
+pub use arlight_core::image::{linear_to_srgb8 as srgb8, srgb_to_linear};

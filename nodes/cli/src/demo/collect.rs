@@ -1,7 +1,7 @@
 //! The demo's observer node: subscribes to what the graph publishes (camera, Gr, ground truth),
 //! pairs messages by exact stamp and hands each complete frame to the report. It is an ordinary
 //! subscriber, so what it sees is what any user's node would see.
-use arlight_core::{ColorImage, DepthImage, GBuffer, LightEstimate};
+use arlight_core::{ColorImage, DepthImage, GBuffer, LightEstimate, Se3};
 use arlight_ros::sync::{stamp_ns, ExactSync};
 use arlight_ros::{convert, qos, r2r};
 use futures::{FutureExt, Stream, StreamExt};
@@ -14,7 +14,11 @@ pub struct Observed {
     pub depth: DepthImage,
     pub gr: GBuffer,
     pub truth: Option<LightEstimate>,
-    /// Time from the color image's arrival to Gr's arrival: the depth filter's latency.
+    /// The illumination node's estimate for this frame.
+    pub estimate: LightEstimate,
+    /// The source's true camera pose of this frame.
+    pub true_pose: Option<Se3>,
+    /// Time from the color image's arrival to Gr's arrival: sensor → fusion → depth filter.
     pub filter_latency: Duration,
 }
 
@@ -23,7 +27,16 @@ enum Part {
     Depth(DepthImage),
     Gr(GBuffer, Instant),
     Truth(LightEstimate),
+    Estimate(LightEstimate),
+    Pose(Se3),
 }
+const COLOR: usize = 0;
+const DEPTH: usize = 1;
+const GR: usize = 2;
+const TRUTH: usize = 3;
+const ESTIMATE: usize = 4;
+const POSE: usize = 5;
+const PARTS: usize = 6;
 
 pub struct Collector {
     node: r2r::Node,
@@ -31,10 +44,12 @@ pub struct Collector {
     depth: Box<dyn Stream<Item = r2r::sensor_msgs::msg::Image> + Unpin>,
     gr: Box<dyn Stream<Item = r2r::arlight_msgs::msg::GBuffer> + Unpin>,
     truth: Box<dyn Stream<Item = r2r::arlight_msgs::msg::LightEstimate> + Unpin>,
+    estimate: Box<dyn Stream<Item = r2r::arlight_msgs::msg::LightEstimate> + Unpin>,
+    pose: Box<dyn Stream<Item = r2r::geometry_msgs::msg::PoseStamped> + Unpin>,
     /// Subscribed so the sensor counts this observer among the listeners of all its camera
     /// topics (it holds frames until every stage listens on color, depth and camera_info).
     _info: Box<dyn Stream<Item = r2r::sensor_msgs::msg::CameraInfo> + Unpin>,
-    sync: ExactSync<Part, 4>,
+    sync: ExactSync<Part, PARTS>,
     pub malformed: usize,
 }
 
@@ -49,9 +64,11 @@ impl Collector {
             depth: Box::new(node.subscribe("camera/depth/image", q())?),
             gr: Box::new(node.subscribe("filter/gbuffer", q())?),
             truth: Box::new(node.subscribe("ground_truth/light", q())?),
+            estimate: Box::new(node.subscribe("illumination/light", q())?),
+            pose: Box::new(node.subscribe("ground_truth/pose", q())?),
             _info: Box::new(node.subscribe("camera/color/camera_info", q())?),
             node,
-            sync: ExactSync::new([true, true, true, false], 64),
+            sync: ExactSync::new([true, true, true, false, true, false], 64),
             malformed: 0,
         })
     }
@@ -62,30 +79,36 @@ impl Collector {
         let now = Instant::now();
         let mut done = Vec::new();
         let mut bad = 0;
-        let mut add = |sync: &mut ExactSync<Part, 4>, stamp, slot, part: Result<Part, convert::ConvertError>| match part {
+        let mut add = |sync: &mut ExactSync<Part, PARTS>, stamp, slot, part: Result<Part, convert::ConvertError>| match part {
             Ok(p) => done.extend(sync.add(stamp, slot, p)),
             Err(e) => {
                 bad += 1;
                 tracing::warn!("demo: malformed message: {e}");
             }
         };
-        // Ground truth first: a frame completes when Gr arrives, and its truth is published before.
+        // Ground truth first: a frame completes with its estimate, and its truth is published before.
         while let Some(Some(m)) = self.truth.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), 3, convert::light_from_msg(&m).map(Part::Truth));
+            add(&mut self.sync, stamp_ns(&m.header.stamp), TRUTH, convert::light_from_msg(&m).map(Part::Truth));
+        }
+        while let Some(Some(m)) = self.pose.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), POSE, convert::pose_from_msg(&m.pose).map(Part::Pose));
         }
         while let Some(Some(m)) = self.color.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), 0, convert::color_from_msg(&m).map(|c| Part::Color(c, now)));
+            add(&mut self.sync, stamp_ns(&m.header.stamp), COLOR, convert::color_from_msg(&m).map(|c| Part::Color(c, now)));
         }
         while let Some(Some(m)) = self.depth.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), 1, convert::depth_from_msg(&m).map(Part::Depth));
+            add(&mut self.sync, stamp_ns(&m.header.stamp), DEPTH, convert::depth_from_msg(&m).map(Part::Depth));
         }
         while let Some(Some(m)) = self.gr.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), 2, convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)));
+            add(&mut self.sync, stamp_ns(&m.header.stamp), GR, convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)));
+        }
+        while let Some(Some(m)) = self.estimate.next().now_or_never() {
+            add(&mut self.sync, stamp_ns(&m.header.stamp), ESTIMATE, convert::light_from_msg(&m).map(Part::Estimate));
         }
         self.malformed += bad;
         done.into_iter()
-            .filter_map(|(stamp_ns, [c, d, g, t])| match (c, d, g) {
-                (Some(Part::Color(color, t_color)), Some(Part::Depth(depth)), Some(Part::Gr(gr, t_gr))) => Some(Observed {
+            .filter_map(|(stamp_ns, [c, d, g, t, e, p])| match (c, d, g, e) {
+                (Some(Part::Color(color, t_color)), Some(Part::Depth(depth)), Some(Part::Gr(gr, t_gr)), Some(Part::Estimate(estimate))) => Some(Observed {
                     stamp_ns,
                     color,
                     depth,
@@ -95,6 +118,11 @@ impl Collector {
                         _ => None,
                     },
                     filter_latency: t_gr.saturating_duration_since(t_color),
+                    estimate,
+                    true_pose: match p {
+                        Some(Part::Pose(t)) => Some(t),
+                        _ => None,
+                    },
                 }),
                 _ => None,
             })

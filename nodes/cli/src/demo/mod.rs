@@ -120,13 +120,16 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let config = args.config.display().to_string();
     let path_param = format!("path:={}", data.display());
 
-    // The observer subscribes first, so the sensor (wait_for_subscribers: 2) holds the first
-    // frame until the filter and the observer listen: nothing is published into the void.
+    // The observer subscribes first, so the sensor (wait_for_subscribers: 3) holds the first
+    // frame until fusion, the filter and the observer listen: nothing is published into the void.
     let mut collector = Collector::new()?;
-    let mut filter = NodeProcess::start("depth_filter", &["--config", &config], &args.out.join("depth_filter.log"))?;
-    let mut sensor =
-        NodeProcess::start("sensor", &["--config", &config, "--ros-args", "-p", &path_param], &args.out.join("sensor.log"))?;
-    println!("graph: sensor → depth_filter (fusion, illumination, compositor: not built yet); logs in {}", args.out.display());
+    let log = |name: &str| args.out.join(format!("{name}.log"));
+    let mut stages = Vec::new();
+    for name in ["illumination", "depth_filter", "fusion"] {
+        stages.push(NodeProcess::start(name, &["--config", &config], &log(name))?);
+    }
+    let mut sensor = NodeProcess::start("sensor", &["--config", &config, "--ros-args", "-p", &path_param], &log("sensor"))?;
+    println!("graph: sensor → fusion → depth_filter → illumination (compositor: not built yet); logs in {}", args.out.display());
 
     let start = Instant::now();
     let mut observed = Vec::new();
@@ -146,12 +149,11 @@ pub fn run(args: DemoArgs) -> Result<()> {
             bail!("no frame for 60 s after {} of {}; see the logs in {}", observed.len(), args.frames, args.out.display());
         }
     }
-    let sensor_status = sensor.stop()?;
-    let filter_status = filter.stop()?;
-    if !sensor_status.success() {
-        bail!("the sensor node failed ({sensor_status}); see {}", args.out.join("sensor.log").display());
+    let mut clean = vec![("sensor", sensor.stop()?.success())];
+    for mut stage in stages {
+        clean.push((stage.name, stage.stop()?.success()));
     }
-    let report = report(&args, &data, &observed, collector.dropped() + collector.malformed, start.elapsed(), filter_status.success());
+    let report = report(&args, &data, &observed, collector.dropped() + collector.malformed, start.elapsed(), &clean);
     let path = args.out.join("report.md");
     std::fs::write(&path, &report)?;
     println!("{report}");
@@ -169,6 +171,12 @@ struct FrameSummary {
     static_fraction: f64,
     latency_ms: f64,
     true_light_camera: Option<glam::Vec3>,
+    estimated_light_camera: glam::Vec3,
+    confidence: f32,
+    /// Angle between estimated and true light direction, degrees (camera frame).
+    light_error_deg: Option<f64>,
+    /// |t_est − t_true| of the tracked camera position, metres.
+    position_error: Option<f64>,
 }
 
 fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
@@ -186,7 +194,15 @@ fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
         static_fraction: stat as f64 / valid.max(1) as f64,
         latency_ms: f.filter_latency.as_secs_f64() * 1e3,
         true_light_camera: f.truth.as_ref().map(|l| l.dominant_direction_camera),
+        estimated_light_camera: f.estimate.dominant_direction_camera,
+        confidence: f.estimate.confidence,
+        light_error_deg: f.truth.as_ref().map(|l| angle_deg(l.dominant_direction_camera, f.estimate.dominant_direction_camera)),
+        position_error: f.true_pose.map(|t| t.translation.distance(f.gr.t_world_view.translation)),
     })
+}
+
+fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f64 {
+    (a.normalize().dot(b.normalize()).clamp(-1.0, 1.0) as f64).acos().to_degrees()
 }
 
 fn write_frame_picture(f: &Observed, index: usize, dir: &Path) -> Result<()> {
@@ -194,17 +210,24 @@ fn write_frame_picture(f: &Observed, index: usize, dir: &Path) -> Result<()> {
     let dc = pictures::depth_picture(&f.depth, near, far);
     let gr = pictures::depth_picture(&f.gr.depth, near, far);
     let mask = f.gr.source.as_ref().map(pictures::mask_picture).unwrap_or_else(|| Image::filled(dc.width(), dc.height(), [0; 3]));
-    let panel = pictures::tile(&[&f.color, &dc, &gr, &mask], 2);
+    let env = pictures::environment_panel(&f.estimate, f.truth.as_ref(), f.color.width(), f.color.height());
+    let panel = pictures::tile(&[&f.color, &env, &dc, &gr, &mask], 3);
     pictures::save_png(&panel, &dir.join(format!("{index:04}.png")))
 }
 
-fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wall: Duration, filter_ok: bool) -> String {
+fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wall: Duration, clean: &[(&str, bool)]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# arlight demo report\n");
     let _ = writeln!(s, "Scene `{}`, lamp `{}`, {} frames rendered with Kinect-like depth noise: `{}`.", args.scene, args.light, args.frames, data.display());
-    let _ = writeln!(s, "Graph: `sensor` → `depth_filter`, each its own process over ROS 2 (Fast DDS, localhost). Not built yet, so not run: fusion (Gv, tracking), illumination (light estimate), compositor (AR frame). Without Gv the filter runs its missing-volume policy (D″, D‴ on Dc, every pixel dynamic).\n");
-    let _ = writeln!(s, "Frames through the graph: {} of {}; incomplete or malformed: {lost}; wall time {:.1} s; depth filter exited cleanly: {filter_ok}.\n", frames.len(), args.frames, wall.as_secs_f64());
+    let _ = writeln!(s, "Graph: `sensor` → `fusion` → `depth_filter` → `illumination`, each its own process over ROS 2 (Fast DDS, localhost). Not built yet, so not run: the compositor (AR frame).\n");
     let col = |f: fn(&FrameSummary) -> f64| frames.iter().map(f).collect::<Vec<_>>();
+    let exits: Vec<String> = clean.iter().map(|(n, ok)| format!("{n} {}", if *ok { "clean" } else { "FAILED" })).collect();
+    let _ = writeln!(s, "Frames through the graph: {} of {}; incomplete or malformed: {lost}; wall time {:.1} s; node exits: {}.\n", frames.len(), args.frames, wall.as_secs_f64(), exits.join(", "));
+    let light_err = col(|f| f.light_error_deg.unwrap_or(f64::NAN));
+    let _ = writeln!(s, "Dominant light direction error (estimate vs lights.json, camera frame): median {:.1}°, p90 {:.1}°. Tracked camera position error vs groundtruth.txt: median {:.1} mm, max {:.1} mm.\n",
+        stats::median(&light_err), stats::percentile(&light_err, 0.9),
+        1e3 * stats::median(&col(|f| f.position_error.unwrap_or(f64::NAN))),
+        1e3 * col(|f| f.position_error.unwrap_or(f64::NAN)).into_iter().filter(|x| x.is_finite()).fold(0.0, f64::max));
     let dc_err = stats::median(&col(|f| f.dc.mean_abs_error));
     let gr_err = stats::median(&col(|f| f.gr.mean_abs_error));
     let _ = writeln!(s, "| median over frames | raw depth Dc | filtered Gr |\n|---|---|---|");
@@ -212,17 +235,17 @@ fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wa
     let gr_on_dc = stats::median(&col(|f| f.gr_on_dc.mean_abs_error));
     let _ = writeln!(s, "| mean abs depth error vs noiseless depth, all covered pixels | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_err);
     let _ = writeln!(s, "| the same on the pixels Dc measured (like for like) | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_on_dc);
-    let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Depth filter latency (color arrival → Gr arrival), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)));
-    let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | Dc | Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
-    let _ = writeln!(s, "| # | stamp | Dc cover | Gr cover | Dc err mm | Gr err mm | Gr err on Dc px mm | static % | latency ms | true light dir (camera) |\n|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Latency color arrival → Gr arrival (fusion + filter), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)));
+    let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | estimated environment light (world, z up; red = estimated, green = true dominant direction) | Dc, then Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
+    let _ = writeln!(s, "| # | stamp | Dc cover | Gr cover | Dc err mm | Gr err mm | Gr err on Dc px mm | static % | latency ms | pos err mm | true light (camera) | estimate (camera) | err ° | conf |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, f) in frames.iter().enumerate() {
         let light = f.true_light_camera.map(|d| format!("({:.3}, {:.3}, {:.3})", d.x, d.y, d.z)).unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
-            "| {i} | {:.6} | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {light} |",
-            f.stamp, 100.0 * f.dc.coverage, 100.0 * f.gr.coverage, 1e3 * f.dc.mean_abs_error, 1e3 * f.gr.mean_abs_error, 1e3 * f.gr_on_dc.mean_abs_error, 100.0 * f.static_fraction, f.latency_ms
+            "| {i} | {:.6} | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.1} | {light} | ({:.3}, {:.3}, {:.3}) | {:.1} | {:.2} |",
+            f.stamp, 100.0 * f.dc.coverage, 100.0 * f.gr.coverage, 1e3 * f.dc.mean_abs_error, 1e3 * f.gr.mean_abs_error, 1e3 * f.gr_on_dc.mean_abs_error, 100.0 * f.static_fraction, f.latency_ms,
+            1e3 * f.position_error.unwrap_or(f64::NAN), f.estimated_light_camera.x, f.estimated_light_camera.y, f.estimated_light_camera.z, f.light_error_deg.unwrap_or(f64::NAN), f.confidence
         );
     }
-    let _ = writeln!(s, "\nEstimated light direction: not available until the illumination node exists.");
     s
 }

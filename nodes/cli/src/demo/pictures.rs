@@ -1,7 +1,9 @@
 //! Per-frame pictures of the demo: the camera frame beside the raw depth Dc, the filtered Gr depth
 //! and Gr's static/dynamic mask, so a person sees what each stage did to each frame.
 use arlight_core::gbuffer::PixelSource;
-use arlight_core::{ColorImage, DepthImage, Image};
+use arlight_core::image::linear_to_srgb8;
+use arlight_core::{sh, ColorImage, DepthImage, Image, LightEstimate};
+use glam::Vec3;
 use std::path::Path;
 
 /// Depth as a colour ramp (near = warm, far = cool) over [near, far] metres; no depth is black.
@@ -30,6 +32,50 @@ pub fn mask_picture(mask: &Image<PixelSource>) -> ColorImage {
         PixelSource::Static => [60, 110, 220],
         PixelSource::Dynamic => [240, 150, 40],
     })
+}
+
+/// The pixel of a world direction in an equirectangular picture (the inverse of
+/// [`sh::equirect_direction`]).
+fn equirect_pixel(d: Vec3, width: u32, height: u32) -> (i64, i64) {
+    let d = d.normalize_or_zero();
+    let u = (d.y.atan2(d.x) / std::f32::consts::PI + 1.0) / 2.0 * width as f32;
+    let v = d.z.clamp(-1.0, 1.0).acos() / std::f32::consts::PI * height as f32;
+    (u as i64, v as i64)
+}
+
+/// A square marker of `color` centred on pixel `c`.
+fn mark(img: &mut ColorImage, c: (i64, i64), color: [u8; 3]) {
+    for dv in -4..=4 {
+        for du in -4..=4 {
+            if (du as i64).abs().max((dv as i64).abs()) >= 3 {
+                let (u, v) = (c.0 + du, c.1 + dv);
+                if u >= 0 && v >= 0 && u < img.width() as i64 && v < img.height() as i64 {
+                    img.set(u as u32, v as u32, color);
+                }
+            }
+        }
+    }
+}
+
+/// The estimated environment light l(z) as an equirectangular picture of the world sphere (z up
+/// at the top), scaled so its brightest direction is white, with the estimated dominant direction
+/// marked red and the true one green; `width × height` with the picture in the upper 2:1 part.
+pub fn environment_panel(estimate: &LightEstimate, truth: Option<&LightEstimate>, width: u32, height: u32) -> ColorImage {
+    let (ew, eh) = (width, (width / 2).min(height));
+    let radiance = sh::equirect(&estimate.sh_world, ew, eh);
+    let peak = radiance.as_slice().iter().copied().fold(0.0f32, f32::max).max(1e-6);
+    let mut img = Image::filled(width, height, [40u8; 3]);
+    for v in 0..eh {
+        for u in 0..ew {
+            let g = linear_to_srgb8((radiance.get(u, v) / peak).clamp(0.0, 1.0));
+            img.set(u, v, [g; 3]);
+        }
+    }
+    mark(&mut img, equirect_pixel(estimate.dominant_direction_world, ew, eh), [230, 30, 30]);
+    if let Some(t) = truth {
+        mark(&mut img, equirect_pixel(t.dominant_direction_world, ew, eh), [30, 200, 30]);
+    }
+    img
 }
 
 /// Tiles equally sized pictures into a grid `columns` wide.
@@ -66,6 +112,14 @@ mod tests {
         assert_eq!(*p.get(0, 0), [255, 0, 0]);
         assert_eq!(*p.get(1, 0), [0, 0, 0]);
         assert_eq!(*p.get(2, 0), [0, 0, 255]);
+    }
+
+    #[test]
+    fn equirect_pixel_inverts_the_direction_of_a_pixel() {
+        for (u, v) in [(3, 2), (40, 10), (63, 31)] {
+            let d = sh::equirect_direction(u, v, 64, 32);
+            assert_eq!(equirect_pixel(d, 64, 32), (u as i64, v as i64));
+        }
     }
 
     #[test]

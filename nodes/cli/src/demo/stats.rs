@@ -46,6 +46,17 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// The `q` quantile (0..1, nearest rank) of finite values (NaN when there are none).
+pub fn percentile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -69,5 +80,9 @@ mod tests {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0, f64::NAN]), 2.5);
         assert!(median(&[]).is_nan());
+        let ten: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(percentile(&ten, 0.9), 9.0);
+        assert_eq!(percentile(&ten, 1.0), 10.0);
+        assert!(percentile(&[f64::NAN], 0.5).is_nan());
     }
 }

@@ -1,0 +1,142 @@
+//! The fusion-and-tracking node (Section 4, "Reconstruct"/"Surface"): integrates each depth frame
+//! into the volume V at the ICP-tracked pose and publishes the pose (`/tf` world → camera optical
+//! frame, `fusion/pose`), the tracking state (`fusion/status`), Gv (`fusion/gbuffer`) and the
+//! auxiliary orthographic buffers (`fusion/aux_gbuffers`). The first pose comes from the source's
+//! ground truth of that stamp when it publishes one (`ground_truth/pose`), else from
+//! `initial_pose`. The latest `illumination/light` places the light-view buffer.
+use crate::runner::{self, NodeError};
+use crate::sync::{stamp_ns, time_from_ns, ExactSync};
+use crate::{convert, qos};
+use arlight_core::{frames, DepthImage, Intrinsics, Se3};
+use arlight_fusion::{Fusion, FusionConfig, FusionInput, TrackingStatus};
+use futures::{FutureExt, Stream, StreamExt};
+use r2r::{arlight_msgs, geometry_msgs, sensor_msgs, tf2_msgs};
+use std::path::Path;
+use std::time::Duration;
+
+enum Part {
+    Depth(DepthImage, String),
+    Info(Intrinsics),
+    Pose(Se3),
+}
+const DEPTH: usize = 0;
+const INFO: usize = 1;
+const POSE: usize = 2;
+
+fn status_code(s: TrackingStatus) -> u8 {
+    match s {
+        TrackingStatus::Bootstrapped => 0,
+        TrackingStatus::Tracking => 1,
+        TrackingStatus::Degenerate => 2,
+        TrackingStatus::Lost => 3,
+        TrackingStatus::Relocalised => 4,
+    }
+}
+
+fn drain<M, S: Stream<Item = M> + Unpin>(
+    stream: &mut S,
+    sync: &mut ExactSync<Part, 3>,
+    slot: usize,
+    stamp: impl Fn(&M) -> i64,
+    conv: impl Fn(&M) -> Result<Part, convert::ConvertError>,
+    ready: &mut Vec<(i64, [Option<Part>; 3])>,
+) {
+    while let Some(Some(m)) = stream.next().now_or_never() {
+        match conv(&m) {
+            Ok(part) => ready.extend(sync.add(stamp(&m), slot, part)),
+            Err(e) => tracing::warn!("dropping a malformed message: {e}"),
+        }
+    }
+}
+
+/// Runs the node until SIGINT.
+pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
+    let mut sn = runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
+    let mut fusion = Fusion::new(sn.config.clone()).map_err(|e| NodeError::Invalid { node: "fusion".into(), reason: e.to_string() })?;
+    let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
+        return Ok(());
+    };
+    let n = &mut sn.node;
+    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
+    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/depth/camera_info", camera_qos)?;
+    let mut gt_pose = n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
+    let mut light = n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
+    let tf = n.create_publisher::<tf2_msgs::msg::TFMessage>("/tf", qos::stage_output())?;
+    let pose_pub = n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
+    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
+    let gv_pub = n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
+    let mut bootstrapped = false;
+    let mut light_direction = None;
+    tracing::info!(node = %sn.name(), "fusion node started");
+
+    while !sn.shutting_down() {
+        sn.spin(Duration::from_millis(50));
+        // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
+        // same stamp when the source publishes one.
+        sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
+        while let Some(Some(m)) = light.next().now_or_never() {
+            match convert::light_from_msg(&m) {
+                Ok(l) if l.confidence > 0.0 => light_direction = Some(l.dominant_direction_world.as_dvec3()),
+                Ok(_) => {}
+                Err(e) => tracing::warn!("ignoring a malformed light estimate: {e}"),
+            }
+        }
+        let mut ready = Vec::new();
+        drain(&mut depth, &mut sync, DEPTH, |m| stamp_ns(&m.header.stamp), |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())), &mut ready);
+        drain(&mut info, &mut sync, INFO, |m| stamp_ns(&m.header.stamp), |m| convert::camera_info_from_msg(m).map(Part::Info), &mut ready);
+        drain(&mut gt_pose, &mut sync, POSE, |m| stamp_ns(&m.header.stamp), |m| convert::pose_from_msg(&m.pose).map(Part::Pose), &mut ready);
+        while let Some(set) = sync.take_stale(3) {
+            ready.push(set);
+        }
+        for (stamp, [d, i, p]) in ready {
+            let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else { continue };
+            let first_pose = match p {
+                Some(Part::Pose(t)) => Some(t),
+                _ => None,
+            };
+            let out = match fusion.fuse(FusionInput { depth, intrinsics, first_pose, light_direction }) {
+                Ok(out) => out,
+                Err(e) => {
+                    tracing::warn!("frame {stamp} ns not fused: {e}");
+                    continue;
+                }
+            };
+            bootstrapped = true;
+            let time = time_from_ns(stamp);
+            let secs = stamp as f64 * 1e-9;
+            let mut tf_msg = convert::tf_message(&out.t_world_camera, secs, frames::WORLD, &frame_id);
+            tf_msg.transforms[0].header.stamp = time.clone();
+            tf.publish(&tf_msg)?;
+            let mut pose = convert::pose_stamped_msg(&out.t_world_camera, secs, frames::WORLD);
+            pose.header.stamp = time.clone();
+            pose_pub.publish(&pose)?;
+            let icp = out.icp.as_ref();
+            status_pub.publish(&arlight_msgs::msg::TrackingStatus {
+                header: r2r::std_msgs::msg::Header { stamp: time.clone(), frame_id: frames::WORLD.into() },
+                status: status_code(out.status),
+                rmse: icp.map_or(0.0, |r| r.rmse),
+                inlier_ratio: icp.map_or(0.0, |r| r.inlier_ratio),
+                condition: icp.map_or(0.0, |r| r.condition),
+                integrated: out.status.integrates(),
+            })?;
+            if !matches!(out.status, TrackingStatus::Tracking | TrackingStatus::Bootstrapped) {
+                tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
+            }
+            let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);
+            gv.header.stamp = time.clone();
+            gv_pub.publish(&gv)?;
+            if !out.aux.is_empty() {
+                let mut aux = convert::gbuffer_array_msg(&out.aux, secs, frames::WORLD);
+                aux.header.stamp = time.clone();
+                for b in &mut aux.buffers {
+                    b.header.stamp = time.clone();
+                }
+                aux_pub.publish(&aux)?;
+            }
+        }
+    }
+    tracing::info!("fusion node stopped");
+    Ok(())
+}

@@ -1,0 +1,88 @@
+//! The illumination estimation node (Section 5.1–5.2, "RadTransfer" and "LightEst"): radiance
+//! transfer on Gr (with the auxiliary buffers of V as extra occluders) and the SH light fit.
+//! Publishes `illumination/light` (arlight_msgs/LightEstimate), `illumination/dominant_direction`
+//! (toward the light, world frame) and `illumination/environment` (the estimated light as an
+//! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
+//! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
+use crate::runner::{self, NodeError};
+use crate::sync::time_from_ns;
+use crate::sync::stamp_ns;
+use crate::{convert, qos};
+use arlight_core::{frames, sh, GBuffer, Image, LightEstimate};
+use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
+use futures::{FutureExt, StreamExt};
+use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
+use std::path::Path;
+use std::time::Duration;
+
+/// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
+const ENV_WIDTH: u32 = 128;
+const ENV_HEIGHT: u32 = 64;
+
+/// The environment picture of an estimate: radiance scaled so the brightest direction is white,
+/// then sRGB-encoded; negative SH ringing shows as black.
+pub fn environment_picture(l: &LightEstimate) -> arlight_core::ColorImage {
+    let radiance = sh::equirect(&l.sh_world, ENV_WIDTH, ENV_HEIGHT);
+    let peak = radiance.as_slice().iter().copied().fold(0.0f32, f32::max).max(1e-6);
+    let img: Image<[u8; 3]> = radiance.map(|&r| {
+        let v = arlight_core::image::linear_to_srgb8((r / peak).clamp(0.0, 1.0));
+        [v, v, v]
+    });
+    img
+}
+
+/// Runs the node until SIGINT.
+pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
+    let mut sn = runner::start::<IlluminationConfig, _>("illumination", "illumination", config_file, IlluminationConfig::validate)?;
+    let mut estimator = LightEstimator::new(sn.config.clone()).map_err(|e| NodeError::Invalid { node: "illumination".into(), reason: e.to_string() })?;
+    let n = &mut sn.node;
+    let mut gr_sub = n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
+    let mut aux_sub = n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let light_pub = n.create_publisher::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
+    let dir_pub = n.create_publisher::<geometry_msgs::msg::Vector3Stamped>("illumination/dominant_direction", qos::stage_output())?;
+    let env_pub = n.create_publisher::<sensor_msgs::msg::Image>("illumination/environment", qos::stage_output())?;
+    let mut aux: Vec<GBuffer> = Vec::new();
+    tracing::info!(node = %sn.name(), "illumination node started");
+
+    while !sn.shutting_down() {
+        sn.spin(Duration::from_millis(50));
+        // The auxiliary buffers change every few frames; the latest set is used for every Gr.
+        while let Some(Some(m)) = aux_sub.next().now_or_never() {
+            match convert::gbuffer_array_from_msg(&m) {
+                Ok((buffers, _)) => aux = buffers,
+                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
+            }
+        }
+        while let Some(Some(m)) = gr_sub.next().now_or_never() {
+            let (gr, stamp) = match convert::gbuffer_from_msg(&m) {
+                Ok(g) => g,
+                Err(e) => {
+                    tracing::warn!("dropping a malformed Gr: {e}");
+                    continue;
+                }
+            };
+            let camera_frame = m.header.frame_id.clone();
+            let t_world_camera = gr.t_world_view;
+            let input = IlluminationInput { gr, aux: aux.clone(), t_world_camera, stamp };
+            let estimate = match estimator.estimate(input) {
+                Ok(l) => l,
+                Err(e) => {
+                    tracing::warn!("no light estimate for {stamp:.6}: {e}");
+                    continue;
+                }
+            };
+            let time = time_from_ns(stamp_ns(&m.header.stamp));
+            let mut light = convert::light_msg(&estimate, frames::WORLD, &camera_frame);
+            light.header.stamp = time.clone();
+            light_pub.publish(&light)?;
+            let mut dir = convert::dominant_direction_msg(&estimate, frames::WORLD);
+            dir.header.stamp = time.clone();
+            dir_pub.publish(&dir)?;
+            let mut env = convert::color_msg(&environment_picture(&estimate), stamp, frames::WORLD);
+            env.header.stamp = time;
+            env_pub.publish(&env)?;
+        }
+    }
+    tracing::info!("illumination node stopped");
+    Ok(())
+}
