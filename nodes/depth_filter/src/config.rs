@@ -55,7 +55,8 @@ pub struct DenoiseConfig {
     /// Samples per axis the window is subsampled to before the median (the paper's 5×5).
     pub subsample: u32,
     /// Our addition: keep a measured pixel on its own surface where the color gives no reason
-    /// to move it ([`crate::denoise`]); `false` is the paper's eq 4.
+    /// to move it ([`crate::denoise`]); `false` is the paper's eq 4. Meant to run with D‴: without
+    /// the clean-up it smooths less than eq 4 at long range.
     pub depth_guard: bool,
     /// The guard's depth threshold (metres): the paper's λD of eq 2, reused.
     pub lambda_d: f32,

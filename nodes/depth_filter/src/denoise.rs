@@ -7,7 +7,7 @@
 //! edge: thin or convex parts of the nearer surface are eroded, corners rounded. The guard
 //! borrows the paper's ΩD idea (eq 2) with D″'s own reference, the measured depth Dc(p):
 //! ΩD(p) = {q ∈ ΩI(p) : |D′(q) − Dc(p)| < λD}, and uses ΩD(p) instead of ΩI(p) unless the color
-//! says Dc(p) is misregistered — see [`JointBilateralMedian::keeps_own_surface`]. Pixels without
+//! says Dc(p) is misregistered — see `SurfaceCounts::keeps_own_surface`. Pixels without
 //! a measurement (holes, and D′'s guesses there) get eq 4 unchanged, so D″ still votes them.
 //!
 //! Measured on the Kinect-noise desk sequence without Gv (10 of the 30 frames, median per frame;
@@ -19,6 +19,11 @@
 //! | ΩI (paper)                   | 5.53 mm       | 13.76 mm  | 2191 px           |
 //! | ΩD guard unless misregistered| 5.33 mm       | 11.16 mm  | 1206 px           |
 //! | ΩD always (no registration fix) | 5.28 mm    | 8.62 mm   | 1181 px           |
+//!
+//! The guard needs D‴ after it: D″ alone with the guard is 7.23 mm like for like (paper 6.39),
+//! because at 4–5 m the Kinect's noise and disparity steps exceed λD = 5 cm, so ΩD keeps only
+//! samples near the noisy Dc(p); D‴'s plain median then does the smoothing. With
+//! `cleanup.enabled: false` (the paper's mobile configuration) set `depth_guard: false` too.
 //!
 //! The last row wins on data registered exactly but removes D″'s purpose (moving a misregistered
 //! depth edge onto its color edge), so it is not offered. What remains in the edge band is the
@@ -58,7 +63,7 @@ impl JointBilateralMedian {
     /// D″(p) = median{D′(q) : q ∈ ΩI(p)} (eq 4) for every pixel p, including those D′ left
     /// missing: ΩI(p) is the (subsampled) window's pixels q with a valid D′(q) and
     /// |Ic(p) − Ic(q)| < λI, so a depth edge that lies off the color edge is voted back onto it.
-    /// With the depth guard, ΩD(p) replaces ΩI(p) where [`SurfaceCounts::keeps_own_surface`] says so;
+    /// With the depth guard, ΩD(p) replaces ΩI(p) where the color does not say Dc(p) is misregistered;
     /// `dc` is the measured depth Dc the guard protects. NaN where the support is empty. `out` is
     /// resized to D′'s size if needed.
     pub fn denoise_d2(
