@@ -60,6 +60,9 @@ pub enum EmptySpace {
     StepTruncation,
 }
 
+/// Edge of the pixel tiles rays are marched in.
+const TILE: usize = 8;
+
 /// Raycasts [`TsdfVolume`]s into G-buffers.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Raycaster;
@@ -83,13 +86,23 @@ impl Raycaster {
         let (width, height) = view.projection.size();
         let to_world = view.t_world_view.to_affine();
         let rotate_to_view = to_world.matrix3.transpose();
-        let hits: Vec<Option<Hit>> = (0..width as usize * height as usize)
-            .into_par_iter()
-            .map(|i| {
-                let (u, v) = ((i % width as usize) as f32, (i / width as usize) as f32);
-                march(volume, view, &to_world, empty_space, u, v)
-            })
-            .collect();
+        let w = width as usize;
+        let mut hits: Vec<Option<Hit>> = vec![None; w * height as usize];
+        // Bands of TILE rows, marched TILE × TILE pixels at a time: neighbouring rays sample
+        // neighbouring voxels, so a tile's rays share cache lines of V that a whole image row's
+        // rays would have evicted between one row and the next.
+        hits.par_chunks_mut(w * TILE)
+            .enumerate()
+            .for_each(|(band, rows)| {
+                for u0 in (0..w).step_by(TILE) {
+                    for (dv, row) in rows.chunks_mut(w).enumerate() {
+                        for (u, hit) in row.iter_mut().enumerate().skip(u0).take(TILE) {
+                            let v = band * TILE + dv;
+                            *hit = march(volume, view, &to_world, empty_space, u as f32, v as f32);
+                        }
+                    }
+                }
+            });
         let nan = Vec3::splat(f32::NAN);
         let at = |u: u32, v: u32| hits[v as usize * width as usize + u as usize];
         GBuffer {

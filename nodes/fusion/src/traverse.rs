@@ -7,7 +7,7 @@
 //! exists and nothing between here and the next observed block can be missed.
 use crate::config::BLOCK;
 use crate::volume::{floor, TsdfVolume};
-use glam::{BVec3, UVec3, Vec3};
+use glam::{UVec3, Vec3};
 
 /// The `t` at which the ray `o + t·d`, now at `t` inside an unobserved block, enters the next
 /// observed block; `None` when it leaves the grid or passes `t_end` first.
@@ -24,46 +24,52 @@ pub(crate) fn next_observed_block(
     // The ray in block units: block (i, j, k) spans [i, i + 1) × [j, j + 1) × [k, k + 1).
     let start = (o + d * t - g.origin) / edge;
     let db = d / edge;
-    let mut cell = floor(start)
+    let cell = floor(start)
         .clamp(Vec3::ZERO, Vec3::splat((blocks - 1) as f32))
         .as_uvec3();
     let forward = db.cmpgt(Vec3::ZERO);
-    let still = db.cmpeq(Vec3::ZERO);
     let inv = db.abs().recip();
     // The t of the next face crossing per axis (∞ along an axis the ray does not move on), and
     // the t between successive crossings.
     let next_face = cell.as_vec3() + Vec3::select(forward, Vec3::ONE, Vec3::ZERO);
-    let mut t_face = Vec3::select(still, Vec3::INFINITY, t + (next_face - start).abs() * inv);
+    let mut t_face = Vec3::select(
+        db.cmpeq(Vec3::ZERO),
+        Vec3::INFINITY,
+        t + (next_face - start).abs() * inv,
+    )
+    .to_array();
+    let inv = inv.to_array();
+    // Per axis, the blocks left before the grid face the ray leaves by, and the step of the
+    // block's storage index (the traversal walks the observed flags in storage order).
+    let mut left = UVec3::select(forward, UVec3::splat(blocks - 1) - cell, cell).to_array();
+    let stride = [UVec3::X, UVec3::Y, UVec3::Z].map(|axis| g.block_index(axis) as isize);
+    let stride: [isize; 3] = std::array::from_fn(|a| {
+        if forward.test(a) {
+            stride[a]
+        } else {
+            -stride[a]
+        }
+    });
+    let observed = volume.observed_blocks();
+    let mut index = g.block_index(cell) as isize;
     loop {
-        let axis = if t_face.x <= t_face.y && t_face.x <= t_face.z {
+        let axis = if t_face[0] <= t_face[1] && t_face[0] <= t_face[2] {
             0
-        } else if t_face.y <= t_face.z {
+        } else if t_face[1] <= t_face[2] {
             1
         } else {
             2
         };
         let t_cross = t_face[axis];
-        if t_cross > t_end || !step(&mut cell, axis, forward, blocks) {
+        if t_cross > t_end || left[axis] == 0 {
             return None;
         }
-        if volume.block_observed_at(cell) {
+        left[axis] -= 1;
+        index += stride[axis];
+        if observed[index as usize] {
             return Some(t_cross);
         }
         t_face[axis] += inv[axis];
-    }
-}
-
-/// Moves `cell` one block along `axis` in the ray's direction; false when that leaves the grid.
-#[inline]
-fn step(cell: &mut UVec3, axis: usize, forward: BVec3, blocks: u32) -> bool {
-    if forward.test(axis) {
-        cell[axis] += 1;
-        cell[axis] < blocks
-    } else if cell[axis] > 0 {
-        cell[axis] -= 1;
-        true
-    } else {
-        false
     }
 }
 

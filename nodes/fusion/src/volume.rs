@@ -185,11 +185,10 @@ impl TsdfVolume {
             .is_some_and(|b| self.observed_blocks[b])
     }
 
-    /// Whether some frame's truncation band reached block (bi, bj, bk) (the block traversal's
-    /// query, which walks the block grid itself).
-    #[inline]
-    pub(crate) fn block_observed_at(&self, b: UVec3) -> bool {
-        self.observed_blocks[self.geometry.block_index(b)]
+    /// Per block in storage order ([`VolumeGeometry::block_index`]): whether some frame's
+    /// truncation band reached it (the block traversal walks these itself).
+    pub(crate) fn observed_blocks(&self) -> &[bool] {
+        &self.observed_blocks
     }
 
     /// (F, W) of voxel (i, j, k), `None` outside the grid.
