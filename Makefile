@@ -1,4 +1,6 @@
 # Entry points. Each one runs tools/setup.sh first (idempotent, fast when nothing changed).
+# tools/env.sh finds the project root through BASH_SOURCE, so recipes run in bash.
+SHELL := /bin/bash
 .PHONY: demo test lint setup bench
 
 setup:
