@@ -15,6 +15,25 @@ use rayon::prelude::*;
 
 const BLOCK_VOXELS: usize = (BLOCK * BLOCK * BLOCK) as usize;
 
+/// The grid offset of trilinear corner `corner` (bit 0: +x, bit 1: +y, bit 2: +z).
+const fn corner_offset(corner: usize) -> UVec3 {
+    let c = corner as u32;
+    UVec3::new(c & 1, (c >> 1) & 1, c >> 2)
+}
+
+/// The storage offsets of the 8 trilinear corners from corner 0 when all lie in one block (the
+/// in-block order of [`VolumeGeometry::index`]: z fastest, then y, then x).
+const CORNER_OFFSETS: [usize; 8] = {
+    let mut offsets = [0; 8];
+    let mut corner = 0;
+    while corner < 8 {
+        let d = corner_offset(corner);
+        offsets[corner] = ((d.x * BLOCK + d.y) * BLOCK + d.z) as usize;
+        corner += 1;
+    }
+    offsets
+};
+
 /// `v.floor()`, inlined: on the baseline x86-64 target (no SSE4.1 `roundps`) `f32::floor` is a
 /// libm call, which made it the largest single cost of a trilinear sample in the raycaster.
 /// Exact for |x| < 2³¹ (truncation, then one down where that rounded a negative value up); grid
@@ -202,8 +221,10 @@ impl TsdfVolume {
         })
     }
 
-    /// The storage indices and trilinear coefficients of the 8 voxels around world point `p`;
-    /// `None` outside the outermost voxel centres.
+    /// The storage indices and trilinear coefficients of the 8 voxels around world point `p`,
+    /// corner `c` at offset (c & 1, c >> 1 & 1, c >> 2); `None` outside the outermost voxel
+    /// centres. The raycaster's innermost function: corners inside one block (7 in 8 per axis)
+    /// are fixed storage offsets from the first, and only the others go through [`VolumeGeometry::index`].
     #[inline]
     fn corners(&self, p: Vec3) -> Option<[(usize, f32); 8]> {
         let g = &self.geometry;
@@ -212,13 +233,26 @@ impl TsdfVolume {
         if base.min_element() < 0.0 || base.max_element() + 1.0 >= g.resolution as f32 {
             return None;
         }
-        let f = c - base;
-        let base = base.as_uvec3();
+        let (f1, base) = (c - base, base.as_uvec3());
+        let f0 = 1.0 - f1;
+        let weights = [
+            f0.x * f0.y * f0.z,
+            f1.x * f0.y * f0.z,
+            f0.x * f1.y * f0.z,
+            f1.x * f1.y * f0.z,
+            f0.x * f0.y * f1.z,
+            f1.x * f0.y * f1.z,
+            f0.x * f1.y * f1.z,
+            f1.x * f1.y * f1.z,
+        ];
+        let first = g.index(base);
+        let indices = if (base % BLOCK).cmplt(UVec3::splat(BLOCK - 1)).all() {
+            CORNER_OFFSETS.map(|offset| first + offset)
+        } else {
+            std::array::from_fn(|corner| g.index(base + corner_offset(corner)))
+        };
         Some(std::array::from_fn(|corner| {
-            let corner = corner as u32;
-            let d = UVec3::new(corner & 1, (corner >> 1) & 1, corner >> 2);
-            let t = Vec3::select(d.cmpeq(UVec3::ZERO), 1.0 - f, f);
-            (g.index(base + d), t.x * t.y * t.z)
+            (indices[corner], weights[corner])
         }))
     }
 
@@ -317,6 +351,18 @@ mod tests {
         ] {
             let v = Vec3::new(x, -x, x * 3.0);
             assert_eq!(floor(v), v.floor(), "{v}");
+        }
+    }
+
+    #[test]
+    fn corner_offsets_follow_the_storage_order() {
+        let g = *small().geometry();
+        let base = UVec3::new(2, 9, 4);
+        for (corner, offset) in CORNER_OFFSETS.iter().enumerate() {
+            assert_eq!(
+                g.index(base + corner_offset(corner)),
+                g.index(base) + offset
+            );
         }
     }
 

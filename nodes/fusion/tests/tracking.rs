@@ -39,9 +39,14 @@ fn input(depth: DepthImage, k: Intrinsics, first_pose: Option<Se3>) -> FusionInp
     }
 }
 
+/// Every 2nd frame of the orbit: twice the motion between tracked frames that the sequence has
+/// (a harder alignment per frame), at half the debug-mode test time.
+const ORBIT_STEP: usize = 2;
+
 #[test]
 fn tracks_the_desk_orbit_from_its_true_first_pose() {
     let (k, frames) = frames(0..FRAMES, 1);
+    let frames: Vec<Frame> = frames.into_iter().step_by(ORBIT_STEP).collect();
     let mut fusion = Fusion::new(config(desk_only())).unwrap();
     let start = Instant::now();
     let (mut sq, mut worst_rot, mut worst_cond) = (0.0, 0.0f64, 0.0f64);
@@ -54,7 +59,8 @@ fn tracks_the_desk_orbit_from_its_true_first_pose() {
         } else {
             TrackingStatus::Tracking
         };
-        assert_eq!(out.status, expected, "frame {i}: {:?}", out.icp);
+        let frame = i * ORBIT_STEP;
+        assert_eq!(out.status, expected, "frame {frame}: {:?}", out.icp);
         let err = out
             .t_world_camera
             .translation
@@ -68,7 +74,7 @@ fn tracks_the_desk_orbit_from_its_true_first_pose() {
         if let Some(icp) = out.icp {
             worst_cond = worst_cond.max(icp.condition);
             eprintln!(
-                "frame {i}: err {:.2} mm, rot {rot:.3}°, rmse {:.2} mm, inliers {:.2}, cond {:.0}",
+                "frame {frame}: err {:.2} mm, rot {rot:.3}°, rmse {:.2} mm, inliers {:.2}, cond {:.0}",
                 err * 1e3,
                 icp.rmse * 1e3,
                 icp.inlier_ratio,
@@ -76,9 +82,10 @@ fn tracks_the_desk_orbit_from_its_true_first_pose() {
             );
         }
     }
-    let ate = (sq / FRAMES as f64).sqrt();
+    let ate = (sq / frames.len() as f64).sqrt();
     eprintln!(
-        "30 frames 320x240 in {:?}: ATE RMSE {:.2} mm, worst rotation {worst_rot:.3}°, worst condition {worst_cond:.0}",
+        "{} frames 320x240 in {:?}: ATE RMSE {:.2} mm, worst rotation {worst_rot:.3}°, worst condition {worst_cond:.0}",
+        frames.len(),
         start.elapsed(),
         ate * 1e3
     );
