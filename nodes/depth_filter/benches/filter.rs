@@ -32,10 +32,16 @@ fn passes(c: &mut Criterion) {
     c.bench_function("merge_d1 640x480", |b| {
         b.iter(|| merge.merge_d1(&dc, &intensity, &dv, &mut d1, &mut scratch))
     });
-    let denoise = JointBilateralMedian::new(&config.denoise);
-    c.bench_function("denoise_d2 640x480", |b| {
-        b.iter(|| denoise.denoise_d2(&d1, &intensity, &mut d2, &mut scratch))
-    });
+    let paper = DepthFilterConfig::paper_exact();
+    for (name, denoise) in [
+        ("denoise_d2 640x480", &config.denoise),
+        ("denoise_d2 paper-exact (no guard) 640x480", &paper.denoise),
+    ] {
+        let denoise = JointBilateralMedian::new(denoise);
+        c.bench_function(name, |b| {
+            b.iter(|| denoise.denoise_d2(&d1, &dc, &intensity, &mut d2, &mut scratch))
+        });
+    }
     let cleanup = MedianCleanup::new(&config.cleanup);
     c.bench_function("cleanup_d3 640x480", |b| {
         b.iter(|| cleanup.cleanup_d3(&d2, &mut d3, &mut scratch))

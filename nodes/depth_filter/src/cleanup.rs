@@ -1,28 +1,43 @@
 //! D‴, the clean-up pass (Section 4, eq 5): a plain median over a small window, without the
 //! intensity test, because after D″ the depth edges are assumed to lie on the color edges.
+//!
+//! **Holes D″ left (our addition, `cleanup.fill_missing: false` by default).** A pixel D″ left
+//! missing had no valid neighbour of similar intensity, so the assumption above fails exactly
+//! there: eq 5 would fill it from whatever is in its 3×3 window, typically the nearer surface
+//! beside a projector shadow. We leave such pixels missing. On the Kinect-noise desk sequence
+//! without Gv (10 of 30 frames, median per frame) these were 1333 of the 6722 filled pixels and
+//! their error averaged about 0.4 m: filling them raised the mean error of the filled pixels
+//! from 120 to 174 mm and the error over all pixels from 8.9 to 12.5 mm (Dc: 7.2 mm), for 0.7 %
+//! more coverage (98.9 → 99.6 % of the pixels with a true depth).
 use crate::config::CleanupConfig;
-use crate::window::{fit, par_rows, window_median, Scratch, Window};
+use crate::window::{fit, is_depth, par_rows, window_median, Scratch, Window};
 use arlight_core::DepthImage;
 
 /// The D‴ pass with its window size k (the paper's k = 2 is a 3×3 median, see [`crate::window`]).
 #[derive(Debug, Clone)]
 pub struct MedianCleanup {
     window: Window,
+    fill_missing: bool,
 }
 
 impl MedianCleanup {
     pub fn new(config: &CleanupConfig) -> Self {
         Self {
             window: Window::full(config.k),
+            fill_missing: config.fill_missing,
         }
     }
 
     /// D‴(p) = median{D″(q) : q ∈ Ωk(p)} (eq 5) over the valid D″(q) of the unsubsampled window
     /// (clipped at the border; an even count takes the mean of the two middle values). Removes
-    /// the isolated speckles D″'s subsampling leaves. `out` is resized to D″'s size if needed.
+    /// the isolated speckles D″'s subsampling leaves. Where D″(p) is missing, NaN unless
+    /// `fill_missing` (see the module docs). `out` is resized to D″'s size if needed.
     pub fn cleanup_d3(&self, d2: &DepthImage, out: &mut DepthImage, scratch: &mut Scratch) {
         fit(out, d2.width(), d2.height(), f32::NAN);
         par_rows(out, &self.window, scratch, |u, v, samples| {
+            if !self.fill_missing && !is_depth(*d2.get(u, v)) {
+                return f32::NAN;
+            }
             window_median(&self.window, d2, u, v, samples, |_| true)
         });
     }
@@ -33,23 +48,35 @@ mod tests {
     use super::*;
     use arlight_core::Image;
 
-    fn cleanup(d2: &DepthImage) -> DepthImage {
+    fn cleanup_with(d2: &DepthImage, fill_missing: bool) -> DepthImage {
+        let config = CleanupConfig {
+            fill_missing,
+            ..CleanupConfig::default()
+        };
         let mut out = Image::filled(1, 1, 0.0);
-        MedianCleanup::new(&CleanupConfig::default()).cleanup_d3(d2, &mut out, &mut Scratch::new());
+        MedianCleanup::new(&config).cleanup_d3(d2, &mut out, &mut Scratch::new());
         out
     }
 
+    fn cleanup(d2: &DepthImage) -> DepthImage {
+        cleanup_with(d2, false)
+    }
+
     #[test]
-    fn isolated_speckle_is_removed() {
+    fn isolated_speckle_is_removed_and_holes_stay_unless_filling() {
         let mut d2 = Image::filled(5, 5, 2.0);
         d2.set(2, 2, 0.5);
         d2.set(1, 3, f32::NAN);
-        let out = cleanup(&d2);
-        assert!(
-            out.as_slice().iter().all(|&z| z == 2.0),
-            "{:?}",
-            out.as_slice()
-        );
+        for fill_missing in [false, true] {
+            let out = cleanup_with(&d2, fill_missing);
+            assert_eq!(out.get(1, 3).is_nan(), !fill_missing);
+            let others = out.as_slice().iter().enumerate().filter(|&(i, _)| i != 16);
+            assert!(
+                others.clone().all(|(_, &z)| z == 2.0),
+                "{:?}",
+                out.as_slice()
+            );
+        }
     }
 
     #[test]

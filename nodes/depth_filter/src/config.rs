@@ -4,10 +4,14 @@
 //! ```yaml
 //! depth_filter:
 //!   merge:   { k: 20, lambda_i: 7.0, lambda_d: 0.05 }   # D′, eqs 1–3
-//!   denoise: { k: 8, lambda_i: 7.0, subsample: 5 }      # D″, eq 4
-//!   cleanup: { k: 2, enabled: true }                    # D‴, eq 5 (the paper drops it on mobile)
+//!   denoise: { k: 8, lambda_i: 7.0, subsample: 5, depth_guard: true, lambda_d: 0.05 }  # D″, eq 4
+//!   cleanup: { k: 2, enabled: true, fill_missing: false }  # D‴, eq 5 (the paper drops it on mobile)
 //!   min_weight: 2.0
 //! ```
+//!
+//! `denoise.depth_guard` and `cleanup.fill_missing` are our additions (see [`crate::denoise`] and
+//! [`crate::cleanup`] for why and for the measurements); `depth_guard: false, fill_missing: true`
+//! is the paper's filter exactly.
 //!
 //! Window sizes k follow [`crate::window`]'s convention (radius ⌊k/2⌋); intensity thresholds λI
 //! are in 8-bit luma units (0–255, [`arlight_core::image::luma`]); depth thresholds in metres.
@@ -50,6 +54,12 @@ pub struct DenoiseConfig {
     pub lambda_i: f32,
     /// Samples per axis the window is subsampled to before the median (the paper's 5×5).
     pub subsample: u32,
+    /// Our addition: keep a measured pixel on its own surface where the color gives no reason
+    /// to move it ([`crate::denoise`]); `false` is the paper's eq 4. Meant to run with D‴: without
+    /// the clean-up it smooths less than eq 4 at long range.
+    pub depth_guard: bool,
+    /// The guard's depth threshold (metres): the paper's λD of eq 2, reused.
+    pub lambda_d: f32,
 }
 
 impl Default for DenoiseConfig {
@@ -58,6 +68,8 @@ impl Default for DenoiseConfig {
             k: 8,
             lambda_i: 7.0,
             subsample: 5,
+            depth_guard: true,
+            lambda_d: 0.05,
         }
     }
 }
@@ -70,6 +82,9 @@ pub struct CleanupConfig {
     pub k: u32,
     /// Whether D‴ runs at all; the paper's mobile configuration drops it.
     pub enabled: bool,
+    /// Whether D‴ also fills the pixels D″ left missing (the paper's eq 5 on every pixel). Off
+    /// by default, our addition: see [`crate::cleanup`].
+    pub fill_missing: bool,
 }
 
 impl Default for CleanupConfig {
@@ -77,6 +92,7 @@ impl Default for CleanupConfig {
         Self {
             k: 2,
             enabled: true,
+            fill_missing: false,
         }
     }
 }
@@ -161,6 +177,16 @@ impl DepthFilterConfig {
         Ok(config)
     }
 
+    /// The paper's filter exactly (Section 4, eqs 1–5): the defaults without our additions
+    /// `denoise.depth_guard` and the D‴ hole policy. `min_weight` is kept (it only matters with
+    /// a Gv that carries weights; 0 is the paper's).
+    pub fn paper_exact() -> Self {
+        let mut config = Self::default();
+        config.denoise.depth_guard = false;
+        config.cleanup.fill_missing = true;
+        config
+    }
+
     /// Rejects values no pass can work with, naming the first offending key.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         const LAMBDA_I: &str = "λI is a strict intensity threshold in 0–255 luma units and must be finite and positive";
@@ -170,6 +196,7 @@ impl DepthFilterConfig {
         check_positive("merge.lambda_d", self.merge.lambda_d, LAMBDA_D)?;
         check_k("denoise.k", self.denoise.k)?;
         check_positive("denoise.lambda_i", self.denoise.lambda_i, LAMBDA_I)?;
+        check_positive("denoise.lambda_d", self.denoise.lambda_d, LAMBDA_D)?;
         let side = Window::full(self.denoise.k).offsets().len();
         check(
             (1..=side).contains(&(self.denoise.subsample as usize)),
@@ -208,6 +235,11 @@ mod tests {
             (8, 7.0, 5)
         );
         assert_eq!((c.cleanup.k, c.cleanup.enabled), (2, true));
+        assert_eq!((c.denoise.depth_guard, c.denoise.lambda_d), (true, 0.05));
+        assert!(!c.cleanup.fill_missing);
+        let paper = DepthFilterConfig::paper_exact();
+        assert!(!paper.denoise.depth_guard && paper.cleanup.fill_missing);
+        assert_eq!(paper.validate(), Ok(()));
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(parse("other: {}\n").unwrap(), c);
     }
@@ -225,13 +257,14 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut DepthFilterConfig);
-        let cases: [(&str, Spoil); 8] = [
+        let cases: [(&str, Spoil); 9] = [
             ("merge.k", |c| c.merge.k = 0),
             ("merge.lambda_i", |c| c.merge.lambda_i = -7.0),
             ("merge.lambda_d", |c| c.merge.lambda_d = f32::NAN),
             ("denoise.k", |c| c.denoise.k = 1000),
             ("denoise.lambda_i", |c| c.denoise.lambda_i = 0.0),
             ("denoise.subsample", |c| c.denoise.subsample = 10),
+            ("denoise.lambda_d", |c| c.denoise.lambda_d = 0.0),
             ("cleanup.k", |c| c.cleanup.k = 0),
             ("min_weight", |c| c.min_weight = -1.0),
         ];

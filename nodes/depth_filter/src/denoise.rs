@@ -1,15 +1,47 @@
 //! D″, the denoising pass (Section 4, eq 4): a joint bilateral median that moves depth edges onto
 //! color edges, correcting the registration error between the depth and color images.
+//!
+//! **The depth guard (our addition, `denoise.depth_guard`, on by default).** Eq 4's support
+//! ΩI(p) is chosen by intensity alone, so where two surfaces at different depths have similar
+//! intensity (a gray table edge over a gray floor, λI = 7) the median runs across the depth
+//! edge: thin or convex parts of the nearer surface are eroded, corners rounded. The guard
+//! borrows the paper's ΩD idea (eq 2) with D″'s own reference, the measured depth Dc(p):
+//! ΩD(p) = {q ∈ ΩI(p) : |D′(q) − Dc(p)| < λD}, and uses ΩD(p) instead of ΩI(p) unless the color
+//! says Dc(p) is misregistered — see `SurfaceCounts::keeps_own_surface`. Pixels without
+//! a measurement (holes, and D′'s guesses there) get eq 4 unchanged, so D″ still votes them.
+//!
+//! Measured on the Kinect-noise desk sequence without Gv (10 of the 30 frames, median per frame;
+//! like-for-like = pixels valid in both Dc and Gr; edge band = within 4 px of a depth edge):
+//!
+//! | D″ support                   | like-for-like | edge band | made > 2 cm worse |
+//! |------------------------------|---------------|-----------|-------------------|
+//! | Dc itself                    | 7.22 mm       | 6.70 mm   | —                 |
+//! | ΩI (paper)                   | 5.53 mm       | 13.76 mm  | 2191 px           |
+//! | ΩD guard unless misregistered| 5.33 mm       | 11.16 mm  | 1206 px           |
+//! | ΩD always (no registration fix) | 5.28 mm    | 8.62 mm   | 1181 px           |
+//!
+//! The guard needs D‴ after it: D″ alone with the guard is 7.23 mm like for like (paper 6.39),
+//! because at 4–5 m the Kinect's noise and disparity steps exceed λD = 5 cm, so ΩD keeps only
+//! samples near the noisy Dc(p); D‴'s plain median then does the smoothing. With
+//! `cleanup.enabled: false` (the paper's mobile configuration) set `depth_guard: false` too.
+//!
+//! The last row wins on data registered exactly but removes D″'s purpose (moving a misregistered
+//! depth edge onto its color edge), so it is not offered. What remains in the edge band is the
+//! bias any median has beside an edge: the support lies on one side only, and on a slanted
+//! surface its median is that side's depth, a few pixels' slope away.
 use crate::config::DenoiseConfig;
 use crate::error::{same_size, FilterError};
-use crate::window::{fit, par_rows, window_median, Scratch, Window};
+use crate::median::median;
+use crate::window::{fit, is_depth, par_rows, Scratch, Window};
 use arlight_core::{DepthImage, Image};
 
-/// The D″ pass with its parameters (k, λI, subsampling).
+/// The D″ pass with its parameters (k, λI, subsampling and the depth guard's λD).
 #[derive(Debug, Clone)]
 pub struct JointBilateralMedian {
     window: Window,
     lambda_i: f32,
+    /// λD of the depth guard; `None` is the paper's eq 4.
+    guard: Option<f32>,
 }
 
 impl JointBilateralMedian {
@@ -17,35 +49,93 @@ impl JointBilateralMedian {
     /// cost of this pass is gathering and selecting the median of every window sample at every
     /// pixel: 25 samples instead of the 81 of k = 8 is about 3× less work, and (for the WGSL twin)
     /// a 25-float array fits one invocation's registers. The noise the coarser sampling adds is
-    /// what D‴'s small, unsubsampled median cleans up afterwards.
+    /// what D‴'s small, unsubsampled median cleans up afterwards: on the desk sequence the full
+    /// 9×9 window would give 5.20 instead of 5.33 mm like-for-like after D‴ (5.51 vs 6.39 mm for
+    /// D″ alone) at about 3× this pass's cost.
     pub fn new(config: &DenoiseConfig) -> Self {
         Self {
             window: Window::subsampled(config.k, config.subsample),
             lambda_i: config.lambda_i,
+            guard: config.depth_guard.then_some(config.lambda_d),
         }
     }
 
     /// D″(p) = median{D′(q) : q ∈ ΩI(p)} (eq 4) for every pixel p, including those D′ left
     /// missing: ΩI(p) is the (subsampled) window's pixels q with a valid D′(q) and
     /// |Ic(p) − Ic(q)| < λI, so a depth edge that lies off the color edge is voted back onto it.
-    /// NaN where ΩI(p) is empty. `out` is resized to D′'s size if needed.
+    /// With the depth guard, ΩD(p) replaces ΩI(p) where the color does not say Dc(p) is misregistered;
+    /// `dc` is the measured depth Dc the guard protects. NaN where the support is empty. `out` is
+    /// resized to D′'s size if needed.
     pub fn denoise_d2(
         &self,
         d1: &DepthImage,
+        dc: &DepthImage,
         intensity: &Image<f32>,
         out: &mut DepthImage,
         scratch: &mut Scratch,
     ) -> Result<(), FilterError> {
         same_size("Ic", intensity, "D′", d1)?;
+        same_size("Dc", dc, "D′", d1)?;
         fit(out, d1.width(), d1.height(), f32::NAN);
-        let i = intensity.as_slice();
+        let (i, z) = (intensity.as_slice(), d1.as_slice());
         par_rows(out, &self.window, scratch, |u, v, samples| {
-            let i_p = i[intensity.index(u, v)];
-            window_median(&self.window, d1, u, v, samples, |q| {
-                (i[q] - i_p).abs() < self.lambda_i
-            })
+            let p = d1.index(u, v);
+            let z_p = dc.as_slice()[p];
+            let guard = self.guard.filter(|_| is_depth(z_p));
+            // One pass gathers ΩI(p) and, for the guard, the surface counts.
+            let mut counts = SurfaceCounts::default();
+            self.window.for_each(u, v, d1.width(), d1.height(), |q| {
+                let z_q = z[q];
+                if !is_depth(z_q) {
+                    return;
+                }
+                let similar = (i[q] - i[p]).abs() < self.lambda_i;
+                if similar {
+                    samples.push(z_q);
+                }
+                if let Some(lambda_d) = guard {
+                    counts.add((z_q - z_p).abs() < lambda_d, similar);
+                }
+            });
+            if let Some(lambda_d) = guard.filter(|_| counts.keeps_own_surface()) {
+                samples.retain(|z_q| (z_q - z_p).abs() < lambda_d);
+            }
+            median(samples).unwrap_or(f32::NAN)
         });
         Ok(())
+    }
+}
+
+/// The guard's census of p's window: its valid D′(q) split into p's surface C (within λD of the
+/// measured Dc(p)) and the others O, each counted in all and with p's intensity.
+#[derive(Debug, Default)]
+struct SurfaceCounts {
+    own: u32,
+    own_similar: u32,
+    other: u32,
+    other_similar: u32,
+}
+
+impl SurfaceCounts {
+    fn add(&mut self, own_surface: bool, similar: bool) {
+        let (all, with_p_color) = if own_surface {
+            (&mut self.own, &mut self.own_similar)
+        } else {
+            (&mut self.other, &mut self.other_similar)
+        };
+        *all += 1;
+        *with_p_color += u32::from(similar);
+    }
+
+    /// Whether the guard keeps p on the surface of its measured depth: false only when the color
+    /// says that depth belongs to another surface. With fC, fO the fractions of C and O that have
+    /// p's intensity, a misregistered depth edge shows as fC < fO/2: p's depth is mostly carried
+    /// by pixels of another color, while the pixels of p's color mostly have another depth —
+    /// there eq 4 votes p onto its color's surface. A similar-colored surface behind an edge has
+    /// fC ≈ fO: there is no color edge to align to, and p keeps its surface (ΩD).
+    fn keeps_own_surface(&self) -> bool {
+        // fC ≥ fO / 2, cross-multiplied; with no other surface nothing can pull p away.
+        self.other == 0 || 2 * self.own_similar * self.other >= self.other_similar * self.own
     }
 }
 
@@ -58,16 +148,39 @@ mod tests {
         // 5×1, k = 4 and no subsampling: the centre sees all five pixels.
         let d1 = Image::from_vec(5, 1, vec![1.0, 1.0, 1.0, 2.0, 2.0]).unwrap();
         let i = Image::from_vec(5, 1, vec![10.0, 10.0, 90.0, 90.0, 90.0]).unwrap();
+        for depth_guard in [false, true] {
+            // Pixel 2 has the bright color but the dark side's depth: voted onto the bright side,
+            // with the guard too (its depth is carried by dark pixels: misregistered).
+            assert_eq!(denoise(&d1, &i, depth_guard), &[1.0, 1.0, 2.0, 2.0, 2.0]);
+        }
+    }
+
+    /// 7×1, k = 4 and no subsampling; uniform color, a two-pixel strip nearer than the rest.
+    fn denoise(d1: &DepthImage, i: &Image<f32>, depth_guard: bool) -> Vec<f32> {
         let pass = JointBilateralMedian::new(&DenoiseConfig {
             k: 4,
-            lambda_i: 7.0,
-            subsample: 5,
+            depth_guard,
+            ..DenoiseConfig::default()
         });
-        let mut out = Image::filled(5, 1, 0.0);
-        pass.denoise_d2(&d1, &i, &mut out, &mut Scratch::new())
+        let mut out = Image::filled(1, 1, 0.0);
+        pass.denoise_d2(d1, d1, i, &mut out, &mut Scratch::new())
             .unwrap();
-        // Pixel 2 has the bright color but the dark side's depth: voted onto the bright side.
-        assert_eq!(out.as_slice(), &[1.0, 1.0, 2.0, 2.0, 2.0]);
+        out.into_vec()
+    }
+
+    #[test]
+    fn guard_keeps_a_thin_surface_of_similar_color_that_eq4_erodes() {
+        let nan = f32::NAN;
+        let d1 = Image::from_vec(7, 1, vec![2.0, 2.0, 1.0, 1.0, 2.0, nan, 2.0]).unwrap();
+        let i = Image::filled(7, 1, 100.0);
+        let paper = denoise(&d1, &i, false);
+        // Eq 4 votes the strip away (pixel 2) and leaves depths on neither surface (1.5).
+        assert_eq!(&paper[..5], &[2.0, 1.5, 2.0, 1.5, 1.5]);
+        let guarded = denoise(&d1, &i, true);
+        assert_eq!(&guarded[..5], &[2.0, 2.0, 1.0, 1.0, 2.0]);
+        // A hole has no measured depth to guard: eq 4 as the paper has it.
+        assert_eq!(paper[5], 2.0);
+        assert_eq!(guarded[5], 2.0);
     }
 
     #[test]
@@ -75,6 +188,7 @@ mod tests {
         let pass = JointBilateralMedian::new(&DenoiseConfig::default());
         let err = pass
             .denoise_d2(
+                &Image::filled(4, 4, 1.0),
                 &Image::filled(4, 4, 1.0),
                 &Image::filled(4, 5, 0.0),
                 &mut Image::filled(4, 4, 0.0),

@@ -79,7 +79,7 @@ impl DepthFilter {
     /// - color: Ic; weights: none.
     ///
     /// Without a Gv, D′ is skipped (D′ = Dc): Dc goes through D″ and D‴ alone and every pixel
-    /// with a depth is Dynamic. Errors, before any work, when an image's size differs from the
+    /// with a depth is Dynamic. D″'s depth guard protects Dc's measured depths either way. Errors, before any work, when an image's size differs from the
     /// camera's or Gv is not a perspective buffer; NaN (and any non-positive or infinite depth)
     /// in the inputs is "missing" and ends up NaN/Invalid in Gr, never as a number.
     pub fn filter(&mut self, input: FilterInput) -> Result<GBuffer, FilterError> {
@@ -121,8 +121,13 @@ impl DepthFilter {
         }
         {
             let _span = info_span!("denoise_d2").entered();
-            self.denoise
-                .denoise_d2(&self.d1, &self.intensity, &mut self.d2, &mut self.scratch)?;
+            self.denoise.denoise_d2(
+                &self.d1,
+                &dc,
+                &self.intensity,
+                &mut self.d2,
+                &mut self.scratch,
+            )?;
         }
         let filtered = match &self.cleanup {
             Some(cleanup) => {

@@ -26,7 +26,7 @@ impl DepthMerge {
 
     /// D′ from `dc` (Dc), `intensity` (Ic as luma 0–255) and `dv` (Dv, already reduced to the
     /// trusted surface by [`trusted_dv`]) into `out` (resized to Dc's size if needed); see
-    /// [`merge_pixel`] for the per-pixel rule. Errors when the images' sizes disagree.
+    /// `merge_pixel` for the per-pixel rule. Errors when the images' sizes disagree.
     pub fn merge_d1(
         &self,
         dc: &DepthImage,

@@ -147,7 +147,7 @@ pub fn par_rows(
 }
 
 /// The median of the valid depths `depth(q)` over the window around (u, v) whose q pass `accept`
-/// (eq 4's intensity test, or every q for eq 5); NaN when none does. `samples` is scratch.
+/// (every q for eq 5); NaN when none does. `samples` is scratch.
 #[inline]
 pub fn window_median(
     window: &Window,
