@@ -92,30 +92,36 @@ pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthIm
     if config.radius == 0 || w == 0 {
         return depth.clone();
     }
-    let r = config.radius as i64;
+    let r = config.radius as usize;
+    let src = depth.as_slice();
     let inv_s = 1.0 / (2.0 * config.sigma_space * config.sigma_space);
-    let inv_d = 1.0 / (2.0 * config.sigma_depth * config.sigma_depth);
+    let spatial: Vec<f32> = (0..=r * r * 2)
+        .map(|d2| (-(d2 as f32) * inv_s).exp())
+        .collect();
+    let range = RangeKernel::new(config.sigma_depth);
     let mut out = Image::filled(w, h, f32::NAN);
     out.as_mut_slice()
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each(|(v, row)| {
             for (u, o) in row.iter_mut().enumerate() {
-                let z0 = *depth.get(u as u32, v as u32);
+                let z0 = src[v * w as usize + u];
                 if !z0.is_finite() {
                     continue;
                 }
                 let (mut sum, mut norm) = (0.0, 0.0);
-                for dv in -r..=r {
-                    for du in -r..=r {
-                        let Some(&z) = depth.get_checked(u as i64 + du, v as i64 + dv) else {
-                            continue;
-                        };
+                // The window clipped to the image, one source row slice per window row.
+                let (u0, u1) = (u.saturating_sub(r), (u + r).min(w as usize - 1));
+                let (v0, v1) = (v.saturating_sub(r), (v + r).min(h as usize - 1));
+                for sv in v0..=v1 {
+                    let dv = sv.abs_diff(v);
+                    let row = &src[sv * w as usize..][u0..=u1];
+                    for (su, &z) in (u0..).zip(row) {
                         if !z.is_finite() {
                             continue;
                         }
-                        let dz = z - z0;
-                        let k = (-((du * du + dv * dv) as f32) * inv_s - dz * dz * inv_d).exp();
+                        let du = su.abs_diff(u);
+                        let k = spatial[du * du + dv * dv] * range.weight(z - z0);
                         sum += k * z;
                         norm += k;
                     }
@@ -124,6 +130,44 @@ pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthIm
             }
         });
     out
+}
+
+/// The bilateral filter's range weight exp(−Δz²/2σd²), tabulated every σd/64 out to 6σd and
+/// interpolated linearly (within 4·10⁻⁵ of the exact weight, 0 beyond 6σd where it is below
+/// 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time.
+struct RangeKernel {
+    table: Vec<f32>,
+    /// Table entries per metre of |Δz|.
+    per_metre: f32,
+}
+
+impl RangeKernel {
+    const PER_SIGMA: usize = 64;
+    const SIGMAS: usize = 6;
+
+    fn new(sigma_depth: f32) -> Self {
+        let table = (0..=Self::PER_SIGMA * Self::SIGMAS)
+            .map(|i| {
+                let x = i as f32 / Self::PER_SIGMA as f32;
+                (-0.5 * x * x).exp()
+            })
+            .collect();
+        Self {
+            table,
+            per_metre: Self::PER_SIGMA as f32 / sigma_depth,
+        }
+    }
+
+    #[inline]
+    fn weight(&self, dz: f32) -> f32 {
+        let x = dz.abs() * self.per_metre;
+        let i = x as usize;
+        if i + 1 >= self.table.len() {
+            return 0.0;
+        }
+        let (a, b) = (self.table[i], self.table[i + 1]);
+        a + (b - a) * (x - i as f32)
+    }
 }
 
 /// Halves a depth image for the next pyramid level (KinectFusion's block average): each output
@@ -218,6 +262,17 @@ mod tests {
             pyr.valid_pixels(),
             ((k.width - 2) * (k.height - 2)) as usize
         );
+    }
+
+    #[test]
+    fn tabulated_range_weight_is_the_gaussian() {
+        let sigma = 0.03;
+        let kernel = RangeKernel::new(sigma);
+        for i in 0..=10_000 {
+            let dz = 0.2 * i as f32 / 10_000.0 - 0.1;
+            let exact = (-dz * dz / (2.0 * sigma * sigma)).exp();
+            assert!((kernel.weight(dz) - exact).abs() < 4e-5, "{dz}");
+        }
     }
 
     #[test]
