@@ -44,7 +44,9 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
     let ns = format!("graph_test_{}", std::process::id());
     let mut n = node("graph_observer");
     let topic = |t: &str| format!("/{ns}/{t}");
-    let q = qos::stage_output();
+    // Reliable keep-all, volatile: matches the sensor's lossless camera topics and the stages'
+    // transient-local outputs alike.
+    let q = qos::lossless();
     let mut color = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/color/image_raw"), q.clone()).unwrap();
     let mut depth_raw = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image_raw"), q.clone()).unwrap();
     let mut depth = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image"), q.clone()).unwrap();

@@ -61,7 +61,9 @@ fn drain<M, S: Stream<Item = M> + Unpin>(
 pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
     let mut sn = runner::start::<DepthFilterConfig, _>("depth_filter", "depth_filter", config_file, DepthFilterConfig::validate)?;
     let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid { node: "depth_filter".into(), reason: e.to_string() })?;
-    // Camera topics: the QoS the driver offers (reliable drivers lose nothing to us).
+    // Publisher first, so subscribers of Gr can match while we wait for the camera; then the
+    // camera topics with the QoS the driver offers (reliable drivers lose nothing to us).
+    let out = sn.node.create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/color/image_raw") else {
         return Ok(FilterStats::default());
     };
@@ -70,7 +72,6 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
     let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
     let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
     let mut gv = n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
-    let out = n.create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
     let mut stats = FilterStats::default();
     let mut warned_no_pose = false;

@@ -53,6 +53,13 @@ fn drain<M, S: Stream<Item = M> + Unpin>(
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut sn = runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
     let mut fusion = Fusion::new(sn.config.clone()).map_err(|e| NodeError::Invalid { node: "fusion".into(), reason: e.to_string() })?;
+    // Publishers first, so subscribers of our outputs can match while we wait for the camera.
+    let n = &mut sn.node;
+    let tf = n.create_publisher::<tf2_msgs::msg::TFMessage>("/tf", qos::stage_output())?;
+    let pose_pub = n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
+    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
+    let gv_pub = n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
         return Ok(());
     };
@@ -61,11 +68,6 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/depth/camera_info", camera_qos)?;
     let mut gt_pose = n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
     let mut light = n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
-    let tf = n.create_publisher::<tf2_msgs::msg::TFMessage>("/tf", qos::stage_output())?;
-    let pose_pub = n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
-    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
-    let gv_pub = n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
-    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
     let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
     let mut bootstrapped = false;
     let mut light_direction = None;

@@ -10,9 +10,11 @@ pub const fn sensor_data() -> QosProfile {
     QosProfile::sensor_data()
 }
 
-/// Per-frame stage outputs (G-buffers, light estimates, poses, the AR frame).
+/// Per-frame stage outputs (G-buffers, light estimates, poses, the AR frame): reliable, and
+/// transient-local with the last 5 kept, so a subscriber that matches a moment after the first
+/// frame (a recorder, a late user node asking for transient-local) still receives it.
 pub const fn stage_output() -> QosProfile {
-    QosProfile::default().keep_last(5).reliable().volatile()
+    QosProfile::default().keep_last(5).reliable().transient_local()
 }
 
 /// Camera topics of a recording played for processing (`sensor.reliable: true`): reliable and
@@ -59,7 +61,7 @@ mod tests {
         assert_eq!(matching(&[&lossless()]).history, r2r::qos::HistoryPolicy::KeepAll);
         assert_eq!(matching(&[&stage, &sensor]).reliability, ReliabilityPolicy::BestEffort);
         assert_eq!(matching(&[&latch]).durability, DurabilityPolicy::TransientLocal);
-        assert_eq!(matching(&[&latch, &stage]).durability, DurabilityPolicy::Volatile);
+        assert_eq!(matching(&[&latch, &sensor]).durability, DurabilityPolicy::Volatile);
         assert_eq!(matching(&[]).reliability, ReliabilityPolicy::BestEffort);
     }
 }

@@ -87,7 +87,7 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     };
     // Single-step mode: each std_msgs/Empty on `sensor/step` releases one frame. Subscribed in
     // every mode so the node's wait set is never empty.
-    let mut step = n.subscribe::<std_msgs::msg::Empty>("sensor/step", qos::stage_output())?;
+    let mut step = n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
     let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
