@@ -10,7 +10,7 @@ export AMENT_PREFIX_PATH="$ARLIGHT_PREFIX"
 # not on the .msg files: a second CMAKE_PREFIX_PATH entry named after the hash of our built
 # interface packages (tools/setup.sh's stamps) makes it regenerate when msgs/ changes. The entry
 # is a folder that does not exist, which CMake and r2r skip.
-_arlight_ifaces="$(cat "$_arlight_root"/.ros/stamps/msgs-* 2>/dev/null | sha256sum | cut -c1-12)"
+_arlight_ifaces="$({ cat "$_arlight_root"/.ros/stamps/msgs-* 2>/dev/null || true; } | sha256sum | cut -c1-12)"
 export CMAKE_PREFIX_PATH="$ARLIGHT_PREFIX:$_arlight_root/.ros/interfaces-$_arlight_ifaces"
 _arlight_ld="$ARLIGHT_PREFIX/lib"
 for _d in "$ARLIGHT_PREFIX"/lib/python3.11/site-packages/ros_*.libs; do
