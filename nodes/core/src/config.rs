@@ -32,6 +32,40 @@ pub enum ConfigError {
     },
 }
 
+/// A parameter value that parses but cannot work (a zero window, a negative threshold): the
+/// error every stage's `validate()` returns, `section.key = value: reason`.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[error("{section}.{key} = {value}: {reason}")]
+pub struct InvalidParameter {
+    pub section: &'static str,
+    /// The key within the section, dotted (`merge.k`).
+    pub key: &'static str,
+    pub value: String,
+    pub reason: &'static str,
+}
+
+impl InvalidParameter {
+    /// `Ok` when `ok` holds, else the error for `section.key = value`.
+    pub fn check(
+        section: &'static str,
+        ok: bool,
+        key: &'static str,
+        value: impl ToString,
+        reason: &'static str,
+    ) -> Result<(), Self> {
+        if ok {
+            Ok(())
+        } else {
+            Err(Self {
+                section,
+                key,
+                value: value.to_string(),
+                reason,
+            })
+        }
+    }
+}
+
 /// A loaded parameter file.
 #[derive(Debug, Clone)]
 pub struct ConfigFile {
@@ -102,6 +136,19 @@ impl ConfigFile {
                 }
             }),
         }
+    }
+
+    /// Deserializes section `name` and runs the stage's `validate`, so an impossible value is an
+    /// error naming this file and the full key.
+    pub fn validated_section<T: DeserializeOwned + Default>(
+        &self,
+        name: &str,
+        validate: impl Fn(&T) -> Result<(), InvalidParameter>,
+    ) -> Result<T, ConfigError> {
+        let value: T = self.section(name)?;
+        validate(&value)
+            .map_err(|e| self.invalid(&format!("{}.{}", e.section, e.key), e.value, e.reason))?;
+        Ok(value)
     }
 
     /// Builds the error for a value that parsed but is impossible (a negative window size …).
@@ -176,6 +223,31 @@ mod tests {
         let f = parse("depth_filter:\n  merge:\n    k: twenty\n");
         let err = f.section::<Filter>("depth_filter").unwrap_err().to_string();
         assert!(err.contains("`depth_filter.merge.k`"), "{err}");
+    }
+
+    #[test]
+    fn validated_section_names_file_and_full_key() {
+        let f = parse("depth_filter:\n  merge:\n    k: 0\n");
+        let validate = |c: &Filter| {
+            InvalidParameter::check(
+                "depth_filter",
+                c.merge.k > 0,
+                "merge.k",
+                c.merge.k,
+                "must be at least 1",
+            )
+        };
+        let err = f
+            .validated_section::<Filter>("depth_filter", validate)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("config/test.yaml") && err.contains("`depth_filter.merge.k` = 0"),
+            "{err}"
+        );
+        assert!(parse("depth_filter: {}\n")
+            .validated_section::<Filter>("depth_filter", validate)
+            .is_ok());
     }
 
     #[test]

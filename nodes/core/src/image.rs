@@ -189,7 +189,11 @@ pub fn srgb_to_linear(code: u8) -> f32 {
 /// inverse of [`srgb_to_linear`] up to quantisation.
 pub fn linear_to_srgb8(linear: f32) -> u8 {
     let x = linear.clamp(0.0, 1.0);
-    let s = if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 };
+    let s = if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0 + 0.5) as u8
 }
 

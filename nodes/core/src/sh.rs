@@ -110,13 +110,19 @@ pub fn project(f: impl Fn(Vec3) -> f32, n: usize) -> ShCoeffs {
 pub fn equirect_direction(u: u32, v: u32, width: u32, height: u32) -> Vec3 {
     let phi = ((u as f32 + 0.5) / width as f32 * 2.0 - 1.0) * std::f32::consts::PI;
     let theta = (v as f32 + 0.5) / height as f32 * std::f32::consts::PI;
-    Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+    Vec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
 }
 
 /// The function with coefficients `c` as an equirectangular image (see [`equirect_direction`]):
 /// how a person looks at an estimated environment light.
 pub fn equirect(c: &ShCoeffs, width: u32, height: u32) -> crate::Image<f32> {
-    crate::Image::from_fn(width, height, |u, v| evaluate(c, equirect_direction(u, v, width, height)))
+    crate::Image::from_fn(width, height, |u, v| {
+        evaluate(c, equirect_direction(u, v, width, height))
+    })
 }
 
 /// The rgb SH in ARCore's ambient layout: bands 0..2 (9 coefficients), interleaved r, g, b.
@@ -225,7 +231,10 @@ mod tests {
         }
         let d = equirect_direction(at.0, at.1, 64, 32);
         assert!(d.dot(toward) > 0.99, "peak at {d}");
-        assert!(equirect_direction(0, 0, 64, 32).z > 0.99, "top row looks up");
+        assert!(
+            equirect_direction(0, 0, 64, 32).z > 0.99,
+            "top row looks up"
+        );
     }
 
     #[test]

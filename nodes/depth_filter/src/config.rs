@@ -123,30 +123,16 @@ impl Default for DepthFilterConfig {
     }
 }
 
-/// A parameter value that parsed but cannot work; `key` is relative to the section.
-#[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("{SECTION}.{key} = {value}: {reason}")]
-pub struct InvalidParameter {
-    pub key: &'static str,
-    pub value: String,
-    pub reason: &'static str,
-}
+pub use arlight_core::config::InvalidParameter;
 
+/// [`InvalidParameter::check`] for this section.
 fn check(
     ok: bool,
     key: &'static str,
     value: impl ToString,
     reason: &'static str,
 ) -> Result<(), InvalidParameter> {
-    if ok {
-        Ok(())
-    } else {
-        Err(InvalidParameter {
-            key,
-            value: value.to_string(),
-            reason,
-        })
-    }
+    InvalidParameter::check(SECTION, ok, key, value, reason)
 }
 
 fn check_k(key: &'static str, k: u32) -> Result<(), InvalidParameter> {
@@ -170,11 +156,7 @@ impl DepthFilterConfig {
     /// Reads the `depth_filter` section of `file` (the paper's values where absent) and validates
     /// it; errors name the file and the full key, e.g. `depth_filter.merge.lambda_d`.
     pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {
-        let config: Self = file.section(SECTION)?;
-        config
-            .validate()
-            .map_err(|e| file.invalid(&format!("{SECTION}.{}", e.key), e.value, e.reason))?;
-        Ok(config)
+        file.validated_section(SECTION, Self::validate)
     }
 
     /// The paper's filter exactly (Section 4, eqs 1–5): the defaults without our additions
