@@ -193,7 +193,6 @@ mod tests {
         (gr, k)
     }
 
-
     #[test]
     fn rejects_edges_borders_clipped_dynamic_and_keeps_at_most_m() {
         let (mut gr, k) = plane(20, 10);
