@@ -3,6 +3,7 @@
 use crate::error::{InvalidOption, SourceError};
 use crate::frame::FrameSource;
 use crate::pacer::{Pacing, RateMode};
+use crate::synthetic::{SyntheticOptions, SyntheticSource};
 use crate::tum::calibration::{
     check_depth_scale, check_intrinsics, IntrinsicsPreset, TUM_DEPTH_SCALE,
 };
@@ -73,6 +74,8 @@ pub struct SensorConfig {
     /// have settled (0.5 s unchanged), so a graph that is still starting loses nothing
     /// (0 = publish regardless).
     pub wait_for_subscribers: usize,
+    /// What the `synthetic` source renders (its scene is `path`; `desk` when unset).
+    pub synthetic: SyntheticOptions,
 }
 
 impl Default for SensorConfig {
@@ -92,6 +95,7 @@ impl Default for SensorConfig {
             depth_frame_id: frames::CAMERA_OPTICAL.into(),
             reliable: false,
             wait_for_subscribers: 0,
+            synthetic: SyntheticOptions::default(),
         }
     }
 }
@@ -179,6 +183,14 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
             })?;
             Ok(Box::new(TumSource::open(path, &cfg.tum_options())?))
         }
+        SourceKind::Synthetic => {
+            let scene = cfg
+                .path
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| "desk".into());
+            Ok(Box::new(SyntheticSource::open(&scene, &cfg.synthetic)?))
+        }
         other => Err(SourceError::NotAvailable { kind: other.name() }),
     }
 }
@@ -238,7 +250,7 @@ mod tests {
 
     #[test]
     fn unbuilt_sources_say_so() {
-        for kind in [SourceKind::Synthetic, SourceKind::Openni2, SourceKind::Oni] {
+        for kind in [SourceKind::Openni2, SourceKind::Oni] {
             let cfg = SensorConfig {
                 source: kind,
                 ..Default::default()

@@ -14,8 +14,11 @@ pub struct InvalidOption {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("sensor source `{kind}` is not available in this build yet: use `source: tum` with a TUM RGB-D folder")]
+    #[error("sensor source `{kind}` is not available in this build yet: use `source: tum` with a TUM RGB-D folder or `source: synthetic`")]
     NotAvailable { kind: &'static str },
+
+    #[error("synthetic source: {0}")]
+    Synthetic(String),
 
     #[error("sensor source `{kind}` needs `sensor.path`: set it to {what}")]
     MissingPath {
@@ -81,6 +84,7 @@ impl SourceError {
     pub fn reason(&self) -> &'static str {
         match self {
             Self::NotAvailable { .. } => "not_available",
+            Self::Synthetic(_) => "bad_synthetic_scene",
             Self::MissingPath { .. } | Self::Option(_) => "bad_parameter",
             Self::FolderMissing { .. } => "missing_folder",
             Self::Io { .. } => "unreadable_file",

@@ -5,6 +5,7 @@
 //!
 //! - [`frame`]: [`RgbdFrame`] and the [`FrameSource`] interface every source implements.
 //! - [`tum`]: TUM RGB-D dataset folders (rgb.txt, depth.txt, groundtruth.txt, calibration.yaml).
+//! - [`synthetic`]: the built-in synthetic scenes, rendered as they play, with ground truth.
 //! - [`pacer`]: when each frame is due (real time, fixed rate, as fast as possible, single step).
 //! - [`playback`]: the node's loop without ROS — skip and count bad frames, loop, pace.
 //! - [`config`]: the `sensor:` section of a parameter file and [`open_source`], which turns it
@@ -15,6 +16,7 @@ pub mod error;
 pub mod frame;
 pub mod pacer;
 pub mod playback;
+pub mod synthetic;
 pub mod tum;
 
 pub use config::{open_source, SensorConfig, SourceKind};
@@ -22,5 +24,6 @@ pub use error::{InvalidOption, SourceError};
 pub use frame::{FrameSource, GroundTruth, RgbdFrame};
 pub use pacer::{Pace, Pacer, Pacing, RateMode};
 pub use playback::{Playback, PlaybackStats, Step};
+pub use synthetic::{SyntheticOptions, SyntheticSource};
 pub use tum::calibration::IntrinsicsPreset;
 pub use tum::{TumOptions, TumSource};

@@ -21,7 +21,8 @@ const GRAZING_COS: f32 = 0.2;
 const HOLE_BLOCK_FRACTION: f32 = 0.003;
 
 /// Which depth noise to add.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DepthNoise {
     #[default]
     None,
