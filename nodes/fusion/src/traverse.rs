@@ -6,7 +6,7 @@
 //! one of them is the voxel holding the sample point, so no sample inside an unobserved block
 //! exists and nothing between here and the next observed block can be missed.
 use crate::config::BLOCK;
-use crate::volume::{floor, TsdfVolume};
+use crate::volume::TsdfVolume;
 use glam::{UVec3, Vec3};
 
 /// The `t` at which the ray `o + t·d`, now at `t` inside an unobserved block, enters the next
@@ -24,7 +24,8 @@ pub(crate) fn next_observed_block(
     // The ray in block units: block (i, j, k) spans [i, i + 1) × [j, j + 1) × [k, k + 1).
     let start = (o + d * t - g.origin) / edge;
     let db = d / edge;
-    let cell = floor(start)
+    let cell = start
+        .floor()
         .clamp(Vec3::ZERO, Vec3::splat((blocks - 1) as f32))
         .as_uvec3();
     let forward = db.cmpgt(Vec3::ZERO);

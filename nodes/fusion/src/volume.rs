@@ -34,16 +34,6 @@ const CORNER_OFFSETS: [usize; 8] = {
     offsets
 };
 
-/// `v.floor()`, inlined: on the baseline x86-64 target (no SSE4.1 `roundps`) `f32::floor` is a
-/// libm call, which made it the largest single cost of a trilinear sample in the raycaster.
-/// Exact for |x| < 2³¹ (truncation, then one down where that rounded a negative value up); grid
-/// coordinates are far inside that, and larger ones saturate to a value outside the grid.
-#[inline]
-pub(crate) fn floor(v: Vec3) -> Vec3 {
-    let t = v.as_ivec3().as_vec3();
-    t - Vec3::select(v.cmplt(t), Vec3::ONE, Vec3::ZERO)
-}
-
 /// A trilinearly interpolated voxel value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TsdfSample {
@@ -118,7 +108,7 @@ impl VolumeGeometry {
     /// The block holding world point `p`, `None` outside the workspace.
     #[inline]
     pub fn block_of(&self, p: Vec3) -> Option<usize> {
-        let g = floor((p - self.origin) / self.voxel_size);
+        let g = ((p - self.origin) / self.voxel_size).floor();
         if g.min_element() < 0.0 || g.max_element() >= self.resolution as f32 {
             return None;
         }
@@ -229,7 +219,7 @@ impl TsdfVolume {
     fn corners(&self, p: Vec3) -> Option<[(usize, f32); 8]> {
         let g = &self.geometry;
         let c = (p - g.origin) / g.voxel_size - 0.5;
-        let base = floor(c);
+        let base = c.floor();
         if base.min_element() < 0.0 || base.max_element() + 1.0 >= g.resolution as f32 {
             return None;
         }
@@ -333,25 +323,6 @@ mod tests {
         assert!(v.is_empty());
         assert_eq!(v.geometry().block_of(Vec3::splat(0.79)), Some(7));
         assert_eq!(v.geometry().block_of(Vec3::new(0.0, 0.0, 0.81)), None);
-    }
-
-    #[test]
-    fn inlined_floor_is_floor() {
-        for x in [
-            -2.5,
-            -1.0,
-            -0.5,
-            -1e-7,
-            0.0,
-            1e-7,
-            0.5,
-            1.0,
-            255.99,
-            1e6 + 0.5,
-        ] {
-            let v = Vec3::new(x, -x, x * 3.0);
-            assert_eq!(floor(v), v.floor(), "{v}");
-        }
     }
 
     #[test]
