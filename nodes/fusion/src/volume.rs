@@ -125,8 +125,8 @@ pub struct TsdfVolume {
     geometry: VolumeGeometry,
     tsdf: Vec<f32>,
     weight: Vec<f32>,
-    /// Per block: whether any frame's truncation band reached it. Raycasting crosses blocks no
-    /// band reached by the truncation distance and observed blocks in half voxels.
+    /// Per block: whether any frame's truncation band reached it. No trilinear sample exists in
+    /// the others, so the raycaster crosses them by block traversal without sampling.
     observed_blocks: Vec<bool>,
 }
 
