@@ -22,12 +22,19 @@ enum Verb {
 }
 
 /// The stage sections a parameter file may hold, in pipeline order (Fig. 2b).
-pub const SECTIONS: [&str; 5] = ["sensor", "fusion", "depth_filter", "illumination", "compositor"];
+pub const SECTIONS: [&str; 5] = [
+    "sensor",
+    "fusion",
+    "depth_filter",
+    "illumination",
+    "compositor",
+];
 
 /// The effective YAML of one section, or an error naming the bad key.
 fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Value>, ConfigError> {
     let yaml = |v: Result<serde_yaml::Value, serde_yaml::Error>| {
-        v.map(Some).map_err(|e| file.invalid(section, "(section)", &e.to_string()))
+        v.map(Some)
+            .map_err(|e| file.invalid(section, "(section)", &e.to_string()))
     };
     match section {
         "sensor" => yaml(serde_yaml::to_value(SensorConfig::load(file)?)),
@@ -39,14 +46,23 @@ fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Valu
 }
 
 /// Loads `path` and resolves every section, rejecting sections no stage knows.
-pub fn check(path: &std::path::Path) -> Result<Vec<(String, Option<serde_yaml::Value>)>, ConfigError> {
+pub fn check(
+    path: &std::path::Path,
+) -> Result<Vec<(String, Option<serde_yaml::Value>)>, ConfigError> {
     let file = ConfigFile::load(path)?;
     for name in file.sections() {
         if !SECTIONS.contains(&name.as_str()) {
-            return Err(file.invalid(&name, "(section)", &format!("unknown section; the sections are {}", SECTIONS.join(", "))));
+            return Err(file.invalid(
+                &name,
+                "(section)",
+                &format!("unknown section; the sections are {}", SECTIONS.join(", ")),
+            ));
         }
     }
-    SECTIONS.iter().map(|s| Ok((s.to_string(), effective(&file, s)?))).collect()
+    SECTIONS
+        .iter()
+        .map(|s| Ok((s.to_string(), effective(&file, s)?)))
+        .collect()
 }
 
 pub fn run(args: ConfigArgs) -> Result<()> {
@@ -65,5 +81,8 @@ pub fn run(args: ConfigArgs) -> Result<()> {
 }
 
 fn indent(text: &str) -> String {
-    text.lines().map(|l| format!("  {l}")).collect::<Vec<_>>().join("\n")
+    text.lines()
+        .map(|l| format!("  {l}"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }

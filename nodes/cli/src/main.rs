@@ -9,7 +9,11 @@ mod topic_cmd;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "arlight", version, about = "Image-space illumination for AR from one RGB-D sensor (Gruber et al., IEEE VR 2015)")]
+#[command(
+    name = "arlight",
+    version,
+    about = "Image-space illumination for AR from one RGB-D sensor (Gruber et al., IEEE VR 2015)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -31,7 +35,10 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_env("ARLIGHT_LOG").unwrap_or_else(|_| "info".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("ARLIGHT_LOG")
+                .unwrap_or_else(|_| "info".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();

@@ -36,7 +36,8 @@ enum Verb {
 }
 
 pub fn run(args: TopicArgs) -> Result<()> {
-    let ctx = r2r::Context::create().context("cannot initialise ROS 2 (is the environment set? use ./arlight)")?;
+    let ctx = r2r::Context::create()
+        .context("cannot initialise ROS 2 (is the environment set? use ./arlight)")?;
     let mut node = r2r::Node::create(ctx, &format!("arlight_topic_{}", std::process::id()), "")?;
     match args.verb {
         Verb::List { wait } => {
@@ -51,15 +52,32 @@ pub fn run(args: TopicArgs) -> Result<()> {
             }
             Ok(())
         }
-        Verb::Echo { topic, count, timeout, max_array } => echo(&mut node, &topic, count, timeout, max_array),
+        Verb::Echo {
+            topic,
+            count,
+            timeout,
+            max_array,
+        } => echo(&mut node, &topic, count, timeout, max_array),
     }
 }
 
 /// Waits for a publisher of `topic` to learn its type, then prints what arrives.
-fn echo(node: &mut r2r::Node, topic: &str, count: Option<usize>, timeout: f64, max_array: usize) -> Result<()> {
+fn echo(
+    node: &mut r2r::Node,
+    topic: &str,
+    count: Option<usize>,
+    timeout: f64,
+    max_array: usize,
+) -> Result<()> {
     let start = Instant::now();
     let limit = (timeout > 0.0).then(|| Duration::from_secs_f64(timeout));
-    let full_name = |n: &str| if n.starts_with('/') { n.to_owned() } else { format!("/{n}") };
+    let full_name = |n: &str| {
+        if n.starts_with('/') {
+            n.to_owned()
+        } else {
+            format!("/{n}")
+        }
+    };
     let msg_type = loop {
         node.spin_once(Duration::from_millis(50));
         if let Some(types) = node.get_topic_names_and_types()?.get(&full_name(topic)) {
@@ -74,7 +92,11 @@ fn echo(node: &mut r2r::Node, topic: &str, count: Option<usize>, timeout: f64, m
     let qos = arlight_ros::qos::matching(&offered);
     let mut sub = node
         .subscribe_untyped(topic, &msg_type, qos)
-        .with_context(|| format!("cannot subscribe to {topic} of type {msg_type} (is its package in the prefix?)"))?;
+        .with_context(|| {
+            format!(
+                "cannot subscribe to {topic} of type {msg_type} (is its package in the prefix?)"
+            )
+        })?;
     let mut printed = 0usize;
     let mut last = Instant::now();
     loop {

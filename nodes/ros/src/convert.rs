@@ -10,9 +10,7 @@ mod time;
 
 pub use camera_info::{camera_info_from_msg, camera_info_msg};
 pub use gbuffer::{gbuffer_array_from_msg, gbuffer_array_msg, gbuffer_from_msg, gbuffer_msg};
-pub use image::{
-    color_from_msg, color_msg, depth_from_msg, depth_m_msg, depth_mm_msg,
-};
+pub use image::{color_from_msg, color_msg, depth_from_msg, depth_m_msg, depth_mm_msg};
 pub use light::{dominant_direction_msg, light_from_msg, light_msg};
 pub use pose::{
     pose_from_msg, pose_msg, pose_stamped_msg, se3_from_transform, tf_message, transform_msg,
@@ -23,7 +21,11 @@ pub use time::{header, stamp_from_time, time_from_stamp};
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ConvertError {
     #[error("{topic_type}: encoding `{got}` is not supported; publish one of {supported}")]
-    Encoding { topic_type: &'static str, got: String, supported: &'static str },
+    Encoding {
+        topic_type: &'static str,
+        got: String,
+        supported: &'static str,
+    },
     #[error("{topic_type}: `{field}` holds {got} elements but {width}x{height} needs {expected}")]
     Size {
         topic_type: &'static str,
@@ -34,7 +36,12 @@ pub enum ConvertError {
         got: usize,
     },
     #[error("{topic_type}: `{field}` = {value} is impossible: {fix}")]
-    Value { topic_type: &'static str, field: &'static str, value: String, fix: &'static str },
+    Value {
+        topic_type: &'static str,
+        field: &'static str,
+        value: String,
+        fix: &'static str,
+    },
 }
 
 /// Checks an array length against `per_pixel` entries per pixel of a width×height image.
@@ -50,6 +57,13 @@ pub(crate) fn check_len(
     if got == expected {
         Ok(())
     } else {
-        Err(ConvertError::Size { topic_type, field, width, height, expected, got })
+        Err(ConvertError::Size {
+            topic_type,
+            field,
+            width,
+            height,
+            expected,
+            got,
+        })
     }
 }

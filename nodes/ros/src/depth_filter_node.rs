@@ -19,7 +19,7 @@ enum Part {
     Color(ColorImage, String),
     Depth(DepthImage),
     Info(Intrinsics),
-    Gv(GBuffer),
+    Gv(Box<GBuffer>),
 }
 const COLOR: usize = 0;
 const DEPTH: usize = 1;
@@ -59,19 +59,33 @@ fn drain<M, S: Stream<Item = M> + Unpin>(
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
-    let mut sn = runner::start::<DepthFilterConfig, _>("depth_filter", "depth_filter", config_file, DepthFilterConfig::validate)?;
-    let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid { node: "depth_filter".into(), reason: e.to_string() })?;
+    let mut sn = runner::start::<DepthFilterConfig, _>(
+        "depth_filter",
+        "depth_filter",
+        config_file,
+        DepthFilterConfig::validate,
+    )?;
+    let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid {
+        node: "depth_filter".into(),
+        reason: e.to_string(),
+    })?;
     // Publisher first, so subscribers of Gr can match while we wait for the camera; then the
     // camera topics with the QoS the driver offers (reliable drivers lose nothing to us).
-    let out = sn.node.create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
+    let out = sn
+        .node
+        .create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/color/image_raw") else {
         return Ok(FilterStats::default());
     };
     let n = &mut sn.node;
-    let mut color = n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos.clone())?;
-    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
-    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
-    let mut gv = n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+    let mut color =
+        n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos.clone())?;
+    let mut depth =
+        n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
+    let mut info =
+        n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
+    let mut gv =
+        n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
     let mut stats = FilterStats::default();
     let mut warned_no_pose = false;
@@ -84,17 +98,53 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
         sync.set_required(GV, fusion_up);
         let mut ready = Vec::new();
         let st = &mut stats;
-        drain(&mut color, &mut sync, COLOR, |m| stamp_ns(&m.header.stamp), |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())), &mut ready, st);
-        drain(&mut depth, &mut sync, DEPTH, |m| stamp_ns(&m.header.stamp), |m| convert::depth_from_msg(m).map(Part::Depth), &mut ready, st);
-        drain(&mut info, &mut sync, INFO, |m| stamp_ns(&m.header.stamp), |m| convert::camera_info_from_msg(m).map(Part::Info), &mut ready, st);
-        drain(&mut gv, &mut sync, GV, |m| stamp_ns(&m.header.stamp), |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(g)), &mut ready, st);
+        drain(
+            &mut color,
+            &mut sync,
+            COLOR,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())),
+            &mut ready,
+            st,
+        );
+        drain(
+            &mut depth,
+            &mut sync,
+            DEPTH,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::depth_from_msg(m).map(Part::Depth),
+            &mut ready,
+            st,
+        );
+        drain(
+            &mut info,
+            &mut sync,
+            INFO,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::camera_info_from_msg(m).map(Part::Info),
+            &mut ready,
+            st,
+        );
+        drain(
+            &mut gv,
+            &mut sync,
+            GV,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g))),
+            &mut ready,
+            st,
+        );
         while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
             ready.push(set);
         }
         for (stamp, [c, d, i, g]) in ready {
-            let (Some(Part::Color(c, frame_id)), Some(Part::Depth(d)), Some(Part::Info(k))) = (c, d, i) else { continue };
+            let (Some(Part::Color(c, frame_id)), Some(Part::Depth(d)), Some(Part::Info(k))) =
+                (c, d, i)
+            else {
+                continue;
+            };
             let volume = match g {
-                Some(Part::Gv(g)) => Some(g),
+                Some(Part::Gv(g)) => Some(*g),
                 _ => None,
             };
             if volume.is_none() {
@@ -104,8 +154,17 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
                     warned_no_pose = true;
                 }
             }
-            let t_world_camera = volume.as_ref().map(|g| g.t_world_view).unwrap_or(Se3::IDENTITY);
-            match filter.process(FilterInput { depth: d, color: c, intrinsics: k, t_world_camera, volume }) {
+            let t_world_camera = volume
+                .as_ref()
+                .map(|g| g.t_world_view)
+                .unwrap_or(Se3::IDENTITY);
+            match filter.process(FilterInput {
+                depth: d,
+                color: c,
+                intrinsics: k,
+                t_world_camera,
+                volume,
+            }) {
                 Ok(gr) => {
                     let mut msg = convert::gbuffer_msg(&gr, 0.0, &frame_id);
                     msg.header.stamp = time_from_ns(stamp);
@@ -119,6 +178,12 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
             }
         }
     }
-    tracing::info!(published = stats.published, without_gv = stats.without_gv, rejected = stats.rejected, dropped = sync.dropped(), "depth filter node stopped");
+    tracing::info!(
+        published = stats.published,
+        without_gv = stats.without_gv,
+        rejected = stats.rejected,
+        dropped = sync.dropped(),
+        "depth filter node stopped"
+    );
     Ok(stats)
 }

@@ -51,23 +51,39 @@ fn drain<M, S: Stream<Item = M> + Unpin>(
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
-    let mut sn = runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
-    let mut fusion = Fusion::new(sn.config.clone()).map_err(|e| NodeError::Invalid { node: "fusion".into(), reason: e.to_string() })?;
+    let mut sn =
+        runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
+    let mut fusion = Fusion::new(sn.config).map_err(|e| NodeError::Invalid {
+        node: "fusion".into(),
+        reason: e.to_string(),
+    })?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
     let n = &mut sn.node;
     let tf = n.create_publisher::<tf2_msgs::msg::TFMessage>("/tf", qos::stage_output())?;
-    let pose_pub = n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
-    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
-    let gv_pub = n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
-    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let pose_pub =
+        n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
+    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>(
+        "fusion/status",
+        qos::stage_output(),
+    )?;
+    let gv_pub =
+        n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>(
+        "fusion/aux_gbuffers",
+        qos::latched(),
+    )?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
         return Ok(());
     };
     let n = &mut sn.node;
-    let mut depth = n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
-    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/depth/camera_info", camera_qos)?;
-    let mut gt_pose = n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
-    let mut light = n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
+    let mut depth =
+        n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
+    let mut info =
+        n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/depth/camera_info", camera_qos)?;
+    let mut gt_pose =
+        n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
+    let mut light =
+        n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
     let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
     let mut bootstrapped = false;
     let mut light_direction = None;
@@ -80,25 +96,55 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
         while let Some(Some(m)) = light.next().now_or_never() {
             match convert::light_from_msg(&m) {
-                Ok(l) if l.confidence > 0.0 => light_direction = Some(l.dominant_direction_world.as_dvec3()),
+                Ok(l) if l.confidence > 0.0 => {
+                    light_direction = Some(l.dominant_direction_world.as_dvec3())
+                }
                 Ok(_) => {}
                 Err(e) => tracing::warn!("ignoring a malformed light estimate: {e}"),
             }
         }
         let mut ready = Vec::new();
-        drain(&mut depth, &mut sync, DEPTH, |m| stamp_ns(&m.header.stamp), |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())), &mut ready);
-        drain(&mut info, &mut sync, INFO, |m| stamp_ns(&m.header.stamp), |m| convert::camera_info_from_msg(m).map(Part::Info), &mut ready);
-        drain(&mut gt_pose, &mut sync, POSE, |m| stamp_ns(&m.header.stamp), |m| convert::pose_from_msg(&m.pose).map(Part::Pose), &mut ready);
+        drain(
+            &mut depth,
+            &mut sync,
+            DEPTH,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())),
+            &mut ready,
+        );
+        drain(
+            &mut info,
+            &mut sync,
+            INFO,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::camera_info_from_msg(m).map(Part::Info),
+            &mut ready,
+        );
+        drain(
+            &mut gt_pose,
+            &mut sync,
+            POSE,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::pose_from_msg(&m.pose).map(Part::Pose),
+            &mut ready,
+        );
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }
         for (stamp, [d, i, p]) in ready {
-            let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else { continue };
+            let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else {
+                continue;
+            };
             let first_pose = match p {
                 Some(Part::Pose(t)) => Some(t),
                 _ => None,
             };
-            let out = match fusion.fuse(FusionInput { depth, intrinsics, first_pose, light_direction }) {
+            let out = match fusion.fuse(FusionInput {
+                depth,
+                intrinsics,
+                first_pose,
+                light_direction,
+            }) {
                 Ok(out) => out,
                 Err(e) => {
                     tracing::warn!("frame {stamp} ns not fused: {e}");
@@ -108,7 +154,8 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             bootstrapped = true;
             let time = time_from_ns(stamp);
             let secs = stamp as f64 * 1e-9;
-            let mut tf_msg = convert::tf_message(&out.t_world_camera, secs, frames::WORLD, &frame_id);
+            let mut tf_msg =
+                convert::tf_message(&out.t_world_camera, secs, frames::WORLD, &frame_id);
             tf_msg.transforms[0].header.stamp = time.clone();
             tf.publish(&tf_msg)?;
             let mut pose = convert::pose_stamped_msg(&out.t_world_camera, secs, frames::WORLD);
@@ -116,14 +163,20 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             pose_pub.publish(&pose)?;
             let icp = out.icp.as_ref();
             status_pub.publish(&arlight_msgs::msg::TrackingStatus {
-                header: r2r::std_msgs::msg::Header { stamp: time.clone(), frame_id: frames::WORLD.into() },
+                header: r2r::std_msgs::msg::Header {
+                    stamp: time.clone(),
+                    frame_id: frames::WORLD.into(),
+                },
                 status: status_code(out.status),
                 rmse: icp.map_or(0.0, |r| r.rmse),
                 inlier_ratio: icp.map_or(0.0, |r| r.inlier_ratio),
                 condition: icp.map_or(0.0, |r| r.condition),
                 integrated: out.status.integrates(),
             })?;
-            if !matches!(out.status, TrackingStatus::Tracking | TrackingStatus::Bootstrapped) {
+            if !matches!(
+                out.status,
+                TrackingStatus::Tracking | TrackingStatus::Bootstrapped
+            ) {
                 tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
             }
             let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);

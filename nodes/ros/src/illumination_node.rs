@@ -5,8 +5,8 @@
 //! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
 //! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
 use crate::runner::{self, NodeError};
-use crate::sync::time_from_ns;
 use crate::sync::stamp_ns;
+use crate::sync::time_from_ns;
 use crate::{convert, qos};
 use arlight_core::{frames, sh, GBuffer, Image, LightEstimate};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
@@ -23,7 +23,12 @@ const ENV_HEIGHT: u32 = 64;
 /// then sRGB-encoded; negative SH ringing shows as black.
 pub fn environment_picture(l: &LightEstimate) -> arlight_core::ColorImage {
     let radiance = sh::equirect(&l.sh_world, ENV_WIDTH, ENV_HEIGHT);
-    let peak = radiance.as_slice().iter().copied().fold(0.0f32, f32::max).max(1e-6);
+    let peak = radiance
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
     let img: Image<[u8; 3]> = radiance.map(|&r| {
         let v = arlight_core::image::linear_to_srgb8((r / peak).clamp(0.0, 1.0));
         [v, v, v]
@@ -33,14 +38,33 @@ pub fn environment_picture(l: &LightEstimate) -> arlight_core::ColorImage {
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
-    let mut sn = runner::start::<IlluminationConfig, _>("illumination", "illumination", config_file, IlluminationConfig::validate)?;
-    let mut estimator = LightEstimator::new(sn.config.clone()).map_err(|e| NodeError::Invalid { node: "illumination".into(), reason: e.to_string() })?;
+    let mut sn = runner::start::<IlluminationConfig, _>(
+        "illumination",
+        "illumination",
+        config_file,
+        IlluminationConfig::validate,
+    )?;
+    let mut estimator = LightEstimator::new(sn.config).map_err(|e| NodeError::Invalid {
+        node: "illumination".into(),
+        reason: e.to_string(),
+    })?;
     let n = &mut sn.node;
-    let mut gr_sub = n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
-    let mut aux_sub = n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
-    let light_pub = n.create_publisher::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
-    let dir_pub = n.create_publisher::<geometry_msgs::msg::Vector3Stamped>("illumination/dominant_direction", qos::stage_output())?;
-    let env_pub = n.create_publisher::<sensor_msgs::msg::Image>("illumination/environment", qos::stage_output())?;
+    let mut gr_sub =
+        n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
+    let mut aux_sub =
+        n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let light_pub = n.create_publisher::<arlight_msgs::msg::LightEstimate>(
+        "illumination/light",
+        qos::stage_output(),
+    )?;
+    let dir_pub = n.create_publisher::<geometry_msgs::msg::Vector3Stamped>(
+        "illumination/dominant_direction",
+        qos::stage_output(),
+    )?;
+    let env_pub = n.create_publisher::<sensor_msgs::msg::Image>(
+        "illumination/environment",
+        qos::stage_output(),
+    )?;
     let mut aux: Vec<GBuffer> = Vec::new();
     tracing::info!(node = %sn.name(), "illumination node started");
 
@@ -63,7 +87,12 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             };
             let camera_frame = m.header.frame_id.clone();
             let t_world_camera = gr.t_world_view;
-            let input = IlluminationInput { gr, aux: aux.clone(), t_world_camera, stamp };
+            let input = IlluminationInput {
+                gr,
+                aux: aux.clone(),
+                t_world_camera,
+                stamp,
+            };
             let estimate = match estimator.estimate(input) {
                 Ok(l) => l,
                 Err(e) => {

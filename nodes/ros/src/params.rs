@@ -44,10 +44,15 @@ fn flatten_into(prefix: &str, v: &Value, out: &mut Vec<(String, ParameterValue)>
 fn to_param(v: &Value) -> ParameterValue {
     match v {
         Value::Bool(b) => ParameterValue::Bool(*b),
-        Value::Number(n) if n.is_i64() || n.is_u64() => ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX)),
+        Value::Number(n) if n.is_i64() || n.is_u64() => {
+            ParameterValue::Integer(n.as_i64().unwrap_or(i64::MAX))
+        }
         Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap_or(f64::NAN)),
         Value::String(s) => ParameterValue::String(s.clone()),
-        Value::Sequence(seq) if seq.iter().all(Value::is_f64) || seq.iter().all(Value::is_number) && !seq.is_empty() => {
+        Value::Sequence(seq)
+            if seq.iter().all(Value::is_f64)
+                || seq.iter().all(Value::is_number) && !seq.is_empty() =>
+        {
             if seq.iter().all(|x| x.is_i64()) {
                 ParameterValue::IntegerArray(seq.iter().filter_map(Value::as_i64).collect())
             } else {
@@ -58,7 +63,14 @@ fn to_param(v: &Value) -> ParameterValue {
             ParameterValue::BoolArray(seq.iter().filter_map(Value::as_bool).collect())
         }
         Value::Sequence(seq) => ParameterValue::StringArray(
-            seq.iter().map(|x| serde_yaml::to_string(x).unwrap_or_default().trim().to_owned()).collect(),
+            seq.iter()
+                .map(|x| {
+                    serde_yaml::to_string(x)
+                        .unwrap_or_default()
+                        .trim()
+                        .to_owned()
+                })
+                .collect(),
         ),
         _ => ParameterValue::NotSet,
     }
@@ -71,11 +83,21 @@ fn to_yaml(p: &ParameterValue) -> Value {
         ParameterValue::Integer(i) => Value::Number((*i).into()),
         ParameterValue::Double(d) => Value::Number((*d).into()),
         ParameterValue::String(s) => Value::String(s.clone()),
-        ParameterValue::BoolArray(v) => Value::Sequence(v.iter().map(|b| Value::Bool(*b)).collect()),
-        ParameterValue::ByteArray(v) => Value::Sequence(v.iter().map(|b| Value::Number((*b).into())).collect()),
-        ParameterValue::IntegerArray(v) => Value::Sequence(v.iter().map(|i| Value::Number((*i).into())).collect()),
-        ParameterValue::DoubleArray(v) => Value::Sequence(v.iter().map(|d| Value::Number((*d).into())).collect()),
-        ParameterValue::StringArray(v) => Value::Sequence(v.iter().map(|s| Value::String(s.clone())).collect()),
+        ParameterValue::BoolArray(v) => {
+            Value::Sequence(v.iter().map(|b| Value::Bool(*b)).collect())
+        }
+        ParameterValue::ByteArray(v) => {
+            Value::Sequence(v.iter().map(|b| Value::Number((*b).into())).collect())
+        }
+        ParameterValue::IntegerArray(v) => {
+            Value::Sequence(v.iter().map(|i| Value::Number((*i).into())).collect())
+        }
+        ParameterValue::DoubleArray(v) => {
+            Value::Sequence(v.iter().map(|d| Value::Number((*d).into())).collect())
+        }
+        ParameterValue::StringArray(v) => {
+            Value::Sequence(v.iter().map(|s| Value::String(s.clone())).collect())
+        }
     }
 }
 
@@ -103,11 +125,17 @@ pub fn apply<C: Serialize + DeserializeOwned>(
     overrides: &[(String, ParameterValue)],
 ) -> Result<C, ParamError> {
     let known = flatten(base);
-    let mut tree = serde_yaml::to_value(base).map_err(|e| ParamError::Invalid { key: String::new(), message: e.to_string() })?;
+    let mut tree = serde_yaml::to_value(base).map_err(|e| ParamError::Invalid {
+        key: String::new(),
+        message: e.to_string(),
+    })?;
     for (key, value) in overrides {
         if !known.iter().any(|(k, _)| k == key) {
             let names: Vec<&str> = known.iter().map(|(k, _)| k.as_str()).collect();
-            return Err(ParamError::Unknown { key: key.clone(), known: names.join(", ") });
+            return Err(ParamError::Unknown {
+                key: key.clone(),
+                known: names.join(", "),
+            });
         }
         set_path(&mut tree, key, to_yaml(value));
     }
@@ -120,7 +148,10 @@ pub fn apply<C: Serialize + DeserializeOwned>(
 /// Declares every config key as a parameter of `node`, taking command-line overrides
 /// (`--ros-args -p key:=value`, already loaded by rcl) into the returned config. Parameters the
 /// node was given that the config does not know are reported, not ignored.
-pub fn declare<C: Serialize + DeserializeOwned>(node: &r2r::Node, base: &C) -> Result<C, ParamError> {
+pub fn declare<C: Serialize + DeserializeOwned>(
+    node: &r2r::Node,
+    base: &C,
+) -> Result<C, ParamError> {
     let mut params = node.params.lock().unwrap_or_else(|e| e.into_inner());
     let overrides: Vec<(String, ParameterValue)> = params
         .iter()
@@ -153,7 +184,14 @@ mod tests {
         enabled: bool,
     }
     fn base() -> Cfg {
-        Cfg { merge: Merge { k: 20, lambda_d: 0.05 }, mode: "full".into(), enabled: true }
+        Cfg {
+            merge: Merge {
+                k: 20,
+                lambda_d: 0.05,
+            },
+            mode: "full".into(),
+            enabled: true,
+        }
     }
 
     #[test]
@@ -169,22 +207,50 @@ mod tests {
     fn overrides_apply_with_numeric_coercion() {
         let got = apply(
             &base(),
-            &[("merge.lambda_d".into(), ParameterValue::Double(0.03)), ("merge.k".into(), ParameterValue::Integer(10))],
+            &[
+                ("merge.lambda_d".into(), ParameterValue::Double(0.03)),
+                ("merge.k".into(), ParameterValue::Integer(10)),
+            ],
         )
         .unwrap();
-        assert_eq!(got.merge, Merge { k: 10, lambda_d: 0.03 });
+        assert_eq!(
+            got.merge,
+            Merge {
+                k: 10,
+                lambda_d: 0.03
+            }
+        );
         // An integer given for a float parameter (`-p merge.lambda_d:=1`) is accepted.
-        let got = apply(&base(), &[("merge.lambda_d".into(), ParameterValue::Integer(1))]).unwrap();
+        let got = apply(
+            &base(),
+            &[("merge.lambda_d".into(), ParameterValue::Integer(1))],
+        )
+        .unwrap();
         assert_eq!(got.merge.lambda_d, 1.0);
     }
 
     #[test]
     fn unknown_and_mistyped_parameters_are_named() {
-        let e = apply(&base(), &[("merge.lamda".into(), ParameterValue::Double(1.0))]).unwrap_err().to_string();
-        assert!(e.contains("merge.lamda") && e.contains("merge.lambda_d"), "{e}");
-        let e = apply(&base(), &[("merge.k".into(), ParameterValue::String("x".into()))]).unwrap_err().to_string();
+        let e = apply(
+            &base(),
+            &[("merge.lamda".into(), ParameterValue::Double(1.0))],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("merge.lamda") && e.contains("merge.lambda_d"),
+            "{e}"
+        );
+        let e = apply(
+            &base(),
+            &[("merge.k".into(), ParameterValue::String("x".into()))],
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("merge.k"), "{e}");
-        let e = apply(&base(), &[("merge.k".into(), ParameterValue::Integer(-3))]).unwrap_err().to_string();
+        let e = apply(&base(), &[("merge.k".into(), ParameterValue::Integer(-3))])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("merge.k"), "{e}");
     }
 }

@@ -14,7 +14,10 @@ pub const fn sensor_data() -> QosProfile {
 /// transient-local with the last 5 kept, so a subscriber that matches a moment after the first
 /// frame (a recorder, a late user node asking for transient-local) still receives it.
 pub const fn stage_output() -> QosProfile {
-    QosProfile::default().keep_last(5).reliable().transient_local()
+    QosProfile::default()
+        .keep_last(5)
+        .reliable()
+        .transient_local()
 }
 
 /// Camera topics of a recording played for processing (`sensor.reliable: true`): reliable and
@@ -26,7 +29,10 @@ pub fn lossless() -> QosProfile {
 
 /// Latched data: the last value is delivered to subscribers that join later.
 pub const fn latched() -> QosProfile {
-    QosProfile::default().keep_last(1).reliable().transient_local()
+    QosProfile::default()
+        .keep_last(1)
+        .reliable()
+        .transient_local()
 }
 
 /// The QoS a generic subscriber (echo, recorder, a stage's camera inputs) should request so that
@@ -37,7 +43,8 @@ pub const fn latched() -> QosProfile {
 /// `publishers` are the offered profiles (`Node::get_publishers_info_by_topic(..).qos_profile`).
 pub fn matching(publishers: &[&QosProfile]) -> QosProfile {
     use r2r::qos::{DurabilityPolicy, ReliabilityPolicy};
-    let all = |f: &dyn Fn(&QosProfile) -> bool| !publishers.is_empty() && publishers.iter().all(|p| f(p));
+    let all =
+        |f: &dyn Fn(&QosProfile) -> bool| !publishers.is_empty() && publishers.iter().all(|p| f(p));
     let mut q = if all(&|p| p.reliability == ReliabilityPolicy::Reliable) {
         QosProfile::default().keep_all().reliable()
     } else {
@@ -58,10 +65,22 @@ mod tests {
     fn matching_follows_the_weakest_publisher() {
         let (sensor, stage, latch) = (sensor_data(), stage_output(), latched());
         assert_eq!(matching(&[&stage]).reliability, ReliabilityPolicy::Reliable);
-        assert_eq!(matching(&[&lossless()]).history, r2r::qos::HistoryPolicy::KeepAll);
-        assert_eq!(matching(&[&stage, &sensor]).reliability, ReliabilityPolicy::BestEffort);
-        assert_eq!(matching(&[&latch]).durability, DurabilityPolicy::TransientLocal);
-        assert_eq!(matching(&[&latch, &sensor]).durability, DurabilityPolicy::Volatile);
+        assert_eq!(
+            matching(&[&lossless()]).history,
+            r2r::qos::HistoryPolicy::KeepAll
+        );
+        assert_eq!(
+            matching(&[&stage, &sensor]).reliability,
+            ReliabilityPolicy::BestEffort
+        );
+        assert_eq!(
+            matching(&[&latch]).durability,
+            DurabilityPolicy::TransientLocal
+        );
+        assert_eq!(
+            matching(&[&latch, &sensor]).durability,
+            DurabilityPolicy::Volatile
+        );
         assert_eq!(matching(&[]).reliability, ReliabilityPolicy::BestEffort);
     }
 }

@@ -49,8 +49,15 @@ where
     let ctx = r2r::Context::create()?;
     let node = r2r::Node::create(ctx, name, "")?;
     let config = params::declare(&node, &base).map_err(|e| NodeError::Param(e, name.into()))?;
-    validate(&config).map_err(|e| NodeError::Invalid { node: name.into(), reason: e.to_string() })?;
-    Ok(StageNode { node, config, shutdown: shutdown_flag() })
+    validate(&config).map_err(|e| NodeError::Invalid {
+        node: name.into(),
+        reason: e.to_string(),
+    })?;
+    Ok(StageNode {
+        node,
+        config,
+        shutdown: shutdown_flag(),
+    })
 }
 
 /// One process-wide flag set by SIGINT/SIGTERM (a launcher stops its nodes with SIGINT).
@@ -80,7 +87,9 @@ impl<C> StageNode<C> {
 
     /// The node's fully qualified name, for logs.
     pub fn name(&self) -> String {
-        self.node.fully_qualified_name().unwrap_or_else(|_| "?".into())
+        self.node
+            .fully_qualified_name()
+            .unwrap_or_else(|_| "?".into())
     }
 }
 
@@ -99,7 +108,9 @@ impl<C> StageNode<C> {
 
     /// True while some node publishes `topic`.
     pub fn has_publisher(&self, topic: &str) -> bool {
-        self.node.get_publishers_info_by_topic(&self.resolve(topic), false).is_ok_and(|p| !p.is_empty())
+        self.node
+            .get_publishers_info_by_topic(&self.resolve(topic), false)
+            .is_ok_and(|p| !p.is_empty())
     }
 
     /// Waits until `topic` has a publisher, then returns the QoS that matches all of them

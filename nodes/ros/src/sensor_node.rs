@@ -52,7 +52,11 @@ const SETTLE: Duration = Duration::from_millis(500);
 
 impl ListenerGate {
     fn new(wanted: usize) -> Self {
-        Self { wanted, last: [0; 5], since: Instant::now() }
+        Self {
+            wanted,
+            last: [0; 5],
+            since: Instant::now(),
+        }
     }
 
     fn open(&mut self, counts: [usize; 5]) -> bool {
@@ -69,12 +73,20 @@ impl ListenerGate {
 
 /// Runs the sensor node until SIGINT (at the end of a recording it keeps serving).
 pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
-    let mut sn: StageNode<SensorConfig> = runner::start("sensor", "sensor", config_file, SensorConfig::validate)?;
+    let mut sn: StageNode<SensorConfig> =
+        runner::start("sensor", "sensor", config_file, SensorConfig::validate)?;
     let cfg = sn.config.clone();
-    let source = open_source(&cfg).map_err(|e| NodeError::Invalid { node: "sensor".into(), reason: e.to_string() })?;
+    let source = open_source(&cfg).map_err(|e| NodeError::Invalid {
+        node: "sensor".into(),
+        reason: e.to_string(),
+    })?;
     let frames = source.len_hint();
     let mut playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
-    let camera_qos = if cfg.reliable { qos::lossless() } else { qos::sensor_data() };
+    let camera_qos = if cfg.reliable {
+        qos::lossless()
+    } else {
+        qos::sensor_data()
+    };
     let n = &mut sn.node;
     let out = Outputs {
         color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,
@@ -87,7 +99,8 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     };
     // Single-step mode: each std_msgs/Empty on `sensor/step` releases one frame. Subscribed in
     // every mode so the node's wait set is never empty.
-    let mut step = n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
+    let mut step =
+        n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
     let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
@@ -101,7 +114,10 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
             Step::End => {
                 // Stay up: reliable subscribers may still be receiving the last frames, which a
                 // publisher that exits takes with it. A launcher or Ctrl-C stops the node.
-                tracing::info!("end of the recording ({}); serving until stopped", playback.stats());
+                tracing::info!(
+                    "end of the recording ({}); serving until stopped",
+                    playback.stats()
+                );
                 while !sn.shutting_down() {
                     sn.spin(Duration::from_millis(100));
                 }
@@ -143,17 +159,32 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     Ok(playback.stats().clone())
 }
 
-fn publish(out: &Outputs, k: &arlight_core::Intrinsics, f: &RgbdFrame, cfg: &SensorConfig) -> Result<(), r2r::Error> {
+fn publish(
+    out: &Outputs,
+    k: &arlight_core::Intrinsics,
+    f: &RgbdFrame,
+    cfg: &SensorConfig,
+) -> Result<(), r2r::Error> {
     let (cf, df) = (cfg.color_frame_id.as_str(), cfg.depth_frame_id.as_str());
-    out.color_info.publish(&convert::camera_info_msg(k, f.stamp, cf))?;
-    out.depth_info.publish(&convert::camera_info_msg(k, f.stamp, df))?;
-    out.color.publish(&convert::color_msg(&f.color, f.stamp, cf))?;
-    out.depth_raw.publish(&convert::depth_mm_msg(&f.depth, f.stamp, df))?;
-    out.depth.publish(&convert::depth_m_msg(&f.depth, f.stamp, df))?;
+    out.color_info
+        .publish(&convert::camera_info_msg(k, f.stamp, cf))?;
+    out.depth_info
+        .publish(&convert::camera_info_msg(k, f.stamp, df))?;
+    out.color
+        .publish(&convert::color_msg(&f.color, f.stamp, cf))?;
+    out.depth_raw
+        .publish(&convert::depth_mm_msg(&f.depth, f.stamp, df))?;
+    out.depth
+        .publish(&convert::depth_m_msg(&f.depth, f.stamp, df))?;
     if let Some(gt) = &f.ground_truth {
-        out.gt_pose.publish(&convert::pose_stamped_msg(&gt.t_world_camera, f.stamp, frames::WORLD))?;
+        out.gt_pose.publish(&convert::pose_stamped_msg(
+            &gt.t_world_camera,
+            f.stamp,
+            frames::WORLD,
+        ))?;
         if let Some(light) = &gt.light {
-            out.gt_light.publish(&convert::light_msg(light, frames::WORLD, cf))?;
+            out.gt_light
+                .publish(&convert::light_msg(light, frames::WORLD, cf))?;
         }
     }
     Ok(())

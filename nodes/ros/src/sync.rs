@@ -33,16 +33,36 @@ pub struct ExactSync<T, const N: usize> {
 impl<T, const N: usize> ExactSync<T, N> {
     /// `required[i]` says whether part i must be present for a set to complete.
     pub fn new(required: [bool; N], max_pending: usize) -> Self {
-        Self { pending: BTreeMap::new(), required, max_pending: max_pending.max(1), dropped: 0 }
+        Self {
+            pending: BTreeMap::new(),
+            required,
+            max_pending: max_pending.max(1),
+            dropped: 0,
+        }
     }
 
     /// Adds part `slot` of the set at `stamp`; returns the complete set when this completed it.
     /// A duplicate part replaces the earlier one (a republished message).
-    pub fn add(&mut self, stamp: StampNs, slot: usize, part: T) -> Option<(StampNs, [Option<T>; N])> {
-        let entry = self.pending.entry(stamp).or_insert_with(|| std::array::from_fn(|_| None));
+    pub fn add(
+        &mut self,
+        stamp: StampNs,
+        slot: usize,
+        part: T,
+    ) -> Option<(StampNs, [Option<T>; N])> {
+        let entry = self
+            .pending
+            .entry(stamp)
+            .or_insert_with(|| std::array::from_fn(|_| None));
         entry[slot] = Some(part);
-        let complete = entry.iter().zip(&self.required).all(|(p, &req)| p.is_some() || !req);
-        let done = if complete { self.pending.remove(&stamp).map(|set| (stamp, set)) } else { None };
+        let complete = entry
+            .iter()
+            .zip(&self.required)
+            .all(|(p, &req)| p.is_some() || !req);
+        let done = if complete {
+            self.pending.remove(&stamp).map(|set| (stamp, set))
+        } else {
+            None
+        };
         while self.pending.len() > self.max_pending {
             self.pending.pop_first();
             self.dropped += 1;
@@ -57,7 +77,10 @@ impl<T, const N: usize> ExactSync<T, N> {
             return None;
         }
         let (&stamp, set) = self.pending.iter().next()?;
-        let ready = set.iter().zip(&self.required).all(|(p, &req)| p.is_some() || !req);
+        let ready = set
+            .iter()
+            .zip(&self.required)
+            .all(|(p, &req)| p.is_some() || !req);
         ready.then(|| (stamp, self.pending.remove(&stamp).expect("key just seen")))
     }
 
@@ -93,7 +116,10 @@ mod tests {
             s.add(t, 0, t as u32);
         }
         assert_eq!(s.dropped(), 2);
-        assert!(s.add(0, 1, 0).is_none(), "stamp 0 was evicted; a late part starts a new set");
+        assert!(
+            s.add(0, 1, 0).is_none(),
+            "stamp 0 was evicted; a late part starts a new set"
+        );
         assert!(s.add(4, 1, 4).is_some());
     }
 

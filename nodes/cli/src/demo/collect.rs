@@ -79,7 +79,10 @@ impl Collector {
         let now = Instant::now();
         let mut done = Vec::new();
         let mut bad = 0;
-        let mut add = |sync: &mut ExactSync<Part, PARTS>, stamp, slot, part: Result<Part, convert::ConvertError>| match part {
+        let mut add = |sync: &mut ExactSync<Part, PARTS>,
+                       stamp,
+                       slot,
+                       part: Result<Part, convert::ConvertError>| match part {
             Ok(p) => done.extend(sync.add(stamp, slot, p)),
             Err(e) => {
                 bad += 1;
@@ -88,27 +91,62 @@ impl Collector {
         };
         // Ground truth first: a frame completes with its estimate, and its truth is published before.
         while let Some(Some(m)) = self.truth.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), TRUTH, convert::light_from_msg(&m).map(Part::Truth));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                TRUTH,
+                convert::light_from_msg(&m).map(Part::Truth),
+            );
         }
         while let Some(Some(m)) = self.pose.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), POSE, convert::pose_from_msg(&m.pose).map(Part::Pose));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                POSE,
+                convert::pose_from_msg(&m.pose).map(Part::Pose),
+            );
         }
         while let Some(Some(m)) = self.color.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), COLOR, convert::color_from_msg(&m).map(|c| Part::Color(c, now)));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                COLOR,
+                convert::color_from_msg(&m).map(|c| Part::Color(c, now)),
+            );
         }
         while let Some(Some(m)) = self.depth.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), DEPTH, convert::depth_from_msg(&m).map(Part::Depth));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                DEPTH,
+                convert::depth_from_msg(&m).map(Part::Depth),
+            );
         }
         while let Some(Some(m)) = self.gr.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), GR, convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                GR,
+                convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)),
+            );
         }
         while let Some(Some(m)) = self.estimate.next().now_or_never() {
-            add(&mut self.sync, stamp_ns(&m.header.stamp), ESTIMATE, convert::light_from_msg(&m).map(Part::Estimate));
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                ESTIMATE,
+                convert::light_from_msg(&m).map(Part::Estimate),
+            );
         }
         self.malformed += bad;
         done.into_iter()
             .filter_map(|(stamp_ns, [c, d, g, t, e, p])| match (c, d, g, e) {
-                (Some(Part::Color(color, t_color)), Some(Part::Depth(depth)), Some(Part::Gr(gr, t_gr)), Some(Part::Estimate(estimate))) => Some(Observed {
+                (
+                    Some(Part::Color(color, t_color)),
+                    Some(Part::Depth(depth)),
+                    Some(Part::Gr(gr, t_gr)),
+                    Some(Part::Estimate(estimate)),
+                ) => Some(Observed {
                     stamp_ns,
                     color,
                     depth,

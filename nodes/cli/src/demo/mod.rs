@@ -40,7 +40,10 @@ pub struct DemoArgs {
 
 /// Renders the sequence once per set of options into a cache folder, so a second demo starts at once.
 fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
-    let key = format!("{}_{}_{}f_kinect_{}spp", args.scene, args.light, args.frames, args.spp);
+    let key = format!(
+        "{}_{}_{}f_kinect_{}spp",
+        args.scene, args.light, args.frames, args.spp
+    );
     let dir = cache_root.join(key);
     if dir.join("complete").is_file() {
         println!("synthetic sequence: {} (cached)", dir.display());
@@ -50,17 +53,31 @@ fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
         scene: args.scene.clone(),
         light: args.light.clone(),
         frames: args.frames,
-        settings: RenderSettings { spp: args.spp, noise: DepthNoise::Kinect, ..RenderSettings::default() },
+        settings: RenderSettings {
+            spp: args.spp,
+            noise: DepthNoise::Kinect,
+            ..RenderSettings::default()
+        },
         out: dir.clone(),
         force: true,
     };
     let bar = ProgressBar::new(args.frames as u64);
-    bar.set_style(ProgressStyle::with_template("rendering {msg} [{bar:40}] {pos}/{len} ({elapsed})")?.progress_chars("=> "));
+    bar.set_style(
+        ProgressStyle::with_template("rendering {msg} [{bar:40}] {pos}/{len} ({elapsed})")?
+            .progress_chars("=> "),
+    );
     bar.set_message(format!("{} / {}", args.scene, args.light));
     let summary = write_dataset(&opts, |done, _| bar.set_position(done as u64))?;
     bar.finish();
-    println!("synthetic sequence: {} ({:.2} s per frame)", dir.display(), summary.seconds_per_frame);
-    std::fs::write(dir.join("complete"), format!("{:.3} s per frame\n", summary.seconds_per_frame))?;
+    println!(
+        "synthetic sequence: {} ({:.2} s per frame)",
+        dir.display(),
+        summary.seconds_per_frame
+    );
+    std::fs::write(
+        dir.join("complete"),
+        format!("{:.3} s per frame\n", summary.seconds_per_frame),
+    )?;
     Ok(dir)
 }
 
@@ -83,7 +100,8 @@ impl Drop for NodeProcess {
 impl NodeProcess {
     fn start(name: &'static str, args: &[&str], log: &Path) -> Result<Self> {
         let exe = std::env::current_exe()?;
-        let file = std::fs::File::create(log).with_context(|| format!("cannot create {}", log.display()))?;
+        let file = std::fs::File::create(log)
+            .with_context(|| format!("cannot create {}", log.display()))?;
         let child = Command::new(exe)
             .arg("node")
             .arg(name)
@@ -103,7 +121,10 @@ impl NodeProcess {
             while self.child.try_wait()?.is_none() {
                 if Instant::now() > until {
                     self.child.kill()?;
-                    bail!("the {} node did not stop within 10 s of SIGINT and was killed", self.name);
+                    bail!(
+                        "the {} node did not stop within 10 s of SIGINT and was killed",
+                        self.name
+                    );
                 }
                 std::thread::sleep(Duration::from_millis(20));
             }
@@ -113,10 +134,13 @@ impl NodeProcess {
 }
 
 pub fn run(args: DemoArgs) -> Result<()> {
-    let root = std::env::var("ARLIGHT_ROOT").map(PathBuf::from).unwrap_or_else(|_| PathBuf::from("."));
+    let root = std::env::var("ARLIGHT_ROOT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from("."));
     let data = dataset(&args, &root.join("target/demo-cache"))?;
     let frames_dir = args.out.join("frames");
-    std::fs::create_dir_all(&frames_dir).with_context(|| format!("cannot create {}", frames_dir.display()))?;
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("cannot create {}", frames_dir.display()))?;
     let config = args.config.display().to_string();
     let path_param = format!("path:={}", data.display());
 
@@ -126,9 +150,17 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let log = |name: &str| args.out.join(format!("{name}.log"));
     let mut stages = Vec::new();
     for name in ["illumination", "depth_filter", "fusion"] {
-        stages.push(NodeProcess::start(name, &["--config", &config], &log(name))?);
+        stages.push(NodeProcess::start(
+            name,
+            &["--config", &config],
+            &log(name),
+        )?);
     }
-    let mut sensor = NodeProcess::start("sensor", &["--config", &config, "--ros-args", "-p", &path_param], &log("sensor"))?;
+    let mut sensor = NodeProcess::start(
+        "sensor",
+        &["--config", &config, "--ros-args", "-p", &path_param],
+        &log("sensor"),
+    )?;
     println!("graph: sensor → fusion → depth_filter → illumination (compositor: not built yet); logs in {}", args.out.display());
 
     let start = Instant::now();
@@ -141,23 +173,43 @@ pub fn run(args: DemoArgs) -> Result<()> {
             last_frame = Instant::now();
         }
         if let Some(status) = sensor.child.try_wait()? {
-            bail!("the sensor node exited early ({status}); see {}", args.out.join("sensor.log").display());
+            bail!(
+                "the sensor node exited early ({status}); see {}",
+                args.out.join("sensor.log").display()
+            );
         }
         // The sensor holds frames until every node listens and the transport is lossless, so a
         // long silence means a node is stuck, not that frames were dropped.
         if last_frame.elapsed() > Duration::from_secs(60) {
-            bail!("no frame for 60 s after {} of {}; see the logs in {}", observed.len(), args.frames, args.out.display());
+            bail!(
+                "no frame for 60 s after {} of {}; see the logs in {}",
+                observed.len(),
+                args.frames,
+                args.out.display()
+            );
         }
     }
     let mut clean = vec![("sensor", sensor.stop()?.success())];
     for mut stage in stages {
         clean.push((stage.name, stage.stop()?.success()));
     }
-    let report = report(&args, &data, &observed, collector.dropped() + collector.malformed, start.elapsed(), &clean);
+    let report = report(
+        &args,
+        &data,
+        &observed,
+        collector.dropped() + collector.malformed,
+        start.elapsed(),
+        &clean,
+    );
     let path = args.out.join("report.md");
     std::fs::write(&path, &report)?;
     println!("{report}");
-    println!("wrote {} and {} frame pictures in {}", path.display(), observed.len(), frames_dir.display());
+    println!(
+        "wrote {} and {} frame pictures in {}",
+        path.display(),
+        observed.len(),
+        frames_dir.display()
+    );
     Ok(())
 }
 
@@ -181,11 +233,22 @@ struct FrameSummary {
 
 fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
     let stamp = f.stamp_ns as f64 * 1e-9;
-    let truth_path = data.join("depth_gt").join(arlight_synth::dataset::frame_file(stamp));
-    let truth = arlight_sensor::tum::decode::read_depth(&truth_path, arlight_synth::dataset::DEPTH_SCALE)?;
+    let truth_path = data
+        .join("depth_gt")
+        .join(arlight_synth::dataset::frame_file(stamp));
+    let truth =
+        arlight_sensor::tum::decode::read_depth(&truth_path, arlight_synth::dataset::DEPTH_SCALE)?;
     let mask = f.gr.source.as_ref().context("Gr without a mask")?;
-    let valid = mask.as_slice().iter().filter(|s| **s != arlight_core::PixelSource::Invalid).count();
-    let stat = mask.as_slice().iter().filter(|s| **s == arlight_core::PixelSource::Static).count();
+    let valid = mask
+        .as_slice()
+        .iter()
+        .filter(|s| **s != arlight_core::PixelSource::Invalid)
+        .count();
+    let stat = mask
+        .as_slice()
+        .iter()
+        .filter(|s| **s == arlight_core::PixelSource::Static)
+        .count();
     Ok(FrameSummary {
         stamp,
         dc: stats::depth_quality(&f.depth, &truth, None),
@@ -196,32 +259,67 @@ fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
         true_light_camera: f.truth.as_ref().map(|l| l.dominant_direction_camera),
         estimated_light_camera: f.estimate.dominant_direction_camera,
         confidence: f.estimate.confidence,
-        light_error_deg: f.truth.as_ref().map(|l| angle_deg(l.dominant_direction_camera, f.estimate.dominant_direction_camera)),
-        position_error: f.true_pose.map(|t| t.translation.distance(f.gr.t_world_view.translation)),
+        light_error_deg: f.truth.as_ref().map(|l| {
+            angle_deg(
+                l.dominant_direction_camera,
+                f.estimate.dominant_direction_camera,
+            )
+        }),
+        position_error: f
+            .true_pose
+            .map(|t| t.translation.distance(f.gr.t_world_view.translation)),
     })
 }
 
 fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f64 {
-    (a.normalize().dot(b.normalize()).clamp(-1.0, 1.0) as f64).acos().to_degrees()
+    (a.normalize().dot(b.normalize()).clamp(-1.0, 1.0) as f64)
+        .acos()
+        .to_degrees()
 }
 
 fn write_frame_picture(f: &Observed, index: usize, dir: &Path) -> Result<()> {
     let (near, far) = (0.5, 3.5);
     let dc = pictures::depth_picture(&f.depth, near, far);
     let gr = pictures::depth_picture(&f.gr.depth, near, far);
-    let mask = f.gr.source.as_ref().map(pictures::mask_picture).unwrap_or_else(|| Image::filled(dc.width(), dc.height(), [0; 3]));
-    let env = pictures::environment_panel(&f.estimate, f.truth.as_ref(), f.color.width(), f.color.height());
+    let mask =
+        f.gr.source
+            .as_ref()
+            .map(pictures::mask_picture)
+            .unwrap_or_else(|| Image::filled(dc.width(), dc.height(), [0; 3]));
+    let env = pictures::environment_panel(
+        &f.estimate,
+        f.truth.as_ref(),
+        f.color.width(),
+        f.color.height(),
+    );
     let panel = pictures::tile(&[&f.color, &env, &dc, &gr, &mask], 3);
     pictures::save_png(&panel, &dir.join(format!("{index:04}.png")))
 }
 
-fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wall: Duration, clean: &[(&str, bool)]) -> String {
+fn report(
+    args: &DemoArgs,
+    data: &Path,
+    frames: &[FrameSummary],
+    lost: usize,
+    wall: Duration,
+    clean: &[(&str, bool)],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# arlight demo report\n");
-    let _ = writeln!(s, "Scene `{}`, lamp `{}`, {} frames rendered with Kinect-like depth noise: `{}`.", args.scene, args.light, args.frames, data.display());
+    let _ = writeln!(
+        s,
+        "Scene `{}`, lamp `{}`, {} frames rendered with Kinect-like depth noise: `{}`.",
+        args.scene,
+        args.light,
+        args.frames,
+        data.display()
+    );
     let _ = writeln!(s, "Graph: `sensor` → `fusion` → `depth_filter` → `illumination`, each its own process over ROS 2 (Fast DDS, localhost). Not built yet, so not run: the compositor (AR frame).\n");
     let col = |f: fn(&FrameSummary) -> f64| frames.iter().map(f).collect::<Vec<_>>();
-    let exits: Vec<String> = clean.iter().map(|(n, ok)| format!("{n} {}", if *ok { "clean" } else { "FAILED" })).collect();
+    let exits: Vec<String> = clean
+        .iter()
+        .map(|(n, ok)| format!("{n} {}", if *ok { "clean" } else { "FAILED" }))
+        .collect();
     let _ = writeln!(s, "Frames through the graph: {} of {}; incomplete or malformed: {lost}; wall time {:.1} s; node exits: {}.\n", frames.len(), args.frames, wall.as_secs_f64(), exits.join(", "));
     let light_err = col(|f| f.light_error_deg.unwrap_or(f64::NAN));
     let _ = writeln!(s, "Dominant light direction error (estimate vs lights.json, camera frame): median {:.1}°, p90 {:.1}°. Tracked camera position error vs groundtruth.txt: median {:.1} mm, max {:.1} mm.\n",
@@ -230,16 +328,37 @@ fn report(args: &DemoArgs, data: &Path, frames: &[FrameSummary], lost: usize, wa
         1e3 * col(|f| f.position_error.unwrap_or(f64::NAN)).into_iter().filter(|x| x.is_finite()).fold(0.0, f64::max));
     let dc_err = stats::median(&col(|f| f.dc.mean_abs_error));
     let gr_err = stats::median(&col(|f| f.gr.mean_abs_error));
-    let _ = writeln!(s, "| median over frames | raw depth Dc | filtered Gr |\n|---|---|---|");
-    let _ = writeln!(s, "| coverage of the true surface | {:.1} % | {:.1} % |", 100.0 * stats::median(&col(|f| f.dc.coverage)), 100.0 * stats::median(&col(|f| f.gr.coverage)));
+    let _ = writeln!(
+        s,
+        "| median over frames | raw depth Dc | filtered Gr |\n|---|---|---|"
+    );
+    let _ = writeln!(
+        s,
+        "| coverage of the true surface | {:.1} % | {:.1} % |",
+        100.0 * stats::median(&col(|f| f.dc.coverage)),
+        100.0 * stats::median(&col(|f| f.gr.coverage))
+    );
     let gr_on_dc = stats::median(&col(|f| f.gr_on_dc.mean_abs_error));
-    let _ = writeln!(s, "| mean abs depth error vs noiseless depth, all covered pixels | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_err);
-    let _ = writeln!(s, "| the same on the pixels Dc measured (like for like) | {:.1} mm | {:.1} mm |", 1e3 * dc_err, 1e3 * gr_on_dc);
+    let _ = writeln!(
+        s,
+        "| mean abs depth error vs noiseless depth, all covered pixels | {:.1} mm | {:.1} mm |",
+        1e3 * dc_err,
+        1e3 * gr_err
+    );
+    let _ = writeln!(
+        s,
+        "| the same on the pixels Dc measured (like for like) | {:.1} mm | {:.1} mm |",
+        1e3 * dc_err,
+        1e3 * gr_on_dc
+    );
     let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Latency color arrival → Gr arrival (fusion + filter), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)));
     let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | estimated environment light (world, z up; red = estimated, green = true dominant direction) | Dc, then Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
     let _ = writeln!(s, "| # | stamp | Dc cover | Gr cover | Dc err mm | Gr err mm | Gr err on Dc px mm | static % | latency ms | pos err mm | true light (camera) | estimate (camera) | err ° | conf |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, f) in frames.iter().enumerate() {
-        let light = f.true_light_camera.map(|d| format!("({:.3}, {:.3}, {:.3})", d.x, d.y, d.z)).unwrap_or_else(|| "–".into());
+        let light = f
+            .true_light_camera
+            .map(|d| format!("({:.3}, {:.3}, {:.3})", d.x, d.y, d.z))
+            .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
             "| {i} | {:.6} | {:.1} % | {:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.1} | {light} | ({:.3}, {:.3}, {:.3}) | {:.1} | {:.2} |",

@@ -45,9 +45,9 @@ fn equirect_pixel(d: Vec3, width: u32, height: u32) -> (i64, i64) {
 
 /// A square marker of `color` centred on pixel `c`.
 fn mark(img: &mut ColorImage, c: (i64, i64), color: [u8; 3]) {
-    for dv in -4..=4 {
-        for du in -4..=4 {
-            if (du as i64).abs().max((dv as i64).abs()) >= 3 {
+    for dv in -4i64..=4 {
+        for du in -4i64..=4 {
+            if du.abs().max(dv.abs()) >= 3 {
                 let (u, v) = (c.0 + du, c.1 + dv);
                 if u >= 0 && v >= 0 && u < img.width() as i64 && v < img.height() as i64 {
                     img.set(u as u32, v as u32, color);
@@ -60,10 +60,20 @@ fn mark(img: &mut ColorImage, c: (i64, i64), color: [u8; 3]) {
 /// The estimated environment light l(z) as an equirectangular picture of the world sphere (z up
 /// at the top), scaled so its brightest direction is white, with the estimated dominant direction
 /// marked red and the true one green; `width × height` with the picture in the upper 2:1 part.
-pub fn environment_panel(estimate: &LightEstimate, truth: Option<&LightEstimate>, width: u32, height: u32) -> ColorImage {
+pub fn environment_panel(
+    estimate: &LightEstimate,
+    truth: Option<&LightEstimate>,
+    width: u32,
+    height: u32,
+) -> ColorImage {
     let (ew, eh) = (width, (width / 2).min(height));
     let radiance = sh::equirect(&estimate.sh_world, ew, eh);
-    let peak = radiance.as_slice().iter().copied().fold(0.0f32, f32::max).max(1e-6);
+    let peak = radiance
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
     let mut img = Image::filled(width, height, [40u8; 3]);
     for v in 0..eh {
         for u in 0..ew {
@@ -71,9 +81,17 @@ pub fn environment_panel(estimate: &LightEstimate, truth: Option<&LightEstimate>
             img.set(u, v, [g; 3]);
         }
     }
-    mark(&mut img, equirect_pixel(estimate.dominant_direction_world, ew, eh), [230, 30, 30]);
+    mark(
+        &mut img,
+        equirect_pixel(estimate.dominant_direction_world, ew, eh),
+        [230, 30, 30],
+    );
     if let Some(t) = truth {
-        mark(&mut img, equirect_pixel(t.dominant_direction_world, ew, eh), [30, 200, 30]);
+        mark(
+            &mut img,
+            equirect_pixel(t.dominant_direction_world, ew, eh),
+            [30, 200, 30],
+        );
     }
     img
 }
@@ -97,8 +115,14 @@ pub fn tile(pictures: &[&ColorImage], columns: usize) -> ColorImage {
 /// Writes an rgb8 PNG.
 pub fn save_png(img: &ColorImage, path: &Path) -> anyhow::Result<()> {
     let bytes: Vec<u8> = img.as_slice().iter().flatten().copied().collect();
-    image::save_buffer(path, &bytes, img.width(), img.height(), image::ColorType::Rgb8)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    image::save_buffer(
+        path,
+        &bytes,
+        img.width(),
+        img.height(),
+        image::ColorType::Rgb8,
+    )
+    .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
 }
 
 #[cfg(test)]

@@ -13,7 +13,11 @@ pub struct DepthQuality {
 
 /// Compares `depth` with `truth` (NaN = none in both), on the pixels where `only_where` has a
 /// depth when given (like-for-like comparisons of two depth images on their common pixels).
-pub fn depth_quality(depth: &DepthImage, truth: &DepthImage, only_where: Option<&DepthImage>) -> DepthQuality {
+pub fn depth_quality(
+    depth: &DepthImage,
+    truth: &DepthImage,
+    only_where: Option<&DepthImage>,
+) -> DepthQuality {
     let (mut surface, mut covered, mut err) = (0usize, 0usize, 0f64);
     for (i, (&z, &t)) in depth.as_slice().iter().zip(truth.as_slice()).enumerate() {
         let selected = only_where.is_none_or(|o| o.as_slice()[i].is_finite());
@@ -27,7 +31,11 @@ pub fn depth_quality(depth: &DepthImage, truth: &DepthImage, only_where: Option<
     }
     DepthQuality {
         coverage: covered as f64 / surface.max(1) as f64,
-        mean_abs_error: if covered > 0 { err / covered as f64 } else { f64::NAN },
+        mean_abs_error: if covered > 0 {
+            err / covered as f64
+        } else {
+            f64::NAN
+        },
     }
 }
 
@@ -39,7 +47,7 @@ pub fn median(values: &[f64]) -> f64 {
     }
     v.sort_by(f64::total_cmp);
     let m = v.len() / 2;
-    if v.len() % 2 == 0 {
+    if v.len().is_multiple_of(2) {
         (v[m - 1] + v[m]) / 2.0
     } else {
         v[m]
@@ -69,7 +77,9 @@ mod tests {
         let q = depth_quality(&depth, &truth, None);
         assert!((q.coverage - 2.0 / 3.0).abs() < 1e-12);
         assert!((q.mean_abs_error - 0.02).abs() < 1e-6);
-        assert!(depth_quality(&truth.map(|_| f32::NAN), &truth, None).mean_abs_error.is_nan());
+        assert!(depth_quality(&truth.map(|_| f32::NAN), &truth, None)
+            .mean_abs_error
+            .is_nan());
         let only = Image::from_vec(4, 1, vec![f32::NAN, 1.0, 1.0, 1.0]).unwrap();
         let q = depth_quality(&depth, &truth, Some(&only));
         assert!((q.mean_abs_error - 0.03).abs() < 1e-6, "pixel 0 left out");

@@ -17,7 +17,9 @@ pub fn camera_info_msg(k: &Intrinsics, stamp: f64, frame_id: &str) -> CameraInfo
         d: vec![0.0; 5],
         k: km.to_vec(),
         r: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: vec![km[0], 0.0, km[2], 0.0, 0.0, km[4], km[5], 0.0, 0.0, 0.0, 1.0, 0.0],
+        p: vec![
+            km[0], 0.0, km[2], 0.0, 0.0, km[4], km[5], 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
         ..Default::default()
     }
 }
@@ -62,9 +64,15 @@ mod tests {
         assert_eq!(camera_info_from_msg(&m).unwrap(), k);
         let mut bad = m.clone();
         bad.d[0] = 0.1;
-        assert!(camera_info_from_msg(&bad).unwrap_err().to_string().contains("rectif"));
+        assert!(camera_info_from_msg(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("rectif"));
         let mut bad = m;
         bad.k[0] = 0.0;
-        assert!(matches!(camera_info_from_msg(&bad), Err(ConvertError::Value { field: "k", .. })));
+        assert!(matches!(
+            camera_info_from_msg(&bad),
+            Err(ConvertError::Value { field: "k", .. })
+        ));
     }
 }

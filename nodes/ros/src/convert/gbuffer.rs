@@ -15,9 +15,13 @@ const ORTHOGRAPHIC: u8 = 1;
 fn projection_msg(g: &GBuffer) -> ProjectionMsg {
     let (model, w, h, fx, fy, cx, cy) = match g.projection {
         Projection::Perspective(k) => (PERSPECTIVE, k.width, k.height, k.fx, k.fy, k.cx, k.cy),
-        Projection::Orthographic { width, height, pixels_per_metre: s, cx, cy } => {
-            (ORTHOGRAPHIC, width, height, s.x, s.y, cx, cy)
-        }
+        Projection::Orthographic {
+            width,
+            height,
+            pixels_per_metre: s,
+            cx,
+            cy,
+        } => (ORTHOGRAPHIC, width, height, s.x, s.y, cx, cy),
     };
     ProjectionMsg {
         model,
@@ -38,17 +42,43 @@ pub fn gbuffer_msg(g: &GBuffer, stamp: f64, frame_id: &str) -> GBufferMsg {
         view: g.view.clone(),
         projection: projection_msg(g),
         depth: g.depth.as_slice().to_vec(),
-        normals: g.normals.as_slice().iter().flat_map(|n| n.to_array()).collect(),
-        weights: g.weights.as_ref().map(|w| w.as_slice().to_vec()).unwrap_or_default(),
-        color: g.color.as_ref().map(|c| c.as_slice().iter().flatten().copied().collect()).unwrap_or_default(),
-        mask: g.source.as_ref().map(|m| m.as_slice().iter().map(|&s| s as u8).collect()).unwrap_or_default(),
+        normals: g
+            .normals
+            .as_slice()
+            .iter()
+            .flat_map(|n| n.to_array())
+            .collect(),
+        weights: g
+            .weights
+            .as_ref()
+            .map(|w| w.as_slice().to_vec())
+            .unwrap_or_default(),
+        color: g
+            .color
+            .as_ref()
+            .map(|c| c.as_slice().iter().flatten().copied().collect())
+            .unwrap_or_default(),
+        mask: g
+            .source
+            .as_ref()
+            .map(|m| m.as_slice().iter().map(|&s| s as u8).collect())
+            .unwrap_or_default(),
     }
 }
 
 fn projection_from_msg(p: &ProjectionMsg) -> Result<Projection, ConvertError> {
-    let bad = |field, value: String, fix| ConvertError::Value { topic_type: TYPE, field, value, fix };
+    let bad = |field, value: String, fix| ConvertError::Value {
+        topic_type: TYPE,
+        field,
+        value,
+        fix,
+    };
     if p.width == 0 || p.height == 0 {
-        return Err(bad("projection.width", format!("{}x{}", p.width, p.height), "a G-buffer needs at least one pixel"));
+        return Err(bad(
+            "projection.width",
+            format!("{}x{}", p.width, p.height),
+            "a G-buffer needs at least one pixel",
+        ));
     }
     match p.model {
         PERSPECTIVE => {
@@ -60,17 +90,37 @@ fn projection_from_msg(p: &ProjectionMsg) -> Result<Projection, ConvertError> {
                 cx: p.cx as f32,
                 cy: p.cy as f32,
             };
-            k.validate().map_err(|e| bad("projection.fx", e.to_string(), "publish calibrated intrinsics"))?;
+            k.validate().map_err(|e| {
+                bad(
+                    "projection.fx",
+                    e.to_string(),
+                    "publish calibrated intrinsics",
+                )
+            })?;
             Ok(Projection::Perspective(k))
         }
         ORTHOGRAPHIC => {
             let s = Vec2::new(p.fx as f32, p.fy as f32);
             if !(s.is_finite() && s.min_element() > 0.0 && p.cx.is_finite() && p.cy.is_finite()) {
-                return Err(bad("projection.fx", format!("{s}"), "pixels per metre must be finite and positive"));
+                return Err(bad(
+                    "projection.fx",
+                    format!("{s}"),
+                    "pixels per metre must be finite and positive",
+                ));
             }
-            Ok(Projection::Orthographic { width: p.width, height: p.height, pixels_per_metre: s, cx: p.cx as f32, cy: p.cy as f32 })
+            Ok(Projection::Orthographic {
+                width: p.width,
+                height: p.height,
+                pixels_per_metre: s,
+                cx: p.cx as f32,
+                cy: p.cy as f32,
+            })
         }
-        other => Err(bad("projection.model", other.to_string(), "0 = PERSPECTIVE, 1 = ORTHOGRAPHIC")),
+        other => Err(bad(
+            "projection.model",
+            other.to_string(),
+            "0 = PERSPECTIVE, 1 = ORTHOGRAPHIC",
+        )),
     }
 }
 
@@ -81,16 +131,32 @@ pub fn gbuffer_from_msg(m: &GBufferMsg) -> Result<(GBuffer, f64), ConvertError> 
     check_len(TYPE, "depth", w, h, 1, m.depth.len())?;
     check_len(TYPE, "normals", w, h, 3, m.normals.len())?;
     let optional = |field, len: usize, per_pixel| {
-        if len == 0 { Ok(false) } else { check_len(TYPE, field, w, h, per_pixel, len).map(|_| true) }
+        if len == 0 {
+            Ok(false)
+        } else {
+            check_len(TYPE, field, w, h, per_pixel, len).map(|_| true)
+        }
     };
     let has_weights = optional("weights", m.weights.len(), 1)?;
     let has_color = optional("color", m.color.len(), 3)?;
     let has_mask = optional("mask", m.mask.len(), 1)?;
     let sized = |v| Image::from_vec(w, h, v).expect("length checked above");
-    let depth = sized(m.depth.iter().map(|&z| if z.is_finite() && z > 0.0 { z } else { f32::NAN }).collect());
+    let depth = sized(
+        m.depth
+            .iter()
+            .map(|&z| {
+                if z.is_finite() && z > 0.0 {
+                    z
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect(),
+    );
     let normals = sized_vec3(w, h, &m.normals);
     let source = if has_mask {
-        let decoded: Option<Vec<PixelSource>> = m.mask.iter().map(|&v| PixelSource::from_u8(v)).collect();
+        let decoded: Option<Vec<PixelSource>> =
+            m.mask.iter().map(|&v| PixelSource::from_u8(v)).collect();
         let decoded = decoded.ok_or(ConvertError::Value {
             topic_type: TYPE,
             field: "mask",
@@ -109,8 +175,15 @@ pub fn gbuffer_from_msg(m: &GBufferMsg) -> Result<(GBuffer, f64), ConvertError> 
         normals,
         weights: has_weights.then(|| sized(m.weights.clone())),
         color: has_color.then(|| {
-            Image::from_vec(w, h, m.color.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
-                .expect("length checked above")
+            Image::from_vec(
+                w,
+                h,
+                m.color
+                    .chunks_exact(3)
+                    .map(|c| [c[0], c[1], c[2]])
+                    .collect(),
+            )
+            .expect("length checked above")
         }),
         source,
     };
@@ -118,19 +191,27 @@ pub fn gbuffer_from_msg(m: &GBufferMsg) -> Result<(GBuffer, f64), ConvertError> 
 }
 
 fn sized_vec3(w: u32, h: u32, flat: &[f32]) -> Image<Vec3> {
-    Image::from_vec(w, h, flat.chunks_exact(3).map(Vec3::from_slice).collect()).expect("length checked by caller")
+    Image::from_vec(w, h, flat.chunks_exact(3).map(Vec3::from_slice).collect())
+        .expect("length checked by caller")
 }
 
 /// The auxiliary buffers of one instant (`fusion/aux_gbuffers`).
 pub fn gbuffer_array_msg(buffers: &[GBuffer], stamp: f64, world_frame: &str) -> GBufferArrayMsg {
     GBufferArrayMsg {
         header: header(stamp, world_frame),
-        buffers: buffers.iter().map(|g| gbuffer_msg(g, stamp, world_frame)).collect(),
+        buffers: buffers
+            .iter()
+            .map(|g| gbuffer_msg(g, stamp, world_frame))
+            .collect(),
     }
 }
 
 pub fn gbuffer_array_from_msg(m: &GBufferArrayMsg) -> Result<(Vec<GBuffer>, f64), ConvertError> {
-    let buffers = m.buffers.iter().map(|b| gbuffer_from_msg(b).map(|(g, _)| g)).collect::<Result<_, _>>()?;
+    let buffers = m
+        .buffers
+        .iter()
+        .map(|b| gbuffer_from_msg(b).map(|(g, _)| g))
+        .collect::<Result<_, _>>()?;
     Ok((buffers, stamp_from_time(&m.header.stamp)))
 }
 
@@ -140,16 +221,35 @@ pub(crate) mod tests {
     use arlight_core::Se3;
 
     pub(crate) fn sample() -> GBuffer {
-        let k = Intrinsics { width: 4, height: 3, ..Intrinsics::kinect_vga() };
+        let k = Intrinsics {
+            width: 4,
+            height: 3,
+            ..Intrinsics::kinect_vga()
+        };
         GBuffer {
             view: "camera".into(),
             projection: Projection::Perspective(k),
-            t_world_view: Se3::new(glam::DQuat::from_rotation_x(0.3), glam::DVec3::new(0.1, 0.2, 1.5)),
-            depth: Image::from_fn(4, 3, |u, v| if u == 0 { f32::NAN } else { 1.0 + (u + v) as f32 * 0.1 }),
+            t_world_view: Se3::new(
+                glam::DQuat::from_rotation_x(0.3),
+                glam::DVec3::new(0.1, 0.2, 1.5),
+            ),
+            depth: Image::from_fn(4, 3, |u, v| {
+                if u == 0 {
+                    f32::NAN
+                } else {
+                    1.0 + (u + v) as f32 * 0.1
+                }
+            }),
             normals: Image::from_fn(4, 3, |u, _| Vec3::new(0.0, u as f32 * 0.1, 1.0).normalize()),
             weights: Some(Image::from_fn(4, 3, |u, v| (u * v) as f32)),
             color: Some(Image::from_fn(4, 3, |u, v| [u as u8, v as u8, 200])),
-            source: Some(Image::from_fn(4, 3, |u, _| if u == 0 { PixelSource::Invalid } else { PixelSource::Dynamic })),
+            source: Some(Image::from_fn(4, 3, |u, _| {
+                if u == 0 {
+                    PixelSource::Invalid
+                } else {
+                    PixelSource::Dynamic
+                }
+            })),
         }
     }
 
@@ -164,13 +264,24 @@ pub(crate) mod tests {
         assert_eq!(back.source, g.source);
         assert!(back.depth.get(0, 0).is_nan());
         assert_eq!(back.depth.get(2, 1), g.depth.get(2, 1));
-        assert!(back.t_world_view.translation.distance(g.t_world_view.translation) < 1e-12);
+        assert!(
+            back.t_world_view
+                .translation
+                .distance(g.t_world_view.translation)
+                < 1e-12
+        );
     }
 
     #[test]
     fn orthographic_round_trip_and_malformed_buffers() {
         let mut g = sample();
-        g.projection = Projection::Orthographic { width: 4, height: 3, pixels_per_metre: Vec2::new(2.0, 3.0), cx: 1.5, cy: 1.0 };
+        g.projection = Projection::Orthographic {
+            width: 4,
+            height: 3,
+            pixels_per_metre: Vec2::new(2.0, 3.0),
+            cx: 1.5,
+            cy: 1.0,
+        };
         let (back, _) = gbuffer_from_msg(&gbuffer_msg(&g, 0.0, "world")).unwrap();
         assert_eq!(back.projection, g.projection);
         let mut m = gbuffer_msg(&g, 0.0, "world");
@@ -179,7 +290,10 @@ pub(crate) mod tests {
         assert!(e.contains("normals") && e.contains("36"), "{e}");
         let mut m = gbuffer_msg(&g, 0.0, "world");
         m.mask[1] = 9;
-        assert!(gbuffer_from_msg(&m).unwrap_err().to_string().contains("mask"));
+        assert!(gbuffer_from_msg(&m)
+            .unwrap_err()
+            .to_string()
+            .contains("mask"));
         let mut m = gbuffer_msg(&g, 0.0, "world");
         m.projection.model = 5;
         assert!(gbuffer_from_msg(&m).is_err());

@@ -29,7 +29,11 @@ pub fn depth_mm_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg 
         encoding: "16UC1".into(),
         is_bigendian: 0,
         step: depth.width() * 2,
-        data: depth.to_u16(1000.0).iter().flat_map(|d| d.to_le_bytes()).collect(),
+        data: depth
+            .to_u16(1000.0)
+            .iter()
+            .flat_map(|d| d.to_le_bytes())
+            .collect(),
     }
 }
 
@@ -42,7 +46,11 @@ pub fn depth_m_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg {
         encoding: "32FC1".into(),
         is_bigendian: 0,
         step: depth.width() * 4,
-        data: depth.as_slice().iter().flat_map(|d| d.to_le_bytes()).collect(),
+        data: depth
+            .as_slice()
+            .iter()
+            .flat_map(|d| d.to_le_bytes())
+            .collect(),
     }
 }
 
@@ -69,12 +77,18 @@ fn rows(m: &ImageMsg, bytes_per_pixel: usize) -> Result<impl Iterator<Item = &[u
         });
     }
     let step = (m.step as usize).max(1);
-    Ok(m.data.chunks(step).take(m.height as usize).map(move |r| &r[..row]))
+    Ok(m.data
+        .chunks(step)
+        .take(m.height as usize)
+        .map(move |r| &r[..row]))
 }
+
+/// Reorders one pixel's bytes into rgb.
+type PixelOrder = fn(&[u8]) -> [u8; 3];
 
 /// Color from `rgb8`, `bgr8`, `rgba8`, `bgra8` or `mono8`.
 pub fn color_from_msg(m: &ImageMsg) -> Result<ColorImage, ConvertError> {
-    let (bpp, order): (usize, fn(&[u8]) -> [u8; 3]) = match m.encoding.as_str() {
+    let (bpp, order): (usize, PixelOrder) = match m.encoding.as_str() {
         "rgb8" => (3, |p| [p[0], p[1], p[2]]),
         "bgr8" => (3, |p| [p[2], p[1], p[0]]),
         "rgba8" => (4, |p| [p[0], p[1], p[2]]),
@@ -88,7 +102,9 @@ pub fn color_from_msg(m: &ImageMsg) -> Result<ColorImage, ConvertError> {
             })
         }
     };
-    let data: Vec<[u8; 3]> = rows(m, bpp)?.flat_map(|r| r.chunks_exact(bpp).map(order)).collect();
+    let data: Vec<[u8; 3]> = rows(m, bpp)?
+        .flat_map(|r| r.chunks_exact(bpp).map(order))
+        .collect();
     check_len(TYPE, "data", m.width, m.height, 1, data.len())?;
     Ok(Image::from_vec(m.width, m.height, data).expect("length checked above"))
 }
@@ -101,16 +117,32 @@ pub fn depth_from_msg(m: &ImageMsg) -> Result<DepthImage, ConvertError> {
         "16UC1" | "mono16" => rows(m, 2)?
             .flat_map(|r| r.chunks_exact(2))
             .map(|b| {
-                let mm = if big { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) };
-                if mm == 0 { f32::NAN } else { mm as f32 / 1000.0 }
+                let mm = if big {
+                    u16::from_be_bytes([b[0], b[1]])
+                } else {
+                    u16::from_le_bytes([b[0], b[1]])
+                };
+                if mm == 0 {
+                    f32::NAN
+                } else {
+                    mm as f32 / 1000.0
+                }
             })
             .collect(),
         "32FC1" => rows(m, 4)?
             .flat_map(|r| r.chunks_exact(4))
             .map(|b| {
                 let a = [b[0], b[1], b[2], b[3]];
-                let z = if big { f32::from_be_bytes(a) } else { f32::from_le_bytes(a) };
-                if z.is_finite() && z > 0.0 { z } else { f32::NAN }
+                let z = if big {
+                    f32::from_be_bytes(a)
+                } else {
+                    f32::from_le_bytes(a)
+                };
+                if z.is_finite() && z > 0.0 {
+                    z
+                } else {
+                    f32::NAN
+                }
             })
             .collect(),
         other => {
@@ -146,7 +178,11 @@ mod tests {
             }
             assert!(m.as_slice()[i] == z || (z.is_nan() && m.as_slice()[i].is_nan()));
         }
-        assert_eq!(depth_mm_msg(&d, 0.0, "c").data[2..4], [0, 0], "NaN is 0 in 16UC1");
+        assert_eq!(
+            depth_mm_msg(&d, 0.0, "c").data[2..4],
+            [0, 0],
+            "NaN is 0 in 16UC1"
+        );
     }
 
     #[test]
@@ -155,8 +191,16 @@ mod tests {
         let m = color_msg(&img, 1.0, "c");
         assert_eq!(color_from_msg(&m).unwrap(), img);
         // bgra8 with 4 bytes of row padding.
-        let mut bgra = ImageMsg { encoding: "bgra8".into(), width: 2, height: 2, step: 12, ..m };
-        bgra.data = vec![9, 0, 0, 255, 9, 0, 1, 255, 0, 0, 0, 0, 9, 1, 0, 255, 9, 1, 1, 255, 0, 0, 0, 0];
+        let mut bgra = ImageMsg {
+            encoding: "bgra8".into(),
+            width: 2,
+            height: 2,
+            step: 12,
+            ..m
+        };
+        bgra.data = vec![
+            9, 0, 0, 255, 9, 0, 1, 255, 0, 0, 0, 0, 9, 1, 0, 255, 9, 1, 1, 255, 0, 0, 0, 0,
+        ];
         assert_eq!(color_from_msg(&bgra).unwrap(), img);
     }
 
@@ -171,7 +215,10 @@ mod tests {
         assert!(e.contains("8UC1") && e.contains("REP 118"), "{e}");
         let mut m = color_msg(&Image::filled(4, 4, [0; 3]), 0.0, "c");
         m.step = 2;
-        assert!(matches!(color_from_msg(&m), Err(ConvertError::Value { field: "step", .. })));
+        assert!(matches!(
+            color_from_msg(&m),
+            Err(ConvertError::Value { field: "step", .. })
+        ));
         let mut m = depth_m_msg(&depth(), 0.0, "c");
         m.data[0..4].copy_from_slice(&(-1.0f32).to_le_bytes());
         assert!(depth_from_msg(&m).unwrap().as_slice()[0].is_nan());

@@ -9,7 +9,11 @@ use r2r::geometry_msgs::msg::{Vector3, Vector3Stamped};
 const TYPE: &str = "arlight_msgs/LightEstimate";
 
 fn vec3(v: Vec3) -> Vector3 {
-    Vector3 { x: v.x as f64, y: v.y as f64, z: v.z as f64 }
+    Vector3 {
+        x: v.x as f64,
+        y: v.y as f64,
+        z: v.z as f64,
+    }
 }
 
 fn unit(field: &'static str, v: &Vector3) -> Result<Vec3, ConvertError> {
@@ -48,7 +52,11 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
         return Err(ConvertError::Value {
             topic_type: TYPE,
             field: "sh_coefficients",
-            value: format!("{} bands, {} coefficients", m.sh_bands, m.sh_coefficients.len()),
+            value: format!(
+                "{} bands, {} coefficients",
+                m.sh_bands,
+                m.sh_coefficients.len()
+            ),
             fix: "arlight uses 4 bands = 16 coefficients",
         });
     }
@@ -84,7 +92,10 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
 
 /// The `illumination/dominant_direction` message: toward the light, in the world frame.
 pub fn dominant_direction_msg(l: &LightEstimate, world_frame: &str) -> Vector3Stamped {
-    Vector3Stamped { header: header(l.stamp, world_frame), vector: vec3(l.dominant_direction_world) }
+    Vector3Stamped {
+        header: header(l.stamp, world_frame),
+        vector: vec3(l.dominant_direction_world),
+    }
 }
 
 #[cfg(test)]
@@ -113,15 +124,26 @@ mod tests {
         let back = light_from_msg(&m).unwrap();
         assert_eq!(back.sh_world, l.sh_world);
         assert!((back.stamp - l.stamp).abs() < 1e-6);
-        assert!(back.dominant_direction_world.distance(l.dominant_direction_world) < 1e-6);
+        assert!(
+            back.dominant_direction_world
+                .distance(l.dominant_direction_world)
+                < 1e-6
+        );
         let mut bad = m.clone();
         bad.sh_coefficients.pop();
-        assert!(light_from_msg(&bad).unwrap_err().to_string().contains("16 coefficients"));
+        assert!(light_from_msg(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("16 coefficients"));
         let mut bad = m.clone();
         bad.confidence = f32::NAN;
         assert!(light_from_msg(&bad).is_err());
         let mut bad = m;
-        bad.dominant_direction = Vector3 { x: 0.0, y: 0.0, z: 0.0 };
+        bad.dominant_direction = Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        };
         assert!(light_from_msg(&bad).is_err());
     }
 }

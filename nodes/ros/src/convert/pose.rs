@@ -12,16 +12,34 @@ use r2r::tf2_msgs::msg::TFMessage;
 pub fn pose_msg(t: &Se3) -> Pose {
     let (p, q) = (t.translation, t.rotation);
     Pose {
-        position: Point { x: p.x, y: p.y, z: p.z },
-        orientation: Quaternion { x: q.x, y: q.y, z: q.z, w: q.w },
+        position: Point {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        },
+        orientation: Quaternion {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        },
     }
 }
 
 pub fn transform_msg(t: &Se3) -> Transform {
     let (p, q) = (t.translation, t.rotation);
     Transform {
-        translation: Vector3 { x: p.x, y: p.y, z: p.z },
-        rotation: Quaternion { x: q.x, y: q.y, z: q.z, w: q.w },
+        translation: Vector3 {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        },
+        rotation: Quaternion {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        },
     }
 }
 
@@ -47,12 +65,19 @@ pub fn pose_from_msg(m: &Pose) -> Result<Se3, ConvertError> {
 /// The transform of a Transform, refusing NaN and zero quaternions.
 pub fn se3_from_transform(m: &Transform) -> Result<Se3, ConvertError> {
     let (p, q) = (&m.translation, &m.rotation);
-    se3("geometry_msgs/Transform", [p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+    se3(
+        "geometry_msgs/Transform",
+        [p.x, p.y, p.z],
+        [q.x, q.y, q.z, q.w],
+    )
 }
 
 /// `t_world_camera` as a PoseStamped in the world frame (the `fusion/pose` topic).
 pub fn pose_stamped_msg(t_world_camera: &Se3, stamp: f64, world_frame: &str) -> PoseStamped {
-    PoseStamped { header: header(stamp, world_frame), pose: pose_msg(t_world_camera) }
+    PoseStamped {
+        header: header(stamp, world_frame),
+        pose: pose_msg(t_world_camera),
+    }
 }
 
 /// The /tf message world → camera optical frame.
@@ -79,7 +104,12 @@ mod tests {
         let back = se3_from_transform(&transform_msg(&t)).unwrap();
         assert!(back.rotation_angle_to(&t) < 1e-9);
         let mut bad = pose_msg(&t);
-        bad.orientation = Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 };
+        bad.orientation = Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
         assert!(pose_from_msg(&bad).is_err());
         bad.orientation.w = f64::NAN;
         assert!(pose_from_msg(&bad).is_err());

@@ -17,7 +17,10 @@ pub fn stamp_from_time(t: &Time) -> f64 {
 
 /// A header with this stamp and frame id.
 pub fn header(stamp: f64, frame_id: &str) -> Header {
-    Header { stamp: time_from_stamp(stamp), frame_id: frame_id.to_owned() }
+    Header {
+        stamp: time_from_stamp(stamp),
+        frame_id: frame_id.to_owned(),
+    }
 }
 
 #[cfg(test)]
@@ -31,6 +34,12 @@ mod tests {
             assert!(t.nanosec < 1_000_000_000);
             assert!((stamp_from_time(&t) - s).abs() < 1e-6, "{s}");
         }
-        assert_eq!(time_from_stamp(1.25), Time { sec: 1, nanosec: 250_000_000 });
+        assert_eq!(
+            time_from_stamp(1.25),
+            Time {
+                sec: 1,
+                nanosec: 250_000_000
+            }
+        );
     }
 }
