@@ -3,8 +3,15 @@
 use std::process::Command;
 
 fn arlight(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_arlight")).args(args).output().expect("run arlight");
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(args)
+        .output()
+        .expect("run arlight");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 /// Subcommand names from clap's help text ("Commands:" section).
@@ -24,7 +31,10 @@ fn help_lists_the_subcommands_and_each_has_help() {
     assert!(ok);
     let cmds = subcommands(&out);
     for expected in ["config", "topic"] {
-        assert!(cmds.iter().any(|c| c == expected), "`{expected}` missing from {cmds:?}");
+        assert!(
+            cmds.iter().any(|c| c == expected),
+            "`{expected}` missing from {cmds:?}"
+        );
     }
     for c in &cmds {
         let (ok, out, err) = arlight(&[c, "--help"]);
@@ -45,12 +55,18 @@ fn config_check_names_the_file_and_the_key() {
     let bad_yaml = write(dir.path(), "broken.yaml", "sensor: [1, 2\n");
     let (ok, _, err) = arlight(&["config", "check", &bad_yaml]);
     assert!(!ok);
-    assert!(err.contains("broken.yaml") && err.contains("not valid YAML"), "{err}");
+    assert!(
+        err.contains("broken.yaml") && err.contains("not valid YAML"),
+        "{err}"
+    );
 
     let unknown = write(dir.path(), "unknown.yaml", "sensr:\n  source: tum\n");
     let (ok, _, err) = arlight(&["config", "check", &unknown]);
     assert!(!ok);
-    assert!(err.contains("`sensr`") && err.contains("depth_filter"), "{err}");
+    assert!(
+        err.contains("`sensr`") && err.contains("depth_filter"),
+        "{err}"
+    );
 
     let (ok, _, err) = arlight(&["config", "check", "/nonexistent/x.yaml"]);
     assert!(!ok);

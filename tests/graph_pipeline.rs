@@ -12,7 +12,10 @@ use std::collections::BTreeMap;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitsuba/desk_front_left");
+const MITSUBA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mitsuba/desk_front_left"
+);
 
 struct Proc(Child);
 impl Drop for Proc {
@@ -24,12 +27,19 @@ impl Drop for Proc {
 
 fn start(ns: &str, args: &[&str]) -> Proc {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
-    cmd.args(args).args(["-r", &format!("__ns:=/{ns}")]).stdout(Stdio::null()).stderr(Stdio::inherit());
+    cmd.args(args)
+        .args(["-r", &format!("__ns:=/{ns}")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
     Proc(cmd.spawn().expect("start arlight node"))
 }
 
 fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f32 {
-    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+    a.normalize()
+        .dot(b.normalize())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 #[test]
@@ -39,85 +49,183 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     let mut n = node("pipeline_observer");
     // Every sample, including the history a stage keeps for subscribers that match late.
     let q = qos::lossless().transient_local();
-    let mut truth_pose = n.subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("ground_truth/pose"), q.clone()).unwrap();
-    let mut truth_light = n.subscribe::<r2r::arlight_msgs::msg::LightEstimate>(&topic("ground_truth/light"), q.clone()).unwrap();
-    let mut status = n.subscribe::<r2r::arlight_msgs::msg::TrackingStatus>(&topic("fusion/status"), q.clone()).unwrap();
-    let mut pose = n.subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("fusion/pose"), q.clone()).unwrap();
-    let mut gr = n.subscribe::<r2r::arlight_msgs::msg::GBuffer>(&topic("filter/gbuffer"), q.clone()).unwrap();
-    let mut light = n.subscribe::<r2r::arlight_msgs::msg::LightEstimate>(&topic("illumination/light"), q.clone()).unwrap();
-    let mut env = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("illumination/environment"), q).unwrap();
+    let mut truth_pose = n
+        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("ground_truth/pose"), q.clone())
+        .unwrap();
+    let mut truth_light = n
+        .subscribe::<r2r::arlight_msgs::msg::LightEstimate>(&topic("ground_truth/light"), q.clone())
+        .unwrap();
+    let mut status = n
+        .subscribe::<r2r::arlight_msgs::msg::TrackingStatus>(&topic("fusion/status"), q.clone())
+        .unwrap();
+    let mut pose = n
+        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("fusion/pose"), q.clone())
+        .unwrap();
+    let mut gr = n
+        .subscribe::<r2r::arlight_msgs::msg::GBuffer>(&topic("filter/gbuffer"), q.clone())
+        .unwrap();
+    let mut light = n
+        .subscribe::<r2r::arlight_msgs::msg::LightEstimate>(&topic("illumination/light"), q.clone())
+        .unwrap();
+    let mut env = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("illumination/environment"), q)
+        .unwrap();
 
     // A small volume keeps the debug-free release test quick; the workspace still holds the desk.
-    let _fusion = start(&ns, &["node", "fusion", "--ros-args", "-p", "volume.resolution:=128"]);
+    let _fusion = start(
+        &ns,
+        &[
+            "node",
+            "fusion",
+            "--ros-args",
+            "-p",
+            "volume.resolution:=128",
+        ],
+    );
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
     let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
     // Start the sensor only once this observer sees every stage's publisher, so no stage output
     // of the first frame goes out before our subscriptions match.
-    let outputs = ["fusion/status", "fusion/pose", "filter/gbuffer", "illumination/light", "illumination/environment"];
-    let visible = |n: &r2r::Node| outputs.iter().all(|t| n.get_publishers_info_by_topic(&topic(t), false).is_ok_and(|p| !p.is_empty()));
+    let outputs = [
+        "fusion/status",
+        "fusion/pose",
+        "filter/gbuffer",
+        "illumination/light",
+        "illumination/environment",
+    ];
+    let visible = |n: &r2r::Node| {
+        outputs.iter().all(|t| {
+            n.get_publishers_info_by_topic(&topic(t), false)
+                .is_ok_and(|p| !p.is_empty())
+        })
+    };
     let mut seen = false;
-    spin_until(&mut [], Duration::from_secs(60), "the stages' publishers", || {
-        seen = seen || visible(&n);
-        seen
-    });
+    spin_until(
+        &mut [],
+        Duration::from_secs(60),
+        "the stages' publishers",
+        || {
+            seen = seen || visible(&n);
+            seen
+        },
+    );
     let path = format!("path:={MITSUBA}");
     let _sensor = start(
         &ns,
-        &["node", "sensor", "--ros-args", "-p", &path, "-p", "rate:=fixed", "-p", "fixed_rate_hz:=5.0", "-p", "reliable:=true", "-p", "wait_for_subscribers:=2"],
+        &[
+            "node",
+            "sensor",
+            "--ros-args",
+            "-p",
+            &path,
+            "-p",
+            "rate:=fixed",
+            "-p",
+            "fixed_rate_hz:=5.0",
+            "-p",
+            "reliable:=true",
+            "-p",
+            "wait_for_subscribers:=2",
+        ],
     );
 
     type Stamp = i64;
     let s = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
-    let (mut truth_t, mut est_t) = (BTreeMap::<Stamp, glam::DVec3>::new(), BTreeMap::<Stamp, glam::DVec3>::new());
-    let (mut truth_l, mut est_l) = (BTreeMap::<Stamp, glam::Vec3>::new(), BTreeMap::<Stamp, glam::Vec3>::new());
+    let (mut truth_t, mut est_t) = (
+        BTreeMap::<Stamp, glam::DVec3>::new(),
+        BTreeMap::<Stamp, glam::DVec3>::new(),
+    );
+    let (mut truth_l, mut est_l) = (
+        BTreeMap::<Stamp, glam::Vec3>::new(),
+        BTreeMap::<Stamp, glam::Vec3>::new(),
+    );
     let (mut statuses, mut static_fraction, mut envs) = (Vec::new(), Vec::new(), 0usize);
-    spin_until(&mut [&mut n], Duration::from_secs(300), "light estimates for all 30 frames", || {
-        while let Some(Some(m)) = truth_pose.next().now_or_never() {
-            truth_t.insert(s(&m.header.stamp), convert::pose_from_msg(&m.pose).unwrap().translation);
-        }
-        while let Some(Some(m)) = pose.next().now_or_never() {
-            assert_eq!(m.header.frame_id, "world");
-            est_t.insert(s(&m.header.stamp), convert::pose_from_msg(&m.pose).unwrap().translation);
-        }
-        while let Some(Some(m)) = status.next().now_or_never() {
-            statuses.push(m.status);
-        }
-        while let Some(Some(m)) = truth_light.next().now_or_never() {
-            truth_l.insert(s(&m.header.stamp), convert::light_from_msg(&m).unwrap().dominant_direction_world);
-        }
-        while let Some(Some(m)) = gr.next().now_or_never() {
-            let (g, _) = convert::gbuffer_from_msg(&m).unwrap();
-            let mask = g.source.unwrap();
-            let valid = mask.as_slice().iter().filter(|p| **p != arlight_core::PixelSource::Invalid).count();
-            let stat = mask.as_slice().iter().filter(|p| **p == arlight_core::PixelSource::Static).count();
-            static_fraction.push(stat as f64 / valid.max(1) as f64);
-        }
-        while let Some(Some(m)) = light.next().now_or_never() {
-            let l = convert::light_from_msg(&m).expect("a well-formed, finite estimate");
-            est_l.insert(s(&m.header.stamp), l.dominant_direction_world);
-        }
-        while let Some(Some(m)) = env.next().now_or_never() {
-            assert_eq!((m.width, m.height, m.encoding.as_str()), (128, 64, "rgb8"));
-            envs += 1;
-        }
-        est_l.len() >= 30 && envs >= 30 && statuses.len() >= 30
-    });
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(300),
+        "light estimates for all 30 frames",
+        || {
+            while let Some(Some(m)) = truth_pose.next().now_or_never() {
+                truth_t.insert(
+                    s(&m.header.stamp),
+                    convert::pose_from_msg(&m.pose).unwrap().translation,
+                );
+            }
+            while let Some(Some(m)) = pose.next().now_or_never() {
+                assert_eq!(m.header.frame_id, "world");
+                est_t.insert(
+                    s(&m.header.stamp),
+                    convert::pose_from_msg(&m.pose).unwrap().translation,
+                );
+            }
+            while let Some(Some(m)) = status.next().now_or_never() {
+                statuses.push(m.status);
+            }
+            while let Some(Some(m)) = truth_light.next().now_or_never() {
+                truth_l.insert(
+                    s(&m.header.stamp),
+                    convert::light_from_msg(&m)
+                        .unwrap()
+                        .dominant_direction_world,
+                );
+            }
+            while let Some(Some(m)) = gr.next().now_or_never() {
+                let (g, _) = convert::gbuffer_from_msg(&m).unwrap();
+                let mask = g.source.unwrap();
+                let valid = mask
+                    .as_slice()
+                    .iter()
+                    .filter(|p| **p != arlight_core::PixelSource::Invalid)
+                    .count();
+                let stat = mask
+                    .as_slice()
+                    .iter()
+                    .filter(|p| **p == arlight_core::PixelSource::Static)
+                    .count();
+                static_fraction.push(stat as f64 / valid.max(1) as f64);
+            }
+            while let Some(Some(m)) = light.next().now_or_never() {
+                let l = convert::light_from_msg(&m).expect("a well-formed, finite estimate");
+                est_l.insert(s(&m.header.stamp), l.dominant_direction_world);
+            }
+            while let Some(Some(m)) = env.next().now_or_never() {
+                assert_eq!((m.width, m.height, m.encoding.as_str()), (128, 64, "rgb8"));
+                envs += 1;
+            }
+            est_l.len() >= 30 && envs >= 30 && statuses.len() >= 30
+        },
+    );
 
     // Tracking: every frame tracked (or the bootstrapped first), positions within 1 cm of truth.
     assert_eq!(statuses.len(), 30);
-    assert_eq!(statuses[0], 0, "first frame bootstrapped from ground_truth/pose");
-    assert!(statuses[1..].iter().all(|&st| st == 1), "tracking statuses {statuses:?}");
-    let worst = est_t.iter().map(|(k, t)| t.distance(truth_t[k])).fold(0.0, f64::max);
+    assert_eq!(
+        statuses[0], 0,
+        "first frame bootstrapped from ground_truth/pose"
+    );
+    assert!(
+        statuses[1..].iter().all(|&st| st == 1),
+        "tracking statuses {statuses:?}"
+    );
+    let worst = est_t
+        .iter()
+        .map(|(k, t)| t.distance(truth_t[k]))
+        .fold(0.0, f64::max);
     assert!(worst < 0.01, "worst tracked position error {worst} m");
     // Once the volume has seen the scene, most of Gr comes from it.
     let late = &static_fraction[10..];
     assert!(late.iter().all(|&f| f > 0.5), "static fractions {late:?}");
     // Light: the estimate is in the world frame and points near the lamp (the illumination
     // library reaches ~11° median on these frames at 160×120; the graph runs it at 640×480).
-    let mut errors: Vec<f32> = est_l.iter().map(|(k, d)| angle_deg(*d, truth_l[k])).collect();
+    let mut errors: Vec<f32> = est_l
+        .iter()
+        .map(|(k, d)| angle_deg(*d, truth_l[k]))
+        .collect();
     errors.sort_by(f32::total_cmp);
     let median = errors[errors.len() / 2];
-    eprintln!("light direction error over the graph: median {median:.1}°, max {:.1}°", errors[errors.len() - 1]);
+    eprintln!(
+        "light direction error over the graph: median {median:.1}°, max {:.1}°",
+        errors[errors.len() - 1]
+    );
     assert!(median < 25.0, "median light direction error {median}°");
     assert_eq!(envs, 30);
 }

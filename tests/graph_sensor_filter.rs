@@ -11,7 +11,10 @@ use std::collections::BTreeMap;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/mitsuba/desk_front_left");
+const MITSUBA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mitsuba/desk_front_left"
+);
 
 /// A node process in its own namespace, killed when the test ends however it ends.
 struct Proc(Child);
@@ -24,7 +27,10 @@ impl Drop for Proc {
 
 fn start(ns: &str, args: &[&str]) -> Proc {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
-    cmd.args(args).args(["-r", &format!("__ns:=/{ns}")]).stdout(Stdio::null()).stderr(Stdio::inherit());
+    cmd.args(args)
+        .args(["-r", &format!("__ns:=/{ns}")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
     Proc(cmd.spawn().expect("start arlight node"))
 }
 
@@ -47,12 +53,27 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
     // Reliable keep-all, volatile: matches the sensor's lossless camera topics and the stages'
     // transient-local outputs alike.
     let q = qos::lossless();
-    let mut color = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/color/image_raw"), q.clone()).unwrap();
-    let mut depth_raw = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image_raw"), q.clone()).unwrap();
-    let mut depth = n.subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image"), q.clone()).unwrap();
-    let mut info = n.subscribe::<r2r::sensor_msgs::msg::CameraInfo>(&topic("camera/depth/camera_info"), q.clone()).unwrap();
-    let mut pose = n.subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("ground_truth/pose"), q.clone()).unwrap();
-    let mut gr = n.subscribe::<r2r::arlight_msgs::msg::GBuffer>(&topic("filter/gbuffer"), q).unwrap();
+    let mut color = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/color/image_raw"), q.clone())
+        .unwrap();
+    let mut depth_raw = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image_raw"), q.clone())
+        .unwrap();
+    let mut depth = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("camera/depth/image"), q.clone())
+        .unwrap();
+    let mut info = n
+        .subscribe::<r2r::sensor_msgs::msg::CameraInfo>(
+            &topic("camera/depth/camera_info"),
+            q.clone(),
+        )
+        .unwrap();
+    let mut pose = n
+        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&topic("ground_truth/pose"), q.clone())
+        .unwrap();
+    let mut gr = n
+        .subscribe::<r2r::arlight_msgs::msg::GBuffer>(&topic("filter/gbuffer"), q)
+        .unwrap();
 
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
     let path = format!("path:={MITSUBA}");
@@ -60,55 +81,91 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
     // topic (the filter and this test) must listen before the first frame goes out.
     let _sensor = start(
         &ns,
-        &["node", "sensor", "--ros-args", "-p", &path, "-p", "rate:=fixed", "-p", "fixed_rate_hz:=3.0", "-p", "reliable:=true", "-p", "wait_for_subscribers:=2"],
+        &[
+            "node",
+            "sensor",
+            "--ros-args",
+            "-p",
+            &path,
+            "-p",
+            "rate:=fixed",
+            "-p",
+            "fixed_rate_hz:=3.0",
+            "-p",
+            "reliable:=true",
+            "-p",
+            "wait_for_subscribers:=2",
+        ],
     );
 
     let expected = tum_stamps();
     assert_eq!(expected.len(), 30);
     let mut seen: BTreeMap<&str, Vec<i64>> = BTreeMap::new();
     let mut checked_pixels = false;
-    let done = |seen: &BTreeMap<&str, Vec<i64>>| ["color", "raw", "depth", "info", "pose", "gr"].iter().all(|k| seen.get(k).is_some_and(|v| v.len() >= 30));
-    spin_until(&mut [&mut n], Duration::from_secs(240), "30 frames on every topic", || {
-        let stamp = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
-        while let Some(Some(m)) = color.next().now_or_never() {
-            assert_eq!((m.encoding.as_str(), m.width, m.height), ("rgb8", 640, 480));
-            assert_eq!(m.header.frame_id, "camera_color_optical_frame");
-            seen.entry("color").or_default().push(stamp(&m.header.stamp));
-        }
-        while let Some(Some(m)) = depth_raw.next().now_or_never() {
-            assert_eq!(m.encoding, "16UC1");
-            seen.entry("raw").or_default().push(stamp(&m.header.stamp));
-        }
-        while let Some(Some(m)) = depth.next().now_or_never() {
-            assert_eq!(m.encoding, "32FC1");
-            if !checked_pixels {
-                // REP 118: metres, NaN where the PNG holds 0.
-                let d = convert::depth_from_msg(&m).unwrap();
-                let valid = d.valid_count();
-                assert!(valid > 100_000 && valid < 640 * 480, "{valid}");
-                checked_pixels = true;
+    let done = |seen: &BTreeMap<&str, Vec<i64>>| {
+        ["color", "raw", "depth", "info", "pose", "gr"]
+            .iter()
+            .all(|k| seen.get(k).is_some_and(|v| v.len() >= 30))
+    };
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(240),
+        "30 frames on every topic",
+        || {
+            let stamp = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
+            while let Some(Some(m)) = color.next().now_or_never() {
+                assert_eq!((m.encoding.as_str(), m.width, m.height), ("rgb8", 640, 480));
+                assert_eq!(m.header.frame_id, "camera_color_optical_frame");
+                seen.entry("color")
+                    .or_default()
+                    .push(stamp(&m.header.stamp));
             }
-            seen.entry("depth").or_default().push(stamp(&m.header.stamp));
-        }
-        while let Some(Some(m)) = info.next().now_or_never() {
-            assert_eq!(convert::camera_info_from_msg(&m).unwrap(), arlight_core::Intrinsics::kinect_vga());
-            seen.entry("info").or_default().push(stamp(&m.header.stamp));
-        }
-        while let Some(Some(m)) = pose.next().now_or_never() {
-            assert_eq!(m.header.frame_id, "world");
-            seen.entry("pose").or_default().push(stamp(&m.header.stamp));
-        }
-        while let Some(Some(m)) = gr.next().now_or_never() {
-            let (g, _) = convert::gbuffer_from_msg(&m).unwrap();
-            // No fusion node: the missing-Gv policy marks every valid pixel dynamic.
-            let mask = g.source.expect("Gr carries the mask");
-            assert!(mask.as_slice().iter().all(|s| *s != arlight_core::PixelSource::Static));
-            assert!(g.color.is_some());
-            seen.entry("gr").or_default().push(stamp(&m.header.stamp));
-        }
-        done(&seen)
-    });
+            while let Some(Some(m)) = depth_raw.next().now_or_never() {
+                assert_eq!(m.encoding, "16UC1");
+                seen.entry("raw").or_default().push(stamp(&m.header.stamp));
+            }
+            while let Some(Some(m)) = depth.next().now_or_never() {
+                assert_eq!(m.encoding, "32FC1");
+                if !checked_pixels {
+                    // REP 118: metres, NaN where the PNG holds 0.
+                    let d = convert::depth_from_msg(&m).unwrap();
+                    let valid = d.valid_count();
+                    assert!(valid > 100_000 && valid < 640 * 480, "{valid}");
+                    checked_pixels = true;
+                }
+                seen.entry("depth")
+                    .or_default()
+                    .push(stamp(&m.header.stamp));
+            }
+            while let Some(Some(m)) = info.next().now_or_never() {
+                assert_eq!(
+                    convert::camera_info_from_msg(&m).unwrap(),
+                    arlight_core::Intrinsics::kinect_vga()
+                );
+                seen.entry("info").or_default().push(stamp(&m.header.stamp));
+            }
+            while let Some(Some(m)) = pose.next().now_or_never() {
+                assert_eq!(m.header.frame_id, "world");
+                seen.entry("pose").or_default().push(stamp(&m.header.stamp));
+            }
+            while let Some(Some(m)) = gr.next().now_or_never() {
+                let (g, _) = convert::gbuffer_from_msg(&m).unwrap();
+                // No fusion node: the missing-Gv policy marks every valid pixel dynamic.
+                let mask = g.source.expect("Gr carries the mask");
+                assert!(mask
+                    .as_slice()
+                    .iter()
+                    .all(|s| *s != arlight_core::PixelSource::Static));
+                assert!(g.color.is_some());
+                seen.entry("gr").or_default().push(stamp(&m.header.stamp));
+            }
+            done(&seen)
+        },
+    );
     for (topic, stamps) in &seen {
-        assert_eq!(stamps, &expected, "{topic}: every frame once, in order, with the TUM stamp");
+        assert_eq!(
+            stamps, &expected,
+            "{topic}: every frame once, in order, with the TUM stamp"
+        );
     }
 }

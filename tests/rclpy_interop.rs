@@ -11,14 +11,19 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn python() -> String {
-    std::env::var("ARLIGHT_PREFIX").map(|p| format!("{p}/bin/python")).expect("ARLIGHT_PREFIX (run through `make test`)")
+    std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)")
 }
 
 #[test]
 fn rclpy_receives_light_and_image_from_r2r() {
     let light_topic = unique_topic("light");
     let image_topic = unique_topic("image");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/python/receive_light_and_image.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/python/receive_light_and_image.py"
+    );
     let mut child = Command::new(python())
         .args([script, &light_topic, &image_topic, "40"])
         .stdout(Stdio::piped())
@@ -27,13 +32,31 @@ fn rclpy_receives_light_and_image_from_r2r() {
         .expect("start python");
 
     let mut n = node("r2r_to_rclpy");
-    let light_pub = n.create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(&light_topic, qos::stage_output()).unwrap();
-    let image_pub = n.create_publisher::<r2r::sensor_msgs::msg::Image>(&image_topic, qos::stage_output()).unwrap();
+    let light_pub = n
+        .create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(
+            &light_topic,
+            qos::stage_output(),
+        )
+        .unwrap();
+    let image_pub = n
+        .create_publisher::<r2r::sensor_msgs::msg::Image>(&image_topic, qos::stage_output())
+        .unwrap();
     // Wait for the Python subscriptions to match instead of sleeping.
-    spin_until(&mut [], Duration::from_secs(40), "rclpy subscriptions", || {
-        light_pub.get_inter_process_subscription_count().unwrap_or(0) > 0
-            && image_pub.get_inter_process_subscription_count().unwrap_or(0) > 0
-    });
+    spin_until(
+        &mut [],
+        Duration::from_secs(40),
+        "rclpy subscriptions",
+        || {
+            light_pub
+                .get_inter_process_subscription_count()
+                .unwrap_or(0)
+                > 0
+                && image_pub
+                    .get_inter_process_subscription_count()
+                    .unwrap_or(0)
+                    > 0
+        },
+    );
 
     let light = LightEstimate {
         stamp: 1700000000.5,
@@ -44,7 +67,9 @@ fn rclpy_receives_light_and_image_from_r2r() {
         sample_count: 999,
         ..Default::default()
     };
-    let image = Image::from_fn(640, 480, |u, v| [(u % 251) as u8, (v % 241) as u8, ((u + v) % 7) as u8]);
+    let image = Image::from_fn(640, 480, |u, v| {
+        [(u % 251) as u8, (v % 241) as u8, ((u + v) % 7) as u8]
+    });
     let image_bytes: Vec<u8> = image.as_slice().iter().flatten().copied().collect();
     let light_msg = convert::light_msg(&light, "world", "camera_color_optical_frame");
     let image_msg = convert::color_msg(&image, 1700000000.5, "camera_color_optical_frame");
@@ -63,18 +88,32 @@ fn rclpy_receives_light_and_image_from_r2r() {
             assert!(status.success(), "rclpy receiver failed: {status}");
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(45), "rclpy receiver did not finish");
+        assert!(
+            start.elapsed() < Duration::from_secs(45),
+            "rclpy receiver did not finish"
+        );
     }
     let mut out = String::new();
-    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    let got: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON line from rclpy");
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut out)
+        .unwrap();
+    let got: serde_json::Value =
+        serde_json::from_str(out.trim()).expect("one JSON line from rclpy");
 
     let l = &got["light"];
     assert_eq!(l["frame_id"], "world");
     assert_eq!(l["sec"], 1700000000);
     assert_eq!(l["nanosec"], 500000000);
     assert_eq!(l["sh_bands"], 4);
-    let sh: Vec<f32> = l["sh"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+    let sh: Vec<f32> = l["sh"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
     assert_eq!(sh, light.sh_world.to_vec());
     assert_eq!(l["ambient"].as_array().unwrap().len(), 27);
     assert!((l["dir"][2].as_f64().unwrap() - 0.766044).abs() < 1e-6);
@@ -82,11 +121,19 @@ fn rclpy_receives_light_and_image_from_r2r() {
     assert!((l["confidence"].as_f64().unwrap() - 0.75).abs() < 1e-7);
 
     let i = &got["image"];
-    assert_eq!((i["width"].as_u64(), i["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(
+        (i["width"].as_u64(), i["height"].as_u64()),
+        (Some(640), Some(480))
+    );
     assert_eq!(i["encoding"], "rgb8");
     assert_eq!(i["step"], 1920);
     assert_eq!(i["len"], 640 * 480 * 3);
-    let first: Vec<u8> = i["first_pixels"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as u8).collect();
+    let first: Vec<u8> = i["first_pixels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap() as u8)
+        .collect();
     assert_eq!(first, image_bytes[..9].to_vec());
     let checksum = image_bytes.iter().map(|&b| b as u64).sum::<u64>() % 1000003;
     assert_eq!(i["checksum"].as_u64(), Some(checksum));

@@ -16,14 +16,31 @@ fn exchange<T>(msg: &T) -> T
 where
     T: r2r::WrappedTypesupport + Clone + 'static,
 {
-    let topic = unique_topic(std::any::type_name::<T>().rsplit("::").next().unwrap_or("msg"));
+    let topic = unique_topic(
+        std::any::type_name::<T>()
+            .rsplit("::")
+            .next()
+            .unwrap_or("msg"),
+    );
     let mut publisher_node = node("pub");
     let mut subscriber_node = node("sub");
-    let publisher = publisher_node.create_publisher::<T>(&topic, qos::stage_output()).unwrap();
-    let mut sub = subscriber_node.subscribe::<T>(&topic, qos::stage_output()).unwrap();
-    spin_until(&mut [&mut subscriber_node], LIMIT, "subscriber discovery", || {
-        publisher.get_inter_process_subscription_count().unwrap_or(0) > 0
-    });
+    let publisher = publisher_node
+        .create_publisher::<T>(&topic, qos::stage_output())
+        .unwrap();
+    let mut sub = subscriber_node
+        .subscribe::<T>(&topic, qos::stage_output())
+        .unwrap();
+    spin_until(
+        &mut [&mut subscriber_node],
+        LIMIT,
+        "subscriber discovery",
+        || {
+            publisher
+                .get_inter_process_subscription_count()
+                .unwrap_or(0)
+                > 0
+        },
+    );
     publisher.publish(msg).unwrap();
     next_message(&mut [&mut subscriber_node], &mut sub, LIMIT, &topic)
 }
@@ -34,19 +51,39 @@ fn gbuffer(view: &str, projection: Projection) -> GBuffer {
         view: view.into(),
         projection,
         t_world_view: Se3::new(DQuat::from_rotation_z(0.4), DVec3::new(0.5, -0.2, 1.3)),
-        depth: Image::from_fn(w, h, |u, v| if (u + v) % 7 == 0 { f32::NAN } else { 0.5 + 0.01 * (u * v) as f32 }),
+        depth: Image::from_fn(w, h, |u, v| {
+            if (u + v) % 7 == 0 {
+                f32::NAN
+            } else {
+                0.5 + 0.01 * (u * v) as f32
+            }
+        }),
         normals: Image::from_fn(w, h, |u, v| Vec3::new(u as f32, v as f32, 10.0).normalize()),
         weights: Some(Image::from_fn(w, h, |u, _| u as f32)),
         color: Some(Image::from_fn(w, h, |u, v| [u as u8, v as u8, 7])),
-        source: Some(Image::from_fn(w, h, |u, _| if u % 2 == 0 { PixelSource::Static } else { PixelSource::Dynamic })),
+        source: Some(Image::from_fn(w, h, |u, _| {
+            if u % 2 == 0 {
+                PixelSource::Static
+            } else {
+                PixelSource::Dynamic
+            }
+        })),
     }
 }
 
 #[test]
 fn gbuffer_crosses_with_every_attribute() {
-    let k = Intrinsics { width: 64, height: 48, ..Intrinsics::kinect_vga().downsampled(0) };
+    let k = Intrinsics {
+        width: 64,
+        height: 48,
+        ..Intrinsics::kinect_vga().downsampled(0)
+    };
     let g = gbuffer("camera", Projection::Perspective(k));
-    let got = exchange(&convert::gbuffer_msg(&g, 1700000000.25, "camera_color_optical_frame"));
+    let got = exchange(&convert::gbuffer_msg(
+        &g,
+        1700000000.25,
+        "camera_color_optical_frame",
+    ));
     let (back, stamp) = convert::gbuffer_from_msg(&got).unwrap();
     assert!((stamp - 1700000000.25).abs() < 1e-6);
     assert_eq!(got.header.frame_id, "camera_color_optical_frame");
@@ -54,13 +91,29 @@ fn gbuffer_crosses_with_every_attribute() {
     assert_eq!(back.color, g.color);
     assert_eq!(back.source, g.source);
     assert_eq!(back.weights, g.weights);
-    let same_depth = back.depth.as_slice().iter().zip(g.depth.as_slice()).all(|(a, b)| a == b || (a.is_nan() && b.is_nan()));
+    let same_depth = back
+        .depth
+        .as_slice()
+        .iter()
+        .zip(g.depth.as_slice())
+        .all(|(a, b)| a == b || (a.is_nan() && b.is_nan()));
     assert!(same_depth);
 }
 
 #[test]
 fn gbuffer_array_crosses_with_orthographic_projections() {
-    let ortho = |view| gbuffer(view, Projection::Orthographic { width: 32, height: 16, pixels_per_metre: Vec2::new(16.0, 8.0), cx: 15.5, cy: 7.5 });
+    let ortho = |view| {
+        gbuffer(
+            view,
+            Projection::Orthographic {
+                width: 32,
+                height: 16,
+                pixels_per_metre: Vec2::new(16.0, 8.0),
+                cx: 15.5,
+                cy: 7.5,
+            },
+        )
+    };
     let buffers = vec![ortho("left"), ortho("right"), ortho("top"), ortho("light")];
     let got = exchange(&convert::gbuffer_array_msg(&buffers, 3.0, "world"));
     let (back, _) = convert::gbuffer_array_from_msg(&got).unwrap();
@@ -83,12 +136,20 @@ fn light_estimate_crosses() {
         confidence: 0.87,
         sample_count: 4321,
     };
-    let got = exchange(&convert::light_msg(&l, "world", "camera_color_optical_frame"));
+    let got = exchange(&convert::light_msg(
+        &l,
+        "world",
+        "camera_color_optical_frame",
+    ));
     assert_eq!(got.sh_bands, 4);
     let back = convert::light_from_msg(&got).unwrap();
     assert_eq!(back.sh_world, l.sh_world);
     assert_eq!(back.ambient_sh_rgb, l.ambient_sh_rgb);
-    assert!(back.dominant_direction_world.distance(l.dominant_direction_world) < 1e-6);
+    assert!(
+        back.dominant_direction_world
+            .distance(l.dominant_direction_world)
+            < 1e-6
+    );
     assert_eq!((back.confidence, back.sample_count), (0.87, 4321));
     assert_eq!(got.camera_frame_id, "camera_color_optical_frame");
 }
@@ -96,13 +157,30 @@ fn light_estimate_crosses() {
 #[test]
 fn tf_pose_and_direction_cross() {
     let t = Se3::new(DQuat::from_rotation_x(-2.0), DVec3::new(-0.58, -1.46, 1.13));
-    let tf = exchange(&convert::tf_message(&t, 1.5, "world", "camera_color_optical_frame"));
+    let tf = exchange(&convert::tf_message(
+        &t,
+        1.5,
+        "world",
+        "camera_color_optical_frame",
+    ));
     let back = convert::se3_from_transform(&tf.transforms[0].transform).unwrap();
     assert!(back.rotation_angle_to(&t) < 1e-9 && back.translation.distance(t.translation) < 1e-12);
-    assert_eq!(tf.transforms[0].child_frame_id, "camera_color_optical_frame");
+    assert_eq!(
+        tf.transforms[0].child_frame_id,
+        "camera_color_optical_frame"
+    );
     let pose = exchange(&convert::pose_stamped_msg(&t, 1.5, "world"));
-    assert!(convert::pose_from_msg(&pose.pose).unwrap().translation.distance(t.translation) < 1e-12);
-    let l = LightEstimate { dominant_direction_world: Vec3::new(0.0, 0.6, 0.8), ..Default::default() };
+    assert!(
+        convert::pose_from_msg(&pose.pose)
+            .unwrap()
+            .translation
+            .distance(t.translation)
+            < 1e-12
+    );
+    let l = LightEstimate {
+        dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
+        ..Default::default()
+    };
     let d = exchange(&convert::dominant_direction_msg(&l, "world"));
     assert_eq!((d.vector.y, d.vector.z), (0.6f32 as f64, 0.8f32 as f64));
 }
@@ -110,14 +188,26 @@ fn tf_pose_and_direction_cross() {
 #[test]
 fn camera_topics_cross() {
     let k = Intrinsics::kinect_vga();
-    let depth = Image::from_fn(k.width, k.height, |u, v| if u < 10 { f32::NAN } else { 0.5 + (u + v) as f32 * 0.001 });
-    let color = Image::from_fn(k.width, k.height, |u, v| [(u % 256) as u8, (v % 256) as u8, 42]);
-    let mm = convert::depth_from_msg(&exchange(&convert::depth_mm_msg(&depth, 2.0, "cam"))).unwrap();
+    let depth = Image::from_fn(k.width, k.height, |u, v| {
+        if u < 10 {
+            f32::NAN
+        } else {
+            0.5 + (u + v) as f32 * 0.001
+        }
+    });
+    let color = Image::from_fn(k.width, k.height, |u, v| {
+        [(u % 256) as u8, (v % 256) as u8, 42]
+    });
+    let mm =
+        convert::depth_from_msg(&exchange(&convert::depth_mm_msg(&depth, 2.0, "cam"))).unwrap();
     let m = convert::depth_from_msg(&exchange(&convert::depth_m_msg(&depth, 2.0, "cam"))).unwrap();
     assert!(mm.get(5, 5).is_nan() && m.get(5, 5).is_nan());
     assert!((mm.get(300, 200) - depth.get(300, 200)).abs() <= 5e-4);
     assert_eq!(m.get(300, 200), depth.get(300, 200));
-    assert_eq!(convert::color_from_msg(&exchange(&convert::color_msg(&color, 2.0, "cam"))).unwrap(), color);
+    assert_eq!(
+        convert::color_from_msg(&exchange(&convert::color_msg(&color, 2.0, "cam"))).unwrap(),
+        color
+    );
     let info = exchange(&convert::camera_info_msg(&k, 2.0, "cam"));
     assert_eq!(convert::camera_info_from_msg(&info).unwrap(), k);
 }

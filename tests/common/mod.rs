@@ -10,7 +10,11 @@ use std::time::{Duration, Instant};
 pub fn unique_topic(base: &str) -> String {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static N: AtomicUsize = AtomicUsize::new(0);
-    format!("arlight_test/{base}_{}_{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+    format!(
+        "arlight_test/{base}_{}_{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 /// A node of its own for one test.
@@ -22,10 +26,18 @@ pub fn node(name: &str) -> r2r::Node {
 /// Spins `nodes` until `done()` holds; panics with `what` after `limit`. With no nodes to spin
 /// (publisher-only nodes have nothing to wait on; DDS discovery runs on its own threads) it
 /// polls every 10 ms.
-pub fn spin_until(nodes: &mut [&mut r2r::Node], limit: Duration, what: &str, mut done: impl FnMut() -> bool) {
+pub fn spin_until(
+    nodes: &mut [&mut r2r::Node],
+    limit: Duration,
+    what: &str,
+    mut done: impl FnMut() -> bool,
+) {
     let start = Instant::now();
     while !done() {
-        assert!(start.elapsed() < limit, "timed out after {limit:?} waiting for {what}");
+        assert!(
+            start.elapsed() < limit,
+            "timed out after {limit:?} waiting for {what}"
+        );
         if nodes.is_empty() {
             std::thread::sleep(Duration::from_millis(10));
         }

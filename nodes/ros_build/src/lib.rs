@@ -26,6 +26,7 @@ pub fn link_libpython() {
             "cannot run {python} to find libpython: run ./tools/setup.sh (or `. tools/env.sh`) first"
         ),
     };
-    let arg = format!("-Wl,-rpath,{libdir},-L{libdir},--no-as-needed,-lpython{version},--as-needed");
+    let arg =
+        format!("-Wl,-rpath,{libdir},-L{libdir},--no-as-needed,-lpython{version},--as-needed");
     println!("cargo:rustc-link-arg={arg}");
 }
