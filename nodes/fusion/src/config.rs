@@ -215,30 +215,16 @@ pub struct FusionConfig {
     pub initial_pose: PoseConfig,
 }
 
-/// A parameter value that parsed but cannot work; `key` is relative to the section.
-#[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("{SECTION}.{key} = {value}: {reason}")]
-pub struct InvalidParameter {
-    pub key: &'static str,
-    pub value: String,
-    pub reason: &'static str,
-}
+pub use arlight_core::config::InvalidParameter;
 
+/// [`InvalidParameter::check`] for this section.
 fn check(
     ok: bool,
     key: &'static str,
     value: impl ToString,
     reason: &'static str,
 ) -> Result<(), InvalidParameter> {
-    if ok {
-        Ok(())
-    } else {
-        Err(InvalidParameter {
-            key,
-            value: value.to_string(),
-            reason,
-        })
-    }
+    InvalidParameter::check(SECTION, ok, key, value, reason)
 }
 
 fn check_positive(
@@ -292,11 +278,7 @@ impl FusionConfig {
     /// Reads the `fusion` section of `file` (defaults where absent) and validates it; errors name
     /// the file and the full key, e.g. `fusion.volume.resolution`.
     pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {
-        let config: Self = file.section(SECTION)?;
-        config
-            .validate()
-            .map_err(|e| file.invalid(&format!("{SECTION}.{}", e.key), e.value, e.reason))?;
-        Ok(config)
+        file.validated_section(SECTION, Self::validate)
     }
 
     /// Rejects values the stage cannot work with, naming the first offending key.
