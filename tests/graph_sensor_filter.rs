@@ -5,34 +5,15 @@
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
-use common::{node, spin_until};
+use common::{node, spin_until, start_node as start};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 const MITSUBA: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../../shared/data/mitsuba/desk_front_left"
 );
-
-/// A node process in its own namespace, killed when the test ends however it ends.
-struct Proc(Child);
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn start(ns: &str, args: &[&str]) -> Proc {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
-    cmd.args(args)
-        .args(["-r", &format!("__ns:=/{ns}")])
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit());
-    Proc(cmd.spawn().expect("start arlight node"))
-}
 
 fn tum_stamps() -> Vec<i64> {
     let text = std::fs::read_to_string(format!("{MITSUBA}/rgb.txt")).unwrap();

@@ -4,6 +4,7 @@
 
 use arlight_ros::r2r;
 use futures::{FutureExt, Stream, StreamExt};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A topic name no other test (or test run) uses.
@@ -62,4 +63,24 @@ pub fn next_message<T, S: Stream<Item = T> + Unpin>(
         got.is_some()
     });
     got.expect("spin_until returned")
+}
+
+/// A node process of the test graph in namespace `ns`, killed when the test ends however it ends.
+pub struct NodeProc(Child);
+
+impl Drop for NodeProc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts `arlight <args>` (`node <stage> --ros-args …`) with its namespace set to `/ns`.
+pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
+    cmd.args(args)
+        .args(["-r", &format!("__ns:=/{ns}")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
+    NodeProc(cmd.spawn().expect("start arlight node"))
 }

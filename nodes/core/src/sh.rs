@@ -125,6 +125,19 @@ pub fn equirect(c: &ShCoeffs, width: u32, height: u32) -> crate::Image<f32> {
     })
 }
 
+/// [`equirect`] as a picture for a person: radiance scaled so the brightest direction is white,
+/// sRGB-encoded gray; negative SH ringing shows as black.
+pub fn equirect_picture(c: &ShCoeffs, width: u32, height: u32) -> crate::ColorImage {
+    let radiance = equirect(c, width, height);
+    let peak = radiance
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
+    radiance.map(|&r| [crate::image::linear_to_srgb8((r / peak).clamp(0.0, 1.0)); 3])
+}
+
 /// The rgb SH in ARCore's ambient layout: bands 0..2 (9 coefficients), interleaved r, g, b.
 pub fn to_arcore_rgb(r: &ShCoeffs, g: &ShCoeffs, b: &ShCoeffs) -> [f32; 27] {
     std::array::from_fn(|i| [r, g, b][i % 3][i / 3])

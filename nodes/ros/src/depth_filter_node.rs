@@ -8,7 +8,7 @@ use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
-use futures::{FutureExt, Stream, StreamExt};
+
 use r2r::{arlight_msgs, sensor_msgs};
 use std::path::Path;
 use std::time::Duration;
@@ -34,27 +34,6 @@ pub struct FilterStats {
     pub published: usize,
     pub without_gv: usize,
     pub rejected: usize,
-}
-
-/// Drains every message a stream has ready into the synchroniser, converting with `conv`.
-fn drain<M, S: Stream<Item = M> + Unpin>(
-    stream: &mut S,
-    sync: &mut ExactSync<Part, 4>,
-    slot: usize,
-    stamp: impl Fn(&M) -> i64,
-    conv: impl Fn(&M) -> Result<Part, convert::ConvertError>,
-    ready: &mut Vec<(i64, [Option<Part>; 4])>,
-    stats: &mut FilterStats,
-) {
-    while let Some(Some(m)) = stream.next().now_or_never() {
-        match conv(&m) {
-            Ok(part) => ready.extend(sync.add(stamp(&m), slot, part)),
-            Err(e) => {
-                stats.rejected += 1;
-                tracing::warn!("dropping a malformed message: {e}");
-            }
-        }
-    }
 }
 
 /// Runs the node until SIGINT.
@@ -98,41 +77,33 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
         sync.set_required(GV, fusion_up);
         let mut ready = Vec::new();
         let st = &mut stats;
-        drain(
+        st.rejected += sync.drain(
             &mut color,
-            &mut sync,
             COLOR,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())),
             &mut ready,
-            st,
         );
-        drain(
+        st.rejected += sync.drain(
             &mut depth,
-            &mut sync,
             DEPTH,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::depth_from_msg(m).map(Part::Depth),
             &mut ready,
-            st,
         );
-        drain(
+        st.rejected += sync.drain(
             &mut info,
-            &mut sync,
             INFO,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::camera_info_from_msg(m).map(Part::Info),
             &mut ready,
-            st,
         );
-        drain(
+        st.rejected += sync.drain(
             &mut gv,
-            &mut sync,
             GV,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g))),
             &mut ready,
-            st,
         );
         while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
             ready.push(set);

@@ -9,7 +9,7 @@ use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{frames, DepthImage, Intrinsics, Se3};
 use arlight_fusion::{Fusion, FusionConfig, FusionInput, TrackingStatus};
-use futures::{FutureExt, Stream, StreamExt};
+use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs, tf2_msgs};
 use std::path::Path;
 use std::time::Duration;
@@ -30,22 +30,6 @@ fn status_code(s: TrackingStatus) -> u8 {
         TrackingStatus::Degenerate => 2,
         TrackingStatus::Lost => 3,
         TrackingStatus::Relocalised => 4,
-    }
-}
-
-fn drain<M, S: Stream<Item = M> + Unpin>(
-    stream: &mut S,
-    sync: &mut ExactSync<Part, 3>,
-    slot: usize,
-    stamp: impl Fn(&M) -> i64,
-    conv: impl Fn(&M) -> Result<Part, convert::ConvertError>,
-    ready: &mut Vec<(i64, [Option<Part>; 3])>,
-) {
-    while let Some(Some(m)) = stream.next().now_or_never() {
-        match conv(&m) {
-            Ok(part) => ready.extend(sync.add(stamp(&m), slot, part)),
-            Err(e) => tracing::warn!("dropping a malformed message: {e}"),
-        }
     }
 }
 
@@ -104,25 +88,22 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             }
         }
         let mut ready = Vec::new();
-        drain(
+        sync.drain(
             &mut depth,
-            &mut sync,
             DEPTH,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())),
             &mut ready,
         );
-        drain(
+        sync.drain(
             &mut info,
-            &mut sync,
             INFO,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::camera_info_from_msg(m).map(Part::Info),
             &mut ready,
         );
-        drain(
+        sync.drain(
             &mut gt_pose,
-            &mut sync,
             POSE,
             |m| stamp_ns(&m.header.stamp),
             |m| convert::pose_from_msg(&m.pose).map(Part::Pose),

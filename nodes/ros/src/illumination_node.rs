@@ -8,7 +8,7 @@ use crate::runner::{self, NodeError};
 use crate::sync::stamp_ns;
 use crate::sync::time_from_ns;
 use crate::{convert, qos};
-use arlight_core::{frames, sh, GBuffer, Image, LightEstimate};
+use arlight_core::{frames, sh, GBuffer};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
@@ -18,23 +18,6 @@ use std::time::Duration;
 /// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
 const ENV_WIDTH: u32 = 128;
 const ENV_HEIGHT: u32 = 64;
-
-/// The environment picture of an estimate: radiance scaled so the brightest direction is white,
-/// then sRGB-encoded; negative SH ringing shows as black.
-pub fn environment_picture(l: &LightEstimate) -> arlight_core::ColorImage {
-    let radiance = sh::equirect(&l.sh_world, ENV_WIDTH, ENV_HEIGHT);
-    let peak = radiance
-        .as_slice()
-        .iter()
-        .copied()
-        .fold(0.0f32, f32::max)
-        .max(1e-6);
-    let img: Image<[u8; 3]> = radiance.map(|&r| {
-        let v = arlight_core::image::linear_to_srgb8((r / peak).clamp(0.0, 1.0));
-        [v, v, v]
-    });
-    img
-}
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
@@ -107,7 +90,11 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             let mut dir = convert::dominant_direction_msg(&estimate, frames::WORLD);
             dir.header.stamp = time.clone();
             dir_pub.publish(&dir)?;
-            let mut env = convert::color_msg(&environment_picture(&estimate), stamp, frames::WORLD);
+            let mut env = convert::color_msg(
+                &sh::equirect_picture(&estimate.sh_world, ENV_WIDTH, ENV_HEIGHT),
+                stamp,
+                frames::WORLD,
+            );
             env.header.stamp = time;
             env_pub.publish(&env)?;
         }

@@ -84,6 +84,31 @@ impl<T, const N: usize> ExactSync<T, N> {
         ready.then(|| (stamp, self.pending.remove(&stamp).expect("key just seen")))
     }
 
+    /// Moves every message `stream` has ready into part `slot`, converting each with `conv`, and
+    /// appends the sets this completed to `ready`. Returns how many messages were malformed
+    /// (each logged and dropped: one bad message costs its frame, not the node).
+    pub fn drain<M, E: std::fmt::Display>(
+        &mut self,
+        stream: &mut (impl futures::Stream<Item = M> + Unpin),
+        slot: usize,
+        stamp: impl Fn(&M) -> StampNs,
+        conv: impl Fn(&M) -> Result<T, E>,
+        ready: &mut Vec<(StampNs, [Option<T>; N])>,
+    ) -> usize {
+        use futures::{FutureExt, StreamExt};
+        let mut malformed = 0;
+        while let Some(Some(m)) = stream.next().now_or_never() {
+            match conv(&m) {
+                Ok(part) => ready.extend(self.add(stamp(&m), slot, part)),
+                Err(e) => {
+                    malformed += 1;
+                    tracing::warn!("dropping a malformed message: {e}");
+                }
+            }
+        }
+        malformed
+    }
+
     /// Sets dropped incomplete so far.
     pub fn dropped(&self) -> usize {
         self.dropped

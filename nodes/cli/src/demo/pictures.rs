@@ -1,7 +1,6 @@
 //! Per-frame pictures of the demo: the camera frame beside the raw depth Dc, the filtered Gr depth
 //! and Gr's static/dynamic mask, so a person sees what each stage did to each frame.
 use arlight_core::gbuffer::PixelSource;
-use arlight_core::image::linear_to_srgb8;
 use arlight_core::{sh, ColorImage, DepthImage, Image, LightEstimate};
 use glam::Vec3;
 use std::path::Path;
@@ -67,18 +66,11 @@ pub fn environment_panel(
     height: u32,
 ) -> ColorImage {
     let (ew, eh) = (width, (width / 2).min(height));
-    let radiance = sh::equirect(&estimate.sh_world, ew, eh);
-    let peak = radiance
-        .as_slice()
-        .iter()
-        .copied()
-        .fold(0.0f32, f32::max)
-        .max(1e-6);
+    let sky = sh::equirect_picture(&estimate.sh_world, ew, eh);
     let mut img = Image::filled(width, height, [40u8; 3]);
     for v in 0..eh {
         for u in 0..ew {
-            let g = linear_to_srgb8((radiance.get(u, v) / peak).clamp(0.0, 1.0));
-            img.set(u, v, [g; 3]);
+            img.set(u, v, *sky.get(u, v));
         }
     }
     mark(
