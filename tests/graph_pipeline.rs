@@ -6,7 +6,7 @@
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
-use common::{node, spin_until, start_node as start};
+use common::{node, spin_until, start_node as start, start_sensor};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -91,25 +91,7 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
             seen
         },
     );
-    let path = format!("path:={MITSUBA}");
-    let _sensor = start(
-        &ns,
-        &[
-            "node",
-            "sensor",
-            "--ros-args",
-            "-p",
-            &path,
-            "-p",
-            "rate:=fixed",
-            "-p",
-            "fixed_rate_hz:=5.0",
-            "-p",
-            "reliable:=true",
-            "-p",
-            "wait_for_subscribers:=2",
-        ],
-    );
+    let _sensor = start_sensor(&ns, MITSUBA, 5.0, 2);
 
     type Stamp = i64;
     let s = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);

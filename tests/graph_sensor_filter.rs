@@ -5,7 +5,7 @@
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
-use common::{node, spin_until, start_node as start};
+use common::{node, spin_until, start_node as start, start_sensor};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -57,27 +57,9 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
         .unwrap();
 
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
-    let path = format!("path:={MITSUBA}");
     // 3 Hz leaves the filter (release build, as `make test` runs it) time for every frame; two subscribers of the color
     // topic (the filter and this test) must listen before the first frame goes out.
-    let _sensor = start(
-        &ns,
-        &[
-            "node",
-            "sensor",
-            "--ros-args",
-            "-p",
-            &path,
-            "-p",
-            "rate:=fixed",
-            "-p",
-            "fixed_rate_hz:=3.0",
-            "-p",
-            "reliable:=true",
-            "-p",
-            "wait_for_subscribers:=2",
-        ],
-    );
+    let _sensor = start_sensor(&ns, MITSUBA, 3.0, 2);
 
     let expected = tum_stamps();
     assert_eq!(expected.len(), 30);

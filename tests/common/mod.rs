@@ -84,3 +84,31 @@ pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
         .stderr(Stdio::inherit());
     NodeProc(cmd.spawn().expect("start arlight node"))
 }
+
+/// Starts the sensor node in `/ns` playing the TUM folder `folder` losslessly at `rate_hz`,
+/// holding the first frame until `wait_for` subscribers listen.
+pub fn start_sensor(ns: &str, folder: &str, rate_hz: f64, wait_for: usize) -> NodeProc {
+    let (path, rate, wait) = (
+        format!("path:={folder}"),
+        format!("fixed_rate_hz:={rate_hz}"),
+        format!("wait_for_subscribers:={wait_for}"),
+    );
+    start_node(
+        ns,
+        &[
+            "node",
+            "sensor",
+            "--ros-args",
+            "-p",
+            &path,
+            "-p",
+            "rate:=fixed",
+            "-p",
+            &rate,
+            "-p",
+            "reliable:=true",
+            "-p",
+            &wait,
+        ],
+    )
+}
