@@ -5,6 +5,7 @@ use arlight_core::config::{ConfigError, ConfigFile};
 use arlight_depth_filter::DepthFilterConfig;
 use arlight_fusion::FusionConfig;
 use arlight_illumination::IlluminationConfig;
+use arlight_ros::params::config_yaml;
 use arlight_sensor::SensorConfig;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -32,15 +33,11 @@ pub const SECTIONS: [&str; 5] = [
 
 /// The effective YAML of one section, or an error naming the bad key.
 fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Value>, ConfigError> {
-    let yaml = |v: Result<serde_yaml::Value, serde_yaml::Error>| {
-        v.map(Some)
-            .map_err(|e| file.invalid(section, "(section)", &e.to_string()))
-    };
     match section {
-        "sensor" => yaml(serde_yaml::to_value(SensorConfig::load(file)?)),
-        "fusion" => yaml(serde_yaml::to_value(FusionConfig::from_file(file)?)),
-        "depth_filter" => yaml(serde_yaml::to_value(DepthFilterConfig::from_file(file)?)),
-        "illumination" => yaml(serde_yaml::to_value(IlluminationConfig::from_file(file)?)),
+        "sensor" => Ok(Some(config_yaml(&SensorConfig::load(file)?))),
+        "fusion" => Ok(Some(config_yaml(&FusionConfig::from_file(file)?))),
+        "depth_filter" => Ok(Some(config_yaml(&DepthFilterConfig::from_file(file)?))),
+        "illumination" => Ok(Some(config_yaml(&IlluminationConfig::from_file(file)?))),
         _ => Ok(None),
     }
 }

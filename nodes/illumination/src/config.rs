@@ -56,6 +56,10 @@ pub struct IlluminationConfig {
     pub max_view_angle_deg: f32,
     /// Largest second difference of inverse depth, relative (0 on any plane): drops depth edges.
     pub max_edge: f32,
+    /// Metres: half-baseline of the normals and edge test (module `normals`); 0 = Gr's normals.
+    pub normal_radius: f32,
+    /// Refit Static pixels' normals too instead of keeping the volume's Nv.
+    pub refit_static: bool,
     pub readout: Readout,
     /// Ambient part of the directional + ambient model (all readouts' intensity).
     pub ambient: AmbientModel,
@@ -83,6 +87,8 @@ impl Default for IlluminationConfig {
             black: 3,
             max_view_angle_deg: 75.0,
             max_edge: 0.02,
+            normal_radius: 0.0,
+            refit_static: false,
             readout: Readout::DirectionalAmbient,
             ambient: AmbientModel::SkyGround,
             time_constant: 0.1,

@@ -8,6 +8,7 @@
 use crate::config::{IlluminationConfig, SECTION};
 use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
+use crate::normals::fit_normals;
 use crate::readout::dominant;
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
@@ -82,6 +83,22 @@ impl LightEstimator {
         aux: &[GBuffer],
     ) -> Result<NormalEquations, IlluminationError> {
         let intrinsics = check_inputs(gr, aux)?;
+        let refit;
+        let gr = if self.config.normal_radius > 0.0 {
+            let _span = info_span!("fit_normals").entered();
+            refit = GBuffer {
+                normals: fit_normals(
+                    gr,
+                    &intrinsics,
+                    self.config.normal_radius,
+                    self.config.refit_static,
+                ),
+                ..gr.clone()
+            };
+            &refit
+        } else {
+            gr
+        };
         let aux = if self.config.use_aux { aux } else { &[] };
         let samples = {
             let _span = info_span!("select_samples").entered();

@@ -6,6 +6,7 @@
 //! - [`estimator`]: [`LightEstimator`], the stage (`IlluminationInput` → `LightEstimate`).
 //! - [`directions`]: the N jittered directions ωj, their SH weights, χ (eq 9), per-block offsets.
 //! - [`hull`]: the spherical Delaunay triangulation Ψ of eq 9 (convex hull of the directions).
+//! - [`normals`]: normals and edge test at a metric baseline (Gr's per-frame normals are noisy).
 //! - [`visibility`]: K(x, ωj) (eq 8) and the depth test against Gr and the auxiliary buffers.
 //! - [`transfer`]: the transfer vectors T(x) (eqs 6–7), Full and Fast (OursFast) modes.
 //! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
@@ -20,6 +21,7 @@ pub mod directions;
 pub mod error;
 pub mod estimator;
 pub mod hull;
+pub mod normals;
 pub mod random;
 pub mod readout;
 pub mod selection;

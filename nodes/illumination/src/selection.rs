@@ -12,6 +12,7 @@
 //! with `balance_normals` every bin's rows are weighted to equal total weight. Within a bin the
 //! rows are spread evenly over the image in scan order.
 use crate::config::IlluminationConfig;
+use crate::normals::baseline_px;
 use crate::solve::CHANNELS;
 use crate::transfer::TransferMode;
 use arlight_core::sh::fibonacci_sphere;
@@ -69,7 +70,7 @@ pub fn select_samples(
             (usable
                 && exposed
                 && facing(gr, intrinsics, u, v, min_cos)
-                && !on_edge(gr, u, v, config.max_edge))
+                && !on_edge(gr, intrinsics, u, v, config))
             .then(|| {
                 let sample = Sample {
                     cell: (i, j),
@@ -149,7 +150,13 @@ fn facing(gr: &GBuffer, k: &Intrinsics, u: u32, v: u32, min_cos: f32) -> bool {
 /// Whether (u, v) is on or next to a depth discontinuity: a neighbour is missing, or the second
 /// difference of inverse depth (exactly 0 on a plane under perspective) exceeds `max_edge`
 /// relative to the pixel's own inverse depth.
-fn on_edge(gr: &GBuffer, u: u32, v: u32, max_edge: f32) -> bool {
+fn on_edge(gr: &GBuffer, k: &Intrinsics, u: u32, v: u32, config: &IlluminationConfig) -> bool {
+    let z = *gr.depth.get(u, v);
+    let b = if config.normal_radius > 0.0 && z.is_finite() && z > 0.0 {
+        baseline_px(config.normal_radius, k.fx, z)
+    } else {
+        1
+    };
     let q = |du: i64, dv: i64| {
         gr.depth
             .get_checked(u as i64 + du, v as i64 + dv)
@@ -157,12 +164,12 @@ fn on_edge(gr: &GBuffer, u: u32, v: u32, max_edge: f32) -> bool {
             .map(|z| 1.0 / z)
     };
     let (Some(c), Some(l), Some(r), Some(t), Some(b)) =
-        (q(0, 0), q(-1, 0), q(1, 0), q(0, -1), q(0, 1))
+        (q(0, 0), q(-b, 0), q(b, 0), q(0, -b), q(0, b))
     else {
         return true;
     };
     let curvature = (l + r - 2.0 * c).abs().max((t + b - 2.0 * c).abs());
-    curvature > max_edge * c
+    curvature > config.max_edge * c
 }
 
 #[cfg(test)]

@@ -16,10 +16,37 @@ pub enum ParamError {
     Unknown { key: String, known: String },
 }
 
+/// The YAML of a config with its f32 fields shown as written: serde_yaml widens an f32 to f64,
+/// so 0.05 would read 0.05000000074505806 in `config check` and the parameter services. A float
+/// that is exactly an f32 is replaced by that f32's shortest decimal.
+pub fn config_yaml<C: Serialize>(config: &C) -> Value {
+    fn tidy(v: &mut Value) {
+        match v {
+            Value::Number(n) if n.is_f64() => {
+                if let Some(x) = n.as_f64() {
+                    let f = x as f32;
+                    if f as f64 == x {
+                        if let Ok(short) = f.to_string().parse::<f64>() {
+                            *v = Value::Number(short.into());
+                        }
+                    }
+                }
+            }
+            Value::Mapping(m) => m.values_mut().for_each(tidy),
+            Value::Sequence(s) => s.iter_mut().for_each(tidy),
+            Value::Tagged(t) => tidy(&mut t.value),
+            _ => {}
+        }
+    }
+    let mut value = serde_yaml::to_value(config).unwrap_or(Value::Null);
+    tidy(&mut value);
+    value
+}
+
 /// Flattens a config into (dotted key, value) pairs, in declaration order.
 pub fn flatten<C: Serialize>(config: &C) -> Vec<(String, ParameterValue)> {
     let mut out = Vec::new();
-    let value = serde_yaml::to_value(config).unwrap_or(Value::Null);
+    let value = config_yaml(config);
     flatten_into("", &value, &mut out);
     out
 }
@@ -201,6 +228,15 @@ mod tests {
         assert_eq!(keys, ["merge.k", "merge.lambda_d", "mode", "enabled"]);
         assert_eq!(f[0].1, ParameterValue::Integer(20));
         assert_eq!(f[3].1, ParameterValue::Bool(true));
+    }
+
+    #[test]
+    fn f32_fields_read_as_written() {
+        let f = flatten(&base());
+        assert_eq!(
+            f[1],
+            ("merge.lambda_d".to_owned(), ParameterValue::Double(0.05))
+        );
     }
 
     #[test]

@@ -6,12 +6,15 @@ use arlight_core::ground_truth::LightsFile;
 use arlight_core::pose::read_tum_trajectory;
 use arlight_core::{GBuffer, Image, Intrinsics, PixelSource, Projection, Se3};
 use arlight_illumination::selection::srgb_to_linear;
+use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use glam::Vec3;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub fn mitsuba_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
 }
+
+pub mod graph;
 
 /// One frame of the reference: Gr (pose in `t_world_view`), its stamp, the true light direction.
 pub struct Frame {
@@ -20,10 +23,46 @@ pub struct Frame {
     pub light_world: Vec3,
 }
 
-/// The 30 frames, each downsampled by 2^`level` (block means: linear color, depth where the whole
-/// block has one).
+/// One RGB-D frame as a sensor gives it: depth (metres, NaN = none), color, the true pose and
+/// light direction.
+#[derive(Clone)]
+pub struct RawFrame {
+    pub intrinsics: Intrinsics,
+    pub depth: Image<f32>,
+    pub color: Image<[u8; 3]>,
+    pub t_world_camera: Se3,
+    pub stamp: f64,
+    pub light_world: Vec3,
+}
+
+impl RawFrame {
+    /// Gr from this frame's depth taken as true (see [`gbuffer`]).
+    pub fn perfect(&self) -> Frame {
+        Frame {
+            gr: gbuffer(
+                self.intrinsics,
+                self.t_world_camera,
+                self.depth.clone(),
+                self.color.clone(),
+            ),
+            stamp: self.stamp,
+            light_world: self.light_world,
+        }
+    }
+}
+
+/// The 30 Mitsuba frames as Gr from true depth, each downsampled by 2^`level`.
 pub fn mitsuba_frames(level: u32) -> Vec<Frame> {
-    let dir = mitsuba_dir();
+    tum_frames(&mitsuba_dir(), "depth", level)
+        .iter()
+        .map(RawFrame::perfect)
+        .collect()
+}
+
+/// The frames of a TUM-layout dataset with lights.json (depth from the `depth_dir` column
+/// folder, e.g. `depth` or `depth_gt`), each downsampled by 2^`level` (block means: linear
+/// color, depth where the whole block has one).
+pub fn tum_frames(dir: &Path, depth_dir: &str, level: u32) -> Vec<RawFrame> {
     let lights = LightsFile::load(&dir.join("lights.json")).expect("lights.json");
     let poses = read_tum_trajectory(&dir.join("groundtruth.txt")).expect("groundtruth.txt");
     let assoc = std::fs::read_to_string(dir.join("associations.txt")).expect("associations.txt");
@@ -35,7 +74,10 @@ pub fn mitsuba_frames(level: u32) -> Vec<Frame> {
             let f: Vec<&str> = line.split_whitespace().collect();
             let stamp: f64 = f[0].parse().expect("stamp");
             let rgb = image::open(dir.join(f[1])).expect("rgb png").to_rgb8();
-            let depth = image::open(dir.join(f[3])).expect("depth png").to_luma16();
+            let depth_file = f[3].replacen("depth", depth_dir, 1);
+            let depth = image::open(dir.join(depth_file))
+                .expect("depth png")
+                .to_luma16();
             let pose = poses
                 .iter()
                 .find(|p| (p.stamp - stamp).abs() < 1e-4)
@@ -69,8 +111,11 @@ pub fn mitsuba_frames(level: u32) -> Vec<Frame> {
                 sum.map(|x| linear_to_srgb(x / (s * s) as f32))
             });
             let [x, y, z] = truth.dominant_light_dir_world;
-            Frame {
-                gr: gbuffer(k, pose, depth, color),
+            RawFrame {
+                intrinsics: k,
+                depth,
+                color,
+                t_world_camera: pose,
                 stamp,
                 light_world: Vec3::new(x as f32, y as f32, z as f32),
             }
@@ -189,4 +234,23 @@ pub fn quantile(v: &[f32], q: f32) -> f32 {
     let mut s = v.to_vec();
     s.sort_by(f32::total_cmp);
     s[((s.len() - 1) as f32 * q).round() as usize]
+}
+
+/// Dominant-direction errors (degrees) of the stage with `config`, run over `frames` in order
+/// (temporal filter included), as the node runs it.
+pub fn stage_errors(frames: &[Frame], config: IlluminationConfig) -> Vec<f32> {
+    let mut stage = LightEstimator::new(config).expect("config");
+    frames
+        .iter()
+        .map(|f| {
+            let input = IlluminationInput {
+                gr: f.gr.clone(),
+                aux: vec![],
+                t_world_camera: f.gr.t_world_view,
+                stamp: f.stamp,
+            };
+            let e = stage.estimate(input).expect("estimate");
+            angle_deg(e.dominant_direction_world, f.light_world)
+        })
+        .collect()
 }

@@ -1,0 +1,68 @@
+//! Gr's normals and depth edges at a metric baseline. The depth filter's per-frame normals are
+//! central differences over ±1 pixel of D‴ (its median passes leave steps of a few millimetres
+//! on textured surfaces, and a Kinect's noise is of that order): at 640×480 and 1 m, ±1 pixel is
+//! ±1.9 mm, so a 1 mm step tilts the normal by 15°. Measured on the Mitsuba desk with noiseless
+//! depth, those normals raise the default readout's median error from 8.0° (true depth) to 24.1°.
+//! Here both the normal and the edge test of [`crate::selection`] use differences over ±b pixels
+//! with b the pixel count of `normal_radius` metres at the pixel's depth (b = r·fx/z, at least 1),
+//! so the baseline is the same surface patch at every resolution.
+use arlight_core::{GBuffer, Image, Intrinsics, PixelSource};
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Half-baseline in pixels of `radius` metres at depth `z` under focal length `fx` (≥ 1).
+pub fn baseline_px(radius: f32, fx: f32, z: f32) -> i64 {
+    ((radius * fx / z).round() as i64).max(1)
+}
+
+/// The normal at (u, v) of `gr`'s depth from the back-projected points ±b pixels away along each
+/// axis: normalize((X(v+b) − X(v−b)) × (X(u+b) − X(u−b))), facing the camera; NaN where (u, v)
+/// or one of the four has no depth.
+pub fn depth_normal(gr: &GBuffer, k: &Intrinsics, u: u32, v: u32, radius: f32) -> Vec3 {
+    let point = |du: i64, dv: i64| {
+        let (x, y) = (u as i64 + du, v as i64 + dv);
+        gr.depth
+            .get_checked(x, y)
+            .filter(|z| z.is_finite() && **z > 0.0)
+            .map(|&z| k.unproject(x as f32, y as f32, z))
+    };
+    let Some(centre) = point(0, 0) else {
+        return Vec3::NAN;
+    };
+    let b = baseline_px(radius, k.fx, centre.z);
+    match (point(-b, 0), point(b, 0), point(0, -b), point(0, b)) {
+        (Some(l), Some(r), Some(t), Some(d)) => {
+            (d - t).cross(r - l).try_normalize().unwrap_or(Vec3::NAN)
+        }
+        _ => Vec3::NAN,
+    }
+}
+
+/// Gr's normals for the fit: with `radius` > 0, [`depth_normal`] for every pixel not marked
+/// Static (Static pixels keep the volume's fused Nv, the depth filter's choice); Gr's own
+/// normals with `radius` = 0.
+pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32, refit_static: bool) -> Image<Vec3> {
+    if radius <= 0.0 {
+        return gr.normals.clone();
+    }
+    let w = gr.depth.width();
+    let mut out = gr.normals.clone();
+    if w == 0 {
+        return out;
+    }
+    out.as_mut_slice()
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each(|(v, row)| {
+            for (u, n) in row.iter_mut().enumerate() {
+                let (u, v) = (u as u32, v as u32);
+                let fused = !refit_static
+                    && gr.source.as_ref().map(|s| *s.get(u, v)) == Some(PixelSource::Static)
+                    && n.is_finite();
+                if !fused {
+                    *n = depth_normal(gr, k, u, v, radius);
+                }
+            }
+        });
+    out
+}
