@@ -4,8 +4,10 @@
 //! and stop cleanly on SIGINT/SIGTERM. A stage node is then only its topics and its loop.
 use crate::params::{self, ParamError};
 use arlight_core::config::{ConfigError, ConfigFile};
+use futures::{Future, Stream};
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
+use std::pin::Pin;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -28,6 +30,10 @@ pub struct StageNode<C> {
     pub node: r2r::Node,
     pub config: C,
     shutdown: Arc<AtomicBool>,
+    /// The parameter services (list/get/set/describe), so `ros2 param` and rclpy clients see the
+    /// node's parameters; polled after every spin.
+    param_services: Pin<Box<dyn Future<Output = ()> + Send>>,
+    param_events: Pin<Box<dyn Stream<Item = (String, r2r::ParameterValue)> + Send>>,
 }
 
 /// Starts node `name` with section `section` of `config_file` (or the defaults). `validate`
@@ -47,16 +53,19 @@ where
         None => C::default(),
     };
     let ctx = r2r::Context::create()?;
-    let node = r2r::Node::create(ctx, name, "")?;
+    let mut node = r2r::Node::create(ctx, name, "")?;
     let config = params::declare(&node, &base).map_err(|e| NodeError::Param(e, name.into()))?;
     validate(&config).map_err(|e| NodeError::Invalid {
         node: name.into(),
         reason: e.to_string(),
     })?;
+    let (services, events) = node.make_parameter_handler()?;
     Ok(StageNode {
         node,
         config,
         shutdown: shutdown_flag(),
+        param_services: Box::pin(services),
+        param_events: Box::pin(events),
     })
 }
 
@@ -80,9 +89,20 @@ impl<C> StageNode<C> {
         self.shutdown.load(Ordering::SeqCst)
     }
 
-    /// Processes ROS events for up to `timeout` (returns early when one arrives).
+    /// Processes ROS events for up to `timeout` (returns early when one arrives), including
+    /// parameter service requests.
     pub fn spin(&mut self, timeout: Duration) {
         self.node.spin_once(timeout);
+        let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
+        let _ = self.param_services.as_mut().poll(&mut cx);
+        while let std::task::Poll::Ready(Some((name, value))) =
+            self.param_events.as_mut().poll_next(&mut cx)
+        {
+            // The stage was built from the start-up values; say so instead of pretending.
+            tracing::warn!(
+                "parameter {name} set to {value:?}: it takes effect when the node restarts"
+            );
+        }
     }
 
     /// The node's fully qualified name, for logs.
@@ -115,8 +135,8 @@ impl<C> StageNode<C> {
 
     /// Waits until `topic` has a publisher, then returns the QoS that matches all of them
     /// ([`crate::qos::matching`]): reliable from a reliable driver, best effort from a
-    /// sensor-data one. `None` when shutdown came first.
-    pub fn wait_for_publisher_qos(&self, topic: &str) -> Option<r2r::QosProfile> {
+    /// sensor-data one. `None` when shutdown came first. The node keeps serving meanwhile.
+    pub fn wait_for_publisher_qos(&mut self, topic: &str) -> Option<r2r::QosProfile> {
         let name = self.resolve(topic);
         let mut logged = false;
         while !self.shutting_down() {
@@ -130,7 +150,8 @@ impl<C> StageNode<C> {
                 tracing::info!("waiting for a publisher of {name}");
                 logged = true;
             }
-            std::thread::sleep(Duration::from_millis(50));
+            // Keep serving (parameter services) while waiting.
+            self.spin(Duration::from_millis(50));
         }
         None
     }

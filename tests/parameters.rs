@@ -1,0 +1,74 @@
+//! Every config key of a stage is a ROS parameter of its node, with the paper's value as default
+//! and command-line overrides applied, served through the standard parameter services — checked
+//! with rclpy's GetParameters/ListParameters clients (what `ros2 param get/list` use).
+mod common;
+
+use common::start_node;
+use std::process::Command;
+
+#[test]
+fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
+    let ns = format!("param_test_{}", std::process::id());
+    let _filter = start_node(
+        &ns,
+        &[
+            "node",
+            "depth_filter",
+            "--ros-args",
+            "-p",
+            "merge.lambda_d:=0.03",
+        ],
+    );
+    let python = std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/python/get_parameters.py"
+    );
+    let node = format!("/{ns}/depth_filter");
+    let out = Command::new(python)
+        .args([
+            script,
+            &node,
+            "40",
+            "merge.lambda_d",
+            "merge.k",
+            "merge.lambda_i",
+            "denoise.k",
+            "cleanup.k",
+        ])
+        .output()
+        .expect("run python");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    let v = &got["values"];
+    assert!(
+        (v["merge.lambda_d"].as_f64().unwrap() - 0.03).abs() < 1e-9,
+        "override applied: {v}"
+    );
+    // The paper's values (Section 4): k = 20, λI = 7 for D′; k = 8 for D″; k = 2 for D‴.
+    assert_eq!(v["merge.k"], 20);
+    assert_eq!(v["merge.lambda_i"].as_f64(), Some(7.0));
+    assert_eq!(v["denoise.k"], 8);
+    assert_eq!(v["cleanup.k"], 2);
+    let names: Vec<&str> = got["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    for key in [
+        "merge.lambda_d",
+        "denoise.subsample",
+        "cleanup.enabled",
+        "min_weight",
+    ] {
+        assert!(names.contains(&key), "{key} missing from {names:?}");
+    }
+}
