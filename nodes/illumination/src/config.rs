@@ -10,6 +10,9 @@
 //!   mode: full                # full | fast (4×4 subsampling, OursFast)
 //!   use_aux: true             # test yj against the auxiliary buffers too
 //!   max_samples: 2000         # M rows of T per frame
+//!   bias: 0.03                # metres; sj must be this far in front of yj to occlude
+//!   max_edge: 0.005           # relative second difference of 1/z that marks a depth edge
+//!   normal_radius: 0.01       # metres, baseline of normals and edge test (0 = Gr's normals)
 //!   static_only: false
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
@@ -56,10 +59,9 @@ pub struct IlluminationConfig {
     pub max_view_angle_deg: f32,
     /// Largest second difference of inverse depth, relative (0 on any plane): drops depth edges.
     pub max_edge: f32,
-    /// Metres: half-baseline of the normals and edge test (module `normals`); 0 = Gr's normals.
+    /// Metres: half-baseline of the normals and the edge test (module `normals`); 0 = Gr's own
+    /// normals and a ±1-pixel edge test.
     pub normal_radius: f32,
-    /// Refit Static pixels' normals too instead of keeping the volume's Nv.
-    pub refit_static: bool,
     pub readout: Readout,
     /// Ambient part of the directional + ambient model (all readouts' intensity).
     pub ambient: AmbientModel,
@@ -75,7 +77,7 @@ impl Default for IlluminationConfig {
             n_directions: 64,
             seed: 1,
             sample_radius: 0.25,
-            bias: 0.01,
+            bias: 0.03,
             visibility: VisibilityMode::Continuous,
             mode: TransferMode::Full,
             use_aux: true,
@@ -86,9 +88,8 @@ impl Default for IlluminationConfig {
             saturated: 250,
             black: 3,
             max_view_angle_deg: 75.0,
-            max_edge: 0.02,
-            normal_radius: 0.0,
-            refit_static: false,
+            max_edge: 0.005,
+            normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
             ambient: AmbientModel::SkyGround,
             time_constant: 0.1,
@@ -167,6 +168,12 @@ impl IlluminationConfig {
             "a relative inverse-depth curvature, finite and positive",
         )?;
         check(
+            self.normal_radius.is_finite() && self.normal_radius >= 0.0,
+            "normal_radius",
+            self.normal_radius,
+            "a radius in metres, finite and not negative (0 = Gr's normals)",
+        )?;
+        check(
             self.time_constant.is_finite() && self.time_constant >= 0.0,
             "time_constant",
             self.time_constant,
@@ -205,7 +212,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 10] = [
+        let cases: [(&str, Spoil); 11] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -214,6 +221,7 @@ mod tests {
             ("black", |c| c.black = 255),
             ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
             ("max_edge", |c| c.max_edge = -1.0),
+            ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("regularization", |c| c.regularization = -1e-3),
         ];

@@ -87,12 +87,7 @@ impl LightEstimator {
         let gr = if self.config.normal_radius > 0.0 {
             let _span = info_span!("fit_normals").entered();
             refit = GBuffer {
-                normals: fit_normals(
-                    gr,
-                    &intrinsics,
-                    self.config.normal_radius,
-                    self.config.refit_static,
-                ),
+                normals: fit_normals(gr, &intrinsics, self.config.normal_radius),
                 ..gr.clone()
             };
             &refit

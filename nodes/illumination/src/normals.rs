@@ -41,7 +41,7 @@ pub fn depth_normal(gr: &GBuffer, k: &Intrinsics, u: u32, v: u32, radius: f32) -
 /// Gr's normals for the fit: with `radius` > 0, [`depth_normal`] for every pixel not marked
 /// Static (Static pixels keep the volume's fused Nv, the depth filter's choice); Gr's own
 /// normals with `radius` = 0.
-pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32, refit_static: bool) -> Image<Vec3> {
+pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32) -> Image<Vec3> {
     if radius <= 0.0 {
         return gr.normals.clone();
     }
@@ -56,8 +56,7 @@ pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32, refit_static: bool
         .for_each(|(v, row)| {
             for (u, n) in row.iter_mut().enumerate() {
                 let (u, v) = (u as u32, v as u32);
-                let fused = !refit_static
-                    && gr.source.as_ref().map(|s| *s.get(u, v)) == Some(PixelSource::Static)
+                let fused = gr.source.as_ref().map(|s| *s.get(u, v)) == Some(PixelSource::Static)
                     && n.is_finite();
                 if !fused {
                     *n = depth_normal(gr, k, u, v, radius);
@@ -65,4 +64,39 @@ pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32, refit_static: bool
             }
         });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arlight_core::{Projection, Se3};
+
+    #[test]
+    fn millimetre_steps_tilt_one_pixel_normals_but_not_the_baseline() {
+        // A fronto-parallel plane at 1 m, VGA focal length, with 1 mm terraces every 3 columns
+        // (what a median pass leaves): ±1 pixel sees the step, ±5 pixels (1 cm) averages it out.
+        let k = Intrinsics::kinect_vga();
+        let depth = Image::from_fn(64, 48, |u, _| 1.0 + 0.001 * (u / 3) as f32);
+        let gr = GBuffer {
+            view: "camera".into(),
+            projection: Projection::Perspective(k),
+            t_world_view: Se3::IDENTITY,
+            normals: depth.map(|_| Vec3::NAN),
+            depth,
+            weights: None,
+            color: None,
+            source: None,
+        };
+        let tilt = |n: Vec3| n.angle_between(Vec3::NEG_Z).to_degrees();
+        let slope = (0.001f32 / 3.0 / (1.0 / k.fx)).atan().to_degrees();
+        assert_eq!(baseline_px(0.01, k.fx, 1.0), 5);
+        assert!(tilt(depth_normal(&gr, &k, 32, 24, 0.0)) > slope + 5.0);
+        let n = fit_normals(&gr, &k, 0.01);
+        assert!(
+            (tilt(*n.get(32, 24)) - slope).abs() < 2.0,
+            "{}",
+            tilt(*n.get(32, 24))
+        );
+        assert!(n.get(2, 24).is_nan(), "no neighbour 5 pixels to the left");
+    }
 }
