@@ -37,7 +37,9 @@ pub struct IlluminationConfig {
     pub seed: u64,
     /// Largest displacement |yj − x| in metres.
     pub sample_radius: f32,
-    /// Metres by which sj must be in front of yj to occlude (depth noise, quantisation).
+    /// Metres by which sj must be in front of yj to occlude (depth noise, quantisation). 3 cm, not
+    /// 1 cm: Gr's filtered Kinect depth otherwise self-occludes (desk through the graph 16.3° →
+    /// 12.3° median, others within 1°).
     pub bias: f32,
     pub visibility: VisibilityMode,
     pub mode: TransferMode,
@@ -57,7 +59,10 @@ pub struct IlluminationConfig {
     pub black: u8,
     /// Largest angle between a normal and the direction to the camera (grazing normals are noisy).
     pub max_view_angle_deg: f32,
-    /// Largest second difference of inverse depth, relative (0 on any plane): drops depth edges.
+    /// Largest second difference of inverse depth over ±b pixels (module `normals`), relative
+    /// (0 on any plane): drops depth edges. 0.005, not 0.02: on Gr from noisy depth the band
+    /// around object edges, smeared by the filter, was what pulled the Kinect desk to 39°
+    /// (→ 16.3° median; true depth 160×120 11.2° → 12.4°, p90 20.5° → 13.7°).
     pub max_edge: f32,
     /// Metres: half-baseline of the normals and the edge test (module `normals`); 0 = Gr's own
     /// normals and a ±1-pixel edge test.

@@ -2,6 +2,23 @@
 //! `common::graph`), against the same frames with perfect depth: what resolution and Gr's
 //! normals and edges cost. `table` prints every variant (release, `--ignored --nocapture`);
 //! the other test asserts the default's numbers on downsampled frames.
+//!
+//! Measured (release, median / p90 in degrees, 30 frames each; "graph" = fusion Gv + depth
+//! filter, Kinect noise from the synthetic renderer; "filter" = the depth filter without Gv):
+//!
+//! | variant                 | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
+//! |-------------------------|------------------|------------------|--------------------|------------------|----------------|
+//! | default                 | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 17.1 / 17.8      | 12.3 / 21.8    |
+//! | band1 readout (paper's) | 56.6 / 62.9      | 53.1 / 61.0      | 54.2 / 63.7        | 41.7 / 48.6      | 47.6 / 61.6    |
+//! | before (±1 px, 0.02, 1 cm bias) | 11.2 / 20.5 | 8.0 / 9.2      | 24.1 / 53.0        | 27.2 / 29.4      | 45.1 / 61.9    |
+//! | before + 1 cm normals   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 21.2 / 22.7      | 39.1 / 54.3    |
+//! | … + max_edge 0.005      | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 17.4 / 18.2      | 16.3 / 26.5    |
+//!
+//! Resolution itself costs nothing (true depth: 8.0° at 640 vs 11.2° at 160). What is left on
+//! the sphere is the depth filter's: with true depth the sphere gives 5.8° / 7.1°, through the
+//! filter alone (no noise) 20.8°, and 10.4° with D″'s intensity term off (λI = 255, D‴ off):
+//! eq 4 selects depths by intensity, and on a shaded sphere intensity is the light's own
+//! gradient, so it bends the geometry toward the light's isophotes.
 mod common;
 
 use arlight_illumination::{IlluminationConfig, Readout};
