@@ -116,6 +116,9 @@ fn table() {
     }
 }
 
+/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 18.4° / 24.4° (before
+/// `normals`: 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise
+/// 16.6° / 24.2° (before: 27.8° / 30.9°).
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
@@ -133,5 +136,9 @@ fn default_through_the_graph_at_320x240() {
         let (was, was_p90) = summary(&frames, before);
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");
         assert!(median < goal, "{name}: median {median}° (p90 {p90}°)");
+        assert!(
+            median < was && p90 < was_p90,
+            "{name}: no better than before"
+        );
     }
 }
