@@ -14,6 +14,7 @@
 //!   max_edge: 0.005           # relative second difference of 1/z that marks a depth edge
 //!   normal_radius: 0.01       # metres, baseline of normals and edge test (0 = Gr's normals)
 //!   static_only: false
+//!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 0.1        # seconds, forgetting of the fit
@@ -51,6 +52,8 @@ pub struct IlluminationConfig {
     pub min_samples: u32,
     /// Only pixels the depth filter marked Static (volume geometry, fused normals).
     pub static_only: bool,
+    /// Relative weight of a Static row to a Dynamic one (module `selection`); 1 = no preference.
+    pub static_weight: f32,
     /// Weight rows so every normal direction counts equally (module `selection`).
     pub balance_normals: bool,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
@@ -89,6 +92,7 @@ impl Default for IlluminationConfig {
             max_samples: 2000,
             min_samples: 32,
             static_only: false,
+            static_weight: 4.0,
             balance_normals: true,
             saturated: 250,
             black: 3,
@@ -173,6 +177,12 @@ impl IlluminationConfig {
             "a relative inverse-depth curvature, finite and positive",
         )?;
         check(
+            self.static_weight.is_finite() && self.static_weight > 0.0,
+            "static_weight",
+            self.static_weight,
+            "a relative weight, finite and positive (1 = no preference)",
+        )?;
+        check(
             self.normal_radius.is_finite() && self.normal_radius >= 0.0,
             "normal_radius",
             self.normal_radius,
@@ -217,7 +227,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 11] = [
+        let cases: [(&str, Spoil); 12] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -226,6 +236,7 @@ mod tests {
             ("black", |c| c.black = 255),
             ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
             ("max_edge", |c| c.max_edge = -1.0),
+            ("static_weight", |c| c.static_weight = 0.0),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("regularization", |c| c.regularization = -1e-3),

@@ -11,6 +11,12 @@
 //! by normal, each bin gets an equal share of the M rows (water-filling: small bins keep all), and
 //! with `balance_normals` every bin's rows are weighted to equal total weight. Within a bin the
 //! rows are spread evenly over the image in scan order.
+//!
+//! Static preference (ours): a Static pixel is the volume's surface with the volume's fused
+//! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
+//! image's isophotes (module [`crate::normals`]). Within a bin a Static row weighs
+//! `static_weight` times a Dynamic one (4: Kinect desk through the graph 12.3° / 21.8° →
+//! 9.8° / 12.1°, sphere 17.1° / 17.8° → 16.0° / 16.9°; scenes without Static pixels unchanged).
 use crate::config::IlluminationConfig;
 use crate::normals::baseline_px;
 use crate::solve::CHANNELS;
@@ -20,7 +26,7 @@ use arlight_core::{GBuffer, Intrinsics, PixelSource};
 use glam::Vec3;
 
 /// One row of the fit: a cell of the transfer grid, its intensities ([`CHANNELS`] order) and its
-/// least-squares weight (mean 1 over a frame's rows).
+/// least-squares weight (mean 1 over a frame's rows when balanced).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     pub cell: (u32, u32),
@@ -75,7 +81,11 @@ pub fn select_samples(
                 let sample = Sample {
                     cell: (i, j),
                     ic: linear_intensity(rgb),
-                    weight: 1.0,
+                    weight: if source == Some(PixelSource::Static) {
+                        config.static_weight
+                    } else {
+                        1.0
+                    },
                 };
                 (nearest(&bins, *gr.normals.get(u, v)), sample)
             })
@@ -98,7 +108,8 @@ fn nearest(bins: &[Vec3], n: Vec3) -> usize {
 }
 
 /// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
-/// the rest on); with `weighted`, each bin's rows share an equal total weight.
+/// the rest on); with `weighted`, each bin's rows share an equal total weight, in proportion to
+/// their own weights (Static rows count `static_weight` times a Dynamic one).
 fn balance(bins: Vec<Vec<Sample>>, max: usize, weighted: bool) -> Vec<Sample> {
     let mut sizes: Vec<usize> = bins.iter().map(Vec::len).filter(|&n| n > 0).collect();
     sizes.sort_unstable();
@@ -121,12 +132,16 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, weighted: bool) -> Vec<Sample> {
     let per_bin = total as f32 / kept.len().max(1) as f32;
     kept.into_iter()
         .flat_map(|b| {
-            let w = if weighted {
-                per_bin / b.len() as f32
+            let total: f32 = b.iter().map(|s| s.weight).sum();
+            let w = if weighted && total > 0.0 {
+                per_bin / total
             } else {
                 1.0
             };
-            b.into_iter().map(move |s| Sample { weight: w, ..s })
+            b.into_iter().map(move |s| Sample {
+                weight: w * s.weight,
+                ..s
+            })
         })
         .collect()
 }
@@ -238,6 +253,23 @@ mod tests {
             s.last().unwrap().cell.1 >= 7,
             "spread over the rows: {:?}",
             s.last()
+        );
+    }
+
+    #[test]
+    fn static_rows_outweigh_dynamic_ones_in_their_bin() {
+        let (mut gr, k) = plane(8, 8);
+        for u in 0..8 {
+            gr.source.as_mut().unwrap().set(u, 3, PixelSource::Dynamic);
+        }
+        let config = IlluminationConfig::default();
+        let s = select_samples(&gr, &k, TransferMode::Full, &config);
+        let weight = |row| s.iter().find(|s| s.cell.1 == row).unwrap().weight;
+        assert!((weight(2) / weight(3) - config.static_weight).abs() < 1e-5);
+        let mean = s.iter().map(|s| s.weight).sum::<f32>() / s.len() as f32;
+        assert!(
+            (mean - 1.0).abs() < 1e-5,
+            "one bin keeps mean weight 1: {mean}"
         );
     }
 

@@ -6,13 +6,17 @@
 //! Measured (release, median / p90 in degrees, 30 frames each; "graph" = fusion Gv + depth
 //! filter, Kinect noise from the synthetic renderer; "filter" = the depth filter without Gv):
 //!
-//! | variant                 | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
-//! |-------------------------|------------------|------------------|--------------------|------------------|----------------|
-//! | default                 | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 17.1 / 17.8      | 12.3 / 21.8    |
-//! | band1 readout (paper's) | 56.6 / 62.9      | 53.1 / 61.0      | 54.2 / 63.7        | 41.7 / 48.6      | 47.6 / 61.6    |
-//! | before (±1 px, 0.02, 1 cm bias) | 11.2 / 20.5 | 8.0 / 9.2      | 24.1 / 53.0        | 27.2 / 29.4      | 45.1 / 61.9    |
-//! | before + 1 cm normals   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 21.2 / 22.7      | 39.1 / 54.3    |
-//! | … + max_edge 0.005      | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 17.4 / 18.2      | 16.3 / 26.5    |
+//! | variant                | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
+//! |------------------------|------------------|------------------|--------------------|------------------|----------------|
+//! | default                | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 16.0 / 16.9      | 9.8 / 12.1     |
+//! | band1 readout (paper)  | 56.6 / 62.9      | 53.1 / 61.0      | 54.2 / 63.7        | 42.7 / 48.5      | 49.3 / 61.0    |
+//! | before                 | 11.2 / 20.5      | 8.0 / 9.2        | 24.1 / 53.0        | 27.2 / 29.4      | 45.1 / 61.9    |
+//! | + normal_radius 1 cm   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 21.2 / 22.7      | 39.1 / 54.3    |
+//! | + max_edge 0.005       | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 17.4 / 18.2      | 16.3 / 26.5    |
+//! | + bias 3 cm            | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 17.1 / 17.8      | 12.3 / 21.8    |
+//!
+//! (default = the last row + static_weight 4; "before" = ±1-pixel normals and edges,
+//! max_edge 0.02, bias 1 cm, no Static preference.)
 //!
 //! Resolution itself costs nothing (true depth: 8.0° at 640 vs 11.2° at 160). What is left on
 //! the sphere is the depth filter's: with true depth the sphere gives 5.8° / 7.1°, through the
@@ -37,11 +41,17 @@ fn demo_desk() -> PathBuf {
 /// `normals` (±1-pixel normals and edges, 1 cm bias), one change at a time.
 fn variants() -> Vec<(&'static str, IlluminationConfig)> {
     let base = IlluminationConfig::default();
-    let before = IlluminationConfig {
-        normal_radius: 0.0,
-        max_edge: 0.02,
-        bias: 0.01,
-        ..base
+    let normals = IlluminationConfig {
+        normal_radius: 0.01,
+        ..before()
+    };
+    let edges = IlluminationConfig {
+        max_edge: 0.005,
+        ..normals
+    };
+    let bias = IlluminationConfig {
+        bias: 0.03,
+        ..edges
     };
     vec![
         ("default", base),
@@ -52,23 +62,23 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
                 ..base
             },
         ),
-        ("before", before),
-        (
-            "before + 1 cm normals",
-            IlluminationConfig {
-                normal_radius: 0.01,
-                ..before
-            },
-        ),
-        (
-            "  + max_edge 0.005",
-            IlluminationConfig {
-                normal_radius: 0.01,
-                max_edge: 0.005,
-                ..before
-            },
-        ),
+        ("before", before()),
+        ("+ normal_radius 1 cm", normals),
+        ("+ max_edge 0.005", edges),
+        ("+ bias 3 cm", bias),
     ]
+}
+
+/// The settings before module `normals`: ±1-pixel normals and edges, max_edge 0.02, 1 cm bias,
+/// no Static preference.
+fn before() -> IlluminationConfig {
+    IlluminationConfig {
+        normal_radius: 0.0,
+        max_edge: 0.02,
+        bias: 0.01,
+        static_weight: 1.0,
+        ..Default::default()
+    }
 }
 
 /// median / p90 of the stage's errors.
@@ -116,24 +126,18 @@ fn table() {
     }
 }
 
-/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 18.4° / 24.4° (before
-/// `normals`: 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise
-/// 16.6° / 24.2° (before: 27.8° / 30.9°).
+/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 18.4° / 24.4° (before:
+/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 17.0° / 22.0°
+/// (before: 27.8° / 30.9°).
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
     let default = IlluminationConfig::default();
-    let before = IlluminationConfig {
-        normal_radius: 0.0,
-        max_edge: 0.02,
-        bias: 0.01,
-        ..default
-    };
     for (name, frames, goal) in [("mitsuba filter", mitsuba, 20.0), ("sphere", sphere, 19.0)] {
         let (median, p90) = summary(&frames, default);
-        let (was, was_p90) = summary(&frames, before);
+        let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");
         assert!(median < goal, "{name}: median {median}° (p90 {p90}°)");
         assert!(
