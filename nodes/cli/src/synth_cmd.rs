@@ -1,7 +1,7 @@
 //! `arlight synth`: renders a built-in (or file) scene with the `arlight-synth` path tracer into a
 //! TUM RGB-D folder with ground truth (poses, calibration, lights.json, objects.json).
 use anyhow::{Context, Result};
-use arlight_synth::{write_dataset, DatasetOptions, DepthNoise, RenderSettings};
+use arlight_synth::{write_dataset, DatasetOptions, DatasetSummary, DepthNoise, RenderSettings};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -48,15 +48,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
         out: args.out,
         force: args.force,
     };
-    let bar = ProgressBar::new(opts.frames as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {elapsed} (eta {eta})")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("rendering {} / {}", opts.scene, opts.light));
-    let summary = write_dataset(&opts, |done, _| bar.set_position(done as u64))?;
-    bar.finish();
+    let summary = render_with_progress(&opts)?;
     println!(
         "wrote {} frames to {} ({:.2} s per frame)",
         summary.frames,
@@ -64,4 +56,18 @@ pub fn run(args: SynthArgs) -> Result<()> {
         summary.seconds_per_frame
     );
     Ok(())
+}
+
+/// Writes the dataset `opts` describes with a progress bar (used by `synth` and `demo`).
+pub fn render_with_progress(opts: &DatasetOptions) -> Result<DatasetSummary> {
+    let bar = ProgressBar::new(opts.frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {elapsed} (eta {eta})")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("rendering {} / {}", opts.scene, opts.light));
+    let summary = write_dataset(opts, |done, _| bar.set_position(done as u64))?;
+    bar.finish();
+    Ok(summary)
 }

@@ -8,10 +8,9 @@ mod stats;
 
 use anyhow::{bail, Context, Result};
 use arlight_core::image::Image;
-use arlight_synth::{write_dataset, DatasetOptions, DepthNoise, RenderSettings};
+use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
 use clap::Args;
 use collect::{Collector, Observed};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
@@ -61,14 +60,7 @@ fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
         out: dir.clone(),
         force: true,
     };
-    let bar = ProgressBar::new(args.frames as u64);
-    bar.set_style(
-        ProgressStyle::with_template("rendering {msg} [{bar:40}] {pos}/{len} ({elapsed})")?
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("{} / {}", args.scene, args.light));
-    let summary = write_dataset(&opts, |done, _| bar.set_position(done as u64))?;
-    bar.finish();
+    let summary = crate::synth_cmd::render_with_progress(&opts)?;
     println!(
         "synthetic sequence: {} ({:.2} s per frame)",
         dir.display(),
