@@ -109,6 +109,37 @@ impl ConfigFile {
         &self.path
     }
 
+    /// Overrides one key from the command line: `dotted` is `section.key[.subkey…]`, `value` is
+    /// YAML (`128`, `true`, `band1`, `[0, 0, 1]`). Intermediate mappings are created; whether the
+    /// key exists and the value fits is checked when the section is read, as for the file.
+    pub fn set(&mut self, dotted: &str, value: &str) -> Result<(), ConfigError> {
+        let key_error = |message: &str| ConfigError::Key {
+            path: self.path.clone(),
+            key: dotted.into(),
+            message: message.into(),
+        };
+        let parsed: serde_yaml::Value = serde_yaml::from_str(value)
+            .map_err(|e| key_error(&format!("the value `{value}` is not YAML: {e}")))?;
+        let parts: Vec<&str> = dotted.split('.').collect();
+        if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+            return Err(key_error("expected section.key, e.g. fusion.volume.resolution"));
+        }
+        let mut map = &mut self.root;
+        for part in &parts[..parts.len() - 1] {
+            let entry = map
+                .entry(serde_yaml::Value::from(*part))
+                .or_insert_with(|| serde_yaml::Mapping::new().into());
+            if entry.is_null() {
+                *entry = serde_yaml::Mapping::new().into();
+            }
+            map = entry
+                .as_mapping_mut()
+                .ok_or_else(|| key_error(&format!("`{part}` holds a value, not a section")))?;
+        }
+        map.insert(parts[parts.len() - 1].into(), parsed);
+        Ok(())
+    }
+
     /// The names of the top-level sections present.
     pub fn sections(&self) -> Vec<String> {
         self.root
@@ -258,5 +289,21 @@ mod tests {
         assert!(err.to_string().contains("mapping"));
         let err = ConfigFile::load(Path::new("/nonexistent/arlight.yaml")).unwrap_err();
         assert!(err.to_string().contains("/nonexistent/arlight.yaml"));
+    }
+
+    #[test]
+    fn set_overrides_nested_keys_and_checks_them_on_read() {
+        let mut f = ConfigFile::parse("merge: {k: 20}\n", Path::new("c.yaml")).unwrap();
+        f.set("merge.lambda_d", "0.03").unwrap();
+        f.set("merge.k", "8").unwrap();
+        let m: Merge = f.section("merge").unwrap();
+        assert_eq!(m, Merge { lambda_d: 0.03, k: 8 });
+        f.set("other.deep.key", "true").unwrap();
+        assert!(f.sections().contains(&"other".to_string()));
+        assert!(f.set("merge", "1").is_err(), "a bare section is not a key");
+        assert!(f.set("merge.k.x", "1").is_err(), "k holds a value");
+        f.set("merge.kk", "1").unwrap();
+        let e = f.section::<Merge>("merge").unwrap_err().to_string();
+        assert!(e.contains("merge.kk") || e.contains("kk"), "{e}");
     }
 }

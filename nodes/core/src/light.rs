@@ -40,3 +40,11 @@ impl Default for LightEstimate {
         }
     }
 }
+
+impl LightEstimate {
+    /// The world direction toward the light where the estimate may steer anything (fusion's
+    /// light-view auxiliary buffer): `None` at confidence 0, where the fit did not hold.
+    pub fn trusted_direction_world(&self) -> Option<glam::DVec3> {
+        (self.confidence > 0.0).then(|| self.dominant_direction_world.as_dvec3())
+    }
+}

@@ -1,0 +1,137 @@
+//! One frame through every stage, in memory. The inputs are paired as the nodes pair them:
+//! - fusion bootstraps from the frame's ground-truth pose when the source has one (the fusion
+//!   node waits for `ground_truth/pose` of the first stamp);
+//! - the depth filter gets this frame's Gv, and the tracked pose;
+//! - the illumination stage gets this frame's Gr and the latest auxiliary buffers fusion made
+//!   at or before this frame (the node pairs `fusion/aux_gbuffers` by stamp the same way);
+//! - fusion's light-view buffer follows the latest trusted estimate, here the previous frame's.
+//!   This is the one feedback edge of the graph, and there it is asynchronous: the node uses
+//!   whatever estimate has arrived, which may be a frame or two older.
+use crate::config::PipelineConfig;
+use crate::error::PipelineError;
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3};
+use arlight_depth_filter::{DepthFilter, FilterInput};
+use arlight_fusion::{Fusion, FusionInput, FusionOutput};
+use arlight_illumination::{IlluminationInput, LightEstimator};
+use arlight_sensor::RgbdFrame;
+use glam::DVec3;
+use std::time::{Duration, Instant};
+
+/// Wall time each stage took on one frame (the benchmark's per-stage numbers).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    pub fusion: Duration,
+    pub depth_filter: Duration,
+    pub illumination: Duration,
+}
+
+impl StageTimes {
+    pub fn total(&self) -> Duration {
+        self.fusion + self.depth_filter + self.illumination
+    }
+}
+
+/// Everything the stages made of one frame.
+#[derive(Debug, Clone)]
+pub struct FrameResult {
+    /// The frame as the source gave it (color, Dc, ground truth).
+    pub frame: RgbdFrame,
+    /// Fusion's pose, status, ICP report, Gv and (on update frames) the auxiliary buffers.
+    pub fusion: FusionOutput,
+    /// Gr from the depth filter.
+    pub gr: GBuffer,
+    /// The light estimate; `Err` says why this frame has none (too few samples, …), as the
+    /// illumination node logs it and publishes nothing.
+    pub light: Result<LightEstimate, String>,
+    pub times: StageTimes,
+}
+
+/// The stages and the state the graph keeps between frames.
+pub struct Pipeline {
+    fusion: Fusion,
+    filter: DepthFilter,
+    estimator: LightEstimator,
+    /// The auxiliary buffers of fusion's latest update.
+    aux: Vec<GBuffer>,
+    /// Toward the light (world), from the latest trusted estimate: fusion's light view.
+    light_direction: Option<DVec3>,
+    frames: usize,
+}
+
+impl Pipeline {
+    /// Builds every stage from its section; an impossible parameter names its stage.
+    pub fn new(config: &PipelineConfig) -> Result<Self, PipelineError> {
+        let invalid = |stage| move |e: &dyn std::fmt::Display| PipelineError::Invalid {
+            stage,
+            reason: e.to_string(),
+        };
+        Ok(Self {
+            fusion: Fusion::new(config.fusion).map_err(|e| invalid("fusion")(&e))?,
+            filter: DepthFilter::new(config.depth_filter)
+                .map_err(|e| invalid("depth_filter")(&e))?,
+            estimator: LightEstimator::new(config.illumination.clone())?,
+            aux: Vec::new(),
+            light_direction: None,
+            frames: 0,
+        })
+    }
+
+    /// Frames processed so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Runs one frame of camera `intrinsics` through fusion, the depth filter and the light
+    /// estimate. A fusion or filter error ends this frame only (the next one is processed).
+    pub fn process(
+        &mut self,
+        frame: RgbdFrame,
+        intrinsics: Intrinsics,
+    ) -> Result<FrameResult, PipelineError> {
+        let t0 = Instant::now();
+        let fusion = self.fusion.fuse(FusionInput {
+            depth: frame.depth.clone(),
+            intrinsics,
+            first_pose: frame.ground_truth.as_ref().map(|g| g.t_world_camera),
+            light_direction: self.light_direction,
+        })?;
+        let t1 = Instant::now();
+        let gr = self.filter.filter(FilterInput {
+            depth: frame.depth.clone(),
+            color: frame.color.clone(),
+            intrinsics,
+            t_world_camera: fusion.t_world_camera,
+            volume: Some(fusion.gv.clone()),
+        })?;
+        let t2 = Instant::now();
+        if !fusion.aux.is_empty() {
+            self.aux = fusion.aux.clone();
+        }
+        let t_world_camera: Se3 = gr.t_world_view;
+        let light = self
+            .estimator
+            .estimate(IlluminationInput {
+                gr: gr.clone(),
+                aux: self.aux.clone(),
+                t_world_camera,
+                stamp: frame.stamp,
+            })
+            .map_err(|e| e.to_string());
+        let t3 = Instant::now();
+        if let Some(d) = light.as_ref().ok().and_then(|l| l.trusted_direction_world()) {
+            self.light_direction = Some(d);
+        }
+        self.frames += 1;
+        Ok(FrameResult {
+            frame,
+            fusion,
+            gr,
+            light,
+            times: StageTimes {
+                fusion: t1 - t0,
+                depth_filter: t2 - t1,
+                illumination: t3 - t2,
+            },
+        })
+    }
+}
