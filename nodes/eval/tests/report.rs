@@ -1,0 +1,137 @@
+//! The report through the public interface: two sequences (one with ground truth, one without)
+//! produce a report naming both with no NaN, a results.json that reads back, TUM trajectories that
+//! parse, and valid, non-blank PNGs.
+use arlight_core::pose::read_tum_trajectory;
+use arlight_core::{LightEstimate, Se3};
+use arlight_eval::records::{DepthErrors, SCHEMA_VERSION};
+use arlight_eval::{
+    report, summarise, FrameRecord, LightRecord, PoseRecord, ResultsFile, SequenceResult,
+};
+use glam::{DQuat, DVec3, Vec3};
+
+fn light(d: Vec3) -> LightRecord {
+    let mut l = LightEstimate {
+        dominant_direction_world: d.normalize(),
+        dominant_direction_camera: d.normalize(),
+        intensity: 2.0,
+        confidence: 0.8,
+        ..Default::default()
+    };
+    // A light brighter toward d: band 0 plus band 1 along d (sh order y, z, x in band 1).
+    l.sh_world[0] = 1.0;
+    l.sh_world[1] = 0.5 * d.y;
+    l.sh_world[2] = 0.5 * d.z;
+    l.sh_world[3] = 0.5 * d.x;
+    LightRecord::from(&l)
+}
+
+fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
+    let mut frames: Vec<FrameRecord> = (0..n)
+        .map(|i| {
+            let a = i as f64 * 0.05;
+            let truth = Se3::new(
+                DQuat::from_rotation_z(a),
+                DVec3::new(a.cos(), a.sin(), 0.1 * a),
+            );
+            let est = Se3::new(
+                truth.rotation,
+                truth.translation + DVec3::new(0.002 * (i % 3) as f64, 0.0, 0.0),
+            );
+            let true_dir = if i < n / 2 {
+                Vec3::new(1.0, 0.2, 0.8)
+            } else {
+                Vec3::new(-0.5, 1.0, 0.6)
+            };
+            let est_dir = Vec3::new(1.0, 0.1 + 0.02 * i as f32, 0.9);
+            FrameRecord {
+                index: i,
+                stamp: 1000.0 + i as f64 / 30.0,
+                t_world_camera: est.into(),
+                tracking: "tracking".into(),
+                estimate: light(est_dir),
+                true_pose: with_truth.then(|| PoseRecord::from(truth)),
+                true_light: with_truth.then(|| light(true_dir)),
+                angle_error_deg: with_truth
+                    .then(|| arlight_eval::metrics::angle_deg(est_dir, true_dir)),
+                position_error_m: None,
+                depth: with_truth.then_some(DepthErrors {
+                    gr_mean_abs_m: Some(0.004),
+                    dc_mean_abs_m: Some(0.008),
+                    gr_common_mean_abs_m: Some(0.003),
+                    dc_common_mean_abs_m: Some(0.006),
+                }),
+            }
+        })
+        .collect();
+    let summary = summarise(&mut frames);
+    SequenceResult {
+        name: name.into(),
+        path: format!("/data/{name}"),
+        scene: with_truth.then(|| "desk".into()),
+        lamp: with_truth.then(|| "switch".into()),
+        summary,
+        frames,
+    }
+}
+
+#[test]
+fn report_names_every_sequence_and_writes_valid_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = ResultsFile {
+        schema_version: SCHEMA_VERSION,
+        mode: "fast".into(),
+        sequences: vec![
+            sequence("desk_switch", true, 20),
+            sequence("no truth here", false, 8),
+        ],
+    };
+    let s = &results.sequences[0].summary;
+    assert_eq!(s.depth_ratio_gr_dc, Some(0.5));
+    assert!(s.switch_stamp.is_some());
+    assert!(results.sequences[1].summary.ate.is_none());
+
+    let written = report::write_all(dir.path(), &results).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    for seq in &results.sequences {
+        assert!(
+            md.contains(&format!("## {}", seq.name)),
+            "report lacks {}",
+            seq.name
+        );
+    }
+    assert!(
+        !md.contains("NaN") && !md.to_lowercase().contains(" nan "),
+        "NaN in report"
+    );
+
+    let back: ResultsFile =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(back.sequences.len(), 2);
+    assert_eq!(back.sequences[0].frames.len(), 20);
+    assert!(back.sequences[0].frames[5].position_error_m.is_some());
+
+    let traj = read_tum_trajectory(&dir.path().join("no_truth_here/trajectory.txt")).unwrap();
+    assert_eq!(traj.len(), 8);
+
+    let pngs: Vec<_> = written
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    // boxplot + (error, environment, trajectory) for the first + (environment, trajectory).
+    assert_eq!(pngs.len(), 6, "{pngs:?}");
+    for p in pngs {
+        let img = image::open(p)
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+            .to_rgb8();
+        assert!(img.width() >= 300 && img.height() >= 300, "{}", p.display());
+        let non_white = img.pixels().filter(|px| px.0 != [255, 255, 255]).count();
+        assert!(non_white > 1000, "{} is nearly blank", p.display());
+        // Text was drawn: some pure black-ish pixels exist (axis labels, captions).
+        assert!(
+            img.pixels().any(|px| px.0.iter().all(|&c| c < 60)),
+            "{}",
+            p.display()
+        );
+    }
+}
