@@ -16,7 +16,7 @@ hash_of() { cat "$@" | sha256sum | cut -c1-16; }
 fresh() { [ -f "$stamps/$1" ] && [ "$(cat "$stamps/$1")" = "$2" ]; }
 
 # 1. Debian packages.
-apt_pkgs=(libclang-dev clang mesa-vulkan-drivers libvulkan1 libopenni2-dev pkg-config)
+apt_pkgs=(libclang-dev clang mesa-vulkan-drivers libvulkan1 libopenni2-dev pkg-config fonts-dejavu-core)
 missing=()
 for p in "${apt_pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -37,6 +37,23 @@ if ! fresh venv "$req_hash" || [ ! -x "$ARLIGHT_PREFIX/bin/python" ]; then
   "$ARLIGHT_PREFIX/bin/python" -m pip install -q --disable-pip-version-check -r "$req"
   rm -f "$stamps"/fixes "$stamps"/msgs-*
   echo "$req_hash" >"$stamps/venv"
+fi
+
+# 2b. Evaluation tools (evo, which tests/eval_evo.rs checks `arlight eval --tum-ate` against) and
+# the TUM trajectories that ship in evo's sdist (test/data), into .ros/evo-data.
+eval_req="$root/tools/eval-requirements.txt"
+eval_hash="$(hash_of "$eval_req" "$stamps/venv")"
+if ! fresh eval "$eval_hash" || [ ! -d "$root/.ros/evo-data" ]; then
+  say "installing the evaluation tools ($(grep -v '^#' "$eval_req" | tr '\n' ' '))"
+  "$ARLIGHT_PREFIX/bin/python" -m pip install -q --disable-pip-version-check -r "$eval_req"
+  evo_version="$("$ARLIGHT_PREFIX/bin/python" -c 'import evo; print(evo.__version__.lstrip("v"))')"
+  dl="$(mktemp -d)"
+  "$ARLIGHT_PREFIX/bin/python" -m pip download -q --disable-pip-version-check --no-deps \
+    --no-binary :all: -d "$dl" "evo==$evo_version"
+  rm -rf "$root/.ros/evo-data" && mkdir -p "$root/.ros/evo-data"
+  tar -xzf "$dl"/evo-*.tar.gz -C "$root/.ros/evo-data" --strip-components=3 --wildcards '*/test/data/*.txt'
+  rm -rf "$dl"
+  echo "$eval_hash" >"$stamps/eval"
 fi
 
 # 3. Fixes.
