@@ -7,6 +7,7 @@
 //!   denoise: { k: 8, lambda_i: 7.0, subsample: 5, depth_guard: true, lambda_d: 0.05 }  # D″, eq 4
 //!   cleanup: { k: 2, enabled: true, fill_missing: false }  # D‴, eq 5 (the paper drops it on mobile)
 //!   min_weight: 2.0
+//!   backend: cpu        # cpu (Rust + rayon, the reference) | wgpu (the WGSL twins of D′, D″, D‴)
 //! ```
 //!
 //! `denoise.depth_guard` and `cleanup.fill_missing` are our additions (see [`crate::denoise`] and
@@ -15,8 +16,10 @@
 //!
 //! Window sizes k follow [`crate::window`]'s convention (radius ⌊k/2⌋); intensity thresholds λI
 //! are in 8-bit luma units (0–255, [`arlight_core::image::luma`]); depth thresholds in metres.
+use crate::gpu::{MAX_CLEANUP_SAMPLES, MAX_DENOISE_SAMPLES, MAX_MERGE_SAMPLES};
 use crate::window::{Window, MAX_K};
 use arlight_core::config::{ConfigError, ConfigFile};
+pub use arlight_gpu::Backend;
 use serde::{Deserialize, Serialize};
 
 /// The section's name in a parameter file (and the stage's name).
@@ -110,6 +113,9 @@ pub struct DepthFilterConfig {
     /// than Dc itself. 0 trusts every raycast surface, as the paper does. Ignored when Gv carries
     /// no weights.
     pub min_weight: f32,
+    /// Where D′, D″ and D‴ run: `cpu` (the reference, default) or `wgpu` (the WGSL twins in
+    /// `shaders/depth_filter/`, bit-identical to the CPU; see [`crate::gpu`]).
+    pub backend: Backend,
 }
 
 impl Default for DepthFilterConfig {
@@ -119,6 +125,7 @@ impl Default for DepthFilterConfig {
             denoise: DenoiseConfig::default(),
             cleanup: CleanupConfig::default(),
             min_weight: 2.0,
+            backend: Backend::Cpu,
         }
     }
 }
@@ -192,6 +199,34 @@ impl DepthFilterConfig {
             "min_weight",
             self.min_weight,
             "volume weight threshold must be finite and not negative (0 trusts every surface)",
+        )?;
+        if self.backend == Backend::Wgpu {
+            self.validate_wgpu()?;
+        }
+        Ok(())
+    }
+
+    /// The wgpu backend's windows: each invocation gathers its samples into a fixed-size array
+    /// (the `MAX_SAMPLES` of its WGSL file).
+    fn validate_wgpu(&self) -> Result<(), InvalidParameter> {
+        check(
+            Window::full(self.merge.k).len() <= MAX_MERGE_SAMPLES,
+            "merge.k",
+            self.merge.k,
+            "the wgpu backend's D′ holds at most 31×31 window samples (k ≤ 30): use backend: cpu for larger windows",
+        )?;
+        check(
+            Window::subsampled(self.denoise.k, self.denoise.subsample).len()
+                <= MAX_DENOISE_SAMPLES,
+            "denoise.subsample",
+            self.denoise.subsample,
+            "the wgpu backend's D″ holds at most 9×9 window samples (subsample ≤ 9, or k ≤ 8): use backend: cpu for more",
+        )?;
+        check(
+            Window::full(self.cleanup.k).len() <= MAX_CLEANUP_SAMPLES,
+            "cleanup.k",
+            self.cleanup.k,
+            "the wgpu backend's D‴ holds at most 9×9 window samples (k ≤ 8): use backend: cpu for larger windows",
         )
     }
 }
@@ -264,6 +299,38 @@ mod tests {
         let mut c = DepthFilterConfig::default();
         c.denoise.subsample = 0;
         assert_eq!(c.validate().unwrap_err().key, "denoise.subsample");
+    }
+
+    #[test]
+    fn backend_is_cpu_by_default_and_wgpu_refuses_windows_beyond_its_arrays() {
+        assert_eq!(DepthFilterConfig::default().backend, Backend::Cpu);
+        let c = parse("depth_filter:\n  backend: wgpu\n").unwrap();
+        assert_eq!(c.backend, Backend::Wgpu);
+        assert_eq!(c.validate(), Ok(()));
+        let err = parse("depth_filter:\n  backend: metal\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown variant `metal`"), "{err}");
+        type Spoil = fn(&mut DepthFilterConfig);
+        let cases: [(&str, Spoil); 3] = [
+            ("merge.k", |c| c.merge.k = 32),
+            ("denoise.subsample", |c| {
+                (c.denoise.k, c.denoise.subsample) = (20, 11)
+            }),
+            ("cleanup.k", |c| c.cleanup.k = 10),
+        ];
+        for (key, spoil) in cases {
+            let mut c = DepthFilterConfig {
+                backend: Backend::Wgpu,
+                ..DepthFilterConfig::default()
+            };
+            spoil(&mut c);
+            let err = c.validate().unwrap_err();
+            assert_eq!(err.key, key);
+            assert!(err.reason.contains("backend: cpu"), "{err}");
+            c.backend = Backend::Cpu;
+            assert_eq!(c.validate(), Ok(()));
+        }
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Why a frame could not be filtered. A stage error: the caller logs it and serves the next frame.
 use arlight_core::camera::IntrinsicsError;
+use arlight_core::config::InvalidParameter;
 use arlight_core::gbuffer::GBufferError;
 use arlight_core::Image;
+use arlight_gpu::GpuError;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum FilterError {
@@ -20,6 +22,17 @@ pub enum FilterError {
     Volume(#[from] GBufferError),
     #[error("Gv `{view}` must be the camera's perspective raycast, not an orthographic buffer")]
     NotPerspective { view: String },
+    #[error("depth_filter backend wgpu: {0}")]
+    Gpu(#[from] GpuError),
+}
+
+/// Why a [`crate::DepthFilter`] could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SetupError {
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    #[error("depth_filter.backend = wgpu: {0}")]
+    Gpu(#[from] GpuError),
 }
 
 /// The (width, height) of an image.

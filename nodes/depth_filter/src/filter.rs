@@ -1,8 +1,9 @@
 //! The depth filter stage: Dc, Ic and Gv in, Gr out — D′ → D″ → D‴, normals, static/dynamic mask.
 use crate::cleanup::MedianCleanup;
-use crate::config::{DepthFilterConfig, InvalidParameter, SECTION};
+use crate::config::{Backend, DepthFilterConfig, SECTION};
 use crate::denoise::JointBilateralMedian;
-use crate::error::{check_size, size, FilterError};
+use crate::error::{check_size, size, FilterError, SetupError};
+use crate::gpu::GpuPasses;
 use crate::merge::{trusted_dv, DepthMerge};
 use crate::normals::gr_normals;
 use crate::window::{fit, is_depth, Scratch};
@@ -31,7 +32,9 @@ pub struct FilterInput {
 }
 
 /// The depth filter (Section 4): owns its passes and every intermediate buffer, reused from frame
-/// to frame, so a frame allocates only the Gr it returns.
+/// to frame, so a frame allocates only the Gr it returns. With `backend: wgpu` the passes D′,
+/// D″, D‴ run as the WGSL twins (bit-identical output); luma, the trusted Dv, normals and the
+/// mask stay on the CPU either way.
 #[derive(Debug)]
 pub struct DepthFilter {
     config: DepthFilterConfig,
@@ -44,12 +47,19 @@ pub struct DepthFilter {
     d2: DepthImage,
     d3: DepthImage,
     scratch: Scratch,
+    /// The WGSL passes when `backend: wgpu`.
+    gpu: Option<GpuPasses>,
 }
 
 impl DepthFilter {
-    /// A filter with `config`, rejected when [`DepthFilterConfig::validate`] rejects it.
-    pub fn new(config: DepthFilterConfig) -> Result<Self, InvalidParameter> {
+    /// A filter with `config`, rejected when [`DepthFilterConfig::validate`] rejects it or, with
+    /// `backend: wgpu`, when no Vulkan device can be had (the error says what to install).
+    pub fn new(config: DepthFilterConfig) -> Result<Self, SetupError> {
         config.validate()?;
+        let gpu = match config.backend {
+            Backend::Cpu => None,
+            Backend::Wgpu => Some(GpuPasses::new(&config)?),
+        };
         let empty = || Image::filled(0, 0, f32::NAN);
         Ok(Self {
             config,
@@ -65,6 +75,7 @@ impl DepthFilter {
             d2: empty(),
             d3: empty(),
             scratch: Scratch::new(),
+            gpu,
         })
     }
 
@@ -79,8 +90,8 @@ impl DepthFilter {
     /// - color: Ic; weights: none.
     ///
     /// Without a Gv, D′ is skipped (D′ = Dc): Dc goes through D″ and D‴ alone and every pixel
-    /// with a depth is Dynamic. D″'s depth guard protects Dc's measured depths either way. Errors, before any work, when an image's size differs from the
-    /// camera's or Gv is not a perspective buffer; NaN (and any non-positive or infinite depth)
+    /// with a depth is Dynamic. D″'s depth guard protects Dc's measured depths either way.
+    /// Errors, before any work, when an image's size differs from the camera's or Gv is not a perspective buffer; NaN (and any non-positive or infinite depth)
     /// in the inputs is "missing" and ends up NaN/Invalid in Gr, never as a number.
     pub fn filter(&mut self, input: FilterInput) -> Result<GBuffer, FilterError> {
         let _span = info_span!("depth_filter").entered();
@@ -101,45 +112,23 @@ impl DepthFilter {
             .for_each(|(i, &rgb)| *i = luma(rgb));
 
         match &volume {
-            Some(gv) => {
-                let _span = info_span!("merge_d1").entered();
-                trusted_dv(gv, self.config.min_weight, &mut self.dv);
-                self.merge.merge_d1(
-                    &dc,
-                    &self.intensity,
-                    &self.dv,
-                    &mut self.d1,
-                    &mut self.scratch,
-                )?;
-            }
+            Some(gv) => trusted_dv(gv, self.config.min_weight, &mut self.dv),
             None => {
                 fit(&mut self.dv, dc.width(), dc.height(), f32::NAN);
                 self.dv.as_mut_slice().fill(f32::NAN);
-                fit(&mut self.d1, dc.width(), dc.height(), f32::NAN);
-                self.d1.as_mut_slice().copy_from_slice(dc.as_slice());
             }
         }
-        {
-            let _span = info_span!("denoise_d2").entered();
-            self.denoise.denoise_d2(
-                &self.d1,
-                &dc,
-                &self.intensity,
-                &mut self.d2,
-                &mut self.scratch,
-            )?;
-        }
-        let filtered = match &self.cleanup {
-            Some(cleanup) => {
-                let _span = info_span!("cleanup_d3").entered();
-                cleanup.cleanup_d3(&self.d2, &mut self.d3, &mut self.scratch);
-                &self.d3
+        let depth = match &mut self.gpu {
+            Some(gpu) => {
+                let _span = info_span!("wgpu_passes").entered();
+                let dv = volume.is_some().then_some(&self.dv);
+                gpu.filter_depth(&dc, &self.intensity, dv, &mut self.d3)?;
+                self.d3.clone()
             }
-            None => &self.d2,
+            None => self.cpu_passes(&dc, volume.is_some())?.clone(),
         };
 
         let _span = info_span!("gr_assemble").entered();
-        let depth = filtered.clone();
         let source = classify_sources(&depth, &self.dv, self.config.merge.lambda_d);
         let normals = gr_normals(
             &depth,
@@ -156,6 +145,49 @@ impl DepthFilter {
             weights: None,
             color: Some(color),
             source: Some(source),
+        })
+    }
+
+    /// D′ (with a Gv, whose trusted Dv is in `self.dv`; else D′ = Dc), D″ and D‴ on the CPU;
+    /// the filtered depth.
+    fn cpu_passes(
+        &mut self,
+        dc: &DepthImage,
+        with_volume: bool,
+    ) -> Result<&DepthImage, FilterError> {
+        match with_volume {
+            true => {
+                let _span = info_span!("merge_d1").entered();
+                self.merge.merge_d1(
+                    dc,
+                    &self.intensity,
+                    &self.dv,
+                    &mut self.d1,
+                    &mut self.scratch,
+                )?;
+            }
+            false => {
+                fit(&mut self.d1, dc.width(), dc.height(), f32::NAN);
+                self.d1.as_mut_slice().copy_from_slice(dc.as_slice());
+            }
+        }
+        {
+            let _span = info_span!("denoise_d2").entered();
+            self.denoise.denoise_d2(
+                &self.d1,
+                dc,
+                &self.intensity,
+                &mut self.d2,
+                &mut self.scratch,
+            )?;
+        }
+        Ok(match &self.cleanup {
+            Some(cleanup) => {
+                let _span = info_span!("cleanup_d3").entered();
+                cleanup.cleanup_d3(&self.d2, &mut self.d3, &mut self.scratch);
+                &self.d3
+            }
+            None => &self.d2,
         })
     }
 }

@@ -10,6 +10,8 @@
 //! - [`normals`]: Gr's normals, Nv where static, central differences elsewhere.
 //! - [`window`]: the window Ωk(p) convention (radius ⌊k/2⌋), the row-parallel driver, scratch.
 //! - [`median`]: the median (even counts take the mean of the two middle values).
+//! - `gpu` (private): the `backend: wgpu` twins of D′, D″, D‴ in `shaders/depth_filter/`, behind
+//!   [`DepthFilter`]; bit-identical to the CPU passes.
 //! - [`config`]: the `depth_filter` parameter section, the paper's values as defaults.
 //! - [`error`]: why a frame was rejected.
 //!
@@ -20,15 +22,18 @@ pub mod config;
 pub mod denoise;
 pub mod error;
 pub mod filter;
+mod gpu;
 pub mod median;
 pub mod merge;
 pub mod normals;
 pub mod window;
 
 pub use cleanup::MedianCleanup;
-pub use config::{CleanupConfig, DenoiseConfig, DepthFilterConfig, InvalidParameter, MergeConfig};
+pub use config::{
+    Backend, CleanupConfig, DenoiseConfig, DepthFilterConfig, InvalidParameter, MergeConfig,
+};
 pub use denoise::JointBilateralMedian;
-pub use error::FilterError;
+pub use error::{FilterError, SetupError};
 pub use filter::{classify_sources, DepthFilter, FilterInput};
 pub use merge::{trusted_dv, DepthMerge};
 pub use window::Scratch;

@@ -2,7 +2,7 @@
 mod common;
 
 use arlight_core::{GBuffer, Image, PixelSource, Projection, Se3, Stage};
-use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterError, FilterInput};
+use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterError, FilterInput, SetupError};
 use common::*;
 use glam::{DVec3, Vec2};
 
@@ -191,7 +191,10 @@ fn stage_is_named_after_its_config_section_and_rejects_a_bad_config() {
     let mut config = DepthFilterConfig::default();
     config.merge.k = 0;
     let err = DepthFilter::new(config).unwrap_err();
-    assert_eq!(err.key, "merge.k");
+    assert!(
+        matches!(&err, SetupError::Invalid(p) if p.key == "merge.k"),
+        "{err}"
+    );
 }
 
 #[test]

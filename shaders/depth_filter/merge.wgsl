@@ -1,0 +1,77 @@
+// D′, the merging pass (Section 4, eqs 1–3): the twin of nodes/depth_filter/src/merge.rs
+// (DepthMerge::merge_d1 and merge_pixel, same rule, same order of arguments: Dc, Ic, Dv → D′).
+// Runs after window.wgsl's helpers; one invocation per pixel.
+
+// Up to 31×31 window samples (merge.k ≤ 30 on this backend; the paper's k = 20 is 21×21).
+const MAX_SAMPLES: u32 = 961u;
+
+struct MergeParams {
+    width: u32,
+    height: u32,
+    // Samples per axis of Ωk(p): 2⌊k/2⌋ + 1.
+    taps: u32,
+    lambda_i: f32,
+    lambda_d: f32,
+}
+
+@group(0) @binding(0) var<uniform> params: MergeParams;
+@group(0) @binding(1) var<storage, read> offsets: array<i32>;
+@group(0) @binding(2) var<storage, read> dc: array<f32>;
+@group(0) @binding(3) var<storage, read> intensity: array<f32>;
+@group(0) @binding(4) var<storage, read> dv: array<f32>;
+@group(0) @binding(5) var<storage, read_write> out: array<u32>;
+
+@compute @workgroup_size(8, 8)
+fn merge_d1(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= params.width || id.y >= params.height {
+        return;
+    }
+    out[id.y * params.width + id.x] = merge_pixel(id.x, id.y);
+}
+
+// D′(p) for p = (u, v), as bits (merge.rs, merge_pixel):
+// - Dc(p) valid and |Dc(p) − Dv(p)| < λD: Dv(p); valid but disagreeing, or Dv(p) missing: Dc(p).
+// - Dc(p) missing: ΩI(p) (eq 1) = q of Ωk(p) with a valid Dc(q) and |Ic(p) − Ic(q)| < λI;
+//   ΩD(p) ⊆ ΩI(p) (eq 2) those with a valid Dv(q) and |Dc(q) − Dv(q)| < λD. Dv(p) if valid and
+//   ΩI is empty or 2|ΩD| > |ΩI|; else the median of Dc(q) over ΩI(p) (eq 3); missing if ΩI is
+//   empty and Dv(p) missing.
+fn merge_pixel(u: u32, v: u32) -> u32 {
+    let p = v * params.width + u;
+    let dc_p = dc[p];
+    let dv_p = dv[p];
+    let dv_valid = is_depth(dv_p);
+    if is_depth(dc_p) {
+        if dv_valid && abs(dc_p - dv_p) < params.lambda_d {
+            return bitcast<u32>(dv_p);
+        }
+        return bitcast<u32>(dc_p);
+    }
+    let i_p = intensity[p];
+    var n = 0u;
+    var agreeing = 0u;
+    for (var a = 0u; a < params.taps; a++) {
+        for (var b = 0u; b < params.taps; b++) {
+            let s = window_sample(u, v, a, b);
+            if s < 0 {
+                continue;
+            }
+            let q = u32(s);
+            let dc_q = dc[q];
+            if is_depth(dc_q) && abs(intensity[q] - i_p) < params.lambda_i {
+                samples[n] = dc_q;
+                n++;
+                let dv_q = dv[q];
+                if is_depth(dv_q) && abs(dc_q - dv_q) < params.lambda_d {
+                    agreeing++;
+                }
+            }
+        }
+    }
+    if dv_valid && (n == 0u || 2u * agreeing > n) {
+        return bitcast<u32>(dv_p);
+    }
+    if n == 0u {
+        return MISSING;
+    }
+    return bitcast<u32>(median(n));
+}
