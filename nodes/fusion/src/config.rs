@@ -19,7 +19,7 @@
 //!     keyframes: 8
 //!     keyframe_spacing: 0.1           # metres between stored keyframe poses
 //!     bilateral: { radius: 3, sigma_space: 4.5, sigma_depth: 0.03 }
-//!   aux: { enabled: true, size: 256, every_n_frames: 10 }
+//!   aux: { enabled: true, size: 256, every_n_frames: 10, light_lag_frames: 3, light_wait_s: 2 }
 //!   initial_pose: { translation: [0.0, 0.0, 0.0], rotation_xyzw: [0.0, 0.0, 0.0, 1.0] }
 //! ```
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -167,6 +167,12 @@ pub struct AuxConfig {
     /// Raycast them on the first frame and then every n-th frame: the occluders outside the
     /// view change slowly.
     pub every_n_frames: u32,
+    /// The light view of frame k follows the estimate of frame k − `light_lag_frames` (see
+    /// `LightFeedback`): late enough that a graph's estimates are normally in, so the graph
+    /// and the one-process mode build the same view.
+    pub light_lag_frames: u32,
+    /// How long the fusion node waits for that estimate when it is late (seconds; 0 = never).
+    pub light_wait_s: f32,
 }
 
 impl Default for AuxConfig {
@@ -175,6 +181,8 @@ impl Default for AuxConfig {
             enabled: true,
             size: 256,
             every_n_frames: 10,
+            light_lag_frames: 3,
+            light_wait_s: 2.0,
         }
     }
 }
@@ -383,6 +391,18 @@ impl FusionConfig {
             self.aux.every_n_frames,
             "update interval must be at least 1 frame",
         )?;
+        check(
+            (1..=1000).contains(&self.aux.light_lag_frames),
+            "aux.light_lag_frames",
+            self.aux.light_lag_frames,
+            "the light view's lag must be between 1 and 1000 frames",
+        )?;
+        check(
+            self.aux.light_wait_s.is_finite() && self.aux.light_wait_s >= 0.0,
+            "aux.light_wait_s",
+            self.aux.light_wait_s,
+            "the wait for a late light estimate must be finite and not negative (seconds)",
+        )?;
         let q = self.initial_pose.rotation_xyzw;
         let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
         check(
@@ -436,7 +456,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut FusionConfig);
-        let cases: [(&str, Spoil); 12] = [
+        let cases: [(&str, Spoil); 14] = [
             ("volume.resolution", |c| c.volume.resolution = 100),
             ("volume.size_m", |c| c.volume.size_m = 0.0),
             ("volume.centre", |c| c.volume.centre[1] = f32::NAN),
@@ -454,6 +474,8 @@ mod tests {
                 c.tracking.bilateral.sigma_depth = -1.0
             }),
             ("aux.every_n_frames", |c| c.aux.every_n_frames = 0),
+            ("aux.light_lag_frames", |c| c.aux.light_lag_frames = 0),
+            ("aux.light_wait_s", |c| c.aux.light_wait_s = f32::NAN),
             ("initial_pose.rotation_xyzw", |c| {
                 c.initial_pose.rotation_xyzw = [0.0; 4]
             }),

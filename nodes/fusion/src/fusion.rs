@@ -81,6 +81,13 @@ impl Fusion {
         &self.volume
     }
 
+    /// Whether the next [`Fusion::fuse`] raycasts the auxiliary buffers (and so uses its
+    /// `light_direction`).
+    pub fn updates_aux_next(&self) -> bool {
+        let aux = &self.config.aux;
+        aux.enabled && self.frames.is_multiple_of(aux.every_n_frames as u64)
+    }
+
     /// Clears V and tracking: the next frame bootstraps again (the node's reset service).
     pub fn reset(&mut self) {
         self.volume.reset();
@@ -133,20 +140,19 @@ impl Fusion {
             &RaycastView::camera(k, report.t_world_camera, range),
         );
         let aux_config = &self.config.aux;
-        let aux =
-            if aux_config.enabled && self.frames.is_multiple_of(aux_config.every_n_frames as u64) {
-                aux_views(
-                    &self.volume,
-                    aux_config,
-                    &report.t_world_camera,
-                    light_direction,
-                )
-                .iter()
-                .map(|view| Raycaster.raycast(&self.volume, view))
-                .collect()
-            } else {
-                Vec::new()
-            };
+        let aux = if self.updates_aux_next() {
+            aux_views(
+                &self.volume,
+                aux_config,
+                &report.t_world_camera,
+                light_direction,
+            )
+            .iter()
+            .map(|view| Raycaster.raycast(&self.volume, view))
+            .collect()
+        } else {
+            Vec::new()
+        };
         self.previous_gv = Some(gv.clone());
         self.frames += 1;
         Ok(FusionOutput {

@@ -12,6 +12,7 @@
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view;
 //!   `traverse`, its empty-space skipping over the block grid.
+//! - [`light_feedback`]: [`LightFeedback`], which light estimate places the light view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
 //! - [`config`]: the `fusion` parameter section; [`error`]: why a frame was rejected.
 pub mod config;
@@ -19,6 +20,7 @@ pub mod error;
 pub mod fusion;
 pub mod icp;
 pub mod integrate;
+pub mod light_feedback;
 pub mod pyramid;
 pub mod raycast;
 pub mod tracking;
@@ -31,6 +33,7 @@ pub use error::FusionError;
 pub use fusion::{Fusion, FusionInput, FusionOutput};
 pub use icp::{IcpOutcome, IcpResult, IcpTracker};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};
+pub use light_feedback::LightFeedback;
 pub use pyramid::DepthPyramid;
 pub use raycast::{EmptySpace, RaycastView, Raycaster};
 pub use tracking::{Tracker, TrackingReport, TrackingStatus};

@@ -4,17 +4,16 @@
 //! - the depth filter gets this frame's Gv, and the tracked pose;
 //! - the illumination stage gets this frame's Gr and the latest auxiliary buffers fusion made
 //!   at or before this frame (the node pairs `fusion/aux_gbuffers` by stamp the same way);
-//! - fusion's light-view buffer follows the latest trusted estimate, here the previous frame's.
-//!   This is the one feedback edge of the graph, and there it is asynchronous: the node uses
-//!   whatever estimate has arrived, which may be a frame or two older.
+//! - fusion's light-view buffer follows the trusted estimate of `aux.light_lag_frames` frames
+//!   earlier ([`LightFeedback`]), the rule the fusion node follows on the graph's one upstream
+//!   edge.
 use crate::config::PipelineConfig;
 use crate::error::PipelineError;
 use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3};
 use arlight_depth_filter::{DepthFilter, FilterInput};
-use arlight_fusion::{Fusion, FusionInput, FusionOutput};
+use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback};
 use arlight_illumination::{IlluminationInput, LightEstimator};
 use arlight_sensor::RgbdFrame;
-use glam::DVec3;
 use std::time::{Duration, Instant};
 
 /// Wall time each stage took on one frame (the benchmark's per-stage numbers).
@@ -53,17 +52,19 @@ pub struct Pipeline {
     estimator: LightEstimator,
     /// The auxiliary buffers of fusion's latest update.
     aux: Vec<GBuffer>,
-    /// Toward the light (world), from the latest trusted estimate: fusion's light view.
-    light_direction: Option<DVec3>,
+    /// The estimates that place fusion's light view.
+    feedback: LightFeedback,
     frames: usize,
 }
 
 impl Pipeline {
     /// Builds every stage from its section; an impossible parameter names its stage.
     pub fn new(config: &PipelineConfig) -> Result<Self, PipelineError> {
-        let invalid = |stage| move |e: &dyn std::fmt::Display| PipelineError::Invalid {
-            stage,
-            reason: e.to_string(),
+        let invalid = |stage| {
+            move |e: &dyn std::fmt::Display| PipelineError::Invalid {
+                stage,
+                reason: e.to_string(),
+            }
         };
         Ok(Self {
             fusion: Fusion::new(config.fusion).map_err(|e| invalid("fusion")(&e))?,
@@ -71,7 +72,7 @@ impl Pipeline {
                 .map_err(|e| invalid("depth_filter")(&e))?,
             estimator: LightEstimator::new(config.illumination.clone())?,
             aux: Vec::new(),
-            light_direction: None,
+            feedback: LightFeedback::new(config.fusion.aux.light_lag_frames),
             frames: 0,
         })
     }
@@ -93,7 +94,7 @@ impl Pipeline {
             depth: frame.depth.clone(),
             intrinsics,
             first_pose: frame.ground_truth.as_ref().map(|g| g.t_world_camera),
-            light_direction: self.light_direction,
+            light_direction: self.feedback.next_frame(frame.stamp),
         })?;
         let t1 = Instant::now();
         let gr = self.filter.filter(FilterInput {
@@ -118,8 +119,10 @@ impl Pipeline {
             })
             .map_err(|e| e.to_string());
         let t3 = Instant::now();
-        if let Some(d) = light.as_ref().ok().and_then(|l| l.trusted_direction_world()) {
-            self.light_direction = Some(d);
+        // The node receives nothing for a frame without an estimate: offer nothing either.
+        if let Ok(l) = &light {
+            self.feedback
+                .offer(frame.stamp, l.trusted_direction_world());
         }
         self.frames += 1;
         Ok(FrameResult {

@@ -15,7 +15,11 @@ fusion:
 ";
 
 fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f32 {
-    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+    a.normalize()
+        .dot(b.normalize())
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 #[test]
@@ -41,12 +45,25 @@ fn synthetic_desk_runs_through_every_stage() {
             .translation
             .distance(truth.t_world_camera.translation);
         assert!(error < 0.01, "frame {i}: tracked position {error} m off");
-        assert_eq!(r.gr.t_world_view, r.fusion.t_world_camera, "Gr carries the tracked pose");
+        assert_eq!(
+            r.gr.t_world_view, r.fusion.t_world_camera,
+            "Gr carries the tracked pose"
+        );
         assert!(r.times.total() > std::time::Duration::ZERO);
     }
     let last = results.last().unwrap();
-    let estimate = last.light.as_ref().expect("a light estimate on the last frame");
-    let truth = last.frame.ground_truth.as_ref().unwrap().light.as_ref().unwrap();
+    let estimate = last
+        .light
+        .as_ref()
+        .expect("a light estimate on the last frame");
+    let truth = last
+        .frame
+        .ground_truth
+        .as_ref()
+        .unwrap()
+        .light
+        .as_ref()
+        .unwrap();
     let error = angle_deg(
         estimate.dominant_direction_world,
         truth.dominant_direction_world,
@@ -65,5 +82,8 @@ fn an_impossible_parameter_names_the_file_and_key() {
     )
     .unwrap();
     let e = PipelineConfig::from_file(&file).unwrap_err().to_string();
-    assert!(e.contains("config/mine.yaml") && e.contains("depth_filter.merge.k"), "{e}");
+    assert!(
+        e.contains("config/mine.yaml") && e.contains("depth_filter.merge.k"),
+        "{e}"
+    );
 }

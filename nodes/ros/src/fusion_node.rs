@@ -8,11 +8,11 @@ use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{frames, DepthImage, Intrinsics, Se3};
-use arlight_fusion::{Fusion, FusionConfig, FusionInput, TrackingStatus};
+use arlight_fusion::{Fusion, FusionConfig, FusionInput, LightFeedback, TrackingStatus};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs, tf2_msgs};
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 enum Part {
     Depth(DepthImage, String),
@@ -70,7 +70,8 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
     let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
     let mut bootstrapped = false;
-    let mut light_direction = None;
+    let mut feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
+    let light_wait = Duration::from_secs_f32(sn.config.aux.light_wait_s);
     tracing::info!(node = %sn.name(), "fusion node started");
 
     while !sn.shutting_down() {
@@ -78,15 +79,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
         // same stamp when the source publishes one.
         sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
-        while let Some(Some(m)) = light.next().now_or_never() {
-            match convert::light_from_msg(&m) {
-                Ok(l) if l.confidence > 0.0 => {
-                    light_direction = Some(l.dominant_direction_world.as_dvec3())
-                }
-                Ok(_) => {}
-                Err(e) => tracing::warn!("ignoring a malformed light estimate: {e}"),
-            }
-        }
+        take_light(&mut light, &mut feedback);
         let mut ready = Vec::new();
         sync.drain(
             &mut depth,
@@ -120,11 +113,23 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 Some(Part::Pose(t)) => Some(t),
                 _ => None,
             };
+            // A light view is due: wait (bounded) for the estimate it follows, so the view is
+            // the same however late the illumination stage runs.
+            if fusion.updates_aux_next() && sn.has_publisher("illumination/light") {
+                let deadline = Instant::now() + light_wait;
+                while !feedback.has_wanted() && Instant::now() < deadline && !sn.shutting_down() {
+                    sn.spin(Duration::from_millis(5));
+                    take_light(&mut light, &mut feedback);
+                }
+                if !feedback.has_wanted() {
+                    tracing::warn!("light estimate not in after {light_wait:?}: frame {stamp} ns places its light view with an older one");
+                }
+            }
             let out = match fusion.fuse(FusionInput {
                 depth,
                 intrinsics,
                 first_pose,
-                light_direction,
+                light_direction: feedback.next_frame(stamp as f64 * 1e-9),
             }) {
                 Ok(out) => out,
                 Err(e) => {
@@ -175,4 +180,20 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     }
     tracing::info!("fusion node stopped");
     Ok(())
+}
+
+/// Hands the light estimates that came back to `feedback`.
+fn take_light(
+    light: &mut (impl futures::Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
+    feedback: &mut LightFeedback,
+) {
+    while let Some(Some(m)) = light.next().now_or_never() {
+        match convert::light_from_msg(&m) {
+            Ok(l) => feedback.offer(
+                stamp_ns(&m.header.stamp) as f64 * 1e-9,
+                l.trusted_direction_world(),
+            ),
+            Err(e) => tracing::warn!("ignoring a malformed light estimate: {e}"),
+        }
+    }
 }

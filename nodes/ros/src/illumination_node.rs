@@ -12,6 +12,7 @@ use arlight_core::{frames, sh, GBuffer};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
@@ -48,15 +49,19 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         "illumination/environment",
         qos::stage_output(),
     )?;
-    let mut aux: Vec<GBuffer> = Vec::new();
+    // Auxiliary sets by stamp: each Gr uses the newest set made at or before its own frame, as
+    // the one-process pipeline does, however far fusion has run ahead of the depth filter.
+    let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
     tracing::info!(node = %sn.name(), "illumination node started");
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
-        // The auxiliary buffers change every few frames; the latest set is used for every Gr.
+        // The auxiliary buffers change every few frames (fusion's `aux.every_n_frames`).
         while let Some(Some(m)) = aux_sub.next().now_or_never() {
             match convert::gbuffer_array_from_msg(&m) {
-                Ok((buffers, _)) => aux = buffers,
+                Ok((buffers, _)) => {
+                    aux_sets.insert(stamp_ns(&m.header.stamp), buffers);
+                }
                 Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
             }
         }
@@ -70,9 +75,10 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             };
             let camera_frame = m.header.frame_id.clone();
             let t_world_camera = gr.t_world_view;
+            let aux = aux_for(&mut aux_sets, stamp_ns(&m.header.stamp));
             let input = IlluminationInput {
                 gr,
-                aux: aux.clone(),
+                aux,
                 t_world_camera,
                 stamp,
             };
@@ -101,4 +107,33 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     }
     tracing::info!("illumination node stopped");
     Ok(())
+}
+
+/// The newest auxiliary set made at or before `stamp` (empty before the first), forgetting the
+/// older ones no later Gr can want.
+fn aux_for<T: Clone>(sets: &mut BTreeMap<i64, Vec<T>>, stamp: i64) -> Vec<T> {
+    let Some(&key) = sets.range(..=stamp).next_back().map(|(k, _)| k) else {
+        return Vec::new();
+    };
+    *sets = sets.split_off(&key);
+    sets[&key].clone()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(n: usize) -> Vec<usize> {
+        vec![n; n]
+    }
+
+    #[test]
+    fn gr_takes_the_newest_set_at_or_before_its_stamp() {
+        let mut sets = BTreeMap::from([(10, set(1)), (20, set(2)), (30, set(3))]);
+        assert!(aux_for(&mut sets, 5).is_empty());
+        assert_eq!(aux_for(&mut sets, 25).len(), 2);
+        assert_eq!(sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
+        assert_eq!(aux_for(&mut sets, 30).len(), 3);
+        assert_eq!(aux_for(&mut sets, 31).len(), 3);
+    }
 }
