@@ -70,7 +70,7 @@ where
 }
 
 /// One process-wide flag set by SIGINT/SIGTERM (a launcher stops its nodes with SIGINT).
-fn shutdown_flag() -> Arc<AtomicBool> {
+pub(crate) fn shutdown_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));

@@ -1,0 +1,295 @@
+//! The recorder node (`arlight record`): subscribes to topics raw, with a QoS that matches
+//! their publishers ([`crate::qos::matching`], as rosbag2's recorder adapts), and hands every
+//! message to a writer thread, so compressing and writing a chunk never delays taking the next
+//! message from DDS. Topics named on the command line are subscribed when they appear; with
+//! `all`, every topic that appears on the graph (polled, like rosbag2's discovery) is. SIGINT
+//! finishes the bag; the open chunk is pushed to disk every `flush_interval`, so a killed
+//! recorder leaves all but the last moments readable through `arlight bag reindex`.
+use super::{absolute, now_ns, qos_to_bag, BagNodeError};
+use arlight_bag::{BagMetadata, BagWriter, DefinitionSource, TopicSpec, WriterOptions};
+use futures::{FutureExt, Stream, StreamExt};
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What to record and how.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    /// Topics to record (relative names resolve in the node's namespace).
+    pub topics: Vec<String>,
+    /// Record every topic on the graph, including ones that appear later.
+    pub all: bool,
+    /// With `all`: also topics with a hidden (`_`-prefixed) name component.
+    pub include_hidden: bool,
+    /// The bag folder to create.
+    pub output: PathBuf,
+    pub writer: WriterOptions,
+    /// How often the graph is searched for new topics and publishers.
+    pub discovery_interval: Duration,
+    /// How often the open chunk is pushed to disk.
+    pub flush_interval: Duration,
+}
+
+impl RecordOptions {
+    pub fn new(output: PathBuf) -> Self {
+        RecordOptions {
+            topics: Vec::new(),
+            all: false,
+            include_hidden: false,
+            output,
+            writer: WriterOptions::default(),
+            discovery_interval: Duration::from_millis(100),
+            flush_interval: Duration::from_secs(1),
+        }
+    }
+}
+
+/// Counts while recording (for a progress line) and at the end.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RecordStats {
+    /// Topics subscribed.
+    pub topics: usize,
+    /// Messages taken from DDS.
+    pub received: u64,
+    /// Bytes of those messages.
+    pub bytes: u64,
+}
+
+enum Command {
+    Topic(Box<TopicSpec>),
+    Message {
+        topic: String,
+        log_time: u64,
+        data: Vec<u8>,
+    },
+    Flush,
+}
+
+type RawStream = Box<dyn Stream<Item = Vec<u8>> + Unpin + Send>;
+
+struct Subscription {
+    topic: String,
+    stream: RawStream,
+}
+
+/// Records until SIGINT/SIGTERM (or until `stop` returns true, checked every spin); returns the
+/// finished bag's metadata and the counts. `progress` is called about ten times a second.
+pub fn record(
+    options: RecordOptions,
+    mut stop: impl FnMut(&RecordStats) -> bool,
+    mut progress: impl FnMut(&RecordStats),
+) -> Result<(BagMetadata, RecordStats), BagNodeError> {
+    if options.topics.is_empty() && !options.all {
+        return Err(BagNodeError::Invalid(
+            "nothing to record: name topics or pass --all".into(),
+        ));
+    }
+    let shutdown = crate::runner::shutdown_flag();
+    let writer = BagWriter::create(&options.output, options.writer.clone())?;
+    let ctx = r2r::Context::create()?;
+    let mut node = r2r::Node::create(ctx, "arlight_recorder", "")?;
+    let namespace = node.namespace().unwrap_or_else(|_| "/".into());
+    let wanted: HashSet<String> = options
+        .topics
+        .iter()
+        .map(|t| resolve(&namespace, t))
+        .collect();
+
+    let (tx, rx) = mpsc::channel::<Command>();
+    let thread = spawn_writer(writer, rx);
+    let mut definitions = DefinitionSource::from_env();
+    let mut subs: Vec<Subscription> = Vec::new();
+    let mut known: HashSet<String> = HashSet::new();
+    let mut stats = RecordStats::default();
+    let (mut last_discovery, mut last_flush, mut last_progress) =
+        (None::<Instant>, Instant::now(), Instant::now());
+    let send = |tx: &mpsc::Sender<Command>, c: Command| {
+        tx.send(c)
+            .map_err(|_| BagNodeError::WriterGone("it ended early; see the error above".into()))
+    };
+    let mut waiting_logged = false;
+    while !shutdown.load(Ordering::SeqCst) && !stop(&stats) {
+        if last_discovery.is_none_or(|t| t.elapsed() >= options.discovery_interval) {
+            last_discovery = Some(Instant::now());
+            for (spec, stream) in
+                discover(&mut node, &options, &wanted, &mut known, &mut definitions)
+            {
+                tracing::info!(
+                    "recording {} [{}], offered QoS {:?}",
+                    spec.name,
+                    spec.type_name,
+                    spec.offered_qos_profiles
+                        .first()
+                        .map(|q| (q.reliability, q.durability))
+                );
+                subs.push(Subscription {
+                    topic: spec.name.clone(),
+                    stream,
+                });
+                send(&tx, Command::Topic(Box::new(spec)))?;
+                stats.topics = subs.len();
+            }
+            if !waiting_logged && subs.len() < wanted.len() {
+                let missing: Vec<&String> = wanted.iter().filter(|t| !known.contains(*t)).collect();
+                tracing::info!("waiting for publishers of {missing:?}");
+                waiting_logged = true;
+            }
+        }
+        node.spin_once(Duration::from_millis(5));
+        drain(&mut subs, &tx, &mut stats)?;
+        if last_flush.elapsed() >= options.flush_interval {
+            send(&tx, Command::Flush)?;
+            last_flush = Instant::now();
+        }
+        if last_progress.elapsed() >= Duration::from_millis(100) {
+            progress(&stats);
+            last_progress = Instant::now();
+        }
+    }
+    // Take what DDS already delivered before closing: spin without waiting until dry.
+    for _ in 0..1000 {
+        node.spin_once(Duration::ZERO);
+        if drain(&mut subs, &tx, &mut stats)? == 0 {
+            break;
+        }
+    }
+    progress(&stats);
+    drop(tx);
+    let metadata = thread
+        .join()
+        .map_err(|_| BagNodeError::WriterGone("it panicked".into()))??;
+    Ok((metadata, stats))
+}
+
+/// Takes every message the last spin delivered; r2r queues at most one per subscription per
+/// spin in a channel of ten, so draining after each spin loses nothing.
+fn drain(
+    subs: &mut [Subscription],
+    tx: &mpsc::Sender<Command>,
+    stats: &mut RecordStats,
+) -> Result<usize, BagNodeError> {
+    let mut n = 0;
+    for s in subs.iter_mut() {
+        while let Some(Some(data)) = s.stream.next().now_or_never() {
+            stats.received += 1;
+            stats.bytes += data.len() as u64;
+            n += 1;
+            tx.send(Command::Message {
+                topic: s.topic.clone(),
+                log_time: now_ns(),
+                data,
+            })
+            .map_err(|_| BagNodeError::WriterGone("it ended early; see the error above".into()))?;
+        }
+    }
+    Ok(n)
+}
+
+/// New topics to record: wanted (or, with `all`, any) topics that now have a publisher.
+fn discover(
+    node: &mut r2r::Node,
+    options: &RecordOptions,
+    wanted: &HashSet<String>,
+    known: &mut HashSet<String>,
+    definitions: &mut DefinitionSource,
+) -> Vec<(TopicSpec, RawStream)> {
+    let Ok(graph) = node.get_topic_names_and_types() else {
+        return Vec::new();
+    };
+    let mut names: Vec<(&String, &Vec<String>)> = graph.iter().collect();
+    names.sort();
+    let mut found = Vec::new();
+    for (name, types) in names {
+        let take =
+            wanted.contains(name) || (options.all && (options.include_hidden || !is_hidden(name)));
+        if !take || known.contains(name) {
+            continue;
+        }
+        let Some(type_name) = types.first() else {
+            continue;
+        };
+        let publishers = match node.get_publishers_info_by_topic(name, false) {
+            Ok(p) if !p.is_empty() => p,
+            _ => continue, // only subscribers so far: wait for a publisher and its QoS
+        };
+        known.insert(name.clone());
+        if types.len() > 1 {
+            tracing::warn!("{name} has several types {types:?}: recording {type_name}");
+        }
+        let offered: Vec<&r2r::QosProfile> = publishers.iter().map(|p| &p.qos_profile).collect();
+        let qos = crate::qos::matching(&offered);
+        let stream = match node.subscribe_raw(name, type_name, qos) {
+            Ok(s) => s,
+            Err(e) => {
+                tracing::warn!(
+                    "not recording {name}: cannot subscribe to type {type_name} ({e}); is its \
+                     package in the prefix this program was built against?"
+                );
+                continue;
+            }
+        };
+        let spec = TopicSpec {
+            name: name.clone(),
+            type_name: type_name.clone(),
+            offered_qos_profiles: offered.iter().map(|q| qos_to_bag(q)).collect(),
+            definition: definitions.full_text(type_name),
+        };
+        found.push((spec, Box::new(stream) as RawStream));
+    }
+    found
+}
+
+/// A name with a component starting with `_` (ROS's hidden topics).
+fn is_hidden(name: &str) -> bool {
+    name.split('/').any(|c| c.starts_with('_'))
+}
+
+fn resolve(namespace: &str, topic: &str) -> String {
+    if topic.starts_with('/') || namespace == "/" || namespace.is_empty() {
+        absolute(topic)
+    } else {
+        format!("{namespace}/{topic}")
+    }
+}
+
+/// The writer thread: the bag's only owner, so a slow disk or zstd never blocks the spinning.
+fn spawn_writer(
+    mut writer: BagWriter,
+    rx: mpsc::Receiver<Command>,
+) -> JoinHandle<Result<BagMetadata, BagNodeError>> {
+    std::thread::spawn(move || {
+        for command in rx {
+            match command {
+                Command::Topic(spec) => writer.add_topic(*spec)?,
+                Command::Message {
+                    topic,
+                    log_time,
+                    data,
+                } => {
+                    // r2r's raw take drops the sender's stamp: receive time stands for both.
+                    writer.write(&topic, log_time, log_time, &data)?;
+                }
+                Command::Flush => writer.flush()?,
+            }
+        }
+        Ok(writer.finish()?)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_resolve_like_rcl_and_hidden_ones_are_recognised() {
+        assert_eq!(resolve("/", "camera/image"), "/camera/image");
+        assert_eq!(resolve("/robot1", "camera/image"), "/robot1/camera/image");
+        assert_eq!(resolve("/robot1", "/tf"), "/tf");
+        assert!(is_hidden("/_internal/x"));
+        assert!(is_hidden("/a/_b"));
+        assert!(!is_hidden("/camera/color/image_raw"));
+    }
+}

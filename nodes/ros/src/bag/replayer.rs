@@ -1,0 +1,254 @@
+//! The player node (`arlight replay`): publishes a bag's messages raw, byte for byte (header
+//! stamps included), on their recorded topics or remapped ones, with the recorded spacing of
+//! their receive times scaled by `rate` — or, with rate 0, back to back on reliable keep-all
+//! publishers, so DDS's flow control paces them to what the subscribers take. Each topic is
+//! offered the QoS its publishers offered when it was recorded.
+use super::{absolute, qos_from_bag, BagNodeError};
+use arlight_bag::{metadata::TopicMetadata, BagReader};
+use std::collections::{HashMap, HashSet};
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+/// What to replay and how.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub bag: PathBuf,
+    /// Speed factor of the recorded timing; 0 publishes as fast as the subscribers take it.
+    pub rate: f64,
+    /// Start again from the beginning after the end, until stopped.
+    pub repeat: bool,
+    /// Only these topics (recorded names); all when empty.
+    pub topics: Vec<String>,
+    /// Recorded name → published name.
+    pub remaps: Vec<(String, String)>,
+    /// Skip the first seconds of the bag.
+    pub start_offset: f64,
+    /// Hold the first message until every topic has this many subscribers (0: start at once).
+    pub wait_for_subscribers: usize,
+    /// How long the publishers stay up after the last message, so reliable subscribers
+    /// receive it (a destroyed DDS writer stops resending).
+    pub linger: Duration,
+}
+
+impl ReplayOptions {
+    pub fn new(bag: PathBuf) -> Self {
+        ReplayOptions {
+            bag,
+            rate: 1.0,
+            repeat: false,
+            topics: Vec::new(),
+            remaps: Vec::new(),
+            start_offset: 0.0,
+            wait_for_subscribers: 0,
+            linger: Duration::from_secs(1),
+        }
+    }
+}
+
+/// Progress of a replay.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ReplayStats {
+    /// Messages published (over all loops).
+    pub published: u64,
+    /// Messages one pass publishes.
+    pub per_pass: u64,
+    /// Passes completed.
+    pub passes: u64,
+}
+
+/// The QoS a topic is replayed with: what its recorded publishers offered (the first profile;
+/// best effort if any publisher was, volatile unless all were transient-local), keep-all
+/// reliable when pacing is left to DDS.
+fn replay_qos(topic: &TopicMetadata, unpaced: bool) -> r2r::QosProfile {
+    use r2r::qos::{DurabilityPolicy, ReliabilityPolicy};
+    let offered: Vec<r2r::QosProfile> = topic
+        .offered_qos_profiles
+        .iter()
+        .map(qos_from_bag)
+        .collect();
+    let mut q = match offered.first() {
+        Some(first) => first.clone(),
+        None => crate::qos::stage_output(),
+    };
+    if offered
+        .iter()
+        .any(|p| p.reliability == ReliabilityPolicy::BestEffort)
+    {
+        q.reliability = ReliabilityPolicy::BestEffort;
+    }
+    if !offered
+        .iter()
+        .all(|p| p.durability == DurabilityPolicy::TransientLocal)
+    {
+        q.durability = DurabilityPolicy::Volatile;
+    }
+    if unpaced && q.reliability == ReliabilityPolicy::Reliable {
+        q = q.keep_all();
+    }
+    q
+}
+
+/// Replays the bag; returns when it ends (after `linger`), or on SIGINT/SIGTERM. `progress`
+/// sees the counts after every message.
+pub fn replay(
+    options: ReplayOptions,
+    mut progress: impl FnMut(&ReplayStats),
+) -> Result<ReplayStats, BagNodeError> {
+    if !(options.rate >= 0.0 && options.rate.is_finite()) {
+        return Err(BagNodeError::Invalid(format!(
+            "--rate {}: give a factor > 0 (1 = recorded speed), or 0 for as fast as subscribers take it",
+            options.rate
+        )));
+    }
+    let shutdown = crate::runner::shutdown_flag();
+    let reader = BagReader::open(&options.bag)?;
+    let metadata = reader.metadata().clone();
+    let chosen: HashSet<String> = options.topics.iter().map(|t| absolute(t)).collect();
+    for t in &chosen {
+        if metadata.topic(t).is_none() {
+            let have: Vec<&str> = metadata
+                .topics_with_message_count
+                .iter()
+                .map(|t| t.topic_metadata.name.as_str())
+                .collect();
+            return Err(BagNodeError::Invalid(format!(
+                "{t} is not in {}; it holds {have:?}",
+                options.bag.display()
+            )));
+        }
+    }
+    let remaps: HashMap<String, String> = options
+        .remaps
+        .iter()
+        .map(|(a, b)| (absolute(a), absolute(b)))
+        .collect();
+
+    let ctx = r2r::Context::create()?;
+    let mut node = r2r::Node::create(ctx, "arlight_player", "")?;
+    let mut publishers: HashMap<String, r2r::PublisherUntyped> = HashMap::new();
+    let mut stats = ReplayStats::default();
+    for t in &metadata.topics_with_message_count {
+        let name = &t.topic_metadata.name;
+        if !chosen.is_empty() && !chosen.contains(name) {
+            continue;
+        }
+        let out = remaps.get(name).unwrap_or(name);
+        let type_name = &t.topic_metadata.type_name;
+        let qos = replay_qos(&t.topic_metadata, options.rate == 0.0);
+        let p = node
+            .create_publisher_untyped(out, type_name, qos)
+            .map_err(|e| BagNodeError::UnknownType {
+                topic: out.clone(),
+                type_name: type_name.clone(),
+                reason: e.to_string(),
+            })?;
+        stats.per_pass += t.message_count;
+        publishers.insert(name.clone(), p);
+    }
+    if options.wait_for_subscribers > 0 {
+        tracing::info!(
+            "waiting for {} subscriber(s) on each of {} topic(s)",
+            options.wait_for_subscribers,
+            publishers.len()
+        );
+        while !publishers.values().all(|p| {
+            p.get_inter_process_subscription_count().unwrap_or(0) >= options.wait_for_subscribers
+        }) {
+            if shutdown.load(Ordering::SeqCst) {
+                return Ok(stats);
+            }
+            node.spin_once(Duration::from_millis(20));
+        }
+    }
+    let filter = (!chosen.is_empty()).then(|| chosen.clone());
+    let skip_before = metadata.starting_time.nanoseconds_since_epoch
+        + (options.start_offset.max(0.0) * 1e9) as u64;
+    'passes: loop {
+        let (mut wall_start, mut bag_start) = (None::<Instant>, 0u64);
+        for m in reader.messages(filter.clone()) {
+            let m = m?;
+            if m.log_time < skip_before {
+                continue;
+            }
+            let Some(p) = publishers.get(&m.topic) else {
+                continue;
+            };
+            if options.rate > 0.0 {
+                let start = *wall_start.get_or_insert_with(|| {
+                    bag_start = m.log_time;
+                    Instant::now()
+                });
+                let offset = (m.log_time.saturating_sub(bag_start) as f64 / options.rate) as u64;
+                let due = start + Duration::from_nanos(offset);
+                // Sleep in short steps so SIGINT stops a replay with long gaps promptly.
+                while let Some(left) = due.checked_duration_since(Instant::now()) {
+                    if shutdown.load(Ordering::SeqCst) {
+                        break 'passes;
+                    }
+                    std::thread::sleep(left.min(Duration::from_millis(50)));
+                }
+            }
+            if shutdown.load(Ordering::SeqCst) {
+                break 'passes;
+            }
+            p.publish_raw(&m.data).map_err(|e| BagNodeError::Publish {
+                topic: m.topic.clone(),
+                reason: e.to_string(),
+            })?;
+            stats.published += 1;
+            progress(&stats);
+        }
+        stats.passes += 1;
+        if !options.repeat || stats.published == 0 {
+            break;
+        }
+    }
+    let until = Instant::now() + options.linger;
+    while Instant::now() < until && !shutdown.load(Ordering::SeqCst) {
+        node.spin_once(Duration::from_millis(20));
+    }
+    Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arlight_bag::qos::{Durability, QosProfile, Reliability};
+
+    fn topic(profiles: Vec<QosProfile>) -> TopicMetadata {
+        TopicMetadata {
+            name: "/t".into(),
+            type_name: "std_msgs/msg/String".into(),
+            serialization_format: "cdr".into(),
+            offered_qos_profiles: profiles,
+            type_description_hash: String::new(),
+        }
+    }
+
+    #[test]
+    fn replays_with_the_weakest_offered_qos() {
+        use r2r::qos::{DurabilityPolicy, HistoryPolicy, ReliabilityPolicy};
+        let latched = QosProfile {
+            durability: Durability::TransientLocal,
+            depth: 1,
+            ..Default::default()
+        };
+        let q = replay_qos(&topic(vec![latched.clone()]), false);
+        assert_eq!(q.durability, DurabilityPolicy::TransientLocal);
+        assert_eq!(q.depth, 1);
+        let best_effort = QosProfile {
+            reliability: Reliability::BestEffort,
+            ..Default::default()
+        };
+        let q = replay_qos(&topic(vec![latched, best_effort]), false);
+        assert_eq!(q.reliability, ReliabilityPolicy::BestEffort);
+        assert_eq!(q.durability, DurabilityPolicy::Volatile);
+        let q = replay_qos(&topic(vec![QosProfile::default()]), true);
+        assert_eq!(q.history, HistoryPolicy::KeepAll);
+        assert_eq!(
+            replay_qos(&topic(vec![]), false).reliability,
+            ReliabilityPolicy::Reliable
+        );
+    }
+}
