@@ -96,7 +96,10 @@ pub struct FrameRecord {
     pub t_world_camera: PoseRecord,
     /// Fusion's tracking status (bootstrapped, tracking, degenerate, lost, relocalised).
     pub tracking: String,
-    pub estimate: LightRecord,
+    /// The light estimate; `None` when the stage made none for this frame (see `no_estimate`).
+    pub estimate: Option<LightRecord>,
+    /// Why there is no estimate (too few usable samples, …).
+    pub no_estimate: Option<String>,
     pub true_pose: Option<PoseRecord>,
     pub true_light: Option<LightRecord>,
     /// Angle between the estimated and true dominant directions (world frame), degrees.
@@ -174,7 +177,8 @@ mod tests {
             stamp: 1.5,
             t_world_camera: Se3::IDENTITY.into(),
             tracking: "tracking".into(),
-            estimate: LightRecord::from(&LightEstimate::default()),
+            estimate: Some(LightRecord::from(&LightEstimate::default())),
+            no_estimate: None,
             true_pose: None,
             true_light: None,
             angle_error_deg: None,

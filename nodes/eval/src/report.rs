@@ -175,13 +175,18 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
             let _ = writeln!(md, "![error over time]({name}/error.png)\n");
             written.push(p);
         }
-        if let Some(last) = seq.frames.last() {
+        if let Some((last, estimate)) = seq
+            .frames
+            .iter()
+            .rev()
+            .find_map(|f| Some((f, f.estimate.as_ref()?)))
+        {
             let p = sub.join("environment.png");
             let title = format!("frame {}", last.index);
-            plots::environment(&p, &title, &last.estimate, last.true_light.as_ref())?;
+            plots::environment(&p, &title, estimate, last.true_light.as_ref())?;
             let _ = writeln!(
                 md,
-                "![environment light, last frame]({name}/environment.png)\n"
+                "![environment light, last frame with an estimate]({name}/environment.png)\n"
             );
             written.push(p);
         }
@@ -202,8 +207,8 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
                 f.stamp,
                 f.tracking,
                 fmt(f.angle_error_deg, 1),
-                fmt(Some(f.estimate.intensity as f64), 3),
-                fmt(Some(f.estimate.confidence as f64), 2),
+                fmt(f.estimate.as_ref().map(|e| e.intensity as f64), 3),
+                fmt(f.estimate.as_ref().map(|e| e.confidence as f64), 2),
                 mm(f.position_error_m),
                 mm(f.depth.and_then(|d| d.gr_mean_abs_m)),
                 mm(f.depth.and_then(|d| d.dc_mean_abs_m)),

@@ -48,7 +48,8 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                 stamp: 1000.0 + i as f64 / 30.0,
                 t_world_camera: est.into(),
                 tracking: "tracking".into(),
-                estimate: light(est_dir),
+                estimate: Some(light(est_dir)),
+                no_estimate: None,
                 true_pose: with_truth.then(|| PoseRecord::from(truth)),
                 true_light: with_truth.then(|| light(true_dir)),
                 angle_error_deg: with_truth

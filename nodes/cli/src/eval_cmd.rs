@@ -1,0 +1,150 @@
+//! `arlight eval`: the evaluation of Section 6.2 / Fig. 8.
+//!
+//! - `arlight eval DATASET… --out DIR`: every TUM-layout folder through the one-process pipeline
+//!   (arlight-pipeline), compared with its ground truth where it has one; writes results.json,
+//!   trajectories, pictures and report.md (arlight-eval `report`).
+//! - `arlight eval --suite default --out DIR`: renders the evaluation suite with arlight-synth
+//!   (cached in target/eval-cache/) and evaluates it the same way.
+//! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
+//!   evo prints them (tests/eval_evo.rs holds the numbers to evo's).
+mod run;
+mod suite;
+
+use anyhow::{bail, Context, Result};
+use arlight_core::pose::read_tum_trajectory;
+use arlight_eval::metrics::{self, ErrorStats};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// How much work an evaluation does (the suite's sizes are in [`suite`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// Datasets: at most 60 frames each. Suite: short renders at 4 spp.
+    Fast,
+    /// Datasets: every frame. Suite: longer renders at 16 spp.
+    Full,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::Fast => "fast",
+            Mode::Full => "full",
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// TUM-layout dataset folders (rgb.txt, depth.txt, calibration.yaml; groundtruth.txt,
+    /// lights.json and depth_gt/ are used when present).
+    datasets: Vec<PathBuf>,
+    /// Evaluate a generated suite instead of (or besides) folders: `default`.
+    #[arg(long)]
+    suite: Option<String>,
+    #[arg(long, value_enum, default_value = "fast")]
+    mode: Mode,
+    /// Parameter file for the pipeline's stages (sections fusion, depth_filter, illumination;
+    /// the sensor section's TUM options); the paper's values when absent.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Stop each sequence after this many frames (overrides the mode's limit).
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Output folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Compute ATE/RPE of two TUM trajectory files (estimate, ground truth) and print them.
+    #[arg(long, num_args = 2, value_names = ["EST", "GT"])]
+    tum_ate: Option<Vec<PathBuf>>,
+    /// RPE step in frames (evo_rpe's `--delta`, default 1).
+    #[arg(long, default_value_t = 1)]
+    delta: usize,
+    /// Largest stamp difference at which poses associate, seconds (evo's `--t_max_diff`).
+    #[arg(long, default_value_t = metrics::MAX_STAMP_DIFFERENCE)]
+    t_max_diff: f64,
+}
+
+pub fn run(args: EvalArgs) -> Result<()> {
+    if let Some(files) = &args.tum_ate {
+        return tum_ate(&files[0], &files[1], args.delta, args.t_max_diff);
+    }
+    let Some(out) = args.out.clone() else {
+        bail!("arlight eval needs --out DIR for its results (or --tum-ate EST GT)");
+    };
+    let mut sequences: Vec<run::Sequence> = args
+        .datasets
+        .iter()
+        .map(|p| run::Sequence::folder(p))
+        .collect();
+    match args.suite.as_deref() {
+        None => {}
+        Some("default") => sequences.extend(suite::prepare(args.mode)?),
+        Some(other) => bail!("unknown suite `{other}`; the one suite is `default`"),
+    }
+    if sequences.is_empty() {
+        bail!("nothing to evaluate: name dataset folders or --suite default");
+    }
+    let config = run::load_config(args.config.as_deref())?;
+    let max_frames = args.frames.or(match (args.mode, args.suite.is_some()) {
+        // Suite sequences are rendered at the mode's length already.
+        (Mode::Fast, false) => Some(60),
+        _ => None,
+    });
+    let results = run::evaluate(&sequences, &config, max_frames, args.mode.name())?;
+    let written = arlight_eval::report::write_all(&out, &results)
+        .with_context(|| format!("writing the evaluation into {}", out.display()))?;
+    println!("{}", arlight_eval::report::summary_table(&results));
+    println!(
+        "wrote {} files to {} (report.md, results.json)",
+        written.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Prints one statistics block the way evo_ape / evo_rpe print theirs.
+fn print_stats(title: &str, s: &ErrorStats) {
+    println!("{title}");
+    for (name, v) in [
+        ("max", s.max),
+        ("mean", s.mean),
+        ("median", s.median),
+        ("min", s.min),
+        ("rmse", s.rmse),
+        ("sse", s.sse),
+        ("std", s.std),
+    ] {
+        println!("{name:>10}\t{v:.9}");
+    }
+    println!();
+}
+
+/// `--tum-ate EST GT`.
+fn tum_ate(est: &std::path::Path, gt: &std::path::Path, delta: usize, max_diff: f64) -> Result<()> {
+    let estimate = read_tum_trajectory(est)?;
+    let reference = read_tum_trajectory(gt)?;
+    let ate = metrics::ate(&estimate, &reference, max_diff)
+        .with_context(|| format!("ATE of {} against {}", est.display(), gt.display()))?;
+    let rpe = metrics::rpe(&estimate, &reference, max_diff, delta)
+        .with_context(|| format!("RPE of {} against {}", est.display(), gt.display()))?;
+    println!(
+        "{} of {} estimated poses associated with {} (max. stamp difference {max_diff} s)\n",
+        ate.stats.count,
+        estimate.len(),
+        gt.display()
+    );
+    print_stats(
+        "APE w.r.t. translation part (m)\n(with SE(3) Umeyama alignment)\n",
+        &ate.stats,
+    );
+    print_stats(
+        &format!("RPE w.r.t. translation part (m)\nfor delta = {delta} (frames) using consecutive pairs\n"),
+        &rpe.translation,
+    );
+    print_stats(
+        &format!("RPE w.r.t. rotation angle in degrees (deg)\nfor delta = {delta} (frames) using consecutive pairs\n"),
+        &rpe.rotation_deg,
+    );
+    Ok(())
+}
