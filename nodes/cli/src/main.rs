@@ -2,7 +2,9 @@
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
 mod config_cmd;
 mod demo;
+mod launch;
 mod node_cmd;
+mod run_cmd;
 mod synth_cmd;
 mod topic_cmd;
 
@@ -25,8 +27,12 @@ enum Command {
     Config(config_cmd::ConfigArgs),
     /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
     Demo(demo::DemoArgs),
+    /// Run a launch file (launch/*.launch.yaml): every node its own process; Ctrl-C stops all.
+    Launch(launch::LaunchArgs),
     /// Run one stage of the pipeline as a ROS 2 node.
     Node(node_cmd::NodeArgs),
+    /// One-process mode: every stage of a parameter file in this process, no DDS.
+    Run(run_cmd::RunArgs),
     /// Render a synthetic RGB-D scene with ground truth into a TUM folder.
     Synth(synth_cmd::SynthArgs),
     /// Inspect live ROS topics (ros2cli is not on PyPI): list them or print their messages.
@@ -40,12 +46,16 @@ fn main() -> std::process::ExitCode {
                 .unwrap_or_else(|_| "info".into()),
         )
         .with_writer(std::io::stderr)
+        // Colour codes only for a person at a terminal, not in logs or a launcher's pipes.
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(args) => config_cmd::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Launch(args) => launch::run(args),
         Command::Node(args) => node_cmd::run(args),
+        Command::Run(args) => run_cmd::run(args),
         Command::Synth(args) => synth_cmd::run(args),
         Command::Topic(args) => topic_cmd::run(args),
     };

@@ -1,0 +1,110 @@
+//! `arlight run CONFIG`: the one-process mode — every stage of the parameter file in this process
+//! through `arlight-pipeline` (no DDS, no serialization), as fast as it computes. Prints a line
+//! per frame and the per-stage timings; `--out` keeps the estimated trajectory and light.
+use anyhow::{Context, Result};
+use arlight_core::config::ConfigFile;
+use arlight_core::pose::{format_tum_trajectory, StampedPose};
+use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Parameter file (sections sensor, fusion, depth_filter, illumination), e.g.
+    /// config/synthetic.yaml; the paper's values where it is silent.
+    config: PathBuf,
+    /// Override a parameter: `--set fusion.volume.resolution=128` (repeatable; YAML values).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Stop after this many frames.
+    #[arg(long)]
+    frames: Option<usize>,
+    /// Write `trajectory.txt` (TUM) and `light.jsonl` (one estimate per line) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut file = ConfigFile::load(&args.config)?;
+    for kv in &args.set {
+        let (key, value) = kv
+            .split_once('=')
+            .with_context(|| format!("--set {kv}: expected KEY=VALUE"))?;
+        file.set(key, value)?;
+    }
+    let config = PipelineConfig::from_file(&file)?;
+    let source = arlight_sensor::open_source(&config.sensor)?;
+    let total = args.frames.or(source.len_hint());
+    let mut pipeline = Pipeline::new(&config)?;
+    let bar = total.map_or_else(ProgressBar::new_spinner, |n| ProgressBar::new(n as u64));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} frames {msg} [{elapsed}]")
+            .expect("a valid template"),
+    );
+    let (mut poses, mut lights) = (Vec::new(), String::new());
+    let started = Instant::now();
+    let summary = run_source(source, &mut pipeline, args.frames, |r| -> Result<()> {
+        let stamp = r.frame.stamp;
+        poses.push(StampedPose {
+            stamp,
+            t_world_camera: r.fusion.t_world_camera,
+        });
+        let line = match &r.light {
+            Ok(l) => {
+                lights += &serde_json::to_string(&light_json(l))?;
+                lights.push('\n');
+                let d = l.dominant_direction_world;
+                format!(
+                    "light ({:+.3} {:+.3} {:+.3}) confidence {:.2}",
+                    d.x, d.y, d.z, l.confidence
+                )
+            }
+            Err(e) => format!("no light estimate: {e}"),
+        };
+        let ms = r.times.total().as_secs_f64() * 1e3;
+        bar.suspend(|| println!("{stamp:.6} {:?} {line} ({ms:.0} ms)", r.fusion.status));
+        bar.inc(1);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    let n = summary.processed.max(1) as u32;
+    let ms = |d: Duration| (d / n).as_secs_f64() * 1e3;
+    println!(
+        "{} frames in {:.1} s ({} failed, source: {}); mean per frame: fusion {:.1} ms, depth_filter {:.1} ms, illumination {:.1} ms",
+        summary.processed,
+        started.elapsed().as_secs_f64(),
+        summary.failed.len(),
+        summary.playback,
+        ms(summary.times.fusion),
+        ms(summary.times.depth_filter),
+        ms(summary.times.illumination),
+    );
+    if let Some(out) = args.out {
+        std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+        let write = |name: &str, text: &str| {
+            let path = out.join(name);
+            std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+        };
+        write("trajectory.txt", &format_tum_trajectory(&poses))?;
+        write("light.jsonl", &lights)?;
+        println!("wrote {}/trajectory.txt and light.jsonl", out.display());
+    }
+    Ok(())
+}
+
+/// One estimate as a JSON object, the fields of arlight_msgs/LightEstimate.
+fn light_json(l: &arlight_core::LightEstimate) -> serde_json::Value {
+    serde_json::json!({
+        "stamp": l.stamp,
+        "dominant_direction_world": l.dominant_direction_world.to_array(),
+        "dominant_direction_camera": l.dominant_direction_camera.to_array(),
+        "sh_coefficients": l.sh_world,
+        "ambient_sh_rgb": l.ambient_sh_rgb.to_vec(),
+        "intensity": l.intensity,
+        "residual": l.residual,
+        "confidence": l.confidence,
+        "sample_count": l.sample_count,
+    })
+}
