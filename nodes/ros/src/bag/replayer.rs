@@ -27,7 +27,9 @@ pub struct ReplayOptions {
     /// Hold the first message until every topic has this many subscribers (0: start at once).
     pub wait_for_subscribers: usize,
     /// How long the publishers stay up after the last message, so reliable subscribers
-    /// receive it (a destroyed DDS writer stops resending).
+    /// receive it (a destroyed DDS writer stops resending). r2r exposes no
+    /// `wait_for_all_acked`, so the player adds the time the data still in flight needs at
+    /// [`ASSUMED_DRAIN_BYTES_PER_S`].
     pub linger: Duration,
 }
 
@@ -46,6 +48,11 @@ impl ReplayOptions {
     }
 }
 
+/// The slowest rate at which DDS is assumed to deliver queued bytes to a local subscriber
+/// (Fast DDS over loopback measured about 50 MB/s with 1 MB images on this project's
+/// machine), for the linger after the last message.
+pub const ASSUMED_DRAIN_BYTES_PER_S: f64 = 20e6;
+
 /// Progress of a replay.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ReplayStats {
@@ -55,33 +62,48 @@ pub struct ReplayStats {
     pub per_pass: u64,
     /// Passes completed.
     pub passes: u64,
+    /// Bytes published.
+    pub bytes: u64,
 }
 
-/// The QoS a topic is replayed with: what its recorded publishers offered (the first profile;
-/// best effort if any publisher was, volatile unless all were transient-local), keep-all
-/// reliable when pacing is left to DDS.
+/// The QoS a topic is replayed with, as rosbag2's `adapt_offer_to_recorded_offers` picks it:
+/// reliability and durability from the recorded publishers (best effort if any was, volatile
+/// unless all were transient-local); history from the recording only where it is known (DDS
+/// discovery does not carry it, so recorders store `unknown`), else keep last 10. Keep-all when
+/// reliable and pacing is left to DDS.
 fn replay_qos(topic: &TopicMetadata, unpaced: bool) -> r2r::QosProfile {
-    use r2r::qos::{DurabilityPolicy, ReliabilityPolicy};
+    use r2r::qos::{DurabilityPolicy, HistoryPolicy, ReliabilityPolicy};
     let offered: Vec<r2r::QosProfile> = topic
         .offered_qos_profiles
         .iter()
         .map(qos_from_bag)
         .collect();
-    let mut q = match offered.first() {
-        Some(first) => first.clone(),
-        None => crate::qos::stage_output(),
-    };
-    if offered
-        .iter()
-        .any(|p| p.reliability == ReliabilityPolicy::BestEffort)
-    {
-        q.reliability = ReliabilityPolicy::BestEffort;
-    }
-    if !offered
-        .iter()
-        .all(|p| p.durability == DurabilityPolicy::TransientLocal)
-    {
-        q.durability = DurabilityPolicy::Volatile;
+    let mut q = r2r::QosProfile::default()
+        .keep_last(10)
+        .reliable()
+        .volatile();
+    if let Some(first) = offered.first() {
+        let known = match first.history {
+            HistoryPolicy::KeepAll => true,
+            HistoryPolicy::KeepLast => first.depth > 0,
+            _ => false,
+        };
+        if known {
+            q.history = first.history.clone();
+            q.depth = first.depth;
+        }
+        if offered
+            .iter()
+            .any(|p| p.reliability == ReliabilityPolicy::BestEffort)
+        {
+            q.reliability = ReliabilityPolicy::BestEffort;
+        }
+        if offered
+            .iter()
+            .all(|p| p.durability == DurabilityPolicy::TransientLocal)
+        {
+            q.durability = DurabilityPolicy::TransientLocal;
+        }
     }
     if unpaced && q.reliability == ReliabilityPolicy::Reliable {
         q = q.keep_all();
@@ -164,6 +186,7 @@ pub fn replay(
     let filter = (!chosen.is_empty()).then(|| chosen.clone());
     let skip_before = metadata.starting_time.nanoseconds_since_epoch
         + (options.start_offset.max(0.0) * 1e9) as u64;
+    let first_publish = Instant::now();
     'passes: loop {
         let (mut wall_start, mut bag_start) = (None::<Instant>, 0u64);
         for m in reader.messages(filter.clone()) {
@@ -197,6 +220,7 @@ pub fn replay(
                 reason: e.to_string(),
             })?;
             stats.published += 1;
+            stats.bytes += m.data.len() as u64;
             progress(&stats);
         }
         stats.passes += 1;
@@ -204,7 +228,10 @@ pub fn replay(
             break;
         }
     }
-    let until = Instant::now() + options.linger;
+    // What could still be queued if delivery ran at the assumed rate since the first message.
+    let drained = first_publish.elapsed().as_secs_f64() * ASSUMED_DRAIN_BYTES_PER_S;
+    let in_flight = (stats.bytes as f64 - drained).max(0.0) / ASSUMED_DRAIN_BYTES_PER_S;
+    let until = Instant::now() + options.linger + Duration::from_secs_f64(in_flight);
     while Instant::now() < until && !shutdown.load(Ordering::SeqCst) {
         node.spin_once(Duration::from_millis(20));
     }

@@ -1,0 +1,528 @@
+//! `arlight record`, `replay` and `bag` through the ROS graph, checked from outside: the bag
+//! opens with the `rosbags` and `mcap` Python packages (same topics, types, counts, pixels),
+//! replay reproduces count, stamps and bytes, nothing is lost under load, and damaged bags give
+//! errors that name the file and the fix.
+mod common;
+
+use arlight_bag::BagReader;
+use arlight_ros::{qos, r2r};
+use common::{node, spin_until, unique_topic};
+use futures::{FutureExt, StreamExt};
+use r2r::sensor_msgs::msg::Image;
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const STAMP0: i32 = 1_700_000_000;
+
+fn arlight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_arlight"))
+}
+
+/// A recorder process, killed when the test ends however it ends.
+struct Recorder(Child);
+
+impl Recorder {
+    fn start(args: &[&str]) -> Self {
+        let child = arlight()
+            .arg("record")
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start arlight record");
+        Recorder(child)
+    }
+
+    fn signal(&self, sig: i32) {
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(self.0.id() as i32, sig) };
+    }
+
+    /// Waits for the recorder to exit by itself (or after a signal); panics after `limit`.
+    fn wait(&mut self, limit: Duration) -> std::process::ExitStatus {
+        let start = Instant::now();
+        loop {
+            if let Some(s) = self.0.try_wait().expect("wait for recorder") {
+                return s;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "recorder did not exit within {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A 640×480 rgb8 image whose pixels depend on `i` and are not one repeated pattern.
+fn image(i: u32) -> Image {
+    let (w, h) = (640u32, 480u32);
+    let mut data = Vec::with_capacity((w * h * 3) as usize);
+    for v in 0..h {
+        for u in 0..w {
+            let x = (u.wrapping_mul(7) ^ v.wrapping_mul(13)).wrapping_add(i * 31);
+            data.extend_from_slice(&[x as u8, (x >> 3) as u8 ^ u as u8, (v + i) as u8]);
+        }
+    }
+    let mut m = Image {
+        height: h,
+        width: w,
+        encoding: "rgb8".into(),
+        step: w * 3,
+        data,
+        ..Default::default()
+    };
+    m.header.stamp.sec = STAMP0 + (i / 10) as i32;
+    m.header.stamp.nanosec = (i % 10) * 100_000_000;
+    m.header.frame_id = "camera_color_optical_frame".into();
+    m
+}
+
+fn pose(i: u32) -> r2r::geometry_msgs::msg::PoseStamped {
+    let mut m = r2r::geometry_msgs::msg::PoseStamped::default();
+    m.header.stamp.sec = STAMP0 + (i / 10) as i32;
+    m.header.stamp.nanosec = (i % 10) * 100_000_000;
+    m.header.frame_id = "world".into();
+    m.pose.position.x = f64::from(i) * 0.01;
+    m.pose.orientation.w = 1.0;
+    m
+}
+
+fn checksum(data: &[u8]) -> u64 {
+    data.iter().map(|&b| u64::from(b)).sum::<u64>() % 1_000_003
+}
+
+/// Runs `arlight ARGS` to its end.
+fn run_arlight(args: &[&str]) -> Output {
+    arlight().args(args).output().expect("run arlight")
+}
+
+fn python() -> String {
+    std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)")
+}
+
+/// Waits until every publisher in `pubs` sees a subscriber (the recorder's).
+fn wait_matched(pubs: &[&dyn Fn() -> usize], what: &str) {
+    spin_until(&mut [], Duration::from_secs(30), what, || {
+        pubs.iter().all(|count| count() > 0)
+    });
+}
+
+/// Records `n` images and `n` poses published 30 ms apart into `dir` with `extra` options;
+/// the recorder stops by itself after 2n messages.
+fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, String) {
+    let (img_topic, pose_topic) = (
+        format!("/{}", unique_topic("image")),
+        format!("/{}", unique_topic("pose")),
+    );
+    let total = (2 * n).to_string();
+    let out = dir.to_str().unwrap();
+    let mut args = vec![
+        img_topic.as_str(),
+        pose_topic.as_str(),
+        "-o",
+        out,
+        "--max-messages",
+    ];
+    args.push(&total);
+    args.extend_from_slice(extra);
+    let mut n_ = node("bag_publisher");
+    let img_pub = n_
+        .create_publisher::<Image>(&img_topic, qos::lossless())
+        .unwrap();
+    let pose_pub = n_
+        .create_publisher::<r2r::geometry_msgs::msg::PoseStamped>(&pose_topic, qos::stage_output())
+        .unwrap();
+    let mut rec = Recorder::start(&args);
+    wait_matched(
+        &[
+            &|| img_pub.get_inter_process_subscription_count().unwrap_or(0),
+            &|| pose_pub.get_inter_process_subscription_count().unwrap_or(0),
+        ],
+        "the recorder's subscriptions",
+    );
+    for i in 0..n {
+        img_pub.publish(&image(i)).unwrap();
+        pose_pub.publish(&pose(i)).unwrap();
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    assert!(
+        rec.wait(Duration::from_secs(60)).success(),
+        "recorder failed"
+    );
+    (img_topic, pose_topic)
+}
+
+#[test]
+fn recorded_bag_opens_in_rosbags_and_mcap_with_the_same_pixels() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    // zstd chunks and files split at 2 MB, so the readers must follow several files.
+    let (img, pose_t) =
+        record_images_and_poses(&dir, 20, &["--compression", "zstd", "-b", "2000000"]);
+
+    let out = Command::new(python())
+        .args([
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../tests/python/check_bag.py"
+            ),
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .expect("run python");
+    assert!(
+        out.status.success(),
+        "check_bag.py failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON line");
+    for reader in ["rosbags", "mcap"] {
+        let r = &got[reader];
+        assert_eq!(
+            r["topics"][&img]["type"], "sensor_msgs/msg/Image",
+            "{reader}"
+        );
+        assert_eq!(r["topics"][&img]["count"], 20, "{reader}");
+        assert_eq!(
+            r["topics"][&pose_t]["type"], "geometry_msgs/msg/PoseStamped",
+            "{reader}"
+        );
+        assert_eq!(r["topics"][&pose_t]["count"], 20, "{reader}");
+        let images = r["images"].as_array().unwrap();
+        assert_eq!(images.len(), 20, "{reader}");
+        for (i, im) in images.iter().enumerate() {
+            let want = image(i as u32);
+            assert_eq!(im["sec"], want.header.stamp.sec, "{reader} image {i}");
+            assert_eq!(
+                im["nanosec"], want.header.stamp.nanosec,
+                "{reader} image {i}"
+            );
+            assert_eq!(im["frame_id"], "camera_color_optical_frame");
+            assert_eq!(
+                (im["width"].as_u64(), im["height"].as_u64()),
+                (Some(640), Some(480))
+            );
+            assert_eq!(im["encoding"], "rgb8");
+            assert_eq!(im["len"], 640 * 480 * 3);
+            let first: Vec<u64> = im["first"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_u64().unwrap())
+                .collect();
+            let want_first: Vec<u64> = want.data[..9].iter().map(|&b| u64::from(b)).collect();
+            assert_eq!(first, want_first, "{reader} image {i}");
+            assert_eq!(im["checksum"], checksum(&want.data), "{reader} image {i}");
+        }
+    }
+    let rb = &got["rosbags"];
+    assert_eq!(rb["message_count"], 40);
+    assert_eq!(rb["read"][&img], 20);
+    // The offered QoS survives (what DDS discovery tells: reliability and durability; the
+    // history is the publisher's own business).
+    assert!(rb["qos"][&img][0]["reliability"]
+        .as_str()
+        .unwrap()
+        .contains("RELIABLE"));
+    assert!(rb["qos"][&pose_t][0]["durability"]
+        .as_str()
+        .unwrap()
+        .contains("TRANSIENT_LOCAL"));
+    let m = &got["mcap"];
+    assert_eq!(m["profile"], "ros2");
+    assert_eq!(m["compression"], serde_json::json!(["zstd"]));
+    assert!(m["files"].as_u64().unwrap() >= 2, "files: {}", m["files"]);
+    let schema = &m["schemas"]["sensor_msgs/msg/Image"];
+    assert_eq!(schema["encoding"], "ros2msg");
+    assert_eq!(schema["message_encoding"], "cdr");
+    assert_eq!(schema["has_qos"], true);
+
+    let info = run_arlight(&["bag", "info", dir.to_str().unwrap()]);
+    assert!(info.status.success());
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(text.contains("Storage id:        mcap"), "{text}");
+    assert!(text.contains("Messages:          40"), "{text}");
+    assert!(
+        text.contains(&format!(
+            "Topic: {img} | Type: sensor_msgs/msg/Image | Count: 20 | Serialization Format: cdr"
+        )),
+        "{text}"
+    );
+}
+
+#[test]
+fn replay_reproduces_count_stamps_and_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bag");
+    let (img, pose_t) = record_images_and_poses(&dir, 15, &[]);
+    let bag = BagReader::open(&dir).unwrap();
+    let recorded: Vec<_> = bag.messages(None).map(Result::unwrap).collect();
+    let recorded_img: Vec<&Vec<u8>> = recorded
+        .iter()
+        .filter(|m| m.topic == img)
+        .map(|m| &m.data)
+        .collect();
+    assert_eq!(recorded_img.len(), 15);
+    let span = bag.metadata().duration.nanoseconds as f64 / 1e9;
+
+    // Replay the images remapped, at twice the speed, into a raw and a typed subscriber.
+    let out_topic = format!("/{}", unique_topic("replayed"));
+    let mut n = node("replay_observer");
+    let mut raw = n
+        .subscribe_raw(&out_topic, "sensor_msgs/msg/Image", qos::lossless())
+        .unwrap();
+    let mut typed = n.subscribe::<Image>(&out_topic, qos::lossless()).unwrap();
+    let remap = format!("{img}:={out_topic}");
+    let started = Instant::now();
+    let mut player = arlight()
+        .args([
+            "replay",
+            dir.to_str().unwrap(),
+            "--rate",
+            "2",
+            "--topics",
+            &img,
+        ])
+        .args(["--remap", &remap, "--wait-for-subscribers", "2"])
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let (mut got_raw, mut got_typed) = (Vec::new(), Vec::new());
+    let mut first_at = None;
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "15 replayed images",
+        || {
+            while let Some(Some(b)) = raw.next().now_or_never() {
+                first_at.get_or_insert_with(Instant::now);
+                got_raw.push(b);
+            }
+            while let Some(Some(m)) = typed.next().now_or_never() {
+                got_typed.push(m);
+            }
+            got_raw.len() >= 15 && got_typed.len() >= 15
+        },
+    );
+    let replay_span = first_at.unwrap().elapsed().as_secs_f64();
+    assert!(player.wait().unwrap().success());
+    assert_eq!(got_raw.len(), 15);
+    for (i, (bytes, m)) in got_raw.iter().zip(&got_typed).enumerate() {
+        assert_eq!(bytes, recorded_img[i], "image {i} bytes");
+        let want = image(i as u32);
+        assert_eq!(m.header.stamp, want.header.stamp, "image {i} stamp");
+        assert_eq!(m.data, want.data, "image {i} pixels");
+    }
+    // The recorded spacing (30 ms a pair), halved; the last image arrives near span/2.
+    assert!(
+        replay_span > 0.35 * span && replay_span < 0.5 * span + 0.5,
+        "replay took {replay_span:.2} s for a {span:.2} s recording at rate 2 (started {:.1} s ago)",
+        started.elapsed().as_secs_f64()
+    );
+
+    // As fast as possible, poses only, skipping the first 0.2 s: the bag says how many remain.
+    let skip_ns = bag.metadata().starting_time.nanoseconds_since_epoch + 200_000_000;
+    let expected = recorded
+        .iter()
+        .filter(|m| m.topic == pose_t && m.log_time >= skip_ns)
+        .count();
+    assert!(expected > 0 && expected < 15, "{expected}");
+    let mut poses = n
+        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&pose_t, qos::stage_output())
+        .unwrap();
+    let mut player = arlight()
+        .args([
+            "replay",
+            dir.to_str().unwrap(),
+            "--rate",
+            "0",
+            "--topics",
+            &pose_t,
+        ])
+        .args(["--start-offset", "0.2", "--wait-for-subscribers", "1"])
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let mut got = Vec::new();
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "replayed poses",
+        || {
+            while let Some(Some(m)) = poses.next().now_or_never() {
+                got.push(m);
+            }
+            got.len() >= expected
+        },
+    );
+    assert!(player.wait().unwrap().success());
+    let first = 15 - expected as u32;
+    for (k, m) in got.iter().enumerate() {
+        assert_eq!(
+            m.header.stamp,
+            pose(first + k as u32).header.stamp,
+            "pose {k}"
+        );
+    }
+}
+
+#[test]
+fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
+    use r2r::WrappedTypesupport;
+    // `--all` records every topic of its domain: run it in a domain of its own, so it never
+    // subscribes to (and never satisfies the match waits of) other tests on this host.
+    let domain = (48 + std::process::id() % 40).to_string();
+    let tmp = tempfile::tempdir().unwrap();
+    let (source, dir) = (tmp.path().join("source"), tmp.path().join("load"));
+    const N: u32 = 300;
+    let topic = "/load/color/image_raw";
+    let mut w = arlight_bag::BagWriter::create(&source, Default::default()).unwrap();
+    w.add_topic(arlight_bag::TopicSpec {
+        name: topic.into(),
+        type_name: "sensor_msgs/msg/Image".into(),
+        offered_qos_profiles: vec![arlight_bag::QosProfile::default()],
+        definition: arlight_bag::DefinitionSource::from_env().full_text("sensor_msgs/msg/Image"),
+    })
+    .unwrap();
+    let frames: Vec<Vec<u8>> = (0..16)
+        .map(|i| image(i).to_serialized_bytes().unwrap())
+        .collect();
+    for i in 0..N {
+        let t = 1_700_000_000_000_000_000 + u64::from(i) * 1_000_000;
+        w.write(topic, t, t, &frames[(i % 16) as usize]).unwrap();
+    }
+    w.finish().unwrap();
+
+    let d = dir.to_str().unwrap();
+    let mut rec = Recorder(
+        arlight()
+            .args(["record", "--all", "-o", d])
+            .env("ROS_DOMAIN_ID", &domain)
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    // Published back to back (rate 0) on a reliable keep-all publisher, as fast as DDS takes it.
+    let start = Instant::now();
+    let played = arlight()
+        .args([
+            "replay",
+            source.to_str().unwrap(),
+            "--rate",
+            "0",
+            "--wait-for-subscribers",
+            "1",
+        ])
+        .env("ROS_DOMAIN_ID", &domain)
+        .output()
+        .unwrap();
+    let play_s = start.elapsed().as_secs_f64();
+    let said = String::from_utf8_lossy(&played.stderr);
+    assert!(played.status.success(), "{said}");
+    assert!(said.contains(&format!("published {N} messages")), "{said}");
+    rec.signal(libc::SIGINT);
+    assert!(
+        rec.wait(Duration::from_secs(60)).success(),
+        "recorder failed on SIGINT"
+    );
+
+    let bag = BagReader::open(&dir).unwrap();
+    let written: Vec<Vec<u8>> = bag
+        .messages(Some([topic.to_string()].into()))
+        .map(|m| m.unwrap().data)
+        .collect();
+    let mb = written.iter().map(|d| d.len()).sum::<usize>() as f64 / 1e6;
+    eprintln!(
+        "published {N} images ({mb:.0} MB) in {play_s:.2} s including start-up ({:.0} MB/s); written {}",
+        mb / play_s,
+        written.len()
+    );
+    assert_eq!(
+        written.len(),
+        N as usize,
+        "published {N}, written {}",
+        written.len()
+    );
+    for (i, d) in written.iter().enumerate() {
+        assert_eq!(d, &frames[i % 16], "message {i}");
+    }
+}
+
+#[test]
+fn killed_or_damaged_bags_name_the_file_and_the_fix() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("killed");
+    let d = dir.to_str().unwrap();
+    let topic = format!("/{}", unique_topic("killed"));
+    let mut rec = Recorder::start(&[&topic, "-o", d]);
+    let mut n_ = node("killed_publisher");
+    let p = n_
+        .create_publisher::<Image>(&topic, qos::lossless())
+        .unwrap();
+    wait_matched(
+        &[&|| p.get_inter_process_subscription_count().unwrap_or(0)],
+        "the recorder's subscription",
+    );
+    for i in 0..8 {
+        p.publish(&image(i)).unwrap();
+    }
+    // The recorder pushes its open chunk to disk every second; then it is killed outright.
+    std::thread::sleep(Duration::from_millis(2500));
+    rec.signal(libc::SIGKILL);
+    rec.wait(Duration::from_secs(10));
+
+    let info = run_arlight(&["bag", "info", d]);
+    let err = String::from_utf8_lossy(&info.stderr);
+    assert!(!info.status.success());
+    assert!(err.contains("metadata.yaml is missing"), "{err}");
+    assert!(err.contains(&format!("arlight bag reindex {d}")), "{err}");
+    let re = run_arlight(&["bag", "reindex", d]);
+    assert!(
+        re.status.success(),
+        "{}",
+        String::from_utf8_lossy(&re.stderr)
+    );
+    assert!(String::from_utf8_lossy(&re.stderr).contains("repaired"));
+    let bag = BagReader::open(&dir).unwrap();
+    assert_eq!(bag.metadata().topic(&topic).unwrap().message_count, 8);
+    let pixels: Vec<Vec<u8>> = bag.messages(None).map(|m| m.unwrap().data).collect();
+    assert_eq!(pixels.len(), 8);
+    let decoded: Vec<u64> = pixels
+        .iter()
+        .map(|d| checksum(&d[d.len() - 640 * 480 * 3..]))
+        .collect();
+    let want: Vec<u64> = (0..8).map(|i| checksum(&image(i).data)).collect();
+    assert_eq!(decoded, want);
+
+    // A finished bag cut short afterwards: the error names the file.
+    let file = dir.join(&bag.metadata().relative_file_paths[0]);
+    let len = std::fs::metadata(&file).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&file)
+        .unwrap()
+        .set_len(len / 2)
+        .unwrap();
+    let info = run_arlight(&["bag", "info", d]);
+    let err = String::from_utf8_lossy(&info.stderr);
+    assert!(!info.status.success());
+    assert!(
+        err.contains(file.file_name().unwrap().to_str().unwrap()),
+        "{err}"
+    );
+    assert!(err.contains("arlight bag reindex"), "{err}");
+    let replay = run_arlight(&["replay", d]);
+    assert!(!replay.status.success());
+    assert!(String::from_utf8_lossy(&replay.stderr).contains("truncated or corrupt"));
+}
