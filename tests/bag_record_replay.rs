@@ -443,10 +443,12 @@ fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
         .map(|m| m.unwrap().data)
         .collect();
     let mb = written.iter().map(|d| d.len()).sum::<usize>() as f64 / 1e6;
+    // First to last receive stamp: how fast DDS delivered and the recorder took them.
+    let span = bag.metadata().duration.nanoseconds as f64 / 1e9;
     eprintln!(
-        "published {N} images ({mb:.0} MB) in {play_s:.2} s including start-up ({:.0} MB/s); written {}",
-        mb / play_s,
-        written.len()
+        "published {N} images ({mb:.0} MB); written {}, received over {span:.2} s ({:.0} MB/s); player ran {play_s:.1} s",
+        written.len(),
+        mb / span.max(1e-9)
     );
     assert_eq!(
         written.len(),

@@ -48,10 +48,11 @@ impl ReplayOptions {
     }
 }
 
-/// The slowest rate at which DDS is assumed to deliver queued bytes to a local subscriber
-/// (Fast DDS over loopback measured about 50 MB/s with 1 MB images on this project's
-/// machine), for the linger after the last message.
-pub const ASSUMED_DRAIN_BYTES_PER_S: f64 = 20e6;
+/// The slowest rate at which DDS is assumed to deliver queued bytes to a local subscriber, for
+/// the linger after the last message: a quarter of what Fast DDS measured from player to
+/// recorder with 0.9 MB images on this project's 2-core machine (183-205 MB/s, tests/
+/// bag_record_replay.rs), so a busy machine still gets everything.
+pub const ASSUMED_DRAIN_BYTES_PER_S: f64 = 50e6;
 
 /// Progress of a replay.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
