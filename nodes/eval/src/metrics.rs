@@ -170,12 +170,11 @@ pub enum MetricError {
         needed: usize,
         max_difference: f64,
     },
-    #[error("the associated positions lie on a line or a point, so no rotation aligns them")]
-    Degenerate,
 }
 
 /// ATE of `estimate` against `reference`: associate by stamp, align the estimate's positions
 /// rigidly onto the reference's (evo_ape `-a`, TUM's evaluate_ate.py), translation error per pose.
+/// Positions on a point or a line (a camera that stays put) are aligned by their centroids only.
 pub fn ate(
     estimate: &[StampedPose],
     reference: &[StampedPose],
@@ -197,7 +196,13 @@ pub fn ate(
         .iter()
         .map(|(_, r)| r.t_world_camera.translation)
         .collect();
-    let alignment = umeyama_alignment(&x, &y).ok_or(MetricError::Degenerate)?;
+    // A camera that stays in place (or moves along a line) leaves the rotation undetermined;
+    // then only the centroids are aligned, which is what any rotation would give at the centroid.
+    let alignment = umeyama_alignment(&x, &y).unwrap_or_else(|| {
+        let n = x.len() as f64;
+        let shift = (y.iter().copied().sum::<DVec3>() - x.iter().copied().sum::<DVec3>()) / n;
+        Se3::new(DQuat::IDENTITY, shift)
+    });
     let errors: Vec<(f64, f64)> = pairs
         .iter()
         .map(|(e, r)| {
@@ -206,7 +211,11 @@ pub fn ate(
         })
         .collect();
     let values: Vec<f64> = errors.iter().map(|e| e.1).collect();
-    let stats = ErrorStats::of(&values).ok_or(MetricError::Degenerate)?;
+    let stats = ErrorStats::of(&values).ok_or(MetricError::TooFewPairs {
+        pairs: 0,
+        needed: 3,
+        max_difference,
+    })?;
     Ok(Ate {
         alignment,
         errors,
@@ -418,6 +427,32 @@ mod tests {
         );
         assert_abs_diff_eq!(s.std, 1.25f64.sqrt(), epsilon = 1e-12);
         assert!(ErrorStats::of(&[]).is_none());
+    }
+
+    #[test]
+    fn a_camera_in_place_is_aligned_by_centroid() {
+        // Five poses at one place; the estimate 3 cm off and jittering ±1 mm along x.
+        let gt: Vec<StampedPose> = (0..5)
+            .map(|i| {
+                pose(
+                    i as f64,
+                    Se3::new(DQuat::from_rotation_z(0.1 * i as f64), DVec3::ONE),
+                )
+            })
+            .collect();
+        let est: Vec<StampedPose> = gt
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let jitter = if i % 2 == 0 { 0.001 } else { -0.001 };
+                let t = p.t_world_camera.translation + DVec3::new(0.03 + jitter, 0.0, 0.0);
+                pose(p.stamp, Se3::new(p.t_world_camera.rotation, t))
+            })
+            .collect();
+        let a = ate(&est, &gt, MAX_STAMP_DIFFERENCE).unwrap();
+        // Centroid offset 0.03 + 0.0002; errors 0.8 mm (3 poses) and 1.2 mm (2 poses).
+        assert_abs_diff_eq!(a.stats.max, 0.0012, epsilon = 1e-9);
+        assert_abs_diff_eq!(a.stats.min, 0.0008, epsilon = 1e-9);
     }
 
     #[test]

@@ -133,7 +133,7 @@ pub fn summarise(frames: &mut [FrameRecord]) -> SequenceSummary {
             }
             Some(a.stats)
         }
-        Err(MetricError::TooFewPairs { .. } | MetricError::Degenerate) => None,
+        Err(MetricError::TooFewPairs { .. }) => None,
     };
     let rpe = metrics::rpe(&estimate, &truth, MAX_STAMP_DIFFERENCE, 1).ok();
     let switch = switch_index(frames);

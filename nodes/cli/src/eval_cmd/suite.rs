@@ -30,34 +30,38 @@ pub struct Sizes {
     pub spp: u32,
 }
 
-/// fast: 12 frames per static sequence at 4 spp (the light fit averages thousands of pixels, so
-/// 4 spp colour noise costs little), 40 frames for the switch, 24 for the paddle.
-/// full: 30 / 60 / 60 frames at 16 spp (the demo's quality).
+/// fast: 24 frames per static sequence at 4 spp (the light fit averages thousands of pixels, so
+/// 4 spp colour noise costs little), 48 frames for the switch, 24 for the paddle: the whole suite
+/// in about a quarter of an hour on 2 cores.
+/// full: 60 / 90 / 60 frames at 16 spp (the demo's quality).
 pub fn sizes(mode: Mode) -> Sizes {
     match mode {
         Mode::Fast => Sizes {
-            frames: 12,
-            switch_frames: 40,
+            frames: 24,
+            switch_frames: 48,
             dynamic_frames: 24,
             spp: 4,
         },
         Mode::Full => Sizes {
-            frames: 30,
-            switch_frames: 60,
+            frames: 60,
+            switch_frames: 90,
             dynamic_frames: 60,
             spp: 16,
         },
     }
 }
 
-/// The cache folder of the workspace (beside the build outputs, ignored by git).
-fn cache_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/eval-cache")
+/// The cache folder of the workspace (beside the build outputs, ignored by git), as an absolute
+/// path without `..` so results.json and the logs name the folders plainly.
+fn cache_root() -> Result<PathBuf> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/eval-cache");
+    std::fs::create_dir_all(&root).with_context(|| format!("creating {}", root.display()))?;
+    Ok(root.canonicalize().unwrap_or(root))
 }
 
 /// Renders `scene`/`lamp` with Kinect noise unless the cache has it; returns its folder.
 fn render(scene: &str, lamp: &str, frames: usize, spp: u32) -> Result<PathBuf> {
-    let dir = cache_root().join(format!("{scene}_{lamp}_{frames}f_kinect_{spp}spp"));
+    let dir = cache_root()?.join(format!("{scene}_{lamp}_{frames}f_kinect_{spp}spp"));
     if dir.join("complete").is_file() {
         return Ok(dir);
     }

@@ -1,0 +1,115 @@
+//! `arlight eval DATASET --out DIR` through the program: a small synthetic dataset with every
+//! ground truth, and the same images without any, give a report that names both sequences with no
+//! NaN, a results.json with an estimate per frame (errors only where truth exists), TUM
+//! trajectories and valid PNGs.
+use std::path::Path;
+use std::process::Command;
+
+fn arlight(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(args)
+        .output()
+        .expect("arlight runs");
+    assert!(
+        out.status.success(),
+        "arlight {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A copy of `from` without groundtruth.txt, lights.json and depth_gt/: a dataset as a user's
+/// own recording would be.
+fn strip_truth(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if ["groundtruth.txt", "lights.json", "depth_gt", "objects.json"].contains(&name.as_ref()) {
+            continue;
+        }
+        if entry.path().is_dir() {
+            std::os::unix::fs::symlink(entry.path(), to.join(&*name)).unwrap();
+        } else {
+            std::fs::copy(entry.path(), to.join(&*name)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn eval_writes_a_report_with_and_without_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("desk_kinect");
+    let d = data.to_str().unwrap();
+    arlight(&[
+        "synth",
+        "--scene",
+        "desk",
+        "--light",
+        "front_left",
+        "--frames",
+        "5",
+        "--spp",
+        "1",
+        "--noise",
+        "kinect",
+        "--out",
+        d,
+    ]);
+    let bare = dir.path().join("my_recording");
+    strip_truth(&data, &bare);
+    let out = dir.path().join("eval");
+    let stdout = arlight(&[
+        "eval",
+        d,
+        bare.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("| desk_kinect | 5 |"), "{stdout}");
+
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("## desk_kinect") && md.contains("## my_recording"),
+        "{md}"
+    );
+    assert!(!md.contains("NaN"), "NaN in the report");
+
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let seqs = results["sequences"].as_array().unwrap();
+    assert_eq!(seqs.len(), 2);
+    let (with, without) = (&seqs[0], &seqs[1]);
+    assert_eq!(with["frames"].as_array().unwrap().len(), 5);
+    assert_eq!(without["frames"].as_array().unwrap().len(), 5);
+    // Every frame of both has an estimate with 16 SH coefficients and a pose.
+    for f in seqs.iter().flat_map(|s| s["frames"].as_array().unwrap()) {
+        let est = &f["estimate"];
+        assert_eq!(est["sh_world"].as_array().map(Vec::len), Some(16), "{f}");
+        assert!(est["direction_camera"].is_array() && est["direction_world"].is_array());
+        assert!(f["t_world_camera"]["translation"].is_array());
+    }
+    // Errors where there is truth, none where there is not.
+    let last = &with["frames"][4];
+    let angle = last["angle_error_deg"].as_f64().expect("angle with truth");
+    assert!((0.0..=180.0).contains(&angle));
+    assert!(last["position_error_m"].as_f64().expect("ATE with truth") < 0.05);
+    let depth = &last["depth"];
+    assert!(depth["gr_mean_abs_m"].as_f64().is_some() && depth["dc_mean_abs_m"].as_f64().is_some());
+    assert!(with["summary"]["angle_median_deg"].is_f64());
+    assert!(without["frames"][4]["angle_error_deg"].is_null());
+    assert!(without["summary"]["ate"].is_null());
+
+    for name in ["desk_kinect", "my_recording"] {
+        let traj = std::fs::read_to_string(out.join(name).join("trajectory.txt")).unwrap();
+        assert_eq!(traj.lines().filter(|l| !l.starts_with('#')).count(), 5);
+        for pic in ["environment.png", "trajectory.png"] {
+            let p = out.join(name).join(pic);
+            let img = image::open(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(img.width() > 300, "{}", p.display());
+        }
+    }
+    image::open(out.join("boxplot_other.png")).expect("box plot of the sequence with truth");
+    image::open(out.join("desk_kinect/error.png")).expect("error over time");
+}
