@@ -1,6 +1,10 @@
 // D′, the merging pass (Section 4, eqs 1–3): the twin of nodes/depth_filter/src/merge.rs
 // (DepthMerge::merge_d1 and merge_pixel, same rule, same order of arguments: Dc, Ic, Dv → D′).
-// Runs after window.wgsl's helpers; one invocation per pixel.
+// Runs after window.wgsl's helpers, in two dispatches: `merge_d1` decides every measured pixel
+// at once (a few operations) and lists the holes; `merge_d1_holes` runs the window search of
+// eqs 1–3 for the listed holes only. A hole costs up to 441 window reads (k = 20) against a few
+// for a measured pixel, and holes are scattered (dropouts), so one dispatch over all pixels would
+// keep nearly every SIMD group busy for its slowest lane.
 
 // Up to 31×31 window samples (merge.k ≤ 30 on this backend; the paper's k = 20 is 21×21).
 const MAX_SAMPLES: u32 = 961u;
@@ -20,13 +24,38 @@ struct MergeParams {
 @group(0) @binding(3) var<storage, read> intensity: array<f32>;
 @group(0) @binding(4) var<storage, read> dv: array<f32>;
 @group(0) @binding(5) var<storage, read_write> out: array<u32>;
+@group(0) @binding(6) var<storage, read_write> holes: HoleList;
 
+// The pixels without a valid Dc(p), in no particular order (each is decided on its own, so the
+// order does not change D′). `count` is zeroed before `merge_d1`.
+struct HoleList {
+    count: atomic<u32>,
+    pixels: array<u32>,
+}
+
+// D′ of every pixel with a valid Dc(p); the others are listed for `merge_d1_holes`.
 @compute @workgroup_size(8, 8)
 fn merge_d1(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.width || id.y >= params.height {
         return;
     }
-    out[id.y * params.width + id.x] = merge_pixel(id.x, id.y);
+    let p = id.y * params.width + id.x;
+    if is_depth(dc[p]) {
+        out[p] = merge_pixel(id.x, id.y);
+    } else {
+        holes.pixels[atomicAdd(&holes.count, 1u)] = p;
+    }
+}
+
+// D′ of the listed holes: invocation i (row-major over the image's grid) takes hole i.
+@compute @workgroup_size(8, 8)
+fn merge_d1_holes(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.y * params.width + id.x;
+    if id.x >= params.width || i >= atomicLoad(&holes.count) {
+        return;
+    }
+    let p = holes.pixels[i];
+    out[p] = merge_pixel(p % params.width, p / params.width);
 }
 
 // D′(p) for p = (u, v), as bits (merge.rs, merge_pixel):

@@ -1,13 +1,15 @@
 //! The depth filter's passes and full chain at 640×480 (the Kinect's VGA), on the synthetic
-//! lagging-volume frame of the tests: `cargo bench -p arlight-depth-filter`.
+//! lagging-volume frame of the tests: `cargo bench -p arlight-depth-filter`. The full chain runs
+//! on both backends (`backend: cpu` and `backend: wgpu`, the WGSL passes; on a machine without a
+//! GPU that is Mesa's lavapipe, so the wgpu number is a CPU's too — see README "GPU backend").
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use arlight_core::image::luma;
 use arlight_core::{Image, Se3, Stage};
 use arlight_depth_filter::{
-    trusted_dv, DepthFilter, DepthFilterConfig, DepthMerge, FilterInput, JointBilateralMedian,
-    MedianCleanup, Scratch,
+    trusted_dv, Backend, DepthFilter, DepthFilterConfig, DepthMerge, FilterInput,
+    JointBilateralMedian, MedianCleanup, Scratch,
 };
 use common::*;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -47,7 +49,6 @@ fn passes(c: &mut Criterion) {
         b.iter(|| cleanup.cleanup_d3(&d2, &mut d3, &mut scratch))
     });
 
-    let mut filter = DepthFilter::new(config).expect("the paper's config is valid");
     let input = FilterInput {
         depth: dc,
         color,
@@ -55,16 +56,20 @@ fn passes(c: &mut Criterion) {
         t_world_camera: Se3::IDENTITY,
         volume: Some(gv),
     };
-    c.bench_function(
-        "full chain (luma, D′, D″, D‴, normals, mask) 640x480",
-        |b| {
-            b.iter_batched(
-                || input.clone(),
-                |input| filter.process(input),
-                BatchSize::LargeInput,
-            )
-        },
-    );
+    for backend in [Backend::Cpu, Backend::Wgpu] {
+        let mut filter = DepthFilter::new(DepthFilterConfig { backend, ..config })
+            .unwrap_or_else(|e| panic!("backend {backend}: {e}"));
+        c.bench_function(
+            &format!("full chain (luma, D′, D″, D‴, normals, mask) 640x480 backend {backend}"),
+            |b| {
+                b.iter_batched(
+                    || input.clone(),
+                    |input| filter.process(input),
+                    BatchSize::LargeInput,
+                )
+            },
+        );
+    }
 }
 
 criterion_group!(benches, passes);

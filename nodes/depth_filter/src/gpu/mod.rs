@@ -83,6 +83,7 @@ pub struct CleanupParams {
 pub struct GpuPasses {
     gpu: &'static GpuContext,
     merge: Kernel,
+    merge_holes: Kernel,
     denoise: Kernel,
     cleanup: Option<Kernel>,
     offsets: [wgpu::Buffer; 3],
@@ -101,7 +102,10 @@ struct FrameBuffers {
     d1: wgpu::Buffer,
     d2: wgpu::Buffer,
     d3: wgpu::Buffer,
+    /// D′'s list of the pixels without a valid Dc (a count, then pixel indices).
+    holes: wgpu::Buffer,
     merge: wgpu::BindGroup,
+    merge_holes: wgpu::BindGroup,
     /// D″ reading D′.
     denoise: wgpu::BindGroup,
     /// D″ reading Dc as D′ (no Gv: D′ is skipped).
@@ -136,6 +140,11 @@ impl GpuPasses {
         Ok(Self {
             gpu,
             merge: kernel("shaders/depth_filter/merge.wgsl", MERGE_WGSL, "merge_d1")?,
+            merge_holes: kernel(
+                "shaders/depth_filter/merge.wgsl",
+                MERGE_WGSL,
+                "merge_d1_holes",
+            )?,
             denoise: kernel(
                 "shaders/depth_filter/denoise.wgsl",
                 DENOISE_WGSL,
@@ -236,8 +245,11 @@ impl GpuPasses {
         let denoise_input = match dv {
             Some(dv) => {
                 upload(gpu, &frame.dv, dv.as_slice());
+                encoder.clear_buffer(&frame.holes, 0, Some(4));
                 self.merge
                     .dispatch(&mut encoder, &frame.merge, width, height);
+                self.merge_holes
+                    .dispatch(&mut encoder, &frame.merge_holes, width, height);
                 &frame.denoise
             }
             None => &frame.denoise_dc,
@@ -265,6 +277,7 @@ impl GpuPasses {
         let image = |label: &str| storage_buffer(gpu, label, len);
         let (dc, intensity, dv) = (image("Dc")?, image("Ic")?, image("Dv")?);
         let (d1, d2, d3) = (image("D′")?, image("D″")?, image("D‴")?);
+        let holes = storage_buffer(gpu, "D′ holes", len + 1)?;
         let (mut merge, mut denoise, mut cleanup) = self.params;
         (merge.width, merge.height) = (width, height);
         (denoise.width, denoise.height) = (width, height);
@@ -275,10 +288,10 @@ impl GpuPasses {
             uniform_buffer(gpu, "CleanupParams", &cleanup),
         ];
         let [merge_offsets, denoise_offsets, cleanup_offsets] = &self.offsets;
+        let merge_buffers = [&params[0], merge_offsets, &dc, &intensity, &dv, &d1, &holes];
         Ok(FrameBuffers {
-            merge: self
-                .merge
-                .bind(gpu, &[&params[0], merge_offsets, &dc, &intensity, &dv, &d1]),
+            merge: self.merge.bind(gpu, &merge_buffers),
+            merge_holes: self.merge_holes.bind(gpu, &merge_buffers),
             denoise: self.denoise.bind(
                 gpu,
                 &[&params[1], denoise_offsets, &d1, &dc, &intensity, &d2],
@@ -299,6 +312,7 @@ impl GpuPasses {
             d1,
             d2,
             d3,
+            holes,
             _params: params,
         })
     }
