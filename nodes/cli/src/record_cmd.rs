@@ -59,7 +59,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
         chunk_size: args.chunk_size,
         max_file_size: (args.max_bag_size > 0).then_some(args.max_bag_size),
         max_file_duration_ns: (args.max_bag_duration > 0.0)
-            .then(|| (args.max_bag_duration * 1e9) as u64),
+            .then_some((args.max_bag_duration * 1e9) as u64),
         ..WriterOptions::default()
     };
     let bar = ProgressBar::new_spinner();
