@@ -375,6 +375,48 @@ fn replay_reproduces_count_stamps_and_bytes() {
             "pose {k}"
         );
     }
+
+    // --loop plays the bag again and again until SIGINT.
+    let mut player = arlight()
+        .args([
+            "replay",
+            dir.to_str().unwrap(),
+            "--loop",
+            "--rate",
+            "4",
+            "--topics",
+            &pose_t,
+        ])
+        .args(["--wait-for-subscribers", "1"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut looped = Vec::new();
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "three passes of poses",
+        || {
+            while let Some(Some(m)) = poses.next().now_or_never() {
+                looped.push(m.header.stamp);
+            }
+            looped.len() >= 35
+        },
+    );
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(player.id() as i32, libc::SIGINT) };
+    let out = player.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let passes = String::from_utf8_lossy(&out.stderr);
+    assert!(passes.contains("full pass(es)"), "{passes}");
+    // Each pass starts over with the first pose.
+    assert_eq!(looped[0], pose(0).header.stamp);
+    assert_eq!(looped[15], pose(0).header.stamp);
+    assert_eq!(looped[30], pose(0).header.stamp);
 }
 
 #[test]

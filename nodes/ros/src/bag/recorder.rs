@@ -138,7 +138,12 @@ pub fn record(
                 waiting_logged = true;
             }
         }
-        node.spin_once(Duration::from_millis(5));
+        if subs.is_empty() {
+            // rcl_wait on an empty wait set fails and leaves rcutils' error state set.
+            std::thread::sleep(Duration::from_millis(5));
+        } else {
+            node.spin_once(Duration::from_millis(5));
+        }
         drain(&mut subs, &tx, &mut stats)?;
         if last_flush.elapsed() >= options.flush_interval {
             send(&tx, Command::Flush)?;
@@ -150,7 +155,7 @@ pub fn record(
         }
     }
     // Take what DDS already delivered before closing: spin without waiting until dry.
-    for _ in 0..1000 {
+    for _ in 0..if subs.is_empty() { 0 } else { 1000 } {
         node.spin_once(Duration::ZERO);
         if drain(&mut subs, &tx, &mut stats)? == 0 {
             break;

@@ -181,7 +181,8 @@ pub fn replay(
             if shutdown.load(Ordering::SeqCst) {
                 return Ok(stats);
             }
-            node.spin_once(Duration::from_millis(20));
+            // The player has no subscriptions: spinning an empty wait set is an rcl error.
+            std::thread::sleep(Duration::from_millis(20));
         }
     }
     let filter = (!chosen.is_empty()).then(|| chosen.clone());
@@ -234,7 +235,7 @@ pub fn replay(
     let in_flight = (stats.bytes as f64 - drained).max(0.0) / ASSUMED_DRAIN_BYTES_PER_S;
     let until = Instant::now() + options.linger + Duration::from_secs_f64(in_flight);
     while Instant::now() < until && !shutdown.load(Ordering::SeqCst) {
-        node.spin_once(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(20));
     }
     Ok(stats)
 }
