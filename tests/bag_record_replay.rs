@@ -377,7 +377,7 @@ fn replay_reproduces_count_stamps_and_bytes() {
     }
 
     // --loop plays the bag again and again until SIGINT.
-    let mut player = arlight()
+    let player = arlight()
         .args([
             "replay",
             dir.to_str().unwrap(),
