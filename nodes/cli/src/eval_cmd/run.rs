@@ -115,6 +115,13 @@ pub fn evaluate_sequence(
     config: &PipelineConfig,
     max_frames: Option<usize>,
 ) -> Result<SequenceResult> {
+    if seq.path.join("metadata.yaml").is_file() && !seq.path.join("rgb.txt").is_file() {
+        anyhow::bail!(
+            "{} is a rosbag2 bag; arlight eval reads TUM-layout folders only so far (bags with \
+             ground_truth/* topics are the next step): evaluate the folder the bag was recorded from",
+            seq.path.display()
+        );
+    }
     let source = TumSource::open(&seq.path, &config.sensor.tum_options())
         .with_context(|| format!("opening dataset {}", seq.path.display()))?;
     let gt_depth = noiseless_depth_files(&source);
