@@ -120,16 +120,18 @@ fn wait_matched(pubs: &[&dyn Fn() -> usize], what: &str) {
 
 /// Records `n` images and `n` poses published 30 ms apart into `dir` with `extra` options;
 /// the recorder stops by itself after 2n messages.
-fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, String) {
-    let (img_topic, pose_topic) = (
+fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, String, String) {
+    let (img_topic, pose_topic, light_topic) = (
         format!("/{}", unique_topic("image")),
         format!("/{}", unique_topic("pose")),
+        format!("/{}", unique_topic("light")),
     );
-    let total = (2 * n).to_string();
+    let total = (3 * n).to_string();
     let out = dir.to_str().unwrap();
     let mut args = vec![
         img_topic.as_str(),
         pose_topic.as_str(),
+        light_topic.as_str(),
         "-o",
         out,
         "--max-messages",
@@ -143,24 +145,46 @@ fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, Strin
     let pose_pub = n_
         .create_publisher::<r2r::geometry_msgs::msg::PoseStamped>(&pose_topic, qos::stage_output())
         .unwrap();
+    // One of our own interface types: its schema must carry arlight_msgs' definitions too.
+    let light_pub = n_
+        .create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(
+            &light_topic,
+            qos::stage_output(),
+        )
+        .unwrap();
     let mut rec = Recorder::start(&args);
     wait_matched(
         &[
             &|| img_pub.get_inter_process_subscription_count().unwrap_or(0),
             &|| pose_pub.get_inter_process_subscription_count().unwrap_or(0),
+            &|| {
+                light_pub
+                    .get_inter_process_subscription_count()
+                    .unwrap_or(0)
+            },
         ],
         "the recorder's subscriptions",
     );
     for i in 0..n {
         img_pub.publish(&image(i)).unwrap();
         pose_pub.publish(&pose(i)).unwrap();
+        let light = r2r::arlight_msgs::msg::LightEstimate {
+            header: pose(i).header,
+            sh_bands: 3,
+            sh_coefficients: vec![0.25; 27],
+            ambient_sh_rgb: vec![0.5; 27],
+            confidence: 0.75,
+            sample_count: 1000 + i,
+            ..Default::default()
+        };
+        light_pub.publish(&light).unwrap();
         std::thread::sleep(Duration::from_millis(30));
     }
     assert!(
         rec.wait(Duration::from_secs(60)).success(),
         "recorder failed"
     );
-    (img_topic, pose_topic)
+    (img_topic, pose_topic, light_topic)
 }
 
 #[test]
@@ -168,7 +192,7 @@ fn recorded_bag_opens_in_rosbags_and_mcap_with_the_same_pixels() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bag");
     // zstd chunks and files split at 2 MB, so the readers must follow several files.
-    let (img, pose_t) =
+    let (img, pose_t, light_t) =
         record_images_and_poses(&dir, 20, &["--compression", "zstd", "-b", "2000000"]);
 
     let out = Command::new(python())
@@ -226,8 +250,21 @@ fn recorded_bag_opens_in_rosbags_and_mcap_with_the_same_pixels() {
             assert_eq!(im["checksum"], checksum(&want.data), "{reader} image {i}");
         }
     }
+    for reader in ["rosbags", "mcap"] {
+        let t = &got[reader]["topics"][&light_t];
+        assert_eq!(t["type"], "arlight_msgs/msg/LightEstimate", "{reader}");
+        assert_eq!(t["count"], 20, "{reader}");
+    }
+    // mcap_ros2 decoded our LightEstimate from the schema text alone.
+    let samples: Vec<u64> = got["mcap"]["light_samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    assert_eq!(samples, (1000..1020).collect::<Vec<u64>>());
     let rb = &got["rosbags"];
-    assert_eq!(rb["message_count"], 40);
+    assert_eq!(rb["message_count"], 60);
     assert_eq!(rb["read"][&img], 20);
     // The offered QoS survives (what DDS discovery tells: reliability and durability; the
     // history is the publisher's own business).
@@ -252,7 +289,7 @@ fn recorded_bag_opens_in_rosbags_and_mcap_with_the_same_pixels() {
     assert!(info.status.success());
     let text = String::from_utf8_lossy(&info.stdout);
     assert!(text.contains("Storage id:        mcap"), "{text}");
-    assert!(text.contains("Messages:          40"), "{text}");
+    assert!(text.contains("Messages:          60"), "{text}");
     assert!(
         text.contains(&format!(
             "Topic: {img} | Type: sensor_msgs/msg/Image | Count: 20 | Serialization Format: cdr"
@@ -265,7 +302,7 @@ fn recorded_bag_opens_in_rosbags_and_mcap_with_the_same_pixels() {
 fn replay_reproduces_count_stamps_and_bytes() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bag");
-    let (img, pose_t) = record_images_and_poses(&dir, 15, &[]);
+    let (img, pose_t, _) = record_images_and_poses(&dir, 15, &[]);
     let bag = BagReader::open(&dir).unwrap();
     let recorded: Vec<_> = bag.messages(None).map(Result::unwrap).collect();
     let recorded_img: Vec<&Vec<u8>> = recorded

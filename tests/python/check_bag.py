@@ -2,7 +2,8 @@
 package (metadata.yaml + its own MCAP parser, messages decoded by its Jazzy type store) and the
 `mcap` package (messages decoded by `mcap_ros2` from the schema text in the file alone), and
 prints one JSON line with what each sees: topics, types, counts, and for sensor_msgs/Image
-messages their stamps, sizes and pixel checksums.
+messages their stamps, sizes and pixel checksums (and arlight_msgs/LightEstimate's sample
+counts, decoded by mcap_ros2 from our schema text).
 Usage: check_bag.py BAG_DIR"""
 import json
 import sys
@@ -56,7 +57,7 @@ def with_rosbags(bag):
 def with_mcap(bag):
     meta = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())
     files = meta["rosbag2_bagfile_information"]["relative_file_paths"]
-    out = {"topics": {}, "images": [], "files": len(files), "schemas": {}}
+    out = {"topics": {}, "images": [], "files": len(files), "schemas": {}, "light_samples": []}
     for name in files:
         with open(Path(bag) / name, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -77,6 +78,8 @@ def with_mcap(bag):
             for schema, _ch, _msg, decoded in reader.iter_decoded_messages():
                 if schema.name == "sensor_msgs/msg/Image":
                     out["images"].append(image_summary(decoded))
+                elif schema.name == "arlight_msgs/msg/LightEstimate":
+                    out["light_samples"].append(decoded.sample_count)
     return out
 
 
