@@ -68,6 +68,7 @@ fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
         "denoise.subsample",
         "cleanup.enabled",
         "min_weight",
+        "backend",
     ] {
         assert!(names.contains(&key), "{key} missing from {names:?}");
     }
