@@ -135,27 +135,18 @@ impl GpuPasses {
             upload(gpu, &buffer, window.offsets());
             Ok(buffer)
         };
-        let kernel =
-            |file: &str, pass: &str, entry: &str| Kernel::new(gpu, file, &pass_source(pass), entry);
+        // Named as compiled: window.wgsl, then the pass (error lines count from window.wgsl's).
+        let kernel = |file: &str, pass: &str, entry: &str| {
+            let name = format!("shaders/depth_filter/window.wgsl + {file}");
+            Kernel::new(gpu, &name, &pass_source(pass), entry)
+        };
         Ok(Self {
             gpu,
-            merge: kernel("shaders/depth_filter/merge.wgsl", MERGE_WGSL, "merge_d1")?,
-            merge_holes: kernel(
-                "shaders/depth_filter/merge.wgsl",
-                MERGE_WGSL,
-                "merge_d1_holes",
-            )?,
-            denoise: kernel(
-                "shaders/depth_filter/denoise.wgsl",
-                DENOISE_WGSL,
-                "denoise_d2",
-            )?,
+            merge: kernel("merge.wgsl", MERGE_WGSL, "merge_d1")?,
+            merge_holes: kernel("merge.wgsl", MERGE_WGSL, "merge_d1_holes")?,
+            denoise: kernel("denoise.wgsl", DENOISE_WGSL, "denoise_d2")?,
             cleanup: match config.cleanup.enabled {
-                true => Some(kernel(
-                    "shaders/depth_filter/cleanup.wgsl",
-                    CLEANUP_WGSL,
-                    "cleanup_d3",
-                )?),
+                true => Some(kernel("cleanup.wgsl", CLEANUP_WGSL, "cleanup_d3")?),
                 false => None,
             },
             offsets: [
