@@ -38,15 +38,11 @@ pub enum BagError {
     )]
     MissingFile { path: PathBuf },
     #[error(
-        "{path}: truncated or corrupt MCAP after {messages} readable messages ({reason}); \
-         recover what is readable with `arlight bag reindex {dir}`",
+        "{path}: truncated or corrupt MCAP ({reason}); recover what is readable with \
+         `arlight bag reindex {dir}`",
         dir = .path.parent().map(|p| p.display().to_string()).unwrap_or_default()
     )]
-    Corrupt {
-        path: PathBuf,
-        messages: u64,
-        reason: String,
-    },
+    Corrupt { path: PathBuf, reason: String },
     #[error("{path}: {reason}")]
     Mcap { path: PathBuf, reason: String },
     #[error("topic {topic} was not added to the bag before its first message")]

@@ -80,7 +80,6 @@ impl BagReader {
 pub(crate) fn check_complete(path: &Path) -> Result<(), BagError> {
     let corrupt = |reason: &str| BagError::Corrupt {
         path: path.into(),
-        messages: 0,
         reason: reason.into(),
     };
     let mut f = File::open(path).map_err(BagError::io(path))?;
@@ -108,6 +107,14 @@ pub(crate) fn check_complete(path: &Path) -> Result<(), BagError> {
     Ok(())
 }
 
+/// Reader options for one file: no record can be longer than the file, which also keeps a
+/// damaged length field from overflowing inside the mcap crate.
+pub(crate) fn read_options(file: &File) -> mcap::sans_io::LinearReaderOptions {
+    let len = file.metadata().map(|m| m.len()).unwrap_or(u64::MAX);
+    mcap::sans_io::LinearReaderOptions::default()
+        .with_record_length_limit(usize::try_from(len).unwrap_or(usize::MAX))
+}
+
 type McapFileReader = mcap::io::MessageReader<BufReader<File>>;
 
 /// The stream of [`BagMessage`]s of a bag; ends after the first error.
@@ -132,7 +139,11 @@ impl Iterator for Messages {
                         return Some(Err(BagError::io(&path)(e)));
                     }
                 };
-                let reader = mcap::io::MessageReader::new(BufReader::with_capacity(1 << 20, file));
+                let options = read_options(&file);
+                let reader = mcap::io::MessageReader::new_with_options(
+                    BufReader::with_capacity(1 << 20, file),
+                    options,
+                );
                 self.current = Some((path, reader, 0));
             }
             let (path, reader, count) = self.current.as_mut()?;
@@ -141,8 +152,7 @@ impl Iterator for Messages {
                 Some(Err(e)) => {
                     let err = BagError::Corrupt {
                         path: path.clone(),
-                        messages: *count,
-                        reason: e.to_string(),
+                        reason: format!("{e}, after {count} readable messages"),
                     };
                     self.current = None;
                     self.pending.clear();

@@ -116,7 +116,8 @@ fn scan(path: &Path) -> Result<Scanned, BagError> {
     let mut topic_index: HashMap<String, usize> = HashMap::new();
     let file = File::open(path).map_err(BagError::io(path))?;
     let mut problem = None;
-    for m in mcap::io::MessageReader::new(BufReader::new(file)) {
+    let options = crate::reader::read_options(&file);
+    for m in mcap::io::MessageReader::new_with_options(BufReader::new(file), options) {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
@@ -191,7 +192,7 @@ fn repair(path: &Path) -> Result<u64, BagError> {
         .map_err(BagError::mcap(&tmp))?;
     let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut recovered = 0u64;
-    let options = mcap::sans_io::LinearReaderOptions::default().with_skip_end_magic(true);
+    let options = crate::reader::read_options(&input).with_skip_end_magic(true);
     for m in mcap::io::MessageReader::new_with_options(BufReader::new(input), options) {
         let Ok(m) = m else { break };
         let id = match channels.get(&m.channel.id) {

@@ -205,3 +205,65 @@ fn a_flushed_writer_that_is_never_finished_leaves_recoverable_chunks() {
     assert_eq!(report.metadata.message_count, 10);
     assert_eq!(report.repaired.len(), 1);
 }
+
+#[test]
+fn damage_inside_a_complete_file_is_reported_while_reading() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bad");
+    write_bag(&dir, WriterOptions::default(), 10);
+    let file = dir.join("bad_0.mcap");
+    let mut bytes = std::fs::read(&file).unwrap();
+    // Both magics stay: only reading the records finds the damage.
+    bytes[8..40].fill(0xff);
+    std::fs::write(&file, bytes).unwrap();
+    let reader = BagReader::open(&dir).unwrap();
+    let err = reader
+        .messages(None)
+        .find_map(Result::err)
+        .expect("an error");
+    let text = err.to_string();
+    assert!(text.contains("bad_0.mcap"), "{text}");
+    assert!(text.contains("truncated or corrupt"), "{text}");
+    assert!(text.contains("arlight bag reindex"), "{text}");
+    // The damaged records hold nothing to recover, and reindex says so without failing.
+    let report = reindex(&dir).unwrap();
+    assert_eq!(report.repaired.len(), 1);
+    assert_eq!(report.metadata.message_count, 0);
+}
+
+/// Whatever byte a kill stops the file at, reindex recovers a prefix of the messages and
+/// never fails on the damage itself.
+#[test]
+fn reindex_recovers_a_prefix_wherever_the_file_is_cut() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    let options = WriterOptions {
+        zstd: true,
+        chunk_size: 16 * 1024,
+        ..Default::default()
+    };
+    write_bag(&whole, options, 30);
+    let bytes = std::fs::read(whole.join("whole_0.mcap")).unwrap();
+    let mut last = 0;
+    for tenth in 1..10 {
+        let dir = tmp.path().join(format!("cut{tenth}"));
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(dir.join("cut_0.mcap"), &bytes[..bytes.len() * tenth / 10]).unwrap();
+        let report = reindex(&dir).unwrap();
+        let n = report.metadata.message_count;
+        assert!(n >= last && n < 30, "cut at {tenth}/10: {n} messages");
+        last = n;
+        let msgs: Vec<_> = BagReader::open(&dir)
+            .unwrap()
+            .messages(None)
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(msgs.len() as u64, n);
+        for (i, m) in msgs.iter().enumerate() {
+            let i = i as u64;
+            let len = if i.is_multiple_of(2) { 20_000 } else { 100 };
+            assert_eq!(m.data, payload(i, len), "cut at {tenth}/10, message {i}");
+        }
+    }
+    assert!(last > 20, "a file cut at 90% keeps most messages ({last})");
+}
