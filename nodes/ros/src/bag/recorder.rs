@@ -73,6 +73,10 @@ type RawStream = Box<dyn Stream<Item = Vec<u8>> + Unpin + Send>;
 struct Subscription {
     topic: String,
     stream: RawStream,
+    /// The QoS subscribed with, chosen from the publishers seen first.
+    qos: r2r::QosProfile,
+    /// Publishers already checked against `qos` (by endpoint gid).
+    checked: HashSet<Vec<u8>>,
 }
 
 /// Records until SIGINT/SIGTERM (or until `stop` returns true, checked every spin); returns the
@@ -114,7 +118,7 @@ pub fn record(
     while !shutdown.load(Ordering::SeqCst) && !stop(&stats) {
         if last_discovery.is_none_or(|t| t.elapsed() >= options.discovery_interval) {
             last_discovery = Some(Instant::now());
-            for (spec, stream) in
+            for (spec, stream, qos) in
                 discover(&mut node, &options, &wanted, &mut known, &mut definitions)
             {
                 tracing::info!(
@@ -128,6 +132,8 @@ pub fn record(
                 subs.push(Subscription {
                     topic: spec.name.clone(),
                     stream,
+                    qos,
+                    checked: HashSet::new(),
                 });
                 send(&tx, Command::Topic(Box::new(spec)))?;
                 stats.topics = subs.len();
@@ -146,6 +152,7 @@ pub fn record(
         }
         drain(&mut subs, &tx, &mut stats)?;
         if last_flush.elapsed() >= options.flush_interval {
+            check_late_publishers(&node, &mut subs);
             send(&tx, Command::Flush)?;
             last_flush = Instant::now();
         }
@@ -200,7 +207,7 @@ fn discover(
     wanted: &HashSet<String>,
     known: &mut HashSet<String>,
     definitions: &mut DefinitionSource,
-) -> Vec<(TopicSpec, RawStream)> {
+) -> Vec<(TopicSpec, RawStream, r2r::QosProfile)> {
     let Ok(graph) = node.get_topic_names_and_types() else {
         return Vec::new();
     };
@@ -226,7 +233,7 @@ fn discover(
         }
         let offered: Vec<&r2r::QosProfile> = publishers.iter().map(|p| &p.qos_profile).collect();
         let qos = crate::qos::matching(&offered);
-        let stream = match node.subscribe_raw(name, type_name, qos) {
+        let stream = match node.subscribe_raw(name, type_name, qos.clone()) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!(
@@ -242,9 +249,50 @@ fn discover(
             offered_qos_profiles: offered.iter().map(|q| qos_to_bag(q)).collect(),
             definition: definitions.full_text(type_name),
         };
-        found.push((spec, Box::new(stream) as RawStream));
+        found.push((spec, Box::new(stream) as RawStream, qos));
     }
     found
+}
+
+/// Warns about publishers that appeared after a topic was subscribed and whose QoS does not
+/// match the subscription (DDS silently delivers nothing from them): the recorder picks a
+/// topic's QoS once, from the publishers it sees first, as rosbag2's does.
+fn check_late_publishers(node: &r2r::Node, subs: &mut [Subscription]) {
+    for s in subs.iter_mut() {
+        let Ok(publishers) = node.get_publishers_info_by_topic(&s.topic, false) else {
+            continue;
+        };
+        for p in publishers {
+            if !s.checked.insert(p.endpoint_gid.to_vec()) {
+                continue;
+            }
+            if let Some(why) = incompatible(&s.qos, &p.qos_profile) {
+                tracing::warn!(
+                    "{}: publisher {}/{} offers {why}; its messages are not recorded. Restart \
+                     the recording to pick a QoS that matches every publisher",
+                    s.topic,
+                    p.node_namespace.trim_end_matches('/'),
+                    p.node_name
+                );
+            }
+        }
+    }
+}
+
+/// Why a publisher offering `offered` cannot deliver to a subscription with `sub`.
+fn incompatible(sub: &r2r::QosProfile, offered: &r2r::QosProfile) -> Option<&'static str> {
+    use r2r::qos::{DurabilityPolicy, ReliabilityPolicy};
+    if sub.reliability == ReliabilityPolicy::Reliable
+        && offered.reliability == ReliabilityPolicy::BestEffort
+    {
+        Some("best effort to this reliable subscription")
+    } else if sub.durability == DurabilityPolicy::TransientLocal
+        && offered.durability == DurabilityPolicy::Volatile
+    {
+        Some("volatile to this transient-local subscription")
+    } else {
+        None
+    }
 }
 
 /// A name with a component starting with `_` (ROS's hidden topics).
@@ -296,5 +344,17 @@ mod tests {
         assert!(is_hidden("/_internal/x"));
         assert!(is_hidden("/a/_b"));
         assert!(!is_hidden("/camera/color/image_raw"));
+    }
+
+    #[test]
+    fn late_publishers_that_cannot_deliver_are_recognised() {
+        use crate::qos::{lossless, sensor_data, stage_output};
+        let reliable = crate::qos::matching(&[&lossless()]);
+        assert!(incompatible(&reliable, &sensor_data()).is_some());
+        assert!(incompatible(&reliable, &lossless()).is_none());
+        let latched = crate::qos::matching(&[&stage_output()]);
+        assert!(incompatible(&latched, &lossless()).is_some());
+        let best_effort = crate::qos::matching(&[&sensor_data()]);
+        assert!(incompatible(&best_effort, &stage_output()).is_none());
     }
 }
