@@ -2,7 +2,8 @@
 //! tracer no one here wrote, with exact ground truth): sensor → fusion → depth_filter →
 //! illumination. Checked from outside like a user's node would: every frame yields a tracked pose
 //! close to the truth, a Gr marked static where the volume supports it, and a light estimate
-//! pointing near the true lamp.
+//! pointing near the true lamp. Then the same input through the one-process mode
+//! (`arlight-pipeline`, no DDS) must give the same light estimates frame for frame.
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
@@ -101,7 +102,7 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     );
     let (mut truth_l, mut est_l) = (
         BTreeMap::<Stamp, glam::Vec3>::new(),
-        BTreeMap::<Stamp, glam::Vec3>::new(),
+        BTreeMap::<Stamp, arlight_core::LightEstimate>::new(),
     );
     let (mut statuses, mut static_fraction, mut envs) = (Vec::new(), Vec::new(), 0usize);
     spin_until(
@@ -150,7 +151,7 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
             }
             while let Some(Some(m)) = light.next().now_or_never() {
                 let l = convert::light_from_msg(&m).expect("a well-formed, finite estimate");
-                est_l.insert(s(&m.header.stamp), l.dominant_direction_world);
+                est_l.insert(s(&m.header.stamp), l);
             }
             while let Some(Some(m)) = env.next().now_or_never() {
                 assert_eq!((m.width, m.height, m.encoding.as_str()), (128, 64, "rgb8"));
@@ -182,7 +183,7 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     // library reaches ~11° median on these frames at 160×120; the graph runs it at 640×480).
     let mut errors: Vec<f32> = est_l
         .iter()
-        .map(|(k, d)| angle_deg(*d, truth_l[k]))
+        .map(|(k, l)| angle_deg(l.dominant_direction_world, truth_l[k]))
         .collect();
     errors.sort_by(f32::total_cmp);
     let median = errors[errors.len() / 2];
@@ -192,4 +193,49 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     );
     assert!(median < 25.0, "median light direction error {median}°");
     assert_eq!(envs, 30);
+
+    one_process_mode_gives_the_graphs_estimates(&est_l);
+}
+
+/// The same folder and parameters through `arlight-pipeline`: every stage in this process. The
+/// nodes pair their inputs by stamp (the auxiliary buffers too) and fusion's light view follows
+/// the estimate of frame k − 3 in both, so the estimates are the same frame for frame — light
+/// views of frames 10 and 20 included.
+fn one_process_mode_gives_the_graphs_estimates(graph: &BTreeMap<i64, arlight_core::LightEstimate>) {
+    use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
+    let mut file = arlight_core::config::ConfigFile::parse(
+        "sensor: {source: tum}\nfusion: {volume: {resolution: 128}}\n",
+        std::path::Path::new("test.yaml"),
+    )
+    .unwrap();
+    file.set("sensor.path", MITSUBA).unwrap();
+    let config = PipelineConfig::from_file(&file).unwrap();
+    let mut pipeline = Pipeline::new(&config).unwrap();
+    let source = arlight_sensor::open_source(&config.sensor).unwrap();
+    let mut local = Vec::new();
+    run_source(source, &mut pipeline, None, |r| {
+        local.push((r.frame.stamp, r.light.expect("an estimate for every frame")));
+        Ok::<_, ()>(())
+    })
+    .unwrap();
+    assert_eq!(local.len(), graph.len());
+    let mut worst = 0.0f32;
+    for (i, (stamp, l)) in local.iter().enumerate() {
+        let ns = (stamp * 1e9).round() as i64;
+        let g = &graph[&ns];
+        let angle = angle_deg(l.dominant_direction_world, g.dominant_direction_world);
+        worst = worst.max(angle);
+        assert!(
+            angle < 1e-3,
+            "frame {i}: {angle}° between one-process and graph"
+        );
+        assert!((l.confidence - g.confidence).abs() < 1e-5, "frame {i}");
+        for (a, b) in l.sh_world.iter().zip(&g.sh_world) {
+            assert!(
+                (a - b).abs() <= 1e-4 * b.abs().max(1.0),
+                "frame {i}: SH {a} vs {b}"
+            );
+        }
+    }
+    eprintln!("one-process vs graph: largest direction difference {worst:.4}°");
 }

@@ -52,11 +52,14 @@ impl LightFeedback {
     }
 
     /// The direction for the light view of frame `stamp`, which is fused now: the newest
-    /// trusted estimate at or before the wanted frame.
-    pub fn next_frame(&mut self, stamp: f64) -> Option<DVec3> {
-        let direction = self
-            .wanted()
-            .and_then(|w| self.estimates.range(..=w).rev().find_map(|(_, d)| *d));
+    /// trusted estimate at or before the wanted frame, with the stamp of its frame.
+    pub fn next_frame(&mut self, stamp: f64) -> Option<(f64, DVec3)> {
+        let direction = self.wanted().and_then(|w| {
+            self.estimates
+                .range(..=w)
+                .rev()
+                .find_map(|(k, d)| d.map(|d| (*k as f64 * 1e-6, d)))
+        });
         // Forget what no later frame can want: estimates before the newest trusted one at or
         // before the wanted frame.
         if let Some(w) = self.wanted() {
@@ -80,21 +83,22 @@ mod tests {
     fn the_view_of_frame_k_uses_the_estimate_of_frame_k_minus_lag() {
         let mut f = LightFeedback::new(2);
         let d = |i: u32| Some(DVec3::new(i as f64, 0.0, 1.0));
+        let next = |f: &mut LightFeedback, t: f64| f.next_frame(t).map(|(_, d)| d);
         // Frames 0 and 1: nothing wanted yet.
         assert!(f.has_wanted());
-        assert_eq!(f.next_frame(0.0), None);
+        assert_eq!(next(&mut f, 0.0), None);
         f.offer(0.0, d(0));
-        assert_eq!(f.next_frame(1.0), None);
+        assert_eq!(next(&mut f, 1.0), None);
         // Frame 2 wants frame 0's estimate, even though frame 1's has come back as well.
         f.offer(1.0, d(1));
         assert!(f.has_wanted());
-        assert_eq!(f.next_frame(2.0), d(0));
+        assert_eq!(next(&mut f, 2.0), d(0));
         // Frame 3 wants frame 1's: there.
-        assert_eq!(f.next_frame(3.0), d(1));
+        assert_eq!(next(&mut f, 3.0), d(1));
         // Frame 4 wants frame 2's, which is late: the node waits; fused anyway, it falls back
         // to the newest trusted one before it.
         assert!(!f.has_wanted());
-        assert_eq!(f.next_frame(4.0), d(1));
+        assert_eq!(next(&mut f, 4.0), d(1));
         // Frame 3's estimate was untrusted: frame 5 falls back to frame 1's.
         f.offer(2.0000001, None);
         f.offer(3.0, None);
@@ -102,6 +106,6 @@ mod tests {
             f.has_wanted(),
             "an untrusted estimate still counts as arrived"
         );
-        assert_eq!(f.next_frame(5.0), d(1));
+        assert_eq!(next(&mut f, 5.0), d(1));
     }
 }

@@ -70,7 +70,7 @@ impl Pipeline {
             fusion: Fusion::new(config.fusion).map_err(|e| invalid("fusion")(&e))?,
             filter: DepthFilter::new(config.depth_filter)
                 .map_err(|e| invalid("depth_filter")(&e))?,
-            estimator: LightEstimator::new(config.illumination.clone())?,
+            estimator: LightEstimator::new(config.illumination)?,
             aux: Vec::new(),
             feedback: LightFeedback::new(config.fusion.aux.light_lag_frames),
             frames: 0,
@@ -94,7 +94,7 @@ impl Pipeline {
             depth: frame.depth.clone(),
             intrinsics,
             first_pose: frame.ground_truth.as_ref().map(|g| g.t_world_camera),
-            light_direction: self.feedback.next_frame(frame.stamp),
+            light_direction: self.feedback.next_frame(frame.stamp).map(|(_, d)| d),
         })?;
         let t1 = Instant::now();
         let gr = self.filter.filter(FilterInput {

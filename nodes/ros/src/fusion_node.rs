@@ -125,11 +125,15 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                     tracing::warn!("light estimate not in after {light_wait:?}: frame {stamp} ns places its light view with an older one");
                 }
             }
+            let light = feedback.next_frame(stamp as f64 * 1e-9);
+            if let (true, Some((from, _))) = (fusion.updates_aux_next(), light) {
+                tracing::info!("light view of frame {stamp} ns follows the estimate of {from:.6}");
+            }
             let out = match fusion.fuse(FusionInput {
                 depth,
                 intrinsics,
                 first_pose,
-                light_direction: feedback.next_frame(stamp as f64 * 1e-9),
+                light_direction: light.map(|(_, d)| d),
             }) {
                 Ok(out) => out,
                 Err(e) => {
@@ -165,9 +169,8 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             ) {
                 tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
             }
-            let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);
-            gv.header.stamp = time.clone();
-            gv_pub.publish(&gv)?;
+            // The auxiliary buffers before Gv: they must reach the illumination node before
+            // the Gr that the depth filter makes from this Gv.
             if !out.aux.is_empty() {
                 let mut aux = convert::gbuffer_array_msg(&out.aux, secs, frames::WORLD);
                 aux.header.stamp = time.clone();
@@ -176,6 +179,9 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 }
                 aux_pub.publish(&aux)?;
             }
+            let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);
+            gv.header.stamp = time.clone();
+            gv_pub.publish(&gv)?;
         }
     }
     tracing::info!("fusion node stopped");

@@ -52,6 +52,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     // Auxiliary sets by stamp: each Gr uses the newest set made at or before its own frame, as
     // the one-process pipeline does, however far fusion has run ahead of the depth filter.
     let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
+    let mut aux_in_use = None;
     tracing::info!(node = %sn.name(), "illumination node started");
 
     while !sn.shutting_down() {
@@ -75,7 +76,11 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             };
             let camera_frame = m.header.frame_id.clone();
             let t_world_camera = gr.t_world_view;
-            let aux = aux_for(&mut aux_sets, stamp_ns(&m.header.stamp));
+            let (aux_stamp, aux) = aux_for(&mut aux_sets, stamp_ns(&m.header.stamp));
+            if aux_stamp != aux_in_use {
+                tracing::info!("Gr of {stamp:.6} and later: auxiliary buffers of {aux_stamp:?} ns");
+                aux_in_use = aux_stamp;
+            }
             let input = IlluminationInput {
                 gr,
                 aux,
@@ -111,12 +116,12 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
 
 /// The newest auxiliary set made at or before `stamp` (empty before the first), forgetting the
 /// older ones no later Gr can want.
-fn aux_for<T: Clone>(sets: &mut BTreeMap<i64, Vec<T>>, stamp: i64) -> Vec<T> {
+fn aux_for<T: Clone>(sets: &mut BTreeMap<i64, Vec<T>>, stamp: i64) -> (Option<i64>, Vec<T>) {
     let Some(&key) = sets.range(..=stamp).next_back().map(|(k, _)| k) else {
-        return Vec::new();
+        return (None, Vec::new());
     };
     *sets = sets.split_off(&key);
-    sets[&key].clone()
+    (Some(key), sets[&key].clone())
 }
 
 #[cfg(test)]
@@ -130,10 +135,10 @@ mod tests {
     #[test]
     fn gr_takes_the_newest_set_at_or_before_its_stamp() {
         let mut sets = BTreeMap::from([(10, set(1)), (20, set(2)), (30, set(3))]);
-        assert!(aux_for(&mut sets, 5).is_empty());
-        assert_eq!(aux_for(&mut sets, 25).len(), 2);
+        assert_eq!(aux_for(&mut sets, 5), (None, vec![]));
+        assert_eq!(aux_for(&mut sets, 25), (Some(20), set(2)));
         assert_eq!(sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
-        assert_eq!(aux_for(&mut sets, 30).len(), 3);
-        assert_eq!(aux_for(&mut sets, 31).len(), 3);
+        assert_eq!(aux_for(&mut sets, 30).1.len(), 3);
+        assert_eq!(aux_for(&mut sets, 31).0, Some(30));
     }
 }
