@@ -73,8 +73,16 @@ impl Launcher {
     }
 
     fn pid_of(&mut self, node: &str) -> i32 {
-        let line = self.wait_for(&format!("[launch] {node} started (pid "), Duration::from_secs(20));
-        line.rsplit("pid ").next().unwrap().trim_end_matches(')').parse().unwrap()
+        let line = self.wait_for(
+            &format!("[launch] {node} started (pid "),
+            Duration::from_secs(20),
+        );
+        line.rsplit("pid ")
+            .next()
+            .unwrap()
+            .trim_end_matches(')')
+            .parse()
+            .unwrap()
     }
 
     /// Waits for the launcher to exit; its exit code and how long it took.
@@ -87,7 +95,10 @@ impl Launcher {
                 }
                 return (s.code().unwrap_or(-1), start.elapsed());
             }
-            assert!(start.elapsed() < limit, "launcher still running after {limit:?}");
+            assert!(
+                start.elapsed() < limit,
+                "launcher still running after {limit:?}"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -118,7 +129,11 @@ fn shipped_launch_files_show_their_arguments() {
             .output()
             .unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "{path}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{path}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(text.contains("namespace:"), "{path}: {text}");
     }
 }
@@ -144,7 +159,12 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
         .iter()
         .map(|name| launcher.pid_of(name))
         .collect();
-    let m = next_message(&mut [&mut n], &mut light, Duration::from_secs(180), "a light estimate");
+    let m = next_message(
+        &mut [&mut n],
+        &mut light,
+        Duration::from_secs(180),
+        "a light estimate",
+    );
     assert_eq!(m.header.frame_id, "world");
     assert!(m.confidence > 0.0);
     // The prefixed log carries each node's own lines.
@@ -153,9 +173,15 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
     let (code, took) = launcher.wait_exit(Duration::from_secs(30));
     assert_eq!(code, 0, "{}", launcher.seen.join("\n"));
     assert!(took < Duration::from_secs(15), "stopping took {took:?}");
-    assert!(launcher.seen.iter().any(|l| l.contains("all nodes stopped")));
+    assert!(launcher
+        .seen
+        .iter()
+        .any(|l| l.contains("all nodes stopped")));
     for pid in pids {
-        assert!(!alive(pid), "node pid {pid} still running after the launcher exited");
+        assert!(
+            !alive(pid),
+            "node pid {pid} still running after the launcher exited"
+        );
     }
 }
 
@@ -182,7 +208,12 @@ fn a_killed_node_stops_the_graph_and_the_exit_code_names_it() {
     launcher.wait_for("[fusion] ", Duration::from_secs(20));
     unsafe { libc::kill(fusion, libc::SIGKILL) };
     let (code, took) = launcher.wait_exit(Duration::from_secs(30));
-    assert_eq!(code, 101, "fusion is node #1 of the file: {}", launcher.seen.join("\n"));
+    assert_eq!(
+        code,
+        101,
+        "fusion is node #1 of the file: {}",
+        launcher.seen.join("\n")
+    );
     assert!(took < Duration::from_secs(15), "{took:?}");
     assert!(launcher.seen.iter().any(|l| l.contains("fusion FAILED")));
     assert!(!alive(illumination), "the other node was stopped");
@@ -205,12 +236,23 @@ fn a_respawning_node_comes_back() {
             .seen
             .iter()
             .filter(|l| l.contains("[launch] fusion started (pid "))
-            .map(|l| l.rsplit("pid ").next().unwrap().trim_end_matches(')').parse().unwrap())
+            .map(|l| {
+                l.rsplit("pid ")
+                    .next()
+                    .unwrap()
+                    .trim_end_matches(')')
+                    .parse()
+                    .unwrap()
+            })
             .collect();
         if starts.len() >= 2 {
             break starts[1];
         }
-        assert!(Instant::now() < until, "no second start: {}", launcher.seen.join("\n"));
+        assert!(
+            Instant::now() < until,
+            "no second start: {}",
+            launcher.seen.join("\n")
+        );
         if let Ok(l) = launcher.lines.recv_timeout(Duration::from_millis(100)) {
             launcher.seen.push(l);
         }

@@ -1,9 +1,12 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
+mod bag_cmd;
 mod config_cmd;
 mod demo;
 mod launch;
 mod node_cmd;
+mod record_cmd;
+mod replay_cmd;
 mod run_cmd;
 mod synth_cmd;
 mod topic_cmd;
@@ -23,6 +26,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Inspect a rosbag2 bag folder (info) or rebuild its metadata.yaml (reindex).
+    Bag(bag_cmd::BagArgs),
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
     Config(config_cmd::ConfigArgs),
     /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
@@ -33,6 +38,10 @@ enum Command {
     Node(node_cmd::NodeArgs),
     /// One-process mode: every stage of a parameter file in this process, no DDS.
     Run(run_cmd::RunArgs),
+    /// Record topics into a rosbag2 bag (MCAP), like `ros2 bag record`.
+    Record(record_cmd::RecordArgs),
+    /// Publish a recorded bag with its original timing, like `ros2 bag play`.
+    Replay(replay_cmd::ReplayArgs),
     /// Render a synthetic RGB-D scene with ground truth into a TUM folder.
     Synth(synth_cmd::SynthArgs),
     /// Inspect live ROS topics (ros2cli is not on PyPI): list them or print their messages.
@@ -51,11 +60,14 @@ fn main() -> std::process::ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Bag(args) => bag_cmd::run(args),
         Command::Config(args) => config_cmd::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Launch(args) => launch::run(args),
         Command::Node(args) => node_cmd::run(args),
         Command::Run(args) => run_cmd::run(args),
+        Command::Record(args) => record_cmd::run(args),
+        Command::Replay(args) => replay_cmd::run(args),
         Command::Synth(args) => synth_cmd::run(args),
         Command::Topic(args) => topic_cmd::run(args),
     };

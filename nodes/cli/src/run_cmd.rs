@@ -82,7 +82,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         ms(summary.times.illumination),
     );
     if let Some(out) = args.out {
-        std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+        std::fs::create_dir_all(&out)
+            .with_context(|| format!("cannot create {}", out.display()))?;
         let write = |name: &str, text: &str| {
             let path = out.join(name);
             std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))

@@ -1,6 +1,6 @@
 //! `arlight demo`: the README's first command. Renders (or loads from cache) the default synthetic
-//! sequence, launches every stage node that exists as its own process, observes the topics like
-//! any user's node would, and leaves in one folder the per-frame pictures and a report — every
+//! sequence, launches `launch/demo.launch.yaml` (every stage node that exists, each its own
+//! process, and the recorder) through the launcher, observes the topics like any user's node would, and leaves in one folder the per-frame pictures and a report — every
 //! number from this run. Stages that are not built yet are named as such, never faked.
 mod collect;
 mod pictures;
@@ -10,10 +10,11 @@ use anyhow::{bail, Context, Result};
 use arlight_core::image::Image;
 use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
 use clap::Args;
+use crate::launch::file::LaunchFile;
+use crate::launch::supervise::{Graph, Logs};
 use collect::{Collector, Observed};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 #[derive(Args)]
@@ -73,58 +74,6 @@ fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// A node process of the graph, stopped with SIGINT like a launcher would.
-struct NodeProcess {
-    name: &'static str,
-    child: Child,
-}
-
-impl Drop for NodeProcess {
-    /// A demo that fails part-way leaves no node behind.
-    fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-impl NodeProcess {
-    fn start(name: &'static str, args: &[&str], log: &Path) -> Result<Self> {
-        let exe = std::env::current_exe()?;
-        let file = std::fs::File::create(log)
-            .with_context(|| format!("cannot create {}", log.display()))?;
-        let child = Command::new(exe)
-            .arg("node")
-            .arg(name)
-            .args(args)
-            .stdout(file.try_clone()?)
-            .stderr(file)
-            .spawn()
-            .with_context(|| format!("cannot start the {name} node"))?;
-        Ok(Self { name, child })
-    }
-
-    fn stop(&mut self) -> Result<std::process::ExitStatus> {
-        if self.child.try_wait()?.is_none() {
-            // SIGINT: the node's handler finishes the frame and logs its summary.
-            unsafe { libc::kill(self.child.id() as i32, libc::SIGINT) };
-            let until = Instant::now() + Duration::from_secs(10);
-            while self.child.try_wait()?.is_none() {
-                if Instant::now() > until {
-                    self.child.kill()?;
-                    bail!(
-                        "the {} node did not stop within 10 s of SIGINT and was killed",
-                        self.name
-                    );
-                }
-                std::thread::sleep(Duration::from_millis(20));
-            }
-        }
-        Ok(self.child.wait()?)
-    }
-}
-
 pub fn run(args: DemoArgs) -> Result<()> {
     let root = std::env::var("ARLIGHT_ROOT")
         .map(PathBuf::from)
@@ -133,27 +82,32 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let frames_dir = args.out.join("frames");
     std::fs::create_dir_all(&frames_dir)
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
-    let config = args.config.display().to_string();
-    let path_param = format!("path:={}", data.display());
-
-    // The observer subscribes first, so the sensor (wait_for_subscribers: 3) holds the first
-    // frame until fusion, the filter and the observer listen: nothing is published into the void.
-    let mut collector = Collector::new()?;
-    let log = |name: &str| args.out.join(format!("{name}.log"));
-    let mut stages = Vec::new();
-    for name in ["illumination", "depth_filter", "fusion"] {
-        stages.push(NodeProcess::start(
-            name,
-            &["--config", &config],
-            &log(name),
-        )?);
+    let bag = args.out.join("bag");
+    if bag.exists() {
+        std::fs::remove_dir_all(&bag)
+            .with_context(|| format!("cannot replace the bag of an earlier run, {}", bag.display()))?;
     }
-    let mut sensor = NodeProcess::start(
-        "sensor",
-        &["--config", &config, "--ros-args", "-p", &path_param],
-        &log("sensor"),
+    let launch_file = root.join("launch/demo.launch.yaml");
+    let launch = LaunchFile::load(
+        &launch_file,
+        &[
+            ("path".into(), data.display().to_string()),
+            ("bag".into(), bag.display().to_string()),
+            ("config".into(), args.config.display().to_string()),
+        ],
     )?;
-    println!("graph: sensor → fusion → depth_filter → illumination (compositor: not built yet); logs in {}", args.out.display());
+
+    // The observer subscribes first; the sensor (wait_for_subscribers: 4) holds the first frame
+    // until fusion, the filter, the recorder and the observer listen: nothing is published into
+    // the void.
+    let mut collector = Collector::new()?;
+    let mut graph = Graph::start(&launch.nodes, Logs::Dir(args.out.clone()))?;
+    println!(
+        "graph from {}: sensor → fusion → depth_filter → illumination, recorder → {} (compositor: not built yet); logs in {}",
+        launch_file.display(),
+        bag.display(),
+        args.out.display()
+    );
 
     let start = Instant::now();
     let mut observed = Vec::new();
@@ -164,10 +118,12 @@ pub fn run(args: DemoArgs) -> Result<()> {
             observed.push(summarise(&f, &data)?);
             last_frame = Instant::now();
         }
-        if let Some(status) = sensor.child.try_wait()? {
+        if let Some(f) = graph.poll()? {
             bail!(
-                "the sensor node exited early ({status}); see {}",
-                args.out.join("sensor.log").display()
+                "the {} node failed ({}); see {}",
+                f.name,
+                f.status,
+                args.out.join(format!("{}.log", f.name)).display()
             );
         }
         // The sensor holds frames until every node listens and the transport is lossless, so a
@@ -181,10 +137,14 @@ pub fn run(args: DemoArgs) -> Result<()> {
             );
         }
     }
-    let mut clean = vec![("sensor", sensor.stop()?.success())];
-    for mut stage in stages {
-        clean.push((stage.name, stage.stop()?.success()));
-    }
+    // SIGINT: each node finishes its frame; the recorder writes the bag's index and metadata.
+    let clean: Vec<(String, bool)> = graph
+        .stop(Duration::from_secs(20))
+        .into_iter()
+        .map(|(name, status)| (name, status.is_some_and(|s| s.success())))
+        .collect();
+    let recorded = arlight_bag::BagMetadata::read(&bag)
+        .with_context(|| format!("the recorder left no readable bag in {}", bag.display()))?;
     let report = report(
         &args,
         &data,
@@ -192,6 +152,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         collector.dropped() + collector.malformed,
         start.elapsed(),
         &clean,
+        &recorded,
     );
     let path = args.out.join("report.md");
     std::fs::write(&path, &report)?;
@@ -294,7 +255,8 @@ fn report(
     frames: &[FrameSummary],
     lost: usize,
     wall: Duration,
-    clean: &[(&str, bool)],
+    clean: &[(String, bool)],
+    bag: &arlight_bag::BagMetadata,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# arlight demo report\n");
@@ -313,6 +275,12 @@ fn report(
         .map(|(n, ok)| format!("{n} {}", if *ok { "clean" } else { "FAILED" }))
         .collect();
     let _ = writeln!(s, "Frames through the graph: {} of {}; incomplete or malformed: {lost}; wall time {:.1} s; node exits: {}.\n", frames.len(), args.frames, wall.as_secs_f64(), exits.join(", "));
+    let counts: Vec<String> = bag
+        .topics_with_message_count
+        .iter()
+        .map(|t| format!("`{}` {}", t.topic_metadata.name, t.message_count))
+        .collect();
+    let _ = writeln!(s, "Bag `bag/` (rosbag2, MCAP, zstd): {} messages — {}. The sensor published {} frames per camera topic.\n", bag.message_count, counts.join(", "), args.frames);
     let light_err = col(|f| f.light_error_deg.unwrap_or(f64::NAN));
     let _ = writeln!(s, "Dominant light direction error (estimate vs lights.json, camera frame): median {:.1}°, p90 {:.1}°. Tracked camera position error vs groundtruth.txt: median {:.1} mm, max {:.1} mm.\n",
         stats::median(&light_err), stats::percentile(&light_err, 0.9),

@@ -96,7 +96,13 @@ impl LaunchFile {
     pub fn load(path: &Path, overrides: &[(String, String)]) -> Result<Self> {
         let here = path
             .parent()
-            .map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p })
+            .map(|p| {
+                if p.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    p
+                }
+            })
             .unwrap_or(Path::new("."));
         let mut vars: BTreeMap<String, String> = BTreeMap::new();
         let declared: Vec<String> = declared_args(path)?.into_iter().map(|a| a.0).collect();
@@ -167,8 +173,16 @@ fn node_spec(
         str_field(body, k, path)?.map(|s| sub(&s)).transpose()
     };
     let known = [
-        "pkg", "exec", "name", "namespace", "args", "param", "remap", "respawn",
-        "respawn_delay", "output",
+        "pkg",
+        "exec",
+        "name",
+        "namespace",
+        "args",
+        "param",
+        "remap",
+        "respawn",
+        "respawn_delay",
+        "output",
     ];
     if let Some(m) = body.as_mapping() {
         for k in m.keys() {
@@ -189,7 +203,10 @@ fn node_spec(
             return Ok(Vec::new());
         };
         let list = list.as_sequence().with_context(|| {
-            format!("launch file {}: node `{exec}`: `{key}` must be a list", path.display())
+            format!(
+                "launch file {}: node `{exec}`: `{key}` must be a list",
+                path.display()
+            )
         })?;
         list.iter()
             .map(|item| {
@@ -215,9 +232,16 @@ fn node_spec(
     };
     let respawn_delay_s = match field("respawn_delay")? {
         None => 1.0,
-        Some(s) => s.parse::<f64>().ok().filter(|d| d.is_finite() && *d >= 0.0).with_context(
-            || format!("launch file {}: node `{exec}`: respawn_delay `{s}` is not seconds ≥ 0", path.display()),
-        )?,
+        Some(s) => s
+            .parse::<f64>()
+            .ok()
+            .filter(|d| d.is_finite() && *d >= 0.0)
+            .with_context(|| {
+                format!(
+                    "launch file {}: node `{exec}`: respawn_delay `{s}` is not seconds ≥ 0",
+                    path.display()
+                )
+            })?,
     };
     Ok(NodeSpec {
         pkg: field("pkg")?.unwrap_or_else(|| "arlight".into()),
@@ -302,15 +326,24 @@ launch:
         let f = LaunchFile::load(&path, &[("ns".into(), "r2".into())]).unwrap();
         assert_eq!(f.nodes.len(), 2);
         let n = &f.nodes[0];
-        assert_eq!((n.pkg.as_str(), n.exec.as_str(), n.name.as_str()), ("arlight", "fusion", "fusion"));
+        assert_eq!(
+            (n.pkg.as_str(), n.exec.as_str(), n.name.as_str()),
+            ("arlight", "fusion", "fusion")
+        );
         assert_eq!(n.namespace.as_deref(), Some("r2"));
         let config = format!("{}/../config/demo.yaml", dir.path().display());
         assert_eq!(n.args, ["--config", config.as_str()]);
         assert_eq!(
             n.params,
-            [("volume.resolution".into(), "128".into()), ("aux.enabled".into(), "false".into())]
+            [
+                ("volume.resolution".into(), "128".into()),
+                ("aux.enabled".into(), "false".into())
+            ]
         );
-        assert_eq!(n.remaps, [("camera/depth/image".into(), "/cam/depth".into())]);
+        assert_eq!(
+            n.remaps,
+            [("camera/depth/image".into(), "/cam/depth".into())]
+        );
         assert!(n.respawn);
         assert_eq!(f.nodes[1].name, "camera");
         assert!(!f.nodes[1].respawn);
@@ -323,11 +356,17 @@ launch:
         assert!(format!("{e:#}").contains("no argument `nope`"), "{e:#}");
         let (_d, path) = write("launch:\n  - node: {exec: fusion, colour: red}\n");
         let e = LaunchFile::load(&path, &[]).unwrap_err();
-        assert!(format!("{e:#}").contains("`colour` is not supported"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("`colour` is not supported"),
+            "{e:#}"
+        );
         let (_d, path) = write("launch:\n  - include: {file: x}\n");
-        assert!(format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err()).contains("`include` is not supported"));
+        assert!(format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err())
+            .contains("`include` is not supported"));
         let (_d, path) = write("launch:\n  - node: {exec: \"$(find-pkg-share x)\"}\n");
-        assert!(format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err()).contains("not supported"));
+        assert!(
+            format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err()).contains("not supported")
+        );
         let (_d, path) = write("nodes: []\n");
         assert!(format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err()).contains("`launch:`"));
     }

@@ -63,7 +63,11 @@ pub fn run(args: LaunchArgs) -> Result<()> {
     let flag = stop.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
         .context("cannot install the Ctrl-C handler")?;
-    let shown: Vec<String> = launch.args.iter().map(|(k, v)| format!("{k}:={v}")).collect();
+    let shown: Vec<String> = launch
+        .args
+        .iter()
+        .map(|(k, v)| format!("{k}:={v}"))
+        .collect();
     launcher_say(&format!("{} {}", launch.path.display(), shown.join(" ")));
     let logs = args.log_dir.map_or(Logs::Prefixed, Logs::Dir);
     let mut graph = Graph::start(&launch.nodes, logs)?;

@@ -44,7 +44,11 @@ pub fn command_line(spec: &NodeSpec) -> Result<Vec<String>> {
     };
     remap("__node", &spec.name);
     if let Some(ns) = &spec.namespace {
-        let ns = if ns.starts_with('/') { ns.clone() } else { format!("/{ns}") };
+        let ns = if ns.starts_with('/') {
+            ns.clone()
+        } else {
+            format!("/{ns}")
+        };
         remap("__ns", &ns);
     }
     for (from, to) in &spec.remaps {
@@ -63,6 +67,7 @@ struct Proc {
     /// When a respawning node died: start it again at this instant.
     respawn_at: Option<Instant>,
     finished: Option<ExitStatus>,
+    starts: u32,
 }
 
 /// What ended a node.
@@ -97,6 +102,7 @@ impl Graph {
                     child: None,
                     respawn_at: None,
                     finished: None,
+                    starts: 0,
                 })
                 .collect(),
             logs,
@@ -118,9 +124,13 @@ impl Graph {
             }
             Logs::Dir(d) => {
                 let path = d.join(format!("{}.log", spec.name));
+                // A fresh log per launch; a respawned node appends to its own.
+                let respawned = self.procs[i].starts > 0;
                 let f = std::fs::OpenOptions::new()
                     .create(true)
-                    .append(true)
+                    .write(true)
+                    .append(respawned)
+                    .truncate(!respawned)
                     .open(&path)
                     .with_context(|| format!("cannot open {}", path.display()))?;
                 cmd.stdout(f.try_clone()?).stderr(f);
@@ -136,6 +146,7 @@ impl Graph {
         }
         launcher_say(&format!("{name} started (pid {})", child.id()));
         self.procs[i].child = Some(child);
+        self.procs[i].starts += 1;
         Ok(())
     }
 
