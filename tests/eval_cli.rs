@@ -113,3 +113,145 @@ fn eval_writes_a_report_with_and_without_ground_truth() {
     image::open(out.join("boxplot_other.png")).expect("box plot of the sequence with truth");
     image::open(out.join("desk_kinect/error.png")).expect("error over time");
 }
+
+/// The dataset's frames written as a bag the way the sensor node publishes them (color rgb8,
+/// depth 32FC1, camera_info, ground_truth/pose and ground_truth/light; namespaced as a
+/// recording under `/robot1` would be).
+fn write_bag(folder: &Path, bag: &Path) {
+    use arlight_bag::{
+        definitions::DefinitionSource, BagWriter, QosProfile, TopicSpec, WriterOptions,
+    };
+    use arlight_ros::convert;
+    use arlight_ros::r2r::WrappedTypesupport;
+    use arlight_sensor::{FrameSource, TumOptions, TumSource};
+
+    let mut source = TumSource::open(folder, &TumOptions::default()).unwrap();
+    let k = source.intrinsics();
+    let mut defs = DefinitionSource::from_env();
+    let mut w = BagWriter::create(bag, WriterOptions::default()).unwrap();
+    let topics = [
+        ("/robot1/camera/color/image_raw", "sensor_msgs/msg/Image"),
+        ("/robot1/camera/depth/image", "sensor_msgs/msg/Image"),
+        (
+            "/robot1/camera/color/camera_info",
+            "sensor_msgs/msg/CameraInfo",
+        ),
+        ("/robot1/ground_truth/pose", "geometry_msgs/msg/PoseStamped"),
+        (
+            "/robot1/ground_truth/light",
+            "arlight_msgs/msg/LightEstimate",
+        ),
+    ];
+    for (name, type_name) in topics {
+        w.add_topic(TopicSpec {
+            name: name.into(),
+            type_name: type_name.into(),
+            offered_qos_profiles: vec![QosProfile::default()],
+            definition: defs.full_text(type_name),
+        })
+        .unwrap();
+    }
+    let mut t = 1_000_000_000u64;
+    let mut put = |w: &mut BagWriter, topic: &str, bytes: Vec<u8>| {
+        t += 1000;
+        w.write(topic, t, t, &bytes).unwrap();
+    };
+    while let Some(f) = source.next_frame().unwrap() {
+        let s = f.stamp;
+        let gt = f.ground_truth.clone().expect("synthetic truth");
+        let light = gt.light.clone().expect("light truth");
+        put(
+            &mut w,
+            topics[3].0,
+            convert::pose_stamped_msg(&gt.t_world_camera, s, "world")
+                .to_serialized_bytes()
+                .unwrap(),
+        );
+        put(
+            &mut w,
+            topics[4].0,
+            convert::light_msg(&light, "world", "camera")
+                .to_serialized_bytes()
+                .unwrap(),
+        );
+        put(
+            &mut w,
+            topics[2].0,
+            convert::camera_info_msg(&k, s, "camera")
+                .to_serialized_bytes()
+                .unwrap(),
+        );
+        put(
+            &mut w,
+            topics[0].0,
+            convert::color_msg(&f.color, s, "camera")
+                .to_serialized_bytes()
+                .unwrap(),
+        );
+        put(
+            &mut w,
+            topics[1].0,
+            convert::depth_m_msg(&f.depth, s, "camera")
+                .to_serialized_bytes()
+                .unwrap(),
+        );
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn a_bag_evaluates_like_the_folder_it_was_made_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("sphere");
+    arlight(&[
+        "synth",
+        "--scene",
+        "sphere",
+        "--light",
+        "front",
+        "--frames",
+        "4",
+        "--spp",
+        "1",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    let bag = dir.path().join("sphere_bag");
+    write_bag(&data, &bag);
+    let out = dir.path().join("eval");
+    arlight(&[
+        "eval",
+        data.to_str().unwrap(),
+        bag.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let seqs = results["sequences"].as_array().unwrap();
+    let (folder, bagged) = (&seqs[0]["frames"], &seqs[1]["frames"]);
+    assert_eq!(
+        bagged.as_array().unwrap().len(),
+        4,
+        "every frame of the bag"
+    );
+    for i in 0..4 {
+        let (a, b) = (&folder[i], &bagged[i]);
+        assert!((a["stamp"].as_f64().unwrap() - b["stamp"].as_f64().unwrap()).abs() < 1e-6);
+        let (ea, eb) = (
+            a["angle_error_deg"].as_f64().unwrap(),
+            b["angle_error_deg"].as_f64().unwrap(),
+        );
+        assert!(
+            (ea - eb).abs() < 1e-3,
+            "frame {i}: folder {ea}° vs bag {eb}°"
+        );
+        assert!(b["true_pose"].is_object() && b["true_light"].is_object());
+        for j in 0..3 {
+            let pa = a["t_world_camera"]["translation"][j].as_f64().unwrap();
+            let pb = b["t_world_camera"]["translation"][j].as_f64().unwrap();
+            assert!((pa - pb).abs() < 1e-6, "frame {i}: tracked pose differs");
+        }
+    }
+    assert!(seqs[1]["summary"]["ate"]["rmse"].is_f64());
+}

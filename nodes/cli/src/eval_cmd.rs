@@ -7,6 +7,7 @@
 //!   (cached in target/eval-cache/) and evaluates it the same way.
 //! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
 //!   evo prints them (tests/eval_evo.rs holds the numbers to evo's).
+mod bag;
 mod run;
 mod suite;
 
@@ -37,7 +38,8 @@ impl Mode {
 #[derive(Args)]
 pub struct EvalArgs {
     /// TUM-layout dataset folders (rgb.txt, depth.txt, calibration.yaml; groundtruth.txt,
-    /// lights.json and depth_gt/ are used when present).
+    /// lights.json and depth_gt/ are used when present), or rosbag2 bag folders with the camera
+    /// topics (and ground_truth/pose, ground_truth/light when recorded).
     datasets: Vec<PathBuf>,
     /// Evaluate a generated suite instead of (or besides) folders: `default`.
     #[arg(long)]

@@ -1,7 +1,8 @@
 //! The runner: each sequence through the one-process pipeline (arlight-pipeline, the same stage
 //! libraries and parameters as the ROS nodes), one [`FrameRecord`] per frame with the truths the
 //! folder has — groundtruth.txt (pose), lights.json (light), and the noiseless depth (depth_gt/,
-//! or depth/ itself when calibration.yaml says `depth_noise: none`).
+//! or depth/ itself when calibration.yaml says `depth_noise: none`) — or, for a bag, the
+//! `ground_truth/*` topics it recorded.
 use anyhow::{Context, Result};
 use arlight_core::config::ConfigFile;
 use arlight_core::DepthImage;
@@ -115,12 +116,8 @@ pub fn evaluate_sequence(
     config: &PipelineConfig,
     max_frames: Option<usize>,
 ) -> Result<SequenceResult> {
-    if seq.path.join("metadata.yaml").is_file() && !seq.path.join("rgb.txt").is_file() {
-        anyhow::bail!(
-            "{} is a rosbag2 bag; arlight eval reads TUM-layout folders only so far (bags with \
-             ground_truth/* topics are the next step): evaluate the folder the bag was recorded from",
-            seq.path.display()
-        );
+    if super::bag::is_bag(&seq.path) {
+        return evaluate_bag(seq, config, max_frames);
     }
     let source = TumSource::open(&seq.path, &config.sensor.tum_options())
         .with_context(|| format!("opening dataset {}", seq.path.display()))?;
@@ -162,6 +159,34 @@ pub fn evaluate_sequence(
         lamp: seq.lamp.clone(),
         summary,
         frames,
+    })
+}
+
+/// A bag's frames through a fresh pipeline (no noiseless depth: bags do not carry it).
+fn evaluate_bag(
+    seq: &Sequence,
+    config: &PipelineConfig,
+    max_frames: Option<usize>,
+) -> Result<SequenceResult> {
+    let (intrinsics, mut frames) = super::bag::read_frames(&seq.path)?;
+    frames.truncate(max_frames.unwrap_or(usize::MAX));
+    let mut pipeline = Pipeline::new(config)?;
+    let mut records = Vec::with_capacity(frames.len());
+    for frame in frames {
+        let stamp = frame.stamp;
+        match pipeline.process(frame, intrinsics) {
+            Ok(r) => records.push(record(records.len(), &r, None)),
+            Err(e) => eprintln!("{}: frame {stamp:.6} not processed: {e}", seq.name),
+        }
+    }
+    let summary = summarise(&mut records);
+    Ok(SequenceResult {
+        name: seq.name.clone(),
+        path: seq.path.display().to_string(),
+        scene: seq.scene.clone(),
+        lamp: seq.lamp.clone(),
+        summary,
+        frames: records,
     })
 }
 
