@@ -437,3 +437,67 @@ fn killed_or_damaged_bags_name_the_file_and_the_fix() {
     assert!(!replay.status.success());
     assert!(String::from_utf8_lossy(&replay.stderr).contains("truncated or corrupt"));
 }
+
+/// Bags other tools write (here `rosbags`, metadata versions 8 and 9) are summarised and
+/// replayed message for message.
+#[test]
+fn bags_written_by_rosbags_are_summarised_and_replayed() {
+    let tmp = tempfile::tempdir().unwrap();
+    for version in ["8", "9"] {
+        let dir = tmp.path().join(format!("rosbags_v{version}"));
+        let d = dir.to_str().unwrap();
+        let topic = format!("/{}", unique_topic("chatter"));
+        let wrote = Command::new(python())
+            .args([
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../../tests/python/write_bag.py"
+                ),
+                d,
+                &topic,
+                "10",
+                version,
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            wrote.status.success(),
+            "{}",
+            String::from_utf8_lossy(&wrote.stderr)
+        );
+        let info = run_arlight(&["bag", "info", d]);
+        let text = String::from_utf8_lossy(&info.stdout);
+        assert!(
+            info.status.success(),
+            "{}",
+            String::from_utf8_lossy(&info.stderr)
+        );
+        assert!(
+            text.contains(&format!(
+                "Topic: {topic} | Type: std_msgs/msg/String | Count: 10"
+            )),
+            "{text}"
+        );
+        assert!(text.contains("Duration:          0.450000000s"), "{text}");
+
+        let mut n = node("rosbags_replay_observer");
+        let mut sub = n
+            .subscribe::<r2r::std_msgs::msg::String>(&topic, qos::lossless())
+            .unwrap();
+        let mut player = arlight()
+            .args(["replay", d, "--rate", "5", "--wait-for-subscribers", "1"])
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut got = Vec::new();
+        spin_until(&mut [&mut n], Duration::from_secs(60), "10 strings", || {
+            while let Some(Some(m)) = sub.next().now_or_never() {
+                got.push(m.data);
+            }
+            got.len() >= 10
+        });
+        assert!(player.wait().unwrap().success());
+        let want: Vec<String> = (0..10).map(|i| format!("hello {i}")).collect();
+        assert_eq!(got, want, "version {version}");
+    }
+}
