@@ -221,9 +221,13 @@ pub struct FusionConfig {
     pub tracking: TrackingConfig,
     pub aux: AuxConfig,
     pub initial_pose: PoseConfig,
+    /// Where the integration runs: `cpu` (the reference, default) or `wgpu` (the WGSL twin,
+    /// `shaders/fusion/integrate.wgsl`; tracking and raycasting stay on the CPU).
+    pub backend: Backend,
 }
 
 pub use arlight_core::config::InvalidParameter;
+pub use arlight_gpu::Backend;
 
 /// [`InvalidParameter::check`] for this section.
 fn check(

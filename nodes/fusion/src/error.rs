@@ -1,5 +1,7 @@
 //! Why a frame could not be fused. A stage error: the caller logs it and serves the next frame.
 use arlight_core::camera::IntrinsicsError;
+use arlight_core::config::InvalidParameter;
+use arlight_gpu::GpuError;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum FusionError {
@@ -14,4 +16,15 @@ pub enum FusionError {
     },
     #[error("depth image has no measurement within {min}–{max} m: nothing to track or integrate")]
     NoDepth { min: f32, max: f32 },
+    #[error("fusion backend wgpu: {0}")]
+    Gpu(#[from] GpuError),
+}
+
+/// Why a [`crate::Fusion`] could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SetupError {
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    #[error("fusion.backend = wgpu: {0}")]
+    Gpu(#[from] GpuError),
 }

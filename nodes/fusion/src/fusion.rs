@@ -2,8 +2,9 @@
 //! buffers out. Per frame: build the tracking pyramid, track against the previous frame's Gv (or
 //! bootstrap the first frame's pose), integrate when the pose is trusted, raycast Gv at the
 //! pose, and every few frames the auxiliary views.
-use crate::config::{FusionConfig, InvalidParameter, SECTION};
-use crate::error::FusionError;
+use crate::config::{Backend, FusionConfig, SECTION};
+use crate::error::{FusionError, SetupError};
+use crate::gpu::GpuIntegrator;
 use crate::icp::IcpResult;
 use crate::integrate::ProjectiveIntegrator;
 use crate::pyramid::DepthPyramid;
@@ -51,6 +52,8 @@ pub struct Fusion {
     config: FusionConfig,
     volume: TsdfVolume,
     integrator: ProjectiveIntegrator,
+    /// The WGSL integration when `backend: wgpu`.
+    gpu: Option<GpuIntegrator>,
     tracker: Tracker,
     /// Gv of the previous frame: the model the next frame is tracked against.
     previous_gv: Option<GBuffer>,
@@ -59,12 +62,21 @@ pub struct Fusion {
 
 impl Fusion {
     /// A stage with `config`, rejected when [`FusionConfig::validate`] rejects it. Allocates V
-    /// (4·2 bytes per voxel: 128 MiB at 256³).
-    pub fn new(config: FusionConfig) -> Result<Self, InvalidParameter> {
+    /// (4·2 bytes per voxel: 128 MiB at 256³). With `backend: wgpu`, also rejected when no
+    /// Vulkan device can be had or V does not fit one of its storage bindings.
+    pub fn new(config: FusionConfig) -> Result<Self, SetupError> {
         config.validate()?;
+        let gpu = match config.backend {
+            Backend::Cpu => None,
+            Backend::Wgpu => Some(GpuIntegrator::new(config.depth_range)?),
+        };
+        if let Some(gpu) = &gpu {
+            gpu.check_volume(config.volume.resolution)?;
+        }
         Ok(Self {
             volume: TsdfVolume::new(&config.volume)?,
             integrator: ProjectiveIntegrator::new(config.depth_range),
+            gpu,
             tracker: Tracker::new(&config.tracking),
             previous_gv: None,
             frames: 0,
@@ -132,8 +144,16 @@ impl Fusion {
                 .bootstrap(first_pose.unwrap_or_else(|| self.config.initial_pose.to_se3())),
         };
         if report.status.integrates() {
-            self.integrator
-                .integrate(&mut self.volume, &depth, &k, &report.t_world_camera);
+            let pose = &report.t_world_camera;
+            match &mut self.gpu {
+                Some(gpu) => {
+                    gpu.integrate(&mut self.volume, &depth, &k, pose)?;
+                }
+                None => {
+                    self.integrator
+                        .integrate(&mut self.volume, &depth, &k, pose);
+                }
+            }
         }
         let gv = Raycaster.raycast(
             &self.volume,

@@ -8,16 +8,22 @@
 //! - [`tracking`]: [`Tracker`], loss detection and relocalisation around ICP.
 //! - [`icp`]: [`IcpTracker`], coarse-to-fine point-to-plane ICP with a conditioning check.
 //! - [`volume`]: [`TsdfVolume`], V: truncated signed distance + weight, block-major, trilinear.
-//! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band.
+//! - [`integrate`]: [`ProjectiveIntegrator`], depth frames into V, only in the truncation band;
+//!   with `backend: wgpu` its WGSL twin (`shaders/fusion/integrate.wgsl`, private `gpu`) runs it.
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view;
 //!   `traverse`, its empty-space skipping over the block grid.
 //! - [`light_feedback`]: [`LightFeedback`], which light estimate places the light view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
 //! - [`config`]: the `fusion` parameter section; [`error`]: why a frame was rejected.
+// The unit tests of `gpu` share tests/common, which names this crate by its name.
+#[cfg(test)]
+extern crate self as arlight_fusion;
+
 pub mod config;
 pub mod error;
 pub mod fusion;
+mod gpu;
 pub mod icp;
 pub mod integrate;
 pub mod light_feedback;
@@ -29,7 +35,7 @@ pub mod views;
 pub mod volume;
 
 pub use config::{FusionConfig, InvalidParameter};
-pub use error::FusionError;
+pub use error::{FusionError, SetupError};
 pub use fusion::{Fusion, FusionInput, FusionOutput};
 pub use icp::{IcpOutcome, IcpResult, IcpTracker};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};

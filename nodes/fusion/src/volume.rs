@@ -282,6 +282,12 @@ impl TsdfVolume {
         Vec3::new(diff(Vec3::X)?, diff(Vec3::Y)?, diff(Vec3::Z)?).try_normalize()
     }
 
+    /// F, W (storage order) and the per-block observed flags, whole: what the GPU integrator
+    /// uploads and reads back.
+    pub(crate) fn planes_mut(&mut self) -> (&mut [f32], &mut [f32], &mut [bool]) {
+        (&mut self.tsdf, &mut self.weight, &mut self.observed_blocks)
+    }
+
     /// The integrator's view: the geometry and the blocks as `(block, (F, W, observed))`, 512
     /// voxels each in storage order ([`VolumeGeometry::block_voxel`] names them), for rayon.
     pub(crate) fn blocks_mut(

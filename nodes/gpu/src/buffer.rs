@@ -42,12 +42,23 @@ pub fn upload<T: bytemuck::Pod>(gpu: &GpuContext, buffer: &wgpu::Buffer, data: &
 /// commands, so the kernels recorded there run first.
 pub fn read_f32(
     gpu: &GpuContext,
-    mut encoder: wgpu::CommandEncoder,
+    encoder: wgpu::CommandEncoder,
     source: &wgpu::Buffer,
     what: &str,
     out: &mut [f32],
 ) -> Result<(), GpuError> {
-    let bytes = (out.len() * 4) as u64;
+    read_into(gpu, encoder, source, what, out)
+}
+
+/// [`read_f32`] for any 4-byte-aligned plain element type (u32 flags, counters, f32).
+pub fn read_into<T: bytemuck::Pod>(
+    gpu: &GpuContext,
+    mut encoder: wgpu::CommandEncoder,
+    source: &wgpu::Buffer,
+    what: &str,
+    out: &mut [T],
+) -> Result<(), GpuError> {
+    let bytes = std::mem::size_of_val(out) as u64;
     if bytes == 0 {
         gpu.queue.submit([encoder.finish()]);
         return Ok(());

@@ -9,7 +9,7 @@ pub struct Kernel {
     name: String,
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
-    workgroup: (u32, u32),
+    workgroup: [u32; 3],
 }
 
 impl Kernel {
@@ -37,7 +37,7 @@ impl Kernel {
             .find(|e| e.name == entry)
             .map(|e| e.workgroup_size)
             .ok_or_else(|| shader_error(format!("has no entry point `{entry}`")))?;
-        let workgroup = (size[0], size[1]);
+        let workgroup = size;
 
         let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = gpu
@@ -85,6 +85,23 @@ impl Kernel {
         })
     }
 
+    /// A bind group of `(binding, buffer)` pairs of group 0, for an entry point that uses only
+    /// some of its module's bindings (its layout, taken from the shader, has only those).
+    pub fn bind_at(&self, gpu: &GpuContext, buffers: &[(u32, &wgpu::Buffer)]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .map(|&(binding, buffer)| wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect();
+        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&self.name),
+            layout: &self.layout,
+            entries: &entries,
+        })
+    }
+
     /// Records a dispatch covering `width × height` invocations (one per pixel) into `encoder`.
     pub fn dispatch(
         &self,
@@ -93,6 +110,16 @@ impl Kernel {
         width: u32,
         height: u32,
     ) {
+        self.dispatch_grid(encoder, bind_group, [width, height, 1]);
+    }
+
+    /// Records a dispatch covering `grid` invocations (x, y, z; one per voxel, say).
+    pub fn dispatch_grid(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        bind_group: &wgpu::BindGroup,
+        grid: [u32; 3],
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(&self.name),
             timestamp_writes: None,
@@ -100,9 +127,9 @@ impl Kernel {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, bind_group, &[]);
         pass.dispatch_workgroups(
-            width.div_ceil(self.workgroup.0),
-            height.div_ceil(self.workgroup.1),
-            1,
+            grid[0].div_ceil(self.workgroup[0]),
+            grid[1].div_ceil(self.workgroup[1]),
+            grid[2].div_ceil(self.workgroup[2]),
         );
     }
 }

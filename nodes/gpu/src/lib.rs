@@ -22,7 +22,7 @@ pub mod kernel;
 pub mod layout;
 
 pub use backend::Backend;
-pub use buffer::{read_f32, storage_buffer, uniform_buffer, upload};
+pub use buffer::{read_f32, read_into, storage_buffer, uniform_buffer, upload};
 /// bytemuck, for the `#[repr(C)]` param structs uploaded as uniforms.
 pub use bytemuck;
 pub use context::GpuContext;

@@ -1,0 +1,211 @@
+//! The wgpu backend of the integration (`backend: wgpu`): `shaders/fusion/integrate.wgsl`, the
+//! twin of [`crate::integrate`] (`mark_band_blocks` and the per-voxel update with
+//! `projective_sdf` and `fuse_voxel`, KinectFusion eqs 6–12), behind [`crate::Fusion`].
+//!
+//! V stays the CPU's [`TsdfVolume`] (tracking and raycasting read it there): a frame uploads F, W
+//! and the depth, marks and integrates on the GPU, and reads F, W and the marked blocks back.
+//! The volume must fit one storage binding (lavapipe: 128 MiB = 256³ × f32 per plane).
+//!
+//! Not bit-identical to the CPU: a voxel's camera point is three multiply-adds whose rounding
+//! (and fused multiply-adds) the shader compiler may change, so a voxel whose projection lies
+//! within rounding of a pixel border can read the neighbouring pixel, and F carries ~1 ulp of
+//! the ratio η/µ. `src/gpu_tests.rs` holds both within a stated tolerance.
+use crate::config::DepthRange;
+use crate::integrate::{IntegrationStats, FRAME_WEIGHT};
+use crate::volume::TsdfVolume;
+use arlight_core::{DepthImage, Intrinsics, Se3};
+use arlight_gpu::wgpu;
+use arlight_gpu::{read_into, storage_buffer, upload, GpuContext, GpuError, Kernel};
+use bytemuck::{Pod, Zeroable};
+use glam::Affine3A;
+
+/// `shaders/fusion/integrate.wgsl`.
+pub const INTEGRATE_WGSL: &str = include_str!("../../../shaders/fusion/integrate.wgsl");
+
+/// `IntegrateParams` of integrate.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct IntegrateParams {
+    pub camera_from_world: [[f32; 4]; 4],
+    pub world_from_camera: [[f32; 4]; 4],
+    pub origin: [f32; 4],
+    pub width: u32,
+    pub height: u32,
+    pub fx: f32,
+    pub fy: f32,
+    pub cx: f32,
+    pub cy: f32,
+    pub depth_min: f32,
+    pub depth_max: f32,
+    pub resolution: u32,
+    pub voxel_size: f32,
+    pub truncation: f32,
+    pub max_weight: f32,
+    pub frame_weight: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// glam's Affine3A as the shader's four columns.
+fn columns(m: &Affine3A) -> [[f32; 4]; 4] {
+    let c = |v: glam::Vec3A| [v.x, v.y, v.z, 0.0];
+    [
+        c(m.matrix3.x_axis),
+        c(m.matrix3.y_axis),
+        c(m.matrix3.z_axis),
+        c(m.translation),
+    ]
+}
+
+/// The integration kernels and the buffers of one (volume, image) size.
+#[derive(Debug)]
+pub struct GpuIntegrator {
+    gpu: &'static GpuContext,
+    mark: Kernel,
+    integrate: Kernel,
+    depth_range: DepthRange,
+    buffers: Option<Buffers>,
+}
+
+#[derive(Debug)]
+struct Buffers {
+    key: (u32, u32, u32),
+    params: wgpu::Buffer,
+    depth: wgpu::Buffer,
+    tsdf: wgpu::Buffer,
+    weight: wgpu::Buffer,
+    marked: wgpu::Buffer,
+    updated: wgpu::Buffer,
+    mark: wgpu::BindGroup,
+    integrate: wgpu::BindGroup,
+}
+
+impl GpuIntegrator {
+    /// The kernels on the process's shared device; errors without a Vulkan adapter.
+    pub fn new(depth_range: DepthRange) -> Result<Self, GpuError> {
+        let gpu = GpuContext::shared()?;
+        let name = "shaders/fusion/integrate.wgsl";
+        Ok(Self {
+            gpu,
+            mark: Kernel::new(gpu, name, INTEGRATE_WGSL, "mark_band_blocks")?,
+            integrate: Kernel::new(gpu, name, INTEGRATE_WGSL, "integrate")?,
+            depth_range,
+            buffers: None,
+        })
+    }
+
+    /// Errors unless one plane of a `resolution`³ volume fits a storage binding.
+    pub fn check_volume(&self, resolution: u32) -> Result<(), GpuError> {
+        let bytes = u64::from(resolution).pow(3) * 4;
+        self.gpu
+            .check_binding("V (fusion.volume.resolution³ × f32)", bytes)
+    }
+
+    /// [`crate::ProjectiveIntegrator::integrate`] on the GPU: `depth` seen by `intrinsics` at
+    /// `t_world_camera` into `volume`, the same statistics.
+    pub fn integrate(
+        &mut self,
+        volume: &mut TsdfVolume,
+        depth: &DepthImage,
+        intrinsics: &Intrinsics,
+        t_world_camera: &Se3,
+    ) -> Result<IntegrationStats, GpuError> {
+        let gpu = self.gpu;
+        let g = *volume.geometry();
+        let key = (g.resolution, depth.width(), depth.height());
+        if self.buffers.as_ref().is_none_or(|b| b.key != key) {
+            self.buffers = Some(self.buffers(key)?);
+        }
+        let b = self.buffers.as_ref().expect("buffers were created above");
+        let params = IntegrateParams {
+            camera_from_world: columns(&t_world_camera.inverse().to_affine()),
+            world_from_camera: columns(&t_world_camera.to_affine()),
+            origin: [g.origin.x, g.origin.y, g.origin.z, 0.0],
+            width: depth.width(),
+            height: depth.height(),
+            fx: intrinsics.fx,
+            fy: intrinsics.fy,
+            cx: intrinsics.cx,
+            cy: intrinsics.cy,
+            depth_min: self.depth_range.min,
+            depth_max: self.depth_range.max,
+            resolution: g.resolution,
+            voxel_size: g.voxel_size,
+            truncation: g.truncation,
+            max_weight: g.max_weight,
+            frame_weight: FRAME_WEIGHT,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        };
+        let (tsdf, weight, observed) = volume.planes_mut();
+        upload(gpu, &b.params, &[params]);
+        upload(gpu, &b.depth, depth.as_slice());
+        upload(gpu, &b.tsdf, tsdf);
+        upload(gpu, &b.weight, weight);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&b.marked, 0, None);
+        encoder.clear_buffer(&b.updated, 0, None);
+        self.mark
+            .dispatch(&mut encoder, &b.mark, depth.width(), depth.height());
+        let nb = g.blocks_per_axis();
+        self.integrate
+            .dispatch_grid(&mut encoder, &b.integrate, [512, nb, nb * nb]);
+        let mut marked = vec![0u32; observed.len()];
+        read_into(gpu, encoder, &b.marked, "marked blocks", &mut marked)?;
+        let encoder = || gpu.device.create_command_encoder(&Default::default());
+        read_into(gpu, encoder(), &b.tsdf, "F", tsdf)?;
+        read_into(gpu, encoder(), &b.weight, "W", weight)?;
+        let mut updated = [0u32];
+        read_into(gpu, encoder(), &b.updated, "updated voxels", &mut updated)?;
+        let mut blocks = 0;
+        for (o, &m) in observed.iter_mut().zip(&marked) {
+            if m != 0 {
+                *o = true;
+                blocks += 1;
+            }
+        }
+        Ok(IntegrationStats {
+            blocks,
+            voxels: updated[0] as usize,
+        })
+    }
+
+    fn buffers(&self, key: (u32, u32, u32)) -> Result<Buffers, GpuError> {
+        let gpu = self.gpu;
+        let (resolution, width, height) = key;
+        let voxels = (resolution as usize).pow(3);
+        let params = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("IntegrateParams"),
+            size: std::mem::size_of::<IntegrateParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let depth = storage_buffer(gpu, "depth", width as usize * height as usize)?;
+        let tsdf = storage_buffer(gpu, "V: F", voxels)?;
+        let weight = storage_buffer(gpu, "V: W", voxels)?;
+        let marked = storage_buffer(gpu, "marked blocks", voxels / 512)?;
+        let updated = storage_buffer(gpu, "updated voxels", 1)?;
+        Ok(Buffers {
+            key,
+            // Marking uses bindings 0, 1 and 4 only.
+            mark: self
+                .mark
+                .bind_at(gpu, &[(0, &params), (1, &depth), (4, &marked)]),
+            integrate: self
+                .integrate
+                .bind(gpu, &[&params, &depth, &tsdf, &weight, &marked, &updated]),
+            params,
+            depth,
+            tsdf,
+            weight,
+            marked,
+            updated,
+        })
+    }
+}
+
+#[cfg(test)]
+#[path = "gpu_tests.rs"]
+mod tests;
