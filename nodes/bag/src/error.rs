@@ -14,6 +14,10 @@ pub enum BagError {
          overwrite either)"
     )]
     OutputExists { dir: PathBuf },
+    #[error("{dir}: no such folder; give the bag folder (the one holding metadata.yaml)")]
+    NoSuchBag { dir: PathBuf },
+    #[error("{dir} is not a rosbag2 bag: it holds neither metadata.yaml nor .mcap files")]
+    NotABag { dir: PathBuf },
     #[error(
         "{path} is missing: this folder is not a complete rosbag2 bag (was the recorder killed?); \
          rebuild it from the .mcap files with `arlight bag reindex {dir}`",

@@ -96,6 +96,20 @@ fn utc(ns: u64) -> String {
     )
 }
 
+/// rosbag2's default bag folder name for a recording started at `ns` (in UTC here):
+/// `rosbag2_YYYY_MM_DD-HH_MM_SS`.
+pub fn default_bag_name(ns: u64) -> String {
+    let secs = ns / 1_000_000_000;
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!(
+        "rosbag2_{y}_{m:02}_{d:02}-{:02}_{:02}_{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
 /// Days since 1970-01-01 → (year, month 1-12, day 1-31), Howard Hinnant's algorithm.
 fn civil_from_days(z: i64) -> (i64, u32, u32) {
     let z = z + 719_468;
@@ -131,5 +145,9 @@ mod tests {
         assert_eq!(format_size(15 * 1024 + 512), "15.5 KiB");
         assert_eq!(format_size(3 * 1024 * 1024 * 1024), "3.0 GiB");
         assert_eq!(seconds(2_999_823_150), "2.999823150");
+        assert_eq!(
+            default_bag_name(1_718_007_200_123_456_789),
+            "rosbag2_2024_06_10-08_13_20"
+        );
     }
 }

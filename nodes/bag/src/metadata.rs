@@ -118,7 +118,17 @@ impl BagMetadata {
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(BagError::MissingMetadata { path })
+                if !dir.is_dir() {
+                    return Err(BagError::NoSuchBag { dir: dir.into() });
+                }
+                let has_mcap = std::fs::read_dir(dir)
+                    .map_err(BagError::io(dir))?
+                    .filter_map(Result::ok)
+                    .any(|e| e.path().extension().is_some_and(|x| x == "mcap"));
+                if !has_mcap {
+                    return Err(BagError::NotABag { dir: dir.into() });
+                }
+                return Err(BagError::MissingMetadata { path });
             }
             Err(e) => return Err(BagError::io(&path)(e)),
         };
@@ -248,6 +258,14 @@ mod tests {
     #[test]
     fn errors_name_the_file_and_the_fix() {
         let dir = tempfile::tempdir().unwrap();
+        let e = BagMetadata::read(&dir.path().join("nope")).unwrap_err();
+        assert!(matches!(e, BagError::NoSuchBag { .. }), "{e}");
+        let e = BagMetadata::read(dir.path()).unwrap_err();
+        assert!(
+            e.to_string().contains("neither metadata.yaml nor .mcap"),
+            "{e}"
+        );
+        std::fs::write(dir.path().join("b_0.mcap"), b"").unwrap();
         let e = BagMetadata::read(dir.path()).unwrap_err().to_string();
         assert!(e.contains("metadata.yaml is missing"), "{e}");
         assert!(e.contains("arlight bag reindex"), "{e}");
