@@ -9,6 +9,7 @@
 //! - [`gbuffer`]: the geometry buffers Gv, Gr and the auxiliary orthographic buffers.
 //! - [`pose`]: SE(3) poses named `t_a_b` (maps points from frame b into frame a) and TUM files.
 //! - [`sh`]: the real spherical-harmonics basis (4 bands, 16 coefficients) used end to end.
+//! - [`sh_rotation`]: SH coefficients turned into another frame (world → camera, robot).
 //! - [`ground_truth`]: the `lights.json` ground-truth light files (Mitsuba and our renderer).
 //! - [`light`]: the lighting estimate the illumination stage produces.
 //! - [`config`]: YAML parameter files with errors that name the offending key.
@@ -22,6 +23,7 @@ pub mod image;
 pub mod light;
 pub mod pose;
 pub mod sh;
+pub mod sh_rotation;
 pub mod stage;
 
 pub use camera::Intrinsics;

@@ -48,3 +48,42 @@ impl LightEstimate {
         (self.confidence > 0.0).then(|| self.dominant_direction_world.as_dvec3())
     }
 }
+
+impl LightEstimate {
+    /// The SH light in another frame: `t_world_frame` maps that frame's points into the world
+    /// (e.g. the camera pose, for the light as the camera sees it — ARKit/ARCore users expect
+    /// camera-relative coefficients). Evaluating the result at a direction of that frame gives
+    /// the world light in the same physical direction.
+    pub fn sh_in_frame(&self, t_world_frame: &crate::Se3) -> ShCoeffs {
+        let r_frame_world = t_world_frame.rotation.inverse().as_quat();
+        crate::sh_rotation::rotate(&self.sh_world, glam::Mat3::from_quat(r_frame_world))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sh::{evaluate, fibonacci_sphere, project};
+    use glam::DVec3;
+
+    #[test]
+    fn sh_in_the_camera_frame_describes_the_same_physical_light() {
+        let toward = Vec3::new(0.4, -0.3, 0.85).normalize();
+        let light = LightEstimate {
+            sh_world: project(|d| d.dot(toward).max(0.0).powi(3), 20_000),
+            ..LightEstimate::default()
+        };
+        let t_world_camera = crate::Se3::look_at(
+            DVec3::new(1.5, -1.0, 1.2),
+            DVec3::new(0.0, 0.0, 0.7),
+            DVec3::Z,
+        )
+        .unwrap();
+        let camera = light.sh_in_frame(&t_world_camera);
+        let r = glam::Mat3::from_quat(t_world_camera.rotation.as_quat());
+        for d in fibonacci_sphere(64) {
+            let (c, w) = (evaluate(&camera, d), evaluate(&light.sh_world, r * d));
+            assert!((c - w).abs() < 1e-4, "camera {d}: {c} vs world {w}");
+        }
+    }
+}
