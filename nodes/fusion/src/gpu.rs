@@ -6,10 +6,11 @@
 //! and the depth, marks and integrates on the GPU, and reads F, W and the marked blocks back.
 //! The volume must fit one storage binding (lavapipe: 128 MiB = 256³ × f32 per plane).
 //!
-//! Not bit-identical to the CPU: a voxel's camera point is three multiply-adds whose rounding
-//! (and fused multiply-adds) the shader compiler may change, so a voxel whose projection lies
-//! within rounding of a pixel border can read the neighbouring pixel, and F carries ~1 ulp of
-//! the ratio η/µ. `src/gpu_tests.rs` holds both within a stated tolerance.
+//! Not guaranteed bit-identical to the CPU: a voxel's camera point is three multiply-adds whose
+//! rounding a shader compiler may change (fused multiply-adds), so a voxel projecting within
+//! rounding of a pixel border could read the neighbouring pixel, and WGSL's division may be
+//! off by an ulp. `src/gpu_tests.rs` holds both within a stated tolerance; on lavapipe they
+//! are identical (0 differing voxels at 128³ and 256³).
 use crate::config::DepthRange;
 use crate::integrate::{IntegrationStats, FRAME_WEIGHT};
 use crate::volume::TsdfVolume;

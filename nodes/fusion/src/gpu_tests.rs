@@ -7,6 +7,7 @@ use super::*;
 use crate::config::VolumeConfig;
 use crate::ProjectiveIntegrator;
 use arlight_gpu::check_wgsl_layout;
+use std::time::{Duration, Instant};
 
 #[test]
 fn param_struct_matches_its_wgsl_struct() {
@@ -38,9 +39,11 @@ fn param_struct_matches_its_wgsl_struct() {
 }
 
 /// Integrates frames 0, 10 and 20 (320×240) into a `resolution`³ volume on both backends and
-/// compares every voxel. Tolerance (see the module docs of `gpu`): the same voxels observed
-/// (weight > 0) up to 0.1 % of them, the same blocks, and F within 1e-4 (a hundredth of a voxel
-/// at µ = 4 voxels… in units of µ) on 99.9 % of the voxels both observed.
+/// compares every voxel. Tolerance (see the module docs of `gpu`): the same blocks, weights that
+/// differ on at most 0.1 % of the observed voxels, and F (in units of µ) within 1e-4 on 99.9 %
+/// of the voxels both observed. Measured on lavapipe: no voxel differs at all. Prints the time
+/// per frame of each backend (whole integrate call; the GPU's includes uploading and reading
+/// back F and W).
 fn backends_agree(resolution: u32) {
     let (k, frames) = common::frames(0..21, 1);
     let frames: Vec<_> = frames.into_iter().step_by(10).collect();
@@ -56,11 +59,16 @@ fn backends_agree(resolution: u32) {
     let integrator = ProjectiveIntegrator::new(range);
     let mut twin = GpuIntegrator::new(range).expect("a Vulkan adapter (tools/env.sh)");
     twin.check_volume(resolution).expect("V fits a binding");
+    let (mut cpu_time, mut gpu_time) = (Duration::ZERO, Duration::ZERO);
     for f in &frames {
+        let start = Instant::now();
         let a = integrator.integrate(&mut cpu, &f.depth, &k, &f.t_world_camera);
+        cpu_time += start.elapsed();
+        let start = Instant::now();
         let b = twin
             .integrate(&mut gpu, &f.depth, &k, &f.t_world_camera)
             .unwrap();
+        gpu_time += start.elapsed();
         assert_eq!(a.blocks, b.blocks, "marked blocks");
         let dv = a.voxels.abs_diff(b.voxels);
         assert!(dv * 1000 <= a.voxels, "updated voxels {a:?} vs {b:?}");
@@ -79,6 +87,12 @@ fn backends_agree(resolution: u32) {
             far += usize::from(d > 1e-4);
         }
     }
+    let n = frames.len() as u32;
+    eprintln!(
+        "{resolution}³: cpu {:?}, wgpu {:?} per frame",
+        cpu_time / n,
+        gpu_time / n
+    );
     eprintln!(
         "{resolution}³: {observed} voxels observed; weight differs on {weight_differs} \
          ({:.5} %), F beyond 1e-4 on {far} ({:.5} %), max |ΔF| {max:.2e}",
