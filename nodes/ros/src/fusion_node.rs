@@ -3,7 +3,8 @@
 //! frame, `fusion/pose`), the tracking state (`fusion/status`), Gv (`fusion/gbuffer`) and the
 //! auxiliary orthographic buffers (`fusion/aux_gbuffers`). The first pose comes from the source's
 //! ground truth of that stamp when it publishes one (`ground_truth/pose`), else from
-//! `initial_pose`. The latest `illumination/light` places the light-view buffer.
+//! `initial_pose`; a message on `fusion/reset` clears the volume and starts over. The
+//! estimate on `illumination/light` places the light-view buffer.
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
@@ -69,6 +70,9 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut light =
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
     let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
+    // `fusion/reset` (std_msgs/Empty) clears V and tracking: the next frame bootstraps again,
+    // from its ground-truth pose when the source has one.
+    let mut reset = n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?;
     let mut bootstrapped = false;
     let mut feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
     let light_wait = Duration::from_secs_f32(sn.config.aux.light_wait_s);
@@ -76,6 +80,13 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
+        if let Some(Some(_)) = reset.next().now_or_never() {
+            while let Some(Some(_)) = reset.next().now_or_never() {}
+            fusion.reset();
+            feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
+            bootstrapped = false;
+            tracing::info!("reset: volume and tracking cleared; the next frame bootstraps");
+        }
         // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
         // same stamp when the source publishes one.
         sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
