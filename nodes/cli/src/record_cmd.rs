@@ -26,9 +26,10 @@ pub struct RecordArgs {
     /// With --all, also record hidden topics (a name component starting with `_`).
     #[arg(long, requires = "all")]
     include_hidden: bool,
-    /// The bag folder to create (must not exist or be empty).
+    /// The bag folder to create (must not exist or be empty); default
+    /// `rosbag2_YYYY_MM_DD-HH_MM_SS` (UTC) in the current folder, as rosbag2 names it.
     #[arg(short, long)]
-    output: PathBuf,
+    output: Option<PathBuf>,
     /// Chunk compression.
     #[arg(long, value_enum, default_value_t = Compression::None)]
     compression: Compression,
@@ -50,7 +51,14 @@ pub struct RecordArgs {
 }
 
 pub fn run(args: RecordArgs) -> Result<()> {
-    let mut options = RecordOptions::new(args.output.clone());
+    let output = args.output.clone().unwrap_or_else(|| {
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0);
+        PathBuf::from(arlight_bag::info::default_bag_name(now))
+    });
+    let mut options = RecordOptions::new(output.clone());
     options.topics = args.topics;
     options.all = args.all;
     options.include_hidden = args.include_hidden;
@@ -82,7 +90,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
             ))
         },
     )
-    .with_context(|| format!("recording into {}", args.output.display()))?;
+    .with_context(|| format!("recording into {}", output.display()))?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
     eprintln!(
@@ -93,7 +101,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
         stats.bytes as f64 / 1e6 / secs.max(1e-9),
         secs,
         metadata.topics_with_message_count.len(),
-        args.output.display()
+        output.display()
     );
     Ok(())
 }
