@@ -10,10 +10,15 @@ use arlight_bag::{BagMetadata, BagWriter, DefinitionSource, TopicSpec, WriterOpt
 use futures::{FutureExt, Stream, StreamExt};
 use std::collections::HashSet;
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+/// Bytes received but not yet written above which the recorder warns: the writer thread queues
+/// without limit rather than drop, so a slow disk shows as memory.
+const BACKLOG_WARNING: u64 = 1 << 30;
 
 /// What to record and how.
 #[derive(Debug, Clone)]
@@ -103,7 +108,9 @@ pub fn record(
         .collect();
 
     let (tx, rx) = mpsc::channel::<Command>();
-    let thread = spawn_writer(writer, rx);
+    let backlog = Arc::new(AtomicU64::new(0));
+    let thread = spawn_writer(writer, rx, backlog.clone());
+    let mut backlog_warned = false;
     let mut definitions = DefinitionSource::from_env();
     let mut subs: Vec<Subscription> = Vec::new();
     let mut known: HashSet<String> = HashSet::new();
@@ -150,7 +157,16 @@ pub fn record(
         } else {
             node.spin_once(Duration::from_millis(5));
         }
-        drain(&mut subs, &tx, &mut stats)?;
+        drain(&mut subs, &tx, &mut stats, &backlog)?;
+        let queued = backlog.load(Ordering::Relaxed);
+        if queued > BACKLOG_WARNING && !backlog_warned {
+            tracing::warn!(
+                "{} received but not yet written: the disk (or zstd) is slower than the topics; \
+                 nothing is dropped, memory grows until it catches up",
+                arlight_bag::info::format_size(queued)
+            );
+        }
+        backlog_warned = queued > BACKLOG_WARNING;
         if last_flush.elapsed() >= options.flush_interval {
             check_late_publishers(&node, &mut subs);
             send(&tx, Command::Flush)?;
@@ -164,7 +180,7 @@ pub fn record(
     // Take what DDS already delivered before closing: spin without waiting until dry.
     for _ in 0..if subs.is_empty() { 0 } else { 1000 } {
         node.spin_once(Duration::ZERO);
-        if drain(&mut subs, &tx, &mut stats)? == 0 {
+        if drain(&mut subs, &tx, &mut stats, &backlog)? == 0 {
             break;
         }
     }
@@ -182,12 +198,14 @@ fn drain(
     subs: &mut [Subscription],
     tx: &mpsc::Sender<Command>,
     stats: &mut RecordStats,
+    backlog: &AtomicU64,
 ) -> Result<usize, BagNodeError> {
     let mut n = 0;
     for s in subs.iter_mut() {
         while let Some(Some(data)) = s.stream.next().now_or_never() {
             stats.received += 1;
             stats.bytes += data.len() as u64;
+            backlog.fetch_add(data.len() as u64, Ordering::Relaxed);
             n += 1;
             tx.send(Command::Message {
                 topic: s.topic.clone(),
@@ -312,6 +330,7 @@ fn resolve(namespace: &str, topic: &str) -> String {
 fn spawn_writer(
     mut writer: BagWriter,
     rx: mpsc::Receiver<Command>,
+    backlog: Arc<AtomicU64>,
 ) -> JoinHandle<Result<BagMetadata, BagNodeError>> {
     std::thread::spawn(move || {
         for command in rx {
@@ -324,6 +343,7 @@ fn spawn_writer(
                 } => {
                     // r2r's raw take drops the sender's stamp: receive time stands for both.
                     writer.write(&topic, log_time, log_time, &data)?;
+                    backlog.fetch_sub(data.len() as u64, Ordering::Relaxed);
                 }
                 Command::Flush => writer.flush()?,
             }
