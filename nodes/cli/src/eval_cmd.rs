@@ -5,9 +5,12 @@
 //!   trajectories, pictures and report.md (arlight-eval `report`).
 //! - `arlight eval --suite default --out DIR`: renders the evaluation suite with arlight-synth
 //!   (cached in target/eval-cache/) and evaluates it the same way.
+//! - `arlight eval --graph [--namespace NS] --out DIR`: listens to a running graph instead (its
+//!   sensor playing a dataset), and evaluates what the stages publish.
 //! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
 //!   evo prints them (tests/eval_evo.rs holds the numbers to evo's).
 mod bag;
+mod graph;
 mod run;
 mod suite;
 
@@ -56,6 +59,15 @@ pub struct EvalArgs {
     /// Output folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Evaluate a running graph: listen to its fusion, illumination and ground-truth topics.
+    #[arg(long)]
+    graph: bool,
+    /// Namespace of the running graph (`--graph`), e.g. `robot1`.
+    #[arg(long, default_value = "")]
+    namespace: String,
+    /// With `--graph`: stop when nothing arrived for this many seconds.
+    #[arg(long, default_value_t = 10.0)]
+    idle_timeout: f64,
     /// Compute ATE/RPE of two TUM trajectory files (estimate, ground truth) and print them.
     #[arg(long, num_args = 2, value_names = ["EST", "GT"])]
     tum_ate: Option<Vec<PathBuf>>,
@@ -84,8 +96,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
         Some("default") => sequences.extend(suite::prepare(args.mode)?),
         Some(other) => bail!("unknown suite `{other}`; the one suite is `default`"),
     }
-    if sequences.is_empty() {
-        bail!("nothing to evaluate: name dataset folders or --suite default");
+    if sequences.is_empty() && !args.graph {
+        bail!("nothing to evaluate: name dataset folders, --suite default or --graph");
     }
     let config = run::load_config(args.config.as_deref())?;
     let max_frames = args.frames.or(match (args.mode, args.suite.is_some()) {
@@ -93,7 +105,38 @@ pub fn run(args: EvalArgs) -> Result<()> {
         (Mode::Fast, false) => Some(60),
         _ => None,
     });
-    let results = run::evaluate(&sequences, &config, max_frames, args.mode.name())?;
+    let mut results = run::evaluate(&sequences, &config, max_frames, args.mode.name())?;
+    if args.graph {
+        if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
+            bail!(
+                "--idle-timeout {}: give a positive number of seconds",
+                args.idle_timeout
+            );
+        }
+        let listen = graph::Listen {
+            frames: args.frames,
+            idle: std::time::Duration::from_secs_f64(args.idle_timeout),
+        };
+        let name = if args.namespace.is_empty() {
+            "graph".to_string()
+        } else {
+            format!(
+                "graph_{}",
+                args.namespace.trim_matches('/').replace('/', "_")
+            )
+        };
+        eprintln!(
+            "listening to the graph{}…",
+            if args.namespace.is_empty() {
+                String::new()
+            } else {
+                format!(" in /{}", args.namespace.trim_matches('/'))
+            }
+        );
+        results
+            .sequences
+            .push(graph::observe(&args.namespace, &name, &listen)?);
+    }
     let written = arlight_eval::report::write_all(&out, &results)
         .with_context(|| format!("writing the evaluation into {}", out.display()))?;
     println!("{}", arlight_eval::report::summary_table(&results));
