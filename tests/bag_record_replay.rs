@@ -206,7 +206,10 @@ fn replay_reproduces_count_stamps_and_bytes() {
         .count();
     assert!(expected > 0 && expected < 15, "{expected}");
     let mut poses = n
-        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(&pose_t, qos::stage_output())
+        .subscribe::<r2r::geometry_msgs::msg::PoseStamped>(
+            &pose_t,
+            qos::lossless().transient_local(),
+        )
         .unwrap();
     let mut player = arlight()
         .args([

@@ -114,8 +114,15 @@ pub fn wait_matched(pubs: &[&dyn Fn() -> usize], what: &str) {
     });
 }
 
-/// Records `n` images and `n` poses published 30 ms apart into `dir` with `extra` options;
-/// the recorder stops by itself after 2n messages.
+/// Keep-all, so a sample published after the publisher saw the recorder's reader but before
+/// that reader accepted the publisher is resent, not pushed out of a short history; and
+/// transient-local, so the test sees a durability other than the images' stored.
+fn latched_keep_all() -> r2r::QosProfile {
+    qos::lossless().transient_local()
+}
+
+/// Records `n` images, `n` poses and `n` light estimates published 30 ms apart into `dir` with
+/// `extra` options; the recorder stops by itself after 3n messages. Returns the three topics.
 pub fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, String, String) {
     let (img_topic, pose_topic, light_topic) = (
         format!("/{}", unique_topic("image")),
@@ -139,14 +146,11 @@ pub fn record_images_and_poses(dir: &Path, n: u32, extra: &[&str]) -> (String, S
         .create_publisher::<Image>(&img_topic, qos::lossless())
         .unwrap();
     let pose_pub = n_
-        .create_publisher::<r2r::geometry_msgs::msg::PoseStamped>(&pose_topic, qos::stage_output())
+        .create_publisher::<r2r::geometry_msgs::msg::PoseStamped>(&pose_topic, latched_keep_all())
         .unwrap();
     // One of our own interface types: its schema must carry arlight_msgs' definitions too.
     let light_pub = n_
-        .create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(
-            &light_topic,
-            qos::stage_output(),
-        )
+        .create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(&light_topic, latched_keep_all())
         .unwrap();
     let mut rec = Recorder::start(&args);
     wait_matched(
