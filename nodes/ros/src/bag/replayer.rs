@@ -54,6 +54,10 @@ impl ReplayOptions {
 /// bag_record_replay.rs), so a busy machine still gets everything.
 pub const ASSUMED_DRAIN_BYTES_PER_S: f64 = 50e6;
 
+/// How long subscriber counts must stay unchanged before `wait_for_subscribers` lets the first
+/// message go.
+const SETTLE: Duration = Duration::from_millis(500);
+
 /// Progress of a replay.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ReplayStats {
@@ -175,9 +179,23 @@ pub fn replay(
             options.wait_for_subscribers,
             publishers.len()
         );
-        while !publishers.values().all(|p| {
-            p.get_inter_process_subscription_count().unwrap_or(0) >= options.wait_for_subscribers
-        }) {
+        // Enough subscribers on every topic and no count changed for SETTLE: the publisher
+        // side matches first, the subscriber's side a moment later, and what is sent in
+        // between is lost to a short history (the sensor node's gate does the same).
+        let (mut last, mut since) = (Vec::new(), Instant::now());
+        loop {
+            let counts: Vec<usize> = publishers
+                .values()
+                .map(|p| p.get_inter_process_subscription_count().unwrap_or(0))
+                .collect();
+            if counts != last {
+                last = counts;
+                since = Instant::now();
+            }
+            if last.iter().all(|&c| c >= options.wait_for_subscribers) && since.elapsed() >= SETTLE
+            {
+                break;
+            }
             if shutdown.load(Ordering::SeqCst) {
                 return Ok(stats);
             }
