@@ -33,24 +33,38 @@ fn reset_clears_the_volume_and_bootstraps_again() {
     let _sensor = start_sensor(&ns, MITSUBA, 5.0, 1);
     let _fusion = start_node(
         &ns,
-        &["node", "fusion", "--ros-args", "-p", "volume.resolution:=128"],
+        &[
+            "node",
+            "fusion",
+            "--ros-args",
+            "-p",
+            "volume.resolution:=128",
+        ],
     );
-    spin_until(&mut [&mut n], Duration::from_secs(60), "fusion's reset subscription", || {
-        reset.get_inter_process_subscription_count().unwrap_or(0) > 0
-    });
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "fusion's reset subscription",
+        || reset.get_inter_process_subscription_count().unwrap_or(0) > 0,
+    );
 
     let mut statuses: Vec<u8> = Vec::new();
     let mut reset_after = None;
-    spin_until(&mut [&mut n], Duration::from_secs(240), "30 tracking statuses", || {
-        while let Some(Some(m)) = status.next().now_or_never() {
-            statuses.push(m.status);
-        }
-        if reset_after.is_none() && statuses.len() >= 8 {
-            reset.publish(&r2r::std_msgs::msg::Empty {}).unwrap();
-            reset_after = Some(statuses.len());
-        }
-        statuses.len() >= 30
-    });
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(240),
+        "30 tracking statuses",
+        || {
+            while let Some(Some(m)) = status.next().now_or_never() {
+                statuses.push(m.status);
+            }
+            if reset_after.is_none() && statuses.len() >= 8 {
+                reset.publish(&r2r::std_msgs::msg::Empty {}).unwrap();
+                reset_after = Some(statuses.len());
+            }
+            statuses.len() >= 30
+        },
+    );
     let at = reset_after.unwrap();
     assert_eq!(statuses[0], 0, "{statuses:?}");
     assert!(statuses[1..at].iter().all(|&s| s == 1), "{statuses:?}");

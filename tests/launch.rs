@@ -122,7 +122,14 @@ fn sigint(pid: i32) {
 
 #[test]
 fn shipped_launch_files_show_their_arguments() {
-    for f in ["synthetic", "tum", "openni2", "demo", "from_bag", "illumination_from_bag"] {
+    for f in [
+        "synthetic",
+        "tum",
+        "openni2",
+        "demo",
+        "from_bag",
+        "illumination_from_bag",
+    ] {
         let path = format!("{ROOT}/launch/{f}.launch.yaml");
         let out = Command::new(env!("CARGO_BIN_EXE_arlight"))
             .args(["launch", &path, "--show-args"])

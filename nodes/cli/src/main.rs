@@ -3,6 +3,7 @@
 mod bag_cmd;
 mod config_cmd;
 mod demo;
+mod eval_cmd;
 mod launch;
 mod node_cmd;
 mod record_cmd;
@@ -32,6 +33,8 @@ enum Command {
     Config(config_cmd::ConfigArgs),
     /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
     Demo(demo::DemoArgs),
+    /// Evaluate: datasets or the generated suite against ground truth, or ATE/RPE of two TUM files.
+    Eval(eval_cmd::EvalArgs),
     /// Run a launch file (launch/*.launch.yaml): every node its own process; Ctrl-C stops all.
     Launch(launch::LaunchArgs),
     /// Run one stage of the pipeline as a ROS 2 node.
@@ -63,6 +66,7 @@ fn main() -> std::process::ExitCode {
         Command::Bag(args) => bag_cmd::run(args),
         Command::Config(args) => config_cmd::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Eval(args) => eval_cmd::run(args),
         Command::Launch(args) => launch::run(args),
         Command::Node(args) => node_cmd::run(args),
         Command::Run(args) => run_cmd::run(args),

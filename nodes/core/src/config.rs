@@ -122,7 +122,9 @@ impl ConfigFile {
             .map_err(|e| key_error(&format!("the value `{value}` is not YAML: {e}")))?;
         let parts: Vec<&str> = dotted.split('.').collect();
         if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
-            return Err(key_error("expected section.key, e.g. fusion.volume.resolution"));
+            return Err(key_error(
+                "expected section.key, e.g. fusion.volume.resolution",
+            ));
         }
         let mut map = &mut self.root;
         for part in &parts[..parts.len() - 1] {
@@ -297,7 +299,13 @@ mod tests {
         f.set("merge.lambda_d", "0.03").unwrap();
         f.set("merge.k", "8").unwrap();
         let m: Merge = f.section("merge").unwrap();
-        assert_eq!(m, Merge { lambda_d: 0.03, k: 8 });
+        assert_eq!(
+            m,
+            Merge {
+                lambda_d: 0.03,
+                k: 8
+            }
+        );
         f.set("other.deep.key", "true").unwrap();
         assert!(f.sections().contains(&"other".to_string()));
         assert!(f.set("merge", "1").is_err(), "a bare section is not a key");

@@ -6,12 +6,12 @@ mod collect;
 mod pictures;
 mod stats;
 
+use crate::launch::file::LaunchFile;
+use crate::launch::supervise::{Graph, Logs};
 use anyhow::{bail, Context, Result};
 use arlight_core::image::Image;
 use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
 use clap::Args;
-use crate::launch::file::LaunchFile;
-use crate::launch::supervise::{Graph, Logs};
 use collect::{Collector, Observed};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -84,8 +84,12 @@ pub fn run(args: DemoArgs) -> Result<()> {
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
     let bag = args.out.join("bag");
     if bag.exists() {
-        std::fs::remove_dir_all(&bag)
-            .with_context(|| format!("cannot replace the bag of an earlier run, {}", bag.display()))?;
+        std::fs::remove_dir_all(&bag).with_context(|| {
+            format!(
+                "cannot replace the bag of an earlier run, {}",
+                bag.display()
+            )
+        })?;
     }
     let launch_file = root.join("launch/demo.launch.yaml");
     let launch = LaunchFile::load(
