@@ -2,8 +2,10 @@
 // "Reconstruct" pass): the twin of nodes/fusion/src/integrate.rs. Two dispatches, as on the CPU:
 // `mark_band_blocks` (per pixel) marks the 8³ blocks each ray crosses within ±µ of its depth;
 // `integrate` (per voxel of the marked blocks) folds F = min(1, η/µ) into the running average,
-// skipping η < −µ. V is block-major (volume.rs): block (bx, by, bz) at (bx·nb + by)·nb + bz,
-// voxel (lx, ly, lz) inside it at (lx·8 + ly)·8 + lz.
+// skipping η < −µ. Between them the host lists the marked blocks and uploads only their voxels:
+// `tsdf` and `weight` hold listed block i's 512 voxels at [512·i, 512·i + 512), in V's in-block
+// order. V is block-major (volume.rs): block (bx, by, bz) at (bx·nb + by)·nb + bz, voxel
+// (lx, ly, lz) inside it at (lx·8 + ly)·8 + lz.
 
 const BLOCK: u32 = 8u;
 
@@ -27,9 +29,10 @@ struct IntegrateParams {
     truncation: f32,
     max_weight: f32,
     frame_weight: f32,
+    // Listed (marked) blocks this frame.
+    listed: u32,
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: IntegrateParams;
@@ -40,6 +43,8 @@ struct IntegrateParams {
 @group(0) @binding(4) var<storage, read_write> marked: array<atomic<u32>>;
 // [0]: voxels that received a measurement (zeroed before integrating).
 @group(0) @binding(5) var<storage, read_write> updated: array<atomic<u32>>;
+// The marked blocks' indices in V, as the host listed them.
+@group(0) @binding(6) var<storage, read> blocks: array<u32>;
 
 fn blocks_per_axis() -> u32 {
     return params.resolution / BLOCK;
@@ -115,19 +120,17 @@ fn fuse_voxel(i: u32, f: f32, w: f32, max_weight: f32) {
     weight[i] = min(total, max_weight);
 }
 
-// The per-voxel update of ProjectiveIntegrator::integrate: invocation (local, bz, bx·nb + by)
-// takes voxel `local` of block ((bx·nb + by)·nb + bz), if that block is marked.
+// The per-voxel update of ProjectiveIntegrator::integrate: invocation (local, y, z) takes voxel
+// `local` of listed block z·nb + y.
 @compute @workgroup_size(64, 1, 1)
 fn integrate(@builtin(global_invocation_id) id: vec3<u32>) {
     let nb = blocks_per_axis();
     let local = id.x;
-    let block = id.z * nb + id.y;
-    if local >= BLOCK * BLOCK * BLOCK || id.y >= nb || block >= nb * nb * nb {
+    let slot = id.z * nb + id.y;
+    if local >= BLOCK * BLOCK * BLOCK || id.y >= nb || slot >= params.listed {
         return;
     }
-    if atomicLoad(&marked[block]) == 0u {
-        return;
-    }
+    let block = blocks[slot];
     // VolumeGeometry::block_voxel and voxel_centre.
     let b = vec3<u32>(block / (nb * nb), block / nb % nb, block % nb);
     let voxel = b * BLOCK + vec3<u32>(local / (BLOCK * BLOCK), local / BLOCK % BLOCK, local % BLOCK);
@@ -152,6 +155,6 @@ fn integrate(@builtin(global_invocation_id) id: vec3<u32>) {
     if eta < -mu {
         return;
     }
-    fuse_voxel(block * BLOCK * BLOCK * BLOCK + local, min(eta / mu, 1.0), params.frame_weight, params.max_weight);
+    fuse_voxel(slot * BLOCK * BLOCK * BLOCK + local, min(eta / mu, 1.0), params.frame_weight, params.max_weight);
     atomicAdd(&updated[0], 1u);
 }

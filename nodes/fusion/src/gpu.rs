@@ -2,16 +2,18 @@
 //! twin of [`crate::integrate`] (`mark_band_blocks` and the per-voxel update with
 //! `projective_sdf` and `fuse_voxel`, KinectFusion eqs 6–12), behind [`crate::Fusion`].
 //!
-//! V stays the CPU's [`TsdfVolume`] (tracking and raycasting read it there): a frame uploads F, W
-//! and the depth, marks and integrates on the GPU, and reads F, W and the marked blocks back.
-//! The volume must fit one storage binding (lavapipe: 128 MiB = 256³ × f32 per plane).
+//! V stays the CPU's [`TsdfVolume`] (tracking and raycasting read it there, and a reset clears
+//! it there). A frame takes two submissions: upload the depth and mark the band's blocks, read
+//! the marks back; then upload F and W of the marked blocks only (a few MiB, not V's 128 MiB at
+//! 256³), integrate them, and read them back into V. The volume must fit one storage binding
+//! (lavapipe: 128 MiB = 256³ × f32 per plane), the most a frame could mark.
 //!
 //! Not guaranteed bit-identical to the CPU: a voxel's camera point is three multiply-adds whose
 //! rounding a shader compiler may change (fused multiply-adds), so a voxel projecting within
 //! rounding of a pixel border could read the neighbouring pixel, and WGSL's division may be
 //! off by an ulp. `src/gpu_tests.rs` holds both within a stated tolerance; on lavapipe they
 //! are identical (0 differing voxels at 128³ and 256³).
-use crate::config::DepthRange;
+use crate::config::{DepthRange, BLOCK};
 use crate::integrate::{IntegrationStats, FRAME_WEIGHT};
 use crate::volume::TsdfVolume;
 use arlight_core::{DepthImage, Intrinsics, Se3};
@@ -19,6 +21,9 @@ use arlight_gpu::wgpu;
 use arlight_gpu::{read_into, storage_buffer, upload, GpuContext, GpuError, Kernel};
 use bytemuck::{Pod, Zeroable};
 use glam::Affine3A;
+
+/// Voxels per 8³ block.
+const BLOCK_VOXELS: usize = (BLOCK * BLOCK * BLOCK) as usize;
 
 /// `shaders/fusion/integrate.wgsl`.
 pub const INTEGRATE_WGSL: &str = include_str!("../../../shaders/fusion/integrate.wgsl");
@@ -43,9 +48,9 @@ pub struct IntegrateParams {
     pub truncation: f32,
     pub max_weight: f32,
     pub frame_weight: f32,
+    pub listed: u32,
     pub _pad0: u32,
     pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 /// glam's Affine3A as the shader's four columns.
@@ -78,6 +83,7 @@ struct Buffers {
     weight: wgpu::Buffer,
     marked: wgpu::Buffer,
     updated: wgpu::Buffer,
+    blocks: wgpu::Buffer,
     mark: wgpu::BindGroup,
     integrate: wgpu::BindGroup,
 }
@@ -119,7 +125,7 @@ impl GpuIntegrator {
             self.buffers = Some(self.buffers(key)?);
         }
         let b = self.buffers.as_ref().expect("buffers were created above");
-        let params = IntegrateParams {
+        let mut params = IntegrateParams {
             camera_from_world: columns(&t_world_camera.inverse().to_affine()),
             world_from_camera: columns(&t_world_camera.to_affine()),
             origin: [g.origin.x, g.origin.y, g.origin.z, 0.0],
@@ -136,39 +142,57 @@ impl GpuIntegrator {
             truncation: g.truncation,
             max_weight: g.max_weight,
             frame_weight: FRAME_WEIGHT,
+            listed: 0,
             _pad0: 0,
             _pad1: 0,
-            _pad2: 0,
         };
-        let (tsdf, weight, observed) = volume.planes_mut();
+        let encoder = || gpu.device.create_command_encoder(&Default::default());
+        // 1: mark the band's blocks.
         upload(gpu, &b.params, &[params]);
         upload(gpu, &b.depth, depth.as_slice());
-        upload(gpu, &b.tsdf, tsdf);
-        upload(gpu, &b.weight, weight);
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        encoder.clear_buffer(&b.marked, 0, None);
-        encoder.clear_buffer(&b.updated, 0, None);
+        let mut e = encoder();
+        e.clear_buffer(&b.marked, 0, None);
         self.mark
-            .dispatch(&mut encoder, &b.mark, depth.width(), depth.height());
-        let nb = g.blocks_per_axis();
-        self.integrate
-            .dispatch_grid(&mut encoder, &b.integrate, [512, nb, nb * nb]);
+            .dispatch(&mut e, &b.mark, depth.width(), depth.height());
+        let (tsdf, weight, observed) = volume.planes_mut();
         let mut marked = vec![0u32; observed.len()];
-        read_into(gpu, encoder, &b.marked, "marked blocks", &mut marked)?;
-        let encoder = || gpu.device.create_command_encoder(&Default::default());
-        read_into(gpu, encoder(), &b.tsdf, "F", tsdf)?;
-        read_into(gpu, encoder(), &b.weight, "W", weight)?;
+        read_into(gpu, e, &b.marked, "marked blocks", &mut marked)?;
+        let listed: Vec<u32> = (0..marked.len() as u32)
+            .filter(|&i| marked[i as usize] != 0)
+            .collect();
+        if listed.is_empty() {
+            return Ok(IntegrationStats::default());
+        }
+        // 2: integrate the marked blocks' voxels, uploaded and read back compactly.
+        let voxels = listed.len() * BLOCK_VOXELS;
+        let gather = |plane: &[f32]| -> Vec<f32> {
+            let block = |&i: &u32| &plane[i as usize * BLOCK_VOXELS..][..BLOCK_VOXELS];
+            listed.iter().flat_map(block).copied().collect()
+        };
+        let (mut f, mut w) = (gather(tsdf), gather(weight));
+        params.listed = listed.len() as u32;
+        upload(gpu, &b.params, &[params]);
+        upload(gpu, &b.blocks, &listed);
+        upload(gpu, &b.tsdf, &f);
+        upload(gpu, &b.weight, &w);
+        let mut e = encoder();
+        e.clear_buffer(&b.updated, 0, None);
+        let nb = g.blocks_per_axis();
+        let layers = (listed.len() as u32).div_ceil(nb);
+        self.integrate
+            .dispatch_grid(&mut e, &b.integrate, [BLOCK_VOXELS as u32, nb, layers]);
+        read_into(gpu, e, &b.tsdf, "F", &mut f[..voxels])?;
+        read_into(gpu, encoder(), &b.weight, "W", &mut w[..voxels])?;
         let mut updated = [0u32];
         read_into(gpu, encoder(), &b.updated, "updated voxels", &mut updated)?;
-        let mut blocks = 0;
-        for (o, &m) in observed.iter_mut().zip(&marked) {
-            if m != 0 {
-                *o = true;
-                blocks += 1;
-            }
+        for (slot, &i) in listed.iter().enumerate() {
+            let (at, from) = (i as usize * BLOCK_VOXELS, slot * BLOCK_VOXELS);
+            tsdf[at..at + BLOCK_VOXELS].copy_from_slice(&f[from..from + BLOCK_VOXELS]);
+            weight[at..at + BLOCK_VOXELS].copy_from_slice(&w[from..from + BLOCK_VOXELS]);
+            observed[i as usize] = true;
         }
         Ok(IntegrationStats {
-            blocks,
+            blocks: listed.len(),
             voxels: updated[0] as usize,
         })
     }
@@ -188,21 +212,32 @@ impl GpuIntegrator {
         let weight = storage_buffer(gpu, "V: W", voxels)?;
         let marked = storage_buffer(gpu, "marked blocks", voxels / 512)?;
         let updated = storage_buffer(gpu, "updated voxels", 1)?;
+        let blocks = storage_buffer(gpu, "listed blocks", voxels / 512)?;
         Ok(Buffers {
             key,
             // Marking uses bindings 0, 1 and 4 only.
             mark: self
                 .mark
                 .bind_at(gpu, &[(0, &params), (1, &depth), (4, &marked)]),
-            integrate: self
-                .integrate
-                .bind(gpu, &[&params, &depth, &tsdf, &weight, &marked, &updated]),
+            // Integrating uses all but 4 (the marks, listed by the host).
+            integrate: self.integrate.bind_at(
+                gpu,
+                &[
+                    (0, &params),
+                    (1, &depth),
+                    (2, &tsdf),
+                    (3, &weight),
+                    (5, &updated),
+                    (6, &blocks),
+                ],
+            ),
             params,
             depth,
             tsdf,
             weight,
             marked,
             updated,
+            blocks,
         })
     }
 }

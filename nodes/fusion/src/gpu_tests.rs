@@ -30,9 +30,9 @@ fn param_struct_matches_its_wgsl_struct() {
             truncation,
             max_weight,
             frame_weight,
+            listed,
             _pad0,
             _pad1,
-            _pad2,
         }
     );
     assert_eq!(check, Ok(()));
