@@ -2,6 +2,8 @@
 //! [`FrameSource`]. Keys are flat so each one maps to one ROS parameter of the node.
 use crate::error::{InvalidOption, SourceError};
 use crate::frame::FrameSource;
+use crate::oni::RustOniSource;
+use crate::openni2::{OpenNi2Source, VideoModeOptions};
 use crate::pacer::{Pacing, RateMode};
 use crate::synthetic::{SyntheticOptions, SyntheticSource};
 use crate::tum::calibration::{
@@ -23,10 +25,24 @@ pub enum SourceKind {
     Tum,
     /// A built-in scene of the synthetic renderer.
     Synthetic,
-    /// A live OpenNI2 device.
+    /// A live OpenNI2 device (`path` = its URI, empty or unset = the first device).
     Openni2,
-    /// A `.oni` recording.
+    /// A `.oni` recording (`path` = the file), played by [`OniReaderKind`].
     Oni,
+}
+
+/// Which player reads `.oni` recordings. Both deliver the same frames (tests/oni.rs holds them
+/// to each other); OpenNI2 also reads codecs the Rust reader does not (8z, 16z).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OniReaderKind {
+    /// OpenNI2 when the library initialises, else the Rust reader.
+    #[default]
+    Auto,
+    /// OpenNI2's own file driver.
+    Openni2,
+    /// arlight's pure-Rust reader (uncompressed, 16zT depth, JPEG color).
+    Rust,
 }
 
 impl SourceKind {
@@ -76,6 +92,11 @@ pub struct SensorConfig {
     pub wait_for_subscribers: usize,
     /// What the `synthetic` source renders (its scene is `path`; `desk` when unset).
     pub synthetic: SyntheticOptions,
+    /// Video mode asked of a live OpenNI2 device (default 640×480 at 30 Hz, the paper's
+    /// Kinect-class mode); recordings play in the mode they were made in.
+    pub openni2: VideoModeOptions,
+    /// Player of `source: oni` files.
+    pub oni_reader: OniReaderKind,
 }
 
 impl Default for SensorConfig {
@@ -96,6 +117,8 @@ impl Default for SensorConfig {
             reliable: false,
             wait_for_subscribers: 0,
             synthetic: SyntheticOptions::default(),
+            openni2: VideoModeOptions::default(),
+            oni_reader: OniReaderKind::Auto,
         }
     }
 }
@@ -129,6 +152,24 @@ impl SensorConfig {
                 self.speed,
                 positive(self.speed),
                 "must be finite and positive (1 = as recorded)",
+            ),
+            (
+                "openni2.width",
+                self.openni2.width as f64,
+                (1..=8192).contains(&self.openni2.width),
+                "must be a frame width from 1 to 8192 pixels (640 for Kinect-class devices)",
+            ),
+            (
+                "openni2.height",
+                self.openni2.height as f64,
+                (1..=8192).contains(&self.openni2.height),
+                "must be a frame height from 1 to 8192 pixels (480 for Kinect-class devices)",
+            ),
+            (
+                "openni2.fps",
+                self.openni2.fps as f64,
+                (1..=1000).contains(&self.openni2.fps),
+                "must be a frame rate from 1 to 1000 Hz (30 for Kinect-class devices)",
             ),
             (
                 "fixed_rate_hz",
@@ -191,7 +232,38 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
                 .unwrap_or_else(|| "desk".into());
             Ok(Box::new(SyntheticSource::open(&scene, &cfg.synthetic)?))
         }
-        other => Err(SourceError::NotAvailable { kind: other.name() }),
+        SourceKind::Openni2 => {
+            let uri = cfg.path.as_ref().map(|p| p.display().to_string());
+            Ok(Box::new(OpenNi2Source::open_device(
+                uri.as_deref(),
+                cfg.openni2,
+                cfg.intrinsics,
+            )?))
+        }
+        SourceKind::Oni => {
+            let path = cfg.path.as_ref().ok_or(SourceError::MissingPath {
+                kind: "oni",
+                what: "an .oni recording",
+            })?;
+            let reader = match cfg.oni_reader {
+                OniReaderKind::Auto => match crate::openni2::initialize() {
+                    Ok(()) => OniReaderKind::Openni2,
+                    Err(e) => {
+                        tracing::info!("{e}; playing {} with the Rust reader", path.display());
+                        OniReaderKind::Rust
+                    }
+                },
+                chosen => chosen,
+            };
+            if reader == OniReaderKind::Openni2 {
+                Ok(Box::new(OpenNi2Source::open_recording(
+                    path,
+                    cfg.intrinsics,
+                )?))
+            } else {
+                Ok(Box::new(RustOniSource::open(path, cfg.intrinsics)?))
+            }
+        }
     }
 }
 
@@ -249,22 +321,49 @@ mod tests {
     }
 
     #[test]
-    fn unbuilt_sources_say_so() {
-        for kind in [SourceKind::Openni2, SourceKind::Oni] {
+    fn oni_and_openni2_keys_parse_and_are_checked() {
+        let cfg = parse("sensor:\n  source: oni\n  path: rec.oni\n  oni_reader: rust\n  openni2: {width: 320, height: 240, fps: 60}\n").unwrap();
+        assert_eq!(cfg.source, SourceKind::Oni);
+        assert_eq!(cfg.oni_reader, OniReaderKind::Rust);
+        assert_eq!(
+            cfg.openni2,
+            VideoModeOptions {
+                width: 320,
+                height: 240,
+                fps: 60
+            }
+        );
+        assert_eq!(
+            SensorConfig::default().openni2,
+            VideoModeOptions {
+                width: 640,
+                height: 480,
+                fps: 30
+            }
+        );
+        assert_eq!(SensorConfig::default().oni_reader, OniReaderKind::Auto);
+        let err = parse("sensor:\n  openni2: {fps: 0}\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`sensor.openni2.fps` = 0"), "{err}");
+        let err = parse("sensor:\n  oni_reader: libjpeg\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("oni_reader"), "{err}");
+    }
+
+    #[test]
+    fn missing_paths_are_named() {
+        for (kind, what) in [
+            (SourceKind::Oni, "an .oni recording"),
+            (SourceKind::Tum, "TUM"),
+        ] {
             let cfg = SensorConfig {
                 source: kind,
                 ..Default::default()
             };
             let err = open_source(&cfg).err().unwrap().to_string();
-            assert!(
-                err.contains(kind.name()) && err.contains("not available in this build yet"),
-                "{err}"
-            );
+            assert!(err.contains("sensor.path") && err.contains(what), "{err}");
         }
-        let err = open_source(&SensorConfig::default())
-            .err()
-            .unwrap()
-            .to_string();
-        assert!(err.contains("sensor.path"), "{err}");
     }
 }

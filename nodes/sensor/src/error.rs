@@ -14,11 +14,15 @@ pub struct InvalidOption {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("sensor source `{kind}` is not available in this build yet: use `source: tum` with a TUM RGB-D folder or `source: synthetic`")]
-    NotAvailable { kind: &'static str },
-
     #[error("synthetic source: {0}")]
     Synthetic(String),
+
+    #[error(transparent)]
+    Oni(#[from] crate::oni::OniError),
+
+    /// OpenNI2 refused (no device, unknown URI, a stream that will not start …).
+    #[error("OpenNI2: {0}")]
+    OpenNi2(String),
 
     #[error("sensor source `{kind}` needs `sensor.path`: set it to {what}")]
     MissingPath {
@@ -83,8 +87,10 @@ impl SourceError {
     /// A short stable label for skip counters and the node's summary line.
     pub fn reason(&self) -> &'static str {
         match self {
-            Self::NotAvailable { .. } => "not_available",
             Self::Synthetic(_) => "bad_synthetic_scene",
+            Self::Oni(crate::oni::OniError::CorruptFile { .. }) => "damaged_oni",
+            Self::Oni(_) => "bad_oni",
+            Self::OpenNi2(_) => "openni2_error",
             Self::MissingPath { .. } | Self::Option(_) => "bad_parameter",
             Self::FolderMissing { .. } => "missing_folder",
             Self::Io { .. } => "unreadable_file",

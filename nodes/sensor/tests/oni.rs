@@ -1,0 +1,382 @@
+//! .oni recordings written by our own writer, read back by the pure-Rust reader and by OpenNI2's
+//! file driver: exact pixels and stamps, the two readers frame for frame equal, a cut file ends
+//! in one clear error after the frames before the cut; and OpenNI2's `Dummy` test device.
+use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_sensor::oni::record;
+use arlight_sensor::{
+    open_source, DepthCodec, FrameSource, OniReaderKind, OniWriter, OniWriterOptions,
+    OpenNi2Source, RgbdFrame, RustOniSource, SensorConfig, SourceKind, VideoModeOptions,
+};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// OpenNI2 is one context per process; its tests take turns.
+static OPENNI2: Mutex<()> = Mutex::new(());
+
+const W: u32 = 32;
+const H: u32 = 24;
+const FRAMES: usize = 5;
+
+fn camera() -> Intrinsics {
+    Intrinsics {
+        width: W,
+        height: H,
+        fx: 28.5,
+        fy: 29.25,
+        cx: 15.5,
+        cy: 11.75,
+    }
+}
+
+/// Frame `i`: depth in whole millimetres (a ramp, a far block, a hole row), color a gradient;
+/// stamps 33 333 µs apart from a Unix-like origin, so every value is exact in the file.
+fn frame(i: usize) -> RgbdFrame {
+    let mm: Vec<u16> = (0..W * H)
+        .map(|p| {
+            let (u, v) = (p % W, p / W);
+            match v {
+                0 => 0,
+                5..=8 if u > 20 => 9000 + i as u16,
+                // Planes of repeated values, as real depth has (what 16zT compresses).
+                _ => 800 + 4 * (v / 3) as u16 + (u / 8) as u16 + i as u16,
+            }
+        })
+        .collect();
+    let color = ColorImage::from_fn(W, H, |u, v| [(u * 8) as u8, (v * 10) as u8, (i * 40) as u8]);
+    RgbdFrame {
+        stamp: (1_305_031_102_175_304u64 + 33_333 * i as u64) as f64 / 1e6,
+        color,
+        depth: DepthImage::from_u16(W, H, &mm, 1000.0).unwrap(),
+        ground_truth: None,
+    }
+}
+
+fn write(path: &Path, codec: DepthCodec, finish: bool) {
+    let opts = OniWriterOptions {
+        fps: 30,
+        depth_codec: codec,
+    };
+    let mut w = OniWriter::create(path, camera(), opts).unwrap();
+    for i in 0..FRAMES {
+        w.write_frame(&frame(i)).unwrap();
+    }
+    if finish {
+        assert_eq!(w.finish().unwrap(), FRAMES as u32);
+    }
+}
+
+/// Everything until the end; errors are collected, as the node logs and skips them.
+fn drain(source: &mut dyn FrameSource) -> (Vec<RgbdFrame>, Vec<String>) {
+    let (mut frames, mut errors) = (Vec::new(), Vec::new());
+    for _ in 0..100 {
+        match source.next_frame() {
+            Ok(Some(f)) => frames.push(f),
+            Ok(None) => return (frames, errors),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    panic!("source never ended");
+}
+
+/// Exact equality of stamps, color bytes and depth millimetres (NaN holes compare as 0).
+fn assert_same(got: &RgbdFrame, want: &RgbdFrame, what: &str) {
+    assert_eq!(got.stamp, want.stamp, "{what}: stamp");
+    assert_eq!(got.color.as_slice(), want.color.as_slice(), "{what}: color");
+    assert_eq!(
+        got.depth.to_u16(1000.0),
+        want.depth.to_u16(1000.0),
+        "{what}: depth"
+    );
+    assert_eq!(
+        got.depth.valid_count(),
+        want.depth.valid_count(),
+        "{what}: holes"
+    );
+}
+
+fn openni2_player(path: &Path) -> OpenNi2Source {
+    OpenNi2Source::open_recording(path, None)
+        .unwrap_or_else(|e| panic!("OpenNI2 cannot play {}: {e}", path.display()))
+}
+
+#[test]
+fn rust_reader_returns_exact_pixels_and_stamps() {
+    let dir = tempfile::tempdir().unwrap();
+    for codec in [DepthCodec::Uncompressed, DepthCodec::Z16T] {
+        let path = dir.path().join(format!("{codec:?}.oni"));
+        write(&path, codec, true);
+        let mut src = RustOniSource::open(&path, None).unwrap();
+        assert_eq!(
+            src.intrinsics(),
+            camera(),
+            "our intrinsics record survives exactly"
+        );
+        assert_eq!(src.len_hint(), Some(FRAMES));
+        let (frames, errors) = drain(&mut src);
+        assert!(errors.is_empty(), "{errors:?}");
+        assert_eq!(frames.len(), FRAMES);
+        for (i, f) in frames.iter().enumerate() {
+            assert_same(f, &frame(i), &format!("{codec:?} frame {i}"));
+        }
+        src.rewind().unwrap();
+        assert_same(
+            &src.next_frame().unwrap().unwrap(),
+            &frame(0),
+            "after rewind",
+        );
+    }
+    let raw = std::fs::metadata(dir.path().join("Uncompressed.oni"))
+        .unwrap()
+        .len();
+    let z = std::fs::metadata(dir.path().join("Z16T.oni"))
+        .unwrap()
+        .len();
+    println!("{FRAMES} frames {W}x{H}: uncompressed {raw} bytes, 16zT depth {z} bytes");
+    assert!(z < raw);
+}
+
+#[test]
+fn openni2_plays_our_files_frame_exact_and_equal_to_the_rust_reader() {
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    for codec in [DepthCodec::Uncompressed, DepthCodec::Z16T] {
+        let path = dir.path().join(format!("{codec:?}.oni"));
+        write(&path, codec, true);
+        let mut player = openni2_player(&path);
+        assert_eq!(player.len_hint(), Some(FRAMES), "OpenNI2 counts the frames");
+        let (theirs, errors) = drain(&mut player);
+        assert!(errors.is_empty(), "{codec:?}: {errors:?}");
+        let (ours, _) = drain(&mut RustOniSource::open(&path, None).unwrap());
+        assert_eq!(
+            theirs.len(),
+            FRAMES,
+            "{codec:?}: OpenNI2 delivered every frame"
+        );
+        for (i, (a, b)) in theirs.iter().zip(&ours).enumerate() {
+            assert_same(a, &frame(i), &format!("OpenNI2 {codec:?} frame {i}"));
+            assert_same(a, b, &format!("readers agree on {codec:?} frame {i}"));
+        }
+        player.rewind().unwrap();
+        assert_same(
+            &player.next_frame().unwrap().unwrap(),
+            &frame(0),
+            "OpenNI2 after rewind",
+        );
+    }
+}
+
+/// Cuts a finished file in the middle of frame 3's color image.
+fn cut_copy(dir: &Path) -> PathBuf {
+    let full = dir.join("full.oni");
+    write(&full, DepthCodec::Uncompressed, true);
+    let bytes = std::fs::read(&full).unwrap();
+    let per_frame = (W * H * 5) as usize + 2 * 40; // depth + color payloads and two record headers
+    let cut_at = bytes.len() - 28 - (FRAMES - 3) * per_frame - per_frame / 2;
+    let cut = dir.join("cut.oni");
+    std::fs::write(&cut, &bytes[..cut_at]).unwrap();
+    cut
+}
+
+#[test]
+fn a_cut_file_delivers_the_frames_before_the_cut_then_one_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let cut = cut_copy(dir.path());
+    let (frames, errors) = drain(&mut RustOniSource::open(&cut, None).unwrap());
+    assert_eq!(
+        frames.len(),
+        2,
+        "frames 0 and 1 are whole; frame 2's color is cut"
+    );
+    for (i, f) in frames.iter().enumerate() {
+        assert_same(f, &frame(i), &format!("frame {i} before the cut"));
+    }
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        errors[0].contains("cut.oni")
+            && errors[0].contains("damaged at byte")
+            && errors[0].contains("cut short"),
+        "{}",
+        errors[0]
+    );
+
+    // A writer that died before `finish` leaves no end record and unknown counts.
+    let unfinished = dir.path().join("unfinished.oni");
+    write(&unfinished, DepthCodec::Z16T, false);
+    let mut src = RustOniSource::open(&unfinished, None).unwrap();
+    assert_eq!(src.len_hint(), None);
+    let (frames, errors) = drain(&mut src);
+    assert_eq!(frames.len(), FRAMES);
+    assert!(
+        errors.len() == 1 && errors[0].contains("without an end record"),
+        "{errors:?}"
+    );
+
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    let (frames, errors) = drain(&mut openni2_player(&cut));
+    assert_eq!(
+        frames.len(),
+        2,
+        "OpenNI2 too delivers the frames before the cut"
+    );
+    assert_same(&frames[1], &frame(1), "OpenNI2 frame 1 before the cut");
+    assert!(
+        errors.len() == 1
+            && errors[0].contains("after frame 2 of 5")
+            && errors[0].contains("cut short"),
+        "{errors:?}"
+    );
+}
+
+#[test]
+fn not_an_oni_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("notes.oni");
+    std::fs::write(
+        &path,
+        b"PNG? no, just text that is long enough to hold a header",
+    )
+    .unwrap();
+    let err = RustOniSource::open(&path, None).err().unwrap().to_string();
+    assert!(
+        err.contains("notes.oni") && err.contains("not an .oni recording"),
+        "{err}"
+    );
+    let err = RustOniSource::open(&dir.path().join("absent.oni"), None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("absent.oni"), "{err}");
+}
+
+/// A TUM-like folder (depth_scale 1000, so millimetres are exact) recorded to .oni plays back
+/// equal to the folder, through `open_source` with either reader.
+#[test]
+fn a_tum_folder_recorded_to_oni_plays_back_equal() {
+    let dir = tempfile::tempdir().unwrap();
+    let tum = dir.path().join("tum");
+    std::fs::create_dir_all(tum.join("rgb")).unwrap();
+    std::fs::create_dir_all(tum.join("depth")).unwrap();
+    let (mut rgb, mut depth) = (String::new(), String::new());
+    for i in 0..3 {
+        let s = 10.0 + i as f64 / 30.0;
+        let f = frame(i);
+        let bytes: Vec<u8> = f.color.as_slice().iter().flatten().copied().collect();
+        image::RgbImage::from_raw(W, H, bytes)
+            .unwrap()
+            .save(tum.join(format!("rgb/{s:.6}.png")))
+            .unwrap();
+        let mm = f.depth.to_u16(1000.0);
+        image::ImageBuffer::<image::Luma<u16>, _>::from_raw(W, H, mm)
+            .unwrap()
+            .save(tum.join(format!("depth/{s:.6}.png")))
+            .unwrap();
+        rgb.push_str(&format!("{s:.6} rgb/{s:.6}.png\n"));
+        depth.push_str(&format!("{s:.6} depth/{s:.6}.png\n"));
+    }
+    std::fs::write(tum.join("rgb.txt"), rgb).unwrap();
+    std::fs::write(tum.join("depth.txt"), depth).unwrap();
+    let k = camera();
+    std::fs::write(
+        tum.join("calibration.yaml"),
+        format!(
+            "width: {W}\nheight: {H}\nfx: {}\nfy: {}\ncx: {}\ncy: {}\ndepth_scale: 1000\n",
+            k.fx, k.fy, k.cx, k.cy
+        ),
+    )
+    .unwrap();
+    let tum_cfg = SensorConfig {
+        source: SourceKind::Tum,
+        path: Some(tum.clone()),
+        ..Default::default()
+    };
+    let (want, _) = drain(open_source(&tum_cfg).unwrap().as_mut());
+    assert_eq!(want.len(), 3);
+    let oni = dir.path().join("tum.oni");
+    let n = record(
+        open_source(&tum_cfg).unwrap().as_mut(),
+        &oni,
+        OniWriterOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(n, 3);
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    for reader in [
+        OniReaderKind::Rust,
+        OniReaderKind::Openni2,
+        OniReaderKind::Auto,
+    ] {
+        let cfg = SensorConfig {
+            source: SourceKind::Oni,
+            path: Some(oni.clone()),
+            oni_reader: reader,
+            ..Default::default()
+        };
+        let mut src = open_source(&cfg).unwrap();
+        assert_eq!(src.intrinsics(), k, "{reader:?}");
+        let (got, errors) = drain(src.as_mut());
+        assert!(errors.is_empty(), "{reader:?}: {errors:?}");
+        assert_eq!(got.len(), 3, "{reader:?}");
+        for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+            assert_same(a, b, &format!("{reader:?} frame {i}"));
+        }
+    }
+}
+
+const DUMMY_DRIVER: &str = "/usr/lib/x86_64-linux-gnu/OpenNI2/Drivers/libDummyDevice.so";
+
+#[test]
+fn dummy_device_smoke() {
+    if !Path::new(DUMMY_DRIVER).exists() {
+        println!("skipped: OpenNI2's Dummy driver {DUMMY_DRIVER} is not installed (libopenni2-0)");
+        return;
+    }
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    // A mode the device does not list is refused with the modes it does.
+    let err = OpenNi2Source::open_device(Some("Dummy"), VideoModeOptions::default(), None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("640x480@30") && err.contains("320x240@30"),
+        "{err}"
+    );
+    let mode = VideoModeOptions {
+        width: 320,
+        height: 240,
+        fps: 30,
+    };
+    let mut dev = OpenNi2Source::open_device(Some("Dummy"), mode, None).unwrap();
+    let k = dev.intrinsics();
+    assert_eq!((k.width, k.height), (320, 240));
+    assert!(k.fx > 0.0 && k.fy > 0.0, "{k:?}");
+    assert_eq!(dev.len_hint(), None, "a live device has no length");
+    for _ in 0..3 {
+        let f = dev.next_frame().unwrap().expect("a live device never ends");
+        assert_eq!((f.color.width(), f.depth.width()), (320, 320));
+        assert!(f.depth.valid_count() > 0, "the Dummy device draws depth");
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+        assert!(
+            (now - f.stamp).abs() < 5.0,
+            "live frames carry the host clock: {} vs {now}",
+            f.stamp
+        );
+    }
+}
+
+#[test]
+fn unknown_device_uri_is_named_with_the_devices_present() {
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    let cfg = SensorConfig {
+        source: SourceKind::Openni2,
+        path: Some(PathBuf::from("1d27/0601@9/99")),
+        ..Default::default()
+    };
+    let err = open_source(&cfg).err().unwrap().to_string();
+    assert!(
+        err.contains("1d27/0601@9/99") && err.contains("devices present") && err.contains("Dummy"),
+        "{err}"
+    );
+}
