@@ -26,7 +26,9 @@ pub mod tum;
 pub use config::{open_source, OniReaderKind, SensorConfig, SourceKind};
 pub use error::{InvalidOption, SourceError};
 pub use frame::{FrameSource, GroundTruth, RgbdFrame};
-pub use oni::{DepthCodec, OniError, OniReader, OniWriter, OniWriterOptions, RustOniSource};
+pub use oni::{
+    ColorCodec, DepthCodec, OniError, OniReader, OniWriter, OniWriterOptions, RustOniSource,
+};
 pub use openni2::{OpenNi2Source, VideoModeOptions};
 pub use pacer::{Pace, Pacer, Pacing, RateMode};
 pub use playback::{Playback, PlaybackStats, Step};

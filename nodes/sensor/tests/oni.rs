@@ -4,7 +4,7 @@
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;
 use arlight_sensor::{
-    open_source, DepthCodec, FrameSource, OniReaderKind, OniWriter, OniWriterOptions,
+    open_source, ColorCodec, DepthCodec, FrameSource, OniReaderKind, OniWriter, OniWriterOptions,
     OpenNi2Source, RgbdFrame, RustOniSource, SensorConfig, SourceKind, VideoModeOptions,
 };
 use std::path::{Path, PathBuf};
@@ -52,9 +52,14 @@ fn frame(i: usize) -> RgbdFrame {
 }
 
 fn write(path: &Path, codec: DepthCodec, finish: bool) {
+    write_with(path, codec, ColorCodec::Uncompressed, finish)
+}
+
+fn write_with(path: &Path, codec: DepthCodec, color_codec: ColorCodec, finish: bool) {
     let opts = OniWriterOptions {
         fps: 30,
         depth_codec: codec,
+        color_codec,
     };
     let mut w = OniWriter::create(path, camera(), opts).unwrap();
     for i in 0..FRAMES {
@@ -378,5 +383,50 @@ fn unknown_device_uri_is_named_with_the_devices_present() {
     assert!(
         err.contains("1d27/0601@9/99") && err.contains("devices present") && err.contains("Dummy"),
         "{err}"
+    );
+}
+
+/// Largest difference of any color channel between two frames.
+fn max_color_diff(a: &RgbdFrame, b: &RgbdFrame) -> u8 {
+    let pairs = a.color.as_slice().iter().zip(b.color.as_slice());
+    pairs
+        .flat_map(|(p, q)| (0..3).map(move |c| p[c].abs_diff(q[c])))
+        .max()
+        .unwrap_or(0)
+}
+
+/// JPEG color (what OpenNI2's recorder writes when lossy compression is allowed): the Rust
+/// reader decodes it near the original, and OpenNI2's libjpeg decodes it near the Rust reader;
+/// depth and stamps stay exact.
+#[test]
+fn jpeg_color_decodes_in_both_readers() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("jpeg.oni");
+    write_with(&path, DepthCodec::Z16T, ColorCodec::Jpeg(95), true);
+    let (ours, errors) = drain(&mut RustOniSource::open(&path, None).unwrap());
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(ours.len(), FRAMES);
+    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+    let (theirs, errors) = drain(&mut openni2_player(&path));
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(theirs.len(), FRAMES);
+    let (mut to_original, mut between) = (0, 0);
+    for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+        let want = frame(i);
+        assert_eq!((a.stamp, b.stamp), (want.stamp, want.stamp));
+        assert_eq!(a.depth.to_u16(1000.0), want.depth.to_u16(1000.0));
+        assert_eq!(b.depth.to_u16(1000.0), want.depth.to_u16(1000.0));
+        to_original = to_original.max(max_color_diff(a, &want));
+        between = between.max(max_color_diff(a, b));
+    }
+    println!("JPEG q95: Rust reader vs original ≤ {to_original} codes, Rust reader vs OpenNI2 ≤ {between} codes");
+    assert!(
+        to_original <= 12,
+        "JPEG q95 stays near the original: {to_original}"
+    );
+    // Measured 3: libjpeg and zune-jpeg upsample chroma slightly differently.
+    assert!(
+        between <= 4,
+        "the two JPEG decoders agree within a few codes: {between}"
     );
 }

@@ -4,7 +4,7 @@
 //!
 //! - [`format`]: the record layout and the 16zT depth codec, in one place.
 //! - [`writer`]: [`OniWriter`], RgbdFrames → a file OpenNI2 plays (uncompressed or 16zT depth,
-//!   uncompressed RGB).
+//!   uncompressed or JPEG color).
 //! - [`reader`]: [`OniReader`] / [`RustOniSource`], a pure-Rust player (uncompressed, 16zT
 //!   depth, JPEG color), so recordings play without OpenNI2 installed.
 use std::path::{Path, PathBuf};
@@ -14,7 +14,7 @@ pub mod reader;
 pub mod writer;
 
 pub use reader::{OniReader, RustOniSource, StreamInfo};
-pub use writer::{record, DepthCodec, OniWriter, OniWriterOptions};
+pub use writer::{record, ColorCodec, DepthCodec, OniWriter, OniWriterOptions};
 
 /// What went wrong with an .oni file; every message names the file or the byte offset.
 #[derive(Debug, thiserror::Error)]

@@ -22,12 +22,24 @@ pub enum DepthCodec {
     Z16T,
 }
 
+/// How color images are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColorCodec {
+    /// Raw RGB888 (codec `NONE`), bit-exact.
+    #[default]
+    Uncompressed,
+    /// JPEG at this quality (1–100), what OpenNI2's recorder writes when lossy compression is
+    /// allowed; decoders may differ by a few codes per channel.
+    Jpeg(u8),
+}
+
 /// Options of [`OniWriter::create`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OniWriterOptions {
     /// Frame rate written into the video mode (players pace by timestamps, not by this).
     pub fps: u32,
     pub depth_codec: DepthCodec,
+    pub color_codec: ColorCodec,
 }
 
 impl Default for OniWriterOptions {
@@ -35,6 +47,7 @@ impl Default for OniWriterOptions {
         Self {
             fps: 30,
             depth_codec: DepthCodec::Uncompressed,
+            color_codec: ColorCodec::Uncompressed,
         }
     }
 }
@@ -133,7 +146,19 @@ impl OniWriter {
                 ))
             })?,
         };
-        let color: Vec<u8> = frame.color.as_slice().iter().flatten().copied().collect();
+        let mut color: Vec<u8> = frame.color.as_slice().iter().flatten().copied().collect();
+        if let ColorCodec::Jpeg(quality) = self.options.color_codec {
+            let mut jpeg = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality.clamp(1, 100))
+                .encode(&color, w, h, image::ExtendedColorType::Rgb8)
+                .map_err(|e| {
+                    self.refuse(format!(
+                        "frame at {} s: JPEG encoding failed: {e}",
+                        frame.stamp
+                    ))
+                })?;
+            color = jpeg;
+        }
         self.frames += 1;
         self.max_timestamp = ts;
         self.new_data(DEPTH_NODE, ts, &depth_bytes)?;
@@ -232,8 +257,9 @@ impl OniWriter {
         } else {
             (COLOR_NAME, NODE_TYPE_IMAGE, 3)
         };
-        let codec = match (depth, self.options.depth_codec) {
-            (true, DepthCodec::Z16T) => CODEC_16ZT,
+        let codec = match (depth, self.options.depth_codec, self.options.color_codec) {
+            (true, DepthCodec::Z16T, _) => CODEC_16ZT,
+            (false, _, ColorCodec::Jpeg(_)) => CODEC_JPEG,
             _ => CODEC_NONE,
         };
         let added = Fields::default()
