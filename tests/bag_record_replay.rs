@@ -141,9 +141,8 @@ fn replay_reproduces_count_stamps_and_bytes() {
         .map(|m| &m.data)
         .collect();
     assert_eq!(recorded_img.len(), 15);
-    let span = bag.metadata().duration.nanoseconds as f64 / 1e9;
 
-    // Replay the images remapped, at twice the speed, into a raw and a typed subscriber.
+    // Replay the images remapped, at half the speed, into a raw and a typed subscriber.
     let out_topic = format!("/{}", unique_topic("replayed"));
     let mut n = node("replay_observer");
     let mut raw = n
@@ -157,7 +156,7 @@ fn replay_reproduces_count_stamps_and_bytes() {
             "replay",
             dir.to_str().unwrap(),
             "--rate",
-            "2",
+            "0.5",
             "--topics",
             &img,
         ])
@@ -191,10 +190,19 @@ fn replay_reproduces_count_stamps_and_bytes() {
         assert_eq!(m.header.stamp, want.header.stamp, "image {i} stamp");
         assert_eq!(m.data, want.data, "image {i} pixels");
     }
-    // The recorded spacing (30 ms a pair), halved; the last image arrives near span/2.
+    // The recorded spacing of the images, doubled: first to last arrival takes twice the first
+    // to last receive time in the bag. Bounds at ±25 % (plus 0.1 s for a loaded machine's late
+    // delivery) tell rate 0.5 from 1 (half as long) and from 0.25 (twice as long).
+    let times: Vec<u64> = recorded
+        .iter()
+        .filter(|m| m.topic == img)
+        .map(|m| m.log_time)
+        .collect();
+    let expected = (times[times.len() - 1] - times[0]) as f64 / 1e9 / 0.5;
     assert!(
-        replay_span > 0.35 * span && replay_span < 0.5 * span + 0.5,
-        "replay took {replay_span:.2} s for a {span:.2} s recording at rate 2 (started {:.1} s ago)",
+        replay_span > 0.75 * expected && replay_span < 1.25 * expected + 0.1,
+        "replay took {replay_span:.3} s for images recorded over {:.3} s at rate 0.5 (started {:.1} s ago)",
+        0.5 * expected,
         started.elapsed().as_secs_f64()
     );
 
