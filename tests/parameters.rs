@@ -73,3 +73,48 @@ fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
         assert!(names.contains(&key), "{key} missing from {names:?}");
     }
 }
+
+/// `ros2 param set` at run time: a valid value is applied (and served), an impossible one
+/// (`merge.k = 0`, a window of no pixels) or one of the wrong type is refused and the value in
+/// force is served again.
+#[test]
+fn run_time_changes_are_applied_or_refused_and_restored() {
+    let ns = format!("param_live_{}", std::process::id());
+    let _filter = start_node(&ns, &["node", "depth_filter", "--ros-args"]);
+    let python = std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/python/set_parameters.py"
+    );
+    let node = format!("/{ns}/depth_filter");
+    let out = Command::new(python)
+        .args([
+            script,
+            &node,
+            "60",
+            "merge.lambda_d=0.04",
+            "merge.k=0",
+            "denoise.k=\"eight\"",
+        ])
+        .output()
+        .expect("run python");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    let v = &got["values"];
+    assert!(
+        (v["merge.lambda_d"].as_f64().unwrap() - 0.04).abs() < 1e-9,
+        "valid change applied: {v}"
+    );
+    assert_eq!(
+        v["merge.k"], 20,
+        "impossible value refused, paper value restored: {v}"
+    );
+    assert_eq!(v["denoise.k"], 8, "wrong type refused: {v}");
+}

@@ -44,6 +44,8 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
         config_file,
         DepthFilterConfig::validate,
     )?;
+    // Parameters set at run time are applied from now on, also while waiting for inputs.
+    sn.accept_live_changes();
     let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid {
         node: "depth_filter".into(),
         reason: e.to_string(),
@@ -72,6 +74,13 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
+        // `ros2 param set`: the passes keep no state between frames, so rebuild them.
+        if let Some(config) = sn.take_change() {
+            match DepthFilter::new(*config) {
+                Ok(f) => filter = f,
+                Err(e) => tracing::error!("new parameters not applied: {e}"),
+            }
+        }
         // Gv is awaited only while some fusion node publishes it.
         let fusion_up = sn.has_publisher("fusion/gbuffer");
         sync.set_required(GV, fusion_up);

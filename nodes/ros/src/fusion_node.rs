@@ -38,6 +38,8 @@ fn status_code(s: TrackingStatus) -> u8 {
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut sn =
         runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
+    // Parameters set at run time are applied from now on, also while waiting for inputs.
+    sn.accept_live_changes();
     let mut fusion = Fusion::new(sn.config).map_err(|e| NodeError::Invalid {
         node: "fusion".into(),
         reason: e.to_string(),
@@ -75,11 +77,27 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut reset = n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?;
     let mut bootstrapped = false;
     let mut feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
-    let light_wait = Duration::from_secs_f32(sn.config.aux.light_wait_s);
+    let mut light_wait = Duration::from_secs_f32(sn.config.aux.light_wait_s);
     tracing::info!(node = %sn.name(), "fusion node started");
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
+        // `ros2 param set`: the volume and tracking are built from the parameters, so a change
+        // starts them over (as `fusion/reset` does).
+        if let Some(config) = sn.take_change() {
+            match Fusion::new(*config) {
+                Ok(f) => {
+                    fusion = f;
+                    feedback = LightFeedback::new(config.aux.light_lag_frames);
+                    light_wait = Duration::from_secs_f32(config.aux.light_wait_s);
+                    bootstrapped = false;
+                    tracing::info!(
+                        "fusion rebuilt with the new parameters; the next frame bootstraps"
+                    );
+                }
+                Err(e) => tracing::error!("new parameters not applied: {e}"),
+            }
+        }
         if let Some(Some(_)) = reset.next().now_or_never() {
             while let Some(Some(_)) = reset.next().now_or_never() {}
             fusion.reset();

@@ -28,6 +28,8 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         config_file,
         IlluminationConfig::validate,
     )?;
+    // Parameters set at run time are applied from now on, also while waiting for inputs.
+    sn.accept_live_changes();
     let mut estimator = LightEstimator::new(sn.config).map_err(|e| NodeError::Invalid {
         node: "illumination".into(),
         reason: e.to_string(),
@@ -57,6 +59,16 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
+        // `ros2 param set`: a new estimator; its temporal filter starts again.
+        if let Some(config) = sn.take_change() {
+            match LightEstimator::new(*config) {
+                Ok(e) => {
+                    estimator = e;
+                    tracing::info!("light estimator rebuilt; temporal filter restarted");
+                }
+                Err(e) => tracing::error!("new parameters not applied: {e}"),
+            }
+        }
         // The auxiliary buffers change every few frames (fusion's `aux.every_n_frames`).
         while let Some(Some(m)) = aux_sub.next().now_or_never() {
             match convert::gbuffer_array_from_msg(&m) {

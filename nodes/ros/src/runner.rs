@@ -34,6 +34,12 @@ pub struct StageNode<C> {
     /// node's parameters; polled after every spin.
     param_services: Pin<Box<dyn Future<Output = ()> + Send>>,
     param_events: Pin<Box<dyn Stream<Item = (String, r2r::ParameterValue)> + Send>>,
+    /// The stage's `validate`, for values set at run time.
+    validate: Box<dyn Fn(&C) -> Result<(), String>>,
+    /// Whether the node rebuilds its stage on a change ([`StageNode::accept_live_changes`]).
+    live: bool,
+    /// A run-time change has been applied to `config` and not yet taken by the node.
+    changed: bool,
 }
 
 /// Starts node `name` with section `section` of `config_file` (or the defaults). `validate`
@@ -42,7 +48,7 @@ pub fn start<C, E>(
     name: &str,
     section: &str,
     config_file: Option<&Path>,
-    validate: impl Fn(&C) -> Result<(), E>,
+    validate: impl Fn(&C) -> Result<(), E> + 'static,
 ) -> Result<StageNode<C>, NodeError>
 where
     C: Serialize + DeserializeOwned + Default,
@@ -66,6 +72,9 @@ where
         shutdown: shutdown_flag(),
         param_services: Box::pin(services),
         param_events: Box::pin(events),
+        validate: Box::new(move |c| validate(c).map_err(|e| e.to_string())),
+        live: false,
+        changed: false,
     })
 }
 
@@ -89,8 +98,22 @@ impl<C> StageNode<C> {
         self.shutdown.load(Ordering::SeqCst)
     }
 
+    /// The node rebuilds its stage when parameters change at run time (`ros2 param set`): it
+    /// calls [`StageNode::take_change`] in its loop. Without this, a change is logged as taking
+    /// effect on restart.
+    pub fn accept_live_changes(&mut self) {
+        self.live = true;
+    }
+
+    /// The new configuration after a valid run-time change, once.
+    pub fn take_change(&mut self) -> Option<&C> {
+        std::mem::take(&mut self.changed).then_some(&self.config)
+    }
+}
+
+impl<C: Serialize + DeserializeOwned> StageNode<C> {
     /// Processes ROS events for up to `timeout` (returns early when one arrives), including
-    /// parameter service requests.
+    /// parameter service requests and the changes they make.
     pub fn spin(&mut self, timeout: Duration) {
         self.node.spin_once(timeout);
         let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
@@ -98,10 +121,48 @@ impl<C> StageNode<C> {
         while let std::task::Poll::Ready(Some((name, value))) =
             self.param_events.as_mut().poll_next(&mut cx)
         {
-            // The stage was built from the start-up values; say so instead of pretending.
-            tracing::warn!(
-                "parameter {name} set to {value:?}: it takes effect when the node restarts"
-            );
+            if self.live {
+                self.apply_change(name, value);
+            } else {
+                // The stage was built from the start-up values; say so instead of pretending.
+                tracing::warn!(
+                    "parameter {name} set to {value:?}: it takes effect when the node restarts"
+                );
+            }
+        }
+    }
+
+    /// Applies one set parameter to the configuration when the stage accepts the result; else
+    /// puts the parameter back to the value in force, so `ros2 param get` never shows a value
+    /// the node is not using, and says why.
+    fn apply_change(&mut self, name: String, value: r2r::ParameterValue) {
+        let change = [(name.clone(), value.clone())];
+        let result = params::apply(&self.config, &change)
+            .map_err(|e| e.to_string())
+            .and_then(|c| (self.validate)(&c).map(|()| c));
+        match result {
+            Ok(config) => {
+                tracing::info!("parameter {name} = {value:?} applied");
+                self.config = config;
+                self.changed = true;
+            }
+            Err(reason) => {
+                tracing::error!(
+                    "parameter {name} = {value:?} refused, keeping the value in force: {reason}"
+                );
+                let old = params::flatten(&self.config)
+                    .into_iter()
+                    .find(|(k, _)| *k == name);
+                let mut p = self.node.params.lock().unwrap_or_else(|e| e.into_inner());
+                match old {
+                    Some((_, v)) => {
+                        p.insert(name, r2r::Parameter::new(v));
+                    }
+                    None => {
+                        p.shift_remove(&name);
+                    }
+                }
+            }
         }
     }
 
@@ -113,7 +174,7 @@ impl<C> StageNode<C> {
     }
 }
 
-impl<C> StageNode<C> {
+impl<C: Serialize + DeserializeOwned> StageNode<C> {
     /// The absolute name of a relative topic in this node's namespace (remap rules given to
     /// rcl are not applied here: graph queries with remapped names need the remapped name).
     pub fn resolve(&self, topic: &str) -> String {

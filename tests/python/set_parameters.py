@@ -1,0 +1,71 @@
+"""rclpy side of the live-parameter test: sets parameters one request at a time through the
+standard rcl_interfaces/srv/SetParameters service (what `ros2 param set` does), then reads them
+back with GetParameters after the node has had time to apply or refuse them; prints JSON.
+Usage: set_parameters.py NODE_FQN TIMEOUT_S NAME=JSON_VALUE..."""
+import json
+import sys
+import time
+
+import rclpy
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+
+
+def to_msg(name, v):
+    p = ParameterValue()
+    if isinstance(v, bool):
+        p.type, p.bool_value = ParameterType.PARAMETER_BOOL, v
+    elif isinstance(v, int):
+        p.type, p.integer_value = ParameterType.PARAMETER_INTEGER, v
+    elif isinstance(v, float):
+        p.type, p.double_value = ParameterType.PARAMETER_DOUBLE, v
+    else:
+        p.type, p.string_value = ParameterType.PARAMETER_STRING, str(v)
+    return Parameter(name=name, value=p)
+
+
+def value(v):
+    return {1: v.bool_value, 2: v.integer_value, 3: v.double_value, 4: v.string_value}.get(v.type)
+
+
+def call(node, client, request, deadline):
+    future = client.call_async(request)
+    while not future.done() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return future.result() if future.done() else None
+
+
+def main() -> int:
+    node_name, timeout = sys.argv[1], float(sys.argv[2])
+    sets = [a.split("=", 1) for a in sys.argv[3:]]
+    rclpy.init()
+    node = rclpy.create_node("arlight_param_writer")
+    set_client = node.create_client(SetParameters, f"{node_name}/set_parameters")
+    get_client = node.create_client(GetParameters, f"{node_name}/get_parameters")
+    deadline = time.monotonic() + timeout
+    while not (set_client.service_is_ready() and get_client.service_is_ready()):
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if time.monotonic() > deadline:
+            print(json.dumps({"error": "services not available"}))
+            return 1
+    for name, text in sets:
+        if call(node, set_client, SetParameters.Request(parameters=[to_msg(name, json.loads(text))]), deadline) is None:
+            print(json.dumps({"error": f"no answer to setting {name}"}))
+            return 1
+        # The node applies (or refuses and restores) the change in its next spin.
+        settle = time.monotonic() + 1.0
+        while time.monotonic() < settle:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    names = sorted({name for name, _ in sets})
+    got = call(node, get_client, GetParameters.Request(names=names), deadline)
+    if got is None:
+        print(json.dumps({"error": "no answer to get"}))
+        return 1
+    print(json.dumps({"values": dict(zip(names, (value(v) for v in got.values)))}))
+    node.destroy_node()
+    rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
