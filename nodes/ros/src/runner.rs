@@ -25,6 +25,9 @@ pub enum NodeError {
     Ros(#[from] r2r::Error),
 }
 
+/// A stage's `validate`, its error as text.
+type Validator<C> = Box<dyn Fn(&C) -> Result<(), String>>;
+
 /// A started node with its effective configuration.
 pub struct StageNode<C> {
     pub node: r2r::Node,
@@ -35,7 +38,7 @@ pub struct StageNode<C> {
     param_services: Pin<Box<dyn Future<Output = ()> + Send>>,
     param_events: Pin<Box<dyn Stream<Item = (String, r2r::ParameterValue)> + Send>>,
     /// The stage's `validate`, for values set at run time.
-    validate: Box<dyn Fn(&C) -> Result<(), String>>,
+    validate: Validator<C>,
     /// Whether the node rebuilds its stage on a change ([`StageNode::accept_live_changes`]).
     live: bool,
     /// A run-time change has been applied to `config` and not yet taken by the node.
