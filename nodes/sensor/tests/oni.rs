@@ -1,17 +1,20 @@
 //! .oni recordings written by our own writer, read back by the pure-Rust reader and by OpenNI2's
 //! file driver: exact pixels and stamps, the two readers frame for frame equal, a cut file ends
-//! in one clear error after the frames before the cut; and OpenNI2's `Dummy` test device.
+//! in one clear error after the frames before the cut; and OpenNI2's `Dummy` test device. The
+//! OpenNI2 parts run with the `openni2` feature (the default).
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;
 use arlight_sensor::{
     open_source, ColorCodec, DepthCodec, FrameSource, OniReaderKind, OniWriter, OniWriterOptions,
-    OpenNi2Source, RgbdFrame, RustOniSource, SensorConfig, SourceKind, VideoModeOptions,
+    RgbdFrame, RustOniSource, SensorConfig, SourceKind,
 };
+#[cfg(feature = "openni2")]
+use arlight_sensor::{OpenNi2Source, VideoModeOptions};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// OpenNI2 is one context per process; its tests take turns.
-static OPENNI2: Mutex<()> = Mutex::new(());
+#[cfg(feature = "openni2")]
+static OPENNI2: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 const W: u32 = 32;
 const H: u32 = 24;
@@ -99,6 +102,7 @@ fn assert_same(got: &RgbdFrame, want: &RgbdFrame, what: &str) {
     );
 }
 
+#[cfg(feature = "openni2")]
 fn openni2_player(path: &Path) -> OpenNi2Source {
     OpenNi2Source::open_recording(path, None)
         .unwrap_or_else(|e| panic!("OpenNI2 cannot play {}: {e}", path.display()))
@@ -140,6 +144,7 @@ fn rust_reader_returns_exact_pixels_and_stamps() {
     assert!(z < raw);
 }
 
+#[cfg(feature = "openni2")]
 #[test]
 fn openni2_plays_our_files_frame_exact_and_equal_to_the_rust_reader() {
     let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
@@ -216,20 +221,23 @@ fn a_cut_file_delivers_the_frames_before_the_cut_then_one_clear_error() {
         "{errors:?}"
     );
 
-    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
-    let (frames, errors) = drain(&mut openni2_player(&cut));
-    assert_eq!(
-        frames.len(),
-        2,
-        "OpenNI2 too delivers the frames before the cut"
-    );
-    assert_same(&frames[1], &frame(1), "OpenNI2 frame 1 before the cut");
-    assert!(
-        errors.len() == 1
-            && errors[0].contains("after frame 2 of 5")
-            && errors[0].contains("cut short"),
-        "{errors:?}"
-    );
+    #[cfg(feature = "openni2")]
+    {
+        let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
+        let (frames, errors) = drain(&mut openni2_player(&cut));
+        assert_eq!(
+            frames.len(),
+            2,
+            "OpenNI2 too delivers the frames before the cut"
+        );
+        assert_same(&frames[1], &frame(1), "OpenNI2 frame 1 before the cut");
+        assert!(
+            errors.len() == 1
+                && errors[0].contains("after frame 2 of 5")
+                && errors[0].contains("cut short"),
+            "{errors:?}"
+        );
+    }
 }
 
 #[test]
@@ -304,12 +312,13 @@ fn a_tum_folder_recorded_to_oni_plays_back_equal() {
     )
     .unwrap();
     assert_eq!(n, 3);
+    #[cfg(feature = "openni2")]
     let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
-    for reader in [
-        OniReaderKind::Rust,
-        OniReaderKind::Openni2,
-        OniReaderKind::Auto,
-    ] {
+    let mut readers = vec![OniReaderKind::Rust, OniReaderKind::Auto];
+    if cfg!(feature = "openni2") {
+        readers.push(OniReaderKind::Openni2);
+    }
+    for reader in readers {
         let cfg = SensorConfig {
             source: SourceKind::Oni,
             path: Some(oni.clone()),
@@ -327,8 +336,10 @@ fn a_tum_folder_recorded_to_oni_plays_back_equal() {
     }
 }
 
+#[cfg(feature = "openni2")]
 const DUMMY_DRIVER: &str = "/usr/lib/x86_64-linux-gnu/OpenNI2/Drivers/libDummyDevice.so";
 
+#[cfg(feature = "openni2")]
 #[test]
 fn dummy_device_smoke() {
     if !Path::new(DUMMY_DRIVER).exists() {
@@ -371,6 +382,7 @@ fn dummy_device_smoke() {
     }
 }
 
+#[cfg(feature = "openni2")]
 #[test]
 fn unknown_device_uri_is_named_with_the_devices_present() {
     let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
@@ -387,6 +399,7 @@ fn unknown_device_uri_is_named_with_the_devices_present() {
 }
 
 /// Largest difference of any color channel between two frames.
+#[cfg(feature = "openni2")]
 fn max_color_diff(a: &RgbdFrame, b: &RgbdFrame) -> u8 {
     let pairs = a.color.as_slice().iter().zip(b.color.as_slice());
     pairs
@@ -398,6 +411,7 @@ fn max_color_diff(a: &RgbdFrame, b: &RgbdFrame) -> u8 {
 /// JPEG color (what OpenNI2's recorder writes when lossy compression is allowed): the Rust
 /// reader decodes it near the original, and OpenNI2's libjpeg decodes it near the Rust reader;
 /// depth and stamps stay exact.
+#[cfg(feature = "openni2")]
 #[test]
 fn jpeg_color_decodes_in_both_readers() {
     let dir = tempfile::tempdir().unwrap();
@@ -429,4 +443,30 @@ fn jpeg_color_decodes_in_both_readers() {
         between <= 4,
         "the two JPEG decoders agree within a few codes: {between}"
     );
+}
+
+/// A build without OpenNI2 says so where OpenNI2 is asked for, and `auto` plays .oni files with
+/// the Rust reader (covered by the TUM test above).
+#[cfg(not(feature = "openni2"))]
+#[test]
+fn a_build_without_openni2_refuses_it_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.oni");
+    write(&path, DepthCodec::Uncompressed, true);
+    for (source, reader) in [
+        (SourceKind::Openni2, OniReaderKind::Auto),
+        (SourceKind::Oni, OniReaderKind::Openni2),
+    ] {
+        let cfg = SensorConfig {
+            source,
+            path: Some(path.clone()),
+            oni_reader: reader,
+            ..Default::default()
+        };
+        let err = open_source(&cfg).err().unwrap().to_string();
+        assert!(
+            err.contains("built without OpenNI2") && err.contains("oni_reader: rust"),
+            "{err}"
+        );
+    }
 }
