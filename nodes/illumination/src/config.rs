@@ -17,7 +17,8 @@
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
-//!   time_constant: 0.1        # seconds, forgetting of the fit
+//!   time_constant: 5.0        # seconds, forgetting of the fit
+//!   change_ratio: 5.0         # residual ratio that restarts the filter (0 = never)
 //! ```
 use crate::readout::{AmbientModel, Readout};
 use crate::transfer::TransferMode;
@@ -73,8 +74,12 @@ pub struct IlluminationConfig {
     pub readout: Readout,
     /// Ambient part of the directional + ambient model (all readouts' intensity).
     pub ambient: AmbientModel,
-    /// τ of the temporal filter in seconds (0 = none).
+    /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
+    /// normals the fit sees and `change_ratio` restarts it at a lamp switch (module `temporal`).
     pub time_constant: f64,
+    /// A frame whose residual under the filtered light exceeds its own fit's by this factor
+    /// restarts the filter (module `temporal`: a switched lamp); 0 = never.
+    pub change_ratio: f64,
     /// λ of the Tikhonov prior on the higher bands (module `solve`).
     pub regularization: f64,
 }
@@ -101,7 +106,8 @@ impl Default for IlluminationConfig {
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
             ambient: AmbientModel::SkyGround,
-            time_constant: 0.1,
+            time_constant: 5.0,
+            change_ratio: 5.0,
             regularization: 1e-3,
         }
     }
@@ -195,6 +201,12 @@ impl IlluminationConfig {
             "seconds, finite and not negative (0 disables the filter)",
         )?;
         check(
+            self.change_ratio.is_finite() && (self.change_ratio == 0.0 || self.change_ratio > 1.0),
+            "change_ratio",
+            self.change_ratio,
+            "a residual ratio above 1, or 0 to never restart",
+        )?;
+        check(
             self.regularization.is_finite() && self.regularization >= 0.0,
             "regularization",
             self.regularization,
@@ -227,7 +239,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 12] = [
+        let cases: [(&str, Spoil); 13] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -239,6 +251,7 @@ mod tests {
             ("static_weight", |c| c.static_weight = 0.0),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
+            ("change_ratio", |c| c.change_ratio = 0.5),
             ("regularization", |c| c.regularization = -1e-3),
         ];
         for (key, spoil) in cases {

@@ -57,7 +57,11 @@ impl LightEstimator {
                 config.visibility,
             ),
             search: fibonacci_sphere(SEARCH_DIRECTIONS),
-            temporal: TemporalFilter::new(config.time_constant),
+            temporal: TemporalFilter::new(
+                config.time_constant,
+                config.change_ratio,
+                config.regularization,
+            ),
             config,
         })
     }

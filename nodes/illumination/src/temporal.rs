@@ -1,24 +1,42 @@
 //! Temporal filtering of the light: exponential forgetting on the normal equations of
-//! [`crate::solve`], S ← e^(−Δt/τ)·S + S_frame. Filtering the evidence rather than l itself means
-//! the fit sees the normals of the last few frames at once (wider coverage than one view: the
-//! issue's main weakness of a single-view fit), and a frame with few samples barely moves the
-//! estimate. After a lamp switch the old lamp's weight falls as e^(−Δt/τ): with the default
-//! τ = 0.1 s it is 4% of its value after 10 frames at 30 Hz, so the new lamp dominates well within
-//! 10 frames.
+//! [`crate::solve`], S ← e^(−Δt/τ)·S + S_frame. The transfer rows are in the world frame (the
+//! tracked pose rotates every normal), so the filtered equations accumulate the radiance samples
+//! of every recent view in world space: the fit sees the normals of many frames at once — wider
+//! coverage than one view, the main weakness of a single-view fit — and a frame with few
+//! samples barely moves the estimate.
+//!
+//! A long memory would make a switched lamp slow to follow, so the filter also restarts when a
+//! frame contradicts its history (ours): the frame's residual under the history's regularised
+//! light l_h, SSE_frame(l_h), against its residual under its own light l_f. While the light stays
+//! put both explain the frame about equally (the ratio stays near 1: l_h was fitted to other
+//! views, its residual grows a little with the view change); after a switch l_h predicts the
+//! wrong shading everywhere and the ratio jumps (true depth, 320×240, a 1 s history: 11.3 in the
+//! first frame of the desk lamp switch, at most 3.0 in the static desk, sphere and plant
+//! sequences). Above `change_ratio` (5) the history is dropped, so the new lamp is followed from
+//! its first frame on (the desk switch: 12° there instead of 41°) and τ can be long: 5 s instead
+//! of 0.1 s takes the median over the 16 static scene × lamp renders from 8.5° to 7.6°, p90 21.6°
+//! → 20.0° (tests/accuracy.rs). Everything is keyed by the frame stamps
+//! and the frames' own content, so the graph and the one-process pipeline agree frame for frame.
 use crate::solve::NormalEquations;
 
 /// The filter's state: the decayed sum of past frames' normal equations.
 #[derive(Debug, Clone, Default)]
 pub struct TemporalFilter {
     time_constant: f64,
+    change_ratio: f64,
+    regularization: f64,
     state: Option<(f64, NormalEquations)>,
 }
 
 impl TemporalFilter {
-    /// `time_constant` τ in seconds; 0 keeps no memory.
-    pub fn new(time_constant: f64) -> Self {
+    /// `time_constant` τ in seconds (0 keeps no memory); `change_ratio` the residual ratio above
+    /// which a frame restarts the history (0 = never), both light fits solved with
+    /// `regularization` (module [`crate::solve`]).
+    pub fn new(time_constant: f64, change_ratio: f64, regularization: f64) -> Self {
         Self {
             time_constant,
+            change_ratio,
+            regularization,
             state: None,
         }
     }
@@ -32,10 +50,38 @@ impl TemporalFilter {
         (-dt / self.time_constant).exp()
     }
 
+    /// SSE_frame(l_history) / SSE_frame(l_frame) on the luminance channel (module docs); 1 when
+    /// either fit has no solution (nothing to compare: keep the history).
+    pub fn contradiction(&self, history: &NormalEquations, frame: &NormalEquations) -> f64 {
+        let (Some(h), Some(f)) = (
+            history.solve(self.regularization),
+            frame.solve(self.regularization),
+        ) else {
+            return 1.0;
+        };
+        let own = frame.sse(0, &f.l[0].map(f64::from));
+        let predicted = frame.sse(0, &h.l[0].map(f64::from));
+        if own > 0.0 && predicted.is_finite() {
+            predicted / own
+        } else {
+            1.0
+        }
+    }
+
     /// Folds in the frame at `stamp` and returns the filtered equations.
     pub fn update(&mut self, stamp: f64, frame: &NormalEquations) -> &NormalEquations {
         let factor = match &self.state {
-            Some((last, _)) => self.factor(stamp - last),
+            Some((last, history)) => {
+                let factor = self.factor(stamp - last);
+                let changed = factor > 0.0
+                    && self.change_ratio > 0.0
+                    && self.contradiction(history, frame) > self.change_ratio;
+                if changed {
+                    0.0
+                } else {
+                    factor
+                }
+            }
             None => 0.0,
         };
         let (last, state) = self
@@ -55,6 +101,8 @@ impl TemporalFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arlight_core::sh::{basis, fibonacci_sphere, irradiance_from_radiance};
+    use glam::Vec3;
 
     fn frame(value: f32) -> NormalEquations {
         let mut eq = NormalEquations::default();
@@ -64,7 +112,7 @@ mod tests {
 
     #[test]
     fn old_evidence_fades_with_the_time_constant() {
-        let mut f = TemporalFilter::new(0.1);
+        let mut f = TemporalFilter::new(0.1, 0.0, 1e-3);
         f.update(0.0, &frame(1.0));
         let mut rows = 0.0;
         for i in 1..=10 {
@@ -78,13 +126,46 @@ mod tests {
 
     #[test]
     fn backwards_time_and_zero_tau_restart() {
-        let mut f = TemporalFilter::new(0.1);
+        let mut f = TemporalFilter::new(0.1, 0.0, 1e-3);
         f.update(5.0, &frame(1.0));
         assert_eq!(f.update(4.0, &frame(1.0)).rows, 1.0);
-        let mut none = TemporalFilter::new(0.0);
+        let mut none = TemporalFilter::new(0.0, 0.0, 1e-3);
         none.update(0.0, &frame(1.0));
         assert_eq!(none.update(1.0, &frame(1.0)).rows, 1.0);
         f.reset();
         assert_eq!(f.update(9.0, &frame(1.0)).rows, 1.0);
+    }
+
+    /// Unoccluded rows of the normals around `view` (a hemisphere) lit by a lamp toward `lamp`
+    /// plus ambient, with a deterministic ±2% pattern of shading noise.
+    fn view(view: Vec3, lamp: Vec3) -> NormalEquations {
+        let mut l = basis(lamp);
+        l[0] += 0.3;
+        let mut eq = NormalEquations::default();
+        for (i, n) in fibonacci_sphere(400).into_iter().enumerate() {
+            if n.dot(view) > 0.0 {
+                let t = irradiance_from_radiance(&basis(n));
+                let ic: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum::<f32>().max(0.0);
+                let noise = 1.0 + 0.02 * ((i * 7919 % 13) as f32 / 6.0 - 1.0);
+                eq.add_row(&t, [ic * noise; 4]);
+            }
+        }
+        eq
+    }
+
+    #[test]
+    fn a_contradicting_frame_restarts_the_history_a_new_view_does_not() {
+        let lamp_a = Vec3::new(-0.5, -0.4, 0.77).normalize();
+        let lamp_b = Vec3::new(0.6, 0.2, 0.77).normalize();
+        let views = [Vec3::new(0.0, -1.0, 0.5), Vec3::new(0.5, -1.0, 0.5)];
+        let mut f = TemporalFilter::new(10.0, 3.0, 1e-3);
+        let history = f.update(0.0, &view(views[0], lamp_a)).clone();
+        let same = f.contradiction(&history, &view(views[1], lamp_a));
+        let switched = f.contradiction(&history, &view(views[1], lamp_b));
+        assert!(same < 2.0 && switched > 10.0, "{same} {switched}");
+        let rows = history.rows;
+        assert!(f.update(1.0 / 30.0, &view(views[1], lamp_a)).rows > 1.9 * rows * 0.99);
+        let after = f.update(2.0 / 30.0, &view(views[1], lamp_b)).rows;
+        assert_eq!(after, view(views[1], lamp_b).rows, "history dropped");
     }
 }

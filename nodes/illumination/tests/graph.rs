@@ -70,13 +70,15 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
 }
 
 /// The settings before module `normals`: ±1-pixel normals and edges, max_edge 0.02, 1 cm bias,
-/// no Static preference.
+/// no Static preference, a 0.1 s filter without restarts.
 fn before() -> IlluminationConfig {
     IlluminationConfig {
         normal_radius: 0.0,
         max_edge: 0.02,
         bias: 0.01,
         static_weight: 1.0,
+        time_constant: 0.1,
+        change_ratio: 0.0,
         ..Default::default()
     }
 }
@@ -126,16 +128,16 @@ fn table() {
     }
 }
 
-/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 18.4° / 24.4° (before:
-/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 17.0° / 22.0°
-/// (before: 27.8° / 30.9°).
+/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 14.1° / 15.0° (18.4° /
+/// 24.4° with the 0.1 s filter; before: 24.6° / 57.5°), the sphere through fusion and the filter
+/// with Kinect noise 15.1° / 23.1° (17.0° / 22.0° with the 0.1 s filter; before: 27.8° / 30.9°).
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
     let default = IlluminationConfig::default();
-    for (name, frames, goal) in [("mitsuba filter", mitsuba, 20.0), ("sphere", sphere, 19.0)] {
+    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 17.0)] {
         let (median, p90) = summary(&frames, default);
         let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");

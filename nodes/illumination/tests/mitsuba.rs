@@ -19,7 +19,11 @@ const READOUTS: [Readout; 3] = [Readout::Band1, Readout::Peak, Readout::Directio
 fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
     let estimator = LightEstimator::new(config).unwrap();
     let search = fibonacci_sphere(2048);
-    let mut filter = TemporalFilter::new(config.time_constant);
+    let mut filter = TemporalFilter::new(
+        config.time_constant,
+        config.change_ratio,
+        config.regularization,
+    );
     let mut out: [Vec<f32>; 3] = Default::default();
     for f in frames {
         let frame = estimator.frame_equations(&f.gr, &[]).unwrap();
