@@ -159,3 +159,67 @@ fn node_publishes_an_oni_recording_with_the_rust_reader() {
 fn node_publishes_an_oni_recording_with_openni2() {
     plays_through_the_node("openni2");
 }
+
+const MITSUBA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mitsuba/desk_front_left"
+);
+
+/// `arlight sensor record-oni` writes the 640×480 Mitsuba folder as 16zT .oni; both readers play
+/// it back equal to the folder (color exact, depth at the file's 1 mm steps, stamps to 1 µs).
+#[test]
+fn record_oni_writes_a_tum_folder_both_readers_play_equal() {
+    use arlight_sensor::{open_source, OniReaderKind, SensorConfig, SourceKind};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("desk.oni");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(["sensor", "record-oni", MITSUBA, "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let all = |cfg: &SensorConfig| {
+        let mut src = open_source(cfg).unwrap();
+        let mut frames = Vec::new();
+        while let Some(f) = src.next_frame().unwrap() {
+            frames.push(f);
+        }
+        (src.intrinsics(), frames)
+    };
+    let tum = SensorConfig {
+        source: SourceKind::Tum,
+        path: Some(MITSUBA.into()),
+        ..Default::default()
+    };
+    let (k, want) = all(&tum);
+    assert_eq!(want.len(), 30);
+    for reader in [OniReaderKind::Rust, OniReaderKind::Openni2] {
+        let cfg = SensorConfig {
+            source: SourceKind::Oni,
+            path: Some(out.clone()),
+            oni_reader: reader,
+            ..Default::default()
+        };
+        let (got_k, got) = all(&cfg);
+        assert_eq!(got_k, k, "{reader:?}: camera");
+        assert_eq!(got.len(), 30, "{reader:?}");
+        for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+            assert!(
+                (a.stamp - b.stamp).abs() < 1e-6,
+                "{reader:?} {i}: {} vs {}",
+                a.stamp,
+                b.stamp
+            );
+            assert_eq!(
+                a.color.as_slice(),
+                b.color.as_slice(),
+                "{reader:?} color {i}"
+            );
+            assert_eq!(
+                a.depth.to_u16(1000.0),
+                b.depth.to_u16(1000.0),
+                "{reader:?} depth {i}"
+            );
+        }
+    }
+}

@@ -9,6 +9,7 @@ mod node_cmd;
 mod record_cmd;
 mod replay_cmd;
 mod run_cmd;
+mod sensor_cmd;
 mod synth_cmd;
 mod topic_cmd;
 
@@ -45,6 +46,8 @@ enum Command {
     Record(record_cmd::RecordArgs),
     /// Publish a recorded bag with its original timing, like `ros2 bag play`.
     Replay(replay_cmd::ReplayArgs),
+    /// Sensor tools: `record-oni` writes a TUM folder or synthetic scene as an .oni recording.
+    Sensor(sensor_cmd::SensorArgs),
     /// Render a synthetic RGB-D scene with ground truth into a TUM folder.
     Synth(synth_cmd::SynthArgs),
     /// Inspect live ROS topics (ros2cli is not on PyPI): list them or print their messages.
@@ -72,6 +75,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Record(args) => record_cmd::run(args),
         Command::Replay(args) => replay_cmd::run(args),
+        Command::Sensor(args) => sensor_cmd::run(args),
         Command::Synth(args) => synth_cmd::run(args),
         Command::Topic(args) => topic_cmd::run(args),
     };

@@ -247,11 +247,14 @@ pub fn compress_16zt(input: &[u16]) -> Option<Vec<u8>> {
         }
         last = cur;
     }
-    if stage {
-        out.push(ch + 0x0D);
-    }
+    // OpenNI's encoder writes the pending half byte before the pending run of unchanged pairs,
+    // which its own decoder then applies in the wrong order (the last pixels of a frame come out
+    // one step off); the run goes first here, which both decoders read correctly.
     if zeros != 0 {
         out.push(0xE0 + zeros);
+    }
+    if stage {
+        out.push(ch + 0x0D);
     }
     Some(out)
 }
@@ -360,6 +363,8 @@ mod tests {
         depth.extend((0..50).map(|i| 1000 + i));
         depth.extend([1000, 5000, 5003, 60000, 0, 0, 1, 65535, 65535]);
         depth.extend(std::iter::repeat_n(777, 301));
+        // Ends in a run of unchanged pairs with one half byte pending (the order OpenNI gets wrong).
+        depth.extend([776, 776, 776, 776, 775]);
         for len in [1, 2, 3, depth.len() - 1, depth.len()] {
             let packed = compress_16zt(&depth[..len]).unwrap();
             assert_eq!(
