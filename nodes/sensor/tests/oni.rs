@@ -240,6 +240,32 @@ fn a_cut_file_delivers_the_frames_before_the_cut_then_one_clear_error() {
     }
 }
 
+/// A record whose size field is damaged (4 GB claimed) ends the file with one error after the
+/// frames before it, without trying to allocate what it claims.
+#[test]
+fn a_damaged_record_size_is_an_error_not_an_allocation() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full.oni");
+    write(&full, DepthCodec::Uncompressed, true);
+    let mut bytes = std::fs::read(&full).unwrap();
+    let per_frame = (W * H * 5) as usize + 2 * 40;
+    let frame2 = bytes.len() - 28 - (FRAMES - 2) * per_frame;
+    assert_eq!(
+        &bytes[frame2..frame2 + 4],
+        b"NIR\0",
+        "frame 2's depth record"
+    );
+    bytes[frame2 + 16..frame2 + 20].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+    let bad = dir.path().join("bad_size.oni");
+    std::fs::write(&bad, &bytes).unwrap();
+    let (frames, errors) = drain(&mut RustOniSource::open(&bad, None).unwrap());
+    assert_eq!(frames.len(), 2);
+    assert!(
+        errors.len() == 1 && errors[0].contains(&format!("byte {frame2}")),
+        "{errors:?}"
+    );
+}
+
 #[test]
 fn not_an_oni_file_is_named() {
     let dir = tempfile::tempdir().unwrap();

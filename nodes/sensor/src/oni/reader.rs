@@ -69,6 +69,9 @@ pub struct OniReader {
     data_start: u64,
     pub depth: StreamInfo,
     pub color: StreamInfo,
+    /// File length at open: no record may claim more bytes than are left (a damaged size field
+    /// must be an error, not a multi-gigabyte allocation).
+    len: u64,
     done: bool,
     pending_depth: Option<(u64, Vec<u16>)>,
     pending_color: Option<(u64, Vec<[u8; 3]>)>,
@@ -78,9 +81,11 @@ impl OniReader {
     /// Opens `path` and reads the stream descriptions up to the first image.
     pub fn open(path: &Path) -> Result<Self, OniError> {
         let file = File::open(path).map_err(|e| OniError::io(path, e))?;
+        let len = file.metadata().map_err(|e| OniError::io(path, e))?.len();
         let mut r = Self {
             file: BufReader::new(file),
             path: path.to_path_buf(),
+            len,
             pos: 0,
             data_start: 0,
             depth: StreamInfo::default(),
@@ -309,15 +314,25 @@ impl OniReader {
         let mut raw = [0u8; RECORD_HEADER_SIZE];
         self.read_exact(&mut raw, at)?;
         let h = RecordHeader::decode(&raw, at)?;
-        let mut fields = vec![0u8; h.fields_size as usize - RECORD_HEADER_SIZE];
+        let n = h.fields_size as usize - RECORD_HEADER_SIZE;
+        self.check_room(n as u64, at)?;
+        let mut fields = vec![0u8; n];
         self.read_exact(&mut fields, at)?;
         Ok((h, fields))
     }
 
     fn read_payload(&mut self, size: u32, at: u64) -> Result<Vec<u8>, OniError> {
+        self.check_room(size as u64, at)?;
         let mut payload = vec![0u8; size as usize];
         self.read_exact(&mut payload, at)?;
         Ok(payload)
+    }
+
+    fn check_room(&self, n: u64, at: u64) -> Result<(), OniError> {
+        if self.pos.saturating_add(n) > self.len {
+            return Err(OniError::corrupt(at, END_OF_FILE));
+        }
+        Ok(())
     }
 
     fn read_exact(&mut self, buf: &mut [u8], at: u64) -> Result<(), OniError> {
