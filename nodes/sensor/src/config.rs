@@ -61,8 +61,9 @@ impl SourceKind {
 #[serde(default, deny_unknown_fields)]
 pub struct SensorConfig {
     pub source: SourceKind,
-    /// Dataset folder (tum), recording (oni), device URI (openni2) or scene name (synthetic).
-    /// Relative paths are taken from the working directory.
+    /// Dataset folder (tum), recording (oni), device URI (openni2: unset or empty = the first
+    /// device, `Dummy` = OpenNI2's test device) or scene name (synthetic). Relative paths are
+    /// taken from the working directory.
     pub path: Option<PathBuf>,
     /// Camera preset when the folder has no calibration.yaml and `intrinsics` is not set.
     pub intrinsics_preset: IntrinsicsPreset,
