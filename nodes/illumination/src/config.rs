@@ -18,7 +18,7 @@
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 5.0        # seconds, forgetting of the fit
-//!   change_ratio: 5.0         # residual ratio that restarts the filter (0 = never)
+//!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //! ```
 use crate::readout::{AmbientModel, Readout};
 use crate::transfer::TransferMode;
@@ -75,11 +75,12 @@ pub struct IlluminationConfig {
     /// Ambient part of the directional + ambient model (all readouts' intensity).
     pub ambient: AmbientModel,
     /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
-    /// normals the fit sees and `change_ratio` restarts it at a lamp switch (module `temporal`).
+    /// normals the fit sees and `restart_share` restarts it at a lamp switch (module `temporal`).
     pub time_constant: f64,
-    /// A frame whose residual under the filtered light exceeds its own fit's by this factor
-    /// restarts the filter (module `temporal`: a switched lamp); 0 = never.
-    pub change_ratio: f64,
+    /// A frame whose residual under the filtered light exceeds its own fit's by this share of
+    /// its intensity energy IcᵀIc restarts the filter (module `temporal`: a switched lamp);
+    /// 0 = never.
+    pub restart_share: f64,
     /// λ of the Tikhonov prior on the higher bands (module `solve`).
     pub regularization: f64,
 }
@@ -107,7 +108,7 @@ impl Default for IlluminationConfig {
             readout: Readout::DirectionalAmbient,
             ambient: AmbientModel::SkyGround,
             time_constant: 5.0,
-            change_ratio: 5.0,
+            restart_share: 0.2,
             regularization: 1e-3,
         }
     }
@@ -201,10 +202,10 @@ impl IlluminationConfig {
             "seconds, finite and not negative (0 disables the filter)",
         )?;
         check(
-            self.change_ratio.is_finite() && (self.change_ratio == 0.0 || self.change_ratio > 1.0),
-            "change_ratio",
-            self.change_ratio,
-            "a residual ratio above 1, or 0 to never restart",
+            (0.0..=1.0).contains(&self.restart_share),
+            "restart_share",
+            self.restart_share,
+            "a share of the frame's intensity energy in [0, 1] (0 = never restart)",
         )?;
         check(
             self.regularization.is_finite() && self.regularization >= 0.0,
@@ -251,7 +252,7 @@ mod tests {
             ("static_weight", |c| c.static_weight = 0.0),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
-            ("change_ratio", |c| c.change_ratio = 0.5),
+            ("restart_share", |c| c.restart_share = 1.5),
             ("regularization", |c| c.regularization = -1e-3),
         ];
         for (key, spoil) in cases {

@@ -59,7 +59,7 @@ impl LightEstimator {
             search: fibonacci_sphere(SEARCH_DIRECTIONS),
             temporal: TemporalFilter::new(
                 config.time_constant,
-                config.change_ratio,
+                config.restart_share,
                 config.regularization,
             ),
             config,

@@ -6,16 +6,18 @@
 //! samples barely moves the estimate.
 //!
 //! A long memory would make a switched lamp slow to follow, so the filter also restarts when a
-//! frame contradicts its history (ours): the frame's residual under the history's regularised
-//! light l_h, SSE_frame(l_h), against its residual under its own light l_f. While the light stays
-//! put both explain the frame about equally (the ratio stays near 1: l_h was fitted to other
-//! views, its residual grows a little with the view change); after a switch l_h predicts the
-//! wrong shading everywhere and the ratio jumps (true depth, 320×240, a 1 s history: 11.3 in the
-//! first frame of the desk lamp switch, at most 3.0 in the static desk, sphere and plant
-//! sequences). Above `change_ratio` (5) the history is dropped, so the new lamp is followed from
-//! its first frame on (the desk switch: 12° there instead of 41°) and τ can be long: 5 s instead
-//! of 0.1 s takes the median over the 16 static scene × lamp renders from 8.5° to 7.6°, p90 21.6°
-//! → 20.0° (tests/accuracy.rs). Everything is keyed by the frame stamps
+//! frame contradicts its history (ours): with l_h the history's regularised light and l_f the
+//! frame's own, the excess residual (SSE_frame(l_h) − SSE_frame(l_f)) / IcᵀIc is the share of the
+//! frame's intensity energy that the history mispredicts. Sensor noise adds to both residuals
+//! alike and cancels (a plain ratio of the two is pulled to 1 by noisy depth). While the light
+//! stays put the share stays small (l_h was fitted to other views); after a switch l_h predicts
+//! the wrong shading everywhere. Measured at 320×240 with a 1 s history: the first frame of the
+//! desk lamp switch 0.40 (true depth) / 0.30 (Kinect depth through fusion and the filter); static
+//! desk, plant sequences through the graph at most 0.09 (true depth: 0.26 once, where the view
+//! reaches new surfaces — a restart there only costs the history). Above `restart_share` (0.2)
+//! the history is dropped, so the new lamp is followed from its first frame on and τ can be long:
+//! 5 s instead of 0.1 s takes the median over the 16 static scene × lamp renders (true depth) from
+//! 8.5° to 7.6°, p90 21.6° → 20.0° (tests/accuracy.rs). Everything is keyed by the frame stamps
 //! and the frames' own content, so the graph and the one-process pipeline agree frame for frame.
 use crate::solve::NormalEquations;
 
@@ -23,19 +25,19 @@ use crate::solve::NormalEquations;
 #[derive(Debug, Clone, Default)]
 pub struct TemporalFilter {
     time_constant: f64,
-    change_ratio: f64,
+    restart_share: f64,
     regularization: f64,
     state: Option<(f64, NormalEquations)>,
 }
 
 impl TemporalFilter {
-    /// `time_constant` τ in seconds (0 keeps no memory); `change_ratio` the residual ratio above
+    /// `time_constant` τ in seconds (0 keeps no memory); `restart_share` the contradiction above
     /// which a frame restarts the history (0 = never), both light fits solved with
     /// `regularization` (module [`crate::solve`]).
-    pub fn new(time_constant: f64, change_ratio: f64, regularization: f64) -> Self {
+    pub fn new(time_constant: f64, restart_share: f64, regularization: f64) -> Self {
         Self {
             time_constant,
-            change_ratio,
+            restart_share,
             regularization,
             state: None,
         }
@@ -50,21 +52,23 @@ impl TemporalFilter {
         (-dt / self.time_constant).exp()
     }
 
-    /// SSE_frame(l_history) / SSE_frame(l_frame) on the luminance channel (module docs); 1 when
-    /// either fit has no solution (nothing to compare: keep the history).
+    /// (SSE_frame(l_history) − SSE_frame(l_frame)) / IcᵀIc on the luminance channel (module
+    /// docs): the share of the frame's intensity energy that the history mispredicts beyond the
+    /// frame's own fit; 0 when either fit has no solution (nothing to compare: keep the history).
     pub fn contradiction(&self, history: &NormalEquations, frame: &NormalEquations) -> f64 {
         let (Some(h), Some(f)) = (
             history.solve(self.regularization),
             frame.solve(self.regularization),
         ) else {
-            return 1.0;
+            return 0.0;
         };
         let own = frame.sse(0, &f.l[0].map(f64::from));
         let predicted = frame.sse(0, &h.l[0].map(f64::from));
-        if own > 0.0 && predicted.is_finite() {
-            predicted / own
+        let excess = (predicted - own) / frame.sq[0];
+        if excess.is_finite() {
+            excess
         } else {
-            1.0
+            0.0
         }
     }
 
@@ -74,8 +78,8 @@ impl TemporalFilter {
             Some((last, history)) => {
                 let factor = self.factor(stamp - last);
                 let changed = factor > 0.0
-                    && self.change_ratio > 0.0
-                    && self.contradiction(history, frame) > self.change_ratio;
+                    && self.restart_share > 0.0
+                    && self.contradiction(history, frame) > self.restart_share;
                 if changed {
                     0.0
                 } else {
@@ -158,11 +162,11 @@ mod tests {
         let lamp_a = Vec3::new(-0.5, -0.4, 0.77).normalize();
         let lamp_b = Vec3::new(0.6, 0.2, 0.77).normalize();
         let views = [Vec3::new(0.0, -1.0, 0.5), Vec3::new(0.5, -1.0, 0.5)];
-        let mut f = TemporalFilter::new(10.0, 3.0, 1e-3);
+        let mut f = TemporalFilter::new(10.0, 0.2, 1e-3);
         let history = f.update(0.0, &view(views[0], lamp_a)).clone();
         let same = f.contradiction(&history, &view(views[1], lamp_a));
         let switched = f.contradiction(&history, &view(views[1], lamp_b));
-        assert!(same < 2.0 && switched > 10.0, "{same} {switched}");
+        assert!(same < 0.02 && switched > 0.2, "{same} {switched}");
         let rows = history.rows;
         assert!(f.update(1.0 / 30.0, &view(views[1], lamp_a)).rows > 1.9 * rows * 0.99);
         let after = f.update(2.0 / 30.0, &view(views[1], lamp_b)).rows;

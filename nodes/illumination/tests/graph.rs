@@ -78,7 +78,7 @@ fn before() -> IlluminationConfig {
         bias: 0.01,
         static_weight: 1.0,
         time_constant: 0.1,
-        change_ratio: 0.0,
+        restart_share: 0.0,
         ..Default::default()
     }
 }

@@ -129,7 +129,8 @@ fn broken_buffers_are_errors_naming_the_part() {
 #[test]
 fn a_switched_lamp_is_followed_within_ten_frames() {
     // The Mitsuba geometry lit by our own transfer (T·l, albedo 0.6): lamp A for 10 frames,
-    // then lamp B. The filtered estimate must be within 5° of B 10 frames after the switch.
+    // then lamp B. The filter restarts at the switch (module `temporal`), so the estimate is
+    // within 1° of B from the switch's first frame on (measured: 0.0–0.1° every frame).
     let frames = mitsuba_frames(2);
     let mut stage = LightEstimator::new(IlluminationConfig::default()).unwrap();
     let (lamp_a, lamp_b) = (
@@ -153,10 +154,9 @@ fn a_switched_lamp_is_followed_within_ten_frames() {
         last.push(angle_deg(e.dominant_direction_world, lamp));
     }
     eprintln!("error to the active lamp per frame: {last:.1?}");
-    assert!(last[9] < 5.0, "lamp A: {}", last[9]);
+    assert!(last[9] < 1.0, "lamp A: {}", last[9]);
     assert!(
-        last[19] < 5.0,
-        "lamp B 10 frames after the switch: {}",
-        last[19]
+        last[10..].iter().all(|&e| e < 1.0),
+        "lamp B from the switch on: {last:?}"
     );
 }

@@ -21,7 +21,7 @@ fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
     let search = fibonacci_sphere(2048);
     let mut filter = TemporalFilter::new(
         config.time_constant,
-        config.change_ratio,
+        config.restart_share,
         config.regularization,
     );
     let mut out: [Vec<f32>; 3] = Default::default();
