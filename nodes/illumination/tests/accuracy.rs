@@ -1,10 +1,15 @@
 //! Per scene × lamp accuracy of the stage on the evaluation suite's renders
 //! (`target/eval-cache/`, written by `arlight eval --suite default`), true poses and true depth
 //! (`depth_gt/`) at 320×240: the illumination stage alone, without fusion's or the filter's
-//! errors. `table` prints median / p90 per variant (release, `--ignored --nocapture`).
+//! errors. `table` prints median / p90 per variant (release, `--ignored --nocapture`; more
+//! variants as `VARIANTS='time_constant: 0.1, restart_share: 0.0;sample_radius: 0.5'`),
+//! `contradictions` the temporal filter's restart measure per frame (`SEQUENCES=a,b`); the one
+//! non-ignored test renders its own frames and asserts the gain of the long history.
 mod common;
 
 use arlight_illumination::IlluminationConfig;
+use arlight_synth::DepthNoise;
+use common::graph::{synthetic_frames, through_graph};
 use common::{quantile, stage_errors, tum_frames};
 use std::path::PathBuf;
 
@@ -82,43 +87,59 @@ fn table() {
     }
 }
 
-/// The temporal filter's contradiction ratio per frame (module `temporal`), history kept.
+/// The temporal filter's contradiction per frame (module `temporal`), history kept, on true
+/// depth and through fusion and the depth filter (Kinect depth), 320×240.
 #[test]
 #[ignore = "measurement: needs target/eval-cache"]
-fn ratios() {
+fn contradictions() {
     use arlight_illumination::temporal::TemporalFilter;
-    use arlight_illumination::LightEstimator;
+    use arlight_illumination::{LightEstimator, NormalEquations};
     let config = IlluminationConfig::default();
     let stage = LightEstimator::new(config).unwrap();
-    for name in [
-        "desk_switch_48f_kinect_4spp",
-        "desk_left_24f_kinect_4spp",
-        "sphere_right_24f_kinect_4spp",
-        "plant_leaves_view_right_24f_kinect_4spp",
-    ] {
-        let dir = cache("", "").parent().unwrap().join(name);
-        let mut filter = TemporalFilter::new(1.0, 0.0, config.regularization);
-        let mut r = Vec::new();
-        for f in tum_frames(&dir, "depth_gt", 1) {
-            let f = f.perfect();
-            let eq = stage.frame_equations(&f.gr, &[]).unwrap();
-            if let Some(h) = filter_state(&mut filter, f.stamp, &eq) {
-                r.push(filter.contradiction(&h, &eq));
+    for name in std::env::var("SEQUENCES").unwrap_or_default().split(',') {
+        let raw = tum_frames(&cache("", "").with_file_name(name), "depth", 1);
+        let truth: Vec<_> = tum_frames(&cache("", "").with_file_name(name), "depth_gt", 1)
+            .iter()
+            .map(|f| f.perfect())
+            .collect();
+        for (kind, frames) in [("true", truth), ("graph", through_graph(&raw, true))] {
+            let mut history: Option<NormalEquations> = None;
+            let mut c = Vec::new();
+            let mut filter = TemporalFilter::new(1.0, 0.0, config.regularization);
+            for f in &frames {
+                let eq = stage.frame_equations(&f.gr, &[]).unwrap();
+                if let Some(h) = &history {
+                    c.push(filter.contradiction(h, &eq));
+                }
+                history = Some(filter.update(f.stamp, &eq).clone());
             }
+            eprintln!("{name} {kind}: {c:.3?}");
         }
-        eprintln!("{name}: {r:.2?}");
     }
 }
 
-fn filter_state(
-    filter: &mut arlight_illumination::temporal::TemporalFilter,
-    stamp: f64,
-    eq: &arlight_illumination::NormalEquations,
-) -> Option<arlight_illumination::NormalEquations> {
-    let before = filter
-        .update(stamp, &arlight_illumination::NormalEquations::default())
-        .clone();
-    let out = (before.rows > 0.0).then(|| before.clone());
-    filter.update(stamp, eq);
-    out
+/// The clutter scene rendered under two lamps (true depth and poses, 320×240, 24 frames: about
+/// 13 s in release): the default filter (5 s world-space history with restarts) against the
+/// previous 0.1 s one. Measured (median / p90 °): left 4.8 / 6.5 (before 6.3 / 12.9),
+/// front_left 5.5 / 7.9 (before 7.0 / 15.3).
+#[test]
+fn a_long_history_beats_the_previous_filter() {
+    let before = IlluminationConfig {
+        time_constant: 0.1,
+        restart_share: 0.0,
+        ..Default::default()
+    };
+    for (scene, lamp, goal) in [("clutter", "left", 5.5), ("clutter", "front_left", 6.0)] {
+        let frames: Vec<_> = synthetic_frames(scene, lamp, 24, 1, DepthNoise::None)
+            .iter()
+            .map(|f| f.perfect())
+            .collect();
+        let now = stage_errors(&frames, IlluminationConfig::default());
+        let was = stage_errors(&frames, before);
+        let (m, p) = (quantile(&now, 0.5), quantile(&now, 0.9));
+        let (wm, wp) = (quantile(&was, 0.5), quantile(&was, 0.9));
+        eprintln!("{scene}/{lamp}: {m:.1} / {p:.1} (before {wm:.1} / {wp:.1})");
+        assert!(m < goal, "{scene}: median {m}° (p90 {p}°)");
+        assert!(m < wm && p < wp, "{scene}: no better than before");
+    }
 }

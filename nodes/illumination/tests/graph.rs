@@ -8,15 +8,17 @@
 //!
 //! | variant                | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
 //! |------------------------|------------------|------------------|--------------------|------------------|----------------|
-//! | default                | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 16.0 / 16.9      | 9.8 / 12.1     |
-//! | band1 readout (paper)  | 56.6 / 62.9      | 53.1 / 61.0      | 54.2 / 63.7        | 42.7 / 48.5      | 49.3 / 61.0    |
+//! | default                | 13.3 / 14.0      | 9.4 / 10.3       | 15.9 / 16.3        | 15.8 / 16.0      | 9.5 / 10.3     |
+//! | band1 readout (paper)  | 54.0 / 56.6      | 52.9 / 54.0      | 52.7 / 64.4        | 37.7 / 42.5      | 46.4 / 49.8    |
+//! | 0.1 s filter           | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 16.0 / 16.9      | 9.8 / 12.1     |
 //! | before                 | 11.2 / 20.5      | 8.0 / 9.2        | 24.1 / 53.0        | 27.2 / 29.4      | 45.1 / 61.9    |
 //! | + normal_radius 1 cm   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 21.2 / 22.7      | 39.1 / 54.3    |
 //! | + max_edge 0.005       | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 17.4 / 18.2      | 16.3 / 26.5    |
 //! | + bias 3 cm            | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 17.1 / 17.8      | 12.3 / 21.8    |
 //!
-//! (default = the last row + static_weight 4; "before" = ±1-pixel normals and edges,
-//! max_edge 0.02, bias 1 cm, no Static preference.)
+//! (default = the last row + static_weight 4 + the 5 s filter with restarts of module
+//! `temporal`; "0.1 s filter" = the previous default, τ = 0.1 s without restarts; "before" =
+//! ±1-pixel normals and edges, max_edge 0.02, bias 1 cm, no Static preference, the 0.1 s filter.)
 //!
 //! Resolution itself costs nothing (true depth: 8.0° at 640 vs 11.2° at 160). What is left on
 //! the sphere is the depth filter's: with true depth the sphere gives 5.8° / 7.1°, through the
@@ -59,6 +61,14 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
             "band1 readout",
             IlluminationConfig {
                 readout: Readout::Band1,
+                ..base
+            },
+        ),
+        (
+            "0.1 s filter",
+            IlluminationConfig {
+                time_constant: 0.1,
+                restart_share: 0.0,
                 ..base
             },
         ),
