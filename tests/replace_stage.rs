@@ -1,5 +1,6 @@
 //! Any stage is replaceable: record the stage outputs a live graph gives the illumination node
-//! (`filter/gbuffer` = Gr and `fusion/aux_gbuffers`), then replay that bag into an illumination
+//! (`filter/gbuffer` = Gr, `fusion/aux_gbuffers`, and `fusion/status`, which says which frames
+//! made a new auxiliary set), then replay that bag into an illumination
 //! node alone, in a fresh namespace — the light estimates are the live run's, frame for frame.
 //! A user's node (or their own illumination) drops in the same way.
 mod common;
@@ -74,12 +75,13 @@ fn illumination_alone_on_a_recorded_bag_gives_the_live_estimates() {
     );
     let _filter = start_node(&live, &["node", "depth_filter", "--ros-args"]);
     let _illumination = start_node(&live, &["node", "illumination", "--ros-args"]);
-    let (gr, aux) = (
+    let (gr, aux, status) = (
         format!("/{live}/filter/gbuffer"),
         format!("/{live}/fusion/aux_gbuffers"),
+        format!("/{live}/fusion/status"),
     );
     let mut recorder = Command::new(env!("CARGO_BIN_EXE_arlight"))
-        .args(["record", "-o", bag.to_str().unwrap(), &gr, &aux])
+        .args(["record", "-o", bag.to_str().unwrap(), &gr, &aux, &status])
         .stdout(Stdio::null())
         .stderr(Stdio::inherit())
         .spawn()
@@ -107,6 +109,7 @@ fn illumination_alone_on_a_recorded_bag_gives_the_live_estimates() {
             "1",
         ])
         .args(["--remap", &remap(&gr), "--remap", &remap(&aux)])
+        .args(["--remap", &remap(&status)])
         .stdout(Stdio::null())
         .stderr(Stdio::inherit())
         .spawn()

@@ -15,3 +15,4 @@ float32 rmse             # point-to-plane RMS residual, metres
 float32 inlier_ratio     # associated pairs over valid pixels at full resolution
 float64 condition        # largest lambda_max/lambda_min of the 6x6 systems (inf when singular)
 bool integrated          # whether this frame was fused into V
+bool aux_updated          # fusion/aux_gbuffers carries a new set with this frame's stamp

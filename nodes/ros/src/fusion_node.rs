@@ -191,6 +191,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 inlier_ratio: icp.map_or(0.0, |r| r.inlier_ratio),
                 condition: icp.map_or(0.0, |r| r.condition),
                 integrated: out.status.integrates(),
+                aux_updated: !out.aux.is_empty(),
             })?;
             if !matches!(
                 out.status,

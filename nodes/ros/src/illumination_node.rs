@@ -12,9 +12,13 @@ use arlight_core::{frames, sh, GBuffer};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// How long a Gr waits for its frame's status and auxiliary set before it is estimated with the
+/// newest earlier set (a fusion node that stopped, a lost message).
+const AUX_PATIENCE: Duration = Duration::from_secs(5);
 
 /// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
 const ENV_WIDTH: u32 = 128;
@@ -55,6 +59,13 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     // the one-process pipeline does, however far fusion has run ahead of the depth filter.
     let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
     let mut aux_in_use = None;
+    // fusion/status says per frame whether an auxiliary set of that stamp is coming: a Gr waits
+    // for its frame's status (and that set) while a fusion node runs.
+    let mut status_sub = sn
+        .node
+        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
+    let mut aux_due: BTreeMap<i64, bool> = BTreeMap::new();
+    let mut waiting: VecDeque<(Instant, arlight_msgs::msg::GBuffer)> = VecDeque::new();
     tracing::info!(node = %sn.name(), "illumination node started");
 
     while !sn.shutting_down() {
@@ -78,7 +89,31 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
             }
         }
+        while let Some(Some(m)) = status_sub.next().now_or_never() {
+            aux_due.insert(stamp_ns(&m.header.stamp), m.aux_updated);
+        }
         while let Some(Some(m)) = gr_sub.next().now_or_never() {
+            waiting.push_back((Instant::now(), m));
+        }
+        let fusion_up = sn.has_publisher("fusion/status");
+        while let Some((since, m)) = waiting.front() {
+            let s = stamp_ns(&m.header.stamp);
+            let ready = match aux_due.get(&s) {
+                _ if !fusion_up => true,
+                Some(false) => true,
+                Some(true) => aux_sets.contains_key(&s),
+                None => false,
+            };
+            if !ready && since.elapsed() < AUX_PATIENCE {
+                break;
+            }
+            if !ready {
+                tracing::warn!("Gr of {s} ns: its frame's auxiliary buffers did not arrive within {AUX_PATIENCE:?}; using the newest earlier set");
+            }
+            let Some((_, m)) = waiting.pop_front() else {
+                break;
+            };
+            aux_due = aux_due.split_off(&s);
             let (gr, stamp) = match convert::gbuffer_from_msg(&m) {
                 Ok(g) => g,
                 Err(e) => {
