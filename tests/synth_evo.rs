@@ -82,5 +82,8 @@ fn evo_reads_the_written_trajectory_to_the_same_poses() {
         .map(|v| v.trim().parse().unwrap())
         .unwrap_or_else(|| panic!("no ATE rmse in {text}"));
     assert_eq!(rmse, 0.0, "{text}");
-    assert!(text.starts_with("4 of 4 estimated poses associated"), "{text}");
+    assert!(
+        text.starts_with("4 of 4 estimated poses associated"),
+        "{text}"
+    );
 }
