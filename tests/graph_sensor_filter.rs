@@ -132,3 +132,75 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
         );
     }
 }
+
+/// `stamps: now`: the sensor stamps each frame with the time it publishes it, not the
+/// recording's (Mitsuba's stamps are from 2023), and depth and color of a frame share it.
+#[test]
+fn sensor_stamps_now_by_parameter() {
+    let ns = format!("stamps_now_{}", std::process::id());
+    let mut n = node("stamps_observer");
+    let q = qos::lossless();
+    let mut color = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(
+            &format!("/{ns}/camera/color/image_raw"),
+            q.clone(),
+        )
+        .unwrap();
+    let mut depth = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&format!("/{ns}/camera/depth/image"), q)
+        .unwrap();
+    let path = format!("path:={MITSUBA}");
+    let _sensor = start(
+        &ns,
+        &[
+            "node",
+            "sensor",
+            "--ros-args",
+            "-p",
+            &path,
+            "-p",
+            "rate:=fixed",
+            "-p",
+            "fixed_rate_hz:=10.0",
+            "-p",
+            "reliable:=true",
+            "-p",
+            "wait_for_subscribers:=1",
+            "-p",
+            "stamps:=now",
+        ],
+    );
+    let c = common::next_message(
+        &mut [&mut n],
+        &mut color,
+        Duration::from_secs(60),
+        "a color frame",
+    );
+    let d = common::next_message(
+        &mut [&mut n],
+        &mut depth,
+        Duration::from_secs(60),
+        "a depth frame",
+    );
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    let secs = |t: &r2r::builtin_interfaces::msg::Time| t.sec as f64 + t.nanosec as f64 * 1e-9;
+    assert!(
+        (now - secs(&c.header.stamp)).abs() < 30.0,
+        "color stamp {:?} vs now {now}",
+        c.header.stamp
+    );
+    assert_eq!(
+        c.header.stamp, d.header.stamp,
+        "depth and color of a frame share the stamp"
+    );
+    assert!(tum_stamps()
+        .iter()
+        .all(|&t| t != convert_ns(&c.header.stamp)));
+}
+
+fn convert_ns(t: &r2r::builtin_interfaces::msg::Time) -> i64 {
+    arlight_ros::sync::stamp_ns(t)
+}

@@ -7,7 +7,7 @@ use crate::runner::{self, NodeError, StageNode};
 use crate::{convert, qos};
 use arlight_core::frames;
 use arlight_sensor::playback::{Playback, PlaybackStats, Step};
-use arlight_sensor::{open_source, Pace, RgbdFrame, SensorConfig};
+use arlight_sensor::{open_source, Pace, RgbdFrame, SensorConfig, StampSource};
 use futures::{FutureExt, StreamExt};
 use r2r::{geometry_msgs, sensor_msgs, std_msgs, Publisher};
 use std::path::Path;
@@ -148,6 +148,12 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
         }
         if sn.shutting_down() {
             break;
+        }
+        let mut frame = frame;
+        if cfg.stamps == StampSource::Now {
+            frame.stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(frame.stamp, |d| d.as_secs_f64());
         }
         publish(&out, &playback.source().intrinsics(), &frame, &cfg)?;
         if held {

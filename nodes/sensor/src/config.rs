@@ -98,6 +98,19 @@ pub struct SensorConfig {
     pub openni2: VideoModeOptions,
     /// Player of `source: oni` files.
     pub oni_reader: OniReaderKind,
+    /// Stamps of the published messages: the source's own (recordings keep their timeline, so
+    /// ground truth and bags line up) or the time of publishing (`now`, for graphs that mix a
+    /// replayed recording with live data or tf lookups against the wall clock).
+    pub stamps: StampSource,
+}
+
+/// `sensor.stamps`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StampSource {
+    #[default]
+    Source,
+    Now,
 }
 
 impl Default for SensorConfig {
@@ -120,6 +133,7 @@ impl Default for SensorConfig {
             synthetic: SyntheticOptions::default(),
             openni2: VideoModeOptions::default(),
             oni_reader: OniReaderKind::Auto,
+            stamps: StampSource::Source,
         }
     }
 }
