@@ -60,10 +60,11 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
     let mut aux_in_use = None;
     // fusion/status says per frame whether an auxiliary set of that stamp is coming: a Gr waits
-    // for its frame's status (and that set) while a fusion node runs.
+    // for its frame's status (and that set) while a fusion node runs. Keep-all, so no status is
+    // pushed out of a short reader history while this node is busy estimating.
     let mut status_sub = sn
         .node
-        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::stage_output())?;
+        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
     let mut aux_due: BTreeMap<i64, bool> = BTreeMap::new();
     let mut waiting: VecDeque<(Instant, arlight_msgs::msg::GBuffer)> = VecDeque::new();
     tracing::info!(node = %sn.name(), "illumination node started");
