@@ -5,6 +5,8 @@
 //! held to UDP (`FASTDDS_BUILTIN_TRANSPORTS=UDPv4`: no shared memory, which
 //! would bypass the network between processes of one machine). The light estimate must still
 //! arrive — the settings the README gives for a sensor on a robot and the rest on a GPU box.
+mod common;
+
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
@@ -113,27 +115,9 @@ fn light_estimate_arrives_with_the_sensor_on_another_host() {
     let _fusion = stage("fusion", &["-p", "volume.resolution:=128"]);
     let _filter = stage("depth_filter", &[]);
     let _illumination = stage("illumination", &[]);
-    let path = format!("path:={MITSUBA}");
-    let _sensor = Remote::start(
-        &hosts.a,
-        gpu_box,
-        &[
-            "node",
-            "sensor",
-            "--ros-args",
-            "-p",
-            &path,
-            "-p",
-            "rate:=fixed",
-            "-p",
-            "fixed_rate_hz:=5.0",
-            "-p",
-            "reliable:=true",
-            "-p",
-            "wait_for_subscribers:=2",
-        ],
-        Stdio::null(),
-    );
+    let sensor_args = common::sensor_args(MITSUBA, 5.0, 2, &[]);
+    let sensor_args: Vec<&str> = sensor_args.iter().map(String::as_str).collect();
+    let _sensor = Remote::start(&hosts.a, gpu_box, &sensor_args, Stdio::null());
     let started = Instant::now();
     let mut listener = Remote::start(
         &hosts.b,

@@ -149,27 +149,8 @@ fn sensor_stamps_now_by_parameter() {
     let mut depth = n
         .subscribe::<r2r::sensor_msgs::msg::Image>(&format!("/{ns}/camera/depth/image"), q)
         .unwrap();
-    let path = format!("path:={MITSUBA}");
-    let _sensor = start(
-        &ns,
-        &[
-            "node",
-            "sensor",
-            "--ros-args",
-            "-p",
-            &path,
-            "-p",
-            "rate:=fixed",
-            "-p",
-            "fixed_rate_hz:=10.0",
-            "-p",
-            "reliable:=true",
-            "-p",
-            "wait_for_subscribers:=1",
-            "-p",
-            "stamps:=now",
-        ],
-    );
+    let args = common::sensor_args(MITSUBA, 10.0, 1, &["stamps:=now"]);
+    let _sensor = start(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
     let c = common::next_message(
         &mut [&mut n],
         &mut color,

@@ -85,30 +85,30 @@ pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
     NodeProc(cmd.spawn().expect("start arlight node"))
 }
 
-/// Starts the sensor node in `/ns` playing the TUM folder `folder` losslessly at `rate_hz`,
-/// holding the first frame until `wait_for` subscribers listen.
-pub fn start_sensor(ns: &str, folder: &str, rate_hz: f64, wait_for: usize) -> NodeProc {
-    let (path, rate, wait) = (
+/// `arlight` arguments of a sensor node playing the TUM folder `folder` losslessly at `rate_hz`,
+/// holding the first frame until `wait_for` subscribers listen; `extra` parameters follow.
+pub fn sensor_args(folder: &str, rate_hz: f64, wait_for: usize, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = ["node", "sensor", "--ros-args"].map(String::from).to_vec();
+    let params = [
         format!("path:={folder}"),
+        "rate:=fixed".into(),
         format!("fixed_rate_hz:={rate_hz}"),
+        "reliable:=true".into(),
         format!("wait_for_subscribers:={wait_for}"),
-    );
-    start_node(
-        ns,
-        &[
-            "node",
-            "sensor",
-            "--ros-args",
-            "-p",
-            &path,
-            "-p",
-            "rate:=fixed",
-            "-p",
-            &rate,
-            "-p",
-            "reliable:=true",
-            "-p",
-            &wait,
-        ],
-    )
+    ];
+    for p in params
+        .iter()
+        .map(String::as_str)
+        .chain(extra.iter().copied())
+    {
+        args.push("-p".into());
+        args.push(p.into());
+    }
+    args
+}
+
+/// Starts the sensor node of [`sensor_args`] in `/ns`.
+pub fn start_sensor(ns: &str, folder: &str, rate_hz: f64, wait_for: usize) -> NodeProc {
+    let args = sensor_args(folder, rate_hz, wait_for, &[]);
+    start_node(ns, &args.iter().map(String::as_str).collect::<Vec<_>>())
 }
