@@ -19,34 +19,19 @@ fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
             "merge.lambda_d:=0.03",
         ],
     );
-    let python = std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)");
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/python/get_parameters.py"
-    );
     let node = format!("/{ns}/depth_filter");
-    let out = Command::new(python)
-        .args([
-            script,
-            &node,
+    let got = rclpy(
+        "get_parameters.py",
+        &node,
+        &[
             "40",
             "merge.lambda_d",
             "merge.k",
             "merge.lambda_i",
             "denoise.k",
             "cleanup.k",
-        ])
-        .output()
-        .expect("run python");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{text} {}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let got: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     let v = &got["values"];
     assert!(
         (v["merge.lambda_d"].as_f64().unwrap() - 0.03).abs() < 1e-9,
@@ -81,32 +66,17 @@ fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
 fn run_time_changes_are_applied_or_refused_and_restored() {
     let ns = format!("param_live_{}", std::process::id());
     let _filter = start_node(&ns, &["node", "depth_filter", "--ros-args"]);
-    let python = std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)");
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/python/set_parameters.py"
-    );
     let node = format!("/{ns}/depth_filter");
-    let out = Command::new(python)
-        .args([
-            script,
-            &node,
+    let got = rclpy(
+        "set_parameters.py",
+        &node,
+        &[
             "60",
             "merge.lambda_d=0.04",
             "merge.k=0",
             "denoise.k=\"eight\"",
-        ])
-        .output()
-        .expect("run python");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{text} {}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let got: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     let v = &got["values"];
     assert!(
         (v["merge.lambda_d"].as_f64().unwrap() - 0.04).abs() < 1e-9,
@@ -117,4 +87,26 @@ fn run_time_changes_are_applied_or_refused_and_restored() {
         "impossible value refused, paper value restored: {v}"
     );
     assert_eq!(v["denoise.k"], 8, "wrong type refused: {v}");
+}
+
+/// Runs `tests/python/SCRIPT NODE ARGS…` with the prefix's Python (rclpy) and parses the JSON it
+/// prints.
+fn rclpy(script: &str, node: &str, args: &[&str]) -> serde_json::Value {
+    let python = std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)");
+    let script = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new(python)
+        .arg(script)
+        .arg(node)
+        .args(args)
+        .output()
+        .expect("run python");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(text.trim()).unwrap()
 }
