@@ -1,7 +1,7 @@
 //! `arlight record`, `replay` and `bag` through the ROS graph, checked from outside: the bag
 //! opens with the `rosbags` and `mcap` Python packages (same topics, types, counts, pixels),
-//! replay reproduces count, stamps and bytes, nothing is lost under load, and damaged bags give
-//! errors that name the file and the fix.
+//! replay reproduces count, stamps and bytes, and nothing is lost under load (damaged and
+//! foreign bags: tests/bag_interop.rs).
 mod bag_support;
 mod common;
 
