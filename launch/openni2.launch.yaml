@@ -17,5 +17,5 @@ launch:
         - {name: source, value: openni2}
         - {name: path, value: "$(var device)"}
         - {name: rate, value: real_time}
-        - {name: reliable, value: false}
+        - {name: qos, value: reliable}
         - {name: wait_for_subscribers, value: 0}

@@ -31,5 +31,5 @@ launch:
       param:
         - {name: path, value: "$(var scene)"}
         - {name: synthetic.light, value: "$(var light)"}
-        - {name: reliable, value: true}
+        - {name: qos, value: lossless}
         - {name: wait_for_subscribers, value: 2}

@@ -6,7 +6,7 @@ launch:
   - arg: {name: config, default: "$(dirname)/../config/tum.yaml", description: "parameter file"}
   - arg: {name: rate, default: real_time, description: "real_time, fixed, as_fast_as_possible or single_step"}
   - arg: {name: fixed_rate_hz, default: "5.0", description: "frames per second with rate:=fixed"}
-  - arg: {name: reliable, default: "true", description: "lossless camera topics: slower stages queue frames instead of losing them"}
+  - arg: {name: qos, default: lossless, description: "camera QoS: lossless (slower stages queue frames instead of losing them), reliable (keep last 10) or sensor_data"}
   - arg: {name: namespace, default: "", description: "namespace of every node and topic"}
   - node: {pkg: arlight, exec: fusion, namespace: "$(var namespace)", args: "--config $(var config)"}
   - node: {pkg: arlight, exec: depth_filter, namespace: "$(var namespace)", args: "--config $(var config)"}
@@ -21,5 +21,5 @@ launch:
         - {name: path, value: "$(var path)"}
         - {name: rate, value: "$(var rate)"}
         - {name: fixed_rate_hz, value: "$(var fixed_rate_hz)"}
-        - {name: reliable, value: "$(var reliable)"}
+        - {name: qos, value: "$(var qos)"}
         - {name: wait_for_subscribers, value: 2}  # fusion and the depth filter

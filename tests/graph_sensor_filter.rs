@@ -185,3 +185,58 @@ fn sensor_stamps_now_by_parameter() {
 fn convert_ns(t: &r2r::builtin_interfaces::msg::Time) -> i64 {
     arlight_ros::sync::stamp_ns(t)
 }
+
+/// The camera topics' offered QoS per `sensor.qos`: by default reliable keep-last-10 like
+/// openni2_camera, so a subscriber with ROS's default QoS (reliable) receives frames; best effort
+/// with `qos:=sensor_data`.
+#[test]
+fn camera_qos_is_reliable_by_default_like_openni2_camera() {
+    // Discovery carries reliability and durability, not history (rmw reports it as Unknown).
+    use r2r::qos::ReliabilityPolicy;
+    for (param, reliability) in [
+        (None, ReliabilityPolicy::Reliable),
+        (Some("qos:=sensor_data"), ReliabilityPolicy::BestEffort),
+    ] {
+        let ns = format!("camera_qos_{}_{}", std::process::id(), param.is_some());
+        let topic = format!("/{ns}/camera/color/image_raw");
+        let mut n = node("qos_observer");
+        // Reliable default-QoS subscriber, as `ros2 topic echo` or rviz would make it; it
+        // matches only a reliable publisher, a best-effort one is still listed.
+        let mut color = n
+            .subscribe::<r2r::sensor_msgs::msg::Image>(&topic, r2r::QosProfile::default())
+            .unwrap();
+        let mut args = vec!["node".to_string(), "sensor".into(), "--ros-args".into()];
+        let folder = format!("path:={MITSUBA}");
+        let fixed = [
+            "rate:=fixed",
+            "fixed_rate_hz:=10.0",
+            "wait_for_subscribers:=1",
+        ];
+        for p in std::iter::once(folder.as_str()).chain(fixed).chain(param) {
+            args.extend(["-p".to_string(), p.to_string()]);
+        }
+        let _sensor = start(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
+        let deadline = std::time::Instant::now() + Duration::from_secs(60);
+        let offered = loop {
+            let info = n.get_publishers_info_by_topic(&topic, false).unwrap();
+            if let Some(p) = info.into_iter().next() {
+                break p.qos_profile;
+            }
+            assert!(std::time::Instant::now() < deadline, "no camera publisher");
+            n.spin_once(Duration::from_millis(20));
+        };
+        assert_eq!(offered.reliability, reliability, "{param:?}");
+        if param.is_none() {
+            let image = common::next_message(
+                &mut [&mut n],
+                &mut color,
+                Duration::from_secs(60),
+                "a color frame on a default-QoS subscription",
+            );
+            assert_eq!(
+                (image.width, image.height, image.encoding.as_str()),
+                (640, 480, "rgb8")
+            );
+        }
+    }
+}

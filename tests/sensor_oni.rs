@@ -92,7 +92,7 @@ fn plays_through_the_node(reader: &str) {
             "-p",
             "fixed_rate_hz:=20.0",
             "-p",
-            "reliable:=true",
+            "qos:=lossless",
             "-p",
             "wait_for_subscribers:=1",
         ],

@@ -93,7 +93,7 @@ pub fn sensor_args(folder: &str, rate_hz: f64, wait_for: usize, extra: &[&str]) 
         format!("path:={folder}"),
         "rate:=fixed".into(),
         format!("fixed_rate_hz:={rate_hz}"),
-        "reliable:=true".into(),
+        "qos:=lossless".into(),
         format!("wait_for_subscribers:={wait_for}"),
     ];
     for p in params

@@ -1,11 +1,28 @@
-//! QoS per topic class. Camera streams use ROS's sensor-data profile (best effort, keep last 5),
-//! as openni2_camera and every driver do: a late frame is worth less than the next one. Stage
+//! QoS per topic class. Camera streams are reliable keep-last-10 by default, as openni2_camera
+//! offers them (rclcpp's default profile, which every default subscriber matches), with ROS's
+//! sensor-data profile (best effort) and a lossless keep-all profile by parameter. Stage
 //! outputs that a consumer must not miss (G-buffers, light estimates) are reliable with a short
 //! history, so a slow stage drops old frames instead of blocking the producer. Calibration and
 //! ground truth that a late joiner needs are transient-local.
 use r2r::QosProfile;
 
-/// Camera images and camera_info from the sensor driver.
+/// Camera images and camera_info from the sensor driver, per `sensor.qos`.
+pub fn camera(q: arlight_sensor::CameraQos) -> QosProfile {
+    use arlight_sensor::CameraQos;
+    match q {
+        CameraQos::Reliable => reliable(),
+        CameraQos::SensorData => sensor_data(),
+        CameraQos::Lossless => lossless(),
+    }
+}
+
+/// rclcpp's default profile (reliable, keep last 10, volatile): what openni2_camera and
+/// image_transport publish with, and what a subscriber with default QoS asks for.
+pub fn reliable() -> QosProfile {
+    QosProfile::default().keep_last(10).reliable().volatile()
+}
+
+/// ROS's sensor-data profile (best effort, keep last 5): a late frame is worth less than the next.
 pub const fn sensor_data() -> QosProfile {
     QosProfile::sensor_data()
 }
@@ -20,7 +37,7 @@ pub const fn stage_output() -> QosProfile {
         .transient_local()
 }
 
-/// Camera topics of a recording played for processing (`sensor.reliable: true`): reliable and
+/// Camera topics of a recording played for processing (`sensor.qos: lossless`): reliable and
 /// keep-all, so a slow subscriber delays the publisher instead of losing frames (DDS's own back
 /// pressure). Not for live sensors, where the next frame is worth more than a late one.
 pub fn lossless() -> QosProfile {

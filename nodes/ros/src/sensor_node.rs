@@ -82,11 +82,7 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     })?;
     let frames = source.len_hint();
     let mut playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
-    let camera_qos = if cfg.reliable {
-        qos::lossless()
-    } else {
-        qos::sensor_data()
-    };
+    let camera_qos = qos::camera(cfg.qos);
     let n = &mut sn.node;
     let out = Outputs {
         color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,

@@ -84,9 +84,13 @@ pub struct SensorConfig {
     pub color_frame_id: String,
     /// Depth is registered to color, so by default both share the color optical frame.
     pub depth_frame_id: String,
-    /// Camera topics with reliable QoS instead of ROS's sensor-data profile (best effort): for
-    /// recording and for `rate: as_fast_as_possible` pipelines that must not lose a frame.
-    pub reliable: bool,
+    /// QoS of the camera topics. `reliable` (the default) is what openni2_camera offers (rclcpp's
+    /// default profile: reliable, keep last 10, volatile), so `ros2 topic echo`, rviz and
+    /// image_transport subscribers with default QoS match; `sensor_data` is ROS's best-effort
+    /// keep-last-5 profile for lossy links; `lossless` (reliable, keep all) makes a slower
+    /// subscriber delay the publisher instead of losing frames — for recordings processed
+    /// frame by frame and for the demo.
+    pub qos: CameraQos,
     /// Hold each frame until some camera topic has at least this many subscribers and the counts
     /// have settled (0.5 s unchanged), so a graph that is still starting loses nothing
     /// (0 = publish regardless).
@@ -102,6 +106,16 @@ pub struct SensorConfig {
     /// ground truth and bags line up) or the time of publishing (`now`, for graphs that mix a
     /// replayed recording with live data or tf lookups against the wall clock).
     pub stamps: StampSource,
+}
+
+/// `sensor.qos`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraQos {
+    #[default]
+    Reliable,
+    SensorData,
+    Lossless,
 }
 
 /// `sensor.stamps`.
@@ -128,7 +142,7 @@ impl Default for SensorConfig {
             loop_playback: false,
             color_frame_id: frames::CAMERA_OPTICAL.into(),
             depth_frame_id: frames::CAMERA_OPTICAL.into(),
-            reliable: false,
+            qos: CameraQos::Reliable,
             wait_for_subscribers: 0,
             synthetic: SyntheticOptions::default(),
             openni2: VideoModeOptions::default(),

@@ -23,7 +23,7 @@ pub mod playback;
 pub mod synthetic;
 pub mod tum;
 
-pub use config::{open_source, OniReaderKind, SensorConfig, SourceKind, StampSource};
+pub use config::{open_source, CameraQos, OniReaderKind, SensorConfig, SourceKind, StampSource};
 pub use error::{InvalidOption, SourceError};
 pub use frame::{FrameSource, GroundTruth, RgbdFrame};
 pub use oni::{
