@@ -128,7 +128,7 @@ mod tests {
         let f = src.next_frame().unwrap().unwrap();
         assert_eq!((f.color.width(), f.depth.height()), (k.width, k.height));
         assert!(f.depth.valid_count() > 1000);
-        let gt = f.ground_truth.unwrap();
+        let gt = f.ground_truth.clone().unwrap();
         let light = gt.light.expect("the true light of the frame");
         assert_eq!(light.stamp, f.stamp);
         // front_left: azimuth −135°, elevation 50°.
@@ -138,7 +138,26 @@ mod tests {
         assert!(f2.stamp > f.stamp);
         assert!(src.next_frame().unwrap().is_none());
         src.rewind().unwrap();
-        assert_eq!(src.next_frame().unwrap().unwrap().stamp, f.stamp);
+        let again = src.next_frame().unwrap().unwrap();
+        assert_eq!(again.stamp, f.stamp);
+        // The exact pixels of the renderer's own output, and the same again after a rewind.
+        let settings = RenderSettings {
+            spp: 1,
+            ..RenderSettings::default()
+        };
+        let rendered = Renderer::new(Scene::load("sphere").unwrap(), "front_left", 2, settings)
+            .unwrap()
+            .render_frame(0);
+        for frame in [&f, &again] {
+            assert!(frame.color == rendered.color, "color differs from the renderer's");
+            let same_depth = frame
+                .depth
+                .as_slice()
+                .iter()
+                .zip(rendered.depth.as_slice())
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same_depth, "depth differs from the renderer's");
+        }
     }
 
     #[test]
