@@ -5,8 +5,7 @@
 //! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
 //! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
 use crate::runner::{self, NodeError};
-use crate::sync::stamp_ns;
-use crate::sync::time_from_ns;
+use crate::sync::{aux_for, stamp_ns, time_from_ns};
 use crate::{convert, qos};
 use arlight_core::{frames, sh, GBuffer};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
@@ -160,33 +159,4 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     }
     tracing::info!("illumination node stopped");
     Ok(())
-}
-
-/// The newest auxiliary set made at or before `stamp` (empty before the first), forgetting the
-/// older ones no later Gr can want.
-fn aux_for<T: Clone>(sets: &mut BTreeMap<i64, Vec<T>>, stamp: i64) -> (Option<i64>, Vec<T>) {
-    let Some(&key) = sets.range(..=stamp).next_back().map(|(k, _)| k) else {
-        return (None, Vec::new());
-    };
-    *sets = sets.split_off(&key);
-    (Some(key), sets[&key].clone())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn set(n: usize) -> Vec<usize> {
-        vec![n; n]
-    }
-
-    #[test]
-    fn gr_takes_the_newest_set_at_or_before_its_stamp() {
-        let mut sets = BTreeMap::from([(10, set(1)), (20, set(2)), (30, set(3))]);
-        assert_eq!(aux_for(&mut sets, 5), (None, vec![]));
-        assert_eq!(aux_for(&mut sets, 25), (Some(20), set(2)));
-        assert_eq!(sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
-        assert_eq!(aux_for(&mut sets, 30).1.len(), 3);
-        assert_eq!(aux_for(&mut sets, 31).0, Some(30));
-    }
 }

@@ -122,9 +122,17 @@ fn to_yaml(p: &ParameterValue) -> Value {
         ParameterValue::DoubleArray(v) => {
             Value::Sequence(v.iter().map(|d| Value::Number((*d).into())).collect())
         }
-        ParameterValue::StringArray(v) => {
-            Value::Sequence(v.iter().map(|s| Value::String(s.clone())).collect())
-        }
+        ParameterValue::StringArray(v) => Value::Sequence(v.iter().map(|s| item_yaml(s)).collect()),
+    }
+}
+
+/// One element of a string-array parameter: a list of structured items (the compositor's
+/// `objects`) is declared as strings of flow YAML, so an element that parses as a YAML mapping
+/// or sequence is that structure again; anything else stays the string it is.
+fn item_yaml(s: &str) -> Value {
+    match serde_yaml::from_str::<Value>(s) {
+        Ok(v @ (Value::Mapping(_) | Value::Sequence(_))) => v,
+        _ => Value::String(s.to_owned()),
     }
 }
 
@@ -263,6 +271,55 @@ mod tests {
         )
         .unwrap();
         assert_eq!(got.merge.lambda_d, 1.0);
+    }
+
+    #[test]
+    fn lists_of_structures_are_string_arrays_of_flow_yaml() {
+        #[derive(Debug, Serialize, Deserialize, PartialEq, Default)]
+        #[serde(deny_unknown_fields)]
+        struct Item {
+            name: String,
+            size: [f32; 2],
+        }
+        #[derive(Debug, Serialize, Deserialize, PartialEq, Default)]
+        #[serde(deny_unknown_fields)]
+        struct Scene {
+            items: Vec<Item>,
+            tags: Vec<String>,
+        }
+        let base = Scene {
+            items: vec![Item {
+                name: "a".into(),
+                size: [1.0, 2.0],
+            }],
+            tags: vec!["x".into()],
+        };
+        let declared = flatten(&base);
+        let ParameterValue::StringArray(items) = &declared[0].1 else {
+            panic!("{declared:?}");
+        };
+        assert_eq!(items.len(), 1);
+        let overrides = [
+            (
+                "items".to_string(),
+                ParameterValue::StringArray(vec![
+                    items[0].clone(),
+                    "{name: b, size: [3, 4]}".into(),
+                ]),
+            ),
+            (
+                "tags".to_string(),
+                ParameterValue::StringArray(vec!["true".into(), "plain".into()]),
+            ),
+        ];
+        let got = apply(&base, &overrides).unwrap();
+        assert_eq!(
+            got.items[0], base.items[0],
+            "a declared value reads back as itself"
+        );
+        assert_eq!(got.items[1].name, "b");
+        assert_eq!(got.items[1].size, [3.0, 4.0]);
+        assert_eq!(got.tags, ["true", "plain"], "scalars stay strings");
     }
 
     #[test]
