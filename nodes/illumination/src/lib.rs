@@ -36,5 +36,5 @@ pub use error::IlluminationError;
 pub use estimator::{IlluminationInput, LightEstimator};
 pub use readout::{AmbientModel, Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
-pub use transfer::{RadianceTransfer, Surface, TransferImage, TransferMode};
-pub use visibility::{k_eq8, Occluders, OcclusionView, VisibilityMode};
+pub use transfer::{RadianceTransfer, SampleVisit, Surface, TransferImage, TransferMode};
+pub use visibility::{k_eq8, Occluder, Occluders, OcclusionView, VisibilityMode};

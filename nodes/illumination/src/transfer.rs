@@ -5,7 +5,7 @@
 //! A is left to the light solve ([`crate::solve`]), which fits A·l. Everything is in the world
 //! frame (points and normals rotated by Gr's `t_world_view`), so l is the world's light.
 use crate::directions::SamplingPattern;
-use crate::visibility::{Occluders, OcclusionView, VisibilityMode};
+use crate::visibility::{Occluder, Occluders, OcclusionView, VisibilityMode};
 use arlight_core::sh::{basis, irradiance_from_radiance, ShCoeffs, COEFFS};
 use arlight_core::{GBuffer, Image};
 use glam::{Affine3A, Vec3};
@@ -62,6 +62,21 @@ pub struct RadianceTransfer {
     visibility: VisibilityMode,
 }
 
+/// One sample of [`RadianceTransfer::visit_samples`].
+#[derive(Debug, Clone, Copy)]
+pub struct SampleVisit<'a> {
+    /// ωj (world frame).
+    pub omega: Vec3,
+    /// Y(ωj)·4π/N.
+    pub weight: &'a ShCoeffs,
+    /// ωj·n(x) > 0.
+    pub cosine: f32,
+    /// K(x, ωj) of eq 8 (1 = unblocked).
+    pub k: f32,
+    /// The surface sj that blocks yj, when one does.
+    pub occluder: Option<Occluder>,
+}
+
 /// A Gr pixel's surface point x and unit normal n in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
@@ -109,7 +124,43 @@ impl RadianceTransfer {
     /// its exact transfer instead of a 30-direction estimate of it, whose band-2 error otherwise
     /// biases the light's elevation; and unblocked directions cost no SH arithmetic.
     pub fn transfer_t(&self, occluders: &Occluders, s: Surface, block: (u32, u32)) -> ShCoeffs {
+        self.transfer_t_visiting(occluders, s, block, |_| {})
+    }
+
+    /// [`Self::transfer_t`], handing every sample to `visit` as well, so a caller that needs
+    /// more from the same samples (the compositor's indirect light, eqs 10–12) walks them once.
+    pub fn transfer_t_visiting(
+        &self,
+        occluders: &Occluders,
+        s: Surface,
+        block: (u32, u32),
+        mut visit: impl FnMut(&SampleVisit),
+    ) -> ShCoeffs {
         let mut t = irradiance_from_radiance(&basis(s.n));
+        self.visit_samples(occluders, s, block, |sample| {
+            let blocked = 1.0 - sample.k;
+            if blocked > 0.0 {
+                for (tz, yz) in t.iter_mut().zip(sample.weight) {
+                    *tz -= blocked * sample.cosine * yz;
+                }
+            }
+            visit(&sample);
+        });
+        t
+    }
+
+    /// The SSDO sample loop of eqs 6–8 for surface `s`: every direction ωj above the surface
+    /// (ωj·n > 0), its sample point yj = x + r·fj·ωj with the displacements of block position
+    /// `block`, and the visibility K(x, ωj) with the occluder sj it came from. [`Self::transfer_t`]
+    /// sums these into T(x); the compositor's indirect light (eqs 10–12) sums them differently.
+    #[inline]
+    pub fn visit_samples(
+        &self,
+        occluders: &Occluders,
+        s: Surface,
+        block: (u32, u32),
+        mut visit: impl FnMut(SampleVisit),
+    ) {
         let offsets = self.pattern.offsets(block.0, block.1);
         let directions = self.pattern.omega().iter().zip(self.pattern.weights());
         for ((&omega, weight), &fraction) in directions.zip(offsets) {
@@ -118,14 +169,20 @@ impl RadianceTransfer {
                 continue;
             }
             let y = s.x + omega * (self.sample_radius * fraction);
-            let blocked = 1.0 - occluders.k(s.x, y, omega);
-            if blocked > 0.0 {
-                for (tz, yz) in t.iter_mut().zip(weight) {
-                    *tz -= blocked * cosine * yz;
-                }
-            }
+            let (k, occluder) = occluders.occlusion(s.x, y, omega);
+            visit(SampleVisit {
+                omega,
+                weight,
+                cosine,
+                k,
+                occluder,
+            });
         }
-        t
+    }
+
+    /// Largest displacement |yj − x| in metres.
+    pub fn sample_radius(&self) -> f32 {
+        self.sample_radius
     }
 
     /// T on `mode`'s grid over the whole of Gr (for the compositor and the benchmark).

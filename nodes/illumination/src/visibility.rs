@@ -57,15 +57,33 @@ impl<'a> OcclusionView<'a> {
     /// `None` when y is visible, off the buffer, behind a perspective view, or over a hole.
     #[inline]
     pub fn occluder(&self, y: Vec3, bias: f32) -> Option<Vec3> {
+        self.occluder_pixel(y, bias).map(|(s, _)| s)
+    }
+
+    /// [`Self::occluder`] with the buffer pixel (u, v) sj was read from, so a caller can look up
+    /// that pixel's normal, color or label (the compositor's indirect light, eqs 10–12).
+    #[inline]
+    pub fn occluder_pixel(&self, y: Vec3, bias: f32) -> Option<(Vec3, (u32, u32))> {
         let projection: &Projection = &self.buffer.projection;
         let (uv, depth_y) = projection.project(self.view_from_world.transform_point3(y))?;
         let (u, v) = (uv.x.round(), uv.y.round());
         let depth_s = *self.buffer.depth.get_checked(u as i64, v as i64)?;
         (depth_s < depth_y - bias).then(|| {
-            self.world_from_view
-                .transform_point3(projection.unproject(u, v, depth_s))
+            let s = self
+                .world_from_view
+                .transform_point3(projection.unproject(u, v, depth_s));
+            (s, (u as u32, v as u32))
         })
     }
+}
+
+/// The surface that blocks a sample: world point sj, the index of the view it was found in (0 =
+/// Gr, then the auxiliary buffers in their order) and its pixel there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Occluder {
+    pub s: Vec3,
+    pub view: usize,
+    pub pixel: (u32, u32),
 }
 
 /// The buffers a sample point is tested against, and how a failed test is weighted.
@@ -92,19 +110,35 @@ impl<'a> Occluders<'a> {
     /// blocking one wins); 1 where no buffer sees an occluder.
     #[inline]
     pub fn k(&self, x: Vec3, y: Vec3, omega: Vec3) -> f32 {
+        self.occlusion(x, y, omega).0
+    }
+
+    /// K(x, ωj) as [`Self::k`], and the occluder sj of the most blocking buffer (`None` when no
+    /// buffer blocks y, K = 1): the point the indirect light of eq 10 comes from.
+    #[inline]
+    pub fn occlusion(&self, x: Vec3, y: Vec3, omega: Vec3) -> (f32, Option<Occluder>) {
         let mut k = 1.0f32;
-        for view in &self.views {
-            if let Some(s) = view.occluder(y, self.bias) {
-                k = k.min(match self.mode {
+        let mut by = None;
+        for (index, view) in self.views.iter().enumerate() {
+            if let Some((s, pixel)) = view.occluder_pixel(y, self.bias) {
+                let kv = match self.mode {
                     VisibilityMode::Binary => 0.0,
                     VisibilityMode::Continuous => k_eq8(x, s, omega, self.chi),
-                });
+                };
+                if by.is_none() || kv < k {
+                    by = Some(Occluder {
+                        s,
+                        view: index,
+                        pixel,
+                    });
+                }
+                k = k.min(kv);
                 if k == 0.0 {
                     break;
                 }
             }
         }
-        k
+        (k, by)
     }
 }
 

@@ -1,0 +1,260 @@
+//! The compositing stage: Gr (with Ic) + auxiliary buffers + the light estimate in, the AR frame
+//! out — rasterise the virtual objects into every buffer (G′) → Rd on Gr, R′d and R′i on G′ →
+//! eqs 13–15 into the camera image.
+//!
+//! A frame is produced every time: an estimate with confidence 0 shades under an ambient light
+//! ([`LightUsed::Ambient`]); only malformed inputs (no color, parts of different sizes, an
+//! orthographic Gr) are errors.
+use crate::config::{CompositorConfig, SECTION};
+use crate::differential::{self, Buffers};
+use crate::error::CompositorError;
+use crate::indirect::Sources;
+use crate::mesh::{self, PlacedObject};
+use crate::raster::{self, REAL};
+use crate::shading::{self, Light, LightUsed};
+use crate::tonemap::ToneMapper;
+use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Projection, Stage};
+use arlight_illumination::{RadianceTransfer, SamplingPattern};
+use glam::{Affine3A, Vec3};
+use std::f32::consts::PI;
+use tracing::info_span;
+
+/// One frame for the compositor.
+#[derive(Debug, Clone)]
+pub struct CompositorInput {
+    /// Gr from the depth filter, with color Ic, at the frame's tracked pose.
+    pub gr: GBuffer,
+    /// The auxiliary buffers of the volume (left, right, top, light view).
+    pub aux: Vec<GBuffer>,
+    /// The illumination stage's estimate for this frame.
+    pub light: LightEstimate,
+}
+
+/// The AR frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Composite {
+    /// Ifinal = Id + Ii (eq 15), rgb8 sRGB, the camera's size.
+    pub image: ColorImage,
+    /// 1 where a virtual object is visible, 0 elsewhere.
+    pub virtual_mask: Image<u8>,
+    /// T(R′d) − T(Rd) on real pixels (Id/Ic − 1; negative in shadows), 0 elsewhere.
+    pub shadow: Image<f32>,
+    /// Which light shaded the frame.
+    pub light: LightUsed,
+}
+
+/// The intermediate buffers of one frame, for inspection and tests.
+#[derive(Debug, Clone)]
+pub struct Layers {
+    /// G′: Gr with the virtual objects rasterised in (depth test).
+    pub g_prime: GBuffer,
+    /// The auxiliary buffers with the virtual objects.
+    pub aux_prime: Vec<GBuffer>,
+    /// Per view (G′, then the auxiliary buffers): the object seen, [`REAL`] for real geometry.
+    pub labels: Vec<Image<u16>>,
+    /// Rd = T·l on Gr; NaN where no surface.
+    pub rd: Image<f32>,
+    /// R′d = T′·l on G′.
+    pub rd_prime: Image<f32>,
+    /// R′i where light interaction involves virtual geometry (eq 14), 0 elsewhere.
+    pub ri_prime: Image<Vec3>,
+    pub light: Light,
+    pub tone: ToneMapper,
+}
+
+/// The compositor with its virtual objects placed and its sampling pattern built.
+#[derive(Debug, Clone)]
+pub struct Compositor {
+    config: CompositorConfig,
+    objects: Vec<PlacedObject>,
+    transfer: RadianceTransfer,
+}
+
+impl Compositor {
+    /// Validates `config`, tessellates or loads every object (a bad OBJ is an error here, not
+    /// per frame) and builds the sampling pattern.
+    pub fn new(config: CompositorConfig) -> Result<Self, CompositorError> {
+        config.validate()?;
+        let objects = config
+            .objects
+            .iter()
+            .map(mesh::place)
+            .collect::<Result<Vec<_>, _>>()?;
+        let pattern = SamplingPattern::new(config.n_directions as usize, config.seed)?;
+        let transfer = RadianceTransfer::new(
+            pattern,
+            config.sample_radius,
+            config.bias,
+            config.visibility,
+        );
+        Ok(Self {
+            config,
+            objects,
+            transfer,
+        })
+    }
+
+    pub fn config(&self) -> &CompositorConfig {
+        &self.config
+    }
+
+    /// The virtual objects as placed in the world.
+    pub fn objects(&self) -> &[PlacedObject] {
+        &self.objects
+    }
+
+    /// The intermediate buffers of `input`.
+    pub fn layers(&self, input: &CompositorInput) -> Result<Layers, CompositorError> {
+        let _span = info_span!("compositor_layers").entered();
+        let color = check_inputs(input)?;
+        let (g_prime, label0) = {
+            let _span = info_span!("rasterize").entered();
+            let layer =
+                raster::rasterize(&self.objects, &input.gr.projection, &input.gr.t_world_view);
+            raster::merge(&input.gr, &layer)
+        };
+        let mut labels = vec![label0];
+        let mut aux_prime = Vec::with_capacity(input.aux.len());
+        for a in &input.aux {
+            let layer = raster::rasterize(&self.objects, &a.projection, &a.t_world_view);
+            let (merged, label) = raster::merge(a, &layer);
+            aux_prime.push(merged);
+            labels.push(label);
+        }
+        let light = Light::for_frame(&input.light, &input.gr);
+        let mode = self.config.mode;
+        let rd = shading::direct(
+            &self.transfer,
+            &self.transfer.occluders(&input.gr, &input.aux),
+            &input.gr,
+            mode,
+            &light.sh,
+        );
+        let views: Vec<GBuffer> = std::iter::once(g_prime).chain(aux_prime).collect();
+        let world_from_view: Vec<Affine3A> =
+            views.iter().map(|v| v.t_world_view.to_affine()).collect();
+        let albedo: Vec<Vec3> = self.objects.iter().map(|o| o.albedo).collect();
+        let n = self.config.n_directions as f32;
+        let r = self.config.sample_radius;
+        let sources = light
+            .dominant
+            .filter(|_| self.config.indirect)
+            .map(|(d, i)| Sources {
+                views: &views,
+                world_from_view: &world_from_view,
+                labels: &labels,
+                albedo: &albedo,
+                rd: &rd,
+                color,
+                toward_light: d,
+                intensity: i,
+                reference_albedo: self.config.reference_albedo,
+                patch_area: 2.0 * PI * r * r / n,
+                solid_angle: 4.0 * PI / n,
+            });
+        let (rd_prime, ri_prime) = shading::direct_and_indirect(
+            &self.transfer,
+            &self.transfer.occluders(&views[0], &views[1..]),
+            &views[0],
+            &labels[0],
+            mode,
+            &light.sh,
+            sources.as_ref(),
+        );
+        let tone = ToneMapper::new(self.config.tone_map, self.config.key, rd.as_slice());
+        let mut views = views.into_iter();
+        Ok(Layers {
+            g_prime: views.next().expect("G′ is view 0"),
+            aux_prime: views.collect(),
+            labels,
+            rd,
+            rd_prime,
+            ri_prime,
+            light,
+            tone,
+        })
+    }
+
+    /// The AR frame of `input`.
+    pub fn composite(&self, input: &CompositorInput) -> Result<Composite, CompositorError> {
+        let _span = info_span!("compositor").entered();
+        let color = check_inputs(input)?;
+        let (w, h) = (color.width(), color.height());
+        let untouched = || Composite {
+            image: color.clone(),
+            virtual_mask: Image::filled(w, h, 0),
+            shadow: Image::filled(w, h, 0.0),
+            light: Light::for_frame(&input.light, &input.gr).used,
+        };
+        if self.objects.is_empty() {
+            return Ok(untouched());
+        }
+        let layers = self.layers(input)?;
+        if layers
+            .labels
+            .iter()
+            .all(|l| l.as_slice().iter().all(|&x| x == REAL))
+        {
+            // No view sees a virtual object: G′ = Gr everywhere, nothing changes.
+            return Ok(untouched());
+        }
+        let albedo: Vec<Vec3> = self.objects.iter().map(|o| o.albedo).collect();
+        let (image, shadow) = differential::combine(
+            &Buffers {
+                color,
+                labels: &layers.labels[0],
+                rd: &layers.rd,
+                rd_prime: &layers.rd_prime,
+                ri_prime: &layers.ri_prime,
+                albedo: &albedo,
+                reference_albedo: self.config.reference_albedo,
+            },
+            &layers.tone,
+        );
+        Ok(Composite {
+            image,
+            virtual_mask: layers.labels[0].map(|&l| u8::from(l != REAL)),
+            shadow,
+            light: layers.light.used,
+        })
+    }
+}
+
+/// Gr must be a valid perspective buffer with color; aux buffers must be valid.
+fn check_inputs(input: &CompositorInput) -> Result<&ColorImage, CompositorError> {
+    let gr = &input.gr;
+    let Projection::Perspective(k) = gr.projection else {
+        return Err(CompositorError::NotPerspective {
+            view: gr.view.clone(),
+        });
+    };
+    k.validate()?;
+    gr.validate().map_err(CompositorError::Gr)?;
+    let Some(color) = &gr.color else {
+        return Err(CompositorError::NoColor {
+            view: gr.view.clone(),
+        });
+    };
+    for (index, a) in input.aux.iter().enumerate() {
+        a.validate().map_err(|source| CompositorError::Aux {
+            index,
+            view: a.view.clone(),
+            source,
+        })?;
+    }
+    Ok(color)
+}
+
+impl Stage for Compositor {
+    type Input = CompositorInput;
+    type Output = Composite;
+    type Error = CompositorError;
+
+    fn name(&self) -> &'static str {
+        SECTION
+    }
+
+    fn process(&mut self, input: CompositorInput) -> Result<Composite, CompositorError> {
+        self.composite(&input)
+    }
+}

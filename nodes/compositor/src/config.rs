@@ -1,0 +1,396 @@
+//! The `compositor` section of a parameter file. A missing key means the default, a misspelt one
+//! is an error naming it.
+//!
+//! ```yaml
+//! compositor:
+//!   objects:                    # the virtual objects (default: one sphere on the desk)
+//!     - name: ball
+//!       shape: { type: sphere, radius: 0.06 }   # sphere {radius} | box {size} | mesh {path}
+//!       albedo: [0.8, 0.8, 0.8] # linear diffuse albedo, each in [0, 1]
+//!       t_world_object: { translation: [0.3, -0.25, 0.46], yaw_deg: 0.0 }  # or quaternion: [x, y, z, w]
+//!       scale: 1.0
+//!   n_directions: 64            # N of eqs 6–9 (the illumination section's default)
+//!   seed: 1
+//!   sample_radius: 0.25         # metres, largest |yj − x| (the illumination section's default)
+//!   bias: 0.03                  # metres (the illumination section's default)
+//!   visibility: continuous      # eq 8 (K/χ) | binary
+//!   mode: full                  # full | fast (OursFast: 4×4 grid, bicubic upsampling)
+//!   indirect: true              # one-bounce indirect light Ii (eqs 10–12, 14)
+//!   tone_map: reinhard          # eq 13's T: reinhard | off (alias none) | ratio
+//!   key: 0.18                   # Reinhard's key a (middle grey)
+//!   reference_albedo: 0.5       # the real scene's mean albedo A_r absorbed into l
+//! ```
+//!
+//! Virtual albedo and l: the light fit returns A_r·l (the real albedo absorbed, module
+//! `arlight_illumination::estimator`), so T·l is the linear intensity of a real surface of
+//! albedo A_r. A virtual surface of albedo A_v under the same light has intensity
+//! (A_v/A_r)·T′·l; `reference_albedo` is that A_r (0.5: a grey room; the desk scene's floor is 0.5
+//! and its table 0.6). A virtual object of albedo 0.5 then looks exactly as bright as a real
+//! surface of the same orientation.
+use arlight_core::config::{ConfigError, ConfigFile};
+use arlight_illumination::{IlluminationConfig, TransferMode, VisibilityMode};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+pub use arlight_core::config::InvalidParameter;
+
+/// The section's name in a parameter file (and the stage's name).
+pub const SECTION: &str = "compositor";
+
+/// The shape of a virtual object, in its own frame (metres, before `scale`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum VirtualShape {
+    /// Centred on the object origin.
+    Sphere { radius: f32 },
+    /// Edge lengths along the object's x, y, z, centred on the object origin.
+    Box { size: [f32; 3] },
+    /// A Wavefront OBJ file (all its models, triangulated); relative paths are resolved against
+    /// the working directory of the process.
+    Mesh { path: PathBuf },
+}
+
+/// Where an object stands: T_world_object = translate · rotate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObjectPose {
+    /// World position of the object origin (z up).
+    pub translation: [f32; 3],
+    /// Rotation about the world z axis, degrees (ignored when `quaternion` is set).
+    pub yaw_deg: f32,
+    /// Rotation as a unit quaternion [x, y, z, w]; set either this or `yaw_deg`.
+    pub quaternion: Option<[f32; 4]>,
+}
+
+impl Default for ObjectPose {
+    fn default() -> Self {
+        Self {
+            translation: [0.0; 3],
+            yaw_deg: 0.0,
+            quaternion: None,
+        }
+    }
+}
+
+/// One virtual object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VirtualObject {
+    pub name: String,
+    pub shape: VirtualShape,
+    /// Linear diffuse albedo per channel, in [0, 1].
+    #[serde(default = "default_albedo")]
+    pub albedo: [f32; 3],
+    #[serde(default)]
+    pub t_world_object: ObjectPose,
+    /// Uniform scale of the shape.
+    #[serde(default = "one")]
+    pub scale: f32,
+}
+
+fn default_albedo() -> [f32; 3] {
+    [0.8; 3]
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// Eq 13's tone mapper T applied to Rd and R′d.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToneMap {
+    /// Reinhard et al.'s global operator (the paper's ref [23]): Ls = a·R/R̄ with R̄ the
+    /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls).
+    #[default]
+    Reinhard,
+    /// T(R) = R: Id = Ic(1 + R′d − Rd), R in linear image units.
+    #[serde(alias = "none")]
+    Off,
+    /// Not eq 13 but classic differential rendering (Debevec 1998) with the same model:
+    /// Id = Ic·R′d/Rd, which is exact when Ic = A·Rd.
+    Ratio,
+}
+
+/// The whole `compositor` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CompositorConfig {
+    pub objects: Vec<VirtualObject>,
+    /// N sampling directions (the illumination section's default).
+    pub n_directions: u32,
+    /// Seed of the directions and displacements (the illumination section's default).
+    pub seed: u64,
+    /// Largest displacement |yj − x| in metres (the illumination section's default).
+    pub sample_radius: f32,
+    /// Metres by which sj must be in front of yj to occlude (the illumination section's default).
+    pub bias: f32,
+    pub visibility: VisibilityMode,
+    /// `fast`: transfer and indirect light on the 4×4 grid, upsampled bicubically (OursFast).
+    pub mode: TransferMode,
+    /// Add the one-bounce indirect light Ii (eqs 10–12, 14).
+    pub indirect: bool,
+    pub tone_map: ToneMap,
+    /// Reinhard's key a.
+    pub key: f32,
+    /// The mean real albedo A_r absorbed into l (module docs).
+    pub reference_albedo: f32,
+}
+
+impl Default for CompositorConfig {
+    fn default() -> Self {
+        let ill = IlluminationConfig::default();
+        Self {
+            objects: vec![default_object()],
+            n_directions: ill.n_directions,
+            seed: ill.seed,
+            sample_radius: ill.sample_radius,
+            bias: ill.bias,
+            visibility: ill.visibility,
+            mode: TransferMode::Full,
+            indirect: true,
+            tone_map: ToneMap::Reinhard,
+            key: 0.18,
+            reference_albedo: 0.5,
+        }
+    }
+}
+
+/// A 6 cm sphere standing on the built-in `desk` scene's table top (top face z = 0.40 m, x in
+/// ±0.5, y in ±0.35), in its free front-right corner: 32 cm from the big sphere, clear of the
+/// table edges, facing the default orbit (which looks from −y).
+pub fn default_object() -> VirtualObject {
+    VirtualObject {
+        name: "sphere".into(),
+        shape: VirtualShape::Sphere { radius: 0.06 },
+        albedo: default_albedo(),
+        t_world_object: ObjectPose {
+            translation: [0.3, -0.25, 0.46],
+            ..ObjectPose::default()
+        },
+        scale: 1.0,
+    }
+}
+
+/// [`InvalidParameter::check`] for this section.
+fn check(
+    ok: bool,
+    key: &'static str,
+    value: impl ToString,
+    reason: &'static str,
+) -> Result<(), InvalidParameter> {
+    InvalidParameter::check(SECTION, ok, key, value, reason)
+}
+
+fn positive(v: f32) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+impl CompositorConfig {
+    /// Reads the `compositor` section of `file` and validates it; errors name the file and the
+    /// full key, e.g. `compositor.sample_radius`.
+    pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {
+        file.validated_section(SECTION, Self::validate)
+    }
+
+    /// Rejects values the stage cannot work with, naming the first offending key (an object's
+    /// error names the object in the value). Whether a mesh file loads is checked by
+    /// [`crate::Compositor::new`].
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        check(
+            (8..=4096).contains(&self.n_directions),
+            "n_directions",
+            self.n_directions,
+            "between 8 and 4096 directions",
+        )?;
+        check(
+            positive(self.sample_radius),
+            "sample_radius",
+            self.sample_radius,
+            "a radius in metres, finite and positive",
+        )?;
+        check(
+            self.bias.is_finite() && self.bias >= 0.0,
+            "bias",
+            self.bias,
+            "a depth in metres, finite and not negative",
+        )?;
+        check(
+            positive(self.key),
+            "key",
+            self.key,
+            "Reinhard's key, finite and positive (0.18 = middle grey)",
+        )?;
+        check(
+            positive(self.reference_albedo) && self.reference_albedo <= 1.0,
+            "reference_albedo",
+            self.reference_albedo,
+            "an albedo in (0, 1]",
+        )?;
+        self.objects.iter().try_for_each(validate_object)
+    }
+}
+
+fn validate_object(o: &VirtualObject) -> Result<(), InvalidParameter> {
+    let name = &o.name;
+    check(
+        !name.is_empty(),
+        "objects.name",
+        "\"\"",
+        "every object needs a name",
+    )?;
+    match &o.shape {
+        VirtualShape::Sphere { radius } => check(
+            positive(*radius),
+            "objects.shape.radius",
+            format!("{radius} (object `{name}`)"),
+            "a radius in metres, finite and positive",
+        )?,
+        VirtualShape::Box { size } => check(
+            size.iter().all(|s| positive(*s)),
+            "objects.shape.size",
+            format!("{size:?} (object `{name}`)"),
+            "edge lengths in metres, finite and positive",
+        )?,
+        VirtualShape::Mesh { path } => check(
+            !path.as_os_str().is_empty(),
+            "objects.shape.path",
+            format!("\"\" (object `{name}`)"),
+            "the path of a Wavefront .obj file",
+        )?,
+    }
+    check(
+        o.albedo.iter().all(|a| (0.0..=1.0).contains(a)),
+        "objects.albedo",
+        format!("{:?} (object `{name}`)", o.albedo),
+        "linear albedo, each channel in [0, 1]",
+    )?;
+    check(
+        positive(o.scale),
+        "objects.scale",
+        format!("{} (object `{name}`)", o.scale),
+        "a uniform scale, finite and positive",
+    )?;
+    let p = &o.t_world_object;
+    check(
+        p.translation.iter().all(|t| t.is_finite()) && p.yaw_deg.is_finite(),
+        "objects.t_world_object",
+        format!("{:?} yaw {} (object `{name}`)", p.translation, p.yaw_deg),
+        "translation and yaw_deg must be finite",
+    )?;
+    if let Some(q) = p.quaternion {
+        let norm = q.iter().map(|c| c * c).sum::<f32>().sqrt();
+        check(
+            norm.is_finite() && norm > 1e-6,
+            "objects.t_world_object.quaternion",
+            format!("{q:?} (object `{name}`)"),
+            "a non-zero quaternion [x, y, z, w]",
+        )?;
+        check(
+            p.yaw_deg == 0.0,
+            "objects.t_world_object.yaw_deg",
+            format!("{} (object `{name}`)", p.yaw_deg),
+            "set either yaw_deg or quaternion, not both",
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn parse(text: &str) -> Result<CompositorConfig, ConfigError> {
+        CompositorConfig::from_file(&ConfigFile::parse(text, Path::new("cfg.yaml"))?)
+    }
+
+    #[test]
+    fn defaults_are_valid_and_follow_the_illumination_section() {
+        let c = CompositorConfig::default();
+        assert_eq!(c.validate(), Ok(()));
+        let ill = IlluminationConfig::default();
+        assert_eq!(
+            (c.n_directions, c.sample_radius, c.bias, c.seed),
+            (ill.n_directions, ill.sample_radius, ill.bias, ill.seed)
+        );
+        assert_eq!(parse("other: {}\n").unwrap(), c);
+        assert_eq!(c.objects.len(), 1);
+    }
+
+    #[test]
+    fn objects_parse_with_every_shape_and_rotation() {
+        let c = parse(
+            "compositor:\n  mode: fast\n  tone_map: none\n  objects:\n    - name: a\n      shape: { type: box, size: [0.1, 0.2, 0.3] }\n      t_world_object: { translation: [1, 2, 3], quaternion: [0, 0, 0, 1] }\n    - name: b\n      shape: { type: mesh, path: bunny.obj }\n      albedo: [0.9, 0.1, 0.1]\n      scale: 2\n",
+        )
+        .unwrap();
+        assert_eq!(c.mode, TransferMode::Fast);
+        assert_eq!(c.tone_map, ToneMap::Off);
+        assert_eq!(
+            c.objects[0].shape,
+            VirtualShape::Box {
+                size: [0.1, 0.2, 0.3]
+            }
+        );
+        assert_eq!(
+            c.objects[0].t_world_object.quaternion,
+            Some([0.0, 0.0, 0.0, 1.0])
+        );
+        assert_eq!(c.objects[1].albedo, [0.9, 0.1, 0.1]);
+        assert_eq!(c.objects[1].scale, 2.0);
+        assert!(parse("compositor:\n  objects: []\n")
+            .unwrap()
+            .objects
+            .is_empty());
+    }
+
+    #[test]
+    fn impossible_values_are_rejected_naming_the_key() {
+        type Spoil = fn(&mut CompositorConfig);
+        let cases: [(&str, Spoil); 10] = [
+            ("n_directions", |c| c.n_directions = 4),
+            ("sample_radius", |c| c.sample_radius = 0.0),
+            ("bias", |c| c.bias = -1.0),
+            ("key", |c| c.key = f32::NAN),
+            ("reference_albedo", |c| c.reference_albedo = 1.5),
+            ("objects.shape.radius", |c| {
+                c.objects[0].shape = VirtualShape::Sphere { radius: -1.0 }
+            }),
+            ("objects.albedo", |c| c.objects[0].albedo = [2.0, 0.0, 0.0]),
+            ("objects.scale", |c| c.objects[0].scale = 0.0),
+            ("objects.t_world_object.quaternion", |c| {
+                c.objects[0].t_world_object.quaternion = Some([0.0; 4])
+            }),
+            ("objects.t_world_object.yaw_deg", |c| {
+                c.objects[0].t_world_object.yaw_deg = 10.0;
+                c.objects[0].t_world_object.quaternion = Some([0.0, 0.0, 0.0, 1.0]);
+            }),
+        ];
+        for (key, spoil) in cases {
+            let mut c = CompositorConfig::default();
+            spoil(&mut c);
+            let err = c.validate().unwrap_err();
+            assert_eq!(err.key, key);
+            assert!(err.to_string().starts_with(&format!("compositor.{key} = ")));
+        }
+    }
+
+    #[test]
+    fn file_errors_name_file_and_full_key() {
+        let err = parse("compositor:\n  sample_radius: -1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("cfg.yaml") && err.contains("`compositor.sample_radius`"),
+            "{err}"
+        );
+        let err = parse("compositor:\n  tone_map: aces\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("compositor.tone_map"), "{err}");
+        let err = parse("compositor:\n  objects:\n    - name: a\n      shape: { type: sphere, radius: 1 }\n      colour: [1, 1, 1]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown field `colour`"), "{err}");
+    }
+}
