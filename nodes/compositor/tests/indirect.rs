@@ -1,0 +1,87 @@
+//! Color bleeding (eqs 10–12, 14): a red virtual box next to a white real wall reddens the wall
+//! beside it, and Ii is exactly zero where no sample sees virtual geometry.
+mod common;
+use arlight_compositor::{Compositor, CompositorInput, ObjectPose, VirtualObject, VirtualShape};
+use common::*;
+use glam::Vec3;
+
+fn red_box() -> VirtualObject {
+    VirtualObject {
+        name: "red box".into(),
+        shape: VirtualShape::Box {
+            size: [0.2, 0.2, 0.2],
+        },
+        albedo: [0.9, 0.1, 0.1],
+        t_world_object: ObjectPose {
+            translation: [0.0, 0.38, 0.3],
+            ..ObjectPose::default()
+        },
+        scale: 1.0,
+    }
+}
+
+#[test]
+fn a_red_box_reddens_the_white_wall_beside_it_and_nothing_far_away() {
+    // The wall y = 0.5 faces the camera (−y); the box's back face is 2 cm in front of it. The
+    // camera looks from the right so the box's lit +x face, which faces the wall, is in view.
+    let k = intrinsics(160, 120, 150.0);
+    let wall = [Solid::Plane {
+        point: Vec3::new(0.0, 0.5, 0.0),
+        normal: Vec3::NEG_Y,
+    }];
+    let input = CompositorInput {
+        gr: gbuffer(k, look_at([1.0, -1.0, 0.6], [0.15, 0.5, 0.3]), &wall, 180),
+        aux: vec![],
+        light: directional_light(Vec3::new(1.0, -1.0, 0.5), 0.6, 0.03),
+    };
+    let compositor = Compositor::new(config(vec![red_box()])).unwrap();
+    let layers = compositor.layers(&input).unwrap();
+    let out = compositor.composite(&input).unwrap();
+    let (mut near_ratio, mut near_n, mut far_n) = (0.0f32, 0, 0);
+    let (mut near_ii, mut near_ig) = (0.0f32, 0.0f32);
+    for v in 0..k.height {
+        for u in 0..k.width {
+            if *out.virtual_mask.get(u, v) == 1 {
+                continue;
+            }
+            let p = input.gr.world_point(u, v).unwrap();
+            let ii = *layers.ri_prime.get(u, v);
+            if p.x > 0.12 && p.x < 0.2 && (p.z - 0.3).abs() < 0.08 {
+                let [r, g, _] = out.image.get(u, v).map(|c| c as f32);
+                near_ratio += r / g;
+                near_n += 1;
+                near_ii += ii.x;
+                near_ig += ii.y;
+            }
+            // Beyond the sample radius from the box (x ≤ 0.1) no sample can see it.
+            if p.x > 0.1 + 0.25 + 0.05 {
+                assert_eq!(ii, Vec3::ZERO, "Ii at ({u}, {v}) = {p}");
+                far_n += 1;
+            }
+        }
+    }
+    let near_ratio = near_ratio / near_n as f32;
+    println!("wall beside the box: red/green {near_ratio:.3} over {near_n} pixels (camera 1.0), mean R′i.r {:.4}; {far_n} far pixels with Ii = 0", near_ii / near_n as f32);
+    assert!(near_n > 50 && far_n > 1000, "{near_n} {far_n}");
+    // Measured 1.010: the paper's "subtle effects of indirect illumination". In linear light the
+    // bounce is colored by the box's albedo (0.9, 0.1, 0.1): red well above green.
+    assert!(near_ratio > 1.005, "{near_ratio}");
+    assert!(
+        near_ii > 0.0 && near_ii > 5.0 * near_ig,
+        "{near_ii} vs {near_ig}"
+    );
+    // Without the indirect term the wall beside the box stays gray.
+    let mut c = config(vec![red_box()]);
+    c.indirect = false;
+    let plain = Compositor::new(c).unwrap().composite(&input).unwrap();
+    for (a, m) in plain
+        .image
+        .as_slice()
+        .iter()
+        .zip(plain.virtual_mask.as_slice())
+    {
+        if *m == 0 {
+            assert!(a[0] == a[1] && a[1] == a[2], "{a:?}");
+        }
+    }
+}
