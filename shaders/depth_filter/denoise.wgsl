@@ -14,6 +14,9 @@ struct DenoiseParams {
     // The depth guard's λD; used when depth_guard is 1.
     lambda_d: f32,
     depth_guard: u32,
+    // 1: pixels missing in D′ stay missing (D′ ran with merge.trusted_fill; keeping_holes in
+    // denoise.rs); 0: eq 4 votes them.
+    keep_holes: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: DenoiseParams;
@@ -50,6 +53,9 @@ fn keeps_own_surface(c: SurfaceCounts) -> bool {
 // |D′(q) − Dc(p)| < λD} replaces ΩI(p) where keeps_own_surface. Missing where the support is empty.
 fn denoise_pixel(u: u32, v: u32) -> u32 {
     let p = v * params.width + u;
+    if params.keep_holes != 0u && !is_depth(d1[p]) {
+        return MISSING;
+    }
     let z_p = dc[p];
     let guard = params.depth_guard != 0u && is_depth(z_p);
     let i_p = intensity[p];

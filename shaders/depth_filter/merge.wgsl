@@ -16,7 +16,13 @@ struct MergeParams {
     taps: u32,
     lambda_i: f32,
     lambda_d: f32,
+    // 1: merge.trusted_fill (trusted_hole below); 0: eqs 1–3 as the paper has them.
+    trusted_fill: u32,
 }
+
+// merge.rs's MIN_SUPPORT and SIDE_SHARE.
+const MIN_SUPPORT: u32 = 10u;
+const SIDE_SHARE: u32 = 16u;
 
 @group(0) @binding(0) var<uniform> params: MergeParams;
 @group(0) @binding(1) var<storage, read> offsets: array<i32>;
@@ -75,6 +81,9 @@ fn merge_pixel(u: u32, v: u32) -> u32 {
         }
         return bitcast<u32>(dc_p);
     }
+    if params.trusted_fill != 0u {
+        return trusted_hole(u, v);
+    }
     let i_p = intensity[p];
     var n = 0u;
     var agreeing = 0u;
@@ -100,6 +109,116 @@ fn merge_pixel(u: u32, v: u32) -> u32 {
         return bitcast<u32>(dv_p);
     }
     if n == 0u {
+        return MISSING;
+    }
+    return bitcast<u32>(median(n));
+}
+
+// A pixel set's size and how many of it lie left of, right of, above and below p (Spread in
+// merge.rs).
+struct Spread {
+    n: u32,
+    left: u32,
+    right: u32,
+    up: u32,
+    down: u32,
+}
+
+fn spread_add(s: Spread, du: i32, dv: i32) -> Spread {
+    return Spread(
+        s.n + 1u,
+        s.left + select(0u, 1u, du < 0),
+        s.right + select(0u, 1u, du > 0),
+        s.up + select(0u, 1u, dv < 0),
+        s.down + select(0u, 1u, dv > 0),
+    );
+}
+
+// Non-empty and at least 1/SIDE_SHARE of it on each of p's four sides (balanced in merge.rs).
+fn balanced(s: Spread) -> bool {
+    return s.n > 0u && s.left * SIDE_SHARE >= s.n && s.right * SIDE_SHARE >= s.n
+        && s.up * SIDE_SHARE >= s.n && s.down * SIDE_SHARE >= s.n;
+}
+
+// samples[0, n) have no gap of λD or more between consecutive sorted values (one_surface in
+// merge.rs): the reach from the nearest, extended by every depth less than λD beyond it. n > 0.
+fn one_surface(n: u32) -> bool {
+    var reach = samples[0];
+    var far = samples[0];
+    for (var i = 1u; i < n; i++) {
+        reach = min(reach, samples[i]);
+        far = max(far, samples[i]);
+    }
+    loop {
+        var next = reach;
+        for (var i = 0u; i < n; i++) {
+            let z = samples[i];
+            if z > next && z - reach < params.lambda_d {
+                next = z;
+            }
+        }
+        if next == reach {
+            return reach == far;
+        }
+        reach = next;
+    }
+    return false;
+}
+
+// D′(p) of a hole p = (u, v) under merge.trusted_fill (DepthMerge::trusted_hole in merge.rs):
+// missing with fewer than MIN_SUPPORT pixels in ΩI(p); where 2|ΩD| > |ΩI|, Dv(p) if valid and
+// (the pixels of ΩI within λD of Dv(p) surround p, or no measured pixel of Ωk(p) is λD or more
+// farther than Dv(p)), else missing; otherwise the median of ΩI if ΩI surrounds p and is one
+// surface, else missing.
+fn trusted_hole(u: u32, v: u32) -> u32 {
+    let p = v * params.width + u;
+    let dv_p = dv[p];
+    let dv_valid = is_depth(dv_p);
+    let i_p = intensity[p];
+    var all = Spread(0u, 0u, 0u, 0u, 0u);
+    var on_dv = Spread(0u, 0u, 0u, 0u, 0u);
+    var agreeing = 0u;
+    var farther = false;
+    for (var a = 0u; a < params.taps; a++) {
+        for (var b = 0u; b < params.taps; b++) {
+            let s = window_sample(u, v, a, b);
+            if s < 0 {
+                continue;
+            }
+            let q = u32(s);
+            let dc_q = dc[q];
+            if !is_depth(dc_q) {
+                continue;
+            }
+            if dv_valid && dc_q - dv_p >= params.lambda_d {
+                farther = true;
+            }
+            if abs(intensity[q] - i_p) < params.lambda_i {
+                let du = offsets[b];
+                let dv_off = offsets[a];
+                samples[all.n] = dc_q;
+                all = spread_add(all, du, dv_off);
+                if dv_valid && abs(dc_q - dv_p) < params.lambda_d {
+                    on_dv = spread_add(on_dv, du, dv_off);
+                }
+                let dv_q = dv[q];
+                if is_depth(dv_q) && abs(dc_q - dv_q) < params.lambda_d {
+                    agreeing++;
+                }
+            }
+        }
+    }
+    let n = all.n;
+    if n < MIN_SUPPORT {
+        return MISSING;
+    }
+    if 2u * agreeing > n {
+        if dv_valid && (balanced(on_dv) || !farther) {
+            return bitcast<u32>(dv_p);
+        }
+        return MISSING;
+    }
+    if !balanced(all) || !one_surface(n) {
         return MISSING;
     }
     return bitcast<u32>(median(n));

@@ -3,16 +3,17 @@
 //!
 //! ```yaml
 //! depth_filter:
-//!   merge:   { k: 20, lambda_i: 7.0, lambda_d: 0.05 }   # D′, eqs 1–3
+//!   merge:   { k: 20, lambda_i: 7.0, lambda_d: 0.05, trusted_fill: true }   # D′, eqs 1–3
 //!   denoise: { k: 8, lambda_i: 7.0, subsample: 5, depth_guard: true, lambda_d: 0.05 }  # D″, eq 4
 //!   cleanup: { k: 2, enabled: true, fill_missing: false }  # D‴, eq 5 (the paper drops it on mobile)
 //!   min_weight: 2.0
 //!   backend: cpu        # cpu (Rust + rayon, the reference) | wgpu (the WGSL twins of D′, D″, D‴)
 //! ```
 //!
-//! `denoise.depth_guard` and `cleanup.fill_missing` are our additions (see [`crate::denoise`] and
-//! [`crate::cleanup`] for why and for the measurements); `depth_guard: false, fill_missing: true`
-//! is the paper's filter exactly.
+//! `merge.trusted_fill`, `denoise.depth_guard` and `cleanup.fill_missing` are our additions (see
+//! [`crate::merge`], [`crate::denoise`] and [`crate::cleanup`] for why and for the measurements);
+//! `trusted_fill: false, depth_guard: false, fill_missing: true` is the paper's filter exactly
+//! ([`DepthFilterConfig::paper_exact`]).
 //!
 //! Window sizes k follow [`crate::window`]'s convention (radius ⌊k/2⌋); intensity thresholds λI
 //! are in 8-bit luma units (0–255, [`arlight_core::image::luma`]); depth thresholds in metres.
@@ -35,6 +36,14 @@ pub struct MergeConfig {
     pub lambda_i: f32,
     /// λD of eq 2 (metres): Dc and Dv closer than this agree; farther means the scene changed.
     pub lambda_d: f32,
+    /// Our addition: fill a hole of Dc only where the volume or the support region vouches for
+    /// the depth, else leave it missing; with it, D″ leaves D′'s holes too (a hole is better
+    /// than a wrong depth for the shading). `false` is eqs 1–3, every hole with support filled.
+    /// On by default because measured better on the demo's Kinect-noise desk through fusion
+    /// (10 of 30 frames): filled pixels' error 164 → 22.1 mm (8346 → 1099 px), all pixels
+    /// 12.10 → 4.15 mm (Dc 6.84 mm), like for like 4.35 → 4.03 mm, coverage of the true surface
+    /// 99.7 → 96.0 % (Dc 95.4 %); see [`crate::merge`].
+    pub trusted_fill: bool,
 }
 
 impl Default for MergeConfig {
@@ -43,6 +52,7 @@ impl Default for MergeConfig {
             k: 20,
             lambda_i: 7.0,
             lambda_d: 0.05,
+            trusted_fill: true,
         }
     }
 }
@@ -167,10 +177,11 @@ impl DepthFilterConfig {
     }
 
     /// The paper's filter exactly (Section 4, eqs 1–5): the defaults without our additions
-    /// `denoise.depth_guard` and the D‴ hole policy. `min_weight` is kept (it only matters with
-    /// a Gv that carries weights; 0 is the paper's).
+    /// `merge.trusted_fill`, `denoise.depth_guard` and the D‴ hole policy. `min_weight` is kept
+    /// (it only matters with a Gv that carries weights; 0 is the paper's).
     pub fn paper_exact() -> Self {
         let mut config = Self::default();
+        config.merge.trusted_fill = false;
         config.denoise.depth_guard = false;
         config.cleanup.fill_missing = true;
         config
@@ -253,9 +264,10 @@ mod tests {
         );
         assert_eq!((c.cleanup.k, c.cleanup.enabled), (2, true));
         assert_eq!((c.denoise.depth_guard, c.denoise.lambda_d), (true, 0.05));
-        assert!(!c.cleanup.fill_missing);
+        assert!(!c.cleanup.fill_missing && c.merge.trusted_fill);
         let paper = DepthFilterConfig::paper_exact();
         assert!(!paper.denoise.depth_guard && paper.cleanup.fill_missing);
+        assert!(!paper.merge.trusted_fill);
         assert_eq!(paper.validate(), Ok(()));
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(parse("other: {}\n").unwrap(), c);

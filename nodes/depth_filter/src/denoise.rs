@@ -25,6 +25,12 @@
 //! samples near the noisy Dc(p); D‴'s plain median then does the smoothing. With
 //! `cleanup.enabled: false` (the paper's mobile configuration) set `depth_guard: false` too.
 //!
+//! **D′'s holes (with `merge.trusted_fill`).** When D′ ran with the trusted fill, a pixel it left
+//! missing had no trustworthy depth, and eq 4 would fill it from the same one-sided or mixed
+//! support D′ rejected: such late fills averaged 485–571 mm of error on the demo sequence. D″
+//! then leaves them missing ([`JointBilateralMedian::keeping_holes`]). Without a Gv, D′ does
+//! not run and D″ still fills Dc's holes by eq 4.
+//!
 //! The last row wins on data registered exactly but removes D″'s purpose (moving a misregistered
 //! depth edge onto its color edge), so it is not offered. What remains in the edge band is the
 //! bias any median has beside an edge: the support lies on one side only, and on a slanted
@@ -42,6 +48,8 @@ pub struct JointBilateralMedian {
     lambda_i: f32,
     /// λD of the depth guard; `None` is the paper's eq 4.
     guard: Option<f32>,
+    /// Whether pixels missing in D′ stay missing (see the module docs).
+    keep_holes: bool,
 }
 
 impl JointBilateralMedian {
@@ -57,15 +65,24 @@ impl JointBilateralMedian {
             window: Window::subsampled(config.k, config.subsample),
             lambda_i: config.lambda_i,
             guard: config.depth_guard.then_some(config.lambda_d),
+            keep_holes: false,
         }
+    }
+
+    /// The same pass leaving the pixels D′ left missing missing (`true`), rather than voting
+    /// them by eq 4 (`false`, the paper's and [`Self::new`]'s): for a D′ run with
+    /// `merge.trusted_fill`, whose holes are where no trustworthy depth exists.
+    pub fn keeping_holes(mut self, keep: bool) -> Self {
+        self.keep_holes = keep;
+        self
     }
 
     /// D″(p) = median{D′(q) : q ∈ ΩI(p)} (eq 4) for every pixel p, including those D′ left
     /// missing: ΩI(p) is the (subsampled) window's pixels q with a valid D′(q) and
     /// |Ic(p) − Ic(q)| < λI, so a depth edge that lies off the color edge is voted back onto it.
     /// With the depth guard, ΩD(p) replaces ΩI(p) where the color does not say Dc(p) is misregistered;
-    /// `dc` is the measured depth Dc the guard protects. NaN where the support is empty. `out` is
-    /// resized to D′'s size if needed.
+    /// `dc` is the measured depth Dc the guard protects. NaN where the support is empty, and
+    /// where D′ is missing when [`Self::keeping_holes`]. `out` is resized to D′'s size if needed.
     pub fn denoise_d2(
         &self,
         d1: &DepthImage,
@@ -80,6 +97,9 @@ impl JointBilateralMedian {
         let (i, z) = (intensity.as_slice(), d1.as_slice());
         par_rows(out, &self.window, scratch, |u, v, samples| {
             let p = d1.index(u, v);
+            if self.keep_holes && !is_depth(z[p]) {
+                return f32::NAN;
+            }
             let z_p = dc.as_slice()[p];
             let guard = self.guard.filter(|_| is_depth(z_p));
             // One pass gathers ΩI(p) and, for the guard, the surface counts.

@@ -39,7 +39,10 @@ pub struct FilterInput {
 pub struct DepthFilter {
     config: DepthFilterConfig,
     merge: DepthMerge,
+    /// D″ after D′ (leaving D′'s holes with `merge.trusted_fill`).
     denoise: JointBilateralMedian,
+    /// D″ on Dc when there is no Gv (D′ skipped): eq 4 votes Dc's holes.
+    denoise_dc: JointBilateralMedian,
     cleanup: Option<MedianCleanup>,
     intensity: Image<f32>,
     dv: DepthImage,
@@ -64,7 +67,9 @@ impl DepthFilter {
         Ok(Self {
             config,
             merge: DepthMerge::new(&config.merge),
-            denoise: JointBilateralMedian::new(&config.denoise),
+            denoise: JointBilateralMedian::new(&config.denoise)
+                .keeping_holes(config.merge.trusted_fill),
+            denoise_dc: JointBilateralMedian::new(&config.denoise),
             cleanup: config
                 .cleanup
                 .enabled
@@ -173,7 +178,11 @@ impl DepthFilter {
         }
         {
             let _span = info_span!("denoise_d2").entered();
-            self.denoise.denoise_d2(
+            let denoise = match with_volume {
+                true => &self.denoise,
+                false => &self.denoise_dc,
+            };
+            denoise.denoise_d2(
                 &self.d1,
                 dc,
                 &self.intensity,

@@ -1,18 +1,122 @@
 //! D′, the merging pass (Section 4, eqs 1–3): selects per pixel between the sensor depth Dc and the
 //! volume's raycast Dv, so that static geometry comes from the smoother volume and geometry the
 //! volume has not caught up with (a moving hand) comes from the sensor at once.
+//!
+//! **Trusted fill (our addition, `merge.trusted_fill`, on by default).** Eqs 1–3 give every hole
+//! with any similar-intensity neighbour a depth. On the demo's Kinect-noise desk through fusion
+//! (10 of its 30 frames) those fills averaged 164 mm of error against 6.8 mm for Dc's valid
+//! pixels, and raised Gr's error over all pixels to 12.1 mm. Split by rule and place (frames 15
+//! and 24; "edge" = within 4 px of a true depth discontinuity):
+//!
+//! | filled by                                       | where  | px (f15 / f24) | error (f15 / f24) |
+//! |-------------------------------------------------|--------|----------------|-------------------|
+//! | Dv(p), trusted                                  | inside | 1424 / 1516    | 8.5 / 3.1 mm      |
+//! | Dv(p), trusted                                  | edge   | 2531 / 2843    | 76 / 90 mm        |
+//! | median of ΩI, Dv(p) missing                     | inside | 1057 / 3730    | 146 / 219 mm      |
+//! | median of ΩI, Dv(p) missing                     | edge   | 2647 / 2251    | 442 / 332 mm      |
+//! | D″ (eq 4) where D′ left the hole                | both   | 31 / 1124      | 571 / 485 mm      |
+//!
+//! The causes: (1) the support lies on one side of p — a projector shadow beside a nearer
+//! object, or the far floor beyond the sensor's range, where the median extrapolates the nearer,
+//! measured part (30–60 cm off); (2) the support spans a depth discontinuity (similar gray on
+//! both sides); (3) the volume's surface bleeds past a silhouette over the shadow behind it
+//! (Dv nearer than the truth by up to 1.9 m, with weights ≥ 10: the raycast, not the weights,
+//! is wrong there); (4) one or two similar pixels decide a "majority". The trusted fill keeps
+//! eqs 1–3's order but gives a depth only where it is supported, else leaves the hole:
+//!
+//! - fewer than [`MIN_SUPPORT`] pixels in ΩI(p): missing (no evidence either way);
+//! - the majority of ΩI agrees with the volume (2|ΩD| > |ΩI|, the static case): Dv(p) if valid
+//!   and either the pixels of ΩI on Dv(p)'s surface (|Dc(q) − Dv(p)| < λD) surround p
+//!   ([`SIDE_SHARE`]) or no measured pixel of Ωk(p) lies farther than Dv(p) by λD (so p cannot be in
+//!   the shadow of the surface Dv(p) extends); missing otherwise — also where Dv(p) is missing,
+//!   because the ray at p then crossed no surface the volume has for its neighbours;
+//! - otherwise (the volume is stale or has nothing here): the median of ΩI if ΩI surrounds p and
+//!   is one surface (its sorted depths have no gap of λD or more, [`one_surface`]); else missing.
+//!
+//! Result (same 10 frames; "like for like" = Gr on Dc's valid pixels; coverage of the true
+//! surface in brackets): the default filter before (eqs 1–3) 164 mm on 8346 filled px, all
+//! pixels 12.10 mm, like for like 4.35 mm (ratio 0.635; 99.7 %); with the trusted fill 22.1 mm
+//! on 1099 px, all pixels 4.15 mm (Dc 6.84 mm), like for like 4.03 mm (0.589; 96.0 %, Dc 95.4 %).
+//! The paper's filter exactly: 175 mm on 8506 px, all pixels 13.28 mm. A centroid test instead
+//! of the four sides (within 2 px of p) measured 16.7 mm on 706 px, all pixels 4.08 mm, but
+//! leaves holes two pixels inside a small object's edge (Fig. 3a's paddle at 160×120). With the
+//! trusted fill, D″ leaves the holes D′ leaves ([`crate::denoise`]).
 use crate::config::MergeConfig;
 use crate::error::{same_size, FilterError};
 use crate::median::median;
 use crate::window::{fit, is_depth, par_rows, Scratch, Window};
 use arlight_core::{DepthImage, GBuffer, Image};
 
-/// The D′ pass with its parameters (k, λI, λD).
+/// The trusted fill's least support |ΩI(p)| for a hole to be filled (of the 441 pixels of the
+/// paper's 21×21 window).
+pub const MIN_SUPPORT: u32 = 10;
+/// The trusted fill's "surrounds p": at least 1/SIDE_SHARE of the pixels supporting a depth lie
+/// left of p, as many right, above and below; fewer on a side means they lie on one side of p,
+/// and their depth is an extrapolation (a shadow beside a nearer object, the floor beyond the
+/// sensor's range). 1/16 still lets a hole two pixels inside a small object's edge take the
+/// object's depth.
+pub const SIDE_SHARE: i32 = 16;
+
+/// The D′ pass with its parameters (k, λI, λD, the trusted fill).
 #[derive(Debug, Clone)]
 pub struct DepthMerge {
     window: Window,
     lambda_i: f32,
     lambda_d: f32,
+    trusted_fill: bool,
+}
+
+/// A pixel set's size and how many of it lie left of, right of, above and below p: integers, so
+/// the CPU and the WGSL twin decide [`balanced`] exactly alike.
+#[derive(Debug, Default, Clone, Copy)]
+struct Spread {
+    n: i32,
+    sides: [i32; 4],
+}
+
+impl Spread {
+    #[inline]
+    fn add(&mut self, du: i32, dv: i32) {
+        self.n += 1;
+        self.sides[0] += i32::from(du < 0);
+        self.sides[1] += i32::from(du > 0);
+        self.sides[2] += i32::from(dv < 0);
+        self.sides[3] += i32::from(dv > 0);
+    }
+}
+
+/// Whether a pixel set surrounds p: non-empty, with at least 1/[`SIDE_SHARE`] of it on each of
+/// p's four sides.
+#[inline]
+fn balanced(s: Spread) -> bool {
+    s.n > 0 && s.sides.iter().all(|&c| c * SIDE_SHARE >= s.n)
+}
+
+/// Whether `depths` are one surface: sorted, no two consecutive ones λD or more apart (a slanted
+/// surface has a wide range but no gap; a depth discontinuity is a gap). Computed without sorting
+/// as the WGSL twin does: the reach from the nearest depth, extended by every depth less than λD
+/// beyond it, must get to the farthest.
+pub fn one_surface(depths: &[f32], lambda_d: f32) -> bool {
+    let Some(&first) = depths.first() else {
+        return false;
+    };
+    let (mut reach, mut far) = (first, first);
+    for &z in depths {
+        reach = reach.min(z);
+        far = far.max(z);
+    }
+    loop {
+        let mut next = reach;
+        for &z in depths {
+            if z > next && z - reach < lambda_d {
+                next = z;
+            }
+        }
+        if next == reach {
+            return reach == far;
+        }
+        reach = next;
+    }
 }
 
 impl DepthMerge {
@@ -21,6 +125,7 @@ impl DepthMerge {
             window: Window::full(config.k),
             lambda_i: config.lambda_i,
             lambda_d: config.lambda_d,
+            trusted_fill: config.trusted_fill,
         }
     }
 
@@ -59,6 +164,8 @@ impl DepthMerge {
     /// - Dc(p) missing and ΩI(p) empty (no similar measured neighbour): Dv(p) if valid — a hole
     ///   the sensor cannot see but the volume has — else missing (NaN). So where Dc and Dv are
     ///   both missing, p is filled only from sensor neighbours of similar intensity.
+    ///
+    /// With `trusted_fill`, holes follow the module docs' rule instead (measured pixels as above).
     #[inline]
     fn merge_pixel(
         &self,
@@ -79,6 +186,9 @@ impl DepthMerge {
                 dc_p
             };
         }
+        if self.trusted_fill {
+            return self.trusted_hole(dc, intensity, dv, (u, v), support);
+        }
         let i_p = i_s[p];
         let mut agreeing = 0usize;
         self.window.for_each(u, v, dc.width(), dc.height(), |q| {
@@ -93,6 +203,58 @@ impl DepthMerge {
         });
         if dv_valid && (support.is_empty() || 2 * agreeing > support.len()) {
             return dv_p;
+        }
+        median(support).unwrap_or(f32::NAN)
+    }
+
+    /// D′(p) of a hole p = (u, v) under the trusted fill (module docs).
+    #[inline]
+    fn trusted_hole(
+        &self,
+        dc: &DepthImage,
+        intensity: &Image<f32>,
+        dv: &DepthImage,
+        (u, v): (u32, u32),
+        support: &mut Vec<f32>,
+    ) -> f32 {
+        let (dc_s, dv_s, i_s) = (dc.as_slice(), dv.as_slice(), intensity.as_slice());
+        let p = dc.index(u, v);
+        let (dv_p, i_p) = (dv_s[p], i_s[p]);
+        let dv_valid = is_depth(dv_p);
+        let width = dc.width() as usize;
+        let (mut agreeing, mut all, mut on_dv) = (0u32, Spread::default(), Spread::default());
+        let mut farther = false;
+        self.window.for_each(u, v, dc.width(), dc.height(), |q| {
+            let dc_q = dc_s[q];
+            if !is_depth(dc_q) {
+                return;
+            }
+            farther |= dv_valid && dc_q - dv_p >= self.lambda_d;
+            if (i_s[q] - i_p).abs() < self.lambda_i {
+                let (du, dv_) = ((q % width) as i32 - u as i32, (q / width) as i32 - v as i32);
+                support.push(dc_q);
+                all.add(du, dv_);
+                if dv_valid && (dc_q - dv_p).abs() < self.lambda_d {
+                    on_dv.add(du, dv_);
+                }
+                let dv_q = dv_s[q];
+                if is_depth(dv_q) && (dc_q - dv_q).abs() < self.lambda_d {
+                    agreeing += 1;
+                }
+            }
+        });
+        if (all.n as u32) < MIN_SUPPORT {
+            return f32::NAN;
+        }
+        if 2 * agreeing > all.n as u32 {
+            return if dv_valid && (balanced(on_dv) || !farther) {
+                dv_p
+            } else {
+                f32::NAN
+            };
+        }
+        if !balanced(all) || !one_surface(support, self.lambda_d) {
+            return f32::NAN;
         }
         median(support).unwrap_or(f32::NAN)
     }
@@ -131,11 +293,17 @@ mod tests {
 
     const NAN: f32 = f32::NAN;
 
+    /// Eqs 1–3 as the paper has them (`trusted_fill: false`).
     fn merge(dc: &[f32], i: &[f32], dv: &[f32], w: u32, k: u32) -> Vec<f32> {
+        merge_with(dc, i, dv, w, k, false)
+    }
+
+    fn merge_with(dc: &[f32], i: &[f32], dv: &[f32], w: u32, k: u32, trusted: bool) -> Vec<f32> {
         let h = dc.len() as u32 / w;
         let img = |d: &[f32]| Image::from_vec(w, h, d.to_vec()).unwrap();
         let m = DepthMerge::new(&MergeConfig {
             k,
+            trusted_fill: trusted,
             ..MergeConfig::default()
         });
         let mut out = Image::filled(1, 1, 0.0);
@@ -185,6 +353,87 @@ mod tests {
         let out = merge(&[NAN, NAN], &[0.0, 100.0], &[1.5, NAN], 2, 2);
         assert_eq!(out[0], 1.5);
         assert!(out[1].is_nan());
+    }
+
+    /// 15×9, k = 8 (radius 4), uniform intensity: a wall at 2 m in columns 0..=7 and a box at
+    /// 1 m in columns 8..=14, each sloping 1 mm per column; Dv = Dc, except at the hole `hole`,
+    /// where Dc is missing and Dv is `dv_at_hole`.
+    fn shadow_scene(dv_at_hole: f32, hole: (usize, usize)) -> (Vec<f32>, Vec<f32>) {
+        let z = |u: usize| if u >= 8 { 1.0 } else { 2.0 } + 0.001 * u as f32;
+        let mut dc: Vec<f32> = (0..W * 9).map(|q| z(q % W)).collect();
+        let mut dv = dc.clone();
+        dc[hole.1 * W + hole.0] = NAN;
+        dv[hole.1 * W + hole.0] = dv_at_hole;
+        (dc, dv)
+    }
+
+    const W: usize = 15;
+
+    /// D′ at (u, 4) of a `shadow_scene`-sized image.
+    fn at(dc: &[f32], dv: &[f32], u: usize, trusted: bool) -> f32 {
+        merge_with(dc, &[50.0; W * 9], dv, W as u32, 8, trusted)[4 * W + u]
+    }
+
+    #[test]
+    fn trusted_fill_takes_dv_inside_a_surface_and_for_a_shadow_on_the_farther_one() {
+        // Inside the wall, surrounded by it: Dv.
+        let (dc, dv) = shadow_scene(2.003, (3, 4));
+        assert_eq!(at(&dc, &dv, 3, true), 2.003);
+        // Beside the box on the wall side (its projector shadow): Dv(p) is the wall, the
+        // farther surface, so p cannot be in the shadow of what Dv(p) extends: Dv.
+        let (dc, dv) = shadow_scene(2.007, (7, 4));
+        assert_eq!(at(&dc, &dv, 7, true), 2.007);
+    }
+
+    #[test]
+    fn trusted_fill_refuses_a_volume_surface_bleeding_over_a_farther_one() {
+        // p at the wall's edge, but Dv(p) has the box (1 m): the box's pixels lie on one side of
+        // p and the wall beside p is farther than Dv(p): a silhouette bled over the shadow.
+        let (dc, dv) = shadow_scene(1.007, (7, 4));
+        assert!(at(&dc, &dv, 7, true).is_nan());
+        // The paper takes Dv(p) (the majority of the support agrees with the volume).
+        assert_eq!(at(&dc, &dv, 7, false), 1.007);
+        // Dv(p) missing while the support agrees with the volume: the ray at p met none of the
+        // surfaces the volume has around it. The paper takes the support's median.
+        let (dc, dv) = shadow_scene(NAN, (7, 4));
+        assert!(at(&dc, &dv, 7, true).is_nan());
+        assert!(at(&dc, &dv, 7, false).is_finite());
+    }
+
+    #[test]
+    fn trusted_fill_takes_the_median_only_of_a_surrounding_single_surface() {
+        let none = [NAN; W * 9];
+        // No volume (stale or absent): the wall surrounds (3, 4): its median.
+        let (dc, _) = shadow_scene(NAN, (3, 4));
+        let z = at(&dc, &none, 3, true);
+        assert!((z - 2.003).abs() < 0.002, "{z}");
+        // At (7, 4) the support holds the wall and the box: a gap of 1 m, two surfaces.
+        let (dc, _) = shadow_scene(NAN, (7, 4));
+        assert!(at(&dc, &none, 7, true).is_nan());
+        // One surface, but all on one side (a hole past the end of a measured strip): missing.
+        let mut dc = vec![NAN; W * 9];
+        for q in (0..W * 9).filter(|q| q % W < 3) {
+            dc[q] = 2.0;
+        }
+        assert!(at(&dc, &none, 5, true).is_nan());
+        assert_eq!(at(&dc, &none, 5, false), 2.0);
+        // Too little support (fewer than MIN_SUPPORT similar pixels around p): missing.
+        let mut dc = vec![NAN; W * 9];
+        for q in [3 * W + 6, 3 * W + 8, 5 * W + 6, 5 * W + 8] {
+            dc[q] = 2.0;
+        }
+        assert!(at(&dc, &none, 7, true).is_nan());
+        assert_eq!(at(&dc, &none, 7, false), 2.0);
+    }
+
+    #[test]
+    fn one_surface_is_gap_free_not_narrow() {
+        // A slope over 40 cm in 2 cm steps is one surface; a 6 cm gap (> λD) splits it.
+        let slope: Vec<f32> = (0..20).rev().map(|i| 2.0 + 0.02 * i as f32).collect();
+        assert!(one_surface(&slope, 0.05));
+        assert!(!one_surface(&[1.0, 1.01, 1.07, 1.08], 0.05));
+        assert!(one_surface(&[3.0], 0.05));
+        assert!(!one_surface(&[], 0.05));
     }
 
     #[test]

@@ -97,7 +97,13 @@ fn all_invalid_depth_is_filled_from_the_volume_or_stays_invalid() {
     let scene = Scene::new(W, H);
     let mut input = frame(&scene, Some(volume(&scene, Se3::IDENTITY)));
     input.depth = Image::filled(W, H, f32::NAN);
+    // The default's trusted fill (merge.rs) fills no hole without measured support around it:
+    // with no measurement at all, Gr has no depth.
     let gr = filter().process(input.clone()).expect("ok");
+    assert_eq!(count(&gr, PixelSource::Invalid), (W * H) as usize);
+    // The paper's eqs 1–3 take Dv wherever ΩI is empty.
+    let mut paper = DepthFilter::new(DepthFilterConfig::paper_exact()).expect("valid");
+    let gr = paper.process(input.clone()).expect("ok");
     assert_eq!(count(&gr, PixelSource::Invalid), 0);
     // All but the box's 4 corners, which D‴'s 3×3 median rounds onto the wall (so they are no
     // longer the volume's surface and are Dynamic).

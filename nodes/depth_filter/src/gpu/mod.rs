@@ -54,6 +54,7 @@ pub struct MergeParams {
     pub taps: u32,
     pub lambda_i: f32,
     pub lambda_d: f32,
+    pub trusted_fill: u32,
 }
 
 /// `DenoiseParams` of denoise.wgsl.
@@ -66,6 +67,7 @@ pub struct DenoiseParams {
     pub lambda_i: f32,
     pub lambda_d: f32,
     pub depth_guard: u32,
+    pub keep_holes: u32,
 }
 
 /// `CleanupParams` of cleanup.wgsl.
@@ -111,7 +113,7 @@ struct FrameBuffers {
     /// D″ reading Dc as D′ (no Gv: D′ is skipped).
     denoise_dc: wgpu::BindGroup,
     cleanup: Option<wgpu::BindGroup>,
-    _params: [wgpu::Buffer; 3],
+    _params: [wgpu::Buffer; 4],
 }
 
 /// The pass after which a test's run stops, to read that pass's output.
@@ -161,6 +163,7 @@ impl GpuPasses {
                     taps: merge_window.offsets().len() as u32,
                     lambda_i: config.merge.lambda_i,
                     lambda_d: config.merge.lambda_d,
+                    trusted_fill: u32::from(config.merge.trusted_fill),
                 },
                 DenoiseParams {
                     width: 0,
@@ -169,6 +172,7 @@ impl GpuPasses {
                     lambda_i: config.denoise.lambda_i,
                     lambda_d: config.denoise.lambda_d,
                     depth_guard: u32::from(config.denoise.depth_guard),
+                    keep_holes: u32::from(config.merge.trusted_fill),
                 },
                 CleanupParams {
                     width: 0,
@@ -273,10 +277,16 @@ impl GpuPasses {
         (merge.width, merge.height) = (width, height);
         (denoise.width, denoise.height) = (width, height);
         (cleanup.width, cleanup.height) = (width, height);
+        // Without a Gv, D′ is skipped and D″ votes Dc's holes (JointBilateralMedian::new).
+        let denoise_dc = DenoiseParams {
+            keep_holes: 0,
+            ..denoise
+        };
         let params = [
             uniform_buffer(gpu, "MergeParams", &merge),
             uniform_buffer(gpu, "DenoiseParams", &denoise),
             uniform_buffer(gpu, "CleanupParams", &cleanup),
+            uniform_buffer(gpu, "DenoiseParams (no Gv)", &denoise_dc),
         ];
         let [merge_offsets, denoise_offsets, cleanup_offsets] = &self.offsets;
         let merge_buffers = [&params[0], merge_offsets, &dc, &intensity, &dv, &d1, &holes];
@@ -289,7 +299,7 @@ impl GpuPasses {
             ),
             denoise_dc: self.denoise.bind(
                 gpu,
-                &[&params[1], denoise_offsets, &dc, &dc, &intensity, &d2],
+                &[&params[3], denoise_offsets, &dc, &dc, &intensity, &d2],
             ),
             cleanup: self
                 .cleanup

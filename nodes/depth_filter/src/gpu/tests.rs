@@ -24,7 +24,8 @@ fn param_structs_match_their_wgsl_structs() {
                 height,
                 taps,
                 lambda_i,
-                lambda_d
+                lambda_d,
+                trusted_fill
             }
         ),
         check_wgsl_layout!(
@@ -35,7 +36,8 @@ fn param_structs_match_their_wgsl_structs() {
                 taps,
                 lambda_i,
                 lambda_d,
-                depth_guard
+                depth_guard,
+                keep_holes
             }
         ),
         check_wgsl_layout!(
@@ -103,6 +105,7 @@ fn passes_agree(config: &DepthFilterConfig, w: u32, h: u32) {
         .unwrap();
     let [d1, d2, d3] = &mut cpu;
     JointBilateralMedian::new(&config.denoise)
+        .keeping_holes(config.merge.trusted_fill)
         .denoise_d2(d1, &dc, &intensity, d2, &mut scratch)
         .unwrap();
     MedianCleanup::new(&config.cleanup).cleanup_d3(d2, d3, &mut scratch);
