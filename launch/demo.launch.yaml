@@ -6,6 +6,7 @@ launch:
   - arg: {name: bag, description: "bag folder the recorder creates"}
   - arg: {name: config, default: "$(dirname)/../config/demo.yaml", description: "parameter file"}
   - arg: {name: subscribers, default: "4", description: "listeners of camera/depth/image the sensor waits for: fusion, depth_filter, recorder and the demo's observer"}
+  - node: {pkg: arlight, exec: compositor, args: "--config $(var config)"}
   - node: {pkg: arlight, exec: illumination, args: "--config $(var config)"}
   - node: {pkg: arlight, exec: depth_filter, args: "--config $(var config)"}
   - node: {pkg: arlight, exec: fusion, args: "--config $(var config)"}
@@ -15,7 +16,7 @@ launch:
       name: recorder
       # The camera, ground truth, pose and light topics; the G-buffers (~7 MB a frame each) are
       # left out: replaying the camera topics into the stages makes them again.
-      args: "-o $(var bag) --compression zstd camera/color/image_raw camera/color/camera_info camera/depth/image camera/depth/camera_info ground_truth/pose ground_truth/light /tf fusion/pose fusion/status illumination/light illumination/dominant_direction illumination/environment"
+      args: "-o $(var bag) --compression zstd camera/color/image_raw camera/color/camera_info camera/depth/image camera/depth/camera_info ground_truth/pose ground_truth/light /tf fusion/pose fusion/status illumination/light illumination/dominant_direction illumination/environment compositor/image"
   - node:
       pkg: arlight
       exec: sensor

@@ -4,7 +4,7 @@
 #   arlight launch launch/synthetic.launch.yaml [scene:=sphere] [light:=switch]
 #   ros2 launch launch/synthetic.launch.yaml        (where launch_ros and the arlight package are installed)
 launch:
-  - arg: {name: config, default: "$(dirname)/../config/synthetic.yaml", description: "parameter file (sections sensor, fusion, depth_filter, illumination)"}
+  - arg: {name: config, default: "$(dirname)/../config/synthetic.yaml", description: "parameter file (sections sensor, fusion, depth_filter, illumination, compositor)"}
   - arg: {name: scene, default: desk, description: "built-in scene: desk, sphere, clutter, desk_dynamic, plant_leaves_view"}
   - arg: {name: light, default: front_left, description: "lamp placement: left, front_left, front, front_right, right, switch"}
   - arg: {name: namespace, default: "", description: "namespace of every node and topic"}
@@ -21,6 +21,11 @@ launch:
   - node:
       pkg: arlight
       exec: illumination
+      namespace: "$(var namespace)"
+      args: "--config $(var config)"
+  - node:
+      pkg: arlight
+      exec: compositor
       namespace: "$(var namespace)"
       args: "--config $(var config)"
   - node:

@@ -11,6 +11,7 @@ launch:
   - node: {pkg: arlight, exec: fusion, namespace: "$(var namespace)", args: "--config $(var config)"}
   - node: {pkg: arlight, exec: depth_filter, namespace: "$(var namespace)", args: "--config $(var config)"}
   - node: {pkg: arlight, exec: illumination, namespace: "$(var namespace)", args: "--config $(var config)"}
+  - node: {pkg: arlight, exec: compositor, namespace: "$(var namespace)", args: "--config $(var config)"}
   - node:
       pkg: arlight
       exec: sensor

@@ -1,9 +1,9 @@
-//! The four stages that exist as a graph of processes on the Mitsuba reference sequence (a path
-//! tracer no one here wrote, with exact ground truth): sensor → fusion → depth_filter →
-//! illumination. Checked from outside like a user's node would: every frame yields a tracked pose
-//! close to the truth, a Gr marked static where the volume supports it, and a light estimate
-//! pointing near the true lamp. Then the same input through the one-process mode
-//! (`arlight-pipeline`, no DDS) must give the same light estimates frame for frame.
+//! The five stages as a graph of processes on the Mitsuba reference sequence (a path tracer no one
+//! here wrote, with exact ground truth): sensor → fusion → depth_filter → illumination →
+//! compositor. Checked from outside like a user's node would: every frame yields a tracked pose
+//! close to the truth, a Gr marked static where the volume supports it, a light estimate
+//! pointing near the true lamp and an AR frame. Then the same input through the one-process mode
+//! (`arlight-pipeline`, no DDS) must give the same light estimates and AR frames frame for frame.
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
@@ -26,7 +26,7 @@ fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f32 {
 }
 
 #[test]
-fn four_stage_graph_tracks_filters_and_estimates_the_light() {
+fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
     let ns = format!("pipeline_test_{}", std::process::id());
     let topic = |t: &str| format!("/{ns}/{t}");
     let mut n = node("pipeline_observer");
@@ -51,7 +51,10 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
         .subscribe::<r2r::arlight_msgs::msg::LightEstimate>(&topic("illumination/light"), q.clone())
         .unwrap();
     let mut env = n
-        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("illumination/environment"), q)
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("illumination/environment"), q.clone())
+        .unwrap();
+    let mut ar = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("compositor/image"), q)
         .unwrap();
 
     // A small volume keeps the debug-free release test quick; the workspace still holds the desk.
@@ -67,6 +70,8 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     );
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
     let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
+    // OursFast (4×4 grid, upsampled): a full-frame composite costs more than the light estimate.
+    let _compositor = start(&ns, &["node", "compositor", "--ros-args", "-p", "mode:=fast"]);
     // Start the sensor only once this observer sees every stage's publisher, so no stage output
     // of the first frame goes out before our subscriptions match.
     let outputs = [
@@ -75,6 +80,7 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
         "filter/gbuffer",
         "illumination/light",
         "illumination/environment",
+        "compositor/image",
     ];
     let visible = |n: &r2r::Node| {
         outputs.iter().all(|t| {
@@ -105,10 +111,12 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
         BTreeMap::<Stamp, arlight_core::LightEstimate>::new(),
     );
     let (mut statuses, mut static_fraction, mut envs) = (Vec::new(), Vec::new(), 0usize);
+    let mut composites = BTreeMap::<Stamp, arlight_core::ColorImage>::new();
+    let mut last_counts = (0, 0, 0, 0);
     spin_until(
         &mut [&mut n],
         Duration::from_secs(300),
-        "light estimates for all 30 frames",
+        "light estimates and AR frames for all 30 frames",
         || {
             while let Some(Some(m)) = truth_pose.next().now_or_never() {
                 truth_t.insert(
@@ -157,7 +165,16 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
                 assert_eq!((m.width, m.height, m.encoding.as_str()), (128, 64, "rgb8"));
                 envs += 1;
             }
-            est_l.len() >= 30 && envs >= 30 && statuses.len() >= 30
+            while let Some(Some(m)) = ar.next().now_or_never() {
+                assert_eq!(m.header.frame_id, "camera_color_optical_frame");
+                composites.insert(s(&m.header.stamp), convert::color_from_msg(&m).unwrap());
+            }
+            let counts = (statuses.len(), est_l.len(), envs, composites.len());
+            if counts != last_counts {
+                eprintln!("statuses, estimates, environments, AR frames: {counts:?}");
+                last_counts = counts;
+            }
+            est_l.len() >= 30 && envs >= 30 && statuses.len() >= 30 && composites.len() >= 30
         },
     );
 
@@ -194,17 +211,27 @@ fn four_stage_graph_tracks_filters_and_estimates_the_light() {
     assert!(median < 25.0, "median light direction error {median}°");
     assert_eq!(envs, 30);
 
-    one_process_mode_gives_the_graphs_estimates(&est_l);
+    assert_eq!(
+        composites.keys().collect::<Vec<_>>(),
+        est_l.keys().collect::<Vec<_>>()
+    );
+
+    one_process_mode_gives_the_graphs_estimates(&est_l, &composites);
 }
 
 /// The same folder and parameters through `arlight-pipeline`: every stage in this process. The
 /// nodes pair their inputs by stamp (the auxiliary buffers too) and fusion's light view follows
 /// the estimate of frame k − 3 in both, so the estimates are the same frame for frame — light
-/// views of frames 10 and 20 included.
-fn one_process_mode_gives_the_graphs_estimates(graph: &BTreeMap<i64, arlight_core::LightEstimate>) {
+/// views of frames 10 and 20 included. The AR frames follow from the same Gr, auxiliary buffers
+/// and estimates; the estimates agree to float rounding (1e-4 of an SH coefficient), which may
+/// move a pixel by one 8-bit level.
+fn one_process_mode_gives_the_graphs_estimates(
+    graph: &BTreeMap<i64, arlight_core::LightEstimate>,
+    graph_ar: &BTreeMap<i64, arlight_core::ColorImage>,
+) {
     use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
     let mut file = arlight_core::config::ConfigFile::parse(
-        "sensor: {source: tum}\nfusion: {volume: {resolution: 128}}\n",
+        "sensor: {source: tum}\nfusion: {volume: {resolution: 128}}\ncompositor: {mode: fast}\n",
         std::path::Path::new("test.yaml"),
     )
     .unwrap();
@@ -214,15 +241,39 @@ fn one_process_mode_gives_the_graphs_estimates(graph: &BTreeMap<i64, arlight_cor
     let source = arlight_sensor::open_source(&config.sensor).unwrap();
     let mut local = Vec::new();
     run_source(source, &mut pipeline, None, |r| {
-        local.push((r.frame.stamp, r.light.expect("an estimate for every frame")));
+        let ar = r
+            .composite
+            .expect("an AR frame for every estimate")
+            .unwrap()
+            .image;
+        local.push((
+            r.frame.stamp,
+            r.light.expect("an estimate for every frame"),
+            ar,
+        ));
         Ok::<_, ()>(())
     })
     .unwrap();
     assert_eq!(local.len(), graph.len());
     let mut worst = 0.0f32;
-    for (i, (stamp, l)) in local.iter().enumerate() {
+    let mut worst_level = 0u8;
+    for (i, (stamp, l, ar)) in local.iter().enumerate() {
         let ns = (stamp * 1e9).round() as i64;
         let g = &graph[&ns];
+        let g_ar = &graph_ar[&ns];
+        assert_eq!((ar.width(), ar.height()), (g_ar.width(), g_ar.height()));
+        let levels: Vec<u8> = ar
+            .as_slice()
+            .iter()
+            .zip(g_ar.as_slice())
+            .flat_map(|(a, b)| (0..3).map(move |c| a[c].abs_diff(b[c])))
+            .collect();
+        let differing = levels.iter().filter(|&&d| d > 0).count();
+        worst_level = worst_level.max(levels.iter().copied().max().unwrap_or(0));
+        assert!(
+            worst_level <= 1 && differing * 1000 <= levels.len(),
+            "frame {i}: AR frames differ by up to {worst_level} levels in {differing} channels"
+        );
         let angle = angle_deg(l.dominant_direction_world, g.dominant_direction_world);
         worst = worst.max(angle);
         assert!(
@@ -237,5 +288,5 @@ fn one_process_mode_gives_the_graphs_estimates(graph: &BTreeMap<i64, arlight_cor
             );
         }
     }
-    eprintln!("one-process vs graph: largest direction difference {worst:.4}°");
+    eprintln!("one-process vs graph: largest direction difference {worst:.4}°, largest AR pixel difference {worst_level} levels");
 }

@@ -1,5 +1,5 @@
 //! `arlight launch` from outside, as a user runs it: the shipped launch files parse; a launched
-//! graph produces light estimates and stops cleanly on SIGINT within bounded time; a node that
+//! graph produces light estimates and AR frames and stops cleanly on SIGINT within bounded time; a node that
 //! dies is reported, the rest are stopped and the exit code names it; a respawning node comes
 //! back.
 mod common;
@@ -155,6 +155,12 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
             qos::lossless().transient_local(),
         )
         .unwrap();
+    let mut ar = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(
+            &format!("/{ns}/compositor/image"),
+            qos::lossless().transient_local(),
+        )
+        .unwrap();
     let file = format!("{ROOT}/launch/tum.launch.yaml");
     let mut launcher = Launcher::start(&[
         &file,
@@ -162,10 +168,16 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
         "rate:=fixed",
         &format!("namespace:={ns}"),
     ]);
-    let pids: Vec<i32> = ["fusion", "depth_filter", "illumination", "sensor"]
-        .iter()
-        .map(|name| launcher.pid_of(name))
-        .collect();
+    let pids: Vec<i32> = [
+        "fusion",
+        "depth_filter",
+        "illumination",
+        "compositor",
+        "sensor",
+    ]
+    .iter()
+    .map(|name| launcher.pid_of(name))
+    .collect();
     let m = next_message(
         &mut [&mut n],
         &mut light,
@@ -174,6 +186,16 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
     );
     assert_eq!(m.header.frame_id, "world");
     assert!(m.confidence > 0.0);
+    let frame = next_message(
+        &mut [&mut n],
+        &mut ar,
+        Duration::from_secs(180),
+        "an AR frame",
+    );
+    assert_eq!(
+        (frame.width, frame.height, frame.encoding.as_str()),
+        (640, 480, "rgb8")
+    );
     // The prefixed log carries each node's own lines.
     launcher.wait_for("[sensor] ", Duration::from_secs(5));
     sigint(launcher.child.id() as i32);

@@ -2,7 +2,9 @@
 //! rcl as with any ROS node: `-r from:=to` remaps, `-r __ns:=/robot1` namespaces, `-p key:=value`
 //! overrides a parameter (every key of the stage's config section is one).
 use anyhow::Result;
-use arlight_ros::{depth_filter_node, fusion_node, illumination_node, sensor_node};
+use arlight_ros::{
+    compositor_node, depth_filter_node, fusion_node, illumination_node, sensor_node,
+};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -10,7 +12,7 @@ use std::path::PathBuf;
 #[derive(Clone, Copy, ValueEnum)]
 #[value(rename_all = "snake_case")]
 enum StageName {
-    /// RGB-D frames from a TUM folder (OpenNI2, .oni and synthetic sources follow).
+    /// RGB-D frames from OpenNI2, .oni files, TUM folders or the synthetic scenes.
     Sensor,
     /// TSDF volume V, ICP tracking, raycast Gv and auxiliary buffers; /tf and fusion/*.
     Fusion,
@@ -18,6 +20,8 @@ enum StageName {
     DepthFilter,
     /// SSDO radiance transfer (K, χ) and the SH light fit → illumination/light.
     Illumination,
+    /// Differential rendering of the virtual objects into the camera image → compositor/image.
+    Compositor,
 }
 
 #[derive(Args)]
@@ -41,6 +45,7 @@ pub fn run(args: NodeArgs) -> Result<()> {
         StageName::Fusion => fusion_node::run(config)?,
         StageName::DepthFilter => depth_filter_node::run(config).map(|_| ())?,
         StageName::Illumination => illumination_node::run(config)?,
+        StageName::Compositor => compositor_node::run(config).map(|_| ())?,
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `arlight run CONFIG`: the one-process mode — every stage of the parameter file in this process
 //! through `arlight-pipeline` (no DDS, no serialization), as fast as it computes. Prints a line
-//! per frame and the per-stage timings; `--out` keeps the estimated trajectory and light.
+//! per frame and the per-stage timings; `--out` keeps the estimated trajectory, the light and the
+//! AR frames.
 use anyhow::{Context, Result};
 use arlight_core::config::ConfigFile;
 use arlight_core::pose::{format_tum_trajectory, StampedPose};
@@ -12,7 +13,7 @@ use std::time::{Duration, Instant};
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// Parameter file (sections sensor, fusion, depth_filter, illumination), e.g.
+    /// Parameter file (sections sensor, fusion, depth_filter, illumination, compositor), e.g.
     /// config/synthetic.yaml; the paper's values where it is silent.
     config: PathBuf,
     /// Override a parameter: `--set fusion.volume.resolution=128` (repeatable; YAML values).
@@ -21,7 +22,8 @@ pub struct RunArgs {
     /// Stop after this many frames.
     #[arg(long)]
     frames: Option<usize>,
-    /// Write `trajectory.txt` (TUM) and `light.jsonl` (one estimate per line) here.
+    /// Write `trajectory.txt` (TUM), `light.jsonl` (one estimate per line) and `ar/<stamp>.png`
+    /// (the compositor's AR frames) here.
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -44,6 +46,10 @@ pub fn run(args: RunArgs) -> Result<()> {
             .expect("a valid template"),
     );
     let (mut poses, mut lights) = (Vec::new(), String::new());
+    let ar_dir = args.out.as_ref().map(|o| o.join("ar"));
+    if let Some(dir) = &ar_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
     let started = Instant::now();
     let summary = run_source(source, &mut pipeline, args.frames, |r| -> Result<()> {
         let stamp = r.frame.stamp;
@@ -63,6 +69,14 @@ pub fn run(args: RunArgs) -> Result<()> {
             }
             Err(e) => format!("no light estimate: {e}"),
         };
+        match (&r.composite, &ar_dir) {
+            (Some(Ok(c)), Some(dir)) => {
+                let path = dir.join(format!("{stamp:.6}.png"));
+                crate::demo::save_png(&c.image, &path)?;
+            }
+            (Some(Err(e)), _) => bar.suspend(|| eprintln!("{stamp:.6}: no AR frame: {e}")),
+            _ => {}
+        }
         let ms = r.times.total().as_secs_f64() * 1e3;
         bar.suspend(|| println!("{stamp:.6} {:?} {line} ({ms:.0} ms)", r.fusion.status));
         bar.inc(1);
@@ -72,7 +86,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let n = summary.processed.max(1) as u32;
     let ms = |d: Duration| (d / n).as_secs_f64() * 1e3;
     println!(
-        "{} frames in {:.1} s ({} failed, source: {}); mean per frame: fusion {:.1} ms, depth_filter {:.1} ms, illumination {:.1} ms",
+        "{} frames in {:.1} s ({} failed, source: {}); mean per frame: fusion {:.1} ms, depth_filter {:.1} ms, illumination {:.1} ms, compositor {:.1} ms",
         summary.processed,
         started.elapsed().as_secs_f64(),
         summary.failed.len(),
@@ -80,6 +94,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         ms(summary.times.fusion),
         ms(summary.times.depth_filter),
         ms(summary.times.illumination),
+        ms(summary.times.compositor),
     );
     if let Some(out) = args.out {
         std::fs::create_dir_all(&out)
@@ -90,7 +105,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         };
         write("trajectory.txt", &format_tum_trajectory(&poses))?;
         write("light.jsonl", &lights)?;
-        println!("wrote {}/trajectory.txt and light.jsonl", out.display());
+        println!(
+            "wrote {}/trajectory.txt, light.jsonl and ar/",
+            out.display()
+        );
     }
     Ok(())
 }

@@ -1,6 +1,8 @@
 //! One parameter file for the whole pipeline: the same sections, keys and paper defaults as the
-//! nodes read (`sensor`, `fusion`, `depth_filter`, `illumination`), validated the same way.
+//! nodes read (`sensor`, `fusion`, `depth_filter`, `illumination`, `compositor`), validated the
+//! same way.
 use crate::error::PipelineError;
+use arlight_compositor::CompositorConfig;
 use arlight_core::config::ConfigFile;
 use arlight_depth_filter::DepthFilterConfig;
 use arlight_fusion::FusionConfig;
@@ -15,6 +17,7 @@ pub struct PipelineConfig {
     pub fusion: FusionConfig,
     pub depth_filter: DepthFilterConfig,
     pub illumination: IlluminationConfig,
+    pub compositor: CompositorConfig,
 }
 
 impl PipelineConfig {
@@ -30,6 +33,7 @@ impl PipelineConfig {
             fusion: file.validated_section("fusion", FusionConfig::validate)?,
             depth_filter: file.validated_section("depth_filter", DepthFilterConfig::validate)?,
             illumination: file.validated_section("illumination", IlluminationConfig::validate)?,
+            compositor: CompositorConfig::from_file(file)?,
         })
     }
 }

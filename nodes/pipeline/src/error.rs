@@ -14,6 +14,8 @@ pub enum PipelineError {
     DepthFilter(#[from] arlight_depth_filter::FilterError),
     #[error("illumination: {0}")]
     Illumination(#[from] arlight_illumination::IlluminationError),
+    #[error("compositor: {0}")]
+    Compositor(#[from] arlight_compositor::CompositorError),
     #[error("{stage}: parameters: {reason}")]
     Invalid { stage: &'static str, reason: String },
 }

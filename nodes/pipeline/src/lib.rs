@@ -1,5 +1,6 @@
 //! arlight-pipeline: the stages of Fig. 2b chained in one process — sensor source → fusion →
-//! depth filter → illumination — passing buffers by value, with no DDS and no serialization.
+//! depth filter → illumination → compositor — passing buffers by value, with no DDS and no
+//! serialization.
 //! It is the benchmark path and the path for users without ROS; it drives the same stage
 //! libraries with the same parameters as the nodes, and pairs their inputs the way the nodes do
 //! (so its light estimates equal the graph's frame for frame; `tests/graph_pipeline.rs` holds

@@ -6,9 +6,13 @@
 //!   at or before this frame (the node pairs `fusion/aux_gbuffers` by stamp the same way);
 //! - fusion's light-view buffer follows the trusted estimate of `aux.light_lag_frames` frames
 //!   earlier ([`LightFeedback`]), the rule the fusion node follows on the graph's one upstream
-//!   edge.
+//!   edge;
+//! - the compositor gets this frame's Gr, the same auxiliary buffers and this frame's estimate
+//!   (the node pairs `filter/gbuffer` with `illumination/light` by exact stamp); a frame without
+//!   an estimate gets no AR frame, as the node publishes none.
 use crate::config::PipelineConfig;
 use crate::error::PipelineError;
+use arlight_compositor::{Composite, Compositor, CompositorInput};
 use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3};
 use arlight_depth_filter::{DepthFilter, FilterInput};
 use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback};
@@ -22,11 +26,12 @@ pub struct StageTimes {
     pub fusion: Duration,
     pub depth_filter: Duration,
     pub illumination: Duration,
+    pub compositor: Duration,
 }
 
 impl StageTimes {
     pub fn total(&self) -> Duration {
-        self.fusion + self.depth_filter + self.illumination
+        self.fusion + self.depth_filter + self.illumination + self.compositor
     }
 }
 
@@ -42,6 +47,9 @@ pub struct FrameResult {
     /// The light estimate; `Err` says why this frame has none (too few samples, …), as the
     /// illumination node logs it and publishes nothing.
     pub light: Result<LightEstimate, String>,
+    /// The AR frame; `None` without an estimate or with the compositor off
+    /// ([`Pipeline::without_compositor`]), `Some(Err)` says why the compositor refused the frame.
+    pub composite: Option<Result<Composite, String>>,
     pub times: StageTimes,
 }
 
@@ -50,6 +58,7 @@ pub struct Pipeline {
     fusion: Fusion,
     filter: DepthFilter,
     estimator: LightEstimator,
+    compositor: Option<Compositor>,
     /// The auxiliary buffers of fusion's latest update.
     aux: Vec<GBuffer>,
     /// The estimates that place fusion's light view.
@@ -71,10 +80,18 @@ impl Pipeline {
             filter: DepthFilter::new(config.depth_filter)
                 .map_err(|e| invalid("depth_filter")(&e))?,
             estimator: LightEstimator::new(config.illumination)?,
+            compositor: Some(Compositor::new(config.compositor.clone())?),
             aux: Vec::new(),
             feedback: LightFeedback::new(config.fusion.aux.light_lag_frames),
             frames: 0,
         })
+    }
+
+    /// The pipeline without its last stage, for runs that only need the light and the poses
+    /// (the evaluation harness): compositing a full frame costs more than estimating the light.
+    pub fn without_compositor(mut self) -> Self {
+        self.compositor = None;
+        self
     }
 
     /// Frames processed so far.
@@ -82,8 +99,9 @@ impl Pipeline {
         self.frames
     }
 
-    /// Runs one frame of camera `intrinsics` through fusion, the depth filter and the light
-    /// estimate. A fusion or filter error ends this frame only (the next one is processed).
+    /// Runs one frame of camera `intrinsics` through fusion, the depth filter, the light
+    /// estimate and the compositor. A fusion or filter error ends this frame only (the next one
+    /// is processed).
     pub fn process(
         &mut self,
         frame: RgbdFrame,
@@ -124,16 +142,30 @@ impl Pipeline {
             self.feedback
                 .offer(frame.stamp, l.trusted_direction_world());
         }
+        let composite = match (&self.compositor, &light) {
+            (Some(c), Ok(l)) => Some(
+                c.composite(&CompositorInput {
+                    gr: gr.clone(),
+                    aux: self.aux.clone(),
+                    light: l.clone(),
+                })
+                .map_err(|e| e.to_string()),
+            ),
+            _ => None,
+        };
+        let t4 = Instant::now();
         self.frames += 1;
         Ok(FrameResult {
             frame,
             fusion,
             gr,
             light,
+            composite,
             times: StageTimes {
                 fusion: t1 - t0,
                 depth_filter: t2 - t1,
                 illumination: t3 - t2,
+                compositor: t4 - t3,
             },
         })
     }

@@ -48,6 +48,7 @@ pub fn run_source<E>(
                 t.fusion += result.times.fusion;
                 t.depth_filter += result.times.depth_filter;
                 t.illumination += result.times.illumination;
+                t.compositor += result.times.compositor;
                 if let Err(e) = &result.light {
                     tracing::warn!("no light estimate for {stamp:.6}: {e}");
                 }

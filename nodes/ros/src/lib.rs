@@ -2,6 +2,7 @@
 //! converts between their types and ROS messages, picks QoS, reads parameters, and runs a stage as
 //! a node (nvblox_ros's role for nvblox).
 pub mod bag;
+pub mod compositor_node;
 pub mod convert;
 pub mod depth_filter_node;
 pub mod fusion_node;

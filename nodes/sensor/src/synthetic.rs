@@ -149,7 +149,10 @@ mod tests {
             .unwrap()
             .render_frame(0);
         for frame in [&f, &again] {
-            assert!(frame.color == rendered.color, "color differs from the renderer's");
+            assert!(
+                frame.color == rendered.color,
+                "color differs from the renderer's"
+            );
             let same_depth = frame
                 .depth
                 .as_slice()

@@ -1,4 +1,5 @@
-//! The demo's observer node: subscribes to what the graph publishes (camera, Gr, ground truth),
+//! The demo's observer node: subscribes to what the graph publishes (camera, Gr, ground truth,
+//! the light estimate and the AR frame),
 //! pairs messages by exact stamp and hands each complete frame to the report. It is an ordinary
 //! subscriber, so what it sees is what any user's node would see.
 use arlight_core::{ColorImage, DepthImage, GBuffer, LightEstimate, Se3};
@@ -18,8 +19,12 @@ pub struct Observed {
     pub estimate: LightEstimate,
     /// The source's true camera pose of this frame.
     pub true_pose: Option<Se3>,
+    /// The compositor's AR frame.
+    pub composite: ColorImage,
     /// Time from the color image's arrival to Gr's arrival: sensor → fusion → depth filter.
     pub filter_latency: Duration,
+    /// Time from the color image's arrival to the AR frame's: the whole graph.
+    pub composite_latency: Duration,
 }
 
 enum Part {
@@ -29,6 +34,7 @@ enum Part {
     Truth(LightEstimate),
     Estimate(LightEstimate),
     Pose(Se3),
+    Composite(ColorImage, Instant),
 }
 const COLOR: usize = 0;
 const DEPTH: usize = 1;
@@ -36,7 +42,8 @@ const GR: usize = 2;
 const TRUTH: usize = 3;
 const ESTIMATE: usize = 4;
 const POSE: usize = 5;
-const PARTS: usize = 6;
+const COMPOSITE: usize = 6;
+const PARTS: usize = 7;
 
 pub struct Collector {
     node: r2r::Node,
@@ -46,6 +53,7 @@ pub struct Collector {
     truth: Box<dyn Stream<Item = r2r::arlight_msgs::msg::LightEstimate> + Unpin>,
     estimate: Box<dyn Stream<Item = r2r::arlight_msgs::msg::LightEstimate> + Unpin>,
     pose: Box<dyn Stream<Item = r2r::geometry_msgs::msg::PoseStamped> + Unpin>,
+    composite: Box<dyn Stream<Item = r2r::sensor_msgs::msg::Image> + Unpin>,
     /// Subscribed so the sensor counts this observer among the listeners of all its camera
     /// topics (it holds frames until every stage listens on color, depth and camera_info).
     _info: Box<dyn Stream<Item = r2r::sensor_msgs::msg::CameraInfo> + Unpin>,
@@ -66,9 +74,10 @@ impl Collector {
             truth: Box::new(node.subscribe("ground_truth/light", q())?),
             estimate: Box::new(node.subscribe("illumination/light", q())?),
             pose: Box::new(node.subscribe("ground_truth/pose", q())?),
+            composite: Box::new(node.subscribe("compositor/image", q())?),
             _info: Box::new(node.subscribe("camera/color/camera_info", q())?),
             node,
-            sync: ExactSync::new([true, true, true, false, true, false], 64),
+            sync: ExactSync::new([true, true, true, false, true, false, true], 64),
             malformed: 0,
         })
     }
@@ -138,14 +147,23 @@ impl Collector {
                 convert::light_from_msg(&m).map(Part::Estimate),
             );
         }
+        while let Some(Some(m)) = self.composite.next().now_or_never() {
+            add(
+                &mut self.sync,
+                stamp_ns(&m.header.stamp),
+                COMPOSITE,
+                convert::color_from_msg(&m).map(|c| Part::Composite(c, now)),
+            );
+        }
         self.malformed += bad;
         done.into_iter()
-            .filter_map(|(stamp_ns, [c, d, g, t, e, p])| match (c, d, g, e) {
+            .filter_map(|(stamp_ns, [c, d, g, t, e, p, a])| match (c, d, g, e, a) {
                 (
                     Some(Part::Color(color, t_color)),
                     Some(Part::Depth(depth)),
                     Some(Part::Gr(gr, t_gr)),
                     Some(Part::Estimate(estimate)),
+                    Some(Part::Composite(composite, t_composite)),
                 ) => Some(Observed {
                     stamp_ns,
                     color,
@@ -156,6 +174,8 @@ impl Collector {
                         _ => None,
                     },
                     filter_latency: t_gr.saturating_duration_since(t_color),
+                    composite_latency: t_composite.saturating_duration_since(t_color),
+                    composite,
                     estimate,
                     true_pose: match p {
                         Some(Part::Pose(t)) => Some(t),

@@ -1,9 +1,11 @@
 //! `arlight demo`: the README's first command. Renders (or loads from cache) the default synthetic
 //! sequence, launches `launch/demo.launch.yaml` (every stage node that exists, each its own
-//! process, and the recorder) through the launcher, observes the topics like any user's node would, and leaves in one folder the per-frame pictures and a report — every
-//! number from this run. Stages that are not built yet are named as such, never faked.
+//! process, and the recorder) through the launcher, observes the topics like any user's node
+//! would, and leaves in one folder the bag, the AR frames, per-frame pictures and a report —
+//! every number from this run.
 mod collect;
 mod pictures;
+pub(crate) use pictures::save_png;
 mod stats;
 
 use crate::launch::file::LaunchFile;
@@ -80,8 +82,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
         .unwrap_or_else(|_| PathBuf::from("."));
     let data = dataset(&args, &root.join("target/demo-cache"))?;
     let frames_dir = args.out.join("frames");
-    std::fs::create_dir_all(&frames_dir)
-        .with_context(|| format!("cannot create {}", frames_dir.display()))?;
+    let ar_dir = args.out.join("ar");
+    for dir in [&frames_dir, &ar_dir] {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
     let bag = args.out.join("bag");
     if bag.exists() {
         std::fs::remove_dir_all(&bag).with_context(|| {
@@ -107,7 +111,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let mut collector = Collector::new()?;
     let mut graph = Graph::start(&launch.nodes, Logs::Dir(args.out.clone()))?;
     println!(
-        "graph from {}: sensor → fusion → depth_filter → illumination, recorder → {} (compositor: not built yet); logs in {}",
+        "graph from {}: sensor → fusion → depth_filter → illumination → compositor, recorder → {}; logs in {}",
         launch_file.display(),
         bag.display(),
         args.out.display()
@@ -119,6 +123,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
     while observed.len() < args.frames {
         for f in collector.poll(Duration::from_millis(50)) {
             write_frame_picture(&f, observed.len(), &frames_dir)?;
+            pictures::save_png(
+                &f.composite,
+                &ar_dir.join(format!("{:04}.png", observed.len())),
+            )?;
             observed.push(summarise(&f, &data)?);
             last_frame = Instant::now();
         }
@@ -162,10 +170,11 @@ pub fn run(args: DemoArgs) -> Result<()> {
     std::fs::write(&path, &report)?;
     println!("{report}");
     println!(
-        "wrote {} and {} frame pictures in {}",
+        "wrote {}, {} frame pictures in {} and the AR frames in {}",
         path.display(),
         observed.len(),
-        frames_dir.display()
+        frames_dir.display(),
+        ar_dir.display()
     );
     Ok(())
 }
@@ -179,6 +188,8 @@ struct FrameSummary {
     gr_on_dc: stats::DepthQuality,
     static_fraction: f64,
     latency_ms: f64,
+    /// Color arrival → AR frame arrival.
+    ar_latency_ms: f64,
     true_light_camera: Option<glam::Vec3>,
     estimated_light_camera: glam::Vec3,
     confidence: f32,
@@ -213,6 +224,7 @@ fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
         gr_on_dc: stats::depth_quality(&f.gr.depth, &truth, Some(&f.depth)),
         static_fraction: stat as f64 / valid.max(1) as f64,
         latency_ms: f.filter_latency.as_secs_f64() * 1e3,
+        ar_latency_ms: f.composite_latency.as_secs_f64() * 1e3,
         true_light_camera: f.truth.as_ref().map(|l| l.dominant_direction_camera),
         estimated_light_camera: f.estimate.dominant_direction_camera,
         confidence: f.estimate.confidence,
@@ -249,7 +261,7 @@ fn write_frame_picture(f: &Observed, index: usize, dir: &Path) -> Result<()> {
         f.color.width(),
         f.color.height(),
     );
-    let panel = pictures::tile(&[&f.color, &env, &dc, &gr, &mask], 3);
+    let panel = pictures::tile(&[&f.color, &env, &f.composite, &dc, &gr, &mask], 3);
     pictures::save_png(&panel, &dir.join(format!("{index:04}.png")))
 }
 
@@ -272,7 +284,7 @@ fn report(
         args.frames,
         data.display()
     );
-    let _ = writeln!(s, "Graph: `sensor` → `fusion` → `depth_filter` → `illumination`, each its own process over ROS 2 (Fast DDS, localhost). Not built yet, so not run: the compositor (AR frame).\n");
+    let _ = writeln!(s, "Graph: `sensor` → `fusion` → `depth_filter` → `illumination` → `compositor`, each its own process over ROS 2 (Fast DDS, localhost). AR frames (`compositor/image`) in `ar/`.\n");
     let col = |f: fn(&FrameSummary) -> f64| frames.iter().map(f).collect::<Vec<_>>();
     let exits: Vec<String> = clean
         .iter()
@@ -315,8 +327,8 @@ fn report(
         1e3 * dc_err,
         1e3 * gr_on_dc
     );
-    let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Latency color arrival → Gr arrival (fusion + filter), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)));
-    let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | estimated environment light (world, z up; red = estimated, green = true dominant direction) | Dc, then Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
+    let _ = writeln!(s, "\nGr/Dc depth error ratio (median, like for like): {:.2}. Latency color arrival → Gr arrival (fusion + filter), median: {:.0} ms; → AR frame arrival (the whole graph), median: {:.0} ms.\n", gr_on_dc / dc_err, stats::median(&col(|f| f.latency_ms)), stats::median(&col(|f| f.ar_latency_ms)));
+    let _ = writeln!(s, "## Per frame\n\nPictures in `frames/`: color | estimated environment light (world, z up; red = estimated, green = true dominant direction) | AR frame, then Dc depth | Gr depth | Gr mask (blue static, orange dynamic, black none).\n");
     let _ = writeln!(s, "| # | stamp | Dc cover | Gr cover | Dc err mm | Gr err mm | Gr err on Dc px mm | static % | latency ms | pos err mm | true light (camera) | estimate (camera) | err ° | conf |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (i, f) in frames.iter().enumerate() {
         let light = f

@@ -124,7 +124,7 @@ pub fn evaluate_sequence(
     let gt_depth = noiseless_depth_files(&source);
     let depth_scale = source.camera().depth_scale;
     let total = max_frames.map_or(source.pairs().len(), |m| m.min(source.pairs().len()));
-    let mut pipeline = Pipeline::new(config)?;
+    let mut pipeline = Pipeline::new(config)?.without_compositor();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} frames, {elapsed}")
@@ -170,7 +170,7 @@ fn evaluate_bag(
 ) -> Result<SequenceResult> {
     let (intrinsics, mut frames) = super::bag::read_frames(&seq.path)?;
     frames.truncate(max_frames.unwrap_or(usize::MAX));
-    let mut pipeline = Pipeline::new(config)?;
+    let mut pipeline = Pipeline::new(config)?.without_compositor();
     let mut records = Vec::with_capacity(frames.len());
     for frame in frames {
         let stamp = frame.stamp;

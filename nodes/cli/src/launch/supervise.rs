@@ -27,12 +27,12 @@ pub fn command_line(spec: &NodeSpec) -> Result<Vec<String>> {
         );
     }
     let mut cmd: Vec<String> = match spec.exec.as_str() {
-        "sensor" | "fusion" | "depth_filter" | "illumination" => {
+        "sensor" | "fusion" | "depth_filter" | "illumination" | "compositor" => {
             vec!["node".into(), spec.exec.clone()]
         }
         "record" | "replay" => vec![spec.exec.clone()],
         other => bail!(
-            "node `{}`: arlight has no executable `{other}` (sensor, fusion, depth_filter, illumination, record, replay)",
+            "node `{}`: arlight has no executable `{other}` (sensor, fusion, depth_filter, illumination, compositor, record, replay)",
             spec.name
         ),
     };

@@ -20,6 +20,19 @@ pub fn color_msg(img: &ColorImage, stamp: f64, frame_id: &str) -> ImageMsg {
     }
 }
 
+/// A `mono8` image message (the compositor's virtual-object mask).
+pub fn mono_msg(img: &Image<u8>, stamp: f64, frame_id: &str) -> ImageMsg {
+    ImageMsg {
+        header: header(stamp, frame_id),
+        height: img.height(),
+        width: img.width(),
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: img.width(),
+        data: img.as_slice().to_vec(),
+    }
+}
+
 /// Depth as `16UC1` millimetres (the `camera/depth/image_raw` topic).
 pub fn depth_mm_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg {
     ImageMsg {

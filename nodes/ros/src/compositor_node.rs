@@ -1,0 +1,144 @@
+//! The AR compositing node (Section 5.3–5.4, differential rendering): pairs each Gr from the
+//! depth filter with the light estimate of the same frame by exact stamp, takes fusion's newest
+//! auxiliary buffers at or before that frame (as the illumination node does), rasterises the
+//! virtual objects into them and publishes the AR frame Ifinal = Id + Ii (eq 15) on
+//! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
+//! `compositor/virtual_mask` (mono8, 255 = virtual).
+use crate::runner::{self, NodeError};
+use crate::sync::{aux_for, stamp_ns, time_from_ns, ExactSync};
+use crate::{convert, qos};
+use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
+use arlight_core::{GBuffer, Image, LightEstimate, Stage};
+use futures::{FutureExt, StreamExt};
+use r2r::{arlight_msgs, sensor_msgs};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Duration;
+
+/// One part of a frame set, by slot.
+enum Part {
+    /// Gr and the frame id of the camera it was made in.
+    Gr(Box<GBuffer>, String),
+    Light(LightEstimate),
+}
+const GR: usize = 0;
+const LIGHT: usize = 1;
+/// Frames waiting for their light estimate; the illumination node is the graph's slowest stage,
+/// and a frame it made no estimate for is given up once this many newer ones wait.
+const MAX_PENDING: usize = 30;
+
+/// Counts for the log and the tests.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct CompositorStats {
+    pub published: usize,
+    pub rejected: usize,
+}
+
+/// Runs the node until SIGINT.
+pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
+    let mut sn = runner::start::<CompositorConfig, _>(
+        "compositor",
+        "compositor",
+        config_file,
+        CompositorConfig::validate,
+    )?;
+    // Parameters set at run time (another object, its pose, the tone mapper) apply from the next
+    // frame on.
+    sn.accept_live_changes();
+    let invalid = |e: &dyn std::fmt::Display| NodeError::Invalid {
+        node: "compositor".into(),
+        reason: e.to_string(),
+    };
+    let mut compositor = Compositor::new(sn.config.clone()).map_err(|e| invalid(&e))?;
+    let n = &mut sn.node;
+    let image_pub =
+        n.create_publisher::<sensor_msgs::msg::Image>("compositor/image", qos::stage_output())?;
+    let mask_pub = n.create_publisher::<sensor_msgs::msg::Image>(
+        "compositor/virtual_mask",
+        qos::stage_output(),
+    )?;
+    let mut gr_sub =
+        n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
+    let mut light_sub =
+        n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?;
+    let mut aux_sub =
+        n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let mut sync: ExactSync<Part, 2> = ExactSync::new([true, true], MAX_PENDING);
+    let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
+    let mut stats = CompositorStats::default();
+    tracing::info!(node = %sn.name(), objects = compositor.objects().len(), "compositor node started");
+
+    while !sn.shutting_down() {
+        sn.spin(Duration::from_millis(50));
+        if let Some(config) = sn.take_change() {
+            match Compositor::new(config.clone()) {
+                Ok(c) => {
+                    compositor = c;
+                    tracing::info!("compositor rebuilt with the new parameters");
+                }
+                Err(e) => tracing::error!("new parameters not applied: {e}"),
+            }
+        }
+        while let Some(Some(m)) = aux_sub.next().now_or_never() {
+            match convert::gbuffer_array_from_msg(&m) {
+                Ok((buffers, _)) => {
+                    aux_sets.insert(stamp_ns(&m.header.stamp), buffers);
+                }
+                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
+            }
+        }
+        let mut ready = Vec::new();
+        stats.rejected += sync.drain(
+            &mut gr_sub,
+            GR,
+            |m| stamp_ns(&m.header.stamp),
+            |m| {
+                convert::gbuffer_from_msg(m)
+                    .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
+            },
+            &mut ready,
+        );
+        stats.rejected += sync.drain(
+            &mut light_sub,
+            LIGHT,
+            |m| stamp_ns(&m.header.stamp),
+            |m| convert::light_from_msg(m).map(Part::Light),
+            &mut ready,
+        );
+        for (stamp, [gr, light]) in ready {
+            let (Some(Part::Gr(gr, frame_id)), Some(Part::Light(light))) = (gr, light) else {
+                continue;
+            };
+            let (_, aux) = aux_for(&mut aux_sets, stamp);
+            let input = CompositorInput {
+                gr: *gr,
+                aux,
+                light,
+            };
+            let composite = match compositor.process(input) {
+                Ok(c) => c,
+                Err(e) => {
+                    stats.rejected += 1;
+                    tracing::warn!("no AR frame for {stamp} ns: {e}");
+                    continue;
+                }
+            };
+            let time = time_from_ns(stamp);
+            let mut image = convert::color_msg(&composite.image, 0.0, &frame_id);
+            image.header.stamp = time.clone();
+            image_pub.publish(&image)?;
+            let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
+            let mut mask_msg = convert::mono_msg(&mask, 0.0, &frame_id);
+            mask_msg.header.stamp = time;
+            mask_pub.publish(&mask_msg)?;
+            stats.published += 1;
+        }
+    }
+    tracing::info!(
+        published = stats.published,
+        rejected = stats.rejected,
+        unpaired = sync.dropped(),
+        "compositor node stopped"
+    );
+    Ok(stats)
+}
