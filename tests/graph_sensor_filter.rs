@@ -240,3 +240,73 @@ fn camera_qos_is_reliable_by_default_like_openni2_camera() {
         }
     }
 }
+
+/// `pace_on`: the sensor keeps at most `max_in_flight` frames out without an answer on the pace
+/// topic, and the next frame follows each answer — back-pressure from the end of the graph.
+#[test]
+fn pace_on_holds_frames_until_the_graph_answers() {
+    use futures::StreamExt;
+    let ns = format!("pace_{}", std::process::id());
+    let mut n = node("pace_observer");
+    let answers = n
+        .create_publisher::<r2r::std_msgs::msg::Empty>(
+            &format!("/{ns}/pace_answers"),
+            r2r::QosProfile::default(),
+        )
+        .unwrap();
+    let mut color = n
+        .subscribe::<r2r::sensor_msgs::msg::Image>(
+            &format!("/{ns}/camera/color/image_raw"),
+            qos::lossless(),
+        )
+        .unwrap();
+    let args = common::sensor_args(
+        MITSUBA,
+        1000.0,
+        1,
+        &[
+            "rate:=as_fast_as_possible",
+            "pace_on:=pace_answers",
+            "max_in_flight:=2",
+            "pace_timeout_s:=60.0",
+        ],
+    );
+    let _sensor = start(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let mut got = 0usize;
+    let mut count = |n: &mut r2r::Node, limit: Duration| {
+        let end = std::time::Instant::now() + limit;
+        while std::time::Instant::now() < end {
+            n.spin_once(Duration::from_millis(20));
+            while let Some(Some(_)) = color.next().now_or_never() {
+                got += 1;
+            }
+        }
+        got
+    };
+    // Two frames go out, then the sensor waits for the graph.
+    let mut seen = 0;
+    let start_wait = std::time::Instant::now();
+    while seen < 2 && start_wait.elapsed() < Duration::from_secs(60) {
+        seen = count(&mut n, Duration::from_millis(200));
+    }
+    assert_eq!(seen, 2, "the first two frames");
+    assert_eq!(
+        count(&mut n, Duration::from_secs(2)),
+        2,
+        "held at 2 in flight"
+    );
+    for expected in [3, 4] {
+        answers.publish(&r2r::std_msgs::msg::Empty {}).unwrap();
+        let mut now = count(&mut n, Duration::from_millis(200));
+        let t = std::time::Instant::now();
+        while now < expected && t.elapsed() < Duration::from_secs(20) {
+            now = count(&mut n, Duration::from_millis(200));
+        }
+        assert_eq!(now, expected, "one frame per answer");
+        assert_eq!(
+            count(&mut n, Duration::from_secs(1)),
+            expected,
+            "and no more"
+        );
+    }
+}

@@ -10,6 +10,7 @@ pub mod illumination_node;
 pub mod params;
 pub mod qos;
 pub mod runner;
+pub mod sensor_gates;
 pub mod sensor_node;
 pub mod sync;
 

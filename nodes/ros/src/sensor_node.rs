@@ -4,6 +4,7 @@
 //! truth `ground_truth/pose` and `ground_truth/light`. All names are relative, so a namespace
 //! or remap works. Frames that fail to read are logged and skipped; the node keeps serving.
 use crate::runner::{self, NodeError, StageNode};
+use crate::sensor_gates::{ListenerGate, PaceGate};
 use crate::{convert, qos};
 use arlight_core::frames;
 use arlight_sensor::playback::{Playback, PlaybackStats, Step};
@@ -38,39 +39,6 @@ impl Outputs {
     }
 }
 
-/// Decides when the expected subscribers listen (`wait_for_subscribers`): once some camera topic
-/// has that many subscribers and no camera topic's count changed for [`SETTLE`] — a node creates
-/// its subscriptions together, so the settle time lets its other topics match too (a frame whose
-/// depth found no subscriber yet would be lost to it).
-struct ListenerGate {
-    wanted: usize,
-    last: [usize; 5],
-    since: Instant,
-}
-
-const SETTLE: Duration = Duration::from_millis(500);
-
-impl ListenerGate {
-    fn new(wanted: usize) -> Self {
-        Self {
-            wanted,
-            last: [0; 5],
-            since: Instant::now(),
-        }
-    }
-
-    fn open(&mut self, counts: [usize; 5]) -> bool {
-        if self.wanted == 0 {
-            return true;
-        }
-        if counts != self.last {
-            self.last = counts;
-            self.since = Instant::now();
-        }
-        counts.iter().max().copied().unwrap_or(0) >= self.wanted && self.since.elapsed() >= SETTLE
-    }
-}
-
 /// Runs the sensor node until SIGINT (at the end of a recording it keeps serving).
 pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     let mut sn: StageNode<SensorConfig> =
@@ -98,6 +66,13 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     let mut step =
         n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
     let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
+    let mut pace_gate = (!cfg.pace_on.is_empty()).then(|| {
+        PaceGate::new(
+            cfg.max_in_flight,
+            Duration::from_secs_f64(cfg.pace_timeout_s),
+        )
+    });
+    let mut pace_sub = None;
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
     while !sn.shutting_down() {
@@ -128,6 +103,22 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 break;
             }
             let listening = gate.open(out.subscriber_counts());
+            // `pace_on`: subscribe once the topic (and so its type) exists; hold frames until then.
+            if pace_sub.is_none() && !cfg.pace_on.is_empty() {
+                pace_sub = subscribe_pace(&mut sn, &cfg.pace_on)?;
+            }
+            if let Some(sub) = pace_sub.as_mut() {
+                while let Some(Some(_)) = sub.next().now_or_never() {
+                    if let Some(g) = pace_gate.as_mut() {
+                        g.answered(Instant::now());
+                    }
+                }
+            }
+            let keeping_up = match pace_gate.as_mut() {
+                None => true,
+                Some(g) => pace_sub.is_some() && g.open(Instant::now()),
+            };
+            let listening = listening && keeping_up;
             let wait = match pace {
                 Pace::At(t) => t.saturating_duration_since(Instant::now()),
                 Pace::OnRequest if requested => Duration::ZERO,
@@ -152,13 +143,49 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 .map_or(frame.stamp, |d| d.as_secs_f64());
         }
         publish(&out, &playback.source().intrinsics(), &frame, &cfg)?;
+        if let Some(g) = pace_gate.as_mut() {
+            g.published(Instant::now());
+        }
         if held {
             // Held back for subscribers: the schedule restarts here instead of bursting.
             playback.restart_pacing();
         }
     }
+    if let Some(g) = &pace_gate {
+        tracing::info!(
+            "pace topic {}: {} frames given up on after {} s",
+            cfg.pace_on,
+            g.timed_out,
+            cfg.pace_timeout_s
+        );
+    }
     tracing::info!("sensor node stopped: {}", playback.stats());
     Ok(playback.stats().clone())
+}
+
+/// A raw subscription to `topic` once some node publishes it (its type from the graph), with the
+/// QoS that matches its publishers and loses nothing it can avoid losing (keep-all, and
+/// transient-local where they keep history, so no answer sent before the match is missed).
+fn subscribe_pace(
+    sn: &mut StageNode<SensorConfig>,
+    topic: &str,
+) -> Result<Option<impl futures::Stream<Item = Vec<u8>> + Unpin>, NodeError> {
+    let name = sn.resolve(topic);
+    let types = sn.node.get_topic_names_and_types()?;
+    let Some(ty) = types.get(&name).and_then(|t| t.first()) else {
+        return Ok(None);
+    };
+    let offered = sn.node.get_publishers_info_by_topic(&name, false)?;
+    let profiles: Vec<&r2r::QosProfile> = offered.iter().map(|p| &p.qos_profile).collect();
+    if profiles.is_empty() {
+        return Ok(None);
+    }
+    tracing::info!("pacing on {name} ({ty})");
+    Ok(Some(sn.node.subscribe_raw(
+        &name,
+        ty,
+        qos::matching(&profiles),
+    )?))
 }
 
 fn publish(

@@ -95,6 +95,18 @@ pub struct SensorConfig {
     /// have settled (0.5 s unchanged), so a graph that is still starting loses nothing
     /// (0 = publish regardless).
     pub wait_for_subscribers: usize,
+    /// Back-pressure from the end of the graph: with a topic here (e.g. `compositor/image` or
+    /// `illumination/light`), a frame is published only while fewer than `max_in_flight` frames
+    /// are out without a message on that topic, so a graph slower than the source's pace runs at
+    /// its own speed with bounded latency instead of queueing frames (lossless QoS) or losing
+    /// them. Empty = off.
+    pub pace_on: String,
+    /// Frames allowed in the graph at once under `pace_on` (2: one in the slowest stage, one
+    /// on its way there).
+    pub max_in_flight: u32,
+    /// Seconds a frame waits for `pace_on` before it is published anyway (a stage that made no
+    /// output for a frame, e.g. no light estimate, would otherwise stall the source for good).
+    pub pace_timeout_s: f64,
     /// What the `synthetic` source renders (its scene is `path`; `desk` when unset).
     pub synthetic: SyntheticOptions,
     /// Video mode asked of a live OpenNI2 device (default 640×480 at 30 Hz, the paper's
@@ -144,6 +156,9 @@ impl Default for SensorConfig {
             depth_frame_id: frames::CAMERA_OPTICAL.into(),
             qos: CameraQos::Reliable,
             wait_for_subscribers: 0,
+            pace_on: String::new(),
+            max_in_flight: 2,
+            pace_timeout_s: 10.0,
             synthetic: SyntheticOptions::default(),
             openni2: VideoModeOptions::default(),
             oni_reader: OniReaderKind::Auto,
@@ -205,6 +220,18 @@ impl SensorConfig {
                 self.fixed_rate_hz,
                 positive(self.fixed_rate_hz) && self.fixed_rate_hz <= 1e6,
                 "must be a positive frame rate up to 1e6 Hz",
+            ),
+            (
+                "max_in_flight",
+                self.max_in_flight as f64,
+                self.max_in_flight >= 1,
+                "must be at least 1 frame (2 keeps the slowest stage busy)",
+            ),
+            (
+                "pace_timeout_s",
+                self.pace_timeout_s,
+                positive(self.pace_timeout_s),
+                "must be a positive number of seconds",
             ),
         ];
         for (key, value, ok, reason) in checks {
