@@ -71,7 +71,10 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
     let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
     // OursFast (4×4 grid, upsampled): a full-frame composite costs more than the light estimate.
-    let _compositor = start(&ns, &["node", "compositor", "--ros-args", "-p", "mode:=fast"]);
+    let _compositor = start(
+        &ns,
+        &["node", "compositor", "--ros-args", "-p", "mode:=fast"],
+    );
     // Start the sensor only once this observer sees every stage's publisher, so no stage output
     // of the first frame goes out before our subscriptions match.
     let outputs = [
