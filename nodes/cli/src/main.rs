@@ -1,5 +1,6 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
+mod ament_cmd;
 mod bag_cmd;
 mod config_cmd;
 mod demo;
@@ -28,6 +29,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Install arlight as the ament package `arlight` (lib/arlight/<exec>, share/arlight/launch)
+    /// so `ros2 run` and `ros2 launch` find its executables.
+    AmentInstall(ament_cmd::AmentArgs),
     /// Inspect a rosbag2 bag folder (info) or rebuild its metadata.yaml (reindex).
     Bag(bag_cmd::BagArgs),
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
@@ -66,6 +70,7 @@ fn main() -> std::process::ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::AmentInstall(args) => ament_cmd::run(args),
         Command::Bag(args) => bag_cmd::run(args),
         Command::Config(args) => config_cmd::run(args),
         Command::Demo(args) => demo::run(args),

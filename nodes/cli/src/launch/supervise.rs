@@ -26,16 +26,15 @@ pub fn command_line(spec: &NodeSpec) -> Result<Vec<String>> {
             spec.name, spec.pkg
         );
     }
-    let mut cmd: Vec<String> = match spec.exec.as_str() {
-        "sensor" | "fusion" | "depth_filter" | "illumination" | "compositor" => {
-            vec!["node".into(), spec.exec.clone()]
-        }
-        "record" | "replay" => vec![spec.exec.clone()],
-        other => bail!(
-            "node `{}`: arlight has no executable `{other}` (sensor, fusion, depth_filter, illumination, compositor, record, replay)",
-            spec.name
-        ),
+    let Some(arguments) = super::executables::arguments(&spec.exec) else {
+        bail!(
+            "node `{}`: arlight has no executable `{}` ({})",
+            spec.name,
+            spec.exec,
+            super::executables::names()
+        );
     };
+    let mut cmd: Vec<String> = arguments.iter().map(|a| a.to_string()).collect();
     cmd.extend(spec.args.iter().cloned());
     cmd.push("--ros-args".into());
     let mut remap = |from: &str, to: &str| {
