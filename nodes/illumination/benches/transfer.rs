@@ -1,29 +1,63 @@
 //! Radiance transfer (Full and Fast) and the light solve at 640×480 on frame 0 of the Mitsuba
-//! reference: `cargo bench -p arlight-illumination`.
+//! reference: `cargo bench -p arlight-illumination`. The transfer runs on both backends (the wgpu
+//! cases are skipped without a Vulkan adapter; without a GPU that is lavapipe, software Vulkan on
+//! the same cores), with Gr alone and with four orthographic auxiliary buffers (256², the
+//! defaults of `fusion.aux`) raycast from the volume of frame 0.
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use arlight_core::sh::fibonacci_sphere;
+use arlight_core::{GBuffer, Stage};
+use arlight_fusion::{Fusion, FusionConfig, FusionInput};
 use arlight_illumination::readout::dominant;
-use arlight_illumination::{IlluminationConfig, LightEstimator, TransferMode};
+use arlight_illumination::{Backend, IlluminationConfig, LightEstimator, TransferMode};
 use criterion::{criterion_group, criterion_main, Criterion};
 
+/// The aux buffers fusion raycasts on frame 0 (left, right, top, light).
+fn aux_buffers(frame: &common::RawFrame) -> Vec<GBuffer> {
+    let mut fusion = Fusion::new(FusionConfig::default()).expect("fusion config");
+    fusion
+        .process(FusionInput {
+            depth: frame.depth.clone(),
+            intrinsics: frame.intrinsics,
+            first_pose: Some(frame.t_world_camera),
+            light_direction: Some(frame.light_world.as_dvec3()),
+        })
+        .expect("fusion")
+        .aux
+}
+
 fn transfer(c: &mut Criterion) {
-    let frame = common::mitsuba_frames(0).swap_remove(0);
+    let raw = common::tum_frames(&common::mitsuba_dir(), "depth", 0).swap_remove(0);
+    let frame = raw.perfect();
+    let aux = aux_buffers(&raw);
     let config = IlluminationConfig::default();
-    let estimator = LightEstimator::new(config).expect("default config is valid");
-    let rt = estimator.transfer();
     let mut group = c.benchmark_group("illumination 640x480");
     group.sample_size(10);
-    group.bench_function("transfer Full (every pixel)", |b| {
-        b.iter(|| rt.transfer_image(&frame.gr, &[], TransferMode::Full))
-    });
-    group.bench_function("transfer Fast (4x4 subsampling)", |b| {
-        b.iter(|| rt.transfer_image(&frame.gr, &[], TransferMode::Fast))
-    });
-    group.bench_function("frame equations (select M=2000, T at samples)", |b| {
-        b.iter(|| estimator.frame_equations(&frame.gr, &[]))
-    });
+    for backend in [Backend::Cpu, Backend::Wgpu] {
+        let estimator = match LightEstimator::new(IlluminationConfig { backend, ..config }) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("backend {backend} skipped: {e}");
+                continue;
+            }
+        };
+        for (mode, what) in [
+            (TransferMode::Full, "Full (every pixel)"),
+            (TransferMode::Fast, "Fast (4x4 subsampling)"),
+        ] {
+            for (aux, with) in [(&aux[..], "Gr + 4 aux"), (&[][..], "Gr")] {
+                group.bench_function(format!("{backend}: transfer {what}, {with}"), |b| {
+                    b.iter(|| estimator.transfer_image(&frame.gr, aux, mode).expect("T"))
+                });
+            }
+        }
+        group.bench_function(
+            format!("{backend}: frame equations (select M=2000, T at samples), Gr + 4 aux"),
+            |b| b.iter(|| estimator.frame_equations(&frame.gr, &aux)),
+        );
+    }
+    let estimator = LightEstimator::new(config).expect("default config is valid");
     let eq = estimator
         .frame_equations(&frame.gr, &[])
         .expect("valid frame");

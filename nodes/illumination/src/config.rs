@@ -19,6 +19,7 @@
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
+//!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
 //! ```
 use crate::readout::{AmbientModel, Readout};
 use crate::transfer::TransferMode;
@@ -83,7 +84,13 @@ pub struct IlluminationConfig {
     pub restart_share: f64,
     /// λ of the Tikhonov prior on the higher bands (module `solve`).
     pub regularization: f64,
+    /// Where the radiance transfer T runs: `cpu` (the reference, default) or `wgpu` (the WGSL
+    /// twin `shaders/illumination/transfer.wgsl`, held to the CPU by `tests/gpu_matches_cpu.rs`;
+    /// see [`crate::gpu`]).
+    pub backend: Backend,
 }
+
+pub use arlight_gpu::Backend;
 
 impl Default for IlluminationConfig {
     fn default() -> Self {
@@ -110,6 +117,7 @@ impl Default for IlluminationConfig {
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,
+            backend: Backend::Cpu,
         }
     }
 }
@@ -235,6 +243,13 @@ mod tests {
         assert_eq!(c.readout, Readout::Band1);
         assert_eq!(c.visibility, VisibilityMode::Binary);
         assert_eq!(c.n_directions, 64);
+        assert_eq!(c.backend, Backend::Cpu);
+        let c = parse("illumination:\n  backend: wgpu\n").unwrap();
+        assert_eq!(c.backend, Backend::Wgpu);
+        let err = parse("illumination:\n  backend: cuda\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("illumination.backend"), "{err}");
     }
 
     #[test]

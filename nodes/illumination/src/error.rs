@@ -4,6 +4,7 @@ use crate::config::InvalidParameter;
 use crate::hull::HullError;
 use arlight_core::camera::IntrinsicsError;
 use arlight_core::gbuffer::GBufferError;
+use arlight_gpu::GpuError;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum IlluminationError {
@@ -25,4 +26,8 @@ pub enum IlluminationError {
     Config(#[from] InvalidParameter),
     #[error("sampling directions: {0}")]
     Directions(#[from] HullError),
+    #[error("illumination.backend = wgpu: {0}")]
+    Gpu(#[from] GpuError),
+    #[error("illumination.backend = wgpu tests at most {max} buffers (Gr and {} auxiliary ones), not {views}: pass fewer auxiliary buffers or use backend: cpu", max - 1)]
+    TooManyViews { views: usize, max: usize },
 }

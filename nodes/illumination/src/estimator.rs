@@ -5,18 +5,20 @@
 //! Unknown albedo: Ic = A·T·l, and one white light cannot be told from a lighter surface, so
 //! the fit returns A·l (per channel for the rgb SH). The dominant direction and the ratio of
 //! directional to ambient light survive unchanged; absolute intensities are albedo-scaled.
-use crate::config::{IlluminationConfig, SECTION};
+use crate::config::{Backend, IlluminationConfig, SECTION};
 use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
+use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
 use crate::readout::dominant;
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
 use crate::temporal::TemporalFilter;
-use crate::transfer::RadianceTransfer;
+use crate::transfer::{RadianceTransfer, TransferImage, TransferMode};
 use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
 use arlight_core::{GBuffer, Intrinsics, LightEstimate, Projection, Se3, Stage};
 use glam::Vec3;
+use std::sync::Arc;
 use tracing::info_span;
 
 /// Candidate directions of the readout searches (≈ 4.5° apart, then refined locally).
@@ -40,16 +42,29 @@ pub struct IlluminationInput {
 pub struct LightEstimator {
     config: IlluminationConfig,
     transfer: RadianceTransfer,
+    /// T's WGSL twin when `backend: wgpu` (shared by clones: one set of GPU buffers).
+    gpu: Option<Arc<GpuTransfer>>,
     search: Vec<Vec3>,
     temporal: TemporalFilter,
 }
 
 impl LightEstimator {
-    /// An estimator with `config`, rejected when [`IlluminationConfig::validate`] rejects it.
+    /// An estimator with `config`, rejected when [`IlluminationConfig::validate`] rejects it, and
+    /// with `backend: wgpu` when no Vulkan device can be had or the kernels fail to build.
     pub fn new(config: IlluminationConfig) -> Result<Self, IlluminationError> {
         config.validate()?;
         let pattern = SamplingPattern::new(config.n_directions as usize, config.seed)?;
+        let gpu = match config.backend {
+            Backend::Cpu => None,
+            Backend::Wgpu => Some(Arc::new(GpuTransfer::new(
+                &pattern,
+                config.sample_radius,
+                config.bias,
+                config.visibility,
+            )?)),
+        };
         Ok(Self {
+            gpu,
             transfer: RadianceTransfer::new(
                 pattern,
                 config.sample_radius,
@@ -72,6 +87,21 @@ impl LightEstimator {
 
     pub fn transfer(&self) -> &RadianceTransfer {
         &self.transfer
+    }
+
+    /// T on `mode`'s grid over the whole of Gr ([`RadianceTransfer::transfer_image`]) on the
+    /// configured backend, with this estimator's pattern, radius, bias and visibility. Errors
+    /// only with `backend: wgpu` (a failed upload or readback).
+    pub fn transfer_image(
+        &self,
+        gr: &GBuffer,
+        aux: &[GBuffer],
+        mode: TransferMode,
+    ) -> Result<TransferImage, IlluminationError> {
+        match &self.gpu {
+            None => Ok(self.transfer.transfer_image(gr, aux, mode)),
+            Some(gpu) => gpu.transfer_image(gr, aux, mode),
+        }
     }
 
     /// Forgets the temporal state.
@@ -104,7 +134,11 @@ impl LightEstimator {
             select_samples(gr, &intrinsics, self.config.mode, &self.config)
         };
         let cells: Vec<_> = samples.iter().map(|s| s.cell).collect();
-        let t = self.transfer.transfer_at(gr, aux, self.config.mode, &cells);
+        let mode = self.config.mode;
+        let t = match &self.gpu {
+            None => self.transfer.transfer_at(gr, aux, mode, &cells),
+            Some(gpu) => gpu.transfer_at(gr, aux, mode, &cells)?,
+        };
         let mut eq = NormalEquations::default();
         for (t, s) in t.iter().zip(&samples) {
             eq.add_weighted_row(t, s.ic, s.weight);
