@@ -68,6 +68,29 @@ fn config_check_names_the_file_and_the_key() {
         "{err}"
     );
 
+    // The compositor's virtual objects are checked too, naming the key and the object.
+    let radius = write(
+        dir.path(),
+        "radius.yaml",
+        "compositor:\n  objects:\n    - {name: ball, shape: {type: sphere, radius: -0.1}, t_world_object: {translation: [0, 0, 0.5]}}\n",
+    );
+    let (ok, _, err) = arlight(&["config", "check", &radius]);
+    assert!(!ok);
+    assert!(
+        err.contains("radius.yaml") && err.contains("compositor.objects") && err.contains("ball"),
+        "{err}"
+    );
+    let mesh = write(
+        dir.path(),
+        "mesh.yaml",
+        "compositor:\n  objects:\n    - {name: bunny, shape: {type: mesh, path: /nonexistent/bunny.obj}, t_world_object: {translation: [0, 0, 0.5]}}\n",
+    );
+    let (ok, out, _) = arlight(&["config", "check", &mesh]);
+    assert!(
+        ok && out.contains("bunny.obj"),
+        "a path is loaded when the node starts: {out}"
+    );
+
     let (ok, _, err) = arlight(&["config", "check", "/nonexistent/x.yaml"]);
     assert!(!ok);
     assert!(err.contains("/nonexistent/x.yaml"), "{err}");

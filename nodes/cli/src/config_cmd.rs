@@ -1,6 +1,7 @@
 //! `arlight config check FILE`: loads a parameter file the way the nodes do and prints every
 //! section with the defaults filled in, or the first error naming the file and key.
 use anyhow::Result;
+use arlight_compositor::CompositorConfig;
 use arlight_core::config::{ConfigError, ConfigFile};
 use arlight_depth_filter::DepthFilterConfig;
 use arlight_fusion::FusionConfig;
@@ -31,21 +32,19 @@ pub const SECTIONS: [&str; 5] = [
     "compositor",
 ];
 
-/// The effective YAML of one section, or an error naming the bad key.
-fn effective(file: &ConfigFile, section: &str) -> Result<Option<serde_yaml::Value>, ConfigError> {
-    match section {
-        "sensor" => Ok(Some(config_yaml(&SensorConfig::load(file)?))),
-        "fusion" => Ok(Some(config_yaml(&FusionConfig::from_file(file)?))),
-        "depth_filter" => Ok(Some(config_yaml(&DepthFilterConfig::from_file(file)?))),
-        "illumination" => Ok(Some(config_yaml(&IlluminationConfig::from_file(file)?))),
-        _ => Ok(None),
-    }
+/// The effective YAML of one section of [`SECTIONS`], or an error naming the bad key.
+fn effective(file: &ConfigFile, section: &str) -> Result<serde_yaml::Value, ConfigError> {
+    Ok(match section {
+        "sensor" => config_yaml(&SensorConfig::load(file)?),
+        "fusion" => config_yaml(&FusionConfig::from_file(file)?),
+        "depth_filter" => config_yaml(&DepthFilterConfig::from_file(file)?),
+        "illumination" => config_yaml(&IlluminationConfig::from_file(file)?),
+        _ => config_yaml(&CompositorConfig::from_file(file)?),
+    })
 }
 
 /// Loads `path` and resolves every section, rejecting sections no stage knows.
-pub fn check(
-    path: &std::path::Path,
-) -> Result<Vec<(String, Option<serde_yaml::Value>)>, ConfigError> {
+pub fn check(path: &std::path::Path) -> Result<Vec<(String, serde_yaml::Value)>, ConfigError> {
     let file = ConfigFile::load(path)?;
     for name in file.sections() {
         if !SECTIONS.contains(&name.as_str()) {
@@ -66,10 +65,7 @@ pub fn run(args: ConfigArgs) -> Result<()> {
     match args.verb {
         Verb::Check { file } => {
             for (section, value) in check(&file)? {
-                match value {
-                    Some(v) => println!("{section}:\n{}", indent(&serde_yaml::to_string(&v)?)),
-                    None => println!("{section}: (stage not built yet)"),
-                }
+                println!("{section}:\n{}", indent(&serde_yaml::to_string(&value)?));
             }
             println!("{}: ok", file.display());
             Ok(())
