@@ -1,10 +1,11 @@
 //! The whole compositor at 640×480 (Kinect VGA), Full and Fast (OursFast): a 10 cm virtual
-//! sphere on a real floor under a directional light, indirect light on:
+//! sphere on a real floor under a directional light, indirect light on, the default
+//! `shadows: directional` and the paper's `shadows: sh`:
 //! `cargo bench -p arlight-compositor`.
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use arlight_compositor::{Compositor, CompositorInput};
+use arlight_compositor::{Compositor, CompositorInput, Shadows};
 use arlight_core::Intrinsics;
 use arlight_illumination::TransferMode;
 use common::*;
@@ -32,10 +33,17 @@ fn composite(c: &mut Criterion) {
         ("Full", TransferMode::Full),
         ("Fast (4x4)", TransferMode::Fast),
     ] {
-        let mut config = config(vec![sphere("ball", [0.0, 0.0, 0.1], 0.1, [0.8; 3])]);
-        config.mode = mode;
-        let compositor = Compositor::new(config).expect("valid config");
-        group.bench_function(name, |b| b.iter(|| compositor.composite(&input)));
+        for shadows in [Shadows::Directional, Shadows::Sh] {
+            let mut config = config(vec![sphere("ball", [0.0, 0.0, 0.1], 0.1, [0.8; 3])]);
+            config.mode = mode;
+            config.shadows = shadows;
+            let compositor = Compositor::new(config).expect("valid config");
+            let name = match shadows {
+                Shadows::Directional => name.to_string(),
+                Shadows::Sh => format!("{name} shadows=sh"),
+            };
+            group.bench_function(name, |b| b.iter(|| compositor.composite(&input)));
+        }
     }
     group.finish();
 }

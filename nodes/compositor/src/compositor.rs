@@ -5,14 +5,16 @@
 //! A frame is produced every time: an estimate with confidence 0 shades under an ambient light
 //! ([`LightUsed::Ambient`]); only malformed inputs (no color, parts of different sizes, an
 //! orthographic Gr) are errors.
-use crate::config::{CompositorConfig, SECTION};
+use crate::config::{CompositorConfig, Shadows, SECTION};
 use crate::differential::{self, Buffers};
+use crate::directional::{self, Casters, Cone, RealMarch, Sun};
 use crate::error::CompositorError;
 use crate::indirect::Sources;
 use crate::mesh::{self, PlacedObject};
 use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
 use crate::tonemap::ToneMapper;
+use arlight_core::sh::{basis, ShCoeffs};
 use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Projection, Stage};
 use arlight_illumination::{RadianceTransfer, SamplingPattern};
 use glam::{Affine3A, Vec3};
@@ -56,6 +58,9 @@ pub struct Layers {
     pub rd: Image<f32>,
     /// R′d = T′·l on G′.
     pub rd_prime: Image<f32>,
+    /// `shadows: directional`: the direct term a·max(0, n·LD)·V on Gr and on G′ (inside Rd and
+    /// R′d); `None` otherwise or without a dominant light.
+    pub direct: Option<(Image<f32>, Image<f32>)>,
     /// R′i where light interaction involves virtual geometry (eq 14), 0 elsewhere.
     pub ri_prime: Image<Vec3>,
     pub light: Light,
@@ -67,6 +72,7 @@ pub struct Layers {
 pub struct Compositor {
     config: CompositorConfig,
     objects: Vec<PlacedObject>,
+    casters: Casters,
     transfer: RadianceTransfer,
 }
 
@@ -87,9 +93,11 @@ impl Compositor {
             config.bias,
             config.visibility,
         );
+        let casters = Casters::new(&objects);
         Ok(Self {
             config,
             objects,
+            casters,
             transfer,
         })
     }
@@ -123,13 +131,44 @@ impl Compositor {
         }
         let light = Light::for_frame(&input.light, &input.gr);
         let mode = self.config.mode;
-        let rd = shading::direct(
+        // `directional`: the SH without the dominant light, which the direct term shades.
+        let sun = light
+            .dominant
+            .filter(|_| self.config.shadows == Shadows::Directional)
+            .map(|(d, a)| Sun {
+                cone: Cone::new(d, self.config.light_radius_deg, self.config.shadow_rays),
+                intensity: a,
+                casters: &self.casters,
+                march: self.config.real_shadows.then(|| {
+                    RealMarch::new(
+                        std::iter::once(&input.gr).chain(&input.aux),
+                        self.config.bias,
+                        self.config.real_shadow_distance,
+                    )
+                }),
+            });
+        let sh: ShCoeffs = match &sun {
+            Some(sun) => {
+                let y = basis(sun.cone.toward);
+                std::array::from_fn(|i| light.sh[i] - sun.intensity * y[i])
+            }
+            None => light.sh,
+        };
+        let rd_sh = shading::direct(
             &self.transfer,
             &self.transfer.occluders(&input.gr, &input.aux),
             &input.gr,
             mode,
-            &light.sh,
+            &sh,
         );
+        let v_real = sun
+            .as_ref()
+            .map(|sun| directional::real_visibility(&input.gr, sun, mode));
+        let direct_rd = sun
+            .as_ref()
+            .zip(v_real.as_ref())
+            .map(|(sun, vr)| directional::direct_term(&input.gr, None, sun, vr));
+        let rd = shading::finish(&rd_sh, direct_rd.as_ref());
         let views: Vec<GBuffer> = std::iter::once(g_prime).chain(aux_prime).collect();
         let world_from_view: Vec<Affine3A> =
             views.iter().map(|v| v.t_world_view.to_affine()).collect();
@@ -152,15 +191,21 @@ impl Compositor {
                 patch_area: 2.0 * PI * r * r / n,
                 solid_angle: 4.0 * PI / n,
             });
-        let (rd_prime, ri_prime) = shading::direct_and_indirect(
+        let (rd_prime_sh, ri_prime) = shading::direct_and_indirect(
             &self.transfer,
             &self.transfer.occluders(&views[0], &views[1..]),
             &views[0],
             &labels[0],
             mode,
-            &light.sh,
+            &sh,
             sources.as_ref(),
         );
+        let direct_prime = sun
+            .as_ref()
+            .zip(v_real.as_ref())
+            .map(|(sun, vr)| directional::direct_term(&views[0], Some(&labels[0]), sun, vr));
+        let rd_prime = shading::finish(&rd_prime_sh, direct_prime.as_ref());
+        let direct = direct_rd.zip(direct_prime);
         let tone = ToneMapper::new(self.config.tone_map, self.config.key, rd.as_slice());
         let mut views = views.into_iter();
         Ok(Layers {
@@ -169,6 +214,7 @@ impl Compositor {
             labels,
             rd,
             rd_prime,
+            direct,
             ri_prime,
             light,
             tone,

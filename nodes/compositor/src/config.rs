@@ -19,7 +19,14 @@
 //!   tone_map: reinhard          # eq 13's T: reinhard | off (alias none) | ratio
 //!   key: 0.18                   # Reinhard's key a (middle grey)
 //!   reference_albedo: 0.5       # the real scene's mean albedo A_r absorbed into l
+//!   shadows: directional        # sh (the paper's eq 13 path) | directional (shadow rays)
+//!   light_radius_deg: 7.0       # directional: the light's angular radius (penumbra)
+//!   shadow_rays: 16             # directional: rays per pixel over that disc
+//!   real_shadows: true          # directional: march toward the light through the real buffers
+//!   real_shadow_distance: 0.5   # metres of that march
 //! ```
+//!
+//! The paper's path exactly is `shadows: sh` with `tone_map: reinhard`.
 //!
 //! Virtual albedo and l: the light fit returns A_r·l (the real albedo absorbed, module
 //! `arlight_illumination::estimator`), so T·l is the linear intensity of a real surface of
@@ -112,6 +119,36 @@ pub enum ToneMap {
     Ratio,
 }
 
+/// How the dominant light's shadow is rendered.
+///
+/// Measured by tests/ground_truth.rs (path-traced desk with vs without the 6 cm sphere,
+/// 320×240, light estimated from the frame; mean |composite − truth| in sRGB levels over the
+/// region the sphere truly shadows; naive paste = object drawn in, camera image untouched):
+///
+/// | lamp | naive paste | `sh` (paper) | `directional` | `directional`, true LD |
+/// |------|-------------|--------------|---------------|------------------------|
+/// | `left` (263 px) | 32.26 | 31.81 | 28.18 (0.87×) | 20.77 (0.64×) |
+/// | `front_left` (184 px) | 15.09 | 15.44 | 15.52 | 14.20 |
+///
+/// (all with `tone_map: reinhard`, which beats `off` and `ratio` for `directional` on `left`:
+/// 28.18 vs 29.63 and 28.80). Over the whole frame `directional` is as good or better (0.401 vs
+/// 0.428 levels on `left`, 0.314 vs 0.315 on `front_left`) and on the object's own pixels within
+/// ±1.2 levels of `sh` (both ≈ 50: the object's error is `reference_albedo`'s, 0.7 halves it). The
+/// remaining gap to the truth is the estimate's direction: LD is 16–17° off on both lamps, which
+/// puts the shadow partly behind the sphere; with the true LD the same code reaches 0.64× paste.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shadows {
+    /// The paper's (eq 13): the light only through the SH transfer, Rd = T·l and R′d = T′·l;
+    /// a virtual object shadows through the SSDO directions it blocks.
+    Sh,
+    /// The dominant light shaded and shadowed explicitly (module [`crate::directional`]):
+    /// R = T·(l − a·Y(LD)) + a·max(0, n·LD)·V(x, LD), V from shadow rays against the virtual
+    /// meshes and (`real_shadows`) a march through the real buffers.
+    #[default]
+    Directional,
+}
+
 /// The whole `compositor` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -135,6 +172,23 @@ pub struct CompositorConfig {
     pub key: f32,
     /// The mean real albedo A_r absorbed into l (module docs).
     pub reference_albedo: f32,
+    pub shadows: Shadows,
+    /// `directional`: angular radius of the light seen from the scene (the penumbra's size),
+    /// degrees; 0 gives hard shadows from one ray. Default 7°: the desk's 0.5 m lamp at 2 m
+    /// (half-edge 0.25 m → 7.1°). On the ground truth 0°–14° move the shadow error by < 0.6
+    /// levels (`left`: 28.46 at 0°, 28.18 at 7°, 27.88 at 14°), so the lamp's size is kept.
+    pub light_radius_deg: f32,
+    /// `directional`: shadow rays per pixel over that disc. 8, 16 and 32 agree within 0.1 levels
+    /// on the ground truth; 16 keeps the penumbra's noise fine.
+    pub shadow_rays: u32,
+    /// `directional`: march toward the light through the real buffers, so the direct term is
+    /// 0 in real shadows (a virtual object there gets no direct light, and a virtual shadow
+    /// falling into a real one takes nothing more away). Without it the ground truth's shadow
+    /// error rises from 28.18 to 30.59 (`left`; with the true LD 20.77 → 28.58): Rd then
+    /// predicts direct light in the real shadows too, which inflates the tone mapper's average.
+    pub real_shadows: bool,
+    /// Metres the real-shadow march goes toward the light.
+    pub real_shadow_distance: f32,
 }
 
 impl Default for CompositorConfig {
@@ -152,6 +206,11 @@ impl Default for CompositorConfig {
             tone_map: ToneMap::Reinhard,
             key: 0.18,
             reference_albedo: 0.5,
+            shadows: Shadows::Directional,
+            light_radius_deg: 7.0,
+            shadow_rays: 16,
+            real_shadows: true,
+            real_shadow_distance: 0.5,
         }
     }
 }
@@ -226,6 +285,24 @@ impl CompositorConfig {
             "reference_albedo",
             self.reference_albedo,
             "an albedo in (0, 1]",
+        )?;
+        check(
+            self.light_radius_deg.is_finite() && (0.0..=45.0).contains(&self.light_radius_deg),
+            "light_radius_deg",
+            self.light_radius_deg,
+            "an angle in degrees in [0, 45]",
+        )?;
+        check(
+            (1..=1024).contains(&self.shadow_rays),
+            "shadow_rays",
+            self.shadow_rays,
+            "between 1 and 1024 rays",
+        )?;
+        check(
+            positive(self.real_shadow_distance),
+            "real_shadow_distance",
+            self.real_shadow_distance,
+            "a distance in metres, finite and positive",
         )?;
         self.objects.iter().try_for_each(validate_object)
     }

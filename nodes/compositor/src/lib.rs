@@ -12,12 +12,14 @@
 //! - [`shading`]: Rd = T·l, R′d = T′·l and R′i from the same SSDO samples; the light used.
 //! - [`indirect`]: the indirect light of one sample (eqs 10–12) and albedo estimates.
 //! - [`field`]: per-pixel evaluation, full or on the 4×4 grid with joint bicubic upsampling.
+//! - [`directional`]: `shadows: directional`, the dominant light's shading with shadow rays.
 //! - [`tonemap`]: eq 13's tone mapper (Reinhard's global operator), `off`, `ratio`.
 //! - [`differential`]: eqs 13–15 in linear light, sRGB in and out.
 //! - [`error`]: why a frame was rejected.
 pub mod compositor;
 pub mod config;
 pub mod differential;
+pub mod directional;
 pub mod error;
 pub mod field;
 pub mod indirect;
@@ -27,6 +29,8 @@ pub mod shading;
 pub mod tonemap;
 
 pub use compositor::{Composite, Compositor, CompositorInput, Layers};
-pub use config::{CompositorConfig, ObjectPose, ToneMap, VirtualObject, VirtualShape, SECTION};
+pub use config::{
+    CompositorConfig, ObjectPose, Shadows, ToneMap, VirtualObject, VirtualShape, SECTION,
+};
 pub use error::CompositorError;
 pub use shading::LightUsed;

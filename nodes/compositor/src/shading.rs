@@ -91,7 +91,8 @@ pub fn classes(buffer: &GBuffer, labels: Option<&Image<u16>>) -> Image<u16> {
     })
 }
 
-/// Rd(x) = max(0, T(x)·l) over `gr` (real geometry), NaN where no surface.
+/// T(x)·l over `gr` (real geometry), NaN where no surface; not clamped (the caller adds the
+/// direct term, if any, and clamps: [`finish`]).
 pub fn direct(
     transfer: &RadianceTransfer,
     occluders: &Occluders,
@@ -104,12 +105,12 @@ pub fn direct(
     let class = classes(gr, None);
     field::evaluate(mode, &class, |u, v, block| {
         let s = surface(gr, &world_from_view, u, v)?;
-        Some([dot(&transfer.transfer_t(occluders, s, block), l).max(0.0)])
+        Some([dot(&transfer.transfer_t(occluders, s, block), l)])
     })
     .map(|r| r[0])
 }
 
-/// R′d = max(0, T′·l) and R′i over `g_prime` (labels: the objects in view 0), one walk over the
+/// T′·l (not clamped) and R′i over `g_prime` (labels: the objects in view 0), one walk over the
 /// samples. R′i holds, per eq 14, only light interaction that involves virtual geometry: on a
 /// real pixel the bounce from virtual sources sj alone (the real-to-real bounce is already in
 /// Ic), on a virtual pixel the bounce from every source. Zero without `sources`.
@@ -136,10 +137,25 @@ pub fn direct_and_indirect(
             None => transfer.transfer_t(occluders, s, block),
         };
         let ri = sources.map_or(Vec3::ZERO, |src| src.finish(ri));
-        Some([dot(&t, l).max(0.0), ri.x, ri.y, ri.z])
+        Some([dot(&t, l), ri.x, ri.y, ri.z])
     });
     (
         both.map(|x| x[0]),
         both.map(|x| Vec3::new(x[1], x[2], x[3])),
     )
+}
+
+/// max(0, sh + direct) per pixel (`direct` absent: max(0, sh)); NaN stays NaN.
+pub fn finish(sh: &Image<f32>, direct: Option<&Image<f32>>) -> Image<f32> {
+    match direct {
+        None => sh.map(|&r| if r.is_nan() { r } else { r.max(0.0) }),
+        Some(d) => Image::from_fn(sh.width(), sh.height(), |u, v| {
+            let (a, b) = (*sh.get(u, v), *d.get(u, v));
+            if a.is_nan() {
+                a
+            } else {
+                (a + if b.is_finite() { b } else { 0.0 }).max(0.0)
+            }
+        }),
+    }
 }

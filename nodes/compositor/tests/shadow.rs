@@ -1,7 +1,7 @@
 //! A virtual sphere on a flat real floor lit from a known direction casts its shadow away from
 //! the light, leaves distant pixels untouched, and `fast` agrees with `full`.
 mod common;
-use arlight_compositor::{Composite, Compositor, CompositorInput};
+use arlight_compositor::{Composite, Compositor, CompositorInput, Shadows};
 use arlight_core::image::luma;
 use arlight_illumination::TransferMode;
 use common::*;
@@ -25,17 +25,24 @@ fn floor_input() -> CompositorInput {
     }
 }
 
-fn composite(input: &CompositorInput, mode: TransferMode) -> Composite {
+fn composite(input: &CompositorInput, mode: TransferMode, shadows: Shadows) -> Composite {
     let mut c = config(vec![sphere("ball", [0.0, 0.0, 0.1], 0.1, [0.8; 3])]);
     c.mode = mode;
+    c.shadows = shadows;
     c.indirect = false;
     Compositor::new(c).unwrap().composite(input).unwrap()
 }
 
 #[test]
 fn the_shadow_falls_away_from_the_light_and_far_pixels_stay() {
+    for shadows in [Shadows::Sh, Shadows::Directional] {
+        shadow_falls_away(shadows);
+    }
+}
+
+fn shadow_falls_away(shadows: Shadows) {
     let input = floor_input();
-    let out = composite(&input, TransferMode::Full);
+    let out = composite(&input, TransferMode::Full, shadows);
     let camera = input.gr.color.as_ref().unwrap();
     let (mut sum, mut weight, mut far_max) = (Vec3::ZERO, 0.0f32, 0i32);
     for v in 0..120 {
@@ -56,7 +63,9 @@ fn the_shadow_falls_away_from_the_light_and_far_pixels_stay() {
         }
     }
     let centroid = sum / weight;
-    println!("shadow centroid {centroid} (weight {weight}), far pixels max |Δ| {far_max}");
+    println!(
+        "{shadows:?}: shadow centroid {centroid} (weight {weight}), far pixels max |Δ| {far_max}"
+    );
     // Along −LD projected on the floor from the foot (0, 0, 0): toward −x, on the y = 0 line.
     assert!(weight > 100.0, "a visible shadow: {weight}");
     assert!(centroid.x < -0.03 && centroid.x > -0.25, "{centroid}");
@@ -87,9 +96,15 @@ fn the_shadow_falls_away_from_the_light_and_far_pixels_stay() {
 
 #[test]
 fn fast_agrees_with_full() {
+    for shadows in [Shadows::Sh, Shadows::Directional] {
+        fast_agrees(shadows);
+    }
+}
+
+fn fast_agrees(shadows: Shadows) {
     let input = floor_input();
-    let full = composite(&input, TransferMode::Full);
-    let fast = composite(&input, TransferMode::Fast);
+    let full = composite(&input, TransferMode::Full, shadows);
+    let fast = composite(&input, TransferMode::Fast, shadows);
     assert_eq!(full.virtual_mask, fast.virtual_mask);
     let diff: Vec<f32> = full
         .image
@@ -107,7 +122,7 @@ fn fast_agrees_with_full() {
         .collect();
     let shadow_mean = changed.iter().sum::<f32>() / changed.len().max(1) as f32;
     let max = diff.iter().cloned().fold(0.0, f32::max);
-    println!("full vs fast: mean |Δluma| {mean:.3} over the frame, {shadow_mean:.3} over {} shadow pixels, max {max:.1}", changed.len());
+    println!("{shadows:?}: full vs fast: mean |Δluma| {mean:.3} over the frame, {shadow_mean:.3} over {} shadow pixels, max {max:.1}", changed.len());
     assert!(mean < 0.5, "{mean}");
     assert!(shadow_mean < 3.0, "{shadow_mean}");
 }

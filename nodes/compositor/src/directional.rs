@@ -1,0 +1,534 @@
+//! The direct-light shadow term of `shadows: directional` (not in the paper): the estimate's
+//! dominant light shaded and shadowed explicitly, so a virtual object casts a clear, correctly
+//! placed shadow instead of the 2–3 blocked SSDO directions it gets at N = 64.
+//!
+//! The illumination stage's `directional_ambient` readout fits one directional light of SH
+//! strength a toward LD (light a·Y(LD), module `arlight_illumination::readout`) plus ambient
+//! light; the estimate carries that a as `intensity`. The shading splits l into
+//!
+//!   R(x) = T(x)·(l − a·Y(LD)) + a·max(0, n·LD)·V(x, LD),
+//!
+//! the first term the SSDO transfer of everything but the dominant light (as in the paper's
+//! path, ambient occlusion included), the second its exact clamped cosine — which T·a·Y(LD)
+//! only band-limits — times the visibility toward the light. With V = 1 and an open surface the
+//! two agree up to the band limit, so Rd still predicts Ic where the paper's T·l did.
+//!
+//! V is the product of
+//! - virtual occluders: rays from x through a cone of angular radius `light_radius_deg` about LD
+//!   (the lamp's apparent size, `shadow_rays` rays on a Vogel spiral turned per pixel), cast
+//!   exactly against the virtual meshes in the world (a bounding sphere per object, then a BVH
+//!   of its triangles); the fraction that escapes.
+//! - real occluders (`real_shadows`): a march from x toward LD through the real buffers (Gr and
+//!   the auxiliary ones) with the SSDO's own depth test ([`OcclusionView::occluder`]); 0 when a
+//!   step is hidden. It is evaluated on Gr for Rd and reused for R′d on real pixels, so on a real
+//!   pixel it only decides whether there was direct light for the virtual object to take away.
+use crate::field;
+use crate::raster::REAL;
+use arlight_core::{GBuffer, Image};
+use arlight_illumination::transfer::surface;
+use arlight_illumination::{OcclusionView, TransferMode};
+use glam::{Affine3A, Vec3};
+use rayon::prelude::*;
+
+use crate::mesh::PlacedObject;
+
+/// Triangles per BVH leaf.
+const LEAF: usize = 4;
+/// Metres a shadow ray starts off its surface (along the normal), against self-hits.
+const RAY_OFFSET: f32 = 2e-3;
+/// Steps of the real-occluder march.
+const MARCH_STEPS: u32 = 16;
+/// Metres from x where the march starts (nearer, the surface hides itself).
+const MARCH_START: f32 = 0.02;
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    min: Vec3,
+    max: Vec3,
+    /// Leaf: first triangle; inner: index of the second child (the first follows the node).
+    index: u32,
+    /// Triangles of a leaf, 0 for an inner node.
+    count: u32,
+}
+
+/// One object's triangles for shadow rays: a bounding sphere and a BVH.
+#[derive(Debug, Clone)]
+struct ObjectBvh {
+    centre: Vec3,
+    radius: f32,
+    nodes: Vec<Node>,
+    /// Vertex a and edges b − a, c − a.
+    tris: Vec<[Vec3; 3]>,
+}
+
+impl ObjectBvh {
+    fn new(object: &PlacedObject) -> Option<Self> {
+        let m = &object.mesh;
+        let mut tris: Vec<[Vec3; 3]> = m
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| m.positions[i as usize]))
+            .filter(|t| t.iter().all(|p| p.is_finite()))
+            .collect();
+        if tris.is_empty() {
+            return None;
+        }
+        let (lo, hi) = bounds(&tris);
+        let centre = (lo + hi) * 0.5;
+        let radius = tris
+            .iter()
+            .flatten()
+            .map(|p| p.distance(centre))
+            .fold(0.0, f32::max);
+        let mut nodes = Vec::new();
+        build(&mut tris, 0, &mut nodes);
+        let tris = tris
+            .into_iter()
+            .map(|[a, b, c]| [a, b - a, c - a])
+            .collect();
+        Some(Self {
+            centre,
+            radius,
+            nodes,
+            tris,
+        })
+    }
+
+    /// Whether the ray o + t·d, 0 < t, meets a triangle (any hit).
+    fn hit(&self, o: Vec3, d: Vec3, inv: Vec3) -> bool {
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let i = stack[top];
+            let node = self.nodes[i as usize];
+            if !slab(node.min, node.max, o, inv) {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.index as usize;
+                if self.tris[first..first + node.count as usize]
+                    .iter()
+                    .any(|t| triangle(t, o, d))
+                {
+                    return true;
+                }
+            } else {
+                // The first child directly follows its parent ([`build`]).
+                stack[top] = node.index;
+                stack[top + 1] = i + 1;
+                top += 2;
+            }
+        }
+        false
+    }
+}
+
+fn bounds(tris: &[[Vec3; 3]]) -> (Vec3, Vec3) {
+    tris.iter()
+        .flatten()
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        })
+}
+
+/// Builds the subtree of `tris` (a slice starting at triangle `first`) into `nodes`, median
+/// split on the longest axis of the centroids; returns the subtree's root index.
+fn build(tris: &mut [[Vec3; 3]], first: u32, nodes: &mut Vec<Node>) -> u32 {
+    let (min, max) = bounds(tris);
+    let me = nodes.len() as u32;
+    nodes.push(Node {
+        min,
+        max,
+        index: first,
+        count: tris.len() as u32,
+    });
+    if tris.len() <= LEAF {
+        return me;
+    }
+    let centroid = |t: &[Vec3; 3]| (t[0] + t[1] + t[2]) / 3.0;
+    let (clo, chi) = tris
+        .iter()
+        .map(centroid)
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), c| {
+            (lo.min(c), hi.max(c))
+        });
+    let extent = chi - clo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let mid = tris.len() / 2;
+    tris.select_nth_unstable_by(mid, |a, b| centroid(a)[axis].total_cmp(&centroid(b)[axis]));
+    let (left, right) = tris.split_at_mut(mid);
+    build(left, first, nodes);
+    let second = build(right, first + mid as u32, nodes);
+    nodes[me as usize].index = second;
+    nodes[me as usize].count = 0;
+    me
+}
+
+#[inline]
+fn slab(min: Vec3, max: Vec3, o: Vec3, inv: Vec3) -> bool {
+    let t0 = (min - o) * inv;
+    let t1 = (max - o) * inv;
+    let near = t0.min(t1).max_element().max(0.0);
+    let far = t0.max(t1).min_element();
+    near <= far
+}
+
+/// Möller–Trumbore, any t > 0, both sides.
+#[inline]
+fn triangle(t: &[Vec3; 3], o: Vec3, d: Vec3) -> bool {
+    let [a, e1, e2] = *t;
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    e2.dot(q) * inv > 1e-5
+}
+
+/// The virtual meshes as shadow casters.
+#[derive(Debug, Clone, Default)]
+pub struct Casters {
+    objects: Vec<ObjectBvh>,
+}
+
+impl Casters {
+    /// BVHs of `objects` (built once, with the compositor).
+    pub fn new(objects: &[PlacedObject]) -> Self {
+        Self {
+            objects: objects.iter().filter_map(ObjectBvh::new).collect(),
+        }
+    }
+
+    /// The fraction of `cone`'s rays from surface (x, n) that miss every virtual object, the
+    /// spiral turned by `turn` (radians).
+    pub fn visibility(&self, x: Vec3, n: Vec3, cone: &Cone, turn: f32) -> f32 {
+        let o = x + n * RAY_OFFSET;
+        // Objects whose bounding sphere the cone can meet.
+        let mut near = [0usize; 32];
+        let mut count = 0;
+        for (i, obj) in self.objects.iter().enumerate() {
+            let c = obj.centre - o;
+            let t = c.dot(cone.toward);
+            if t < -obj.radius {
+                continue;
+            }
+            let off_axis = (c - cone.toward * t).length();
+            if off_axis <= obj.radius * (1.0 + cone.tan) + t.max(0.0) * cone.tan {
+                if count == near.len() {
+                    // More candidates than the buffer holds: test them all.
+                    count = usize::MAX;
+                    break;
+                }
+                near[count] = i;
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return 1.0;
+        }
+        let candidates: Vec<usize> = if count == usize::MAX {
+            (0..self.objects.len()).collect()
+        } else {
+            near[..count].to_vec()
+        };
+        let blocked = |d: Vec3| {
+            let inv = d.recip();
+            candidates.iter().any(|&i| {
+                let obj = &self.objects[i];
+                let c = obj.centre - o;
+                let t = c.dot(d);
+                let miss = t < -obj.radius || c.length_squared() - t * t > obj.radius.powi(2);
+                !miss && obj.hit(o, d, inv)
+            })
+        };
+        let rays = cone.rays();
+        // A first look with every fourth ray (spread over the disc): when they all agree the
+        // pixel is in the umbra or fully lit and the rest are not cast; the penumbra pays all.
+        let probe = if rays >= 8 { rays / 4 } else { rays };
+        let step = rays / probe;
+        let first = (0..probe)
+            .filter(|k| blocked(cone.direction(k * step, turn)))
+            .count();
+        if probe == rays {
+            return 1.0 - first as f32 / rays as f32;
+        }
+        if first == 0 || first == probe {
+            return if first == 0 { 1.0 } else { 0.0 };
+        }
+        let rest = (0..rays)
+            .filter(|i| i % step != 0 || i / step >= probe)
+            .filter(|&i| blocked(cone.direction(i, turn)))
+            .count();
+        1.0 - (first + rest) as f32 / rays as f32
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.objects.is_empty()
+    }
+}
+
+/// The dominant light seen as a disc of angular radius θ about LD, and the shadow-ray pattern
+/// over it: `rays` points of a Vogel (golden-angle) spiral on the disc, uniform in area.
+#[derive(Debug, Clone)]
+pub struct Cone {
+    pub toward: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    /// tan θ.
+    tan: f32,
+    /// Spiral points (radius in [0, 1], angle).
+    disk: Vec<(f32, f32)>,
+}
+
+/// 2π(1 − 1/φ), the golden angle.
+const GOLDEN_ANGLE: f32 = 2.399_963_2;
+
+impl Cone {
+    pub fn new(toward: Vec3, radius_deg: f32, rays: u32) -> Self {
+        let toward = toward.normalize();
+        let (e1, e2) = toward.any_orthonormal_pair();
+        let rays = if radius_deg > 0.0 { rays.max(1) } else { 1 };
+        let disk = (0..rays)
+            .map(|i| {
+                let r = if rays == 1 {
+                    0.0
+                } else {
+                    ((i as f32 + 0.5) / rays as f32).sqrt()
+                };
+                (r, i as f32 * GOLDEN_ANGLE)
+            })
+            .collect();
+        Self {
+            toward,
+            e1,
+            e2,
+            tan: radius_deg.to_radians().tan(),
+            disk,
+        }
+    }
+
+    pub fn rays(&self) -> usize {
+        self.disk.len()
+    }
+
+    /// Ray `i` of the spiral turned by `turn`.
+    #[inline]
+    pub fn direction(&self, i: usize, turn: f32) -> Vec3 {
+        let (r, phi) = self.disk[i];
+        let (s, c) = (phi + turn).sin_cos();
+        (self.toward + (self.e1 * c + self.e2 * s) * (r * self.tan)).normalize()
+    }
+}
+
+/// Interleaved gradient noise (Jimenez 2014) in [0, 1): a per-pixel turn of the ray spiral and
+/// jitter of the march, so the few rays give fine noise, not bands.
+#[inline]
+pub fn pixel_noise(u: u32, v: u32) -> f32 {
+    (52.982_918 * (0.067_110_56 * u as f32 + 0.005_837_15 * v as f32).fract()).fract()
+}
+
+/// Real occluders toward the light: a march through the real buffers with the SSDO depth test.
+#[derive(Debug, Clone)]
+pub struct RealMarch<'a> {
+    views: Vec<OcclusionView<'a>>,
+    bias: f32,
+    distance: f32,
+}
+
+impl<'a> RealMarch<'a> {
+    /// `buffers`: Gr then the auxiliary buffers (real geometry only); `bias` as the SSDO's;
+    /// `distance`: metres marched.
+    pub fn new(buffers: impl IntoIterator<Item = &'a GBuffer>, bias: f32, distance: f32) -> Self {
+        Self {
+            views: buffers.into_iter().map(OcclusionView::new).collect(),
+            bias,
+            distance,
+        }
+    }
+
+    /// 0 when a step from surface (x, n) toward `toward` is hidden in a buffer, else 1; `jitter`
+    /// in [0, 1) shifts the steps.
+    pub fn visibility(&self, x: Vec3, n: Vec3, toward: Vec3, jitter: f32) -> f32 {
+        let o = x + n * RAY_OFFSET;
+        let span = (self.distance - MARCH_START).max(0.0);
+        let hidden = (0..MARCH_STEPS).any(|k| {
+            let t = MARCH_START + span * (k as f32 + jitter) / MARCH_STEPS as f32;
+            let y = o + toward * t;
+            self.views
+                .iter()
+                .any(|v| v.occluder(y, self.bias).is_some())
+        });
+        if hidden {
+            0.0
+        } else {
+            1.0
+        }
+    }
+}
+
+/// The dominant light of one frame for the direct term.
+pub struct Sun<'a> {
+    pub cone: Cone,
+    /// a, the SH strength of the directional light.
+    pub intensity: f32,
+    pub casters: &'a Casters,
+    pub march: Option<RealMarch<'a>>,
+}
+
+/// V_real over Gr per `mode` (in `fast` on the 4×4 grid, upsampled like the transfer), 1
+/// without a march, NaN where no surface.
+pub fn real_visibility(gr: &GBuffer, sun: &Sun, mode: TransferMode) -> Image<f32> {
+    let _span = tracing::info_span!("real_shadows").entered();
+    let Some(march) = &sun.march else {
+        return gr.depth.map(|z| if z.is_finite() { 1.0 } else { f32::NAN });
+    };
+    let world_from_view: Affine3A = gr.t_world_view.to_affine();
+    let toward = sun.cone.toward;
+    let class = crate::shading::classes(gr, None);
+    field::evaluate(mode, &class, |u, v, _| {
+        let s = surface(gr, &world_from_view, u, v)?;
+        Some([if s.n.dot(toward) <= 0.0 {
+            1.0
+        } else {
+            march.visibility(s.x, s.n, toward, pixel_noise(u, v))
+        }])
+    })
+    .map(|x| x[0])
+}
+
+/// The direct term a·max(0, n·LD)·V over `buffer` at full resolution. `v_real`: V_real of Gr
+/// ([`real_visibility`]); with `labels` (G′) the virtual casters shadow too, and virtual
+/// pixels march for their own V_real.
+pub fn direct_term(
+    buffer: &GBuffer,
+    labels: Option<&Image<u16>>,
+    sun: &Sun,
+    v_real: &Image<f32>,
+) -> Image<f32> {
+    let _span = tracing::info_span!("direct_term").entered();
+    let (w, h) = (buffer.depth.width(), buffer.depth.height());
+    let world_from_view: Affine3A = buffer.t_world_view.to_affine();
+    let mut out = vec![f32::NAN; w as usize * h as usize];
+    let toward = sun.cone.toward;
+    out.par_chunks_mut(w.max(1) as usize)
+        .enumerate()
+        .for_each(|(v, row)| {
+            let v = v as u32;
+            for (u, px) in row.iter_mut().enumerate() {
+                let u = u as u32;
+                let Some(s) = surface(buffer, &world_from_view, u, v) else {
+                    continue;
+                };
+                let cos = s.n.dot(toward);
+                if cos <= 0.0 {
+                    *px = 0.0;
+                    continue;
+                }
+                let real = labels.is_none_or(|l| *l.get(u, v) == REAL);
+                let noise = pixel_noise(u, v);
+                let vr = if real {
+                    *v_real.get(u, v)
+                } else {
+                    sun.march
+                        .as_ref()
+                        .map_or(1.0, |m| m.visibility(s.x, s.n, toward, noise))
+                };
+                let vr = if vr.is_finite() {
+                    vr.clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let vv = if labels.is_some() && vr > 0.0 {
+                    sun.casters
+                        .visibility(s.x, s.n, &sun.cone, noise * std::f32::consts::TAU)
+                } else {
+                    1.0
+                };
+                *px = sun.intensity * cos * vr * vv;
+            }
+        });
+    Image::from_vec(w, h, out).expect("sized")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::VirtualObject;
+
+    fn ball(centre: [f32; 3], radius: f32) -> PlacedObject {
+        crate::mesh::place(&VirtualObject {
+            name: "b".into(),
+            shape: crate::config::VirtualShape::Sphere { radius },
+            albedo: [0.5; 3],
+            t_world_object: crate::config::ObjectPose {
+                translation: centre,
+                ..Default::default()
+            },
+            scale: 1.0,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn rays_through_a_sphere_are_blocked_and_beside_it_pass() {
+        let casters = Casters::new(&[ball([0.0, 0.0, 1.0], 0.1)]);
+        let hard = Cone::new(Vec3::Z, 0.0, 8);
+        assert_eq!(hard.rays(), 1);
+        assert_eq!(casters.visibility(Vec3::ZERO, Vec3::Z, &hard, 0.0), 0.0);
+        assert_eq!(
+            casters.visibility(Vec3::new(0.2, 0.0, 0.0), Vec3::Z, &hard, 0.0),
+            1.0
+        );
+        // Behind the light's direction: no shadow.
+        assert_eq!(
+            casters.visibility(Vec3::new(0.0, 0.0, 2.0), Vec3::Z, &hard, 0.0),
+            1.0
+        );
+        // A soft cone of 10° at 1 m covers a disc of radius ≈ 0.176 m: at the sphere's edge
+        // (0.1 m off axis) part of the rays pass.
+        let soft = Cone::new(Vec3::Z, 10.0, 64);
+        let centre = casters.visibility(Vec3::ZERO, Vec3::Z, &soft, 0.3);
+        let edge = casters.visibility(Vec3::new(0.1, 0.0, 0.0), Vec3::Z, &soft, 0.3);
+        let far = casters.visibility(Vec3::new(0.3, 0.0, 0.0), Vec3::Z, &soft, 0.3);
+        // Umbra fraction at the centre: (0.1/0.176)² ≈ 0.32 of the disc blocked.
+        assert!((0.55..0.8).contains(&centre), "{centre}");
+        assert!(edge > centre && edge < 1.0, "{edge}");
+        assert_eq!(far, 1.0);
+    }
+
+    #[test]
+    fn bvh_agrees_with_brute_force() {
+        let object = ball([0.0, 0.0, 0.0], 0.3);
+        let bvh = ObjectBvh::new(&object).unwrap();
+        let mut mismatches = 0;
+        for i in 0..400 {
+            let a = i as f32 * 0.731;
+            let o = Vec3::new(a.cos(), a.sin(), (a * 0.37).sin()) * 0.8;
+            let target = Vec3::new((a * 1.3).sin(), (a * 0.7).cos(), (a * 2.1).sin()) * 0.35;
+            let d = (target - o).normalize();
+            let brute = bvh.tris.iter().any(|t| triangle(t, o, d));
+            if brute != bvh.hit(o, d, d.recip()) {
+                mismatches += 1;
+            }
+        }
+        assert_eq!(mismatches, 0);
+    }
+}
