@@ -127,15 +127,16 @@ pub enum ToneMap {
 ///
 /// | lamp | naive paste | `sh` (paper) | `directional` | `directional`, true LD |
 /// |------|-------------|--------------|---------------|------------------------|
-/// | `left` (263 px) | 32.26 | 31.81 | 28.18 (0.87×) | 20.77 (0.64×) |
-/// | `front_left` (184 px) | 15.09 | 15.44 | 15.52 | 14.20 |
+/// | `left` (263 px) | 32.26 | 31.81 | 28.32 (0.88×) | 21.00 (0.65×) |
+/// | `front_left` (184 px) | 15.09 | 15.44 | 15.53 | 14.33 |
 ///
 /// (all with `tone_map: reinhard`, which beats `off` and `ratio` for `directional` on `left`:
-/// 28.18 vs 29.63 and 28.80). Over the whole frame `directional` is as good or better (0.401 vs
+/// 28.32 vs 29.77 and 29.35). Over the whole frame `directional` is as good or better (0.402 vs
 /// 0.428 levels on `left`, 0.314 vs 0.315 on `front_left`) and on the object's own pixels within
 /// ±1.2 levels of `sh` (both ≈ 50: the object's error is `reference_albedo`'s, 0.7 halves it). The
 /// remaining gap to the truth is the estimate's direction: LD is 16–17° off on both lamps, which
-/// puts the shadow partly behind the sphere; with the true LD the same code reaches 0.64× paste.
+/// puts the shadow partly behind the sphere; with the true LD the same code reaches 0.65× paste
+/// (`ARLIGHT_GT_TRUE_LD=1` in that test).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Shadows {
@@ -176,15 +177,17 @@ pub struct CompositorConfig {
     /// `directional`: angular radius of the light seen from the scene (the penumbra's size),
     /// degrees; 0 gives hard shadows from one ray. Default 7°: the desk's 0.5 m lamp at 2 m
     /// (half-edge 0.25 m → 7.1°). On the ground truth 0°–14° move the shadow error by < 0.6
-    /// levels (`left`: 28.46 at 0°, 28.18 at 7°, 27.88 at 14°), so the lamp's size is kept.
+    /// levels (`left`: 28.46 at 0°, 28.18 at 7°, 27.88 at 14°, measured with all rays cast), so
+    /// the lamp's size is kept.
     pub light_radius_deg: f32,
     /// `directional`: shadow rays per pixel over that disc. 8, 16 and 32 agree within 0.1 levels
-    /// on the ground truth; 16 keeps the penumbra's noise fine.
+    /// on the ground truth; 16 keeps the penumbra's noise fine. Every fourth ray is cast first
+    /// and the rest only where those disagree (penumbra): 28.18 → 28.32 levels, far cheaper.
     pub shadow_rays: u32,
     /// `directional`: march toward the light through the real buffers, so the direct term is
     /// 0 in real shadows (a virtual object there gets no direct light, and a virtual shadow
     /// falling into a real one takes nothing more away). Without it the ground truth's shadow
-    /// error rises from 28.18 to 30.59 (`left`; with the true LD 20.77 → 28.58): Rd then
+    /// error rises from 28.2 to 30.6 (`left`; with the true LD 20.8 → 28.6): Rd then
     /// predicts direct light in the real shadows too, which inflates the tone mapper's average.
     pub real_shadows: bool,
     /// Metres the real-shadow march goes toward the light.
@@ -402,6 +405,11 @@ mod tests {
         )
         .unwrap();
         assert_eq!(c.mode, TransferMode::Fast);
+        assert_eq!(c.shadows, Shadows::Directional);
+        assert_eq!(
+            parse("compositor:\n  shadows: sh\n").unwrap().shadows,
+            Shadows::Sh
+        );
         assert_eq!(c.tone_map, ToneMap::Off);
         assert_eq!(
             c.objects[0].shape,
@@ -424,12 +432,15 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut CompositorConfig);
-        let cases: [(&str, Spoil); 10] = [
+        let cases: [(&str, Spoil); 13] = [
             ("n_directions", |c| c.n_directions = 4),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = -1.0),
             ("key", |c| c.key = f32::NAN),
             ("reference_albedo", |c| c.reference_albedo = 1.5),
+            ("light_radius_deg", |c| c.light_radius_deg = -1.0),
+            ("shadow_rays", |c| c.shadow_rays = 0),
+            ("real_shadow_distance", |c| c.real_shadow_distance = 0.0),
             ("objects.shape.radius", |c| {
                 c.objects[0].shape = VirtualShape::Sphere { radius: -1.0 }
             }),
