@@ -10,4 +10,5 @@ sensor:
 depth_filter: {}            # the paper's values (merge k=20 λI=7 λD=5 cm, denoise k=8, clean-up k=2) + merge.trusted_fill
 fusion: {}                  # 256³ voxels over the 2×2×2 m workspace, ICP from the true first pose
 illumination: {}            # N = 64 directions, directional + sky/ground ambient readout
-compositor: {}              # the default virtual sphere on the desk, full-resolution transfer, indirect light
+compositor:                 # the default virtual sphere on the desk, full resolution, shadow rays, indirect light
+  reference_albedo: 0.6     # the desk scene's real surfaces (floor 0.5, table 0.6, spheres 0.65–0.75)

@@ -10,3 +10,6 @@ depth_filter:
   cleanup: {enabled: false}
 illumination:
   mode: fast
+compositor:
+  mode: fast                # the paper's OursFast: transfer on a 4×4 grid, upsampled
+  shadow_rays: 4

@@ -14,3 +14,5 @@ sensor:
 fusion: {}
 depth_filter: {}
 illumination: {}
+compositor:
+  reference_albedo: 0.6     # the desk scene's real surfaces (floor 0.5, table 0.6)
