@@ -9,7 +9,7 @@
 //! - [`normals`]: normals and edge test at a metric baseline (Gr's per-frame normals are noisy).
 //! - [`visibility`]: K(x, ωj) (eq 8) and the depth test against Gr and the auxiliary buffers.
 //! - [`transfer`]: the transfer vectors T(x) (eqs 6–7), Full and Fast (OursFast) modes.
-//! - [`gpu`]: with `backend: wgpu`, T's WGSL twin (`shaders/illumination/transfer.wgsl`),
+//! - `gpu` (private): with `backend: wgpu`, T's WGSL twin (`shaders/illumination/transfer.wgsl`),
 //!   behind [`LightEstimator::transfer_image`] and the estimator's samples.
 //! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
 //! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
@@ -22,7 +22,7 @@ pub mod config;
 pub mod directions;
 pub mod error;
 pub mod estimator;
-pub mod gpu;
+mod gpu;
 pub mod hull;
 pub mod normals;
 pub mod random;
