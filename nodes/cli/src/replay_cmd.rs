@@ -14,7 +14,7 @@ pub struct ReplayArgs {
     #[arg(short, long, default_value_t = 1.0)]
     rate: f64,
     /// Play again from the start after the end, until Ctrl-C.
-    #[arg(short, long = "loop")]
+    #[arg(short = 'l', long = "loop")]
     repeat: bool,
     /// Only these topics.
     #[arg(long, num_args = 1..)]
