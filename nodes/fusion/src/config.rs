@@ -10,12 +10,13 @@
 //!     iterations: [10, 5, 4]          # pyramid levels 0 (full size), 1, 2; run coarse to fine
 //!     distance_gate: 0.1              # metres
 //!     normal_gate_deg: 20.0
-//!     max_condition: 1.0e5            # of the 6×6 normal equations
+//!     max_condition: 1.0e4            # of the 6×6 normal equations; weaker directions follow the prior
 //!     min_inlier_ratio: 0.3
 //!     max_rmse: 0.02                  # metres, point-to-plane
 //!     max_final_step: 1.0e-3          # last step at full size: ICP must have settled
 //!     max_step_translation: 0.15      # metres per frame
 //!     max_step_rotation_deg: 20.0
+//!     photometric_weight: 0.2         # metres per unit intensity; frames with colour only
 //!     keyframes: 8
 //!     keyframe_spacing: 0.1           # metres between stored keyframe poses
 //!     bilateral: { radius: 3, sigma_space: 4.5, sigma_depth: 0.03 }
@@ -113,9 +114,12 @@ pub struct TrackingConfig {
     pub distance_gate: f32,
     /// … or whose normals differ by more than this (degrees).
     pub normal_gate_deg: f32,
-    /// Largest condition number λmax/λmin of the 6×6 normal equations that is still solved; above
-    /// it the scene does not constrain all six degrees of freedom (a single wall) and the frame
-    /// is reported degenerate instead of producing an arbitrary pose.
+    /// Largest condition number λmax/λmin of the 6×6 normal equations that counts as well
+    /// conditioned, read per direction: an eigen-direction with λ < λmax/`max_condition` is
+    /// degenerate (a single wall's slides and roll, a sphere's spin about its axis) and follows
+    /// the motion prior instead of the ICP solution (solution remapping; the frame is reported
+    /// degenerate). 1e4: the voxel model's spurious normals constrain a sphere's spin at
+    /// ≈ 1.5e4, real scenes (the desk) stay below ≈ 2.5e3.
     pub max_condition: f64,
     /// Fewest associated pixels, as a fraction of the frame's valid pixels, for a tracked frame.
     pub min_inlier_ratio: f32,
@@ -129,6 +133,10 @@ pub struct TrackingConfig {
     pub max_step_translation: f32,
     /// … and in rotation (degrees).
     pub max_step_rotation_deg: f32,
+    /// Weight of the photometric term when frames come with colour ([`crate::Fusion::fuse_with_color`]):
+    /// the metres of point-to-plane residual one unit of intensity (0–1) counts as; 0 disables
+    /// it. It constrains what depth cannot (the rotation of a sphere on a floor about its axis).
+    pub photometric_weight: f32,
     /// How many past well-tracked poses relocalisation tries besides the last good one (0: only
     /// the last good pose).
     pub keyframes: u32,
@@ -143,12 +151,13 @@ impl Default for TrackingConfig {
             iterations: [10, 5, 4],
             distance_gate: 0.1,
             normal_gate_deg: 20.0,
-            max_condition: 1.0e5,
+            max_condition: 1.0e4,
             min_inlier_ratio: 0.3,
             max_rmse: 0.02,
             max_final_step: 1.0e-3,
             max_step_translation: 0.15,
             max_step_rotation_deg: 20.0,
+            photometric_weight: 0.2,
             keyframes: 8,
             keyframe_spacing: 0.1,
             bilateral: BilateralConfig::default(),
@@ -359,6 +368,12 @@ impl FusionConfig {
             "tracking.max_step_rotation_deg",
             t.max_step_rotation_deg,
             "per-frame rotation bound must be finite and positive (degrees)",
+        )?;
+        check(
+            t.photometric_weight.is_finite() && t.photometric_weight >= 0.0,
+            "tracking.photometric_weight",
+            t.photometric_weight,
+            "photometric weight must be finite and not negative (metres per unit intensity; 0 disables)",
         )?;
         check(
             t.keyframe_spacing.is_finite() && t.keyframe_spacing >= 0.0,

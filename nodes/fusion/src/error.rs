@@ -14,6 +14,13 @@ pub enum FusionError {
         w: u32,
         h: u32,
     },
+    #[error("colour image is {got_w}x{got_h} but the depth camera is {w}x{h}: colour must be registered to the depth")]
+    ColorSizeMismatch {
+        got_w: u32,
+        got_h: u32,
+        w: u32,
+        h: u32,
+    },
     #[error("depth image has no measurement within {min}–{max} m: nothing to track or integrate")]
     NoDepth { min: f32, max: f32 },
     #[error("fusion backend wgpu: {0}")]

@@ -5,14 +5,15 @@
 use crate::config::{Backend, FusionConfig, SECTION};
 use crate::error::{FusionError, SetupError};
 use crate::gpu::GpuIntegrator;
-use crate::icp::IcpResult;
+use crate::icp::{IcpResult, Photometric};
 use crate::integrate::ProjectiveIntegrator;
+use crate::photometric::IntensityFrame;
 use crate::pyramid::DepthPyramid;
 use crate::raycast::{RaycastView, Raycaster};
 use crate::tracking::{Tracker, TrackingStatus};
 use crate::views::aux_views;
 use crate::volume::TsdfVolume;
-use arlight_core::{DepthImage, GBuffer, Intrinsics, Se3, Stage};
+use arlight_core::{ColorImage, DepthImage, GBuffer, Image, Intrinsics, Se3, Stage};
 use glam::DVec3;
 use tracing::info_span;
 
@@ -57,6 +58,9 @@ pub struct Fusion {
     tracker: Tracker,
     /// Gv of the previous frame: the model the next frame is tracked against.
     previous_gv: Option<GBuffer>,
+    /// The previous frame's intensity when it had colour and was integrated (so Gv was raycast
+    /// at the pose it was seen from): the photometric term's reference.
+    previous_intensity: Option<Image<f32>>,
     frames: u64,
 }
 
@@ -79,6 +83,7 @@ impl Fusion {
             gpu,
             tracker: Tracker::new(&config.tracking),
             previous_gv: None,
+            previous_intensity: None,
             frames: 0,
             config,
         })
@@ -105,6 +110,7 @@ impl Fusion {
         self.volume.reset();
         self.tracker = Tracker::new(&self.config.tracking);
         self.previous_gv = None;
+        self.previous_intensity = None;
         self.frames = 0;
     }
 
@@ -112,6 +118,18 @@ impl Fusion {
     /// intrinsics are impossible, the depth image's size differs from them, or no pixel has a
     /// usable depth.
     pub fn fuse(&mut self, input: FusionInput) -> Result<FusionOutput, FusionError> {
+        self.fuse_with_color(input, None)
+    }
+
+    /// [`Self::fuse`] with the frame's colour (registered to the depth, at its size): tracking
+    /// adds the photometric term against the previous frame's colour (`tracking.photometric_weight`),
+    /// which pins what depth alone leaves free. Errors, before touching any state, when the
+    /// colour's size differs from the depth's.
+    pub fn fuse_with_color(
+        &mut self,
+        input: FusionInput,
+        color: Option<&ColorImage>,
+    ) -> Result<FusionOutput, FusionError> {
         let _span = info_span!("fusion", frame = self.frames).entered();
         let FusionInput {
             depth,
@@ -120,6 +138,19 @@ impl Fusion {
             light_direction,
         } = input;
         check_input(&depth, &k, &self.config)?;
+        if let Some(c) = color {
+            if (c.width(), c.height()) != (k.width, k.height) {
+                return Err(FusionError::ColorSizeMismatch {
+                    got_w: c.width(),
+                    got_h: c.height(),
+                    w: k.width,
+                    h: k.height,
+                });
+            }
+        }
+        let intensity = color
+            .filter(|_| self.config.tracking.photometric_weight > 0.0)
+            .map(IntensityFrame::from_color);
         let pyramid = DepthPyramid::new(
             &depth,
             &k,
@@ -135,9 +166,18 @@ impl Fusion {
                         Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range))
                     });
                 let volume = &self.volume;
-                self.tracker.track(&pyramid, &predicted, |pose| {
-                    Raycaster.raycast(volume, &RaycastView::camera(k, *pose, range))
-                })
+                let photometric = match (&intensity, &self.previous_intensity) {
+                    (Some(current), Some(reference)) => Some(Photometric {
+                        current,
+                        reference,
+                        weight: self.config.tracking.photometric_weight,
+                    }),
+                    _ => None,
+                };
+                self.tracker
+                    .track_with(&pyramid, &predicted, photometric, |pose| {
+                        Raycaster.raycast(volume, &RaycastView::camera(k, *pose, range))
+                    })
             }
             (None, _) => self
                 .tracker
@@ -174,6 +214,9 @@ impl Fusion {
             Vec::new()
         };
         self.previous_gv = Some(gv.clone());
+        self.previous_intensity = intensity
+            .filter(|_| report.status.integrates())
+            .map(|f| f.intensity);
         self.frames += 1;
         Ok(FusionOutput {
             t_world_camera: report.t_world_camera,

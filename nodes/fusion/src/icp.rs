@@ -8,14 +8,28 @@
 //! for a left perturbation exp(ξ)·T_m_c with ξ = (ω, τ), has Jacobian J = [p × n, n]; the 6×6
 //! normal equations Σ JJᵀ ξ = −Σ J r are solved with nalgebra.
 //!
-//! **Conditioning.** Before solving, the eigenvalues of Σ JJᵀ are checked: when λmax/λmin exceeds
-//! `max_condition` the scene does not pin down all six degrees of freedom (a single wall leaves
-//! two translations and one rotation free) and the step is refused as degenerate instead of
-//! returning a pose that slid along the free directions — the "singular 6×6 system" that other
-//! ICP implementations hit and step through anyway.
+//! **Degeneracy: solution remapping** (Zhang, Kaess and Singh, ICRA 2016, "On degeneracy of
+//! optimization-based state estimation problems"). A scene that does not pin down all six degrees
+//! of freedom leaves Σ JJᵀ (near-)singular: a single wall leaves two translations and one rotation
+//! free, a sphere on a floor the rotation about the vertical axis through the sphere. Each step
+//! eigen-decomposes Σ JJᵀ = Σᵢ λᵢ vᵢvᵢᵀ; a direction is **degenerate** when λᵢ < λmax /
+//! `max_condition` (the existing conditioning bound read per direction: the system is degenerate
+//! exactly when its condition number λmax/λmin exceeds `max_condition`). The step is solved in the
+//! well-constrained subspace only, ξ = Σ_{λᵢ ≥ λmax/max_condition} vᵢ (vᵢᵀ(−Σ J r)) / λᵢ, and is
+//! zero in the degenerate one — so there the pose stays at `initial`, the motion prior (the
+//! tracker's constant-velocity prediction), instead of sliding along the free directions as a
+//! plain solve of the singular 6×6 system would. Eigenvalues of the mixed rotation (rad) /
+//! translation (m) system depend on the units: with scene points ~1 m from the camera both parts
+//! have comparable scale, which is what the threshold assumes.
+//!
+//! **Photometric term** ([`IcpTracker::align_with`], [`crate::photometric`]): with colour, the
+//! full-size systems add the frame-to-frame intensity residuals (weight `photometric_weight`)
+//! after dropping the depth system's degenerate part; what the sum leaves degenerate still
+//! follows the prior.
 use crate::config::TrackingConfig;
+use crate::photometric::{IntensityFrame, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
-use arlight_core::{GBuffer, Se3};
+use arlight_core::{GBuffer, Image, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 use rayon::prelude::*;
@@ -32,7 +46,9 @@ const CONVERGED_STEP: f64 = 1e-6;
 pub enum IcpOutcome {
     /// All iterations ran (or converged) on well-conditioned systems.
     Converged,
-    /// A system was too ill-conditioned to solve; the pose is the initial one.
+    /// Converged in the well-constrained subspace, but a system had degenerate directions (any
+    /// level with depth alone, a full-size one with the photometric term; see the module docs):
+    /// there the pose is the initial one (the motion prior).
     Degenerate,
     /// Fewer than [`MIN_PAIRS`] pairs passed the gates; the pose is the last one solved.
     TooFewPairs,
@@ -55,6 +71,9 @@ pub struct IcpResult {
     pub inlier_ratio: f32,
     /// The largest λmax/λmin of the systems solved (∞ when one was singular).
     pub condition: f64,
+    /// The most degenerate directions of a system that decided the outcome (see
+    /// [`IcpOutcome::Degenerate`]), left at the motion prior (0 when all were well conditioned).
+    pub degenerate_directions: usize,
 }
 
 /// The accumulated normal equations of one association pass.
@@ -81,17 +100,23 @@ impl NormalEquations {
         let (p, n) = (p.as_dvec3(), n.as_dvec3());
         let r = (p - q.as_dvec3()).dot(n);
         let c = p.cross(n);
-        let j = [c.x, c.y, c.z, n.x, n.y, n.z];
+        self.add_row(&[c.x, c.y, c.z, n.x, n.y, n.z], r, 1.0);
+        self.r2 += r * r;
+        self.pairs += 1;
+    }
+
+    /// Adds w·jjᵀ and w·j·r (neither the residual sum nor the pair count).
+    #[inline]
+    fn add_row(&mut self, j: &[f64; 6], r: f64, w: f64) {
         // Plain loops over the upper triangle: twice fewer products than the full outer
         // product, and no generic matrix code in the per-pixel loop.
         for a in 0..6 {
-            for b in a..6 {
-                self.jtj[(a, b)] += j[a] * j[b];
+            let wa = w * j[a];
+            for (b, jb) in j.iter().enumerate().skip(a) {
+                self.jtj[(a, b)] += wa * jb;
             }
-            self.jtr[a] += j[a] * r;
+            self.jtr[a] += wa * r;
         }
-        self.r2 += r * r;
-        self.pairs += 1;
     }
 
     /// JᵀJ with its lower triangle filled from the upper one.
@@ -109,7 +134,43 @@ impl NormalEquations {
         self
     }
 
+    /// The Gauss–Newton step remapped to the well-constrained subspace (module docs), the number
+    /// of degenerate directions it left at zero and λmax/λmin of this (depth) system; `None` when
+    /// JᵀJ has no positive eigenvalue. With `photometric`, the depth system's degenerate part is
+    /// dropped first (its weak, spurious information there — a voxelised sphere is not quite
+    /// round — would otherwise hold the photometric solution back) and the photometric system is
+    /// added; what the sum still leaves degenerate stays at zero.
+    fn remapped_step(
+        &self,
+        max_condition: f64,
+        photometric: Option<&NormalEquations>,
+    ) -> Option<(Vector6<f64>, usize, f64)> {
+        let eig = SymmetricEigen::new(self.symmetric());
+        let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
+        if !(hi.is_finite() && hi > 0.0) {
+            return None;
+        }
+        let condition = if lo <= 0.0 { f64::INFINITY } else { hi / lo };
+        let Some(photo) = photometric else {
+            let (xi, free) = solve_constrained(&eig, &(-self.jtr), hi / max_condition);
+            return Some((xi, free, condition));
+        };
+        let (mut h, mut g) = (photo.symmetric(), -photo.jtr);
+        for (i, &l) in eig.eigenvalues.iter().enumerate() {
+            if l >= hi / max_condition {
+                let v = eig.eigenvectors.column(i);
+                h += v * v.transpose() * l;
+                g -= v * v.dot(&self.jtr);
+            }
+        }
+        let eig = SymmetricEigen::new(h);
+        let top = eig.eigenvalues.max();
+        let (xi, free) = solve_constrained(&eig, &g, top / max_condition);
+        Some((xi, free, condition))
+    }
+
     /// λmax/λmin of JᵀJ (∞ when singular).
+    #[cfg(test)]
     fn condition(&self) -> f64 {
         let eig = SymmetricEigen::new(self.symmetric()).eigenvalues;
         let (lo, hi) = (eig.min(), eig.max());
@@ -119,6 +180,36 @@ impl NormalEquations {
             hi / lo
         }
     }
+}
+
+/// The photometric input of an alignment (see [`crate::photometric`]): the current frame's
+/// intensity and the previous frame's, whose pixels are those of the model view (the previous
+/// frame's Gv), and the term's weight.
+#[derive(Debug, Clone, Copy)]
+pub struct Photometric<'a> {
+    pub current: &'a IntensityFrame,
+    pub reference: &'a Image<f32>,
+    /// Metres of point-to-plane residual one unit of intensity counts as.
+    pub weight: f32,
+}
+
+/// Σ vᵢ (vᵢᵀ g) / λᵢ over the eigenpairs with λᵢ ≥ `floor`, and how many were below it.
+fn solve_constrained(
+    eig: &SymmetricEigen<f64, nalgebra::U6>,
+    g: &Vector6<f64>,
+    floor: f64,
+) -> (Vector6<f64>, usize) {
+    let mut xi = Vector6::zeros();
+    let mut free = 0;
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l >= floor && l > 0.0 {
+            let v = eig.eigenvectors.column(i);
+            xi += v * (v.dot(g) / l);
+        } else {
+            free += 1;
+        }
+    }
+    (xi, free)
 }
 
 /// Point-to-plane ICP with the gates of a [`TrackingConfig`].
@@ -143,14 +234,27 @@ impl IcpTracker {
     }
 
     /// Aligns `frame` to `model` (a raycast of V with depth, normals and `t_world_view`), starting
-    /// from `initial` T_world_camera.
+    /// from `initial` T_world_camera, the motion prior that the degenerate directions keep.
     pub fn align(&self, frame: &DepthPyramid, model: &GBuffer, initial: Se3) -> IcpResult {
+        self.align_with(frame, model, initial, None)
+    }
+
+    /// [`Self::align`] with the photometric term added to the full-size level's systems when
+    /// `photometric` is given and `model` is perspective at the frame's size.
+    pub fn align_with(
+        &self,
+        frame: &DepthPyramid,
+        model: &GBuffer,
+        initial: Se3,
+        photometric: Option<Photometric<'_>>,
+    ) -> IcpResult {
         let _span = info_span!("icp").entered();
         let t_world_model = model.t_world_view;
         let mut t_model_camera = t_world_model.inverse() * initial;
         let mut worst_condition: f64 = 1.0;
         let mut outcome = IcpOutcome::Converged;
         let mut final_step = 0.0;
+        let mut degenerate_directions = 0;
         'levels: for level in (0..LEVELS).rev() {
             for _ in 0..self.iterations[level] {
                 let eq = self.associate(frame.level(level), model, &t_model_camera);
@@ -158,18 +262,25 @@ impl IcpTracker {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 }
-                let condition = eq.condition();
-                worst_condition = worst_condition.max(condition);
-                if condition > self.max_condition {
-                    outcome = IcpOutcome::Degenerate;
-                    t_model_camera = t_world_model.inverse() * initial;
-                    break 'levels;
-                }
-                let Some(xi) = eq.symmetric().cholesky().map(|c| c.solve(&(-eq.jtr))) else {
-                    outcome = IcpOutcome::Degenerate;
-                    t_model_camera = t_world_model.inverse() * initial;
+                let photo = match (level, &photometric) {
+                    (0, Some(photo)) => {
+                        Some(self.photometric(frame.level(0), model, &t_model_camera, photo))
+                    }
+                    _ => None,
+                };
+                let Some((xi, free, condition)) =
+                    eq.remapped_step(self.max_condition, photo.as_ref())
+                else {
+                    outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 };
+                worst_condition = worst_condition.max(condition);
+                // Depth alone: a direction free at any level is free for the frame (finer levels
+                // only add the voxel model's weak, spurious normals to it). With the photometric
+                // term, the full-size systems decide: it is what pins the depth-free directions.
+                if level == 0 || photometric.is_none() {
+                    degenerate_directions = degenerate_directions.max(free);
+                }
                 let omega = DVec3::new(xi[0], xi[1], xi[2]);
                 let tau = DVec3::new(xi[3], xi[4], xi[5]);
                 t_model_camera = Se3::new(DQuat::from_scaled_axis(omega), tau) * t_model_camera;
@@ -179,8 +290,12 @@ impl IcpTracker {
                 }
             }
         }
-        if outcome == IcpOutcome::Converged && final_step > self.max_final_step {
-            outcome = IcpOutcome::NotConverged;
+        if outcome == IcpOutcome::Converged {
+            if final_step > self.max_final_step {
+                outcome = IcpOutcome::NotConverged;
+            } else if degenerate_directions > 0 {
+                outcome = IcpOutcome::Degenerate;
+            }
         }
         let last = self.associate(frame.level(0), model, &t_model_camera);
         let valid = frame.valid_pixels().max(1);
@@ -191,7 +306,77 @@ impl IcpTracker {
             inliers: last.pairs,
             inlier_ratio: last.pairs as f32 / valid as f32,
             condition: worst_condition,
+            degenerate_directions,
         }
+    }
+
+    /// The photometric normal equations (weighted, no pairs counted) at `t_model_camera`: every
+    /// model pixel with depth and a reference intensity, seen by the current camera, not occluded
+    /// in `level`'s depth and within [`MAX_RESIDUAL`].
+    fn photometric(
+        &self,
+        level: &PyramidLevel,
+        model: &GBuffer,
+        t_model_camera: &Se3,
+        photo: &Photometric<'_>,
+    ) -> NormalEquations {
+        let Projection::Perspective(k) = model.projection else {
+            return NormalEquations::zero();
+        };
+        let size = (k.width, k.height);
+        if (photo.reference.width(), photo.reference.height()) != size
+            || (
+                photo.current.intensity.width(),
+                photo.current.intensity.height(),
+            ) != size
+            || (level.depth.width(), level.depth.height()) != size
+        {
+            return NormalEquations::zero();
+        }
+        let t_camera_model = t_model_camera.inverse().to_affine();
+        let r_model_camera = t_model_camera.to_affine().matrix3;
+        let w = (photo.weight as f64).powi(2);
+        let width = k.width as usize;
+        model
+            .depth
+            .as_slice()
+            .par_chunks(width)
+            .zip(photo.reference.as_slice().par_chunks(width))
+            .enumerate()
+            .fold(NormalEquations::zero, |mut eq, (v, (depths, refs))| {
+                for (u, (&d, &i_ref)) in depths.iter().zip(refs).enumerate() {
+                    if !(d.is_finite() && i_ref.is_finite()) {
+                        continue;
+                    }
+                    let q = k.unproject(u as f32, v as f32, d);
+                    let p = t_camera_model.transform_point3(q);
+                    let Some(xy) = k.project(p) else {
+                        continue;
+                    };
+                    let seen = level
+                        .depth
+                        .get_checked(xy.x.round() as i64, xy.y.round() as i64)
+                        .copied()
+                        .unwrap_or(f32::NAN);
+                    if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
+                        continue;
+                    }
+                    let Some((i, g)) = photo.current.sample(xy.x, xy.y) else {
+                        continue;
+                    };
+                    let r = i - i_ref;
+                    if r.abs() > MAX_RESIDUAL {
+                        continue;
+                    }
+                    let (gx, gy) = (g.x * k.fx / p.z, g.y * k.fy / p.z);
+                    let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
+                    let gm = (r_model_camera * gc).as_dvec3();
+                    let c = gm.cross(q.as_dvec3());
+                    eq.add_row(&[c.x, c.y, c.z, -gm.x, -gm.y, -gm.z], r as f64, w);
+                }
+                eq
+            })
+            .reduce(NormalEquations::zero, NormalEquations::merge)
     }
 
     /// One projective association pass over `level`: the normal equations of the pairs that pass
@@ -264,5 +449,27 @@ mod tests {
         }
         assert!(corner.condition() < 1e3, "{}", corner.condition());
         assert!(wall.condition() > 1e12, "{}", wall.condition());
+        let (_, free, _) = corner.remapped_step(1e5, None).unwrap();
+        assert_eq!(free, 0);
+        let (_, free, _) = wall.remapped_step(1e5, None).unwrap();
+        assert_eq!(free, 3, "x, y and the rotation about z are free");
+    }
+
+    #[test]
+    fn a_wall_step_moves_only_along_its_normal() {
+        // The frame is 2 cm in front of the model wall: the step is −2 cm along z, nothing else.
+        let mut wall = NormalEquations::zero();
+        for i in 0..20 {
+            for j in 0..20 {
+                let (a, b) = (i as f32 * 0.05 - 0.5, j as f32 * 0.05 - 0.5);
+                wall.add_pair(Vec3::new(a, b, 0.98), Vec3::new(a, b, 1.0), Vec3::Z);
+            }
+        }
+        let (xi, free, _) = wall.remapped_step(1e5, None).unwrap();
+        assert_eq!(free, 3);
+        for (i, x) in xi.iter().enumerate() {
+            let want = if i == 5 { 0.02 } else { 0.0 };
+            assert!((x - want).abs() < 1e-6, "ξ = {xi:?}");
+        }
     }
 }

@@ -1,17 +1,39 @@
 //! Camera tracking with loss detection and relocalisation (KinectFusion tracks frame to model;
 //! the paper relies on the volume for "camera tracking and re-localization", Section 3).
 //!
-//! Every frame is aligned by [`IcpTracker`] to V's raycast from the last good pose. The result is
-//! believed only if the system was well conditioned, enough of the frame associated
-//! (`min_inlier_ratio`), the residual is small (`max_rmse`), ICP settled (`max_final_step`) and the
-//! step from the last good pose is one a hand-held camera makes in a frame (`max_step_*`). Otherwise:
-//! - an ill-conditioned system is **degenerate**: the pose stays at the last good one, nothing is
-//!   integrated, and the next frame tries again;
-//! - anything else is **lost**: the pose stays, nothing is integrated (a wrong pose would write
-//!   the frame into V at the wrong place), and every following frame tries to relocalise by
-//!   aligning to V's raycast from the last good pose and from a few past keyframe poses.
+//! Every frame is aligned by [`IcpTracker`] to V's raycast from the last good pose, starting from
+//! the **motion prior**: the constant-velocity prediction T_k = T_{k−1}·(T_{k−2}⁻¹·T_{k−1}) from
+//! the last two tracked poses (the last good pose alone after a bootstrap or a loss). The result
+//! is believed only if enough of the frame associated (`min_inlier_ratio`), the residual is small
+//! (`max_rmse`), ICP settled (`max_final_step`) and the step from the last good pose is one a
+//! hand-held camera makes in a frame (`max_step_*`). Then the frame is
+//! - **tracked** when every direction was constrained, or
+//! - **degenerate** when the scene left some directions unconstrained (a wall, a sphere on a
+//!   floor): ICP solved the constrained subspace and those directions follow the prior (solution
+//!   remapping, see [`crate::icp`]). The pose is believed and the frame **is integrated**;
+//!
+//! otherwise it is **lost**: the pose stays, nothing is integrated (a wrong pose would write the
+//! frame into V at the wrong place), and every following frame tries to relocalise by aligning to
+//! V's raycast from the last good pose and from a few past keyframe poses.
+//!
+//! **Why a degenerate frame is integrated.** A direction is degenerate when moving the camera
+//! along it does not change the residuals of the pairs: the observed surface is (to first order)
+//! mapped onto itself — the sphere and the floor by a rotation about the sphere's vertical axis, a
+//! wall by a slide within its plane. The pose error the prior leaves lies in exactly those
+//! directions, so the frame's depth, placed with that pose, lands on the surface V already has:
+//! integrating it refines the surface and cannot smear it, and it is what lets V grow as a camera
+//! moves around a symmetric object (keeping the old pose and skipping the frame, as before, left a
+//! moving camera behind and lost it). The gates still apply: integration happens only when the
+//! constrained part converged with the inlier ratio and residual of a tracked frame, which is
+//! what shows that the frame, at that pose, coincides with V; a degenerate alignment that fails
+//! them is lost like any other. What the prior cannot know is where the camera really is along
+//! the free directions: there the pose drifts with the prior (constant velocity — a camera that
+//! slid along a textureless wall and stopped keeps sliding until something constrains it), and
+//! geometry that is new to V in such a frame (not among the pairs) is written at that drifted
+//! place — consistently with the pose, as any tracking drift is. The status stays `Degenerate`
+//! so that consumers know the pose is only partly observed.
 use crate::config::TrackingConfig;
-use crate::icp::{IcpOutcome, IcpResult, IcpTracker};
+use crate::icp::{IcpOutcome, IcpResult, IcpTracker, Photometric};
 use crate::pyramid::DepthPyramid;
 use arlight_core::{GBuffer, Se3};
 use std::collections::VecDeque;
@@ -24,7 +46,8 @@ pub enum TrackingStatus {
     Bootstrapped,
     /// Aligned and integrated.
     Tracking,
-    /// The scene does not constrain all six degrees of freedom; the pose was kept.
+    /// The scene does not constrain all six degrees of freedom: aligned in the constrained ones,
+    /// the motion prior in the others, and integrated (see the module docs).
     Degenerate,
     /// Alignment failed; the pose was kept and the frame not integrated.
     Lost,
@@ -37,7 +60,7 @@ impl TrackingStatus {
     pub fn integrates(self) -> bool {
         matches!(
             self,
-            Self::Bootstrapped | Self::Tracking | Self::Relocalised
+            Self::Bootstrapped | Self::Tracking | Self::Degenerate | Self::Relocalised
         )
     }
 }
@@ -58,6 +81,9 @@ pub struct Tracker {
     icp: IcpTracker,
     config: TrackingConfig,
     last_good: Option<Se3>,
+    /// The tracked pose before `last_good` (the motion prior's velocity); `None` after a bootstrap
+    /// or a loss.
+    previous_good: Option<Se3>,
     keyframes: VecDeque<Se3>,
     lost: bool,
 }
@@ -68,6 +94,7 @@ impl Tracker {
             icp: IcpTracker::new(config),
             config: *config,
             last_good: None,
+            previous_good: None,
             keyframes: VecDeque::new(),
             lost: false,
         }
@@ -78,6 +105,16 @@ impl Tracker {
         self.last_good
     }
 
+    /// The motion prior for the next frame: the constant-velocity prediction from the last two
+    /// tracked poses, or the last good pose when there is only one; `None` before the first frame.
+    pub fn prediction(&self) -> Option<Se3> {
+        let last = self.last_good?;
+        Some(match self.previous_good {
+            Some(previous) => last * (previous.inverse() * last),
+            None => last,
+        })
+    }
+
     /// Whether tracking is lost (relocalising).
     pub fn is_lost(&self) -> bool {
         self.lost
@@ -86,6 +123,7 @@ impl Tracker {
     /// Starts (or restarts) tracking at `t_world_camera`, forgetting keyframes.
     pub fn bootstrap(&mut self, t_world_camera: Se3) -> TrackingReport {
         self.last_good = Some(t_world_camera);
+        self.previous_good = None;
         self.keyframes.clear();
         self.keyframes.push_front(t_world_camera);
         self.lost = false;
@@ -103,21 +141,34 @@ impl Tracker {
         &mut self,
         frame: &DepthPyramid,
         predicted: &GBuffer,
+        raycast_at: impl FnMut(&Se3) -> GBuffer,
+    ) -> TrackingReport {
+        self.track_with(frame, predicted, None, raycast_at)
+    }
+
+    /// [`Self::track`] with the photometric term against the previous frame (whose pixels are
+    /// `predicted`'s) in the alignment from the motion prior; relocalisation uses depth alone.
+    pub fn track_with(
+        &mut self,
+        frame: &DepthPyramid,
+        predicted: &GBuffer,
+        photometric: Option<Photometric<'_>>,
         mut raycast_at: impl FnMut(&Se3) -> GBuffer,
     ) -> TrackingReport {
-        let Some(last_good) = self.last_good else {
+        let (Some(last_good), Some(prior)) = (self.last_good, self.prediction()) else {
             return self.bootstrap(Se3::IDENTITY);
         };
-        let result = self.icp.align(frame, predicted, last_good);
+        let result = self.icp.align_with(frame, predicted, prior, photometric);
         if !self.lost {
             return match self.judge(&result, &last_good) {
                 Verdict::Accept => self.accept(result, TrackingStatus::Tracking),
                 Verdict::Degenerate => {
                     warn!(
                         condition = result.condition,
-                        "fusion: degenerate scene, pose kept"
+                        directions = result.degenerate_directions,
+                        "fusion: degenerate scene, unconstrained directions follow the motion prior"
                     );
-                    self.keep(result, TrackingStatus::Degenerate)
+                    self.accept(result, TrackingStatus::Degenerate)
                 }
                 Verdict::Reject => {
                     warn!(
@@ -126,11 +177,12 @@ impl Tracker {
                         "fusion: tracking lost, relocalising from the last good pose"
                     );
                     self.lost = true;
+                    self.previous_good = None;
                     self.keep(result, TrackingStatus::Lost)
                 }
             };
         }
-        if self.judge(&result, &last_good) == Verdict::Accept {
+        if self.judge(&result, &last_good) != Verdict::Reject {
             return self.relocalised(result);
         }
         let candidates: Vec<Se3> = self
@@ -142,7 +194,7 @@ impl Tracker {
         for pose in candidates {
             let model = raycast_at(&pose);
             let candidate = self.icp.align(frame, &model, pose);
-            if self.judge(&candidate, &pose) == Verdict::Accept {
+            if self.judge(&candidate, &pose) != Verdict::Reject {
                 return self.relocalised(candidate);
             }
         }
@@ -151,11 +203,11 @@ impl Tracker {
 
     fn judge(&self, r: &IcpResult, from: &Se3) -> Verdict {
         let c = &self.config;
-        match r.outcome {
-            IcpOutcome::Degenerate => return Verdict::Degenerate,
+        let pass = match r.outcome {
+            IcpOutcome::Degenerate => Verdict::Degenerate,
             IcpOutcome::TooFewPairs | IcpOutcome::NotConverged => return Verdict::Reject,
-            IcpOutcome::Converged => {}
-        }
+            IcpOutcome::Converged => Verdict::Accept,
+        };
         let step = r.t_world_camera.translation.distance(from.translation);
         let turn = r.t_world_camera.rotation_angle_to(from).to_degrees();
         if r.inlier_ratio >= c.min_inlier_ratio
@@ -163,7 +215,7 @@ impl Tracker {
             && step <= c.max_step_translation as f64
             && turn <= c.max_step_rotation_deg as f64
         {
-            Verdict::Accept
+            pass
         } else {
             Verdict::Reject
         }
@@ -171,6 +223,12 @@ impl Tracker {
 
     fn accept(&mut self, result: IcpResult, status: TrackingStatus) -> TrackingReport {
         let pose = result.t_world_camera;
+        // After a relocalisation the velocity across the gap is unknown.
+        self.previous_good = if status == TrackingStatus::Relocalised {
+            None
+        } else {
+            self.last_good
+        };
         self.last_good = Some(pose);
         self.lost = false;
         let far = self.keyframes.front().is_none_or(|k| {
@@ -204,6 +262,7 @@ impl Tracker {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Verdict {
     Accept,
+    /// Accepted, with directions that followed the prior.
     Degenerate,
     Reject,
 }

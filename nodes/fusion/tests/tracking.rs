@@ -1,5 +1,5 @@
 //! Tracking through the public stage: the Mitsuba desk orbit from its true first pose (ATE and
-//! rotation error), a single wall (degenerate), and a 50 cm jump (loss, then relocalisation).
+//! rotation error), a single wall (degenerate: the free directions follow the motion prior), and a 50 cm jump (loss, then relocalisation).
 mod common;
 
 use arlight_core::{DepthImage, Image, Intrinsics, Se3};
@@ -110,16 +110,31 @@ fn a_single_wall_is_degenerate_not_a_wild_pose() {
     let (k, d) = wall(1.0);
     let out = fusion.fuse(input(d, k, Some(Se3::IDENTITY))).unwrap();
     assert_eq!(out.status, TrackingStatus::Bootstrapped);
-    // The camera stepped 2 cm back: only z is observable, x, y and the roll are not.
+    // The camera stepped 2 cm back: only z (and the tilts) are observable, x, y and the roll
+    // are not. ICP finds the step back; the free directions follow the motion prior, which has
+    // no sideways motion or roll: no wild pose, and the frame is integrated at it.
     for _ in 0..3 {
         let (k, d) = wall(1.02);
         let out = fusion.fuse(input(d, k, None)).unwrap();
         let icp = out.icp.unwrap();
-        eprintln!("wall: {:?}, condition {:e}", out.status, icp.condition);
+        eprintln!(
+            "wall: {:?}, condition {:e}, {} directions from the prior, pose {:?}",
+            out.status, icp.condition, icp.degenerate_directions, out.t_world_camera
+        );
         assert_eq!(out.status, TrackingStatus::Degenerate);
+        assert!(out.status.integrates());
         assert!(icp.condition > 1e5);
-        assert_eq!(out.t_world_camera, Se3::IDENTITY);
-        // Gv is still served, at the kept pose.
+        assert_eq!(icp.degenerate_directions, 3);
+        let t = out.t_world_camera;
+        assert!(
+            t.translation.distance(DVec3::new(0.0, 0.0, -0.02)) < 1e-3,
+            "{t:?}"
+        );
+        assert!(
+            t.rotation_angle_to(&Se3::IDENTITY).to_degrees() < 0.05,
+            "{t:?}"
+        );
+        // Gv is served at the tracked pose.
         assert!(out.gv.depth.valid_count() > (k.pixel_count() * 9) / 10);
     }
 }

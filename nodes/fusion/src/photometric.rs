@@ -1,0 +1,90 @@
+//! The photometric term of the alignment (frame-to-frame direct RGB-D odometry, as in Kerl et al.
+//! DVO and ElasticFusion's RGB term): where depth alone leaves directions free (a sphere on a
+//! floor rotates into itself about its vertical axis), the shading fixed to the world still
+//! moves in the image, and pins them.
+//!
+//! Each pixel u of the previous frame with V's depth there (the raycast Gv the frame is tracked
+//! against, which was raycast at the previous frame's pose) gives the model point q (model frame
+//! m) and the previous intensity I_ref(u). With T_m_c the current camera, the residual is
+//! r = I(π(T_m_c⁻¹·q)) − I_ref(u); for the left perturbation exp(ξ)·T_m_c it has the Jacobian
+//! J = [g × q, −g] with g = R_m_c·(∇I·∂π/∂p), the image gradient lifted to a 3-vector.
+//! Intensity is Lambertian-constant across frames when the light does not move, which is what the
+//! term assumes; pairs whose residual exceeds [`MAX_RESIDUAL`] (occlusion, a light that changed)
+//! and pairs that are occluded in the current depth are dropped.
+use arlight_core::{ColorImage, Image};
+use glam::Vec2;
+
+/// Photometric residuals larger than this (intensity in 0–1) are outliers, not misalignment.
+pub const MAX_RESIDUAL: f32 = 0.2;
+
+/// One frame's intensity (0–1, Rec. 601 luma of the sRGB values) and its gradient by central
+/// differences (per pixel; zero on the border).
+#[derive(Debug, Clone)]
+pub struct IntensityFrame {
+    pub intensity: Image<f32>,
+    pub gradient: Image<Vec2>,
+}
+
+impl IntensityFrame {
+    pub fn from_color(color: &ColorImage) -> Self {
+        let intensity = color
+            .map(|&[r, g, b]| (0.299 * r as f32 + 0.587 * g as f32 + 0.114 * b as f32) / 255.0);
+        let (w, h) = (intensity.width(), intensity.height());
+        let gradient = Image::from_fn(w, h, |u, v| {
+            if u == 0 || v == 0 || u + 1 >= w || v + 1 >= h {
+                return Vec2::ZERO;
+            }
+            let i = |du: i64, dv: i64| {
+                *intensity
+                    .get_checked(u as i64 + du, v as i64 + dv)
+                    .expect("inside the border")
+            };
+            Vec2::new(0.5 * (i(1, 0) - i(-1, 0)), 0.5 * (i(0, 1) - i(0, -1)))
+        });
+        Self {
+            intensity,
+            gradient,
+        }
+    }
+
+    /// Bilinear intensity and gradient at pixel position (x, y) (pixel centres at integers);
+    /// `None` outside the interior.
+    pub fn sample(&self, x: f32, y: f32) -> Option<(f32, Vec2)> {
+        let (w, h) = (
+            self.intensity.width() as f32,
+            self.intensity.height() as f32,
+        );
+        if !(x >= 1.0 && y >= 1.0 && x < w - 2.0 && y < h - 2.0) {
+            return None;
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (u, v) = (x0 as u32, y0 as u32);
+        let lerp = |a, b, c, d| {
+            let top: f32 = a + (b - a) * fx;
+            let bottom: f32 = c + (d - c) * fx;
+            top + (bottom - top) * fy
+        };
+        let i = |u, v| *self.intensity.get(u, v);
+        let g = |u, v| *self.gradient.get(u, v);
+        let value = lerp(i(u, v), i(u + 1, v), i(u, v + 1), i(u + 1, v + 1));
+        let gx = lerp(g(u, v).x, g(u + 1, v).x, g(u, v + 1).x, g(u + 1, v + 1).x);
+        let gy = lerp(g(u, v).y, g(u + 1, v).y, g(u, v + 1).y, g(u + 1, v + 1).y);
+        Some((value, Vec2::new(gx, gy)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ramp_has_its_slope_as_gradient_and_samples_linearly() {
+        let color = Image::from_fn(16, 8, |u, _| [(u * 10) as u8; 3]);
+        let f = IntensityFrame::from_color(&color);
+        let (value, g) = f.sample(5.5, 3.25).unwrap();
+        assert!((value - 55.0 / 255.0).abs() < 1e-5, "{value}");
+        assert!((g.x - 10.0 / 255.0).abs() < 1e-5 && g.y.abs() < 1e-6, "{g}");
+        assert!(f.sample(0.5, 3.0).is_none());
+    }
+}
