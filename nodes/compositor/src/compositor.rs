@@ -236,10 +236,15 @@ impl Compositor {
             return Ok(untouched());
         }
         let layers = self.layers(input)?;
-        if layers
-            .labels
-            .iter()
-            .all(|l| l.as_slice().iter().all(|&x| x == REAL))
+        // `directional` casts shadow rays against the virtual meshes themselves, wherever they
+        // are: an object that no buffer sees (outside the frustum and every auxiliary view) still
+        // shadows what is in view. Only the SSDO's occlusion needs a view to see the object.
+        let casts_unseen = layers.direct.is_some() && !self.casters.is_empty();
+        if !casts_unseen
+            && layers
+                .labels
+                .iter()
+                .all(|l| l.as_slice().iter().all(|&x| x == REAL))
         {
             // No view sees a virtual object: G′ = Gr everywhere, nothing changes.
             return Ok(untouched());
