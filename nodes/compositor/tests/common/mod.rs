@@ -3,7 +3,7 @@
 use arlight_compositor::{CompositorConfig, ObjectPose, VirtualObject, VirtualShape};
 use arlight_core::sh::{basis, COEFFS};
 use arlight_core::{GBuffer, Image, Intrinsics, LightEstimate, Projection, Se3};
-use glam::{DVec3, Vec3};
+use glam::{DMat3, DQuat, DVec2, DVec3, Vec2, Vec3};
 
 /// Real geometry of a test scene.
 #[derive(Debug, Clone, Copy)]
@@ -16,7 +16,7 @@ pub enum Solid {
 
 impl Solid {
     /// Distance along the unit ray and the outward normal.
-    fn hit(&self, o: Vec3, d: Vec3) -> Option<(f32, Vec3)> {
+    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<(f32, Vec3)> {
         match *self {
             Solid::Plane { point, normal } => {
                 let den = d.dot(normal);
@@ -134,4 +134,61 @@ pub fn config(objects: Vec<VirtualObject>) -> CompositorConfig {
 /// The world point of Gr pixel (u, v).
 pub fn world(gr: &GBuffer, u: u32, v: u32) -> Option<Vec3> {
     gr.world_point(u, v)
+}
+
+/// An auxiliary buffer like fusion's `top` (paper Section 5.1; `arlight_fusion::views`): an
+/// orthographic view looking straight down (world −z) from height `eye_z` over the point
+/// `centre` (world x, y), `size`×`size` pixels spanning `extent` metres, image x along world +x
+/// (so image y along world −y), depth measured from its image plane along −z. Real geometry
+/// `solids` is ray-cast along the view axis; normals in the view frame face the view; no color.
+pub fn top_view(centre: [f64; 2], eye_z: f64, extent: f32, size: u32, solids: &[Solid]) -> GBuffer {
+    let rotation = DQuat::from_mat3(&DMat3::from_cols(DVec3::X, DVec3::NEG_Y, DVec3::NEG_Z));
+    let eye = DVec2::from(centre).extend(eye_z);
+    let c = (size as f32 - 1.0) / 2.0;
+    let projection = Projection::Orthographic {
+        width: size,
+        height: size,
+        pixels_per_metre: Vec2::splat(size as f32 / extent),
+        cx: c,
+        cy: c,
+    };
+    ortho_gbuffer("top", projection, Se3::new(rotation, eye), solids)
+}
+
+/// An orthographic buffer of `solids` at `t_world_view`, ray-cast along its view axis.
+pub fn ortho_gbuffer(
+    name: &str,
+    projection: Projection,
+    t_world_view: Se3,
+    solids: &[Solid],
+) -> GBuffer {
+    let (w, h) = projection.size();
+    let view = t_world_view.to_affine();
+    let d = view.transform_vector3(Vec3::Z).normalize();
+    let mut depth = Image::filled(w, h, f32::NAN);
+    let mut normals = Image::filled(w, h, Vec3::NAN);
+    for v in 0..h {
+        for u in 0..w {
+            let o = view.transform_point3(projection.unproject(u as f32, v as f32, 0.0));
+            let best = solids
+                .iter()
+                .filter_map(|s| s.hit(o, d))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((t, n)) = best {
+                depth.set(u, v, t);
+                let n_view = view.inverse().transform_vector3(n);
+                normals.set(u, v, if n.dot(d) > 0.0 { -n_view } else { n_view });
+            }
+        }
+    }
+    GBuffer {
+        view: name.into(),
+        projection,
+        t_world_view,
+        depth,
+        normals,
+        weights: None,
+        color: None,
+        source: None,
+    }
 }
