@@ -130,6 +130,7 @@ fn fig3b_gr_has_lower_error_at_depth_edges_and_the_thin_pole_than_dc_and_dv() {
                 intrinsics: k,
                 first_pose: Some(pose),
                 light_direction: None,
+                color: None,
             })
             .expect("fusion runs");
         last = Some((dc, out));

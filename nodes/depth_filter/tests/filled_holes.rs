@@ -83,6 +83,7 @@ fn fused(
                 intrinsics: Intrinsics::kinect_vga(),
                 first_pose: Some(pose),
                 light_direction: None,
+                color: None,
             })
             .expect("fusion runs");
         if i % 3 == 0 && i > 0 {

@@ -133,7 +133,7 @@ pub struct TrackingConfig {
     pub max_step_translation: f32,
     /// … and in rotation (degrees).
     pub max_step_rotation_deg: f32,
-    /// Weight of the photometric term when frames come with colour ([`crate::Fusion::fuse_with_color`]):
+    /// Weight of the photometric term when frames come with colour ([`crate::FusionInput::color`]):
     /// the metres of point-to-plane residual one unit of intensity (0–1) counts as; 0 disables
     /// it. It constrains what depth cannot (the rotation of a sphere on a floor about its axis).
     pub photometric_weight: f32,

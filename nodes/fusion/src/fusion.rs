@@ -30,6 +30,10 @@ pub struct FusionInput {
     /// The dominant light's direction (world, from the scene towards the light) from the latest
     /// illumination estimate, for the "light" auxiliary view.
     pub light_direction: Option<DVec3>,
+    /// Ic registered to the depth, at its size, when the source has colour: tracking adds the
+    /// photometric term against the previous frame's colour (`tracking.photometric_weight`),
+    /// which pins what depth alone leaves free (the spin of a sphere on a plane).
+    pub color: Option<ColorImage>,
 }
 
 /// What fusion produced for one frame.
@@ -115,28 +119,18 @@ impl Fusion {
     }
 
     /// Processes one frame (see the module docs). Errors, before touching any state, when the
-    /// intrinsics are impossible, the depth image's size differs from them, or no pixel has a
-    /// usable depth.
+    /// intrinsics are impossible, the depth or colour image's size differs from them, or no pixel
+    /// has a usable depth.
     pub fn fuse(&mut self, input: FusionInput) -> Result<FusionOutput, FusionError> {
-        self.fuse_with_color(input, None)
-    }
-
-    /// [`Self::fuse`] with the frame's colour (registered to the depth, at its size): tracking
-    /// adds the photometric term against the previous frame's colour (`tracking.photometric_weight`),
-    /// which pins what depth alone leaves free. Errors, before touching any state, when the
-    /// colour's size differs from the depth's.
-    pub fn fuse_with_color(
-        &mut self,
-        input: FusionInput,
-        color: Option<&ColorImage>,
-    ) -> Result<FusionOutput, FusionError> {
         let _span = info_span!("fusion", frame = self.frames).entered();
         let FusionInput {
             depth,
             intrinsics: k,
             first_pose,
             light_direction,
+            color,
         } = input;
+        let color = color.as_ref();
         check_input(&depth, &k, &self.config)?;
         if let Some(c) = color {
             if (c.width(), c.height()) != (k.width, k.height) {

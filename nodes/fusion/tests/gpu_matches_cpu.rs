@@ -38,6 +38,7 @@ fn run(backend: Backend) -> Vec<(Se3, arlight_core::GBuffer)> {
                     intrinsics: k,
                     first_pose: Some(first),
                     light_direction: None,
+                    color: None,
                 })
                 .expect("a tracked frame");
             (out.t_world_camera, out.gv)

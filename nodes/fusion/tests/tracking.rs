@@ -36,6 +36,7 @@ fn input(depth: DepthImage, k: Intrinsics, first_pose: Option<Se3>) -> FusionInp
         intrinsics: k,
         first_pose,
         light_direction: None,
+        color: None,
     }
 }
 

@@ -22,6 +22,7 @@ fn aux_buffers(frame: &common::RawFrame) -> Vec<GBuffer> {
             intrinsics: frame.intrinsics,
             first_pose: Some(frame.t_world_camera),
             light_direction: Some(frame.light_world.as_dvec3()),
+            color: None,
         })
         .expect("fusion")
         .aux

@@ -13,7 +13,7 @@
 //! `max|Y|·4π/N` (0.147 at N = 64) per coefficient — into or out of T. So: the same cells have a
 //! surface (NaN pattern identical); at least 99.9 % of the cells within 1e-4 on all 16
 //! coefficients; and no cell further off than two such flipped samples. Measured on lavapipe
-//! (LLVM 15): see the printed lines (numbers in the module docs of `arlight_illumination::gpu`).
+//! (LLVM 15): see the printed lines (numbers in the module docs of `nodes/illumination/src/gpu/mod.rs`).
 //!
 //! Skipped, with a message, where no Vulkan adapter exists.
 mod common;
@@ -58,6 +58,7 @@ fn desk_with_aux() -> (Vec<RawFrame>, Vec<GBuffer>) {
                 intrinsics: f.intrinsics,
                 first_pose: Some(f.t_world_camera),
                 light_direction: Some(f.light_world.as_dvec3()),
+                color: None,
             })
             .expect("fusion");
         if !out.aux.is_empty() {
@@ -236,7 +237,7 @@ fn more_views_than_the_shader_holds_is_an_error_naming_the_limit() {
         ..IlluminationConfig::default()
     };
     let estimator = LightEstimator::new(config).expect("config");
-    let aux = vec![frame.gr.clone(); arlight_illumination::gpu::MAX_VIEWS];
+    let aux = vec![frame.gr.clone(); arlight_illumination::MAX_GPU_VIEWS];
     let err = estimator
         .transfer_image(&frame.gr, &aux, TransferMode::Fast)
         .unwrap_err();

@@ -113,6 +113,10 @@ impl Pipeline {
             intrinsics,
             first_pose: frame.ground_truth.as_ref().map(|g| g.t_world_camera),
             light_direction: self.feedback.next_frame(frame.stamp).map(|(_, d)| d),
+            // The node pairs camera/color/image_raw with the depth by stamp for the photometric
+            // term (fusion ignores it with `tracking.photometric_weight: 0`, as the node then
+            // does not subscribe to it).
+            color: Some(frame.color.clone()),
         })?;
         let t1 = Instant::now();
         let gr = self.filter.filter(FilterInput {

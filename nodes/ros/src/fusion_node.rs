@@ -4,11 +4,13 @@
 //! auxiliary orthographic buffers (`fusion/aux_gbuffers`). The first pose comes from the source's
 //! ground truth of that stamp when it publishes one (`ground_truth/pose`), else from
 //! `initial_pose`; a message on `fusion/reset` clears the volume and starts over. The
-//! estimate on `illumination/light` places the light-view buffer.
+//! estimate on `illumination/light` places the light-view buffer. With
+//! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
+//! stamp; optional while no color publisher runs) adds the photometric term to tracking.
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
-use arlight_core::{frames, DepthImage, Intrinsics, Se3};
+use arlight_core::{frames, ColorImage, DepthImage, Intrinsics, Se3};
 use arlight_fusion::{Fusion, FusionConfig, FusionInput, LightFeedback, TrackingStatus};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs, tf2_msgs};
@@ -19,10 +21,12 @@ enum Part {
     Depth(DepthImage, String),
     Info(Intrinsics),
     Pose(Se3),
+    Color(ColorImage),
 }
 const DEPTH: usize = 0;
 const INFO: usize = 1;
 const POSE: usize = 2;
+const COLOR: usize = 3;
 
 fn status_code(s: TrackingStatus) -> u8 {
     match s {
@@ -65,13 +69,26 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let n = &mut sn.node;
     let mut depth =
         n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
-    let mut info =
-        n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/depth/camera_info", camera_qos)?;
+    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>(
+        "camera/depth/camera_info",
+        camera_qos.clone(),
+    )?;
+    // Color only for the photometric term (set at start: a live change of the weight to or from
+    // 0 applies after a restart).
+    let mut color = if sn.config.tracking.photometric_weight > 0.0 {
+        Some(
+            sn.node
+                .subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos)?,
+        )
+    } else {
+        None
+    };
+    let n = &mut sn.node;
     let mut gt_pose =
         n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
     let mut light =
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
-    let mut sync: ExactSync<Part, 3> = ExactSync::new([true, true, false], 30);
+    let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, false, false], 30);
     // `fusion/reset` (std_msgs/Empty) clears V and tracking: the next frame bootstraps again,
     // from its ground-truth pose when the source has one.
     let mut reset = n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?;
@@ -108,6 +125,10 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
         // same stamp when the source publishes one.
         sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
+        sync.set_required(
+            COLOR,
+            color.is_some() && sn.has_publisher("camera/color/image_raw"),
+        );
         take_light(&mut light, &mut feedback);
         let mut ready = Vec::new();
         sync.drain(
@@ -131,10 +152,19 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             |m| convert::pose_from_msg(&m.pose).map(Part::Pose),
             &mut ready,
         );
+        if let Some(color) = color.as_mut() {
+            sync.drain(
+                color,
+                COLOR,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::color_from_msg(m).map(Part::Color),
+                &mut ready,
+            );
+        }
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }
-        for (stamp, [d, i, p]) in ready {
+        for (stamp, [d, i, p, c]) in ready {
             let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else {
                 continue;
             };
@@ -163,6 +193,10 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 intrinsics,
                 first_pose,
                 light_direction: light.map(|(_, d)| d),
+                color: match c {
+                    Some(Part::Color(c)) => Some(c),
+                    _ => None,
+                },
             }) {
                 Ok(out) => out,
                 Err(e) => {

@@ -25,6 +25,7 @@ pub fn through_graph(frames: &[RawFrame], fuse: bool) -> Vec<Frame> {
                             intrinsics: f.intrinsics,
                             first_pose: Some(f.t_world_camera),
                             light_direction: None,
+                            color: Some(f.color.clone()),
                         })
                         .expect("fusion");
                     (out.t_world_camera, Some(out.gv))
