@@ -24,8 +24,9 @@
 //!
 //! **Photometric term** ([`IcpTracker::align_with`], [`crate::photometric`]): with colour, the
 //! full-size systems add the frame-to-frame intensity residuals (weight `photometric_weight`)
-//! after dropping the depth system's degenerate part; what the sum leaves degenerate still
-//! follows the prior.
+//! in the depth system's degenerate subspace only — colour decides what depth cannot, and a
+//! scene depth constrains tracks exactly as with depth alone; what colour leaves degenerate too
+//! still follows the prior.
 use crate::config::TrackingConfig;
 use crate::photometric::{IntensityFrame, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
@@ -155,14 +156,24 @@ impl NormalEquations {
             let (xi, free) = solve_constrained(&eig, &(-self.jtr), hi / max_condition);
             return Some((xi, free, condition));
         };
-        let (mut h, mut g) = (photo.symmetric(), -photo.jtr);
+        // Colour only where depth is blind: the photometric system projected onto the depth
+        // system's degenerate subspace (P = Σ v·vᵀ over its free eigenvectors), the depth system
+        // kept in its constrained one. Where depth constrains every direction P = 0 and the step
+        // is the depth-only one: on the Mitsuba desk the full photometric term moved the tracked
+        // positions from 1.4 mm to 8.4 mm mean error, while on the sphere it is what pins the spin.
+        let mut free = Matrix6::zeros();
+        let (mut h, mut g) = (Matrix6::zeros(), Vector6::zeros());
         for (i, &l) in eig.eigenvalues.iter().enumerate() {
+            let v = eig.eigenvectors.column(i);
             if l >= hi / max_condition {
-                let v = eig.eigenvectors.column(i);
                 h += v * v.transpose() * l;
                 g -= v * v.dot(&self.jtr);
+            } else {
+                free += v * v.transpose();
             }
         }
+        h += free * photo.symmetric() * free;
+        g -= free * photo.jtr;
         let eig = SymmetricEigen::new(h);
         let top = eig.eigenvalues.max();
         let (xi, free) = solve_constrained(&eig, &g, top / max_condition);
