@@ -140,11 +140,11 @@ fn table() {
 
 /// At 320×240 (debug-build speed), measured: Mitsuba through the filter 14.1° / 15.0° (18.4° /
 /// 24.4° with the 0.1 s filter; before: 24.6° / 57.5°), the sphere through fusion and the filter
-/// with Kinect noise 20.4° / 27.3° (before: 33.9° / 43.9°). The sphere's number rose from 15.1°
-/// when fusion learned to track it (degeneracy-aware ICP with the photometric term: ATE 277 mm →
-/// 3.6 mm; depth-only tracking with the motion prior gives 18.7°): the light is worse with the
-/// right poses than it was with frames held at a stale pose, cause not found yet. Its Static
-/// (volume) rows are the good ones — `static_only: true` gives 17.4°, `static_weight: 1` 24.8° —
+/// with Kinect noise 18.2° / 26.4° (before: 31.9° / 38.8°). The sphere's number rose from 15.1°
+/// when fusion learned to track it (degeneracy-aware ICP, the photometric term in the directions
+/// depth leaves free: ATE 277 mm → 29 mm): the light is worse with the right poses than it was
+/// with frames held at a stale pose, cause not found yet. Its Static (volume) rows are the good
+/// ones — `static_only: true` gave 17.4°, `static_weight: 1` 24.8° —
 /// so the noisy dynamic rows are where to look next.
 #[test]
 fn default_through_the_graph_at_320x240() {
@@ -152,7 +152,7 @@ fn default_through_the_graph_at_320x240() {
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
     let default = IlluminationConfig::default();
-    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 22.0)] {
+    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 20.0)] {
         let (median, p90) = summary(&frames, default);
         let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");
