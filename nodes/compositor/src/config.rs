@@ -35,6 +35,7 @@
 //! and its table 0.6). A virtual object of albedo 0.5 then looks exactly as bright as a real
 //! surface of the same orientation.
 use arlight_core::config::{ConfigError, ConfigFile};
+use arlight_illumination::config::check_sampling;
 use arlight_illumination::{IlluminationConfig, TransferMode, VisibilityMode};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -259,24 +260,7 @@ impl CompositorConfig {
     /// error names the object in the value). Whether a mesh file loads is checked by
     /// [`crate::Compositor::new`].
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        check(
-            (8..=4096).contains(&self.n_directions),
-            "n_directions",
-            self.n_directions,
-            "between 8 and 4096 directions",
-        )?;
-        check(
-            positive(self.sample_radius),
-            "sample_radius",
-            self.sample_radius,
-            "a radius in metres, finite and positive",
-        )?;
-        check(
-            self.bias.is_finite() && self.bias >= 0.0,
-            "bias",
-            self.bias,
-            "a depth in metres, finite and not negative",
-        )?;
+        check_sampling(SECTION, self.n_directions, self.sample_radius, self.bias)?;
         check(
             positive(self.key),
             "key",

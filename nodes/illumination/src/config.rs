@@ -134,6 +134,37 @@ fn check(
     InvalidParameter::check(SECTION, ok, key, value, reason)
 }
 
+/// The radiance transfer's sampling keys (`n_directions`, `sample_radius`, `bias`) of `section`:
+/// the illumination stage and the compositor build the same [`crate::RadianceTransfer`] from them.
+pub fn check_sampling(
+    section: &'static str,
+    n_directions: u32,
+    sample_radius: f32,
+    bias: f32,
+) -> Result<(), InvalidParameter> {
+    InvalidParameter::check(
+        section,
+        (8..=4096).contains(&n_directions),
+        "n_directions",
+        n_directions,
+        "between 8 and 4096 directions",
+    )?;
+    InvalidParameter::check(
+        section,
+        sample_radius.is_finite() && sample_radius > 0.0,
+        "sample_radius",
+        sample_radius,
+        "a radius in metres, finite and positive",
+    )?;
+    InvalidParameter::check(
+        section,
+        bias.is_finite() && bias >= 0.0,
+        "bias",
+        bias,
+        "a depth in metres, finite and not negative",
+    )
+}
+
 impl IlluminationConfig {
     /// Reads the `illumination` section of `file` and validates it; errors name the file and
     /// the full key, e.g. `illumination.sample_radius`.
@@ -143,24 +174,7 @@ impl IlluminationConfig {
 
     /// Rejects values the stage cannot work with, naming the first offending key.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        check(
-            (8..=4096).contains(&self.n_directions),
-            "n_directions",
-            self.n_directions,
-            "between 8 and 4096 directions",
-        )?;
-        check(
-            self.sample_radius.is_finite() && self.sample_radius > 0.0,
-            "sample_radius",
-            self.sample_radius,
-            "a radius in metres, finite and positive",
-        )?;
-        check(
-            self.bias.is_finite() && self.bias >= 0.0,
-            "bias",
-            self.bias,
-            "a depth in metres, finite and not negative",
-        )?;
+        check_sampling(SECTION, self.n_directions, self.sample_radius, self.bias)?;
         check(
             self.min_samples >= 1,
             "min_samples",

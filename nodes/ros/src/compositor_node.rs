@@ -5,11 +5,10 @@
 //! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::runner::{self, NodeError};
-use crate::sync::{aux_for, stamp_ns, time_from_ns, ExactSync};
+use crate::sync::{aux_for, drain_aux_sets, stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
-use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, sensor_msgs};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -79,14 +78,7 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
                 Err(e) => tracing::error!("new parameters not applied: {e}"),
             }
         }
-        while let Some(Some(m)) = aux_sub.next().now_or_never() {
-            match convert::gbuffer_array_from_msg(&m) {
-                Ok((buffers, _)) => {
-                    aux_sets.insert(stamp_ns(&m.header.stamp), buffers);
-                }
-                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
-            }
-        }
+        drain_aux_sets(&mut aux_sub, &mut aux_sets);
         let mut ready = Vec::new();
         stats.rejected += sync.drain(
             &mut gr_sub,

@@ -5,7 +5,7 @@
 //! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
 //! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
 use crate::runner::{self, NodeError};
-use crate::sync::{aux_for, stamp_ns, time_from_ns};
+use crate::sync::{aux_for, drain_aux_sets, stamp_ns, time_from_ns};
 use crate::{convert, qos};
 use arlight_core::{frames, sh, GBuffer};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
@@ -81,14 +81,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             }
         }
         // The auxiliary buffers change every few frames (fusion's `aux.every_n_frames`).
-        while let Some(Some(m)) = aux_sub.next().now_or_never() {
-            match convert::gbuffer_array_from_msg(&m) {
-                Ok((buffers, _)) => {
-                    aux_sets.insert(stamp_ns(&m.header.stamp), buffers);
-                }
-                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
-            }
-        }
+        drain_aux_sets(&mut aux_sub, &mut aux_sets);
         while let Some(Some(m)) = status_sub.next().now_or_never() {
             aux_due.insert(stamp_ns(&m.header.stamp), m.aux_updated);
         }

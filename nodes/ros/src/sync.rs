@@ -120,6 +120,23 @@ impl<T, const N: usize> ExactSync<T, N> {
     }
 }
 
+/// Moves every auxiliary set (`fusion/aux_gbuffers`) `stream` has ready into `sets` by stamp; a
+/// malformed one is logged and dropped.
+pub fn drain_aux_sets(
+    stream: &mut (impl futures::Stream<Item = r2r::arlight_msgs::msg::GBufferArray> + Unpin),
+    sets: &mut BTreeMap<i64, Vec<arlight_core::GBuffer>>,
+) {
+    use futures::{FutureExt, StreamExt};
+    while let Some(Some(m)) = stream.next().now_or_never() {
+        match crate::convert::gbuffer_array_from_msg(&m) {
+            Ok((buffers, _)) => {
+                sets.insert(stamp_ns(&m.header.stamp), buffers);
+            }
+            Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
+        }
+    }
+}
+
 /// The newest auxiliary set made at or before `stamp` (empty before the first), forgetting the
 /// older ones no later frame can want: the illumination and compositor nodes pair each Gr with
 /// fusion's auxiliary buffers this way, as the one-process pipeline does.
