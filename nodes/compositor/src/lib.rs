@@ -5,6 +5,7 @@
 //! one-bounce indirect light that involves virtual geometry is added (Ii, eqs 10–12, 14–15).
 //! No ROS.
 //!
+//! - [`bvh`]: the virtual meshes' triangles for shadow rays (bounding sphere + BVH).
 //! - [`compositor`]: [`Compositor`], the stage (`CompositorInput` → `Composite`).
 //! - [`config`]: the `compositor` parameter section and the virtual objects.
 //! - [`mesh`]: spheres and boxes tessellated, OBJ files loaded, placed in the world.
@@ -16,6 +17,7 @@
 //! - [`tonemap`]: eq 13's tone mapper (Reinhard's global operator), `off`, `ratio`.
 //! - [`differential`]: eqs 13–15 in linear light, sRGB in and out.
 //! - [`error`]: why a frame was rejected.
+pub mod bvh;
 pub mod compositor;
 pub mod config;
 pub mod differential;

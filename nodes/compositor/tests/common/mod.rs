@@ -1,5 +1,7 @@
 //! Analytic test scenes: Gr ray-cast from planes and boxes, and lights from a known direction.
 #![allow(dead_code)]
+pub mod out_of_view;
+
 use arlight_compositor::{CompositorConfig, ObjectPose, VirtualObject, VirtualShape};
 use arlight_core::sh::{basis, COEFFS};
 use arlight_core::{GBuffer, Image, Intrinsics, LightEstimate, Projection, Se3};
