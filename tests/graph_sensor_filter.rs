@@ -65,6 +65,7 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
     assert_eq!(expected.len(), 30);
     let mut seen: BTreeMap<&str, Vec<i64>> = BTreeMap::new();
     let mut checked_pixels = false;
+    let mut last_counts = Vec::new();
     let done = |seen: &BTreeMap<&str, Vec<i64>>| {
         ["color", "raw", "depth", "info", "pose", "gr"]
             .iter()
@@ -121,6 +122,12 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
                     .all(|s| *s != arlight_core::PixelSource::Static));
                 assert!(g.color.is_some());
                 seen.entry("gr").or_default().push(stamp(&m.header.stamp));
+            }
+            // Printed with the failure when a topic falls short: which one, and how far.
+            let counts: Vec<(&str, usize)> = seen.iter().map(|(k, v)| (*k, v.len())).collect();
+            if counts != last_counts {
+                eprintln!("frames per topic: {counts:?}");
+                last_counts = counts;
             }
             done(&seen)
         },

@@ -13,7 +13,10 @@ pub struct ListenerGate {
     since: Instant,
 }
 
-const SETTLE: Duration = Duration::from_millis(500);
+/// 2 s, not 0.5 s: with 0.5 s a CI rehearsal with several graphs starting at once had a 30-frame
+/// graph test fall short on one topic, most likely a node's later camera subscription matching
+/// more than 0.5 s after its first (the frame published in between is lost to that node).
+const SETTLE: Duration = Duration::from_secs(2);
 
 impl ListenerGate {
     pub fn new(wanted: usize) -> Self {

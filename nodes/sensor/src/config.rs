@@ -92,7 +92,7 @@ pub struct SensorConfig {
     /// frame by frame and for the demo.
     pub qos: CameraQos,
     /// Hold each frame until some camera topic has at least this many subscribers and the counts
-    /// have settled (0.5 s unchanged), so a graph that is still starting loses nothing
+    /// have settled (2 s unchanged), so a graph that is still starting loses nothing
     /// (0 = publish regardless).
     pub wait_for_subscribers: usize,
     /// Back-pressure from the end of the graph: with a topic here (e.g. `compositor/image` or
