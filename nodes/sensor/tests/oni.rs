@@ -1,7 +1,8 @@
 //! .oni recordings written by our own writer, read back by the pure-Rust reader and by OpenNI2's
 //! file driver: exact pixels and stamps, the two readers frame for frame equal, a cut file ends
-//! in one clear error after the frames before the cut; and OpenNI2's `Dummy` test device. The
-//! OpenNI2 parts run with the `openni2` feature (the default).
+//! in one clear error after the frames before the cut; a device URI OpenNI2 does not know. The
+//! OpenNI2 parts run with the `openni2` feature (the default); the `Dummy` device's smoke test is
+//! in `oni_dummy.rs`, a process of its own.
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;
 use arlight_sensor::{
@@ -9,7 +10,7 @@ use arlight_sensor::{
     RgbdFrame, RustOniSource, SensorConfig, SourceKind,
 };
 #[cfg(feature = "openni2")]
-use arlight_sensor::{OpenNi2Source, VideoModeOptions};
+use arlight_sensor::OpenNi2Source;
 use std::path::{Path, PathBuf};
 
 /// OpenNI2 is one context per process; its tests take turns.
@@ -359,52 +360,6 @@ fn a_tum_folder_recorded_to_oni_plays_back_equal() {
         for (i, (a, b)) in got.iter().zip(&want).enumerate() {
             assert_same(a, b, &format!("{reader:?} frame {i}"));
         }
-    }
-}
-
-#[cfg(feature = "openni2")]
-const DUMMY_DRIVER: &str = "/usr/lib/x86_64-linux-gnu/OpenNI2/Drivers/libDummyDevice.so";
-
-#[cfg(feature = "openni2")]
-#[test]
-fn dummy_device_smoke() {
-    if !Path::new(DUMMY_DRIVER).exists() {
-        println!("skipped: OpenNI2's Dummy driver {DUMMY_DRIVER} is not installed (libopenni2-0)");
-        return;
-    }
-    let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
-    // A mode the device does not list is refused with the modes it does.
-    let err = OpenNi2Source::open_device(Some("Dummy"), VideoModeOptions::default(), None)
-        .err()
-        .unwrap()
-        .to_string();
-    assert!(
-        err.contains("640x480@30") && err.contains("320x240@30"),
-        "{err}"
-    );
-    let mode = VideoModeOptions {
-        width: 320,
-        height: 240,
-        fps: 30,
-    };
-    let mut dev = OpenNi2Source::open_device(Some("Dummy"), mode, None).unwrap();
-    let k = dev.intrinsics();
-    assert_eq!((k.width, k.height), (320, 240));
-    assert!(k.fx > 0.0 && k.fy > 0.0, "{k:?}");
-    assert_eq!(dev.len_hint(), None, "a live device has no length");
-    for _ in 0..3 {
-        let f = dev.next_frame().unwrap().expect("a live device never ends");
-        assert_eq!((f.color.width(), f.depth.width()), (320, 320));
-        assert!(f.depth.valid_count() > 0, "the Dummy device draws depth");
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_secs_f64();
-        assert!(
-            (now - f.stamp).abs() < 5.0,
-            "live frames carry the host clock: {} vs {now}",
-            f.stamp
-        );
     }
 }
 
