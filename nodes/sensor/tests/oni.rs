@@ -5,12 +5,12 @@
 //! in `oni_dummy.rs`, a process of its own.
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;
+#[cfg(feature = "openni2")]
+use arlight_sensor::OpenNi2Source;
 use arlight_sensor::{
     open_source, ColorCodec, DepthCodec, FrameSource, OniReaderKind, OniWriter, OniWriterOptions,
     RgbdFrame, RustOniSource, SensorConfig, SourceKind,
 };
-#[cfg(feature = "openni2")]
-use arlight_sensor::OpenNi2Source;
 use std::path::{Path, PathBuf};
 
 /// OpenNI2 is one context per process; its tests take turns.
