@@ -147,6 +147,7 @@ fn rust_reader_returns_exact_pixels_and_stamps() {
 
 #[cfg(feature = "openni2")]
 #[test]
+#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn openni2_plays_our_files_frame_exact_and_equal_to_the_rust_reader() {
     let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
@@ -279,6 +280,7 @@ fn not_an_oni_file_is_named() {
 /// A TUM-like folder (depth_scale 1000, so millimetres are exact) recorded to .oni plays back
 /// equal to the folder, through `open_source` with either reader.
 #[test]
+#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn a_tum_folder_recorded_to_oni_plays_back_equal() {
     let dir = tempfile::tempdir().unwrap();
     let tum = dir.path().join("tum");
@@ -382,6 +384,7 @@ fn max_color_diff(a: &RgbdFrame, b: &RgbdFrame) -> u8 {
 /// depth and stamps stay exact.
 #[cfg(feature = "openni2")]
 #[test]
+#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn jpeg_color_decodes_in_both_readers() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("jpeg.oni");
