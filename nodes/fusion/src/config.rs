@@ -17,6 +17,7 @@
 //!     max_step_translation: 0.15      # metres per frame
 //!     max_step_rotation_deg: 20.0
 //!     photometric_weight: 0.2         # metres per unit intensity; frames with colour only
+//!     photometric_condition: 300.0    # with colour, depth directions weaker than λmax/this are colour's
 //!     keyframes: 8
 //!     keyframe_spacing: 0.1           # metres between stored keyframe poses
 //!     bilateral: { radius: 3, sigma_space: 4.5, sigma_depth: 0.03 }
@@ -137,6 +138,12 @@ pub struct TrackingConfig {
     /// the metres of point-to-plane residual one unit of intensity (0–1) counts as; 0 disables
     /// it. It constrains what depth cannot (the rotation of a sphere on a floor about its axis).
     pub photometric_weight: f32,
+    /// With colour, depth directions with λ < λmax/`photometric_condition` are solved from depth
+    /// and the photometric term together (module [`crate::icp`]); the others from depth alone.
+    /// 300, below `max_condition`: the default 2 m volume cuts the sphere scene's floor into a
+    /// square whose edges and noise lift the spin's eigenvalue to λmax/10³ — under 10⁴, so
+    /// colour never saw it and the yaw drifted 46° over the 30-frame orbit (now < 0.3°).
+    pub photometric_condition: f64,
     /// How many past well-tracked poses relocalisation tries besides the last good one (0: only
     /// the last good pose).
     pub keyframes: u32,
@@ -158,6 +165,7 @@ impl Default for TrackingConfig {
             max_step_translation: 0.15,
             max_step_rotation_deg: 20.0,
             photometric_weight: 0.2,
+            photometric_condition: 300.0,
             keyframes: 8,
             keyframe_spacing: 0.1,
             bilateral: BilateralConfig::default(),
@@ -340,6 +348,12 @@ impl FusionConfig {
             t.max_condition.is_finite() && t.max_condition > 1.0,
             "tracking.max_condition",
             t.max_condition,
+            "condition number bound must be finite and above 1",
+        )?;
+        check(
+            t.photometric_condition.is_finite() && t.photometric_condition > 1.0,
+            "tracking.photometric_condition",
+            t.photometric_condition,
             "condition number bound must be finite and above 1",
         )?;
         check(

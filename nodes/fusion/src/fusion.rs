@@ -7,13 +7,13 @@ use crate::error::{FusionError, SetupError};
 use crate::gpu::GpuIntegrator;
 use crate::icp::{IcpResult, Photometric};
 use crate::integrate::ProjectiveIntegrator;
-use crate::photometric::IntensityFrame;
-use crate::pyramid::DepthPyramid;
+use crate::photometric::IntensityPyramid;
+use crate::pyramid::{DepthPyramid, LEVELS};
 use crate::raycast::{RaycastView, Raycaster};
 use crate::tracking::{Tracker, TrackingStatus};
 use crate::views::aux_views;
 use crate::volume::TsdfVolume;
-use arlight_core::{ColorImage, DepthImage, GBuffer, Image, Intrinsics, Se3, Stage};
+use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use glam::DVec3;
 use tracing::info_span;
 
@@ -64,7 +64,7 @@ pub struct Fusion {
     previous_gv: Option<GBuffer>,
     /// The previous frame's intensity when it had colour and was integrated (so Gv was raycast
     /// at the pose it was seen from): the photometric term's reference.
-    previous_intensity: Option<Image<f32>>,
+    previous_intensity: Option<IntensityPyramid>,
     frames: u64,
 }
 
@@ -144,7 +144,7 @@ impl Fusion {
         }
         let intensity = color
             .filter(|_| self.config.tracking.photometric_weight > 0.0)
-            .map(IntensityFrame::from_color);
+            .map(|c| IntensityPyramid::from_color(c, LEVELS));
         let pyramid = DepthPyramid::new(
             &depth,
             &k,
@@ -208,9 +208,7 @@ impl Fusion {
             Vec::new()
         };
         self.previous_gv = Some(gv.clone());
-        self.previous_intensity = intensity
-            .filter(|_| report.status.integrates())
-            .map(|f| f.intensity);
+        self.previous_intensity = intensity.filter(|_| report.status.integrates());
         self.frames += 1;
         Ok(FusionOutput {
             t_world_camera: report.t_world_camera,

@@ -22,15 +22,15 @@
 //! translation (m) system depend on the units: with scene points ~1 m from the camera both parts
 //! have comparable scale, which is what the threshold assumes.
 //!
-//! **Photometric term** ([`IcpTracker::align_with`], [`crate::photometric`]): with colour, the
-//! full-size systems add the frame-to-frame intensity residuals (weight `photometric_weight`)
-//! in the depth system's degenerate subspace only — colour decides what depth cannot, and a
-//! scene depth constrains tracks exactly as with depth alone; what colour leaves degenerate too
-//! still follows the prior.
+//! **Photometric term** ([`IcpTracker::align_with`], [`crate::photometric`]): with colour, every
+//! level's systems add the frame-to-frame intensity residuals of that level's intensity (coarse
+//! to fine, weight `photometric_weight`) in the depth system's weak subspace only (λ below
+//! λmax/`photometric_condition`) — colour helps where depth is weak or blind, and a scene depth
+//! constrains well tracks as with depth alone; what both leave degenerate follows the prior.
 use crate::config::TrackingConfig;
-use crate::photometric::{IntensityFrame, MAX_RESIDUAL};
+use crate::photometric::{IntensityPyramid, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
-use arlight_core::{GBuffer, Image, Projection, Se3};
+use arlight_core::{GBuffer, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 use rayon::prelude::*;
@@ -137,47 +137,51 @@ impl NormalEquations {
 
     /// The Gauss–Newton step remapped to the well-constrained subspace (module docs), the number
     /// of degenerate directions it left at zero and λmax/λmin of this (depth) system; `None` when
-    /// JᵀJ has no positive eigenvalue. With `photometric`, the depth system's degenerate part is
-    /// dropped first (its weak, spurious information there — a voxelised sphere is not quite
-    /// round — would otherwise hold the photometric solution back) and the photometric system is
-    /// added; what the sum still leaves degenerate stays at zero.
+    /// JᵀJ has no positive eigenvalue.
+    ///
+    /// With `photometric`, depth directions weaker than λmax/`colour_condition` are solved from
+    /// depth and colour together (the photometric system added in their span only; the step in
+    /// the others is depth's alone), judged on the sum's own scale (its largest eigenvalue over
+    /// `max_condition`): intensity residuals are in other units than depth's, and measured
+    /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
+    /// Measured: on the Mitsuba desk the full photometric term (every direction) moved the
+    /// tracked positions from 1.4 mm to 8.4 mm mean error; colour alone in the weak directions
+    /// (depth dropped there) cost the synthetic desk orbit 0.84 → 3.44 mm; together, 0.75 mm, and
+    /// the sphere orbit with Kinect noise 28.7 → 3.9 mm.
     fn remapped_step(
         &self,
         max_condition: f64,
-        photometric: Option<&NormalEquations>,
+        photometric: Option<(&NormalEquations, f64)>,
     ) -> Option<(Vector6<f64>, usize, f64)> {
-        let eig = SymmetricEigen::new(self.symmetric());
+        let h = self.symmetric();
+        let eig = SymmetricEigen::new(h);
         let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
         if !(hi.is_finite() && hi > 0.0) {
             return None;
         }
         let condition = if lo <= 0.0 { f64::INFINITY } else { hi / lo };
-        let Some(photo) = photometric else {
+        let Some((photo, colour_condition)) = photometric else {
             let (xi, free) = solve_constrained(&eig, &(-self.jtr), hi / max_condition);
             return Some((xi, free, condition));
         };
-        // Colour only where depth is blind: the photometric system projected onto the depth
-        // system's degenerate subspace (P = Σ v·vᵀ over its free eigenvectors), the depth system
-        // kept in its constrained one. Where depth constrains every direction P = 0 and the step
-        // is the depth-only one: on the Mitsuba desk the full photometric term moved the tracked
-        // positions from 1.4 mm to 8.4 mm mean error, while on the sphere it is what pins the spin.
-        let mut free = Matrix6::zeros();
-        let (mut h, mut g) = (Matrix6::zeros(), Vector6::zeros());
-        for (i, &l) in eig.eigenvalues.iter().enumerate() {
-            let v = eig.eigenvectors.column(i);
-            if l >= hi / max_condition {
-                h += v * v.transpose() * l;
-                g -= v * v.dot(&self.jtr);
-            } else {
-                free += v * v.transpose();
-            }
+        let weak_floor = hi / colour_condition.min(max_condition);
+        let (xi, weak) = solve_constrained(&eig, &(-self.jtr), weak_floor);
+        if weak == 0 {
+            return Some((xi, 0, condition));
         }
-        h += free * photo.symmetric() * free;
-        g -= free * photo.jtr;
-        let eig = SymmetricEigen::new(h);
-        let top = eig.eigenvalues.max();
-        let (xi, free) = solve_constrained(&eig, &g, top / max_condition);
-        Some((xi, free, condition))
+        let weak_space = projector(
+            eig.eigenvalues
+                .iter()
+                .zip(eig.eigenvectors.column_iter())
+                .filter_map(|(&l, v)| (!(l >= weak_floor && l > 0.0)).then_some(v.into_owned())),
+        );
+        let combined = weak_space * (h + photo.symmetric()) * weak_space;
+        let ce = SymmetricEigen::new(combined);
+        let floor = (ce.eigenvalues.max() / max_condition).max(hi / max_condition.powi(2));
+        let (xi_weak, unsolved) =
+            solve_constrained(&ce, &(-(weak_space * (self.jtr + photo.jtr))), floor);
+        let free = weak.saturating_sub(6 - unsolved);
+        Some((xi + xi_weak, free, condition))
     }
 
     /// λmax/λmin of JᵀJ (∞ when singular).
@@ -194,14 +198,19 @@ impl NormalEquations {
 }
 
 /// The photometric input of an alignment (see [`crate::photometric`]): the current frame's
-/// intensity and the previous frame's, whose pixels are those of the model view (the previous
-/// frame's Gv), and the term's weight.
+/// intensity pyramid and the previous frame's, whose level-0 pixels are those of the model view
+/// (the previous frame's Gv), and the term's weight.
 #[derive(Debug, Clone, Copy)]
 pub struct Photometric<'a> {
-    pub current: &'a IntensityFrame,
-    pub reference: &'a Image<f32>,
+    pub current: &'a IntensityPyramid,
+    pub reference: &'a IntensityPyramid,
     /// Metres of point-to-plane residual one unit of intensity counts as.
     pub weight: f32,
+}
+
+/// Σ v·vᵀ over `vectors` (unit, orthogonal): the projector onto their span.
+fn projector(vectors: impl Iterator<Item = Vector6<f64>>) -> Matrix6<f64> {
+    vectors.fold(Matrix6::zeros(), |p, v| p + v * v.transpose())
 }
 
 /// Σ vᵢ (vᵢᵀ g) / λᵢ over the eigenpairs with λᵢ ≥ `floor`, and how many were below it.
@@ -230,6 +239,7 @@ pub struct IcpTracker {
     distance_gate: f32,
     cos_normal_gate: f32,
     max_condition: f64,
+    photometric_condition: f64,
     max_final_step: f64,
 }
 
@@ -240,6 +250,7 @@ impl IcpTracker {
             distance_gate: config.distance_gate,
             cos_normal_gate: config.normal_gate_deg.to_radians().cos(),
             max_condition: config.max_condition,
+            photometric_condition: config.photometric_condition,
             max_final_step: config.max_final_step,
         }
     }
@@ -250,7 +261,7 @@ impl IcpTracker {
         self.align_with(frame, model, initial, None)
     }
 
-    /// [`Self::align`] with the photometric term added to the full-size level's systems when
+    /// [`Self::align`] with the photometric term added to every level's systems when
     /// `photometric` is given and `model` is perspective at the frame's size.
     pub fn align_with(
         &self,
@@ -273,15 +284,13 @@ impl IcpTracker {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 }
-                let photo = match (level, &photometric) {
-                    (0, Some(photo)) => {
-                        Some(self.photometric(frame.level(0), model, &t_model_camera, photo))
-                    }
-                    _ => None,
-                };
-                let Some((xi, free, condition)) =
-                    eq.remapped_step(self.max_condition, photo.as_ref())
-                else {
+                let photo = photometric.as_ref().map(|photo| {
+                    self.photometric(level, frame.level(level), model, &t_model_camera, photo)
+                });
+                let Some((xi, free, condition)) = eq.remapped_step(
+                    self.max_condition,
+                    photo.as_ref().map(|p| (p, self.photometric_condition)),
+                ) else {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 };
@@ -321,11 +330,13 @@ impl IcpTracker {
         }
     }
 
-    /// The photometric normal equations (weighted, no pairs counted) at `t_model_camera`: every
-    /// model pixel with depth and a reference intensity, seen by the current camera, not occluded
-    /// in `level`'s depth and within [`MAX_RESIDUAL`].
+    /// The photometric normal equations (weighted, no pairs counted) of pyramid level `index`
+    /// at `t_model_camera`: every 2^index-th model pixel with depth and a reference intensity
+    /// (the level's, at that pixel's centre), seen by the current camera at `level`, not
+    /// occluded in its depth and within [`MAX_RESIDUAL`].
     fn photometric(
         &self,
+        index: usize,
         level: &PyramidLevel,
         model: &GBuffer,
         t_model_camera: &Se3,
@@ -334,12 +345,18 @@ impl IcpTracker {
         let Projection::Perspective(k) = model.projection else {
             return NormalEquations::zero();
         };
-        let size = (k.width, k.height);
-        if (photo.reference.width(), photo.reference.height()) != size
-            || (
-                photo.current.intensity.width(),
-                photo.current.intensity.height(),
-            ) != size
+        let (Some(reference), Some(current), Some(full)) = (
+            photo.reference.level(index),
+            photo.current.level(index),
+            photo.reference.level(0),
+        ) else {
+            return NormalEquations::zero();
+        };
+        let kl = level.intrinsics;
+        let size = (kl.width, kl.height);
+        if (full.intensity.width(), full.intensity.height()) != (k.width, k.height)
+            || (reference.intensity.width(), reference.intensity.height()) != size
+            || (current.intensity.width(), current.intensity.height()) != size
             || (level.depth.width(), level.depth.height()) != size
         {
             return NormalEquations::zero();
@@ -347,21 +364,27 @@ impl IcpTracker {
         let t_camera_model = t_model_camera.inverse().to_affine();
         let r_model_camera = t_model_camera.to_affine().matrix3;
         let w = (photo.weight as f64).powi(2);
-        let width = k.width as usize;
-        model
-            .depth
-            .as_slice()
-            .par_chunks(width)
-            .zip(photo.reference.as_slice().par_chunks(width))
-            .enumerate()
-            .fold(NormalEquations::zero, |mut eq, (v, (depths, refs))| {
-                for (u, (&d, &i_ref)) in depths.iter().zip(refs).enumerate() {
+        let stride = 1u32 << index;
+        // The full-size model pixel nearest level pixel (i, j)'s centre, and where that model
+        // pixel lies in the level's (Intrinsics::downsampled) pixel coordinates.
+        let centre = stride / 2;
+        let to_level = |x: u32| (x as f32 + 0.5) / stride as f32 - 0.5;
+        (0..kl.height)
+            .into_par_iter()
+            .fold(NormalEquations::zero, |mut eq, j| {
+                let v = (j * stride + centre).min(k.height - 1);
+                for i in 0..kl.width {
+                    let u = (i * stride + centre).min(k.width - 1);
+                    let d = *model.depth.get(u, v);
+                    let Some((i_ref, _)) = reference.sample(to_level(u), to_level(v)) else {
+                        continue;
+                    };
                     if !(d.is_finite() && i_ref.is_finite()) {
                         continue;
                     }
                     let q = k.unproject(u as f32, v as f32, d);
                     let p = t_camera_model.transform_point3(q);
-                    let Some(xy) = k.project(p) else {
+                    let Some(xy) = kl.project(p) else {
                         continue;
                     };
                     let seen = level
@@ -372,14 +395,14 @@ impl IcpTracker {
                     if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
                         continue;
                     }
-                    let Some((i, g)) = photo.current.sample(xy.x, xy.y) else {
+                    let Some((i, g)) = current.sample(xy.x, xy.y) else {
                         continue;
                     };
                     let r = i - i_ref;
                     if r.abs() > MAX_RESIDUAL {
                         continue;
                     }
-                    let (gx, gy) = (g.x * k.fx / p.z, g.y * k.fy / p.z);
+                    let (gx, gy) = (g.x * kl.fx / p.z, g.y * kl.fy / p.z);
                     let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
                     let gm = (r_model_camera * gc).as_dvec3();
                     let c = gm.cross(q.as_dvec3());
@@ -482,5 +505,48 @@ mod tests {
             let want = if i == 5 { 0.02 } else { 0.0 };
             assert!((x - want).abs() < 1e-6, "ξ = {xi:?}");
         }
+    }
+
+    #[test]
+    fn colour_pins_a_free_direction_and_leaves_the_constrained_ones_to_depth() {
+        // The wall of the test above, and a photometric system that sees a 1 cm slide along x
+        // (a free direction of the wall) and, wrongly, a 5 cm step along z (which depth fixes).
+        let mut wall = NormalEquations::zero();
+        for i in 0..20 {
+            for j in 0..20 {
+                let (a, b) = (i as f32 * 0.05 - 0.5, j as f32 * 0.05 - 0.5);
+                wall.add_pair(Vec3::new(a, b, 0.98), Vec3::new(a, b, 1.0), Vec3::Z);
+            }
+        }
+        let mut photo = NormalEquations::zero();
+        for _ in 0..100 {
+            photo.add_row(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], -0.01, 1.0);
+            photo.add_row(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], -0.05, 1.0);
+        }
+        let (xi, free, _) = wall.remapped_step(1e5, Some((&photo, 300.0))).unwrap();
+        assert_eq!(free, 2, "y and the roll stay free");
+        let want = [0.0, 0.0, 0.0, 0.01, 0.0, 0.02];
+        for (x, w) in xi.iter().zip(want) {
+            assert!((x - w).abs() < 1e-6, "ξ = {xi:?}");
+        }
+        // Where depth constrains everything, colour changes nothing.
+        let mut corner = NormalEquations::zero();
+        for i in 0..20 {
+            for j in 0..20 {
+                let (a, b) = (i as f32 * 0.05, j as f32 * 0.05);
+                corner.add_pair(Vec3::new(a, b, 0.99), Vec3::new(a, b, 1.0), Vec3::Z);
+                corner.add_pair(Vec3::new(1.0, a, b), Vec3::new(1.0, a, b), Vec3::X);
+                corner.add_pair(Vec3::new(a, 1.0, b), Vec3::new(a, 1.0, b), Vec3::Y);
+            }
+        }
+        let alone = corner.remapped_step(1e5, None).unwrap();
+        let with = corner.remapped_step(1e5, Some((&photo, 300.0))).unwrap();
+        assert_eq!(with.1, 0);
+        assert!(
+            (alone.0 - with.0).norm() < 1e-12,
+            "{:?} vs {:?}",
+            alone.0,
+            with.0
+        );
     }
 }

@@ -9,11 +9,12 @@
 //! depth constrains track exactly as with depth alone.
 //!
 //! Measured: depth only 277 mm ATE RMSE (noiseless and Kinect: every frame degenerate, 3 lost
-//! with noise); with colour 60.9 mm noiseless, 28.7 mm with Kinect noise (3 frames lost). Floors:
-//! 4 cm with Kinect noise, as the issue asks for the desk; noiseless the issue's 2 cm is **not
-//! met** (the azimuth is under-estimated by ≈ 0.35° a frame, cause not found), so 7 cm only
-//! guards against regressions; colour must cut the depth-only error to a third or less, and
-//! depth alone must lose no noiseless frame.
+//! with noise); with colour 59.1 mm noiseless, 3.9 mm with Kinect noise (none lost; 60.9 / 28.7 mm
+//! before the photometric term ran coarse to fine and in depth's weak directions as well as its
+//! free ones). Floors: 1 cm with Kinect noise (the issue's 2 cm for the desk); noiseless the
+//! issue's 2 cm is **not met** (the azimuth is under-estimated by ≈ 0.35° a frame, cause not
+//! found), so 7 cm only guards against regressions; colour must cut the depth-only error to a
+//! third or less, and depth alone must lose no noiseless frame.
 mod orbit;
 
 use arlight_fusion::TrackingStatus;
@@ -23,7 +24,7 @@ use orbit::{orbit, tracked};
 #[test]
 fn sphere_orbit_ate_noiseless_and_with_kinect_noise() {
     let mut failed = Vec::new();
-    for (noise, floor) in [(DepthNoise::None, 0.07), (DepthNoise::Kinect, 0.04)] {
+    for (noise, floor) in [(DepthNoise::None, 0.07), (DepthNoise::Kinect, 0.01)] {
         let (k, frames) = orbit("sphere", noise, 4);
         let mut depth_only = f64::NAN;
         for color in [false, true] {

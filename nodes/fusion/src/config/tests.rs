@@ -32,7 +32,7 @@ fn partial_section_keeps_other_defaults() {
 #[test]
 fn impossible_values_are_rejected_naming_the_key() {
     type Spoil = fn(&mut FusionConfig);
-    let cases: [(&str, Spoil); 14] = [
+    let cases: [(&str, Spoil); 15] = [
         ("volume.resolution", |c| c.volume.resolution = 100),
         ("volume.size_m", |c| c.volume.size_m = 0.0),
         ("volume.centre", |c| c.volume.centre[1] = f32::NAN),
@@ -46,6 +46,9 @@ fn impossible_values_are_rejected_naming_the_key() {
             c.tracking.normal_gate_deg = 120.0
         }),
         ("tracking.max_condition", |c| c.tracking.max_condition = 0.5),
+        ("tracking.photometric_condition", |c| {
+            c.tracking.photometric_condition = f64::NAN
+        }),
         ("tracking.bilateral.sigma_depth", |c| {
             c.tracking.bilateral.sigma_depth = -1.0
         }),
