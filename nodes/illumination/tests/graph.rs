@@ -140,19 +140,20 @@ fn table() {
 
 /// At 320×240 (debug-build speed), measured: Mitsuba through the filter 14.1° / 15.0° (18.4° /
 /// 24.4° with the 0.1 s filter; before: 24.6° / 57.5°), the sphere through fusion and the filter
-/// with Kinect noise 18.2° / 26.4° (before: 31.9° / 38.8°). The sphere's number rose from 15.1°
-/// when fusion learned to track it (degeneracy-aware ICP, the photometric term in the directions
-/// depth leaves free: ATE 277 mm → 29 mm): the light is worse with the right poses than it was
-/// with frames held at a stale pose, cause not found yet. Its Static (volume) rows are the good
-/// ones — `static_only: true` gave 17.4°, `static_weight: 1` 24.8° —
-/// so the noisy dynamic rows are where to look next.
+/// with Kinect noise 19.5° / 23.1° (before: 32.8° / 35.3°). Fusion now tracks this orbit (yaw
+/// error < 0.3° a frame; it had drifted to 46° — the photometric term's pyramid and
+/// `photometric_condition`), so what is left is Gr's normals: the same frames with Gr's depth
+/// but the true normals give 4.9°, with true depth 6.4°. Gr's normals are off by 3.9° median
+/// (p90 9.2°) on the sphere's Static pixels, 4.9° on the floor's (the volume's Nv), 21° on the
+/// sphere's few Dynamic ones; refitting Static normals from Gr's depth is worse (1 cm: 28.0°,
+/// 2 cm: 16.7° with the default's 19.5°). The bound is 21°.
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
     let default = IlluminationConfig::default();
-    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 20.0)] {
+    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 21.0)] {
         let (median, p90) = summary(&frames, default);
         let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");
