@@ -1,8 +1,11 @@
 //! .oni recordings written by our own writer, read back by the pure-Rust reader and by OpenNI2's
 //! file driver: exact pixels and stamps, the two readers frame for frame equal, a cut file ends
 //! in one clear error after the frames before the cut; a device URI OpenNI2 does not know. The
-//! OpenNI2 parts run with the `openni2` feature (the default); the `Dummy` device's smoke test is
-//! in `oni_dummy.rs`, a process of its own.
+//! OpenNI2 parts run with the `openni2` feature (the default) and open and close several file
+//! players one after another in this process, which is what crashed this binary inside
+//! libOniFile before `OpenNi2Source` tore players down only once their thread was parked
+//! (issue #4; `OpenNi2Source::open_recording`). The `Dummy` device's smoke test is in
+//! `oni_dummy.rs`, a process of its own.
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;
 #[cfg(feature = "openni2")]
@@ -147,7 +150,6 @@ fn rust_reader_returns_exact_pixels_and_stamps() {
 
 #[cfg(feature = "openni2")]
 #[test]
-#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn openni2_plays_our_files_frame_exact_and_equal_to_the_rust_reader() {
     let _turn = OPENNI2.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
@@ -225,9 +227,10 @@ fn a_cut_file_delivers_the_frames_before_the_cut_then_one_clear_error() {
 
     // Not asked of OpenNI2's own player: on this cut file it delivered frames 0 and 1 and one
     // error, but then crashed the process (SIGSEGV, after the test had passed) in 2 of the 4 CI
-    // rehearsals of session 3 that reached it — a crash in the library, which no wrapper of
-    // ours can catch. The README
-    // says to play damaged recordings with `oni_reader: rust`.
+    // rehearsals of session 3 that reached it. At the damage the file driver's thread spins
+    // through its unlocked stream list until the device closes, so destroying the streams races
+    // with it whatever the order (issue #4). The README says to play damaged recordings with
+    // `oni_reader: rust`.
 }
 
 /// A record whose size field is damaged (4 GB claimed) ends the file with one error after the
@@ -280,7 +283,6 @@ fn not_an_oni_file_is_named() {
 /// A TUM-like folder (depth_scale 1000, so millimetres are exact) recorded to .oni plays back
 /// equal to the folder, through `open_source` with either reader.
 #[test]
-#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn a_tum_folder_recorded_to_oni_plays_back_equal() {
     let dir = tempfile::tempdir().unwrap();
     let tum = dir.path().join("tum");
@@ -384,7 +386,6 @@ fn max_color_diff(a: &RgbdFrame, b: &RgbdFrame) -> u8 {
 /// depth and stamps stay exact.
 #[cfg(feature = "openni2")]
 #[test]
-#[ignore = "OpenNI2's file players, several opened and closed in one process, crashed this binary (SIGSEGV inside libOpenNI2) in 3 of 5 CI rehearsals; tests/sensor_oni.rs checks OpenNI2 playback in node processes, one player each — run with --ignored"]
 fn jpeg_color_decodes_in_both_readers() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("jpeg.oni");

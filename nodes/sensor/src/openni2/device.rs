@@ -9,7 +9,7 @@ use arlight_core::Intrinsics;
 use openni2_sys as sys;
 use std::os::raw::c_int;
 use std::path::{Path, PathBuf};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 /// Horizontal and vertical field of view of PrimeSense's color camera (radians), assumed for
 /// devices that report none (OpenNI2's Dummy device).
 const PRIMESENSE_FOV: (f64, f64) = (1.0210176, 0.7958701);
@@ -19,6 +19,11 @@ const DUMMY_DRIVER_URIS: [&str; 3] = ["Dummy", "Oz", "PingPong"];
 
 /// How long to wait for a frame before calling the device silent or the recording ended.
 const FRAME_TIMEOUT_MS: c_int = 2000;
+
+/// How long after the last frame read a recording's streams wait before they are destroyed:
+/// time for the file driver's thread to read on to the next frame's record and park there (see
+/// [`OpenNi2Source::open_recording`]); it needs a few milliseconds.
+const PLAYER_PARK_TIME: Duration = Duration::from_millis(100);
 
 /// A live OpenNI2 device or an .oni recording played by OpenNI2.
 pub struct OpenNi2Source {
@@ -36,6 +41,8 @@ pub struct OpenNi2Source {
     ended: bool,
     pending_depth: Option<Vec<u16>>,
     pending_color: Option<(u64, Vec<[u8; 3]>)>,
+    /// When the last frame was read (recordings wait `PLAYER_PARK_TIME` after it to close).
+    last_read: Option<Instant>,
     /// OpenNI2's Dummy driver stops a stream by clearing a flag and deletes it under its still
     /// running thread (DummyDevice.cpp `stop`/`destroyStream`), which crashes the process; its
     /// streams are therefore left open until the process exits.
@@ -49,6 +56,8 @@ impl Drop for OpenNi2Source {
                 h.0 = std::ptr::null_mut();
             }
             self.device.0 = std::ptr::null_mut();
+        } else {
+            self.let_player_park();
         }
     }
 }
@@ -168,7 +177,24 @@ impl OpenNi2Source {
     }
 
     /// Plays `path` with OpenNI2's file driver, one frame per request (playback speed −1, so
-    /// nothing is dropped and the pacer alone sets the speed), without repeat.
+    /// nothing is dropped and the pacer alone sets the speed), ending after the file's frame
+    /// count.
+    ///
+    /// The file driver's own repeat is on where the count is known (this source still ends
+    /// after one pass; `rewind` reopens the file), because of how that driver tears down
+    /// (issue #4). Its playback thread (libOniFile `PlayerDevice::MainLoop`) walks the device's
+    /// stream list without a lock and reads each stream's started flag between records, and
+    /// `oniStreamDestroy` unlinks and deletes the stream, also without a lock: a stream destroyed
+    /// while the thread is between records is a use-after-free (SIGSEGV in that thread, seen in
+    /// 3 of 5 CI rehearsals). Between records the thread stays only briefly, except at the end
+    /// of a file played without repeat, where every further read fails at once and the thread
+    /// spins through that walk without pause until the device closes. With repeat it rewinds
+    /// instead and parks waiting for the next manual trigger, like after every frame, so the
+    /// streams are destroyed only while it is parked, [`PLAYER_PARK_TIME`] after the last frame
+    /// read. Closing the device first is no way out: OpenNI2's core then frees the streams'
+    /// frame services before the driver stops its thread, which is still delivering a frame.
+    /// A damaged file also makes the thread spin at the damage; such files belong to the Rust
+    /// reader.
     pub fn open_recording(path: &Path, camera: Option<Intrinsics>) -> Result<Self, SourceError> {
         initialize()?;
         // The file's own description gives the exact camera and the frame count.
@@ -187,15 +213,6 @@ impl OpenNi2Source {
         set_device(&device, sys::ONI_DEVICE_PROPERTY_PLAYBACK_SPEED, &manual).map_err(|e| {
             SourceError::OpenNi2(format!("{uri}: cannot set manual playback ({e})"))
         })?;
-        let repeat: c_int = 0;
-        set_device(
-            &device,
-            sys::ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED,
-            &repeat,
-        )
-        .map_err(|e| {
-            SourceError::OpenNi2(format!("{uri}: cannot turn playback repeat off ({e})"))
-        })?;
         let mut source =
             Self::with_streams(device, uri, Some(path.to_path_buf()), camera, |_, _| Ok(()))?;
         let counted = |s: &StreamHandle| {
@@ -205,6 +222,16 @@ impl OpenNi2Source {
             (Some(d), Some(c)) => Some(d.min(c) as usize),
             _ => info.frames().map(|n| n as usize),
         };
+        // Without a count the source could not tell a second pass from the first.
+        let repeat = c_int::from(source.frames.is_some());
+        set_device(
+            &source.device,
+            sys::ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED,
+            &repeat,
+        )
+        .map_err(|e| {
+            SourceError::OpenNi2(format!("{}: cannot set playback repeat ({e})", source.what))
+        })?;
         source.start()?;
         Ok(source)
     }
@@ -250,6 +277,7 @@ impl OpenNi2Source {
             ended: false,
             pending_depth: None,
             pending_color: None,
+            last_read: None,
             leak_on_drop: false,
         })
     }
@@ -269,7 +297,7 @@ impl OpenNi2Source {
     }
 
     /// Waits for the next frame of either stream; `None` on timeout.
-    fn next_raw(&self) -> Result<Option<Decoded>, String> {
+    fn next_raw(&mut self) -> Result<Option<Decoded>, String> {
         let mut handles = [self.depth.0, self.color.0];
         let mut index: c_int = -1;
         // SAFETY: two live stream handles; OpenNI2 writes the ready stream's index. In manual
@@ -284,7 +312,23 @@ impl OpenNi2Source {
             .get(index as usize)
             .copied()
             .ok_or("OpenNI2 named no ready stream")?;
-        decode(read_raw(stream)?, &self.camera).map(Some)
+        let raw = read_raw(stream)?;
+        self.last_read = Some(Instant::now());
+        decode(raw, &self.camera).map(Some)
+    }
+
+    /// Waits until a recording's playback thread has had `PLAYER_PARK_TIME` since the last
+    /// frame read to park, before its streams are destroyed (see `open_recording`).
+    fn let_player_park(&self) {
+        if self.recording.is_none() {
+            return;
+        }
+        if let Some(left) = self
+            .last_read
+            .map(|t| PLAYER_PARK_TIME.saturating_sub(t.elapsed()))
+        {
+            std::thread::sleep(left);
+        }
     }
 }
 
@@ -350,6 +394,7 @@ impl FrameSource for OpenNi2Source {
         };
         // Close this player before opening the file again: OpenNI2 hands the device of a
         // recording that is still open back instead of a fresh one at its first frame.
+        self.let_player_park();
         drop(std::mem::replace(
             &mut self.depth,
             StreamHandle(std::ptr::null_mut()),

@@ -151,7 +151,8 @@ impl Drop for DeviceHandle {
     }
 }
 
-/// A created stream; stopped and destroyed on drop.
+/// A created stream; stopped and destroyed on drop, before its device is closed (a recording's
+/// only once the file driver's thread is parked: `OpenNi2Source::open_recording`).
 pub(super) struct StreamHandle(pub(super) sys::OniStreamHandle);
 
 impl Drop for StreamHandle {
