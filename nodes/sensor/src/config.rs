@@ -32,11 +32,14 @@ pub enum SourceKind {
 }
 
 /// Which player reads `.oni` recordings. Both deliver the same frames (tests/oni.rs holds them
-/// to each other); OpenNI2 also reads codecs the Rust reader does not (8z, 16z).
+/// to each other); OpenNI2 also reads codecs the Rust reader does not (8z, 16z), the Rust
+/// reader also damaged files (it ends them with one error; OpenNI2's player can crash on them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OniReaderKind {
-    /// OpenNI2 when the library initialises, else the Rust reader.
+    /// The Rust reader wherever it decodes the file's streams (read from its headers), OpenNI2
+    /// only for codecs the Rust reader lacks; the choice and why are logged at info level
+    /// ([`crate::oni::choose_reader`]).
     #[default]
     Auto,
     /// OpenNI2's own file driver.
@@ -302,13 +305,28 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
                 what: "an .oni recording",
             })?;
             let reader = match cfg.oni_reader {
-                OniReaderKind::Auto => match crate::openni2::initialize() {
-                    Ok(()) => OniReaderKind::Openni2,
-                    Err(e) => {
-                        tracing::info!("{e}; playing {} with the Rust reader", path.display());
-                        OniReaderKind::Rust
+                OniReaderKind::Auto => {
+                    let (chosen, why) = crate::oni::choose_reader(path)?;
+                    if chosen == OniReaderKind::Openni2 {
+                        if let Err(e) = crate::openni2::initialize() {
+                            return Err(crate::oni::OniError::Unsupported {
+                                path: path.clone(),
+                                reason: format!("{why}, but OpenNI2 is not available ({e})"),
+                            }
+                            .into());
+                        }
                     }
-                },
+                    let name = if chosen == OniReaderKind::Rust {
+                        "Rust reader"
+                    } else {
+                        "OpenNI2's player"
+                    };
+                    tracing::info!(
+                        "oni_reader auto: playing {} with the {name}: {why}",
+                        path.display()
+                    );
+                    chosen
+                }
                 chosen => chosen,
             };
             if reader == OniReaderKind::Openni2 {

@@ -39,6 +39,11 @@ pub const CODEC_NONE: u32 = codec_id(b"NONE");
 pub const CODEC_16ZT: u32 = codec_id(b"16zT");
 pub const CODEC_JPEG: u32 = codec_id(b"JPEG");
 
+/// A codec's four characters (`16zT`), as the file spells them.
+pub fn codec_name(codec: u32) -> String {
+    String::from_utf8_lossy(&codec.to_le_bytes()).into_owned()
+}
+
 /// `OniPixelFormat` values (OniCTypes.h).
 pub const ONI_PIXEL_FORMAT_DEPTH_1_MM: u64 = 100;
 pub const ONI_PIXEL_FORMAT_RGB888: u64 = 200;

@@ -7,12 +7,15 @@
 //!   uncompressed or JPEG color).
 //! - [`reader`]: [`OniReader`] / [`RustOniSource`], a pure-Rust player (uncompressed, 16zT
 //!   depth, JPEG color), so recordings play without OpenNI2 installed.
+//! - [`auto`]: [`choose_reader`], what `oni_reader: auto` plays a file with.
 use std::path::{Path, PathBuf};
 
+pub mod auto;
 pub mod format;
 pub mod reader;
 pub mod writer;
 
+pub use auto::choose_reader;
 pub use reader::{OniReader, RustOniSource, StreamInfo};
 pub use writer::{record, ColorCodec, DepthCodec, OniWriter, OniWriterOptions};
 

@@ -78,8 +78,22 @@ pub struct OniReader {
 }
 
 impl OniReader {
-    /// Opens `path` and reads the stream descriptions up to the first image.
+    /// Opens `path` and reads the stream descriptions up to the first image; an error where
+    /// the Rust reader cannot decode a stream (see [`OniReader::undecodable`]).
     pub fn open(path: &Path) -> Result<Self, OniError> {
+        let r = Self::open_streams(path)?;
+        match r.undecodable() {
+            None => Ok(r),
+            Some(reason) => Err(OniError::Unsupported {
+                path: path.to_path_buf(),
+                reason: format!("{reason}: set `sensor.oni_reader: openni2`"),
+            }),
+        }
+    }
+
+    /// Like [`OniReader::open`], but also for streams in codecs the Rust reader does not decode:
+    /// what the file says about its streams (OpenNI2's player and `oni_reader: auto` read it).
+    pub fn open_streams(path: &Path) -> Result<Self, OniError> {
         let file = File::open(path).map_err(|e| OniError::io(path, e))?;
         let len = file.metadata().map_err(|e| OniError::io(path, e))?.len();
         let mut r = Self {
@@ -145,26 +159,6 @@ impl OniReader {
         };
         r.depth = pick(NODE_TYPE_DEPTH, "depth")?;
         r.color = pick(NODE_TYPE_IMAGE, "color")?;
-        for s in [&r.depth, &r.color] {
-            let supported = [
-                CODEC_NONE,
-                if s.node_type == NODE_TYPE_DEPTH {
-                    CODEC_16ZT
-                } else {
-                    CODEC_JPEG
-                },
-            ];
-            if !supported.contains(&s.codec) {
-                return Err(OniError::Unsupported {
-                    path: path.to_path_buf(),
-                    reason: format!(
-                        "stream `{}` uses codec `{}`, which the Rust reader does not decode (it reads NONE, 16zT depth, JPEG color): set `sensor.oni_reader: openni2`",
-                        s.name,
-                        String::from_utf8_lossy(&s.codec.to_le_bytes())
-                    ),
-                });
-            }
-        }
         if (r.depth.width, r.depth.height) != (r.color.width, r.color.height) {
             return Err(OniError::Unsupported {
                 path: path.to_path_buf(),
@@ -175,6 +169,21 @@ impl OniReader {
             });
         }
         Ok(r)
+    }
+
+    /// Why the Rust reader cannot decode this file's depth or color stream, or `None` where it
+    /// can (uncompressed or 16zT depth, uncompressed or JPEG color).
+    pub fn undecodable(&self) -> Option<String> {
+        let (depth, color) = (&self.depth, &self.color);
+        let lacking = [(depth, CODEC_16ZT), (color, CODEC_JPEG)]
+            .into_iter()
+            .find(|(s, other)| s.codec != CODEC_NONE && s.codec != *other)?
+            .0;
+        Some(format!(
+            "stream `{}` uses codec `{}`, which the Rust reader does not decode (it reads NONE, 16zT depth, JPEG color)",
+            lacking.name,
+            codec_name(lacking.codec)
+        ))
     }
 
     /// Frames of the recording where it says (depth and color pair one to one).

@@ -198,7 +198,7 @@ impl OpenNi2Source {
     pub fn open_recording(path: &Path, camera: Option<Intrinsics>) -> Result<Self, SourceError> {
         initialize()?;
         // The file's own description gives the exact camera and the frame count.
-        let info = OniReader::open(path)?;
+        let info = OniReader::open_streams(path)?;
         let camera = camera.or_else(|| info.color.camera()).ok_or_else(|| crate::oni::OniError::Unsupported {
             path: path.to_path_buf(),
             reason: "the recording has no field of view for its color stream: set `sensor.intrinsics`".into(),
