@@ -117,6 +117,10 @@ pub struct SensorConfig {
     pub openni2: VideoModeOptions,
     /// Player of `source: oni` files.
     pub oni_reader: OniReaderKind,
+    /// First frame of a `source: oni` recording to play (0 = from the start; `loop` starts
+    /// again there). The Rust reader passes over the frames before it without decoding them;
+    /// OpenNI2's player cannot start later, so `oni_reader: openni2` refuses it.
+    pub start_frame: usize,
     /// Stamps of the published messages: the source's own (recordings keep their timeline, so
     /// ground truth and bags line up) or the time of publishing (`now`, for graphs that mix a
     /// replayed recording with live data or tf lookups against the wall clock).
@@ -165,6 +169,7 @@ impl Default for SensorConfig {
             synthetic: SyntheticOptions::default(),
             openni2: VideoModeOptions::default(),
             oni_reader: OniReaderKind::Auto,
+            start_frame: 0,
             stamps: StampSource::Source,
         }
     }
@@ -246,6 +251,22 @@ impl SensorConfig {
                 });
             }
         }
+        let start_reason = if self.start_frame == 0 {
+            None
+        } else if self.source != SourceKind::Oni {
+            Some("applies to `source: oni` recordings only; set it to 0")
+        } else if self.oni_reader == OniReaderKind::Openni2 {
+            Some("needs `oni_reader: rust` or `auto` (OpenNI2's player starts at the first frame)")
+        } else {
+            None
+        };
+        if let Some(reason) = start_reason {
+            return Err(InvalidOption {
+                key: "start_frame",
+                value: self.start_frame.to_string(),
+                reason: reason.into(),
+            });
+        }
         Ok(())
     }
 
@@ -307,6 +328,13 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
             let reader = match cfg.oni_reader {
                 OniReaderKind::Auto => {
                     let (chosen, why) = crate::oni::choose_reader(path)?;
+                    if chosen == OniReaderKind::Openni2 && cfg.start_frame > 0 {
+                        return Err(crate::oni::OniError::Unsupported {
+                            path: path.clone(),
+                            reason: format!("{why}, but `sensor.start_frame` needs the Rust reader (OpenNI2's player starts at the first frame)"),
+                        }
+                        .into());
+                    }
                     if chosen == OniReaderKind::Openni2 {
                         if let Err(e) = crate::openni2::initialize() {
                             return Err(crate::oni::OniError::Unsupported {
@@ -335,7 +363,11 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
                     cfg.intrinsics,
                 )?))
             } else {
-                Ok(Box::new(RustOniSource::open(path, cfg.intrinsics)?))
+                Ok(Box::new(RustOniSource::open_at(
+                    path,
+                    cfg.intrinsics,
+                    cfg.start_frame,
+                )?))
             }
         }
     }

@@ -30,39 +30,12 @@ pub fn choose_reader(path: &Path) -> Result<(OniReaderKind, String), OniError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::RgbdFrame;
-    use crate::oni::{ColorCodec, DepthCodec, OniWriter, OniWriterOptions};
+    use crate::oni::testing::write_small;
+    use crate::oni::{ColorCodec, DepthCodec};
     use crate::{open_source, SensorConfig, SourceKind};
-    use arlight_core::{ColorImage, DepthImage, Intrinsics};
 
     fn write(path: &Path, depth_codec: DepthCodec, color_codec: ColorCodec) {
-        let (w, h) = (16, 12);
-        let camera = Intrinsics {
-            width: w,
-            height: h,
-            fx: 14.0,
-            fy: 14.0,
-            cx: 7.5,
-            cy: 5.5,
-        };
-        let opts = OniWriterOptions {
-            fps: 30,
-            depth_codec,
-            color_codec,
-        };
-        let mut writer = OniWriter::create(path, camera, opts).unwrap();
-        for i in 0..2u16 {
-            let mm: Vec<u16> = (0..w * h).map(|p| 700 + (p % w) as u16 + i).collect();
-            writer
-                .write_frame(&RgbdFrame {
-                    stamp: 1.0 + i as f64 / 30.0,
-                    color: ColorImage::from_fn(w, h, |u, v| [(u * 9) as u8, (v * 9) as u8, 50]),
-                    depth: DepthImage::from_u16(w, h, &mm, 1000.0).unwrap(),
-                    ground_truth: None,
-                })
-                .unwrap();
-        }
-        writer.finish().unwrap();
+        write_small(path, depth_codec, color_codec, 2);
     }
 
     #[test]

@@ -5,18 +5,23 @@
 //! - [`format`]: the record layout and the 16zT depth codec, in one place.
 //! - [`writer`]: [`OniWriter`], RgbdFrames → a file OpenNI2 plays (uncompressed or 16zT depth,
 //!   uncompressed or JPEG color).
-//! - [`reader`]: [`OniReader`] / [`RustOniSource`], a pure-Rust player (uncompressed, 16zT
-//!   depth, JPEG color), so recordings play without OpenNI2 installed.
+//! - [`reader`]: [`OniReader`], a pure-Rust player (uncompressed, 16zT depth, JPEG color), so
+//!   recordings play without OpenNI2 installed; [`source`]: [`RustOniSource`], it as a
+//!   frame source, optionally from a `start_frame`.
 //! - [`auto`]: [`choose_reader`], what `oni_reader: auto` plays a file with.
 use std::path::{Path, PathBuf};
 
 pub mod auto;
 pub mod format;
 pub mod reader;
+pub mod source;
+#[cfg(test)]
+mod testing;
 pub mod writer;
 
 pub use auto::choose_reader;
-pub use reader::{OniReader, RustOniSource, StreamInfo};
+pub use reader::{OniReader, StreamInfo};
+pub use source::RustOniSource;
 pub use writer::{record, ColorCodec, DepthCodec, OniWriter, OniWriterOptions};
 
 /// What went wrong with an .oni file; every message names the file or the byte offset.

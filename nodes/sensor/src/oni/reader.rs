@@ -2,11 +2,9 @@
 //! 64-bit record layout (file version 1.0.1.0, every OpenNI2 recording), uncompressed and 16zT
 //! depth, uncompressed and JPEG color. Every read is bounds-checked: a damaged or cut file ends
 //! in one error naming the byte offset, after the frames before it were delivered.
-use crate::frame::{FrameSource, RgbdFrame};
 use crate::oni::format::*;
 use crate::oni::OniError;
-use crate::SourceError;
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::Intrinsics;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -227,6 +225,50 @@ impl OniReader {
         Ok(None)
     }
 
+    /// Passes over the next `n` depth + color pairs without decoding them (the pairs
+    /// [`OniReader::next_pair`] would return); the number passed, fewer where the file ends.
+    /// A damaged record is an error, as in `next_pair`.
+    pub fn skip_pairs(&mut self, n: usize) -> Result<usize, OniError> {
+        let (mut passed, mut depth, mut color) = (0, false, false);
+        while passed < n && !self.done {
+            let h = self.pass_record().map_err(|e| {
+                self.done = true;
+                e.at_path(&self.path)
+            })?;
+            match h.kind {
+                RECORD_END => self.done = true,
+                RECORD_NEW_DATA => {
+                    depth |= h.node_id == self.depth.node_id;
+                    color |= h.node_id == self.color.node_id;
+                }
+                _ => {}
+            }
+            if depth && color {
+                (passed, depth, color) = (passed + 1, false, false);
+            }
+        }
+        Ok(passed)
+    }
+
+    /// Reads one record's header and steps over its payload (checked against the file's end).
+    fn pass_record(&mut self) -> Result<RecordHeader, OniError> {
+        let at = self.pos;
+        let (h, _) = match self.read_head() {
+            Err(OniError::Corrupt { reason, .. }) if reason == END_OF_FILE => {
+                return Err(OniError::corrupt(
+                    at,
+                    "the file ends without an end record (cut short?)",
+                ));
+            }
+            other => other?,
+        };
+        if h.kind != RECORD_END {
+            self.check_room(h.payload_size as u64, at)?;
+            self.skip(h.payload_size as u64)?;
+        }
+        Ok(h)
+    }
+
     fn next_image(&mut self) -> Result<Option<(u64, Image)>, OniError> {
         loop {
             let at = self.pos;
@@ -420,74 +462,4 @@ fn decode_color(s: &StreamInfo, payload: &[u8]) -> Result<Vec<[u8; 3]>, String> 
         ));
     }
     Ok(rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
-}
-
-/// An .oni recording played by [`OniReader`], as a [`FrameSource`].
-pub struct RustOniSource {
-    reader: OniReader,
-    camera: Intrinsics,
-}
-
-impl RustOniSource {
-    /// Opens `path`; `camera` overrides what the file says about the camera (needed where it
-    /// records no field of view).
-    pub fn open(path: &Path, camera: Option<Intrinsics>) -> Result<Self, SourceError> {
-        let reader = OniReader::open(path)?;
-        let camera = camera.or_else(|| reader.color.camera()).ok_or_else(|| OniError::Unsupported {
-            path: path.to_path_buf(),
-            reason: "the recording has no field of view for its color stream: set `sensor.intrinsics`".into(),
-        })?;
-        if (camera.width, camera.height) != (reader.color.width, reader.color.height) {
-            return Err(OniError::Unsupported {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "`sensor.intrinsics` is {}x{} but the recording is {}x{}: fix width/height",
-                    camera.width, camera.height, reader.color.width, reader.color.height
-                ),
-            }
-            .into());
-        }
-        Ok(Self { reader, camera })
-    }
-}
-
-/// Turns one decoded pair into the frame the node publishes (depth mm → metres).
-pub(crate) fn to_frame(
-    camera: &Intrinsics,
-    ts_us: u64,
-    depth: &[u16],
-    color: Vec<[u8; 3]>,
-) -> Result<RgbdFrame, SourceError> {
-    let (w, h) = (camera.width, camera.height);
-    let bad = |e: arlight_core::image::ImageError| SourceError::Decode {
-        path: PathBuf::from(".oni"),
-        reason: e.to_string(),
-    };
-    Ok(RgbdFrame {
-        stamp: ts_us as f64 / 1e6,
-        color: ColorImage::from_vec(w, h, color).map_err(bad)?,
-        depth: DepthImage::from_u16(w, h, depth, 1000.0).map_err(bad)?,
-        ground_truth: None,
-    })
-}
-
-impl FrameSource for RustOniSource {
-    fn intrinsics(&self) -> Intrinsics {
-        self.camera
-    }
-
-    fn next_frame(&mut self) -> Result<Option<RgbdFrame>, SourceError> {
-        match self.reader.next_pair()? {
-            Some((ts, depth, color)) => to_frame(&self.camera, ts, &depth, color).map(Some),
-            None => Ok(None),
-        }
-    }
-
-    fn len_hint(&self) -> Option<usize> {
-        self.reader.frames().map(|n| n as usize)
-    }
-
-    fn rewind(&mut self) -> Result<(), SourceError> {
-        Ok(self.reader.rewind()?)
-    }
 }

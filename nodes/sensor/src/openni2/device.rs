@@ -3,7 +3,8 @@
 use super::ffi::*;
 use super::VideoModeOptions;
 use crate::frame::{FrameSource, RgbdFrame};
-use crate::oni::reader::{to_frame, OniReader};
+use crate::oni::source::to_frame;
+use crate::oni::OniReader;
 use crate::SourceError;
 use arlight_core::Intrinsics;
 use openni2_sys as sys;
