@@ -17,7 +17,7 @@
 //!     max_step_translation: 0.15      # metres per frame
 //!     max_step_rotation_deg: 20.0
 //!     photometric_weight: 0.2         # metres per unit intensity; frames with colour only
-//!     photometric_condition: 300.0    # with colour, depth directions weaker than λmax/this are colour's
+//!     photometric_condition: 1.0e3    # with colour, depth directions weaker than λmax/this add colour
 //!     keyframes: 8
 //!     keyframe_spacing: 0.1           # metres between stored keyframe poses
 //!     bilateral: { radius: 3, sigma_space: 4.5, sigma_depth: 0.03 }
@@ -140,9 +140,11 @@ pub struct TrackingConfig {
     pub photometric_weight: f32,
     /// With colour, depth directions with λ < λmax/`photometric_condition` are solved from depth
     /// and the photometric term together (module [`crate::icp`]); the others from depth alone.
-    /// 300, below `max_condition`: the default 2 m volume cuts the sphere scene's floor into a
-    /// square whose edges and noise lift the spin's eigenvalue to λmax/10³ — under 10⁴, so
-    /// colour never saw it and the yaw drifted 46° over the 30-frame orbit (now < 0.3°).
+    /// 10³, below `max_condition`: the default 2 m volume cuts the sphere scene's floor into a
+    /// square whose edges and noise lift the spin's eigenvalue to λmax/(1.1–10)·10³ — under 10⁴,
+    /// so colour never saw it and the yaw drifted 46° over the 30-frame orbit (now < 0.3°). 300
+    /// tracked the sphere as well but let 4-spp colour noise into the desk's weaker directions
+    /// (suite, 640×480, noiseless: ATE 0.3 → 1.7 mm; 10³ keeps 0.3 mm).
     pub photometric_condition: f64,
     /// How many past well-tracked poses relocalisation tries besides the last good one (0: only
     /// the last good pose).
@@ -165,7 +167,7 @@ impl Default for TrackingConfig {
             max_step_translation: 0.15,
             max_step_rotation_deg: 20.0,
             photometric_weight: 0.2,
-            photometric_condition: 300.0,
+            photometric_condition: 1000.0,
             keyframes: 8,
             keyframe_spacing: 0.1,
             bilateral: BilateralConfig::default(),

@@ -146,7 +146,7 @@ impl NormalEquations {
     /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
     /// Measured: on the Mitsuba desk the full photometric term (every direction) moved the
     /// tracked positions from 1.4 mm to 8.4 mm mean error; colour alone in the weak directions
-    /// (depth dropped there) cost the synthetic desk orbit 0.84 → 3.44 mm; together, 0.75 mm, and
+    /// (depth dropped there) cost the synthetic desk orbit 0.84 → 3.44 mm; together, 0.85 mm, and
     /// the sphere orbit with Kinect noise 28.7 → 3.9 mm.
     fn remapped_step(
         &self,
