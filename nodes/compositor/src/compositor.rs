@@ -15,7 +15,8 @@ use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
 use crate::tonemap::ToneMapper;
 use arlight_core::sh::{basis, ShCoeffs};
-use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Projection, Stage};
+use arlight_core::shading_input::check_shading_inputs;
+use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Stage};
 use arlight_illumination::{RadianceTransfer, SamplingPattern};
 use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
@@ -273,26 +274,8 @@ impl Compositor {
 
 /// Gr must be a valid perspective buffer with color; aux buffers must be valid.
 fn check_inputs(input: &CompositorInput) -> Result<&ColorImage, CompositorError> {
-    let gr = &input.gr;
-    let Projection::Perspective(k) = gr.projection else {
-        return Err(CompositorError::NotPerspective {
-            view: gr.view.clone(),
-        });
-    };
-    k.validate()?;
-    gr.validate().map_err(CompositorError::Gr)?;
-    let Some(color) = &gr.color else {
-        return Err(CompositorError::NoColor {
-            view: gr.view.clone(),
-        });
-    };
-    for (index, a) in input.aux.iter().enumerate() {
-        a.validate().map_err(|source| CompositorError::Aux {
-            index,
-            view: a.view.clone(),
-            source,
-        })?;
-    }
+    let needs = "differential rendering modulates the camera image";
+    let (_, color) = check_shading_inputs(&input.gr, &input.aux, needs)?;
     Ok(color)
 }
 

@@ -2,29 +2,14 @@
 //! frame. A light estimate with confidence 0 is not an error: the frame is still composited,
 //! under an ambient-only light (module [`crate::compositor`]), so a user gets a frame every time.
 use crate::config::InvalidParameter;
-use arlight_core::camera::IntrinsicsError;
-use arlight_core::gbuffer::GBufferError;
+use arlight_core::shading_input::ShadingInputError;
 use arlight_illumination::hull::HullError;
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CompositorError {
-    #[error("Gr: {0}")]
-    Gr(#[source] GBufferError),
-    #[error("Gr `{view}` must be the camera's perspective buffer, not an orthographic one")]
-    NotPerspective { view: String },
-    #[error(
-        "Gr `{view}` carries no color image Ic: differential rendering modulates the camera image"
-    )]
-    NoColor { view: String },
-    #[error("camera intrinsics of Gr: {0}")]
-    Intrinsics(#[from] IntrinsicsError),
-    #[error("auxiliary buffer #{index} (`{view}`): {source}")]
-    Aux {
-        index: usize,
-        view: String,
-        source: GBufferError,
-    },
+    #[error(transparent)]
+    Input(#[from] ShadingInputError),
     #[error("configuration: {0}")]
     Config(#[from] InvalidParameter),
     #[error("sampling directions: {0}")]

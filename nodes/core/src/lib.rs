@@ -24,6 +24,7 @@ pub mod light;
 pub mod pose;
 pub mod sh;
 pub mod sh_rotation;
+pub mod shading_input;
 pub mod stage;
 
 pub use camera::Intrinsics;

@@ -14,9 +14,12 @@ use crate::readout::dominant;
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
 use crate::temporal::TemporalFilter;
-use crate::transfer::{RadianceTransfer, TransferImage, TransferMode};
-use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
-use arlight_core::{GBuffer, Intrinsics, LightEstimate, Projection, Se3, Stage};
+use crate::transfer::{surface, RadianceTransfer, TransferImage, TransferMode};
+use arlight_core::sh::{
+    basis, fibonacci_sphere, irradiance_from_radiance, to_arcore_rgb, ShCoeffs,
+};
+use arlight_core::shading_input::check_shading_inputs;
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3, Stage};
 use glam::Vec3;
 use std::sync::Arc;
 use tracing::info_span;
@@ -139,9 +142,17 @@ impl LightEstimator {
             None => self.transfer.transfer_at(gr, aux, mode, &cells),
             Some(gpu) => gpu.transfer_at(gr, aux, mode, &cells)?,
         };
+        let world_from_view = gr.t_world_view.to_affine();
+        let (w, h) = (gr.depth.width(), gr.depth.height());
         let mut eq = NormalEquations::default();
         for (t, s) in t.iter().zip(&samples) {
-            eq.add_weighted_row(t, s.ic, s.weight);
+            let (u, v) = mode.grid_pixel(s.cell.0, s.cell.1, w, h);
+            let n = surface(gr, &world_from_view, u, v).map_or(Vec3::NAN, |x| x.n);
+            if is_open(t, n) {
+                eq.add_sample(t, n, s.ic, s.weight);
+            } else {
+                eq.add_weighted_row(t, s.ic, s.weight);
+            }
         }
         Ok(eq)
     }
@@ -193,7 +204,14 @@ fn light_estimate(
     let Some(s) = solution else {
         return empty;
     };
-    let Some(d) = dominant(config.readout, eq, &s.l[0], config.ambient, search) else {
+    let Some(d) = dominant(
+        config.readout,
+        eq,
+        &s.l[0],
+        config.ambient,
+        config.cosine,
+        search,
+    ) else {
         return LightEstimate {
             sh_world: s.l[0],
             ..empty
@@ -222,6 +240,17 @@ fn light_estimate(
     }
 }
 
+/// Whether transfer `t` of a surface with normal `n` is the open clamped cosine, no direction
+/// blocked ([`crate::transfer::RadianceTransfer::transfer_t`] starts from it and subtracts the
+/// blocked samples). Only such rows get the exact cosine ([`crate::normal_bins`]): an occluded
+/// row's blocked part is band-limited, and an exact open part beside it lit shadowed pixels
+/// (suite renders, true depth: clutter front_left 5.8° → 14.7° with every row corrected, 7.7°
+/// with open rows only).
+fn is_open(t: &ShCoeffs, n: Vec3) -> bool {
+    let open = irradiance_from_radiance(&basis(n));
+    n.is_finite() && t.iter().zip(&open).all(|(a, b)| (a - b).abs() < 1e-6)
+}
+
 /// Confidence in [0, 1]: the product of a fit term 1/(1 + (rel/0.3)²) with rel the RMS residual
 /// relative to the RMS intensity, a count term rows/(rows + min_samples), and a conditioning
 /// term rising from 0 at λmin/λmax = 10⁻⁶ to 1 at 10⁻² (bands 0–2). Never NaN.
@@ -240,25 +269,7 @@ pub fn confidence(s: &LightSolution, rows: f64, min_samples: u32) -> f32 {
 
 /// Gr must be a valid perspective buffer with color; aux buffers must be valid.
 fn check_inputs(gr: &GBuffer, aux: &[GBuffer]) -> Result<Intrinsics, IlluminationError> {
-    let Projection::Perspective(k) = gr.projection else {
-        return Err(IlluminationError::NotPerspective {
-            view: gr.view.clone(),
-        });
-    };
-    k.validate()?;
-    gr.validate().map_err(IlluminationError::Gr)?;
-    if gr.color.is_none() {
-        return Err(IlluminationError::NoColor {
-            view: gr.view.clone(),
-        });
-    }
-    for (index, a) in aux.iter().enumerate() {
-        a.validate().map_err(|source| IlluminationError::Aux {
-            index,
-            view: a.view.clone(),
-            source,
-        })?;
-    }
+    let (k, _) = check_shading_inputs(gr, aux, "the light fit needs the observed intensities")?;
     Ok(k)
 }
 

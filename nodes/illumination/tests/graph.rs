@@ -140,13 +140,14 @@ fn table() {
 
 /// At 320×240 (debug-build speed), measured: Mitsuba through the filter 14.1° / 15.0° (18.4° /
 /// 24.4° with the 0.1 s filter; before: 24.6° / 57.5°), the sphere through fusion and the filter
-/// with Kinect noise 19.5° / 23.1° (before: 32.8° / 35.3°). Fusion now tracks this orbit (yaw
+/// with Kinect noise 19.0° / 24.4° (before: 32.2° / 35.9°). Fusion now tracks this orbit (yaw
 /// error < 0.3° a frame; it had drifted to 46° — the photometric term's pyramid and
 /// `photometric_condition`), so what is left is Gr's normals: the same frames with Gr's depth
 /// but the true normals give 4.9°, with true depth 6.4°. Gr's normals are off by 3.9° median
 /// (p90 9.2°) on the sphere's Static pixels, 4.9° on the floor's (the volume's Nv), 21° on the
 /// sphere's few Dynamic ones; refitting Static normals from Gr's depth is worse (1 cm: 28.0°,
-/// 2 cm: 16.7° with the default's 19.5°). The bound is 21°.
+/// 2 cm: 16.7° with the default's 19.5°, both measured with `photometric_condition` 300). The
+/// bound is 21°.
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);

@@ -3,6 +3,7 @@
 mod common;
 
 use arlight_core::sh::basis;
+use arlight_core::shading_input::ShadingInputError;
 use arlight_core::{GBuffer, Image, LightEstimate, PixelSource, Projection, Se3, Stage};
 use arlight_illumination::{
     IlluminationConfig, IlluminationError, IlluminationInput, LightEstimator, TransferMode,
@@ -92,7 +93,13 @@ fn broken_buffers_are_errors_naming_the_part() {
         stamp: 0.0,
     };
     let err = stage.process(input(no_color, vec![])).unwrap_err();
-    assert!(matches!(err, IlluminationError::NoColor { .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            IlluminationError::Input(ShadingInputError::NoColor { .. })
+        ),
+        "{err}"
+    );
     let mut ortho = frame.gr.clone();
     ortho.projection = Projection::Orthographic {
         width: 160,
@@ -103,7 +110,9 @@ fn broken_buffers_are_errors_naming_the_part() {
     };
     assert!(matches!(
         stage.process(input(ortho, vec![])),
-        Err(IlluminationError::NotPerspective { .. })
+        Err(IlluminationError::Input(
+            ShadingInputError::NotPerspective { .. }
+        ))
     ));
     let mut aux = frame.gr.clone();
     aux.view = "top".into();
