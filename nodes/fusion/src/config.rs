@@ -4,7 +4,7 @@
 //!
 //! ```yaml
 //! fusion:
-//!   volume:      { resolution: 256, size_m: 2.0, centre: [0.0, 0.0, 0.9], truncation_voxels: 4.0, max_weight: 100.0 }
+//!   volume:      { resolution: 256, size_m: 2.0, centre: [0.0, 0.0, 0.9], truncation_voxels: 4.0, max_weight: 100.0, normal_step_voxels: 2.0 }
 //!   depth_range: { min: 0.2, max: 4.0 }
 //!   tracking:
 //!     iterations: [10, 5, 4]          # pyramid levels 0 (full size), 1, 2; run coarse to fine
@@ -53,6 +53,11 @@ pub struct VolumeConfig {
     /// Cap on the running-average weight: the volume keeps adapting to a changed scene after
     /// `max_weight` frames instead of freezing (KinectFusion's W_max).
     pub max_weight: f32,
+    /// Half-baseline in voxels of the TSDF gradient that gives the published Gv its normals
+    /// (module `raycast`, `smooth_normals`); tracking's model keeps one voxel. 2: the normals
+    /// Gr carries into the light fit (through the graph at 320×240, Kinect noise: sphere 19.0° →
+    /// 17.8°, the demo desk 15.3° → 11.5° median; tracking unchanged).
+    pub normal_step_voxels: f32,
 }
 
 impl Default for VolumeConfig {
@@ -63,6 +68,7 @@ impl Default for VolumeConfig {
             centre: [0.0, 0.0, 0.9],
             truncation_voxels: 4.0,
             max_weight: 100.0,
+            normal_step_voxels: 2.0,
         }
     }
 }
@@ -301,6 +307,14 @@ impl VolumeConfig {
             "volume.max_weight",
             self.max_weight,
             "weight cap must be finite and at least 1 (one frame)",
+        )?;
+        check(
+            self.normal_step_voxels.is_finite()
+                && self.normal_step_voxels >= 0.5
+                && self.normal_step_voxels < self.truncation_voxels,
+            "volume.normal_step_voxels",
+            self.normal_step_voxels,
+            "gradient step must be at least half a voxel and inside the truncation band",
         )
     }
 }
