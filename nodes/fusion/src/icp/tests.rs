@@ -21,9 +21,8 @@ fn three_orthogonal_planes_are_well_conditioned_and_one_is_not() {
     assert_eq!(free, 3, "x, y and the rotation about z are free");
 }
 
-#[test]
-fn a_wall_step_moves_only_along_its_normal() {
-    // The frame is 2 cm in front of the model wall: the step is −2 cm along z, nothing else.
+/// A 1 × 1 m wall at z = 1 m facing the camera, the frame's points 2 cm in front of it.
+fn wall_2cm_ahead() -> NormalEquations {
     let mut wall = NormalEquations::zero();
     for i in 0..20 {
         for j in 0..20 {
@@ -31,7 +30,13 @@ fn a_wall_step_moves_only_along_its_normal() {
             wall.add_pair(Vec3::new(a, b, 0.98), Vec3::new(a, b, 1.0), Vec3::Z);
         }
     }
-    let (xi, free, _) = wall.remapped_step(1e5, None).unwrap();
+    wall
+}
+
+#[test]
+fn a_wall_step_moves_only_along_its_normal() {
+    // The frame is 2 cm in front of the model wall: the step is −2 cm along z, nothing else.
+    let (xi, free, _) = wall_2cm_ahead().remapped_step(1e5, None).unwrap();
     assert_eq!(free, 3);
     for (i, x) in xi.iter().enumerate() {
         let want = if i == 5 { 0.02 } else { 0.0 };
@@ -43,13 +48,7 @@ fn a_wall_step_moves_only_along_its_normal() {
 fn colour_pins_a_free_direction_and_leaves_the_constrained_ones_to_depth() {
     // The wall of the test above, and a photometric system that sees a 1 cm slide along x
     // (a free direction of the wall) and, wrongly, a 5 cm step along z (which depth fixes).
-    let mut wall = NormalEquations::zero();
-    for i in 0..20 {
-        for j in 0..20 {
-            let (a, b) = (i as f32 * 0.05 - 0.5, j as f32 * 0.05 - 0.5);
-            wall.add_pair(Vec3::new(a, b, 0.98), Vec3::new(a, b, 1.0), Vec3::Z);
-        }
-    }
+    let wall = wall_2cm_ahead();
     let mut photo = NormalEquations::zero();
     for _ in 0..100 {
         photo.add_row(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], -0.01, 1.0);
