@@ -4,6 +4,7 @@ mod common;
 
 use arlight_core::{GBuffer, Se3};
 use arlight_fusion::config::AuxConfig;
+use arlight_fusion::raycast::smooth_normals;
 use arlight_fusion::{
     aux_views, EmptySpace, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
 };
@@ -97,9 +98,8 @@ fn raycast_depth_matches_the_true_depth() {
     assert!((5.0..=10.01).contains(&max_w), "max weight {max_w}");
 }
 
-#[test]
-fn floor_normals_point_up() {
-    let (gv, truth) = camera_raycast();
+/// Angles (degrees) between the world up and the floor's normals in `normals` (Gv's pixels).
+fn floor_angles(gv: &GBuffer, truth: &Frame, normals: &arlight_core::Image<Vec3>) -> Vec<f32> {
     let r = truth.t_world_camera.to_affine().matrix3;
     let mut angles = Vec::new();
     for v in 0..gv.depth.height() {
@@ -109,11 +109,18 @@ fn floor_normals_point_up() {
             };
             // The floor, away from the box standing on it and the table legs.
             if p.z.abs() < 0.01 && p.x < 0.3 && p.x.abs() < 0.9 && p.y.abs() < 0.9 {
-                let n = r * *gv.normals.get(u, v);
+                let n = r * *normals.get(u, v);
                 angles.push(n.dot(Vec3::Z).clamp(-1.0, 1.0).acos().to_degrees());
             }
         }
     }
+    angles
+}
+
+#[test]
+fn floor_normals_point_up() {
+    let (gv, truth) = camera_raycast();
+    let angles = floor_angles(gv, truth, &gv.normals);
     let (median, p95) = (
         percentile(angles.clone(), 0.5),
         percentile(angles.clone(), 0.95),
@@ -124,6 +131,21 @@ fn floor_normals_point_up() {
     );
     assert!(angles.len() > 2000, "{}", angles.len());
     assert!(median < 2.0 && p95 < 4.0, "median {median}° p95 {p95}°");
+}
+
+/// `volume.normal_step_voxels`' normals: the two-voxel gradient at Gv's hits points the floor up
+/// better than the model's one-voxel normals (measured: median 1.11° → 0.63°), and pixels
+/// without a hit keep no normal.
+#[test]
+fn two_voxel_normals_point_the_floor_up_better() {
+    let (gv, truth) = camera_raycast();
+    let wide = smooth_normals(fused(), gv, 2.0);
+    let one = percentile(floor_angles(gv, truth, &gv.normals), 0.5);
+    let two = percentile(floor_angles(gv, truth, &wide), 0.5);
+    eprintln!("floor normals, median: one voxel {one:.2}°, two voxels {two:.2}°");
+    assert!(two < 0.8 * one, "one voxel {one}°, two {two}°");
+    let holes = gv.depth.as_slice().iter().zip(wide.as_slice());
+    assert!(holes.filter(|(z, _)| z.is_nan()).all(|(_, n)| n.is_nan()));
 }
 
 #[test]
