@@ -61,9 +61,9 @@ impl IntensityPyramid {
     }
 }
 
-/// Rec. 601 luma of the sRGB values, 0–1.
+/// Rec. 601 luma of the sRGB values ([`arlight_core::image::luma`]), 0–1.
 fn luma(color: &ColorImage) -> Image<f32> {
-    color.map(|&[r, g, b]| (0.299 * r as f32 + 0.587 * g as f32 + 0.114 * b as f32) / 255.0)
+    color.map(|&rgb| arlight_core::image::luma(rgb) / 255.0)
 }
 
 /// The 2×2 mean (the last row or column of an odd size is dropped, as `half_size` does).

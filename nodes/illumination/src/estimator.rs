@@ -10,7 +10,7 @@ use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
-use crate::readout::dominant;
+use crate::readout::{dominant, Cosine};
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
 use crate::temporal::TemporalFilter;
@@ -142,16 +142,23 @@ impl LightEstimator {
             None => self.transfer.transfer_at(gr, aux, mode, &cells),
             Some(gpu) => gpu.transfer_at(gr, aux, mode, &cells)?,
         };
+        let mut eq = NormalEquations::default();
+        // Per-normal sums only where a readout reads them (`cosine: exact`): with `sh` they would
+        // be a 1152-bin allocation and a walk of the bins per frame for nothing.
+        let exact = self.config.cosine == Cosine::Exact;
         let world_from_view = gr.t_world_view.to_affine();
         let (w, h) = (gr.depth.width(), gr.depth.height());
-        let mut eq = NormalEquations::default();
         for (t, s) in t.iter().zip(&samples) {
-            let (u, v) = mode.grid_pixel(s.cell.0, s.cell.1, w, h);
-            let n = surface(gr, &world_from_view, u, v).map_or(Vec3::NAN, |x| x.n);
-            if is_open(t, n) {
-                eq.add_sample(t, n, s.ic, s.weight);
-            } else {
-                eq.add_weighted_row(t, s.ic, s.weight);
+            let n = exact
+                .then(|| {
+                    let (u, v) = mode.grid_pixel(s.cell.0, s.cell.1, w, h);
+                    surface(gr, &world_from_view, u, v).map(|x| x.n)
+                })
+                .flatten()
+                .filter(|&n| is_open(t, n));
+            match n {
+                Some(n) => eq.add_sample(t, n, s.ic, s.weight),
+                None => eq.add_weighted_row(t, s.ic, s.weight),
             }
         }
         Ok(eq)
