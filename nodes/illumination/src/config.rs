@@ -13,8 +13,12 @@
 //!   bias: 0.03                # metres; sj must be this far in front of yj to occlude
 //!   max_edge: 0.005           # relative second difference of 1/z that marks a depth edge
 //!   normal_radius: 0.01       # metres, baseline of normals and edge test (0 = Gr's normals)
+//!   plane_distance: 0.01      # metres at 1 m: pixels on a dominant plane take its normal (0 = off)
+//!   plane_angle_deg: 40.0     # largest angle between a pixel's normal and its plane's
+//!   plane_min_share: 0.05     # smallest share of Gr's points a plane must hold
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
+//!   balance_fill: 0.0         # normal bins with this share of the largest one's weight count equally (0 = all)
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   cosine: sh                # sh | exact: the directional term's clamped cosine
@@ -53,12 +57,20 @@ pub struct IlluminationConfig {
     pub max_samples: u32,
     /// Frames with fewer usable samples get confidence 0.
     pub min_samples: u32,
+    /// Metres at 1 m depth (× z² beyond): how far from a dominant plane a pixel may lie and
+    /// still take the plane's normal (module `planes`); 0 = no planes.
+    pub plane_distance: f32,
+    /// Largest angle between a pixel's normal and the plane it snaps to.
+    pub plane_angle_deg: f32,
+    /// Smallest share of Gr's points a dominant plane must hold.
+    pub plane_min_share: f32,
     /// Only pixels the depth filter marked Static (volume geometry, fused normals).
     pub static_only: bool,
     /// Relative weight of a Static row to a Dynamic one (module `selection`); 1 = no preference.
     pub static_weight: f32,
-    /// Weight rows so every normal direction counts equally (module `selection`).
-    pub balance_normals: bool,
+    /// Share of the largest normal bin's weight from which a bin counts as much as the largest
+    /// (module `selection`): 0 = every normal direction equal, 1 = no balancing.
+    pub balance_fill: f32,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
     pub saturated: u8,
     /// 8-bit value every channel must exceed (black pixels carry no shading either).
@@ -108,9 +120,12 @@ impl Default for IlluminationConfig {
             use_aux: true,
             max_samples: 2000,
             min_samples: 32,
+            plane_distance: 0.01,
+            plane_angle_deg: 40.0,
+            plane_min_share: 0.05,
             static_only: false,
             static_weight: 4.0,
-            balance_normals: true,
+            balance_fill: 0.0,
             saturated: 250,
             black: 3,
             max_view_angle_deg: 75.0,
@@ -217,10 +232,34 @@ impl IlluminationConfig {
             "a relative weight, finite and positive (1 = no preference)",
         )?;
         check(
+            (0.0..=1.0).contains(&self.balance_fill),
+            "balance_fill",
+            self.balance_fill,
+            "a share of the largest bin's weight in [0, 1]",
+        )?;
+        check(
             self.normal_radius.is_finite() && self.normal_radius >= 0.0,
             "normal_radius",
             self.normal_radius,
             "a radius in metres, finite and not negative (0 = Gr's normals)",
+        )?;
+        check(
+            self.plane_distance.is_finite() && self.plane_distance >= 0.0,
+            "plane_distance",
+            self.plane_distance,
+            "metres, finite and not negative (0 = no planes)",
+        )?;
+        check(
+            self.plane_angle_deg > 0.0 && self.plane_angle_deg < 90.0,
+            "plane_angle_deg",
+            self.plane_angle_deg,
+            "an angle in degrees in (0, 90)",
+        )?;
+        check(
+            self.plane_min_share > 0.0 && self.plane_min_share <= 1.0,
+            "plane_min_share",
+            self.plane_min_share,
+            "a share of Gr's points in (0, 1]",
         )?;
         check(
             self.time_constant.is_finite() && self.time_constant >= 0.0,
@@ -274,7 +313,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 13] = [
+        let cases: [(&str, Spoil); 17] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -284,7 +323,11 @@ mod tests {
             ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
             ("max_edge", |c| c.max_edge = -1.0),
             ("static_weight", |c| c.static_weight = 0.0),
+            ("balance_fill", |c| c.balance_fill = 1.5),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
+            ("plane_distance", |c| c.plane_distance = -0.01),
+            ("plane_angle_deg", |c| c.plane_angle_deg = 90.0),
+            ("plane_min_share", |c| c.plane_min_share = 0.0),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("restart_share", |c| c.restart_share = 1.5),
             ("regularization", |c| c.regularization = -1e-3),

@@ -10,6 +10,7 @@ use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
+use crate::planes::{snap_to_planes, PlaneBounds};
 use crate::readout::{dominant, Cosine};
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
@@ -121,10 +122,22 @@ impl LightEstimator {
     ) -> Result<NormalEquations, IlluminationError> {
         let intrinsics = check_inputs(gr, aux)?;
         let refit;
-        let gr = if self.config.normal_radius > 0.0 {
+        let c = &self.config;
+        let gr = if c.normal_radius > 0.0 || c.plane_distance > 0.0 {
             let _span = info_span!("fit_normals").entered();
+            let normals = fit_normals(gr, &intrinsics, c.normal_radius);
+            let normals = if c.plane_distance > 0.0 {
+                let bounds = PlaneBounds {
+                    distance: c.plane_distance,
+                    max_angle_deg: c.plane_angle_deg,
+                    min_share: c.plane_min_share,
+                };
+                snap_to_planes(&gr.depth, &normals, &intrinsics, &bounds, c.seed)
+            } else {
+                normals
+            };
             refit = GBuffer {
-                normals: fit_normals(gr, &intrinsics, self.config.normal_radius),
+                normals,
                 ..gr.clone()
             };
             &refit

@@ -7,6 +7,7 @@
 //! - [`directions`]: the N jittered directions ωj, their SH weights, χ (eq 9), per-block offsets.
 //! - [`hull`]: the spherical Delaunay triangulation Ψ of eq 9 (convex hull of the directions).
 //! - [`normals`]: normals and edge test at a metric baseline (Gr's per-frame normals are noisy).
+//! - [`planes`]: Gr's dominant planes; pixels on one take its normal.
 //! - [`visibility`]: K(x, ωj) (eq 8) and the depth test against Gr and the auxiliary buffers.
 //! - [`transfer`]: the transfer vectors T(x) (eqs 6–7), Full and Fast (OursFast) modes.
 //! - `gpu` (private): with `backend: wgpu`, T's WGSL twin (`shaders/illumination/transfer.wgsl`),
@@ -26,6 +27,7 @@ mod gpu;
 pub mod hull;
 pub mod normal_bins;
 pub mod normals;
+pub mod planes;
 pub mod random;
 pub mod readout;
 pub mod selection;

@@ -9,8 +9,13 @@
 //! light and shadows, none of which a distant light explains. Left alone they outvote the few
 //! pixels (a sphere, a box side) that actually constrain the direction. So candidates are binned
 //! by normal, each bin gets an equal share of the M rows (water-filling: small bins keep all), and
-//! with `balance_normals` every bin's rows are weighted to equal total weight. Within a bin the
-//! rows are spread evenly over the image in scan order.
+//! every bin holding at least `balance_fill` of the largest bin's weight is weighted to the same
+//! total (`balance_fill` 0, the default: every bin). Within a bin the rows are spread evenly over
+//! the image in scan order. `balance_fill` 0.25 stops the few pixels that noise spills from a
+//! plane into other bins from being weighted up to a bin's share: through the graph at 320×240
+//! it takes the Kinect desk from 27.7° to 11.7° (lamp right) and 17.6° to 8.6° (left), but
+//! Mitsuba's desk with true depth from 11.1° to 15.9° (160×120) and Fast mode from 8.3° to 20.9°
+//! (320×240), where most bins hold few rows: measured, not the default.
 //!
 //! Static preference (ours): a Static pixel is the volume's surface with the volume's fused
 //! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
@@ -93,11 +98,7 @@ pub fn select_samples(
     for (bin, sample) in candidates {
         by_normal[bin].push(sample);
     }
-    balance(
-        by_normal,
-        config.max_samples as usize,
-        config.balance_normals,
-    )
+    balance(by_normal, config.max_samples as usize, config.balance_fill)
 }
 
 /// The index of the direction in `bins` closest to `n`.
@@ -108,9 +109,11 @@ fn nearest(bins: &[Vec3], n: Vec3) -> usize {
 }
 
 /// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
-/// the rest on); with `weighted`, each bin's rows share an equal total weight, in proportion to
-/// their own weights (Static rows count `static_weight` times a Dynamic one).
-fn balance(bins: Vec<Vec<Sample>>, max: usize, weighted: bool) -> Vec<Sample> {
+/// the rest on); each bin holding at least `fill` of the largest bin's weight gets an equal total
+/// weight, a lighter one weighs its rows as much as the full ones' (`fill` 0: every bin equal,
+/// 1: no balancing beyond the quota). Rows share their bin's weight in proportion to their own
+/// (Static rows count `static_weight` times a Dynamic one).
+fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
     let mut sizes: Vec<usize> = bins.iter().map(Vec::len).filter(|&n| n > 0).collect();
     sizes.sort_unstable();
     let (mut quota, mut left, mut open) = (usize::MAX, max, sizes.len());
@@ -130,11 +133,13 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, weighted: bool) -> Vec<Sample> {
         .collect();
     let total: usize = kept.iter().map(Vec::len).sum();
     let per_bin = total as f32 / kept.len().max(1) as f32;
+    let weight_of = |b: &[Sample]| b.iter().map(|s| s.weight).sum::<f32>();
+    let full = fill * kept.iter().map(|b| weight_of(b)).fold(0.0, f32::max);
     kept.into_iter()
         .flat_map(|b| {
-            let total: f32 = b.iter().map(|s| s.weight).sum();
-            let w = if weighted && total > 0.0 {
-                per_bin / total
+            let total = weight_of(&b);
+            let w = if total > 0.0 {
+                per_bin / total.max(full)
             } else {
                 1.0
             };

@@ -120,8 +120,8 @@ fn contradictions() {
 
 /// The clutter scene rendered under two lamps (true depth and poses, 320×240, 24 frames: about
 /// 13 s in release): the default filter (5 s world-space history with restarts) against the
-/// previous 0.1 s one. Measured (median / p90 °): left 4.8 / 6.5 (before 6.3 / 12.9),
-/// front_left 5.5 / 7.9 (before 7.0 / 15.3).
+/// previous 0.1 s one. Measured (median / p90 °): left 2.1 / 4.7 (before 4.2 / 13.6),
+/// front_left 5.4 / 7.6 (before 6.7 / 16.2); without module `planes` left was 4.8 / 6.5.
 #[test]
 fn a_long_history_beats_the_previous_filter() {
     let before = IlluminationConfig {
@@ -129,7 +129,7 @@ fn a_long_history_beats_the_previous_filter() {
         restart_share: 0.0,
         ..Default::default()
     };
-    for (scene, lamp, goal) in [("clutter", "left", 5.5), ("clutter", "front_left", 6.0)] {
+    for (scene, lamp, goal) in [("clutter", "left", 4.0), ("clutter", "front_left", 6.0)] {
         let frames: Vec<_> = synthetic_frames(scene, lamp, 24, 1, DepthNoise::None)
             .iter()
             .map(|f| f.perfect())

@@ -80,10 +80,11 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
 }
 
 /// The settings before module `normals`: ±1-pixel normals and edges, max_edge 0.02, 1 cm bias,
-/// no Static preference, a 0.1 s filter without restarts.
+/// no Static preference, a 0.1 s filter without restarts, no planes.
 fn before() -> IlluminationConfig {
     IlluminationConfig {
         normal_radius: 0.0,
+        plane_distance: 0.0,
         max_edge: 0.02,
         bias: 0.01,
         static_weight: 1.0,
@@ -138,23 +139,18 @@ fn table() {
     }
 }
 
-/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 14.1° / 15.0° (18.4° /
-/// 24.4° with the 0.1 s filter; before: 24.6° / 57.5°), the sphere through fusion and the filter
-/// with Kinect noise 19.0° / 24.4° (before: 32.2° / 35.9°). Fusion now tracks this orbit (yaw
-/// error < 0.3° a frame; it had drifted to 46° — the photometric term's pyramid and
-/// `photometric_condition`), so what is left is Gr's normals: the same frames with Gr's depth
-/// but the true normals give 4.9°, with true depth 6.4°. Gr's normals are off by 3.9° median
-/// (p90 9.2°) on the sphere's Static pixels, 4.9° on the floor's (the volume's Nv), 21° on the
-/// sphere's few Dynamic ones; refitting Static normals from Gr's depth is worse (1 cm: 28.0°,
-/// 2 cm: 16.7° with the default's 19.5°, both measured with `photometric_condition` 300). The
-/// bound is 21°.
+/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 7.5° / 8.1° (before:
+/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 3.9° / 4.7°
+/// (before: 32.2° / 35.9°), under the 6°. Until module `planes` these were 14.1° and
+/// 19.0°: what was left on the sphere was Gr's floor normals (the volume's Nv, 5° median off;
+/// the same frames with the true floor normals gave 8.7°), now snapped to the floor plane's.
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
     let default = IlluminationConfig::default();
-    for (name, frames, goal) in [("mitsuba filter", mitsuba, 16.0), ("sphere", sphere, 21.0)] {
+    for (name, frames, goal) in [("mitsuba filter", mitsuba, 10.0), ("sphere", sphere, 6.0)] {
         let (median, p90) = summary(&frames, default);
         let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");
