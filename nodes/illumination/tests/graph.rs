@@ -8,23 +8,22 @@
 //!
 //! | variant                | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
 //! |------------------------|------------------|------------------|--------------------|------------------|----------------|
-//! | default                | 13.3 / 14.0      | 9.4 / 10.3       | 15.9 / 16.3        | 15.8 / 16.0      | 9.5 / 10.3     |
-//! | band1 readout (paper)  | 54.0 / 56.6      | 52.9 / 54.0      | 52.7 / 64.4        | 37.7 / 42.5      | 46.4 / 49.8    |
-//! | 0.1 s filter           | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 16.0 / 16.9      | 9.8 / 12.1     |
-//! | before                 | 11.2 / 20.5      | 8.0 / 9.2        | 24.1 / 53.0        | 27.2 / 29.4      | 45.1 / 61.9    |
-//! | + normal_radius 1 cm   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 21.2 / 22.7      | 39.1 / 54.3    |
-//! | + max_edge 0.005       | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 17.4 / 18.2      | 16.3 / 26.5    |
-//! | + bias 3 cm            | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 17.1 / 17.8      | 12.3 / 21.8    |
+//! | default                | 11.1 / 12.2      | 7.6 / 8.1        | 12.2 / 13.1        | 8.0 / 8.5        | 5.4 / 7.6      |
+//! | band1 readout (paper)  | 57.2 / 58.2      | 53.8 / 54.2      | 53.4 / 60.1        | 42.1 / 46.7      | 50.8 / 60.9    |
+//! | no planes              | 13.3 / 14.0      | 9.4 / 10.3       | 15.9 / 16.3        | 17.3 / 17.7      | 11.4 / 12.4    |
+//! | 0.1 s filter           | 10.6 / 12.2      | 9.2 / 12.6       | 12.2 / 14.5        | 8.3 / 11.5       | 7.0 / 11.8     |
+//! | before                 | 11.2 / 20.5      | 8.0 / 9.2        | 24.1 / 53.0        | 33.5 / 39.1      | 44.7 / 55.3    |
+//! | + normal_radius 1 cm   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 27.1 / 30.8      | 39.4 / 49.6    |
+//! | + max_edge 0.005       | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 19.3 / 20.7      | 24.7 / 28.9    |
+//! | + bias 3 cm            | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 18.8 / 20.7      | 18.4 / 23.4    |
 //!
 //! (default = the last row + static_weight 4 + the 5 s filter with restarts of module
-//! `temporal`; "0.1 s filter" = the previous default, τ = 0.1 s without restarts; "before" =
-//! ±1-pixel normals and edges, max_edge 0.02, bias 1 cm, no Static preference, the 0.1 s filter.)
+//! `temporal` + the plane normals of module `planes`; "0.1 s filter" = τ = 0.1 s without
+//! restarts; "before" = ±1-pixel normals and edges, max_edge 0.02, bias 1 cm, no Static
+//! preference, the 0.1 s filter, no planes.)
 //!
-//! Resolution itself costs nothing (true depth: 8.0° at 640 vs 11.2° at 160). What is left on
-//! the sphere is the depth filter's: with true depth the sphere gives 5.8° / 7.1°, through the
-//! filter alone (no noise) 20.8°, and 10.4° with D″'s intensity term off (λI = 255, D‴ off):
-//! eq 4 selects depths by intensity, and on a shaded sphere intensity is the light's own
-//! gradient, so it bends the geometry toward the light's isophotes.
+//! Resolution itself costs little (true depth: 7.6° at 640 vs 11.1° at 160). What was left on
+//! the sphere until module `planes` was Gr's floor normals (see the test below).
 mod common;
 
 use arlight_illumination::{IlluminationConfig, Readout};
@@ -61,6 +60,13 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
             "band1 readout",
             IlluminationConfig {
                 readout: Readout::Band1,
+                ..base
+            },
+        ),
+        (
+            "no planes",
+            IlluminationConfig {
+                plane_distance: 0.0,
                 ..base
             },
         ),
