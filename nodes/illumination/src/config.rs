@@ -18,7 +18,7 @@
 //!   plane_min_share: 0.05     # smallest share of Gr's points a plane must hold
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
-//!   balance_fill: 0.0         # normal bins with this share of the largest one's weight count equally (0 = all)
+//!   balance_fill: 0.0         # normal bins with this share of the largest one's rows count equally (0 = all)
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   cosine: sh                # sh | exact: the directional term's clamped cosine
@@ -68,7 +68,7 @@ pub struct IlluminationConfig {
     pub static_only: bool,
     /// Relative weight of a Static row to a Dynamic one (module `selection`); 1 = no preference.
     pub static_weight: f32,
-    /// Share of the largest normal bin's weight from which a bin counts as much as the largest
+    /// Share of the largest normal bin's rows from which a bin counts as much as the largest
     /// (module `selection`): 0 = every normal direction equal, 1 = no balancing.
     pub balance_fill: f32,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
@@ -235,7 +235,7 @@ impl IlluminationConfig {
             (0.0..=1.0).contains(&self.balance_fill),
             "balance_fill",
             self.balance_fill,
-            "a share of the largest bin's weight in [0, 1]",
+            "a share of the largest bin's rows in [0, 1]",
         )?;
         check(
             self.normal_radius.is_finite() && self.normal_radius >= 0.0,

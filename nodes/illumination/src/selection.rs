@@ -9,7 +9,7 @@
 //! light and shadows, none of which a distant light explains. Left alone they outvote the few
 //! pixels (a sphere, a box side) that actually constrain the direction. So candidates are binned
 //! by normal, each bin gets an equal share of the M rows (water-filling: small bins keep all), and
-//! every bin holding at least `balance_fill` of the largest bin's weight is weighted to the same
+//! every bin holding at least `balance_fill` of the largest bin's rows is weighted to the same
 //! total (`balance_fill` 0, the default: every bin). Within a bin the rows are spread evenly over
 //! the image in scan order. `balance_fill` 0.25 stops the few pixels that noise spills from a
 //! plane into other bins from being weighted up to a bin's share: through the graph at 320×240
@@ -19,9 +19,14 @@
 //!
 //! Static preference (ours): a Static pixel is the volume's surface with the volume's fused
 //! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
-//! image's isophotes (module [`crate::normals`]). Within a bin a Static row weighs
-//! `static_weight` times a Dynamic one (4: Kinect desk through the graph 12.3° / 21.8° →
-//! 9.8° / 12.1°, sphere 17.1° / 17.8° → 16.0° / 16.9°; scenes without Static pixels unchanged).
+//! image's isophotes (module [`crate::normals`]). A Static row weighs `static_weight` times a
+//! Dynamic one, within its bin and across bins: a bin of Dynamic rows only gets 1/`static_weight`
+//! of a Static bin's share. Within bins only, as before, the noisy normals of Dynamic pixels (a
+//! floor beyond the volume, object rims) filled bins no Static pixel reached, each with a full
+//! share: across bins too, through the graph at 320×240 (Kinect noise, median °), desk right
+//! 28.0 → 22.6, left 17.6 → 14.4, front_left 10.0 → 5.7, clutter right 28.2 → 23.6,
+//! plant_leaves_view left 27.9 → 23.6, sphere 3.9 → 4.1; frames without Static pixels (no volume
+//! yet) or with no Dynamic ones (true depth) are unchanged.
 use crate::config::IlluminationConfig;
 use crate::normals::baseline_px;
 use crate::solve::CHANNELS;
@@ -109,10 +114,11 @@ fn nearest(bins: &[Vec3], n: Vec3) -> usize {
 }
 
 /// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
-/// the rest on); each bin holding at least `fill` of the largest bin's weight gets an equal total
-/// weight, a lighter one weighs its rows as much as the full ones' (`fill` 0: every bin equal,
-/// 1: no balancing beyond the quota). Rows share their bin's weight in proportion to their own
-/// (Static rows count `static_weight` times a Dynamic one).
+/// the rest on); each bin holding at least `fill` of the largest bin's rows gets an equal share,
+/// a smaller one weighs its rows as much as the full ones' (`fill` 0: every bin equal, 1: no
+/// balancing beyond the quota). A bin's share is scaled by its rows' weights against the heaviest
+/// (Static rows count `static_weight` times a Dynamic one, in their bin and across bins), and
+/// the frame's rows keep mean weight 1.
 fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
     let mut sizes: Vec<usize> = bins.iter().map(Vec::len).filter(|&n| n > 0).collect();
     sizes.sort_unstable();
@@ -131,22 +137,34 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
         .filter(|b| !b.is_empty())
         .map(|b| spread(b, quota))
         .collect();
-    let total: usize = kept.iter().map(Vec::len).sum();
-    let per_bin = total as f32 / kept.len().max(1) as f32;
-    let weight_of = |b: &[Sample]| b.iter().map(|s| s.weight).sum::<f32>();
-    let full = fill * kept.iter().map(|b| weight_of(b)).fold(0.0, f32::max);
-    kept.into_iter()
+    let rows: usize = kept.iter().map(Vec::len).sum();
+    let per_bin = rows as f32 / kept.len().max(1) as f32;
+    // A bin's share is per_bin when every row in it is of the heaviest kind (Static), less in
+    // proportion to its lighter rows: the Static preference holds across bins, not only within.
+    let heaviest = kept.iter().flatten().map(|s| s.weight).fold(0.0, f32::max);
+    let capacity = |b: &[Sample]| b.len() as f32 * heaviest;
+    let full = fill * kept.iter().map(|b| capacity(b)).fold(0.0, f32::max);
+    let weighted: Vec<Sample> = kept
+        .into_iter()
         .flat_map(|b| {
-            let total = weight_of(&b);
-            let w = if total > 0.0 {
-                per_bin / total.max(full)
-            } else {
-                1.0
-            };
+            let w = per_bin / capacity(&b).max(full);
             b.into_iter().map(move |s| Sample {
                 weight: w * s.weight,
                 ..s
             })
+        })
+        .collect();
+    let sum: f32 = weighted.iter().map(|s| s.weight).sum();
+    let mean_one = if sum > 0.0 {
+        weighted.len() as f32 / sum
+    } else {
+        1.0
+    };
+    weighted
+        .into_iter()
+        .map(|s| Sample {
+            weight: s.weight * mean_one,
+            ..s
         })
         .collect()
 }
@@ -276,6 +294,39 @@ mod tests {
             (mean - 1.0).abs() < 1e-5,
             "one bin keeps mean weight 1: {mean}"
         );
+    }
+
+    #[test]
+    fn a_bin_of_dynamic_rows_gets_a_static_weight_share_less() {
+        // Two normals, each on half the image: the left half Static, the right half Dynamic and
+        // tilted. Equal row counts, so with no preference the two bins would weigh the same.
+        let (mut gr, k) = plane(8, 8);
+        let tilted = Vec3::new(0.5, 0.0, -1.0).normalize();
+        for v in 0..8 {
+            for u in 4..8 {
+                gr.source.as_mut().unwrap().set(u, v, PixelSource::Dynamic);
+                gr.normals.set(u, v, tilted);
+            }
+        }
+        let config = IlluminationConfig {
+            max_edge: 1.0,
+            ..Default::default()
+        };
+        let s = select_samples(&gr, &k, TransferMode::Full, &config);
+        let share = |dynamic: bool| {
+            s.iter()
+                .filter(|s| (s.cell.0 >= 4) == dynamic)
+                .map(|s| s.weight)
+                .sum::<f32>()
+        };
+        let (fixed, moving) = (share(false), share(true));
+        assert!(fixed > 0.0 && moving > 0.0);
+        assert!(
+            (fixed / moving - config.static_weight).abs() < 1e-3,
+            "{fixed} / {moving}"
+        );
+        let mean = (fixed + moving) / s.len() as f32;
+        assert!((mean - 1.0).abs() < 1e-5, "{mean}");
     }
 
     #[test]
