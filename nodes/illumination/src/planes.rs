@@ -70,31 +70,36 @@ pub fn detect_planes(points: &[(Vec3, Vec3)], bounds: &PlaneBounds, seed: u64) -
     let mut remaining: Vec<(Vec3, Vec3)> = points.to_vec();
     let mut planes = Vec::new();
     while planes.len() < MAX_PLANES && remaining.len() >= min_count {
-        let inliers = |plane: &Plane, of: &[(Vec3, Vec3)]| -> Vec<(Vec3, Vec3)> {
-            of.iter()
+        let on = |plane: &Plane, points: &[(Vec3, Vec3)]| {
+            points
+                .iter()
                 .copied()
                 .filter(|&(x, n)| bounds.holds(plane, x, n))
-                .collect()
+                .collect::<Vec<_>>()
         };
-        let best = (0..HYPOTHESES)
-            .map(|_| {
-                let i = (rng.next_u64() % remaining.len() as u64) as usize;
-                let (x, n) = remaining[i];
-                Plane {
-                    normal: n,
-                    offset: n.dot(x),
-                }
-            })
-            .max_by_key(|p| inliers(p, &remaining).len());
-        let Some(mut plane) = best else { break };
+        let count = |plane: &Plane| {
+            remaining
+                .iter()
+                .filter(|&&(x, n)| bounds.holds(plane, x, n))
+                .count()
+        };
+        let seeds = (0..HYPOTHESES).map(|_| {
+            let (x, n) = remaining[(rng.next_u64() % remaining.len() as u64) as usize];
+            Plane {
+                normal: n,
+                offset: n.dot(x),
+            }
+        });
+        let Some(mut plane) = seeds.max_by_key(count) else {
+            break;
+        };
         for _ in 0..2 {
-            match least_squares_plane(&inliers(&plane, &remaining), plane.normal) {
+            match least_squares_plane(&on(&plane, &remaining), plane.normal) {
                 Some(refined) => plane = refined,
                 None => break,
             }
         }
-        let on = inliers(&plane, &remaining);
-        if on.len() < min_count {
+        if count(&plane) < min_count {
             break;
         }
         remaining.retain(|&(x, n)| !bounds.holds(&plane, x, n));
