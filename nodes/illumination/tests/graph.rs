@@ -146,8 +146,9 @@ fn table() {
 }
 
 /// At 320×240 (debug-build speed), measured: Mitsuba through the filter 7.5° / 8.1° (before:
-/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 3.9° / 4.7°
-/// (before: 32.2° / 35.9°), under the 6°. Until module `planes` these were 14.1° and
+/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 4.1° / 4.2°
+/// (before: 32.2° / 35.9°), under the 6° (3.9° / 4.7° before the Static preference
+/// held across normal bins, module `selection`). Until module `planes` these were 14.1° and
 /// 19.0°: what was left on the sphere was Gr's floor normals (the volume's Nv, 5° median off;
 /// the same frames with the true floor normals gave 8.7°), now snapped to the floor plane's.
 #[test]
