@@ -148,7 +148,8 @@ fn table() {
 /// At 320×240 (debug-build speed), measured: Mitsuba through the filter 7.5° / 8.1° (before:
 /// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 4.1° / 4.2°
 /// (before: 32.2° / 35.9°), under the 6° (3.9° / 4.7° before the Static preference
-/// held across normal bins, module `selection`). Until module `planes` these were 14.1° and
+/// held across normal bins, module `selection`); the desk (front_left lamp) likewise 5.7° / 6.7°
+/// (before: 38.6° / 52.4°), under the 12°. Until module `planes` these were 14.1° and
 /// 19.0°: what was left on the sphere was Gr's floor normals (the volume's Nv, 5° median off;
 /// the same frames with the true floor normals gave 8.7°), now snapped to the floor plane's.
 #[test]
@@ -156,8 +157,14 @@ fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);
     let sphere = synthetic_frames("sphere", "front_left", 30, 1, DepthNoise::Kinect);
     let sphere = through_graph(&sphere, true);
+    let desk = synthetic_frames("desk", "front_left", 30, 1, DepthNoise::Kinect);
+    let desk = through_graph(&desk, true);
     let default = IlluminationConfig::default();
-    for (name, frames, goal) in [("mitsuba filter", mitsuba, 10.0), ("sphere", sphere, 6.0)] {
+    for (name, frames, goal) in [
+        ("mitsuba filter", mitsuba, 10.0),
+        ("sphere", sphere, 6.0),
+        ("desk", desk, 12.0),
+    ] {
         let (median, p90) = summary(&frames, default);
         let (was, was_p90) = summary(&frames, before());
         eprintln!("{name}: {median:.1} / {p90:.1} (before: {was:.1} / {was_p90:.1})");

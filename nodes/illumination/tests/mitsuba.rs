@@ -150,5 +150,6 @@ fn default_stage_meets_the_desk_goal() {
     }
     let (median, p90) = (quantile(&errs, 0.5), quantile(&errs, 0.9));
     eprintln!("default stage: median {median:.1}°, p90 {p90:.1}°");
-    assert!(median < 15.0, "median {median}° (p90 {p90}°)");
+    // Measured 11.1° / 12.2° (13.3° / 14.0° before module `planes`): the desk goal.
+    assert!(median < 12.0, "median {median}° (p90 {p90}°)");
 }
