@@ -8,17 +8,17 @@
 //!
 //! | variant                | Mitsuba true 160 | Mitsuba true 640 | Mitsuba filter 640 | sphere graph 640 | desk graph 640 |
 //! |------------------------|------------------|------------------|--------------------|------------------|----------------|
-//! | default                | 11.1 / 12.2      | 7.6 / 8.1        | 12.2 / 13.1        | 8.0 / 8.5        | 5.4 / 7.6      |
-//! | band1 readout (paper)  | 57.2 / 58.2      | 53.8 / 54.2      | 53.4 / 60.1        | 42.1 / 46.7      | 50.8 / 60.9    |
-//! | no planes              | 13.3 / 14.0      | 9.4 / 10.3       | 15.9 / 16.3        | 17.3 / 17.7      | 11.4 / 12.4    |
-//! | 0.1 s filter           | 10.6 / 12.2      | 9.2 / 12.6       | 12.2 / 14.5        | 8.3 / 11.5       | 7.0 / 11.8     |
+//! | default                | 11.1 / 12.2      | 7.6 / 8.1        | 12.2 / 13.1        | 4.6 / 7.3        | 5.5 / 6.9      |
+//! | band1 readout (paper)  | 57.2 / 58.2      | 53.8 / 54.2      | 53.4 / 60.1        | 40.0 / 43.2      | 51.9 / 68.0    |
+//! | no planes              | 13.3 / 14.0      | 9.4 / 10.3       | 15.9 / 16.3        | 15.4 / 16.1      | 10.5 / 11.6    |
+//! | 0.1 s filter           | 10.6 / 12.2      | 9.2 / 12.6       | 12.2 / 14.5        | 4.2 / 7.0        | 7.6 / 11.0     |
 //! | before                 | 11.2 / 20.5      | 8.0 / 9.2        | 24.1 / 53.0        | 33.5 / 39.1      | 44.7 / 55.3    |
 //! | + normal_radius 1 cm   | 11.2 / 20.5      | 9.4 / 10.6       | 13.8 / 26.4        | 27.1 / 30.8      | 39.4 / 49.6    |
 //! | + max_edge 0.005       | 12.4 / 13.7      | 10.0 / 11.8      | 16.1 / 17.0        | 19.3 / 20.7      | 24.7 / 28.9    |
 //! | + bias 3 cm            | 12.8 / 14.2      | 10.4 / 11.6      | 16.2 / 17.8        | 18.8 / 20.7      | 18.4 / 23.4    |
 //!
 //! (default = the last row + static_weight 4 + the 5 s filter with restarts of module
-//! `temporal` + the plane normals of module `planes`; "0.1 s filter" = τ = 0.1 s without
+//! `temporal` + the plane normals of module `planes`, Static rows preferred across bins; "0.1 s filter" = τ = 0.1 s without
 //! restarts; "before" = ±1-pixel normals and edges, max_edge 0.02, bias 1 cm, no Static
 //! preference, the 0.1 s filter, no planes.)
 //!
