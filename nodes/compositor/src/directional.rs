@@ -28,7 +28,6 @@ use arlight_core::{GBuffer, Image};
 use arlight_illumination::transfer::surface;
 use arlight_illumination::{OcclusionView, TransferMode};
 use glam::{Affine3A, Vec3};
-use rayon::prelude::*;
 
 use crate::bvh::ObjectBvh;
 use crate::mesh::PlacedObject;
@@ -263,46 +262,40 @@ pub fn direct_term(
     let _span = tracing::info_span!("direct_term").entered();
     let (w, h) = (buffer.depth.width(), buffer.depth.height());
     let world_from_view: Affine3A = buffer.t_world_view.to_affine();
-    let mut out = vec![f32::NAN; w as usize * h as usize];
+    let mut out = Image::filled(w, h, f32::NAN);
     let toward = sun.cone.toward;
-    out.par_chunks_mut(w.max(1) as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            let v = v as u32;
-            for (u, px) in row.iter_mut().enumerate() {
-                let u = u as u32;
-                let Some(s) = surface(buffer, &world_from_view, u, v) else {
-                    continue;
-                };
-                let cos = s.n.dot(toward);
-                if cos <= 0.0 {
-                    *px = 0.0;
-                    continue;
-                }
-                let real = labels.is_none_or(|l| *l.get(u, v) == REAL);
-                let noise = pixel_noise(u, v);
-                let vr = if real {
-                    *v_real.get(u, v)
-                } else {
-                    sun.march
-                        .as_ref()
-                        .map_or(1.0, |m| m.visibility(s.x, s.n, toward, noise))
-                };
-                let vr = if vr.is_finite() {
-                    vr.clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                let vv = if labels.is_some() && vr > 0.0 {
-                    sun.casters
-                        .visibility(s.x, s.n, &sun.cone, noise * std::f32::consts::TAU)
-                } else {
-                    1.0
-                };
-                *px = sun.intensity * cos * vr * vv;
-            }
-        });
-    Image::from_vec(w, h, out).expect("sized")
+    out.par_update(|u, v, px| {
+        let Some(s) = surface(buffer, &world_from_view, u, v) else {
+            return;
+        };
+        let cos = s.n.dot(toward);
+        if cos <= 0.0 {
+            *px = 0.0;
+            return;
+        }
+        let real = labels.is_none_or(|l| *l.get(u, v) == REAL);
+        let noise = pixel_noise(u, v);
+        let vr = if real {
+            *v_real.get(u, v)
+        } else {
+            sun.march
+                .as_ref()
+                .map_or(1.0, |m| m.visibility(s.x, s.n, toward, noise))
+        };
+        let vr = if vr.is_finite() {
+            vr.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let vv = if labels.is_some() && vr > 0.0 {
+            sun.casters
+                .visibility(s.x, s.n, &sun.cone, noise * std::f32::consts::TAU)
+        } else {
+            1.0
+        };
+        *px = sun.intensity * cos * vr * vv;
+    });
+    out
 }
 
 #[cfg(test)]

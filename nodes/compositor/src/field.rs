@@ -11,7 +11,6 @@
 //! shows no grid pattern (tests/shadow.rs measures full vs fast: mean 0.07 luma levels over the frame, 0.85 over the shadow).
 use arlight_core::Image;
 use arlight_illumination::TransferMode;
-use rayon::prelude::*;
 
 /// Class of a pixel without a surface (nothing is evaluated there).
 pub const NO_SURFACE: u16 = u16::MAX - 1;
@@ -37,51 +36,30 @@ where
         }
     };
     if mode == TransferMode::Full {
-        out.as_mut_slice()
-            .par_chunks_mut(w as usize)
-            .enumerate()
-            .for_each(|(v, row)| {
-                for (u, x) in row.iter_mut().enumerate() {
-                    let (u, v) = (u as u32, v as u32);
-                    *x = at(u, v, (u, v));
-                }
-            });
+        out.par_update(|u, v, x| *x = at(u, v, (u, v)));
         return out;
     }
     let (gw, gh) = mode.grid_size(w, h);
     let mut grid = Image::filled(gw, gh, nan);
-    grid.as_mut_slice()
-        .par_chunks_mut(gw as usize)
-        .enumerate()
-        .for_each(|(j, row)| {
-            for (i, x) in row.iter_mut().enumerate() {
-                let (i, j) = (i as u32, j as u32);
-                let (u, v) = mode.grid_pixel(i, j, w, h);
-                *x = at(u, v, (i, j));
-            }
-        });
+    grid.par_update(|i, j, x| {
+        let (u, v) = mode.grid_pixel(i, j, w, h);
+        *x = at(u, v, (i, j));
+    });
     let grid_class = Image::from_fn(gw, gh, |i, j| {
         let (u, v) = mode.grid_pixel(i, j, w, h);
         *class.get(u, v)
     });
     let stride = mode.stride() as f32;
     let (cu, cv) = mode.grid_pixel(0, 0, w, h);
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            let v = v as u32;
-            for (u, x) in row.iter_mut().enumerate() {
-                let u = u as u32;
-                let c = *class.get(u, v);
-                if c == NO_SURFACE {
-                    continue;
-                }
-                let gx = (u as f32 - cu as f32) / stride;
-                let gy = (v as f32 - cv as f32) / stride;
-                *x = bicubic(&grid, &grid_class, c, gx, gy).unwrap_or_else(|| at(u, v, (u, v)));
-            }
-        });
+    out.par_update(|u, v, x| {
+        let c = *class.get(u, v);
+        if c == NO_SURFACE {
+            return;
+        }
+        let gx = (u as f32 - cu as f32) / stride;
+        let gy = (v as f32 - cv as f32) / stride;
+        *x = bicubic(&grid, &grid_class, c, gx, gy).unwrap_or_else(|| at(u, v, (u, v)));
+    });
     out
 }
 

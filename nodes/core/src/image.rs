@@ -5,6 +5,7 @@
 //! sensor's 16-bit millimetre (or TUM's 1/5000 m) encoding is converted at the edges with
 //! [`DepthImage::from_u16`] / [`DepthImage::to_u16`], where 0 means "no measurement".
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// A `width × height` image of `T`, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,6 +123,25 @@ impl<T> Image<T> {
     }
 }
 
+impl<T: Send> Image<T> {
+    /// Calls `f(u, v, &mut pixel)` for every pixel, rows in parallel (rayon): the per-pixel loop
+    /// of the stages' CPU kernels, written once.
+    pub fn par_update(&mut self, f: impl Fn(u32, u32, &mut T) + Sync) {
+        let w = self.width as usize;
+        if w == 0 {
+            return;
+        }
+        self.data
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each(|(v, row)| {
+                for (u, x) in row.iter_mut().enumerate() {
+                    f(u as u32, v as u32, x);
+                }
+            });
+    }
+}
+
 /// Depth in metres along the optical axis; NaN = no measurement (REP 118).
 pub type DepthImage = Image<f32>;
 /// 8-bit sRGB color, rgb order.
@@ -199,6 +219,20 @@ pub fn linear_to_srgb8(linear: f32) -> u8 {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn par_update_visits_every_pixel_once_with_its_coordinates() {
+        let mut img = Image::filled(7, 5, (u32::MAX, u32::MAX, 0u32));
+        img.par_update(|u, v, p| *p = (u, v, p.2 + 1));
+        for v in 0..5 {
+            for u in 0..7 {
+                assert_eq!(*img.get(u, v), (u, v, 1));
+            }
+        }
+        let mut empty: Image<u8> = Image::filled(0, 3, 0);
+        empty.par_update(|_, _, _| unreachable!());
+    }
+
     #[test]
     fn srgb_round_trips_clips_and_matches_the_standard() {
         for v in 0..=255u8 {

@@ -4,7 +4,6 @@ use crate::window::is_depth;
 use arlight_core::image::NormalImage;
 use arlight_core::{DepthImage, Image, Intrinsics, PixelSource};
 use glam::Vec3;
-use rayon::prelude::*;
 
 const NO_NORMAL: Vec3 = Vec3::NAN;
 
@@ -19,21 +18,12 @@ pub fn gr_normals(
 ) -> NormalImage {
     let (width, height) = (depth.width(), depth.height());
     let mut out = Image::filled(width, height, NO_NORMAL);
-    if width == 0 {
-        return out;
-    }
-    out.as_mut_slice()
-        .par_chunks_mut(width as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            for (u, n) in row.iter_mut().enumerate() {
-                let (u, v) = (u as u32, v as u32);
-                let from_volume = nv
-                    .map(|nv| *nv.get(u, v))
-                    .filter(|n| *source.get(u, v) == PixelSource::Static && n.is_finite());
-                *n = from_volume.unwrap_or_else(|| depth_normal(depth, intrinsics, u, v));
-            }
-        });
+    out.par_update(|u, v, n| {
+        let from_volume = nv
+            .map(|nv| *nv.get(u, v))
+            .filter(|n| *source.get(u, v) == PixelSource::Static && n.is_finite());
+        *n = from_volume.unwrap_or_else(|| depth_normal(depth, intrinsics, u, v));
+    });
     out
 }
 

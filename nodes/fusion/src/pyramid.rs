@@ -4,7 +4,6 @@
 use crate::config::{BilateralConfig, DepthRange};
 use arlight_core::{DepthImage, Image, Intrinsics};
 use glam::Vec3;
-use rayon::prelude::*;
 use tracing::info_span;
 
 /// Pyramid levels (level 0 is the full-size frame; each next level halves the size).
@@ -100,35 +99,31 @@ pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthIm
         .collect();
     let range = RangeKernel::new(config.sigma_depth);
     let mut out = Image::filled(w, h, f32::NAN);
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            for (u, o) in row.iter_mut().enumerate() {
-                let z0 = src[v * w as usize + u];
-                if !z0.is_finite() {
+    out.par_update(|u, v, o| {
+        let (u, v) = (u as usize, v as usize);
+        let z0 = src[v * w as usize + u];
+        if !z0.is_finite() {
+            return;
+        }
+        let (mut sum, mut norm) = (0.0, 0.0);
+        // The window clipped to the image, one source row slice per window row.
+        let (u0, u1) = (u.saturating_sub(r), (u + r).min(w as usize - 1));
+        let (v0, v1) = (v.saturating_sub(r), (v + r).min(h as usize - 1));
+        for sv in v0..=v1 {
+            let dv = sv.abs_diff(v);
+            let row = &src[sv * w as usize..][u0..=u1];
+            for (su, &z) in (u0..).zip(row) {
+                if !z.is_finite() {
                     continue;
                 }
-                let (mut sum, mut norm) = (0.0, 0.0);
-                // The window clipped to the image, one source row slice per window row.
-                let (u0, u1) = (u.saturating_sub(r), (u + r).min(w as usize - 1));
-                let (v0, v1) = (v.saturating_sub(r), (v + r).min(h as usize - 1));
-                for sv in v0..=v1 {
-                    let dv = sv.abs_diff(v);
-                    let row = &src[sv * w as usize..][u0..=u1];
-                    for (su, &z) in (u0..).zip(row) {
-                        if !z.is_finite() {
-                            continue;
-                        }
-                        let du = su.abs_diff(u);
-                        let k = spatial[du * du + dv * dv] * range.weight(z - z0);
-                        sum += k * z;
-                        norm += k;
-                    }
-                }
-                *o = sum / norm;
+                let du = su.abs_diff(u);
+                let k = spatial[du * du + dv * dv] * range.weight(z - z0);
+                sum += k * z;
+                norm += k;
             }
-        });
+        }
+        *o = sum / norm;
+    });
     out
 }
 

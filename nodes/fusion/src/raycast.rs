@@ -135,27 +135,17 @@ impl Raycaster {
 pub fn smooth_normals(volume: &TsdfVolume, gbuffer: &GBuffer, voxels: f32) -> Image<Vec3> {
     let to_world = gbuffer.t_world_view.to_affine();
     let rotate_to_view = to_world.matrix3.transpose();
-    let (w, _) = gbuffer.projection.size();
     let mut out = gbuffer.normals.clone();
-    if w == 0 {
-        return out;
-    }
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            for (u, n) in row.iter_mut().enumerate() {
-                let z = *gbuffer.depth.get(u as u32, v as u32);
-                if !z.is_finite() {
-                    continue;
-                }
-                let p =
-                    to_world.transform_point3(gbuffer.projection.unproject(u as f32, v as f32, z));
-                if let Some(g) = volume.gradient_over(p, voxels) {
-                    *n = rotate_to_view * g;
-                }
-            }
-        });
+    out.par_update(|u, v, n| {
+        let z = *gbuffer.depth.get(u, v);
+        if !z.is_finite() {
+            return;
+        }
+        let p = to_world.transform_point3(gbuffer.projection.unproject(u as f32, v as f32, z));
+        if let Some(g) = volume.gradient_over(p, voxels) {
+            *n = rotate_to_view * g;
+        }
+    });
     out
 }
 

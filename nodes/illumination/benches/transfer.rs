@@ -1,5 +1,5 @@
-//! Radiance transfer (Full and Fast) and the light solve at 640×480 on frame 0 of the Mitsuba
-//! reference: `cargo bench -p arlight-illumination`. The transfer runs on both backends (the wgpu
+//! Radiance transfer (Full and Fast), the plane normals and the light solve at 640×480 on frame
+//! 0 of the Mitsuba reference: `cargo bench -p arlight-illumination`. The transfer runs on both backends (the wgpu
 //! cases are skipped without a Vulkan adapter; without a GPU that is lavapipe, software Vulkan on
 //! the same cores), with Gr alone and with four orthographic auxiliary buffers (256², the
 //! defaults of `fusion.aux`) raycast from the volume of frame 0.
@@ -9,6 +9,7 @@ mod common;
 use arlight_core::sh::fibonacci_sphere;
 use arlight_core::{GBuffer, Stage};
 use arlight_fusion::{Fusion, FusionConfig, FusionInput};
+use arlight_illumination::planes::snap_to_planes;
 use arlight_illumination::readout::dominant;
 use arlight_illumination::{Backend, IlluminationConfig, LightEstimator, TransferMode};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -58,6 +59,20 @@ fn transfer(c: &mut Criterion) {
             |b| b.iter(|| estimator.frame_equations(&frame.gr, &aux)),
         );
     }
+    let bounds = config
+        .plane_bounds()
+        .expect("plane normals are on by default");
+    group.bench_function("plane normals: detect + snap (module planes)", |b| {
+        b.iter(|| {
+            snap_to_planes(
+                &frame.gr.depth,
+                &frame.gr.normals,
+                &raw.intrinsics,
+                &bounds,
+                config.seed,
+            )
+        })
+    });
     let estimator = LightEstimator::new(config).expect("default config is valid");
     let eq = estimator
         .frame_equations(&frame.gr, &[])

@@ -26,6 +26,7 @@
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
 //! ```
+use crate::planes::PlaneBounds;
 use crate::readout::{AmbientModel, Cosine, Readout};
 use crate::transfer::TransferMode;
 use crate::visibility::VisibilityMode;
@@ -186,6 +187,15 @@ pub fn check_sampling(
 }
 
 impl IlluminationConfig {
+    /// The bounds of module `planes`, or `None` with `plane_distance` 0 (no plane normals).
+    pub fn plane_bounds(&self) -> Option<PlaneBounds> {
+        (self.plane_distance > 0.0).then_some(PlaneBounds {
+            distance: self.plane_distance,
+            max_angle_deg: self.plane_angle_deg,
+            min_share: self.plane_min_share,
+        })
+    }
+
     /// Reads the `illumination` section of `file` and validates it; errors name the file and
     /// the full key, e.g. `illumination.sample_radius`.
     pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {

@@ -10,7 +10,7 @@ use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
-use crate::planes::{snap_to_planes, PlaneBounds};
+use crate::planes::snap_to_planes;
 use crate::readout::{dominant, Cosine};
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
@@ -123,18 +123,13 @@ impl LightEstimator {
         let intrinsics = check_inputs(gr, aux)?;
         let refit;
         let c = &self.config;
-        let gr = if c.normal_radius > 0.0 || c.plane_distance > 0.0 {
+        let planes = c.plane_bounds();
+        let gr = if c.normal_radius > 0.0 || planes.is_some() {
             let _span = info_span!("fit_normals").entered();
             let normals = fit_normals(gr, &intrinsics, c.normal_radius);
-            let normals = if c.plane_distance > 0.0 {
-                let bounds = PlaneBounds {
-                    distance: c.plane_distance,
-                    max_angle_deg: c.plane_angle_deg,
-                    min_share: c.plane_min_share,
-                };
-                snap_to_planes(&gr.depth, &normals, &intrinsics, &bounds, c.seed)
-            } else {
-                normals
+            let normals = match planes {
+                Some(bounds) => snap_to_planes(&gr.depth, &normals, &intrinsics, &bounds, c.seed),
+                None => normals,
             };
             refit = GBuffer {
                 normals,

@@ -16,7 +16,6 @@
 //! vs 12.3°), since its points are not the ones the edge test checks.
 use arlight_core::{GBuffer, Image, Intrinsics, PixelSource};
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// Half-baseline in pixels of `radius` metres at depth `z` under focal length `fx` (≥ 1).
 pub fn baseline_px(radius: f32, fx: f32, z: f32) -> i64 {
@@ -53,24 +52,14 @@ pub fn fit_normals(gr: &GBuffer, k: &Intrinsics, radius: f32) -> Image<Vec3> {
     if radius <= 0.0 {
         return gr.normals.clone();
     }
-    let w = gr.depth.width();
     let mut out = gr.normals.clone();
-    if w == 0 {
-        return out;
-    }
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            for (u, n) in row.iter_mut().enumerate() {
-                let (u, v) = (u as u32, v as u32);
-                let fused = gr.source.as_ref().map(|s| *s.get(u, v)) == Some(PixelSource::Static)
-                    && n.is_finite();
-                if !fused {
-                    *n = depth_normal(gr, k, u, v, radius);
-                }
-            }
-        });
+    out.par_update(|u, v, n| {
+        let fused =
+            gr.source.as_ref().map(|s| *s.get(u, v)) == Some(PixelSource::Static) && n.is_finite();
+        if !fused {
+            *n = depth_normal(gr, k, u, v, radius);
+        }
+    });
     out
 }
 

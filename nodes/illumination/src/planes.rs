@@ -26,7 +26,6 @@ use crate::random::SplitMix64;
 use arlight_core::{Image, Intrinsics};
 use glam::Vec3;
 use nalgebra::{Matrix3, SymmetricEigen};
-use rayon::prelude::*;
 
 /// Most points the detection looks at (a regular grid over the image).
 pub const MAX_POINTS: usize = 8000;
@@ -162,21 +161,16 @@ pub fn snap_to_planes(
         .collect();
     let planes = detect_planes(&grid, bounds, seed);
     let mut out = normals.clone();
-    if planes.is_empty() || w == 0 {
+    if planes.is_empty() {
         return out;
     }
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            for (u, n) in row.iter_mut().enumerate() {
-                if let Some((x, pixel_n)) = point(u as u32, v as u32) {
-                    if let Some(p) = planes.iter().find(|p| bounds.holds(p, x, pixel_n)) {
-                        *n = p.normal;
-                    }
-                }
+    out.par_update(|u, v, n| {
+        if let Some((x, pixel_n)) = point(u, v) {
+            if let Some(p) = planes.iter().find(|p| bounds.holds(p, x, pixel_n)) {
+                *n = p.normal;
             }
-        });
+        }
+    });
     out
 }
 
