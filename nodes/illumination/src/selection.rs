@@ -15,7 +15,8 @@
 //! plane into other bins from being weighted up to a bin's share: through the graph at 320×240
 //! it takes the Kinect desk from 27.7° to 11.7° (lamp right) and 17.6° to 8.6° (left), but
 //! Mitsuba's desk with true depth from 11.1° to 15.9° (160×120) and Fast mode from 8.3° to 20.9°
-//! (320×240), where most bins hold few rows: measured, not the default.
+//! (320×240), where most bins hold few rows: measured (before the cross-bin Static preference
+//! below), not the default.
 //!
 //! Static preference (ours): a Static pixel is the volume's surface with the volume's fused
 //! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
