@@ -7,7 +7,7 @@
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
-use common::{node, spin_until, start_node as start, start_sensor};
+use common::{node, spin_until, start_node as start};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -101,7 +101,14 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
             seen
         },
     );
-    let _sensor = start_sensor(&ns, MITSUBA, 5.0, 2);
+    // Paced by the AR frames, as the demo is: the stages drop what arrives while they are busy
+    // (sensor-data QoS), and on a loaded 2-core machine fusion fell behind a 5 Hz sensor and lost
+    // frames, so the test waited for 30 that never came.
+    let sensor_args = common::sensor_args(MITSUBA, 5.0, 2, &["pace_on:=compositor/image"]);
+    let _sensor = start(
+        &ns,
+        &sensor_args.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
 
     type Stamp = i64;
     let s = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
