@@ -48,7 +48,9 @@ pub enum AmbientModel {
 /// front_left 12.0 / 11.3; sphere 6.3–8.7 / 5.8–6.8; all 16 scene × lamp pairs 8.0° / 17.4° (p90)
 /// against 7.6° / 20.2°. Through the graph (`arlight eval --suite default`) the two are within
 /// a degree on 33 of 34 sequences (desk right 12.9° / 14.8°): Gr's normals cost more than the
-/// truncation there. So `sh`, the paper's model, stays the default.
+/// truncation there. With plane normals (module `planes`) and the cross-bin Static preference
+/// `exact` is far worse over the suite (median of the static medians 17.0° against 8.87°). So
+/// `sh`, the paper's model, stays the default.
 pub enum Cosine {
     /// The exact clamped cosine max(0, n·ω) for rows with no blocked direction (module
     /// [`crate::normal_bins`]: the band-limited one turns side lamps toward the camera).
