@@ -219,6 +219,7 @@ pub fn linear_to_srgb8(linear: f32) -> u8 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
 
     #[test]
     fn par_update_visits_every_pixel_once_with_its_coordinates() {
@@ -245,8 +246,6 @@ mod tests {
         assert_eq!(srgb_to_linear(255), 1.0);
         assert!((srgb_to_linear(128) - 0.2158).abs() < 1e-3);
     }
-
-    use super::*;
 
     #[test]
     fn from_vec_rejects_wrong_length() {

@@ -66,7 +66,7 @@ fn transfer(c: &mut Criterion) {
         b.iter(|| {
             snap_to_planes(
                 &frame.gr.depth,
-                &frame.gr.normals,
+                frame.gr.normals.clone(),
                 &raw.intrinsics,
                 &bounds,
                 config.seed,

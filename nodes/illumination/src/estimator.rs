@@ -128,7 +128,7 @@ impl LightEstimator {
             let _span = info_span!("fit_normals").entered();
             let normals = fit_normals(gr, &intrinsics, c.normal_radius);
             let normals = match planes {
-                Some(bounds) => snap_to_planes(&gr.depth, &normals, &intrinsics, &bounds, c.seed),
+                Some(bounds) => snap_to_planes(&gr.depth, normals, &intrinsics, &bounds, c.seed),
                 None => normals,
             };
             refit = GBuffer {

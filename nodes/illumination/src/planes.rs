@@ -63,10 +63,10 @@ impl PlaneBounds {
 
 /// The dominant planes of the surface points `x` with normals `n` (camera frame), largest
 /// first; `seed` fixes the hypotheses.
-pub fn detect_planes(points: &[(Vec3, Vec3)], bounds: &PlaneBounds, seed: u64) -> Vec<Plane> {
+pub fn detect_planes(points: Vec<(Vec3, Vec3)>, bounds: &PlaneBounds, seed: u64) -> Vec<Plane> {
     let mut rng = SplitMix64::new(seed);
     let min_count = (bounds.min_share * points.len() as f32).ceil().max(3.0) as usize;
-    let mut remaining: Vec<(Vec3, Vec3)> = points.to_vec();
+    let mut remaining = points;
     let mut planes = Vec::new();
     while planes.len() < MAX_PLANES && remaining.len() >= min_count {
         let on = |plane: &Plane, points: &[(Vec3, Vec3)]| {
@@ -139,39 +139,37 @@ fn least_squares_plane(points: &[(Vec3, Vec3)], toward: Vec3) -> Option<Plane> {
 }
 
 /// `normals` with every pixel on one of the dominant planes of `depth` and `normals` given that
-/// plane's normal (the first plane that holds it); others unchanged.
+/// plane's normal (the first plane that holds it); others unchanged. Updated in place: the
+/// image is the stage's own refit (no second per-frame copy).
 pub fn snap_to_planes(
     depth: &Image<f32>,
-    normals: &Image<Vec3>,
+    mut normals: Image<Vec3>,
     k: &Intrinsics,
     bounds: &PlaneBounds,
     seed: u64,
 ) -> Image<Vec3> {
     let (w, h) = (depth.width(), depth.height());
-    let point = |u: u32, v: u32| {
+    let point = |u: u32, v: u32, n: Vec3| {
         let z = *depth.get(u, v);
-        let n = *normals.get(u, v);
         (z.is_finite() && z > 0.0 && n.is_finite()).then(|| (k.unproject(u as f32, v as f32, z), n))
     };
     let stride = ((w as f32 * h as f32 / MAX_POINTS as f32).sqrt().ceil() as u32).max(1);
     let grid: Vec<(Vec3, Vec3)> = (0..h)
         .step_by(stride as usize)
         .flat_map(|v| (0..w).step_by(stride as usize).map(move |u| (u, v)))
-        .filter_map(|(u, v)| point(u, v))
+        .filter_map(|(u, v)| point(u, v, *normals.get(u, v)))
         .collect();
-    let planes = detect_planes(&grid, bounds, seed);
-    let mut out = normals.clone();
-    if planes.is_empty() {
-        return out;
-    }
-    out.par_update(|u, v, n| {
-        if let Some((x, pixel_n)) = point(u, v) {
-            if let Some(p) = planes.iter().find(|p| bounds.holds(p, x, pixel_n)) {
-                *n = p.normal;
+    let planes = detect_planes(grid, bounds, seed);
+    if !planes.is_empty() {
+        normals.par_update(|u, v, n| {
+            if let Some((x, pixel_n)) = point(u, v, *n) {
+                if let Some(p) = planes.iter().find(|p| bounds.holds(p, x, pixel_n)) {
+                    *n = p.normal;
+                }
             }
-        }
-    });
-    out
+        });
+    }
+    normals
 }
 
 #[cfg(test)]
@@ -229,7 +227,7 @@ mod tests {
                 normals.set(u, v, jitter(n, 10.0, &mut rng));
             }
         }
-        let snapped = snap_to_planes(&depth, &normals, &k, &BOUNDS, 1);
+        let snapped = snap_to_planes(&depth, normals.clone(), &k, &BOUNDS, 1);
         let (mut floor_px, mut ball_kept) = (0, 0);
         for v in 0..k.height {
             for u in 0..k.width {
@@ -269,7 +267,7 @@ mod tests {
             let x = n * d + e1 * (rng.next_f32() - 0.5) + e2 * (rng.next_f32() - 0.5);
             points.push((x, jitter(n, 5.0, &mut rng)));
         }
-        let planes = detect_planes(&points, &BOUNDS, 2);
+        let planes = detect_planes(points, &BOUNDS, 2);
         assert_eq!(planes.len(), 2, "{planes:?}");
         for (n, d) in [(a, -1.0), (b, -1.2)] {
             assert!(planes
@@ -284,6 +282,6 @@ mod tests {
                 (x, n)
             })
             .collect();
-        assert!(detect_planes(&scattered, &BOUNDS, 2).is_empty());
+        assert!(detect_planes(scattered, &BOUNDS, 2).is_empty());
     }
 }

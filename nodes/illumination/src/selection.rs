@@ -145,7 +145,7 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
     let heaviest = kept.iter().flatten().map(|s| s.weight).fold(0.0, f32::max);
     let capacity = |b: &[Sample]| b.len() as f32 * heaviest;
     let full = fill * kept.iter().map(|b| capacity(b)).fold(0.0, f32::max);
-    let weighted: Vec<Sample> = kept
+    let mut weighted: Vec<Sample> = kept
         .into_iter()
         .flat_map(|b| {
             let w = per_bin / capacity(&b).max(full);
@@ -161,13 +161,10 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
     } else {
         1.0
     };
+    for s in &mut weighted {
+        s.weight *= mean_one;
+    }
     weighted
-        .into_iter()
-        .map(|s| Sample {
-            weight: s.weight * mean_one,
-            ..s
-        })
-        .collect()
 }
 
 /// At most `max` of `items`, evenly spaced in their order.
