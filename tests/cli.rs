@@ -111,3 +111,80 @@ fn shipped_config_files_are_valid() {
     }
     assert!(checked >= 1, "no config/*.yaml found");
 }
+
+/// `arlight bench` on a tiny run (2 frames, one timed, a 64³ volume): bench.json carries the keys
+/// a script reads, every row of the paper's Table 1 has its statistics, the rows partition the
+/// frame (their means sum to the mean Update), and `--report` keeps one section per mode.
+#[test]
+fn bench_writes_table_1_whose_rows_sum_to_the_update() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/demo.yaml");
+    let (out, docs) = (dir.path().join("out"), dir.path().join("docs"));
+    let bench = |mode: &str| {
+        let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
+            // The sequence cache goes under ARLIGHT_ROOT.
+            .env("ARLIGHT_ROOT", dir.path())
+            .args(["bench", "--mode", mode, "--frames", "2", "--spp", "1"])
+            .args(["--set", "fusion.volume.resolution=64", "--config", config])
+            .arg("--out")
+            .arg(&out)
+            .arg("--report")
+            .arg(&docs)
+            .output()
+            .expect("run arlight");
+        let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+        assert!(
+            run.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        stdout
+    };
+    let stdout = bench("full");
+    for row in [
+        "Update (total)",
+        "Reconstruct",
+        "Surface",
+        "RadTransfer",
+        "FPS",
+    ] {
+        assert!(stdout.contains(&format!("| {row} |")), "{stdout}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    assert!(json["fps"].as_f64().unwrap() > 0.0, "{json}");
+    assert!(json["peak_rss_mb"].as_f64().unwrap() > 0.0, "{json}");
+    assert_eq!(json["frames"], 1);
+    let mean = |row: &str| {
+        let stats = &json["rows"][row];
+        for key in ["median_ms", "p90_ms"] {
+            assert!(stats[key].as_f64().is_some(), "{row}.{key}: {json}");
+        }
+        stats["mean_ms"].as_f64().unwrap()
+    };
+    let parts = [
+        "Input",
+        "Reconstruct",
+        "Surface",
+        "DynGeo",
+        "RadTransfer",
+        "LightEst",
+        "Rendering",
+        "Other",
+    ];
+    let sum: f64 = parts.iter().map(|r| mean(r)).sum();
+    let update = mean("Update");
+    assert!((sum - update).abs() <= 1e-6 * update.max(1.0), "{json}");
+    for stage in ["Reconstruct", "Surface", "DynGeo", "LightEst", "Rendering"] {
+        assert!(mean(stage) > 0.0, "{stage} has no span time: {json}");
+    }
+
+    bench("fast");
+    bench("full");
+    let report = std::fs::read_to_string(docs.join("results.md")).unwrap();
+    for mode in ["full", "fast"] {
+        let marker = format!("<!-- arlight bench --mode {mode} -->");
+        assert_eq!(report.matches(&marker).count(), 1, "{report}");
+    }
+    assert!(report.contains("Commit "), "{report}");
+}

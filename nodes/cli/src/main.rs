@@ -2,6 +2,7 @@
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
 mod ament_cmd;
 mod bag_cmd;
+mod bench_cmd;
 mod config_cmd;
 mod demo;
 mod eval_cmd;
@@ -34,6 +35,8 @@ enum Command {
     AmentInstall(ament_cmd::AmentArgs),
     /// Inspect a rosbag2 bag folder (info) or rebuild its metadata.yaml (reindex).
     Bag(bag_cmd::BagArgs),
+    /// Time the demo's sequence through the one-process pipeline as the paper's Table 1.
+    Bench(bench_cmd::BenchArgs),
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
     Config(config_cmd::ConfigArgs),
     /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
@@ -59,19 +62,33 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("ARLIGHT_LOG")
-                .unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        // Colour codes only for a person at a terminal, not in logs or a launcher's pipes.
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .init();
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::Layer;
     let cli = Cli::parse();
+    // The bench's timer sees every span of arlight's crates, whatever ARLIGHT_LOG prints.
+    let clock = matches!(cli.command, Command::Bench(_)).then(arlight_pipeline::SpanClock::new);
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                // Colour codes only for a person at a terminal, not in logs or a launcher's pipes.
+                .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+                .with_filter(
+                    tracing_subscriber::EnvFilter::try_from_env("ARLIGHT_LOG")
+                        .unwrap_or_else(|_| "info".into()),
+                ),
+        )
+        .with(clock.clone().map(|c| {
+            c.with_filter(tracing_subscriber::filter::filter_fn(|m| {
+                m.is_span() && m.target().starts_with("arlight")
+            }))
+        }))
+        .init();
     let result = match cli.command {
         Command::AmentInstall(args) => ament_cmd::run(args),
         Command::Bag(args) => bag_cmd::run(args),
+        Command::Bench(args) => bench_cmd::run(args, clock.unwrap_or_default()),
         Command::Config(args) => config_cmd::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Eval(args) => eval_cmd::run(args),

@@ -8,7 +8,7 @@ use arlight_core::pose::{format_tum_trajectory, StampedPose};
 use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 #[derive(Args)]
@@ -28,14 +28,20 @@ pub struct RunArgs {
     out: Option<PathBuf>,
 }
 
-pub fn run(args: RunArgs) -> Result<()> {
-    let mut file = ConfigFile::load(&args.config)?;
-    for kv in &args.set {
+/// The parameter file at `path` with each `KEY=VALUE` of `--set` applied.
+pub(crate) fn load_with_overrides(path: &Path, set: &[String]) -> Result<ConfigFile> {
+    let mut file = ConfigFile::load(path)?;
+    for kv in set {
         let (key, value) = kv
             .split_once('=')
             .with_context(|| format!("--set {kv}: expected KEY=VALUE"))?;
         file.set(key, value)?;
     }
+    Ok(file)
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let file = load_with_overrides(&args.config, &args.set)?;
     let config = PipelineConfig::from_file(&file)?;
     let source = arlight_sensor::open_source(&config.sensor)?;
     let total = args.frames.or(source.len_hint());

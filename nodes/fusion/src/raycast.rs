@@ -133,6 +133,7 @@ impl Raycaster {
 /// through the graph (Kinect noise, 320×240) Static normals were 5.0° / 4.0° median off on the
 /// floor / the sphere with one voxel, 2.8° / 2.8° with two.
 pub fn smooth_normals(volume: &TsdfVolume, gbuffer: &GBuffer, voxels: f32) -> Image<Vec3> {
+    let _span = info_span!("smooth_normals").entered();
     let to_world = gbuffer.t_world_view.to_affine();
     let rotate_to_view = to_world.matrix3.transpose();
     let mut out = gbuffer.normals.clone();

@@ -9,12 +9,15 @@
 //! - [`config`]: [`PipelineConfig`], every stage's section of one parameter file.
 //! - [`pipeline`]: [`Pipeline`], one frame in, every stage's output ([`FrameResult`]) out.
 //! - [`run`]: [`run_source`], a whole source through the pipeline as fast as it computes.
+//! - [`bench`]: [`SpanClock`], the paper's Table 1 rows from the stages' `tracing` spans.
 //! - [`error`]: [`PipelineError`], which stage failed and why.
+pub mod bench;
 pub mod config;
 pub mod error;
 pub mod pipeline;
 pub mod run;
 
+pub use bench::{FrameTimes, Row, RowStats, SpanClock};
 pub use config::PipelineConfig;
 pub use error::PipelineError;
 pub use pipeline::{FrameResult, Pipeline, StageTimes};

@@ -107,6 +107,8 @@ impl Pipeline {
         frame: RgbdFrame,
         intrinsics: Intrinsics,
     ) -> Result<FrameResult, PipelineError> {
+        // The benchmark's frame ([`crate::bench`]): what no stage span covers is hand-over.
+        let _span = tracing::info_span!("frame", n = self.frames).entered();
         let t0 = Instant::now();
         let fusion = self.fusion.fuse(FusionInput {
             depth: frame.depth.clone(),

@@ -31,7 +31,9 @@ pub fn run_source<E>(
     let mut summary = RunSummary::default();
     let mut seen = 0usize;
     while max_frames.is_none_or(|m| seen < m) {
-        let frame = match playback.next(Instant::now()) {
+        // Table 1's Input ([`crate::bench`]): reading and decoding the next frame.
+        let step = tracing::info_span!("input").in_scope(|| playback.next(Instant::now()));
+        let frame = match step {
             Step::Frame { frame, .. } => *frame,
             Step::Skipped(e) => {
                 tracing::warn!("skipping a frame: {e}");

@@ -40,23 +40,39 @@ pub struct DemoArgs {
     config: PathBuf,
 }
 
-/// Renders the sequence once per set of options into a cache folder, so a second demo starts at once.
-fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
+/// A synthetic sequence of the renderer: what names its cache folder.
+pub(crate) struct Sequence<'a> {
+    pub scene: &'a str,
+    pub light: &'a str,
+    pub frames: usize,
+    pub spp: u32,
+}
+
+/// Where arlight's files are: `ARLIGHT_ROOT` (set by tools/env.sh), else the working folder.
+pub(crate) fn root() -> PathBuf {
+    std::env::var("ARLIGHT_ROOT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from("."))
+}
+
+/// Renders `seq` (Kinect depth noise) once per set of options into `root/target/demo-cache`, so
+/// a second demo or bench starts at once.
+pub(crate) fn cached_sequence(seq: &Sequence, root: &Path) -> Result<PathBuf> {
     let key = format!(
         "{}_{}_{}f_kinect_{}spp",
-        args.scene, args.light, args.frames, args.spp
+        seq.scene, seq.light, seq.frames, seq.spp
     );
-    let dir = cache_root.join(key);
+    let dir = root.join("target/demo-cache").join(key);
     if dir.join("complete").is_file() {
         println!("synthetic sequence: {} (cached)", dir.display());
         return Ok(dir);
     }
     let opts = DatasetOptions {
-        scene: args.scene.clone(),
-        light: args.light.clone(),
-        frames: args.frames,
+        scene: seq.scene.into(),
+        light: seq.light.into(),
+        frames: seq.frames,
         settings: RenderSettings {
-            spp: args.spp,
+            spp: seq.spp,
             noise: DepthNoise::Kinect,
             ..RenderSettings::default()
         },
@@ -77,10 +93,16 @@ fn dataset(args: &DemoArgs, cache_root: &Path) -> Result<PathBuf> {
 }
 
 pub fn run(args: DemoArgs) -> Result<()> {
-    let root = std::env::var("ARLIGHT_ROOT")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from("."));
-    let data = dataset(&args, &root.join("target/demo-cache"))?;
+    let root = root();
+    let data = cached_sequence(
+        &Sequence {
+            scene: &args.scene,
+            light: &args.light,
+            frames: args.frames,
+            spp: args.spp,
+        },
+        &root,
+    )?;
     let frames_dir = args.out.join("frames");
     let ar_dir = args.out.join("ar");
     for dir in [&frames_dir, &ar_dir] {

@@ -1,0 +1,377 @@
+//! `arlight bench`: the demo's synthetic sequence (rendered and cached when missing) through the
+//! one-process pipeline, timed by the stages' own `tracing` spans ([`arlight_pipeline::bench`]),
+//! and printed as the paper's Table 1 (Section 6.3) beside the paper's own rows. Writes
+//! `DIR/bench.json`; with `--report`, also the mode's section of `docs/results.md`.
+//!
+//! Table 1's Update is the whole frame (its FPS is 1000 / Update), so Update is the total here
+//! and the other rows partition it; FPS is 1000 / mean Update. The first `--warmup` frames (the
+//! bootstrap frame tracks nothing and integrates into an empty volume) are left out.
+use crate::demo::{cached_sequence, root, Sequence};
+use crate::run_cmd::load_with_overrides;
+use anyhow::{Context, Result};
+use arlight_pipeline::{
+    run_source, FrameTimes, Pipeline, PipelineConfig, Row, RowStats, SpanClock,
+};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// `full`: the paper's Ours (every pixel); `fast`: OursFast (the illumination stage and the
+    /// compositor on the 4×4 grid). Sets `illumination.mode` and `compositor.mode`.
+    #[arg(long, value_enum, default_value_t = Mode::Full)]
+    mode: Mode,
+    /// Frames of the demo's sequence (desk, front_left, Kinect noise) to play.
+    #[arg(long, default_value_t = 30)]
+    frames: usize,
+    /// Frames at the start left out of the statistics.
+    #[arg(long, default_value_t = 1)]
+    warmup: usize,
+    /// Samples per pixel of the renderer, when the sequence is not cached yet.
+    #[arg(long, default_value_t = arlight_synth::RenderSettings::default().spp)]
+    spp: u32,
+    /// Parameter file; `sensor.path` is set to the sequence. A relative path that does not exist
+    /// here is looked up under ARLIGHT_ROOT.
+    #[arg(long, default_value = "config/demo.yaml")]
+    config: PathBuf,
+    /// Override a parameter: `--set fusion.volume.resolution=128` (repeatable; YAML values).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output folder for bench.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the table as this mode's section of DIR/results.md (e.g. `--report docs`).
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mode {
+    Full,
+    Fast,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::Full => "full",
+            Mode::Fast => "fast",
+        }
+    }
+
+    /// The paper's Table 1 column of this mode (Ours, OursFast; PC with a GeForce 780): FPS, then
+    /// Update, Input, Reconstruct, Surface, DynGeo, RadTransfer, LightEst, Rendering in ms.
+    fn paper(self) -> (&'static str, [f64; 9]) {
+        match self {
+            Mode::Full => (
+                "Ours",
+                [13.98, 71.5, 7.06, 10.9, 12.57, 1.19, 36.22, 2.67, 0.86],
+            ),
+            Mode::Fast => (
+                "OursFast",
+                [22.46, 44.53, 7.02, 10.64, 12.6, 1.02, 10.5, 1.8, 0.87],
+            ),
+        }
+    }
+}
+
+/// What one bench run measured.
+struct Measured {
+    mode: Mode,
+    width: u32,
+    height: u32,
+    voxels: u32,
+    /// Frames played, and timed (after the warm-up).
+    played: usize,
+    frames: usize,
+    update: RowStats,
+    rows: Vec<(Row, RowStats)>,
+    /// Mean self time per frame of each span name, largest first.
+    spans: Vec<(&'static str, f64)>,
+    fps: f64,
+    peak_rss_mb: f64,
+    no_estimate: usize,
+}
+
+pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
+    let root = root();
+    let data = cached_sequence(
+        &Sequence {
+            scene: "desk",
+            light: "front_left",
+            frames: args.frames,
+            spp: args.spp,
+        },
+        &root,
+    )?;
+    let config_path = if args.config.is_relative() && !args.config.exists() {
+        root.join(&args.config)
+    } else {
+        args.config.clone()
+    };
+    let mut file = load_with_overrides(&config_path, &args.set)?;
+    file.set("sensor.path", &serde_json::to_string(&data)?)?;
+    for stage in ["illumination", "compositor"] {
+        file.set(&format!("{stage}.mode"), args.mode.name())?;
+    }
+    let config = PipelineConfig::from_file(&file)?;
+    let source = arlight_sensor::open_source(&config.sensor)?;
+    let k = source.intrinsics();
+    let mut pipeline = Pipeline::new(&config)?;
+    let bar = ProgressBar::new(args.frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template("bench {msg} {bar:30} {pos}/{len} frames [{elapsed}]")
+            .context("progress bar template")?,
+    );
+    bar.set_message(args.mode.name());
+    let mut no_estimate = 0;
+    let summary = run_source(
+        source,
+        &mut pipeline,
+        Some(args.frames),
+        |r| -> Result<()> {
+            no_estimate += usize::from(r.light.is_err());
+            bar.inc(1);
+            Ok(())
+        },
+    )?;
+    bar.finish_and_clear();
+    if !summary.failed.is_empty() {
+        eprintln!(
+            "{} frames failed in a stage (first: {:.6}: {})",
+            summary.failed.len(),
+            summary.failed[0].0,
+            summary.failed[0].1
+        );
+    }
+    let frames: Vec<FrameTimes> = clock.frames().into_iter().skip(args.warmup).collect();
+    anyhow::ensure!(
+        !frames.is_empty(),
+        "no frame after the {} warm-up frames was timed ({} processed)",
+        args.warmup,
+        summary.processed
+    );
+    let measured = measure(
+        &frames,
+        args.frames,
+        args.mode,
+        (k.width, k.height),
+        config.fusion.volume.resolution,
+        no_estimate,
+    );
+    let table = table(&measured);
+    println!("{table}");
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let json_path = args.out.join("bench.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json(&measured))?)
+        .with_context(|| format!("cannot write {}", json_path.display()))?;
+    println!("wrote {}", json_path.display());
+    if let Some(dir) = &args.report {
+        let path = write_report(dir, &root, &measured, &table)?;
+        println!(
+            "wrote the {} section of {}",
+            args.mode.name(),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+fn measure(
+    frames: &[FrameTimes],
+    played: usize,
+    mode: Mode,
+    (width, height): (u32, u32),
+    voxels: u32,
+    no_estimate: usize,
+) -> Measured {
+    let update = RowStats::of(frames.iter().map(|f| f.update));
+    let rows = Row::ALL
+        .iter()
+        .map(|&row| (row, RowStats::of(frames.iter().map(|f| f.row(row)))))
+        .collect();
+    let mut spans: HashMap<&'static str, Duration> = HashMap::new();
+    for f in frames {
+        for (name, d) in &f.spans {
+            *spans.entry(name).or_default() += *d;
+        }
+    }
+    let n = frames.len() as f64;
+    let mut spans: Vec<_> = spans
+        .into_iter()
+        .map(|(name, d)| (name, d.as_secs_f64() * 1e3 / n))
+        .collect();
+    spans.sort_by(|a, b| b.1.total_cmp(&a.1));
+    Measured {
+        mode,
+        width,
+        height,
+        voxels,
+        played,
+        frames: frames.len(),
+        fps: 1e3 / update.mean_ms.max(f64::MIN_POSITIVE),
+        update,
+        rows,
+        spans,
+        peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
+        no_estimate,
+    }
+}
+
+/// The process's peak resident set (VmHWM of /proc/self/status), MB.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Table 1 as Markdown: our median, p90 and mean beside the paper's column, then the spans that
+/// cost most.
+fn table(m: &Measured) -> String {
+    let (paper_name, paper) = m.mode.paper();
+    let mut t = format!(
+        "{} mode, {}×{}, {}³ voxels, {} frames timed{}\n\n",
+        m.mode.name(),
+        m.width,
+        m.height,
+        m.voxels,
+        m.frames,
+        match m.no_estimate {
+            0 => String::new(),
+            n => format!(" ({n} without a light estimate)"),
+        }
+    );
+    t += &format!("| row | median ms | p90 ms | mean ms | paper {paper_name} ms |\n");
+    t += "|---|---:|---:|---:|---:|\n";
+    let line = |t: &mut String, name: &str, s: &RowStats, paper: Option<f64>| {
+        let paper = paper.map_or("–".into(), |p| format!("{p:.2}"));
+        let _ = writeln!(
+            t,
+            "| {name} | {:.1} | {:.1} | {:.1} | {paper} |",
+            s.median_ms, s.p90_ms, s.mean_ms
+        );
+    };
+    line(&mut t, "Update (total)", &m.update, Some(paper[1]));
+    for (i, (row, s)) in m.rows.iter().enumerate() {
+        line(&mut t, row.name(), s, paper.get(i + 2).copied());
+    }
+    let _ = writeln!(t, "| FPS | | | {:.2} | {:.2} |", m.fps, paper[0]);
+    let _ = writeln!(t, "\nPeak RSS {:.0} MB.", m.peak_rss_mb);
+    t += "\nSelf time of the costliest spans (mean ms per frame): ";
+    let top: Vec<String> = m
+        .spans
+        .iter()
+        .take(10)
+        .map(|(name, ms)| format!("{name} {ms:.1}"))
+        .collect();
+    t += &top.join(", ");
+    t.push('\n');
+    t
+}
+
+fn json(m: &Measured) -> serde_json::Value {
+    let stats = |s: &RowStats| serde_json::json!({"median_ms": s.median_ms, "p90_ms": s.p90_ms, "mean_ms": s.mean_ms});
+    let mut rows = serde_json::Map::new();
+    rows.insert("Update".into(), stats(&m.update));
+    for (row, s) in &m.rows {
+        rows.insert(row.name().into(), stats(s));
+    }
+    let spans: serde_json::Map<String, serde_json::Value> = m
+        .spans
+        .iter()
+        .map(|(name, ms)| ((*name).into(), (*ms).into()))
+        .collect();
+    serde_json::json!({
+        "fps": m.fps,
+        "peak_rss_mb": m.peak_rss_mb,
+        "mode": m.mode.name(),
+        "width": m.width,
+        "height": m.height,
+        "voxels": m.voxels,
+        "frames": m.frames,
+        "frames_without_estimate": m.no_estimate,
+        "rows": rows,
+        "span_mean_ms": spans,
+    })
+}
+
+/// Replaces (or appends) this mode's section of `dir/results.md`, headed by the commit and the
+/// machine that produced it.
+fn write_report(dir: &Path, root: &Path, m: &Measured, table: &str) -> Result<PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join("results.md");
+    let old = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            "# Results\n\nEach section is written by the command named in it.\n".into()
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    let begin = format!("<!-- arlight bench --mode {} -->", m.mode.name());
+    let end = format!("<!-- end arlight bench --mode {} -->", m.mode.name());
+    let section = format!(
+        "{begin}\n## Table 1, {} mode: `arlight bench --mode {} --frames {}`\n\nCommit {}, {}.\n\n{table}{end}\n",
+        m.mode.name(),
+        m.mode.name(),
+        m.played,
+        commit(root),
+        machine(),
+    );
+    let text = match (old.find(&begin), old.find(&end)) {
+        (Some(b), Some(e)) if e > b => {
+            let after = &old[e + end.len()..];
+            format!("{}{section}{}", &old[..b], after.trim_start_matches('\n'))
+        }
+        _ => format!("{}\n\n{section}", old.trim_end()),
+    };
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}
+
+/// The checkout's commit, `+changes` when tracked files differ from it; "unknown commit" outside
+/// a git checkout.
+fn commit(root: &Path) -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(root)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+    };
+    match git(&["rev-parse", "--short", "HEAD"]) {
+        Some(hash) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
+            Some(s) if !s.is_empty() => format!("{hash}+changes"),
+            _ => hash,
+        },
+        None => "unknown commit".into(),
+    }
+}
+
+/// The CPU model and how many threads this process may run.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .map(|l| l.trim_start_matches([' ', '\t', ':']).to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{model}, {threads} threads")
+}
