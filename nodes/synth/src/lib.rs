@@ -10,11 +10,13 @@
 //! - [`tracer`]: the path tracer (direct light with soft shadows, diffuse bounces, environment).
 //! - [`render`]: one frame: exact z-depth, colour, sRGB, the frame's ground truth.
 //! - [`noise`]: Kinect-like depth noise.
+//! - [`gbuffer`]: the exact G-buffer of a rendered frame (true depth and normals).
 //! - [`truth`]: `lights.json` (true SH at the reference point) and `objects.json`.
 //! - [`dataset`]: the TUM-layout writer.
 //! - [`rng`]: the per-pixel counter-based RNG that makes renders deterministic per seed.
 pub mod dataset;
 pub mod error;
+pub mod gbuffer;
 pub mod geometry;
 pub mod lamp;
 pub mod noise;

@@ -210,7 +210,11 @@ impl Renderer {
 
     /// The frame's geometry (objects at the frame's time, its lamp) and the camera centre and
     /// rotation in f32.
-    fn frame_setup(&self, index: usize, t_world_camera: &Se3) -> (FrameGeometry, Vec3, Mat3) {
+    pub(crate) fn frame_setup(
+        &self,
+        index: usize,
+        t_world_camera: &Se3,
+    ) -> (FrameGeometry, Vec3, Mat3) {
         let lamp = self.schedule.active(index).1;
         let time = (trajectory::stamp(index) - trajectory::FIRST_STAMP) as f32;
         let cam = t_world_camera.to_affine();
