@@ -116,19 +116,20 @@ impl Compositor {
     pub fn layers(&self, input: &CompositorInput) -> Result<Layers, CompositorError> {
         let _span = info_span!("compositor_layers").entered();
         let color = check_inputs(input)?;
-        let (g_prime, label0) = {
+        // Per view (Gr, then the auxiliary buffers): the virtual objects alone, and G′.
+        let (mut views, mut labels) = (Vec::new(), Vec::new());
+        let (mut layers, mut layer_labels) = (Vec::new(), Vec::new());
+        {
             let _span = info_span!("rasterize").entered();
-            let layer =
-                raster::rasterize(&self.objects, &input.gr.projection, &input.gr.t_world_view);
-            raster::merge(&input.gr, &layer)
-        };
-        let mut labels = vec![label0];
-        let mut aux_prime = Vec::with_capacity(input.aux.len());
-        for a in &input.aux {
-            let layer = raster::rasterize(&self.objects, &a.projection, &a.t_world_view);
-            let (merged, label) = raster::merge(a, &layer);
-            aux_prime.push(merged);
-            labels.push(label);
+            for real in std::iter::once(&input.gr).chain(&input.aux) {
+                let layer = raster::rasterize(&self.objects, &real.projection, &real.t_world_view);
+                let (merged, label) = raster::merge(real, &layer);
+                let (alone, objects) = raster::layer_buffer(real, layer);
+                layers.push(alone);
+                layer_labels.push(objects);
+                views.push(merged);
+                labels.push(label);
+            }
         }
         let light = Light::for_frame(&input.light, &input.gr);
         let mode = self.config.mode;
@@ -155,36 +156,39 @@ impl Compositor {
             }
             None => light.sh,
         };
-        let rd_sh = shading::direct(
-            &self.transfer,
-            &self.transfer.occluders(&input.gr, &input.aux),
-            &input.gr,
-            mode,
-            &sh,
+        let reach = self.config.sample_radius;
+        let g_prime = &views[0];
+        let zone = shading::zone(
+            g_prime,
+            &labels[0],
+            &self.casters,
+            reach,
+            sun.as_ref().map(|s| &s.cone),
         );
-        let v_real = sun
-            .as_ref()
-            .map(|sun| directional::real_visibility(&input.gr, sun, mode));
-        let direct_rd = sun
-            .as_ref()
-            .zip(v_real.as_ref())
-            .map(|(sun, vr)| directional::direct_term(&input.gr, None, sun, vr));
-        let rd = shading::finish(&rd_sh, direct_rd.as_ref());
-        let views: Vec<GBuffer> = std::iter::once(g_prime).chain(aux_prime).collect();
+        let (real_zone, virtual_zone) = (shading::only(&zone, true), shading::only(&zone, false));
+        let real = self.transfer.occluders(&input.gr, &input.aux);
+        let merged = self.transfer.occluders(g_prime, &views[1..]);
+        let virtual_only = self
+            .transfer
+            .occluders(&layers[0], &layers[1..])
+            .with_reach(reach);
         let world_from_view: Vec<Affine3A> =
             views.iter().map(|v| v.t_world_view.to_affine()).collect();
         let albedo: Vec<Vec3> = self.objects.iter().map(|o| o.albedo).collect();
         let n = self.config.n_directions as f32;
         let r = self.config.sample_radius;
+        let no_rd = Image::filled(color.width(), color.height(), f32::NAN);
+        // The sources of the bounce light: on real pixels the virtual objects alone (their
+        // layers), on virtual pixels everything in G′.
         let sources = light
             .dominant
             .filter(|_| self.config.indirect)
             .map(|(d, i)| Sources {
-                views: &views,
+                views: &layers,
                 world_from_view: &world_from_view,
-                labels: &labels,
+                labels: &layer_labels,
                 albedo: &albedo,
-                rd: &rd,
+                rd: &no_rd,
                 color,
                 toward_light: d,
                 intensity: i,
@@ -192,22 +196,71 @@ impl Compositor {
                 patch_area: 2.0 * PI * r * r / n,
                 solid_angle: 4.0 * PI / n,
             });
-        let (rd_prime_sh, ri_prime) = shading::direct_and_indirect(
+        let real_px = shading::real_pixels(
             &self.transfer,
-            &self.transfer.occluders(&views[0], &views[1..]),
-            &views[0],
-            &labels[0],
+            &real,
+            &virtual_only,
+            g_prime,
+            &real_zone,
             mode,
             &sh,
             sources.as_ref(),
         );
-        let direct_prime = sun
+        let v_real = sun
+            .as_ref()
+            .map(|sun| directional::real_visibility(&input.gr, &real_zone, sun, mode));
+        let direct = sun
             .as_ref()
             .zip(v_real.as_ref())
-            .map(|(sun, vr)| directional::direct_term(&views[0], Some(&labels[0]), sun, vr));
+            .map(|(sun, vr)| directional::direct_terms(g_prime, &zone, sun, vr));
+        let direct_rd = direct.as_ref().map(|d| d.map(|x| x[0]));
+        let direct_prime = direct.as_ref().map(|d| d.map(|x| x[1]));
+        let rd = shading::finish(&real_px.map(|x| x[0]), direct_rd.as_ref());
+        // R′i on virtual pixels reads the real sources' albedo Ic/Rd, so Rd comes first.
+        let virtual_px = shading::virtual_pixels(
+            &self.transfer,
+            &merged,
+            g_prime,
+            &virtual_zone,
+            mode,
+            &sh,
+            sources
+                .map(|src| Sources {
+                    views: &views,
+                    labels: &labels,
+                    rd: &rd,
+                    ..src
+                })
+                .as_ref(),
+        );
+        let rd_prime_sh = Image::from_fn(color.width(), color.height(), |u, v| {
+            let (a, b) = (real_px.get(u, v), virtual_px.get(u, v));
+            if *labels[0].get(u, v) == REAL {
+                a[0] + a[1]
+            } else {
+                b[0]
+            }
+        });
+        let ri_prime = Image::from_fn(color.width(), color.height(), |u, v| {
+            let x = if *labels[0].get(u, v) == REAL {
+                &real_px.get(u, v)[2..5]
+            } else {
+                &virtual_px.get(u, v)[1..4]
+            };
+            let ri = Vec3::new(x[0], x[1], x[2]);
+            if ri.is_finite() {
+                ri
+            } else {
+                Vec3::ZERO
+            }
+        });
         let rd_prime = shading::finish(&rd_prime_sh, direct_prime.as_ref());
+        let tone = ToneMapper::new(
+            self.config.tone_map,
+            self.config.key,
+            &shading::tone_samples(&self.transfer, &real, &input.gr, &sh, sun.as_ref()),
+        );
         let direct = direct_rd.zip(direct_prime);
-        let tone = ToneMapper::new(self.config.tone_map, self.config.key, rd.as_slice());
         let mut views = views.into_iter();
         Ok(Layers {
             g_prime: views.next().expect("G′ is view 0"),

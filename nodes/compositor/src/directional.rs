@@ -53,12 +53,9 @@ impl Casters {
         }
     }
 
-    /// The fraction of `cone`'s rays from surface (x, n) that miss every virtual object, the
-    /// spiral turned by `turn` (radians).
-    pub fn visibility(&self, x: Vec3, n: Vec3, cone: &Cone, turn: f32) -> f32 {
-        let o = x + n * RAY_OFFSET;
-        // Objects whose bounding sphere the cone can meet.
-        let mut near = [0usize; 32];
+    /// Indices of the objects whose bounding sphere the cone of rays from `o` can meet, into
+    /// `near`; `None` when more than it holds (then every object is a candidate).
+    fn candidates(&self, o: Vec3, cone: &Cone, near: &mut [usize; 32]) -> Option<usize> {
         let mut count = 0;
         for (i, obj) in self.objects.iter().enumerate() {
             let c = obj.centre - o;
@@ -69,21 +66,30 @@ impl Casters {
             let off_axis = (c - cone.toward * t).length();
             if off_axis <= obj.radius * (1.0 + cone.tan) + t.max(0.0) * cone.tan {
                 if count == near.len() {
-                    // More candidates than the buffer holds: test them all.
-                    count = usize::MAX;
-                    break;
+                    return None;
                 }
                 near[count] = i;
                 count += 1;
             }
         }
-        if count == 0 {
-            return 1.0;
-        }
-        let candidates: Vec<usize> = if count == usize::MAX {
-            (0..self.objects.len()).collect()
-        } else {
-            near[..count].to_vec()
+        Some(count)
+    }
+
+    /// Whether a ray of `cone` from surface (x, n) can meet a virtual object (its bounding
+    /// sphere): where not, the object casts no shadow on x.
+    pub fn may_shadow(&self, x: Vec3, n: Vec3, cone: &Cone) -> bool {
+        self.candidates(x + n * RAY_OFFSET, cone, &mut [0; 32]) != Some(0)
+    }
+
+    /// The fraction of `cone`'s rays from surface (x, n) that miss every virtual object, the
+    /// spiral turned by `turn` (radians).
+    pub fn visibility(&self, x: Vec3, n: Vec3, cone: &Cone, turn: f32) -> f32 {
+        let o = x + n * RAY_OFFSET;
+        let mut near = [0usize; 32];
+        let candidates: Vec<usize> = match self.candidates(o, cone, &mut near) {
+            Some(0) => return 1.0,
+            Some(count) => near[..count].to_vec(),
+            None => (0..self.objects.len()).collect(),
         };
         let blocked = |d: Vec3| {
             let inv = d.recip();
@@ -118,6 +124,13 @@ impl Casters {
 
     pub fn is_empty(&self) -> bool {
         self.objects.is_empty()
+    }
+
+    /// Whether `x` is within `reach` metres of a virtual object's bounding sphere.
+    pub fn near(&self, x: Vec3, reach: f32) -> bool {
+        self.objects
+            .iter()
+            .any(|o| (o.centre - x).length_squared() <= (o.radius + reach).powi(2))
     }
 }
 
@@ -229,71 +242,82 @@ pub struct Sun<'a> {
     pub march: Option<RealMarch<'a>>,
 }
 
-/// V_real over Gr per `mode` (in `fast` on the 4×4 grid, upsampled like the transfer), 1
-/// without a march, NaN where no surface.
-pub fn real_visibility(gr: &GBuffer, sun: &Sun, mode: TransferMode) -> Image<f32> {
+/// V_real per `mode` over the pixels of `class` that are not [`field::NO_SURFACE`] (in `fast`
+/// on the 4×4 grid, upsampled like the transfer), 1 without a march, NaN elsewhere.
+pub fn real_visibility(
+    buffer: &GBuffer,
+    class: &Image<u16>,
+    sun: &Sun,
+    mode: TransferMode,
+) -> Image<f32> {
     let _span = tracing::info_span!("real_shadows").entered();
-    let Some(march) = &sun.march else {
-        return gr.depth.map(|z| if z.is_finite() { 1.0 } else { f32::NAN });
-    };
-    let world_from_view: Affine3A = gr.t_world_view.to_affine();
-    let toward = sun.cone.toward;
-    let class = crate::shading::classes(gr, None);
-    field::evaluate(mode, &class, |u, v, _| {
-        let s = surface(gr, &world_from_view, u, v)?;
-        Some([if s.n.dot(toward) <= 0.0 {
-            1.0
-        } else {
-            march.visibility(s.x, s.n, toward, pixel_noise(u, v))
-        }])
+    let world_from_view: Affine3A = buffer.t_world_view.to_affine();
+    field::evaluate(mode, class, |u, v, _| {
+        let s = surface(buffer, &world_from_view, u, v)?;
+        Some([real_visibility_at(sun, s.x, s.n, u, v)])
     })
     .map(|x| x[0])
 }
 
-/// The direct term a·max(0, n·LD)·V over `buffer` at full resolution. `v_real`: V_real of Gr
-/// ([`real_visibility`]); with `labels` (G′) the virtual casters shadow too, and virtual
-/// pixels march for their own V_real.
-pub fn direct_term(
+/// V_real of one surface point (x, n) at pixel (u, v): 1 facing away from the light (the
+/// cosine is 0 there anyway) or without a march.
+#[inline]
+pub fn real_visibility_at(sun: &Sun, x: Vec3, n: Vec3, u: u32, v: u32) -> f32 {
+    match &sun.march {
+        Some(march) if n.dot(sun.cone.toward) > 0.0 => {
+            march.visibility(x, n, sun.cone.toward, pixel_noise(u, v))
+        }
+        _ => 1.0,
+    }
+}
+
+/// The direct term a·max(0, n·LD)·V at full resolution over the pixels of `class` (G′'s, with
+/// the objects' labels), as a pair: without the virtual casters (on real pixels: Rd's) and with
+/// them (R′d's). `v_real`: V_real of the real pixels ([`real_visibility`]); virtual pixels march
+/// for their own and have no first value (NaN).
+pub fn direct_terms(
     buffer: &GBuffer,
-    labels: Option<&Image<u16>>,
+    class: &Image<u16>,
     sun: &Sun,
     v_real: &Image<f32>,
-) -> Image<f32> {
+) -> Image<[f32; 2]> {
     let _span = tracing::info_span!("direct_term").entered();
     let (w, h) = (buffer.depth.width(), buffer.depth.height());
     let world_from_view: Affine3A = buffer.t_world_view.to_affine();
-    let mut out = Image::filled(w, h, f32::NAN);
+    let mut out = Image::filled(w, h, [f32::NAN; 2]);
     let toward = sun.cone.toward;
     out.par_update(|u, v, px| {
+        let c = *class.get(u, v);
+        if c == field::NO_SURFACE {
+            return;
+        }
         let Some(s) = surface(buffer, &world_from_view, u, v) else {
             return;
         };
+        let real = c == REAL;
         let cos = s.n.dot(toward);
         if cos <= 0.0 {
-            *px = 0.0;
+            *px = [if real { 0.0 } else { f32::NAN }, 0.0];
             return;
         }
-        let real = labels.is_none_or(|l| *l.get(u, v) == REAL);
-        let noise = pixel_noise(u, v);
         let vr = if real {
             *v_real.get(u, v)
         } else {
-            sun.march
-                .as_ref()
-                .map_or(1.0, |m| m.visibility(s.x, s.n, toward, noise))
+            real_visibility_at(sun, s.x, s.n, u, v)
         };
         let vr = if vr.is_finite() {
             vr.clamp(0.0, 1.0)
         } else {
             1.0
         };
-        let vv = if labels.is_some() && vr > 0.0 {
-            sun.casters
-                .visibility(s.x, s.n, &sun.cone, noise * std::f32::consts::TAU)
+        let vv = if vr > 0.0 {
+            let turn = pixel_noise(u, v) * std::f32::consts::TAU;
+            sun.casters.visibility(s.x, s.n, &sun.cone, turn)
         } else {
             1.0
         };
-        *px = sun.intensity * cos * vr * vv;
+        let direct = sun.intensity * cos * vr;
+        *px = [if real { direct } else { f32::NAN }, direct * vv];
     });
     out
 }

@@ -15,10 +15,41 @@ use arlight_illumination::TransferMode;
 /// Class of a pixel without a surface (nothing is evaluated there).
 pub const NO_SURFACE: u16 = u16::MAX - 1;
 
+/// Averaging of chosen channels over lattice neighbours before upsampling (see
+/// [`evaluate_smoothed`]).
+#[derive(Debug, Clone)]
+pub struct Smooth<'a> {
+    /// Depth of every pixel: neighbours more than [`SMOOTH_DEPTH`] apart (relative) are not mixed.
+    pub depth: &'a Image<f32>,
+    /// The channels averaged (the others pass unchanged).
+    pub channels: std::ops::Range<usize>,
+}
+
+/// Relative depth difference beyond which two lattice neighbours are different surfaces.
+pub const SMOOTH_DEPTH: f32 = 0.05;
+
 /// Evaluates `f(u, v, block)` per `mode` over a `class`-sized image; NaN where the class is
 /// [`NO_SURFACE`] or `f` gives `None`. `block` is the displacement block of the illumination
 /// stage's transfer (the pixel in `full`, the grid cell in `fast`).
 pub fn evaluate<const C: usize, F>(mode: TransferMode, class: &Image<u16>, f: F) -> Image<[f32; C]>
+where
+    F: Fn(u32, u32, (u32, u32)) -> Option<[f32; C]> + Sync,
+{
+    evaluate_smoothed(mode, class, None, f)
+}
+
+/// [`evaluate`], with `smooth`'s channels averaged over the [1 2 1]² tent of lattice neighbours
+/// (pixels in `full`, grid cells in `fast`) of the same class and depth before upsampling. The
+/// transfer's displacements repeat over 2×2 blocks (Section 5.1: "random offsets for an area of
+/// 2 × 2 pixels"); the tent gives each of the four displacement sets a quarter of the weight, so
+/// a quantity whose samples hit an occluder in some sets and not in others (a virtual object's
+/// shadow and bounce) comes out as their mean instead of a 2×2 stipple.
+pub fn evaluate_smoothed<const C: usize, F>(
+    mode: TransferMode,
+    class: &Image<u16>,
+    smooth: Option<Smooth>,
+    f: F,
+) -> Image<[f32; C]>
 where
     F: Fn(u32, u32, (u32, u32)) -> Option<[f32; C]> + Sync,
 {
@@ -37,6 +68,9 @@ where
     };
     if mode == TransferMode::Full {
         out.par_update(|u, v, x| *x = at(u, v, (u, v)));
+        if let Some(sm) = smooth {
+            out = tent(&out, class, sm.depth, &sm.channels);
+        }
         return out;
     }
     let (gw, gh) = mode.grid_size(w, h);
@@ -49,6 +83,13 @@ where
         let (u, v) = mode.grid_pixel(i, j, w, h);
         *class.get(u, v)
     });
+    if let Some(sm) = smooth {
+        let grid_depth = Image::from_fn(gw, gh, |i, j| {
+            let (u, v) = mode.grid_pixel(i, j, w, h);
+            *sm.depth.get(u, v)
+        });
+        grid = tent(&grid, &grid_class, &grid_depth, &sm.channels);
+    }
     let stride = mode.stride() as f32;
     let (cu, cv) = mode.grid_pixel(0, 0, w, h);
     out.par_update(|u, v, x| {
@@ -59,6 +100,51 @@ where
         let gx = (u as f32 - cu as f32) / stride;
         let gy = (v as f32 - cv as f32) / stride;
         *x = bicubic(&grid, &grid_class, c, gx, gy).unwrap_or_else(|| at(u, v, (u, v)));
+    });
+    out
+}
+
+/// `values` with `channels` replaced by their [1 2 1]² average over the 3×3 neighbours of the
+/// same class, finite value and depth within [`SMOOTH_DEPTH`] (relative).
+fn tent<const C: usize>(
+    values: &Image<[f32; C]>,
+    class: &Image<u16>,
+    depth: &Image<f32>,
+    channels: &std::ops::Range<usize>,
+) -> Image<[f32; C]> {
+    const W: [f32; 3] = [1.0, 2.0, 1.0];
+    let mut out = values.clone();
+    out.par_update(|u, v, x| {
+        let (c, z) = (*class.get(u, v), *depth.get(u, v));
+        if c == NO_SURFACE || !x.iter().all(|a| a.is_finite()) {
+            return;
+        }
+        let mut sum = [0.0f32; C];
+        let mut weight = 0.0;
+        for (dv, wv) in W.iter().enumerate() {
+            for (du, wu) in W.iter().enumerate() {
+                let (uu, vv) = (u as i64 + du as i64 - 1, v as i64 + dv as i64 - 1);
+                let (Some(&cq), Some(&zq), Some(q)) = (
+                    class.get_checked(uu, vv),
+                    depth.get_checked(uu, vv),
+                    values.get_checked(uu, vv),
+                ) else {
+                    continue;
+                };
+                if cq != c || !q.iter().all(|a| a.is_finite()) || (zq - z).abs() > SMOOTH_DEPTH * z
+                {
+                    continue;
+                }
+                let w = wu * wv;
+                weight += w;
+                for k in channels.clone() {
+                    sum[k] += w * q[k];
+                }
+            }
+        }
+        for k in channels.clone() {
+            x[k] = sum[k] / weight;
+        }
     });
     out
 }

@@ -27,6 +27,7 @@ use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
 
 /// What the indirect light of one frame reads about the sources sj.
+#[derive(Clone, Copy)]
 pub struct Sources<'a> {
     /// G′ (view 0) and the auxiliary buffers with the virtual objects, in the order of the
     /// occluders the samples were tested against.

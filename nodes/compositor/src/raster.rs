@@ -242,6 +242,23 @@ pub fn merge(real: &GBuffer, layer: &VirtualLayer) -> (GBuffer, Image<u16>) {
     (merged, label)
 }
 
+/// The virtual objects of `layer` alone as a G-buffer of `real`'s view (no surface where none
+/// is), and the object seen at each pixel: the occluders of the compositor's virtual-only depth
+/// tests.
+pub fn layer_buffer(real: &GBuffer, layer: VirtualLayer) -> (GBuffer, Image<u16>) {
+    let buffer = GBuffer {
+        view: real.view.clone(),
+        projection: real.projection,
+        t_world_view: real.t_world_view,
+        depth: layer.depth,
+        normals: layer.normals,
+        weights: None,
+        color: None,
+        source: None,
+    };
+    (buffer, layer.object)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,15 +2,22 @@
 //! R′d = T′·l on G′ (real + virtual), with T the illumination stage's own transfer (eqs 6–8, the
 //! same K/χ visibility against the same auxiliary buffers), and the indirect light R′i (eqs
 //! 10–12, module [`crate::indirect`]) from the same samples as T′.
-use crate::field::{self, NO_SURFACE};
+//!
+//! On a real pixel Rd and R′d come from the same samples in one walk: R′d = Rd + (T′ − T)·l,
+//! the difference made only by samples that meet a virtual object, so eq 13's T(R′d) − T(Rd) is
+//! exactly 0 wherever the object has no influence, and both are computed only in the [`zone`]
+//! where it can have one.
+use crate::directional::{real_visibility_at, Casters, Cone, Sun};
+use crate::field::{self, Smooth, NO_SURFACE};
 use crate::indirect::Sources;
 use crate::raster::REAL;
 use arlight_core::sh::{ShCoeffs, COEFFS};
 use arlight_core::{GBuffer, Image, LightEstimate};
 use arlight_illumination::selection::linear_intensity;
 use arlight_illumination::transfer::surface;
-use arlight_illumination::{Occluders, RadianceTransfer, TransferMode};
+use arlight_illumination::{Occluders, RadianceTransfer, SampleVisit, TransferMode};
 use glam::Vec3;
+use rayon::prelude::*;
 use std::f32::consts::PI;
 
 /// Y₀₀.
@@ -91,58 +98,161 @@ pub fn classes(buffer: &GBuffer, labels: Option<&Image<u16>>) -> Image<u16> {
     })
 }
 
-/// T(x)·l over `gr` (real geometry), NaN where no surface; not clamped (the caller adds the
-/// direct term, if any, and clamps: [`finish`]).
-pub fn direct(
-    transfer: &RadianceTransfer,
-    occluders: &Occluders,
-    gr: &GBuffer,
-    mode: TransferMode,
-    l: &ShCoeffs,
-) -> Image<f32> {
-    let _span = tracing::info_span!("rd").entered();
-    let world_from_view = gr.t_world_view.to_affine();
-    let class = classes(gr, None);
-    field::evaluate(mode, &class, |u, v, block| {
-        let s = surface(gr, &world_from_view, u, v)?;
-        Some([dot(&transfer.transfer_t(occluders, s, block), l)])
-    })
-    .map(|r| r[0])
-}
-
-/// T′·l (not clamped) and R′i over `g_prime` (labels: the objects in view 0), one walk over the
-/// samples. R′i holds, per eq 14, only light interaction that involves virtual geometry: on a
-/// real pixel the bounce from virtual sources sj alone (the real-to-real bounce is already in
-/// Ic), on a virtual pixel the bounce from every source. Zero without `sources`.
-pub fn direct_and_indirect(
-    transfer: &RadianceTransfer,
-    occluders: &Occluders,
+/// The pixels whose shading a virtual object can change, as classes of G′ (module [`field`]):
+/// every virtual pixel, and the real pixels within `reach` of an object's bounding sphere (its
+/// occlusion and bounce light, whose samples reach no farther) or, with `cone`, whose rays
+/// toward the light can meet one (its shadow). Every other real pixel is [`NO_SURFACE`]: there
+/// R′d = Rd and eq 13 leaves the camera image as it is, so neither is computed.
+pub fn zone(
     g_prime: &GBuffer,
     labels: &Image<u16>,
+    casters: &Casters,
+    reach: f32,
+    cone: Option<&Cone>,
+) -> Image<u16> {
+    let world_from_view = g_prime.t_world_view.to_affine();
+    let mut class = classes(g_prime, Some(labels));
+    class.par_update(|u, v, c| {
+        if *c != REAL {
+            return;
+        }
+        let Some(s) = surface(g_prime, &world_from_view, u, v) else {
+            return;
+        };
+        let shadowed = cone
+            .is_some_and(|cone| s.n.dot(cone.toward) > 0.0 && casters.may_shadow(s.x, s.n, cone));
+        if !(shadowed || casters.near(s.x, reach)) {
+            *c = NO_SURFACE;
+        }
+    });
+    class
+}
+
+/// `class` with the pixels of the other kind (virtual when `real`, real otherwise) removed.
+pub fn only(class: &Image<u16>, real: bool) -> Image<u16> {
+    class.map(|&c| {
+        if c == NO_SURFACE || (c == REAL) == real {
+            c
+        } else {
+            NO_SURFACE
+        }
+    })
+}
+
+/// Channels of [`real_pixels`]: T·l, then (T′ − T)·l and R′i, which are smoothed.
+pub const REAL_CHANNELS: usize = 5;
+
+/// On the real pixels of `class`: [T·l, (T′ − T)·l, R′i] from one walk over the samples. Each
+/// sample is tested against the real buffers (K, Rd's own visibility) and against the virtual
+/// objects alone (`virtual_layers`, within the sample radius: K_v); the virtual object blocks
+/// what the real scene left open, K − min(K, K_v), and that part of the sample, lit by the
+/// virtual surface it hit, is the real pixel's bounce light from it (eq 14: only interaction
+/// with virtual geometry). Where no sample meets a virtual object both differences are exactly
+/// 0. Not clamped ([`finish`]).
+#[allow(clippy::too_many_arguments)]
+pub fn real_pixels(
+    transfer: &RadianceTransfer,
+    real: &Occluders,
+    virtual_layers: &Occluders,
+    g_prime: &GBuffer,
+    class: &Image<u16>,
     mode: TransferMode,
     l: &ShCoeffs,
     sources: Option<&Sources>,
-) -> (Image<f32>, Image<Vec3>) {
-    let _span = tracing::info_span!("rd_prime_ri").entered();
+) -> Image<[f32; REAL_CHANNELS]> {
+    let _span = tracing::info_span!("rd_real").entered();
     let world_from_view = g_prime.t_world_view.to_affine();
-    let class = classes(g_prime, Some(labels));
-    let both = field::evaluate(mode, &class, |u, v, block| {
+    let smooth = Smooth {
+        depth: &g_prime.depth,
+        channels: 1..REAL_CHANNELS,
+    };
+    field::evaluate_smoothed(mode, class, Some(smooth), |u, v, block| {
         let s = surface(g_prime, &world_from_view, u, v)?;
-        let virtual_only = *labels.get(u, v) == REAL;
+        let mut dt = [0.0f32; COEFFS];
+        let mut ri = Vec3::ZERO;
+        let t = transfer.transfer_t_visiting(real, s, block, |sample| {
+            let (k_v, occluder) = virtual_layers.occlusion(s.x, sample.y, sample.omega);
+            let newly = sample.k - k_v.min(sample.k);
+            if newly <= 0.0 {
+                return;
+            }
+            for (d, y) in dt.iter_mut().zip(sample.weight) {
+                *d -= newly * sample.cosine * y;
+            }
+            if let Some(src) = sources {
+                let by_virtual = SampleVisit {
+                    k: 1.0 - newly,
+                    occluder,
+                    ..*sample
+                };
+                ri += src.sample(s.x, s.n, &by_virtual, true);
+            }
+        });
+        let ri = sources.map_or(Vec3::ZERO, |src| src.finish(ri));
+        Some([dot(&t, l), dot(&dt, l), ri.x, ri.y, ri.z])
+    })
+}
+
+/// On the virtual pixels of `class`: [T′·l, R′i] against G′ and the auxiliary buffers with the
+/// virtual objects (`merged`), the bounce light from every source; smoothed over each object.
+pub fn virtual_pixels(
+    transfer: &RadianceTransfer,
+    merged: &Occluders,
+    g_prime: &GBuffer,
+    class: &Image<u16>,
+    mode: TransferMode,
+    l: &ShCoeffs,
+    sources: Option<&Sources>,
+) -> Image<[f32; 4]> {
+    let _span = tracing::info_span!("rd_virtual").entered();
+    let world_from_view = g_prime.t_world_view.to_affine();
+    let smooth = Smooth {
+        depth: &g_prime.depth,
+        channels: 0..4,
+    };
+    field::evaluate_smoothed(mode, class, Some(smooth), |u, v, block| {
+        let s = surface(g_prime, &world_from_view, u, v)?;
         let mut ri = Vec3::ZERO;
         let t = match sources {
-            Some(src) => transfer.transfer_t_visiting(occluders, s, block, |sample| {
-                ri += src.sample(s.x, s.n, sample, virtual_only);
+            Some(src) => transfer.transfer_t_visiting(merged, s, block, |sample| {
+                ri += src.sample(s.x, s.n, sample, false);
             }),
-            None => transfer.transfer_t(occluders, s, block),
+            None => transfer.transfer_t(merged, s, block),
         };
         let ri = sources.map_or(Vec3::ZERO, |src| src.finish(ri));
         Some([dot(&t, l), ri.x, ri.y, ri.z])
-    });
-    (
-        both.map(|x| x[0]),
-        both.map(|x| Vec3::new(x[1], x[2], x[3])),
-    )
+    })
+}
+
+/// Rd = T·l (+ the direct term) at the pixels of OursFast's 4×4 grid over Gr's surfaces: the
+/// samples of the tone mapper's log-average (eq 13's "average intensity of each buffer"), the
+/// same in both modes and without computing Rd where nothing changes.
+pub fn tone_samples(
+    transfer: &RadianceTransfer,
+    real: &Occluders,
+    gr: &GBuffer,
+    l: &ShCoeffs,
+    sun: Option<&Sun>,
+) -> Vec<f32> {
+    let _span = tracing::info_span!("tone_samples").entered();
+    let (w, h) = (gr.depth.width(), gr.depth.height());
+    let grid = TransferMode::Fast;
+    let (gw, gh) = grid.grid_size(w, h);
+    let world_from_view = gr.t_world_view.to_affine();
+    (0..gw * gh)
+        .into_par_iter()
+        .filter_map(|c| {
+            let (i, j) = (c % gw, c / gw);
+            let (u, v) = grid.grid_pixel(i, j, w, h);
+            let s = surface(gr, &world_from_view, u, v)?;
+            let sh = dot(&transfer.transfer_t(real, s, (i, j)), l);
+            let direct = sun.map_or(0.0, |sun| {
+                let cos = s.n.dot(sun.cone.toward).max(0.0);
+                sun.intensity * cos * real_visibility_at(sun, s.x, s.n, u, v)
+            });
+            Some((sh + direct).max(0.0))
+        })
+        .collect()
 }
 
 /// max(0, sh + direct) per pixel (`direct` absent: max(0, sh)); NaN stays NaN.

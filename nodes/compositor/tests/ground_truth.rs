@@ -6,52 +6,17 @@
 //! `shadows` × `tone_map` variant printed; also over the whole frame and the object's pixels.
 mod common;
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput, Shadows, ToneMap};
-use arlight_core::{GBuffer, Image, Intrinsics, Projection};
+use arlight_core::{Image, Intrinsics};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
-use arlight_synth::geometry::{Primitive, Ray};
+use arlight_synth::gbuffer::true_gbuffer;
+use arlight_synth::geometry::Primitive;
 use arlight_synth::scene::Object;
-use arlight_synth::tracer::{FrameGeometry, Surface};
 use arlight_synth::{RenderSettings, Renderer, Scene};
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 
 const FRAME: usize = 0;
 /// The lamp placements measured (`left` first: the one the tests were first written for).
 const LAMPS: [&str; 2] = ["left", "front_left"];
-
-/// Gr of a rendered frame: true depth, true normals (traced), the rendered color.
-fn gr_of(renderer: &Renderer, frame: &arlight_synth::RenderedFrame) -> GBuffer {
-    let k = renderer.settings().intrinsics;
-    let lamp = renderer.schedule().active(FRAME).1;
-    let geo = FrameGeometry::new(renderer.scene(), lamp, 0.0);
-    let cam = frame.t_world_camera.to_affine();
-    let rot = Mat3::from(cam.matrix3);
-    let origin = Vec3::from(cam.translation);
-    let normals = Image::from_fn(k.width, k.height, |u, v| {
-        let d_cam = Vec3::new((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
-        let dir = (rot * d_cam).normalize();
-        match geo.trace(&Ray { origin, dir }) {
-            Some(Surface::Object { normal, .. }) => {
-                let n = if normal.dot(dir) > 0.0 {
-                    -normal
-                } else {
-                    normal
-                };
-                rot.transpose() * n
-            }
-            _ => Vec3::NAN,
-        }
-    });
-    GBuffer {
-        view: "camera".into(),
-        projection: Projection::Perspective(k),
-        t_world_view: frame.t_world_camera,
-        depth: frame.depth_noiseless.clone(),
-        normals,
-        weights: None,
-        color: Some(frame.color.clone()),
-        source: None,
-    }
-}
 
 fn mean_abs(a: &[u8; 3], b: &[u8; 3]) -> f32 {
     a.iter()
@@ -110,7 +75,7 @@ fn case(lamp: &'static str) -> Case {
     let truth = Renderer::new(with_sphere, lamp, 1, settings)
         .unwrap()
         .render_frame(FRAME);
-    let gr = gr_of(&renderer, &camera);
+    let gr = true_gbuffer(&renderer, &camera);
     let light = LightEstimator::new(IlluminationConfig::default())
         .unwrap()
         .estimate(IlluminationInput {
@@ -286,14 +251,10 @@ fn the_composite_shadow_is_closer_to_the_path_traced_truth_than_a_naive_paste() 
         );
         let ours = composite(&case, CompositorConfig::default());
         println!("{lamp}: default {ours:?}, paper {paper:?}");
-        // Over the whole frame and on the object itself the default is no worse than the paper's
-        // path (the object's error is mostly `reference_albedo`'s: 0.5 → 0.7 halves it).
+        // Over the whole frame the default is no worse than the paper's path (the object's own
+        // pixels are scored against the true light in tests/ar_truth.rs).
         assert!(
             ours.image <= paper.image * 1.02,
-            "{lamp}: {ours:?} vs {paper:?}"
-        );
-        assert!(
-            ours.object <= paper.object + 1.5,
             "{lamp}: {ours:?} vs {paper:?}"
         );
         if lamp == "left" {

@@ -227,11 +227,10 @@ fn a_virtual_object_outside_the_view_shadows_the_visible_floor() {
 ///   pixels with Id/Ic < 0.999, lowest 0.982, at most 1 level of luma, centred 4 cm nearer the
 ///   sphere than the hard shadow (Id/Ic 0.998 there on average): real but faint (a fifth of
 ///   `directional`'s strength);
-/// - high sphere (1.27 m up the light's ray): nothing where its shadow truly falls (Id/Ic
-///   exactly 1 there); instead 368 pixels darken by up to 12 % (9 levels) on the floor straight
-///   below it (centroid x = 0.78 m, under the sphere at x = 0.9): SSDO's depth test counts
-///   everything under the top view's surface as solid, so the column under a floating occluder
-///   occludes the samples of the floor beneath it.
+/// - high sphere (1.27 m up the light's ray): nothing at all, neither where its shadow truly
+///   falls nor in the column the top view hides under it (a virtual occluder counts only within
+///   the sample radius of the pixel, `Occluders::with_reach`): beyond its reach the object
+///   leaves the frame as the camera saw it.
 #[test]
 fn the_papers_sh_shadows_see_the_virtual_object_outside_the_view_only_through_aux_and_nearby() {
     for o in [low_occluder(), high_occluder()] {
@@ -255,6 +254,5 @@ fn the_papers_sh_shadows_see_the_virtual_object_outside_the_view_only_through_au
     let high = case_2(&high_occluder(), Shadows::Sh, true);
     assert_eq!(high.mask, 0);
     assert_eq!(high.hard_factor, 1.0, "{high:?}");
-    assert!(high.factor_min < -0.05, "{high:?}");
-    assert!(high.factor_centroid.x > 0.6, "{high:?}");
+    assert_eq!(high.changed, 0, "{high:?}");
 }

@@ -67,6 +67,8 @@ pub struct RadianceTransfer {
 pub struct SampleVisit<'a> {
     /// ωj (world frame).
     pub omega: Vec3,
+    /// The sample point yj = x + r·fj·ωj.
+    pub y: Vec3,
     /// Y(ωj)·4π/N.
     pub weight: &'a ShCoeffs,
     /// ωj·n(x) > 0.
@@ -172,6 +174,7 @@ impl RadianceTransfer {
             let (k, occluder) = occluders.occlusion(s.x, y, omega);
             visit(SampleVisit {
                 omega,
+                y,
                 weight,
                 cosine,
                 k,

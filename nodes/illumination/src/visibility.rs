@@ -93,6 +93,8 @@ pub struct Occluders<'a> {
     mode: VisibilityMode,
     chi: f32,
     bias: f32,
+    /// Occluders sj farther than this from x do not block (metres; unbounded by default).
+    reach: f32,
 }
 
 impl<'a> Occluders<'a> {
@@ -103,7 +105,19 @@ impl<'a> Occluders<'a> {
             mode,
             chi,
             bias,
+            reach: f32::INFINITY,
         }
+    }
+
+    /// The same occluders, counting only surfaces sj within `reach` metres of x. An image-space
+    /// depth test finds sj anywhere along the view ray behind which yj lies, however far from x
+    /// (the halo of SSAO at depth edges, and a whole column behind an object in an orthographic
+    /// buffer); the compositor's virtual occluders use the sample radius as their reach, so a
+    /// virtual object's occlusion stays in the neighbourhood the samples stand for and pixels
+    /// away from it keep Rd (eq 13 then leaves them exactly as the camera saw them).
+    pub fn with_reach(mut self, reach: f32) -> Self {
+        self.reach = reach;
+        self
     }
 
     /// K(x, ωj) for the sample point `y` = x + r·ωj: the smallest over all buffers (the most
@@ -121,6 +135,9 @@ impl<'a> Occluders<'a> {
         let mut by = None;
         for (index, view) in self.views.iter().enumerate() {
             if let Some((s, pixel)) = view.occluder_pixel(y, self.bias) {
+                if (s - x).length_squared() > self.reach * self.reach {
+                    continue;
+                }
                 let kv = match self.mode {
                     VisibilityMode::Binary => 0.0,
                     VisibilityMode::Continuous => k_eq8(x, s, omega, self.chi),
@@ -185,13 +202,10 @@ mod tests {
         assert!(view.occluder(Vec3::new(0.0, 0.0, -1.0), 0.01).is_none());
         assert!(view.occluder(Vec3::new(50.0, 0.0, 2.0), 0.01).is_none());
         let occ = Occluders::new(vec![view], VisibilityMode::Binary, 0.97, 0.01);
-        assert_eq!(
-            occ.k(
-                Vec3::new(0.0, 0.0, 3.0),
-                Vec3::new(0.0, 0.0, 2.0),
-                Vec3::NEG_Z
-            ),
-            0.0
-        );
+        let (x, y) = (Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, 2.0));
+        assert_eq!(occ.k(x, y, Vec3::NEG_Z), 0.0);
+        // The wall is 2 m from x: beyond a reach of 1.5 m it does not block, within 2.5 m it does.
+        assert_eq!(occ.clone().with_reach(1.5).k(x, y, Vec3::NEG_Z), 1.0);
+        assert_eq!(occ.with_reach(2.5).k(x, y, Vec3::NEG_Z), 0.0);
     }
 }
