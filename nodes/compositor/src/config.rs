@@ -120,24 +120,11 @@ pub enum ToneMap {
     Ratio,
 }
 
-/// How the dominant light's shadow is rendered.
-///
-/// Measured by tests/ground_truth.rs (path-traced desk with vs without the 6 cm sphere,
-/// 320×240, light estimated from the frame; mean |composite − truth| in sRGB levels over the
-/// region the sphere truly shadows; naive paste = object drawn in, camera image untouched):
-///
-/// | lamp | naive paste | `sh` (paper) | `directional` | `directional`, true LD |
-/// |------|-------------|--------------|---------------|------------------------|
-/// | `left` (263 px) | 32.26 | 31.81 | 28.32 (0.88×) | 21.00 (0.65×) |
-/// | `front_left` (184 px) | 15.09 | 15.44 | 15.53 | 14.33 |
-///
-/// (all with `tone_map: reinhard`, which beats `off` and `ratio` for `directional` on `left`:
-/// 28.32 vs 29.77 and 29.35). Over the whole frame `directional` is as good or better (0.402 vs
-/// 0.428 levels on `left`, 0.314 vs 0.315 on `front_left`) and on the object's own pixels within
-/// ±1.2 levels of `sh` (both ≈ 50: the object's error is `reference_albedo`'s, 0.7 halves it). The
-/// remaining gap to the truth is the estimate's direction: LD is 16–17° off on both lamps, which
-/// puts the shadow partly behind the sphere; with the true LD the same code reaches 0.65× paste
-/// (`ARLIGHT_GT_TRUE_LD=1` in that test).
+/// How the dominant light's shadow is rendered. The paper's SSDO path gives a virtual object
+/// only the few of its N directions it blocks (2–3 at N = 64 for a 6 cm sphere), so its shadow
+/// is faint and placed by the sampling; `directional` casts it explicitly toward the estimated
+/// light. Scored against a path tracer under side, front and back lamps by tests/ar_truth.rs
+/// (`cargo run --example ar_truth` prints the table).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Shadows {
@@ -176,20 +163,15 @@ pub struct CompositorConfig {
     pub reference_albedo: f32,
     pub shadows: Shadows,
     /// `directional`: angular radius of the light seen from the scene (the penumbra's size),
-    /// degrees; 0 gives hard shadows from one ray. Default 7°: the desk's 0.5 m lamp at 2 m
-    /// (half-edge 0.25 m → 7.1°). On the ground truth 0°–14° move the shadow error by < 0.6
-    /// levels (`left`: 28.46 at 0°, 28.18 at 7°, 27.88 at 14°, measured with all rays cast), so
-    /// the lamp's size is kept.
+    /// degrees; 0 gives hard shadows from one ray. Default 7°: a 0.5 m lamp at 2 m.
     pub light_radius_deg: f32,
-    /// `directional`: shadow rays per pixel over that disc. 8, 16 and 32 agree within 0.1 levels
-    /// on the ground truth; 16 keeps the penumbra's noise fine. Every fourth ray is cast first
-    /// and the rest only where those disagree (penumbra): 28.18 → 28.32 levels, far cheaper.
+    /// `directional`: shadow rays per pixel over that disc. Every fourth ray is cast first and
+    /// the rest only where those disagree (the penumbra), so umbra and lit pixels cost a quarter.
     pub shadow_rays: u32,
     /// `directional`: march toward the light through the real buffers, so the direct term is
-    /// 0 in real shadows (a virtual object there gets no direct light, and a virtual shadow
-    /// falling into a real one takes nothing more away). Without it the ground truth's shadow
-    /// error rises from 28.2 to 30.6 (`left`; with the true LD 20.8 → 28.6): Rd then
-    /// predicts direct light in the real shadows too, which inflates the tone mapper's average.
+    /// 0 in real shadows: a virtual object there gets no direct light, and a virtual shadow
+    /// falling into a real one takes nothing more away. Without it Rd predicts direct light in
+    /// the real shadows too, which also inflates the tone mapper's average.
     pub real_shadows: bool,
     /// Metres the real-shadow march goes toward the light.
     pub real_shadow_distance: f32,

@@ -224,9 +224,14 @@ pub fn virtual_pixels(
     })
 }
 
-/// Rd = T·l (+ the direct term) at the pixels of OursFast's 4×4 grid over Gr's surfaces: the
-/// samples of the tone mapper's log-average (eq 13's "average intensity of each buffer"), the
-/// same in both modes and without computing Rd where nothing changes.
+/// Pixels between the tone mapper's samples along each axis.
+const TONE_STRIDE: u32 = 8;
+
+/// Rd = T·l (+ the direct term) on an 8×8 pixel grid over Gr's surfaces: the samples of the tone
+/// mapper's log-average (eq 13's "average intensity of each buffer"), the same in both modes and
+/// without computing Rd over the whole frame where nothing changes (4800 samples at 640×480; a
+/// log-average over a smooth shading field needs no more). Neighbouring samples take the four
+/// displacement sets in turn.
 pub fn tone_samples(
     transfer: &RadianceTransfer,
     real: &Occluders,
@@ -236,14 +241,15 @@ pub fn tone_samples(
 ) -> Vec<f32> {
     let _span = tracing::info_span!("tone_samples").entered();
     let (w, h) = (gr.depth.width(), gr.depth.height());
-    let grid = TransferMode::Fast;
-    let (gw, gh) = grid.grid_size(w, h);
+    let (gw, gh) = (w.div_ceil(TONE_STRIDE), h.div_ceil(TONE_STRIDE));
     let world_from_view = gr.t_world_view.to_affine();
+    let centre = TONE_STRIDE / 2;
     (0..gw * gh)
         .into_par_iter()
         .filter_map(|c| {
             let (i, j) = (c % gw, c / gw);
-            let (u, v) = grid.grid_pixel(i, j, w, h);
+            let u = (i * TONE_STRIDE + centre).min(w - 1);
+            let v = (j * TONE_STRIDE + centre).min(h - 1);
             let s = surface(gr, &world_from_view, u, v)?;
             let sh = dot(&transfer.transfer_t(real, s, (i, j)), l);
             let direct = sun.map_or(0.0, |sun| {
