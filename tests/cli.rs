@@ -157,7 +157,7 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
     assert_eq!(json["frames"], 1);
     let mean = |row: &str| {
         let stats = &json["rows"][row];
-        for key in ["median_ms", "p90_ms"] {
+        for key in ["median_ms", "p90_ms", "cpu_mean_ms"] {
             assert!(stats[key].as_f64().is_some(), "{row}.{key}: {json}");
         }
         stats["mean_ms"].as_f64().unwrap()

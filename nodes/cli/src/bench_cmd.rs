@@ -90,6 +90,9 @@ struct Measured {
     frames: usize,
     update: RowStats,
     rows: Vec<(Row, RowStats)>,
+    /// Mean process CPU time per frame (all threads) of Update and of each row, ms.
+    update_cpu_ms: f64,
+    rows_cpu_ms: Vec<f64>,
     /// Mean self time per frame of each span name, largest first.
     spans: Vec<(&'static str, f64)>,
     fps: f64,
@@ -195,6 +198,10 @@ fn measure(
         .iter()
         .map(|&row| (row, RowStats::of(frames.iter().map(|f| f.row(row)))))
         .collect();
+    let rows_cpu_ms: Vec<f64> = Row::ALL
+        .iter()
+        .map(|&row| RowStats::of(frames.iter().map(|f| f.cpu_row(row))).mean_ms)
+        .collect();
     let mut spans: HashMap<&'static str, Duration> = HashMap::new();
     for f in frames {
         for (name, d) in &f.spans {
@@ -217,6 +224,8 @@ fn measure(
         fps: 1e3 / update.mean_ms.max(f64::MIN_POSITIVE),
         update,
         rows,
+        update_cpu_ms: rows_cpu_ms.iter().sum(),
+        rows_cpu_ms,
         spans,
         peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
         no_estimate,
@@ -253,21 +262,31 @@ fn table(m: &Measured) -> String {
             n => format!(" ({n} without a light estimate)"),
         }
     );
-    t += &format!("| row | median ms | p90 ms | mean ms | paper {paper_name} ms |\n");
-    t += "|---|---:|---:|---:|---:|\n";
-    let line = |t: &mut String, name: &str, s: &RowStats, paper: Option<f64>| {
+    t += &format!(
+        "| row | median ms | p90 ms | mean ms | CPU ms (mean) | paper {paper_name} ms |\n"
+    );
+    t += "|---|---:|---:|---:|---:|---:|\n";
+    let line = |t: &mut String, name: &str, s: &RowStats, cpu: f64, paper: Option<f64>| {
         let paper = paper.map_or("–".into(), |p| format!("{p:.2}"));
         let _ = writeln!(
             t,
-            "| {name} | {:.1} | {:.1} | {:.1} | {paper} |",
+            "| {name} | {:.1} | {:.1} | {:.1} | {cpu:.1} | {paper} |",
             s.median_ms, s.p90_ms, s.mean_ms
         );
     };
-    line(&mut t, "Update (total)", &m.update, Some(paper[1]));
-    for (i, (row, s)) in m.rows.iter().enumerate() {
-        line(&mut t, row.name(), s, paper.get(i + 2).copied());
+    line(
+        &mut t,
+        "Update (total)",
+        &m.update,
+        m.update_cpu_ms,
+        Some(paper[1]),
+    );
+    for (i, ((row, s), cpu)) in m.rows.iter().zip(&m.rows_cpu_ms).enumerate() {
+        line(&mut t, row.name(), s, *cpu, paper.get(i + 2).copied());
     }
-    let _ = writeln!(t, "| FPS | | | {:.2} | {:.2} |", m.fps, paper[0]);
+    let _ = writeln!(t, "| FPS | | | {:.2} | | {:.2} |", m.fps, paper[0]);
+    t += "\nCPU ms: process CPU time (all threads) while the frame was in the row; on a machine \
+          shared with other work it changes less than the wall times.\n";
     let _ = writeln!(t, "\nPeak RSS {:.0} MB.", m.peak_rss_mb);
     t += "\nSelf time of the costliest spans (mean ms per frame): ";
     let top: Vec<String> = m

@@ -10,6 +10,11 @@
 //! stage's row without a table entry each, and time in `frame` outside every stage span (the
 //! hand-over between stages) is [`Row::Other`]. Spans entered on other threads (rayon workers)
 //! are not charged: the frame's thread waits for them inside the span that started them.
+//!
+//! Each charge also reads the process's CPU time (all threads): a row's CPU time is what the
+//! process computed while the frame's thread was in it, rayon's workers included. Wall time is
+//! what a user waits; CPU time is what a row costs on a machine shared with other work, where
+//! wall time also counts the time other processes held the cores.
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -100,6 +105,8 @@ pub struct FrameTimes {
     pub update: Duration,
     /// Self time charged to each row, in [`Row::ALL`]'s order.
     pub rows: [Duration; Row::ALL.len()],
+    /// Process CPU time charged to each row, in [`Row::ALL`]'s order.
+    pub cpu_rows: [Duration; Row::ALL.len()],
     /// Self time of each span name.
     pub spans: HashMap<&'static str, Duration>,
 }
@@ -107,6 +114,10 @@ pub struct FrameTimes {
 impl FrameTimes {
     pub fn row(&self, row: Row) -> Duration {
         self.rows[row.index()]
+    }
+
+    pub fn cpu_row(&self, row: Row) -> Duration {
+        self.cpu_rows[row.index()]
     }
 }
 
@@ -143,19 +154,37 @@ struct Open {
 #[derive(Default)]
 struct ThreadClock {
     open: Vec<Open>,
-    last: Option<Instant>,
+    /// Wall and process CPU time at the last transition.
+    last: Option<(Instant, Duration)>,
     pending: FrameTimes,
 }
 
 impl ThreadClock {
     /// Charges the time since the last transition to the innermost open span.
     fn charge(&mut self, now: Instant) {
-        if let (Some(top), Some(last)) = (self.open.last(), self.last) {
+        let cpu = process_cpu_time();
+        if let (Some(top), Some((last, last_cpu))) = (self.open.last(), self.last) {
             let dt = now - last;
             self.pending.rows[top.row.index()] += dt;
+            self.pending.cpu_rows[top.row.index()] += cpu.saturating_sub(last_cpu);
             *self.pending.spans.entry(top.name).or_default() += dt;
         }
-        self.last = Some(now);
+        self.last = Some((now, cpu));
+    }
+}
+
+/// CPU time of every thread of this process so far (CLOCK_PROCESS_CPUTIME_ID); zero where the
+/// clock cannot be read.
+fn process_cpu_time() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer to a local.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
+    match ok {
+        true => Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32),
+        false => Duration::ZERO,
     }
 }
 
@@ -295,6 +324,8 @@ mod tests {
             // The rows partition the frame: every instant charged once, from the same clock
             // readings that open and close the spans.
             assert_eq!(f.rows.iter().sum::<Duration>(), f.update, "{f:?}");
+            // The spinning thread's CPU time is charged too (its own rows at least).
+            assert!(f.cpu_row(Row::Reconstruct) > Duration::ZERO, "{f:?}");
         }
     }
 
