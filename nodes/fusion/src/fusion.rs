@@ -9,7 +9,7 @@ use crate::icp::{IcpResult, Photometric};
 use crate::integrate::ProjectiveIntegrator;
 use crate::photometric::IntensityPyramid;
 use crate::pyramid::{DepthPyramid, LEVELS};
-use crate::raycast::{smooth_normals, RaycastView, Raycaster};
+use crate::raycast::{smooth_normals, RayStarts, RaycastView, Raycaster};
 use crate::tracking::{Tracker, TrackingStatus};
 use crate::views::aux_views;
 use crate::volume::TsdfVolume;
@@ -152,13 +152,18 @@ impl Fusion {
             &self.config.depth_range,
         );
         let range = self.config.depth_range;
-        let report = match (self.tracker.last_good(), self.previous_gv.take()) {
-            (Some(last_good), previous) => {
-                let predicted = previous
-                    .filter(|gv| gv.projection == arlight_core::Projection::Perspective(k))
-                    .unwrap_or_else(|| {
-                        Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range))
-                    });
+        // The model this frame is tracked against: the previous Gv, else V's raycast from the
+        // last good pose; `None` before the first bootstrap.
+        let predicted = self.tracker.last_good().map(|last_good| {
+            self.previous_gv
+                .take()
+                .filter(|gv| gv.projection == arlight_core::Projection::Perspective(k))
+                .unwrap_or_else(|| {
+                    Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range))
+                })
+        });
+        let report = match &predicted {
+            Some(predicted) => {
                 let volume = &self.volume;
                 let photometric = match (&intensity, &self.previous_intensity) {
                     (Some(current), Some(reference)) => Some(Photometric {
@@ -169,11 +174,11 @@ impl Fusion {
                     _ => None,
                 };
                 self.tracker
-                    .track_with(&pyramid, &predicted, photometric, |pose| {
+                    .track_with(&pyramid, predicted, photometric, |pose| {
                         Raycaster.raycast(volume, &RaycastView::camera(k, *pose, range))
                     })
             }
-            (None, _) => self
+            None => self
                 .tracker
                 .bootstrap(first_pose.unwrap_or_else(|| self.config.initial_pose.to_se3())),
         };
@@ -189,10 +194,25 @@ impl Fusion {
                 }
             }
         }
-        let gv = Raycaster.raycast(
-            &self.volume,
-            &RaycastView::camera(k, report.t_world_camera, range),
-        );
+        let view = RaycastView::camera(k, report.t_world_camera, range);
+        // Gv's rays start at the surface the last Gv and this frame's depth predict (module
+        // `raycast`); a frame integrated at a pose other than the tracked one is not predicted.
+        let starts = predicted
+            .as_ref()
+            .filter(|_| report.status.integrates())
+            .and_then(|previous| {
+                RayStarts::predict(
+                    k,
+                    &report.t_world_camera,
+                    previous,
+                    &depth,
+                    self.volume.truncation(),
+                )
+            });
+        let gv = match &starts {
+            Some(starts) => Raycaster.raycast_from(&self.volume, &view, starts),
+            None => Raycaster.raycast(&self.volume, &view),
+        };
         let aux_config = &self.config.aux;
         let aux = if self.updates_aux_next() {
             aux_views(

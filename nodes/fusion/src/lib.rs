@@ -42,7 +42,7 @@ pub use icp::{IcpOutcome, IcpResult, IcpTracker, Photometric};
 pub use integrate::{IntegrationStats, ProjectiveIntegrator};
 pub use light_feedback::LightFeedback;
 pub use pyramid::DepthPyramid;
-pub use raycast::{EmptySpace, RaycastView, Raycaster};
+pub use raycast::{EmptySpace, RayStarts, RaycastView, Raycaster};
 pub use tracking::{Tracker, TrackingReport, TrackingStatus};
 pub use views::aux_views;
 pub use volume::{TsdfSample, TsdfVolume, VolumeGeometry};

@@ -19,9 +19,17 @@
 //!
 //! A ray that starts behind a surface has none; one that enters negative F straight from
 //! unobserved space meets a surface whose free side no camera saw ([`observed_boundary`]).
+//!
+//! **Starting at the predicted surface** ([`RayStarts`], [`Raycaster::raycast_from`]): Gv's rays
+//! need not march from the near plane through the free space in front of the camera.
+//! KinectFusion predicts the surface from the previous frame's raycast; each 8×8 tile's rays
+//! start at the nearest depth that the previous Gv, moved into this frame's camera, and this
+//! frame's own measurement (just integrated) predict for the tile and its neighbours, less a
+//! margin of three truncation distances. Tiles on the image border (new content enters there)
+//! and tiles without a prediction start at the near plane.
 use crate::traverse::next_observed_block;
 use crate::volume::TsdfVolume;
-use arlight_core::{GBuffer, Image, Projection, Se3};
+use arlight_core::{DepthImage, GBuffer, Image, Intrinsics, Projection, Se3};
 use glam::{Affine3A, Vec3};
 use rayon::prelude::*;
 use tracing::info_span;
@@ -63,6 +71,107 @@ pub enum EmptySpace {
 /// Edge of the pixel tiles rays are marched in.
 const TILE: usize = 8;
 
+/// Per 8×8 pixel tile of a perspective view (row-major, tiles of the image's last row and
+/// column may be partial), the depth along the view axis where its rays start marching; 0 (the
+/// near plane) where nothing is predicted (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayStarts {
+    intrinsics: Intrinsics,
+    tiles_x: usize,
+    tiles_y: usize,
+    depth: Vec<f32>,
+}
+
+impl RayStarts {
+    /// Truncation distances µ between the nearest predicted depth and a tile's start: the
+    /// fused surface lies within µ of the measurements, and the previous frame's one moved by
+    /// this frame's tracking error, far less than 2µ.
+    pub const MARGIN_MU: f32 = 3.0;
+
+    /// The starts of camera `k` at `t_world_camera` from `previous` (the last Gv, any pose;
+    /// `None` when it is not a perspective buffer of `k`'s size) and `depth` (this frame's Dc,
+    /// already integrated), µ = `truncation` metres.
+    pub fn predict(
+        k: Intrinsics,
+        t_world_camera: &Se3,
+        previous: &GBuffer,
+        depth: &DepthImage,
+        truncation: f32,
+    ) -> Option<Self> {
+        let Projection::Perspective(kp) = previous.projection else {
+            return None;
+        };
+        let (w, h) = (k.width as usize, k.height as usize);
+        if (kp.width, kp.height) != (k.width, k.height)
+            || (depth.width(), depth.height()) != (k.width, k.height)
+        {
+            return None;
+        }
+        let (tiles_x, tiles_y) = (w.div_ceil(TILE), h.div_ceil(TILE));
+        let mut nearest = vec![f32::INFINITY; tiles_x * tiles_y];
+        let mut note = |x: f32, y: f32, z: f32| {
+            let (u, v) = (x.round(), y.round());
+            if z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32 {
+                let tile = v as usize / TILE * tiles_x + u as usize / TILE;
+                nearest[tile] = nearest[tile].min(z);
+            }
+        };
+        let t_camera_previous = (t_world_camera.inverse() * previous.t_world_view).to_affine();
+        for (i, &z) in previous.depth.as_slice().iter().enumerate() {
+            if z.is_finite() {
+                let (u, v) = ((i % w) as f32, (i / w) as f32);
+                let p = t_camera_previous.transform_point3(kp.unproject(u, v, z));
+                if let Some(uv) = k.project(p) {
+                    note(uv.x, uv.y, p.z);
+                }
+            }
+        }
+        for (i, &z) in depth.as_slice().iter().enumerate() {
+            if z.is_finite() {
+                note((i % w) as f32, (i / w) as f32, z);
+            }
+        }
+        let margin = Self::MARGIN_MU * truncation;
+        let start = |tx: usize, ty: usize| -> f32 {
+            if tx == 0 || ty == 0 || tx + 1 >= tiles_x || ty + 1 >= tiles_y {
+                return 0.0;
+            }
+            let mut z = f32::INFINITY;
+            for ny in ty - 1..=ty + 1 {
+                for nx in tx - 1..=tx + 1 {
+                    z = z.min(nearest[ny * tiles_x + nx]);
+                }
+            }
+            if nearest[ty * tiles_x + tx].is_finite() {
+                (z - margin).max(0.0)
+            } else {
+                0.0
+            }
+        };
+        let depth = (0..tiles_x * tiles_y)
+            .map(|i| start(i % tiles_x, i / tiles_x))
+            .collect();
+        Some(Self {
+            intrinsics: k,
+            tiles_x,
+            tiles_y,
+            depth,
+        })
+    }
+
+    /// The start of pixel (u, v)'s ray.
+    #[inline]
+    fn at(&self, u: usize, v: usize) -> f32 {
+        self.depth[v / TILE * self.tiles_x + u / TILE]
+    }
+
+    /// Fraction of the tiles with a start beyond the near plane.
+    pub fn predicted_fraction(&self) -> f32 {
+        let n = self.depth.iter().filter(|&&z| z > 0.0).count();
+        n as f32 / (self.tiles_x * self.tiles_y).max(1) as f32
+    }
+}
+
 /// Raycasts [`TsdfVolume`]s into G-buffers.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Raycaster;
@@ -82,6 +191,28 @@ impl Raycaster {
         view: &RaycastView,
         empty_space: EmptySpace,
     ) -> GBuffer {
+        self.raycast_tiles(volume, view, empty_space, None)
+    }
+
+    /// [`Self::raycast`] with each tile's rays starting at `starts` (module docs); the plain
+    /// raycast when `starts` belongs to another camera than `view`'s.
+    pub fn raycast_from(
+        &self,
+        volume: &TsdfVolume,
+        view: &RaycastView,
+        starts: &RayStarts,
+    ) -> GBuffer {
+        let fits = view.projection == Projection::Perspective(starts.intrinsics);
+        self.raycast_tiles(volume, view, EmptySpace::SkipBlocks, fits.then_some(starts))
+    }
+
+    fn raycast_tiles(
+        &self,
+        volume: &TsdfVolume,
+        view: &RaycastView,
+        empty_space: EmptySpace,
+        starts: Option<&RayStarts>,
+    ) -> GBuffer {
         let _span = info_span!("raycast", view = %view.view).entered();
         let (width, height) = view.projection.size();
         let to_world = view.t_world_view.to_affine();
@@ -96,9 +227,11 @@ impl Raycaster {
             .for_each(|(band, rows)| {
                 for u0 in (0..w).step_by(TILE) {
                     for (dv, row) in rows.chunks_mut(w).enumerate() {
+                        let v = band * TILE + dv;
+                        let start = starts.map_or(0.0, |s| s.at(u0, v));
                         for (u, hit) in row.iter_mut().enumerate().skip(u0).take(TILE) {
-                            let v = band * TILE + dv;
-                            *hit = march(volume, view, &to_world, empty_space, u as f32, v as f32);
+                            let ray = (u as f32, v as f32, start);
+                            *hit = march(volume, view, &to_world, empty_space, ray);
                         }
                     }
                 }
@@ -158,14 +291,13 @@ fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
     (t0 <= t1).then_some((t0, t1))
 }
 
-/// Marches pixel (u, v)'s ray (see the module docs).
+/// Marches pixel (u, v)'s ray from depth `start` on (see the module docs).
 fn march(
     volume: &TsdfVolume,
     view: &RaycastView,
     to_world: &Affine3A,
     empty_space: EmptySpace,
-    u: f32,
-    v: f32,
+    (u, v, start): (f32, f32, f32),
 ) -> Option<Hit> {
     let o_view = view.projection.unproject(u, v, 0.0);
     let d_view = view.projection.unproject(u, v, 1.0) - o_view;
@@ -175,7 +307,7 @@ fn march(
     );
     let (lo, hi) = volume.bounds();
     let (t0, t1) = clip_to_box(o, d, lo, hi)?;
-    let (mut t, t_end) = (t0.max(view.near), t1.min(view.far));
+    let (mut t, t_end) = (t0.max(view.near).max(start), t1.min(view.far));
     // World distance per unit of t.
     let scale = d.length();
     let mu = volume.truncation() / scale;

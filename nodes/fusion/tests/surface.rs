@@ -6,7 +6,7 @@ use arlight_core::{GBuffer, Se3};
 use arlight_fusion::config::AuxConfig;
 use arlight_fusion::raycast::smooth_normals;
 use arlight_fusion::{
-    aux_views, EmptySpace, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
+    aux_views, EmptySpace, ProjectiveIntegrator, RayStarts, RaycastView, Raycaster, TsdfVolume,
 };
 use common::*;
 use glam::{DVec3, Vec3};
@@ -54,9 +54,9 @@ fn percentile(mut v: Vec<f32>, p: f32) -> f32 {
     v[((v.len() - 1) as f32 * p).round() as usize]
 }
 
-#[test]
-fn raycast_depth_matches_the_true_depth() {
-    let (gv, truth) = camera_raycast();
+/// Gv's depth against the true depth of `truth` on the true surfaces inside the workspace (away
+/// from its faces): the absolute errors where Gv has a surface, and how many pixels it could have.
+fn depth_errors(gv: &GBuffer, truth: &Frame) -> (Vec<f32>, usize) {
     let (lo, hi) = fused().bounds();
     let (mut errors, mut inside) = (Vec::new(), 0usize);
     for (i, (&dv, &d)) in gv
@@ -71,7 +71,6 @@ fn raycast_depth_matches_the_true_depth() {
             .t_world_camera
             .to_affine()
             .transform_point3(gv.projection.unproject(u as f32, v as f32, d));
-        // Truth surfaces inside the workspace, away from its faces.
         if !(d.is_finite() && p.cmpgt(lo + 0.05).all() && p.cmplt(hi - 0.05).all()) {
             continue;
         }
@@ -80,6 +79,13 @@ fn raycast_depth_matches_the_true_depth() {
             errors.push((dv - d).abs());
         }
     }
+    (errors, inside)
+}
+
+#[test]
+fn raycast_depth_matches_the_true_depth() {
+    let (gv, truth) = camera_raycast();
+    let (errors, inside) = depth_errors(gv, truth);
     let coverage = errors.len() as f32 / inside as f32;
     let within_5mm = errors.iter().filter(|&&e| e < 0.005).count() as f32 / errors.len() as f32;
     let median = percentile(errors.clone(), 0.5);
@@ -227,4 +233,43 @@ fn block_skipping_raycast_equals_the_stepping_one() {
         assert!(reference.depth.valid_count() > reference.depth.as_slice().len() / 20);
         assert!(agreement >= 0.999, "{}: {agreement}", view.view);
     }
+}
+
+/// Rays that start at the surface predicted from the previous frame's Gv (frame 12's, moved into
+/// frame 13's camera) and frame 13's depth find what rays from the near plane find — but for
+/// silhouettes and grazing surfaces, where the march's samples fall elsewhere along the ray —
+/// and are as close to the true depth; most tiles get a prediction.
+#[test]
+fn predicted_starts_find_the_surface_the_near_plane_finds() {
+    let volume = fused();
+    let (gv, truth) = camera_raycast();
+    let (k, previous_frame) = frames(12..13, 1);
+    let previous = Raycaster.raycast(
+        volume,
+        &RaycastView::camera(k, previous_frame[0].t_world_camera, depth_range()),
+    );
+    let starts = RayStarts::predict(
+        k,
+        &truth.t_world_camera,
+        &previous,
+        &truth.depth,
+        volume.truncation(),
+    )
+    .unwrap();
+    let view = RaycastView::camera(k, truth.t_world_camera, depth_range());
+    let from_prediction = Raycaster.raycast_from(volume, &view, &starts);
+    let agreement = depth_agreement(&from_prediction, gv);
+    eprintln!(
+        "predicted tiles {:.3}, agreement {agreement:.5}",
+        starts.predicted_fraction()
+    );
+    assert!(starts.predicted_fraction() > 0.5);
+    assert!(agreement >= 0.997, "{agreement}");
+    let within_5mm = |gv: &GBuffer| {
+        let (errors, inside) = depth_errors(gv, truth);
+        errors.iter().filter(|&&e| e < 0.005).count() as f32 / inside as f32
+    };
+    let (predicted, plain) = (within_5mm(&from_prediction), within_5mm(gv));
+    eprintln!("within 5 mm of the truth: {predicted:.4} predicted, {plain:.4} from the near plane");
+    assert!(predicted >= plain - 0.001, "{predicted} against {plain}");
 }
