@@ -225,13 +225,13 @@ pub fn virtual_pixels(
 }
 
 /// Pixels between the tone mapper's samples along each axis.
-const TONE_STRIDE: u32 = 8;
+const TONE_STRIDE: u32 = 16;
 
-/// Rd = T·l (+ the direct term) on an 8×8 pixel grid over Gr's surfaces: the samples of the tone
-/// mapper's log-average (eq 13's "average intensity of each buffer"), the same in both modes and
-/// without computing Rd over the whole frame where nothing changes (4800 samples at 640×480; a
-/// log-average over a smooth shading field needs no more). Neighbouring samples take the four
-/// displacement sets in turn.
+/// Rd = T·l (+ the direct term) on a 16×16 pixel grid over Gr's surfaces: the samples of the
+/// tone mapper's log-average (eq 13's "average intensity of each buffer"), the same in both modes
+/// and without computing Rd over the whole frame where nothing changes (1200 samples at 640×480;
+/// the log-average of a shading field that varies over tens of pixels needs no more).
+/// Neighbouring samples take the four displacement sets in turn.
 pub fn tone_samples(
     transfer: &RadianceTransfer,
     real: &Occluders,
