@@ -143,7 +143,17 @@ impl DepthMerge {
         same_size("Ic", intensity, "Dc", dc)?;
         same_size("Dv", dv, "Dc", dc)?;
         fit(out, dc.width(), dc.height(), f32::NAN);
+        let measured = self.trusted_fill.then(|| {
+            let radius = self.window.offsets().last().map_or(0, |&r| r as usize);
+            MeasuredCounts::new(dc, radius)
+        });
         par_rows(out, &self.window, scratch, |u, v, support| {
+            // The trusted fill leaves a hole with fewer than MIN_SUPPORT measured pixels in its
+            // window unfilled: |ΩI(p)| cannot reach MIN_SUPPORT, so its window is not visited.
+            let unsupported = |m: &MeasuredCounts| m.around(u, v) < MIN_SUPPORT;
+            if measured.as_ref().is_some_and(unsupported) && !is_depth(*dc.get(u, v)) {
+                return f32::NAN;
+            }
             self.merge_pixel(dc, intensity, dv, (u, v), support)
         });
         Ok(())
@@ -260,6 +270,56 @@ impl DepthMerge {
     }
 }
 
+/// How many of Dc's pixels in the window of radius r around each pixel are measured (clipped to
+/// the image, as Ωk(p) is), from a summed-area table: an upper bound on |ΩI(p)|, read in four
+/// lookups instead of a walk over the (2r + 1)² window. On the demo's Kinect-noise desk 40 % of
+/// Dc's pixels are holes, and nine in ten of those have fewer than [`MIN_SUPPORT`] measured pixels
+/// in the 21×21 window.
+struct MeasuredCounts {
+    width: usize,
+    height: usize,
+    radius: usize,
+    /// (width + 1) × (height + 1): entry (x, y) counts the measured pixels left of x and above y.
+    table: Vec<u32>,
+}
+
+impl MeasuredCounts {
+    fn new(dc: &DepthImage, radius: usize) -> Self {
+        let (width, height) = (dc.width() as usize, dc.height() as usize);
+        let stride = width + 1;
+        let mut table = vec![0u32; stride * (height + 1)];
+        for (y, row) in dc.as_slice().chunks(width.max(1)).enumerate() {
+            let mut in_row = 0;
+            for (x, &z) in row.iter().enumerate() {
+                in_row += u32::from(is_depth(z));
+                table[(y + 1) * stride + x + 1] = table[y * stride + x + 1] + in_row;
+            }
+        }
+        Self {
+            width,
+            height,
+            radius,
+            table,
+        }
+    }
+
+    /// The measured pixels of the window around (u, v).
+    #[inline]
+    fn around(&self, u: u32, v: u32) -> u32 {
+        let (u, v) = (u as usize, v as usize);
+        let (x0, x1) = (
+            u.saturating_sub(self.radius),
+            (u + self.radius + 1).min(self.width),
+        );
+        let (y0, y1) = (
+            v.saturating_sub(self.radius),
+            (v + self.radius + 1).min(self.height),
+        );
+        let at = |x: usize, y: usize| self.table[y * (self.width + 1) + x];
+        at(x1, y1) + at(x0, y0) - at(x0, y1) - at(x1, y0)
+    }
+}
+
 /// Dv as D′ trusts it, into `out`: the raycast depth where it is a valid depth and, when Gv has
 /// weights, where the volume weight is at least `min_weight`; NaN elsewhere. A weakly supported
 /// volume surface (seen in too few frames, or the fringe of a surface where the raycast
@@ -290,6 +350,28 @@ pub fn trusted_dv(gv: &GBuffer, min_weight: f32, out: &mut DepthImage) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The summed-area counts equal a walk over the clipped window, borders included.
+    #[test]
+    fn measured_counts_match_the_window() {
+        let (w, h, r) = (23u32, 17u32, 4usize);
+        let dc = Image::from_fn(w, h, |u, v| {
+            if (u * 7 + v * 13) % 5 < 2 {
+                f32::NAN
+            } else {
+                1.0
+            }
+        });
+        let counts = MeasuredCounts::new(&dc, r);
+        let window = crate::window::Window::full(2 * r as u32);
+        for v in 0..h {
+            for u in 0..w {
+                let mut n = 0;
+                window.for_each(u, v, w, h, |q| n += u32::from(is_depth(dc.as_slice()[q])));
+                assert_eq!(counts.around(u, v), n, "({u}, {v})");
+            }
+        }
+    }
 
     const NAN: f32 = f32::NAN;
 
