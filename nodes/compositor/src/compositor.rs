@@ -158,14 +158,18 @@ impl Compositor {
         };
         let reach = self.config.sample_radius;
         let g_prime = &views[0];
-        let zone = shading::zone(
-            g_prime,
-            &labels[0],
-            &self.casters,
-            reach,
-            sun.as_ref().map(|s| &s.cone),
-        );
-        let (real_zone, virtual_zone) = (shading::only(&zone, true), shading::only(&zone, false));
+        let (zone, real_zone, virtual_zone) = {
+            let _span = info_span!("zone").entered();
+            let zone = shading::zone(
+                g_prime,
+                &labels[0],
+                &self.casters,
+                reach,
+                sun.as_ref().map(|s| &s.cone),
+            );
+            let (real, virt) = (shading::only(&zone, true), shading::only(&zone, false));
+            (zone, real, virt)
+        };
         let real = self.transfer.occluders(&input.gr, &input.aux);
         let merged = self.transfer.occluders(g_prime, &views[1..]);
         let virtual_only = self
@@ -233,6 +237,7 @@ impl Compositor {
                 })
                 .as_ref(),
         );
+        let _span_combine = info_span!("combine_layers").entered();
         let rd_prime_sh = Image::from_fn(color.width(), color.height(), |u, v| {
             let (a, b) = (real_px.get(u, v), virtual_px.get(u, v));
             if *labels[0].get(u, v) == REAL {
