@@ -21,13 +21,12 @@
 //!   balance_fill: 0.0         # normal bins with this share of the largest one's rows count equally (0 = all)
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
-//!   cosine: sh                # sh | exact: the directional term's clamped cosine
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
 //! ```
 use crate::planes::PlaneBounds;
-use crate::readout::{AmbientModel, Cosine, Readout};
+use crate::readout::{AmbientModel, Readout};
 use crate::transfer::TransferMode;
 use crate::visibility::VisibilityMode;
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -89,9 +88,6 @@ pub struct IlluminationConfig {
     pub readout: Readout,
     /// Ambient part of the directional + ambient model (all readouts' intensity).
     pub ambient: AmbientModel,
-    /// The directional term's cosine: `exact` (max(0, n·ω) for the open part, module
-    /// `normal_bins`) or `sh` (as the band-limited transfer holds it).
-    pub cosine: Cosine,
     /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
     /// normals the fit sees and `restart_share` restarts it at a lamp switch (module `temporal`).
     pub time_constant: f64,
@@ -134,7 +130,6 @@ impl Default for IlluminationConfig {
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
             ambient: AmbientModel::SkyGround,
-            cosine: Cosine::Sh,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,

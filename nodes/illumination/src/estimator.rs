@@ -11,14 +11,12 @@ use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
 use crate::planes::snap_to_planes;
-use crate::readout::{dominant, Cosine};
+use crate::readout::dominant;
 use crate::selection::select_samples;
 use crate::solve::{LightSolution, NormalEquations};
 use crate::temporal::TemporalFilter;
-use crate::transfer::{surface, RadianceTransfer, TransferImage, TransferMode};
-use arlight_core::sh::{
-    basis, fibonacci_sphere, irradiance_from_radiance, to_arcore_rgb, ShCoeffs,
-};
+use crate::transfer::{RadianceTransfer, TransferImage, TransferMode};
+use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
 use arlight_core::shading_input::check_shading_inputs;
 use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3, Stage};
 use glam::Vec3;
@@ -151,23 +149,8 @@ impl LightEstimator {
             Some(gpu) => gpu.transfer_at(gr, aux, mode, &cells)?,
         };
         let mut eq = NormalEquations::default();
-        // Per-normal sums only where a readout reads them (`cosine: exact`): with `sh` they would
-        // be a 1152-bin allocation and a walk of the bins per frame for nothing.
-        let exact = self.config.cosine == Cosine::Exact;
-        let world_from_view = gr.t_world_view.to_affine();
-        let (w, h) = (gr.depth.width(), gr.depth.height());
         for (t, s) in t.iter().zip(&samples) {
-            let n = exact
-                .then(|| {
-                    let (u, v) = mode.grid_pixel(s.cell.0, s.cell.1, w, h);
-                    surface(gr, &world_from_view, u, v).map(|x| x.n)
-                })
-                .flatten()
-                .filter(|&n| is_open(t, n));
-            match n {
-                Some(n) => eq.add_sample(t, n, s.ic, s.weight),
-                None => eq.add_weighted_row(t, s.ic, s.weight),
-            }
+            eq.add_weighted_row(t, s.ic, s.weight);
         }
         Ok(eq)
     }
@@ -219,14 +202,7 @@ fn light_estimate(
     let Some(s) = solution else {
         return empty;
     };
-    let Some(d) = dominant(
-        config.readout,
-        eq,
-        &s.l[0],
-        config.ambient,
-        config.cosine,
-        search,
-    ) else {
+    let Some(d) = dominant(config.readout, eq, &s.l[0], config.ambient, search) else {
         return LightEstimate {
             sh_world: s.l[0],
             ..empty
@@ -253,17 +229,6 @@ fn light_estimate(
         },
         sample_count: eq.rows.round() as u32,
     }
-}
-
-/// Whether transfer `t` of a surface with normal `n` is the open clamped cosine, no direction
-/// blocked ([`crate::transfer::RadianceTransfer::transfer_t`] starts from it and subtracts the
-/// blocked samples). Only such rows get the exact cosine ([`crate::normal_bins`]): an occluded
-/// row's blocked part is band-limited, and an exact open part beside it lit shadowed pixels
-/// (suite renders, true depth: clutter front_left 5.8° → 14.7° with every row corrected, 7.7°
-/// with open rows only).
-fn is_open(t: &ShCoeffs, n: Vec3) -> bool {
-    let open = irradiance_from_radiance(&basis(n));
-    n.is_finite() && t.iter().zip(&open).all(|(a, b)| (a - b).abs() < 1e-6)
 }
 
 /// Confidence in [0, 1]: the product of a fit term 1/(1 + (rel/0.3)²) with rel the RMS residual

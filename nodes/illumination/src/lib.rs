@@ -25,7 +25,6 @@ pub mod error;
 pub mod estimator;
 mod gpu;
 pub mod hull;
-pub mod normal_bins;
 pub mod normals;
 pub mod planes;
 pub mod random;
@@ -42,7 +41,7 @@ pub use error::IlluminationError;
 pub use estimator::{IlluminationInput, LightEstimator};
 /// The most views (Gr + auxiliary buffers) the `wgpu` backend tests in one dispatch.
 pub use gpu::MAX_VIEWS as MAX_GPU_VIEWS;
-pub use readout::{AmbientModel, Cosine, Dominant, Readout};
+pub use readout::{AmbientModel, Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
 pub use transfer::{RadianceTransfer, SampleVisit, Surface, TransferImage, TransferMode};
 pub use visibility::{k_eq8, Occluder, Occluders, OcclusionView, VisibilityMode};

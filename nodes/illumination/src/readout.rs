@@ -39,27 +39,6 @@ pub enum AmbientModel {
     SkyGround,
 }
 
-/// How the directional term of the directional + ambient model shades a normal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-///
-/// Measured (median °): the stage alone on the suite's renders with true depth at 320×240,
-/// `exact` against `sh` — desk left 8.2 / 13.1, right 10.4 / 17.7, front_right 3.0 / 6.9,
-/// front_left 12.0 / 11.3; sphere 6.3–8.7 / 5.8–6.8; all 16 scene × lamp pairs 8.0° / 17.4° (p90)
-/// against 7.6° / 20.2°. Through the graph (`arlight eval --suite default`) the two are within
-/// a degree on 33 of 34 sequences (desk right 12.9° / 14.8°): Gr's normals cost more than the
-/// truncation there. With plane normals (module `planes`) and the cross-bin Static preference
-/// `exact` is far worse over the suite (median of the static medians 17.0° against 8.87°). So
-/// `sh`, the paper's model, stays the default.
-pub enum Cosine {
-    /// The exact clamped cosine max(0, n·ω) for rows with no blocked direction (module
-    /// [`crate::normal_bins`]: the band-limited one turns side lamps toward the camera).
-    Exact,
-    /// T·Y(ω): the clamped cosine as the 16-coefficient transfer holds it (after band 2).
-    #[default]
-    Sh,
-}
-
 /// SH of the indicator of the upper hemisphere z > 0: zonal, l₀ = √π, l₁₀ = √(3π)/2,
 /// l₂₀ = 0, l₃₀ = −√(7π)/8.
 const SKY: ShCoeffs = {
@@ -105,7 +84,6 @@ pub struct DirectionalAmbientFit<'a> {
     eq: &'a NormalEquations,
     /// Hk and TᵀT·Hk.
     ambient: Vec<([f64; COEFFS], [f64; COEFFS])>,
-    cosine: Cosine,
 }
 
 /// One fitted model: strength a, ambient radiances bk, sum of squared residuals.
@@ -117,7 +95,7 @@ pub struct ModelFit {
 }
 
 impl<'a> DirectionalAmbientFit<'a> {
-    pub fn new(eq: &'a NormalEquations, model: AmbientModel, cosine: Cosine) -> Self {
+    pub fn new(eq: &'a NormalEquations, model: AmbientModel) -> Self {
         let ambient = model
             .terms()
             .into_iter()
@@ -126,19 +104,14 @@ impl<'a> DirectionalAmbientFit<'a> {
                 (h, gram_times(eq, &h))
             })
             .collect();
-        Self {
-            eq,
-            ambient,
-            cosine,
-        }
+        Self { eq, ambient }
     }
 
     /// The best non-negative fit with the directional term toward `omega`; `None` when no
     /// positive directional term fits.
     ///
-    /// Columns: the directional D = T·Y(ω) (+ C(n·ω) with [`Cosine::Exact`], its inner products
-    /// completed from [`NormalEquations::normals`]) and each ambient T·Hk; the k×k Gram matrix
-    /// of the columns and their products with Ic come from the normal equations alone.
+    /// Columns: the directional D = T·Y(ω) and each ambient T·Hk; the k×k Gram matrix of the
+    /// columns and their products with Ic come from the normal equations alone.
     pub fn fit(&self, omega: Vec3) -> Option<ModelFit> {
         let y = basis(omega).map(f64::from);
         let gy = gram_times(self.eq, &y);
@@ -152,14 +125,6 @@ impl<'a> DirectionalAmbientFit<'a> {
             rhs[i + 1] = dot(&self.eq.rhs[0], h);
             for (j, (h2, _)) in self.ambient.iter().enumerate() {
                 gram[(i + 1, j + 1)] = dot(h2, gh);
-            }
-        }
-        if self.cosine == Cosine::Exact {
-            let c = self.eq.normals.remainder(omega);
-            gram[(0, 0)] += 2.0 * dot(&c.t, &y) + c.square;
-            rhs[0] += c.intensity;
-            for (i, (h, _)) in self.ambient.iter().enumerate() {
-                gram[(0, i + 1)] += dot(&c.t, h);
             }
         }
         for i in 1..k {
@@ -242,10 +207,9 @@ pub fn dominant(
     eq: &NormalEquations,
     l: &ShCoeffs,
     ambient: AmbientModel,
-    cosine: Cosine,
     candidates: &[Vec3],
 ) -> Option<Dominant> {
-    let model = DirectionalAmbientFit::new(eq, ambient, cosine);
+    let model = DirectionalAmbientFit::new(eq, ambient);
     match readout {
         Readout::Band1 => model.dominant(band1_direction(l)?),
         Readout::Peak => model.dominant(peak_direction(l, candidates)?),
@@ -312,15 +276,7 @@ mod tests {
         assert!(angle(band1_direction(&l).unwrap(), light) < 1.0);
         assert!(angle(peak_direction(&l, &candidates).unwrap(), light) < 1.0);
         for model in [AmbientModel::Constant, AmbientModel::SkyGround] {
-            let d = dominant(
-                Readout::DirectionalAmbient,
-                &eq,
-                &l,
-                model,
-                Cosine::Exact,
-                &candidates,
-            )
-            .unwrap();
+            let d = dominant(Readout::DirectionalAmbient, &eq, &l, model, &candidates).unwrap();
             assert!(
                 angle(d.direction, light) < 0.2,
                 "{}",
@@ -329,15 +285,7 @@ mod tests {
             assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
             assert!((d.ambient - 0.1).abs() < 0.01, "{model:?}: {}", d.ambient);
         }
-        let via = dominant(
-            Readout::Peak,
-            &eq,
-            &l,
-            AmbientModel::Constant,
-            Cosine::Exact,
-            &candidates,
-        )
-        .unwrap();
+        let via = dominant(Readout::Peak, &eq, &l, AmbientModel::Constant, &candidates).unwrap();
         assert!((via.intensity - 2.0).abs() < 0.05);
     }
 
@@ -355,7 +303,7 @@ mod tests {
             let ic: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum();
             eq.add_row(&t, [ic; 4]);
         }
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::SkyGround, Cosine::Exact);
+        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::SkyGround);
         let d = fit.best(&fibonacci_sphere(1024)).unwrap();
         assert!(
             angle(d.direction, light) < 0.5,
@@ -370,49 +318,13 @@ mod tests {
     }
 
     #[test]
-    fn the_exact_cosine_finds_a_side_lamp_the_band_limited_one_turns_toward_the_camera() {
-        // Open surfaces facing a camera on −y (normals with n·(−y) > 0.2), a lamp to the side
-        // (x) and above, shaded with the exact clamped cosine plus a constant ambient.
-        let light = Vec3::new(0.9, 0.1, 0.42).normalize();
-        let mut eq = NormalEquations::default();
-        for n in fibonacci_sphere(2000).into_iter().filter(|n| -n.y > 0.2) {
-            let t = irradiance_from_radiance(&basis(n));
-            let ic = 2.0 * n.dot(light).max(0.0) + 0.1 * std::f32::consts::PI;
-            eq.add_sample(&t, n, [ic; 4], 1.0);
-        }
-        let candidates = fibonacci_sphere(1024);
-        let l = eq.solve(1e-3).unwrap().l[0];
-        let fit = |cosine| {
-            let d = dominant(
-                Readout::DirectionalAmbient,
-                &eq,
-                &l,
-                AmbientModel::Constant,
-                cosine,
-                &candidates,
-            );
-            let d = d.unwrap();
-            (angle(d.direction, light), d.intensity)
-        };
-        let (exact, a) = fit(Cosine::Exact);
-        let (sh, _) = fit(Cosine::Sh);
-        // Measured: exact 0.09°, band-limited 1.33° (the constant ambient absorbs most of the
-        // truncation here; on rendered rooms with bounce light it is worth more, README).
-        assert!(
-            exact < 0.3 && (a - 2.0).abs() < 0.05,
-            "exact: {exact}° (a = {a})"
-        );
-        assert!(sh > 1.0, "band-limited {sh}° vs exact {exact}°");
-    }
-
-    #[test]
     fn no_light_gives_no_direction() {
         let eq = equations(Vec3::Z, 0.0, 0.0);
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::Constant, Cosine::Exact);
+        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::Constant);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
         assert!(band1_direction(&[0.0; COEFFS]).is_none());
         let empty = NormalEquations::default();
-        let fit = DirectionalAmbientFit::new(&empty, AmbientModel::SkyGround, Cosine::Sh);
+        let fit = DirectionalAmbientFit::new(&empty, AmbientModel::SkyGround);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
     }
 }

@@ -16,9 +16,7 @@
 //! condition number, which the ridge bounds; the SVD of the 16×16 system also survives an exactly
 //! singular T (empty rows, one normal repeated). The arithmetic is O(16²) per row plus a fixed
 //! 16×16 SVD, independent of M.
-use crate::normal_bins::NormalBins;
 use arlight_core::sh::{band_of, ShCoeffs, COEFFS};
-use glam::Vec3;
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
 /// Right-hand sides fitted at once: luminance (the monochrome l), then linear r, g, b.
@@ -39,9 +37,6 @@ pub struct NormalEquations {
     pub sq: [f64; CHANNELS],
     /// Number of rows (weighted, after forgetting).
     pub rows: f64,
-    /// The rows' sums per world normal, for the exact clamped cosine of the directional fit
-    /// (rows added by [`Self::add_sample`] only).
-    pub normals: NormalBins,
 }
 
 impl Default for NormalEquations {
@@ -51,7 +46,6 @@ impl Default for NormalEquations {
             rhs: [[0.0; COEFFS]; CHANNELS],
             sq: [0.0; CHANNELS],
             rows: 0.0,
-            normals: NormalBins::default(),
         }
     }
 }
@@ -92,13 +86,6 @@ impl NormalEquations {
         self.rows += w;
     }
 
-    /// [`Self::add_weighted_row`] for a row whose surface has world normal `n`, also kept per
-    /// normal ([`NormalBins`]).
-    pub fn add_sample(&mut self, t: &ShCoeffs, n: Vec3, ic: [f32; CHANNELS], w: f32) {
-        self.add_weighted_row(t, ic, w);
-        self.normals.add(n, t, ic[0], w);
-    }
-
     /// `self = factor·self + other` (exponential forgetting).
     pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
         for (a, b) in self
@@ -121,7 +108,6 @@ impl NormalEquations {
             *a = factor * *a + b;
         }
         self.rows = factor * self.rows + other.rows;
-        self.normals.decay_and_add(factor, &other.normals);
     }
 
     /// Sum of squared residuals of channel `c` for coefficients `l`:

@@ -30,7 +30,7 @@ fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
         let eq = filter.update(f.stamp, &frame).clone();
         let l = eq.solve(config.regularization).unwrap().l[0];
         for (errs, readout) in out.iter_mut().zip(READOUTS) {
-            let d = dominant(readout, &eq, &l, config.ambient, config.cosine, &search).unwrap();
+            let d = dominant(readout, &eq, &l, config.ambient, &search).unwrap();
             errs.push(angle_deg(d.direction, f.light_world));
         }
     }
