@@ -18,7 +18,6 @@
 //!   plane_min_share: 0.05     # smallest share of Gr's points a plane must hold
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
-//!   balance_fill: 0.0         # normal bins with this share of the largest one's rows count equally (0 = all)
 //!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 5.0        # seconds, forgetting of the fit
@@ -68,9 +67,6 @@ pub struct IlluminationConfig {
     pub static_only: bool,
     /// Relative weight of a Static row to a Dynamic one (module `selection`); 1 = no preference.
     pub static_weight: f32,
-    /// Share of the largest normal bin's rows from which a bin counts as much as the largest
-    /// (module `selection`): 0 = every normal direction equal, 1 = no balancing.
-    pub balance_fill: f32,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
     pub saturated: u8,
     /// 8-bit value every channel must exceed (black pixels carry no shading either).
@@ -122,7 +118,6 @@ impl Default for IlluminationConfig {
             plane_min_share: 0.05,
             static_only: false,
             static_weight: 4.0,
-            balance_fill: 0.0,
             saturated: 250,
             black: 3,
             max_view_angle_deg: 75.0,
@@ -237,12 +232,6 @@ impl IlluminationConfig {
             "a relative weight, finite and positive (1 = no preference)",
         )?;
         check(
-            (0.0..=1.0).contains(&self.balance_fill),
-            "balance_fill",
-            self.balance_fill,
-            "a share of the largest bin's rows in [0, 1]",
-        )?;
-        check(
             self.normal_radius.is_finite() && self.normal_radius >= 0.0,
             "normal_radius",
             self.normal_radius,
@@ -318,7 +307,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 17] = [
+        let cases: [(&str, Spoil); 16] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -328,7 +317,6 @@ mod tests {
             ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
             ("max_edge", |c| c.max_edge = -1.0),
             ("static_weight", |c| c.static_weight = 0.0),
-            ("balance_fill", |c| c.balance_fill = 1.5),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("plane_distance", |c| c.plane_distance = -0.01),
             ("plane_angle_deg", |c| c.plane_angle_deg = 90.0),

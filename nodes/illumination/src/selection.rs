@@ -9,14 +9,8 @@
 //! light and shadows, none of which a distant light explains. Left alone they outvote the few
 //! pixels (a sphere, a box side) that actually constrain the direction. So candidates are binned
 //! by normal, each bin gets an equal share of the M rows (water-filling: small bins keep all), and
-//! every bin holding at least `balance_fill` of the largest bin's rows is weighted to the same
-//! total (`balance_fill` 0, the default: every bin). Within a bin the rows are spread evenly over
-//! the image in scan order. `balance_fill` 0.25 stops the few pixels that noise spills from a
-//! plane into other bins from being weighted up to a bin's share: through the graph at 320×240
-//! it takes the Kinect desk from 27.7° to 11.7° (lamp right) and 17.6° to 8.6° (left), but
-//! Mitsuba's desk with true depth from 11.1° to 15.9° (160×120) and Fast mode from 8.3° to 20.9°
-//! (320×240), where most bins hold few rows: measured (before the cross-bin Static preference
-//! below), not the default.
+//! every bin is weighted to the same total. Within a bin the rows are spread evenly over the
+//! image in scan order.
 //!
 //! Static preference (ours): a Static pixel is the volume's surface with the volume's fused
 //! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
@@ -104,7 +98,7 @@ pub fn select_samples(
     for (bin, sample) in candidates {
         by_normal[bin].push(sample);
     }
-    balance(by_normal, config.max_samples as usize, config.balance_fill)
+    balance(by_normal, config.max_samples as usize)
 }
 
 /// The index of the direction in `bins` closest to `n`.
@@ -115,12 +109,10 @@ fn nearest(bins: &[Vec3], n: Vec3) -> usize {
 }
 
 /// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
-/// the rest on); each bin holding at least `fill` of the largest bin's rows gets an equal share,
-/// a smaller one weighs its rows as much as the full ones' (`fill` 0: every bin equal, 1: no
-/// balancing beyond the quota). A bin's share is scaled by its rows' weights against the heaviest
-/// (Static rows count `static_weight` times a Dynamic one, in their bin and across bins), and
-/// the frame's rows keep mean weight 1.
-fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
+/// the rest on); every bin gets an equal share. A bin's share is scaled by its rows' weights
+/// against the heaviest (Static rows count `static_weight` times a Dynamic one, in their bin and
+/// across bins), and the frame's rows keep mean weight 1.
+fn balance(bins: Vec<Vec<Sample>>, max: usize) -> Vec<Sample> {
     let mut sizes: Vec<usize> = bins.iter().map(Vec::len).filter(|&n| n > 0).collect();
     sizes.sort_unstable();
     let (mut quota, mut left, mut open) = (usize::MAX, max, sizes.len());
@@ -143,12 +135,10 @@ fn balance(bins: Vec<Vec<Sample>>, max: usize, fill: f32) -> Vec<Sample> {
     // A bin's share is per_bin when every row in it is of the heaviest kind (Static), less in
     // proportion to its lighter rows: the Static preference holds across bins, not only within.
     let heaviest = kept.iter().flatten().map(|s| s.weight).fold(0.0, f32::max);
-    let capacity = |b: &[Sample]| b.len() as f32 * heaviest;
-    let full = fill * kept.iter().map(|b| capacity(b)).fold(0.0, f32::max);
     let mut weighted: Vec<Sample> = kept
         .into_iter()
         .flat_map(|b| {
-            let w = per_bin / capacity(&b).max(full);
+            let w = per_bin / (b.len() as f32 * heaviest);
             b.into_iter().map(move |s| Sample {
                 weight: w * s.weight,
                 ..s
