@@ -18,7 +18,7 @@
 //!   plane_min_share: 0.05     # smallest share of Gr's points a plane must hold
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
-//!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
+//!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
 //!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)

@@ -14,7 +14,7 @@
 //!   behind [`LightEstimator::transfer_image`] and the estimator's samples.
 //! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
 //! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
-//! - [`readout`]: dominant-light readouts: `band1` (the paper's), `peak`, `directional_ambient`.
+//! - [`readout`]: dominant-light readouts: `band1` (the paper's) and `directional_ambient`.
 //! - [`temporal`]: exponential forgetting of the fit across frames.
 //! - [`config`]: the `illumination` parameter section.
 //! - [`error`]: why a frame was rejected.

@@ -1,14 +1,13 @@
 //! Dominant-light readouts from the fitted light. The paper reads the direction from the band-1
 //! coefficients; measured on one view of a diffuse scene that is off by 60°+, because band-2/3
-//! energy the view cannot separate aliases into band 1. So besides `band1` there are:
-//! - `peak`: where the reconstructed radiance l(ω) is largest;
-//! - `directional_ambient`: one directional light of strength a toward ω plus ambient light
-//!   (constant, or sky + ground hemispheres: [`AmbientModel`]) fitted through the same transfer,
-//!   visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
-//!   squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
-//!   O(16²), not O(M).
+//! energy the view cannot separate aliases into band 1. So besides `band1` there is
+//! `directional_ambient`: one directional light of strength a toward ω plus ambient light
+//! (constant, or sky + ground hemispheres: [`AmbientModel`]) fitted through the same transfer,
+//! visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
+//! squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
+//! O(16²), not O(M).
 use crate::solve::NormalEquations;
-use arlight_core::sh::{basis, evaluate, ShCoeffs, COEFFS};
+use arlight_core::sh::{basis, ShCoeffs, COEFFS};
 use glam::Vec3;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -19,8 +18,6 @@ use serde::{Deserialize, Serialize};
 pub enum Readout {
     /// The paper's: the direction of the band-1 coefficients.
     Band1,
-    /// The direction where the reconstructed radiance peaks.
-    Peak,
     /// The best directional + ambient model through the transfer.
     #[default]
     DirectionalAmbient,
@@ -195,11 +192,6 @@ pub fn band1_direction(l: &ShCoeffs) -> Option<Vec3> {
     Vec3::new(l[3], l[1], l[2]).try_normalize()
 }
 
-/// The direction among `candidates` (refined locally) where l(ω) is largest.
-pub fn peak_direction(l: &ShCoeffs, candidates: &[Vec3]) -> Option<Vec3> {
-    search(candidates, |d| Some(evaluate(l, d) as f64))
-}
-
 /// The dominant light by `readout`; its strength from the directional + ambient fit along the
 /// chosen direction (0 when none fits), so intensities compare across readouts.
 pub fn dominant(
@@ -212,7 +204,6 @@ pub fn dominant(
     let model = DirectionalAmbientFit::new(eq, ambient);
     match readout {
         Readout::Band1 => model.dominant(band1_direction(l)?),
-        Readout::Peak => model.dominant(peak_direction(l, candidates)?),
         Readout::DirectionalAmbient => model.best(candidates),
     }
 }
@@ -274,7 +265,6 @@ mod tests {
         let l = eq.solve(1e-6).unwrap().l[0];
         let candidates = fibonacci_sphere(1024);
         assert!(angle(band1_direction(&l).unwrap(), light) < 1.0);
-        assert!(angle(peak_direction(&l, &candidates).unwrap(), light) < 1.0);
         for model in [AmbientModel::Constant, AmbientModel::SkyGround] {
             let d = dominant(Readout::DirectionalAmbient, &eq, &l, model, &candidates).unwrap();
             assert!(
@@ -285,8 +275,6 @@ mod tests {
             assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
             assert!((d.ambient - 0.1).abs() < 0.01, "{model:?}: {}", d.ambient);
         }
-        let via = dominant(Readout::Peak, &eq, &l, AmbientModel::Constant, &candidates).unwrap();
-        assert!((via.intensity - 2.0).abs() < 0.05);
     }
 
     #[test]

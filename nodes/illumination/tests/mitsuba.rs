@@ -13,10 +13,10 @@ use arlight_illumination::{
 };
 use common::{angle_deg, mitsuba_frames, quantile, Frame};
 
-const READOUTS: [Readout; 3] = [Readout::Band1, Readout::Peak, Readout::DirectionalAmbient];
+const READOUTS: [Readout; 2] = [Readout::Band1, Readout::DirectionalAmbient];
 
 /// Per-frame errors (degrees) of each readout, with the filter's τ = `time_constant`.
-fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
+fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 2] {
     let estimator = LightEstimator::new(config).unwrap();
     let search = fibonacci_sphere(2048);
     let mut filter = TemporalFilter::new(
@@ -24,7 +24,7 @@ fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 3] {
         config.restart_share,
         config.regularization,
     );
-    let mut out: [Vec<f32>; 3] = Default::default();
+    let mut out: [Vec<f32>; 2] = Default::default();
     for f in frames {
         let frame = estimator.frame_equations(&f.gr, &[]).unwrap();
         let eq = filter.update(f.stamp, &frame).clone();
@@ -82,23 +82,18 @@ fn dominant_direction_accuracy_per_readout() {
         ),
     ];
     eprintln!(
-        "\n{:<34} {:>20} {:>20} {:>24}",
-        "variant (median / p90 °)", "band1", "peak", "directional_ambient"
+        "\n{:<34} {:>20} {:>24}",
+        "variant (median / p90 °)", "band1", "directional_ambient"
     );
     let mut medians = Vec::new();
     for (name, config) in variants {
         let e = errors(&frames, config);
         let cell = |v: &Vec<f32>| format!("{:.1} / {:.1}", quantile(v, 0.5), quantile(v, 0.9));
-        eprintln!(
-            "{name:<34} {:>20} {:>20} {:>24}",
-            cell(&e[0]),
-            cell(&e[1]),
-            cell(&e[2])
-        );
+        eprintln!("{name:<34} {:>20} {:>24}", cell(&e[0]), cell(&e[1]));
         medians.push(e.map(|v| quantile(&v, 0.5)));
     }
     // The readout this crate adds beats the paper's band-1 readout by far.
-    assert!(medians[1][2] < 0.5 * medians[1][0], "{medians:?}");
+    assert!(medians[1][1] < 0.5 * medians[1][0], "{medians:?}");
 }
 
 #[test]
@@ -106,14 +101,14 @@ fn fast_follows_full_at_320x240() {
     // At 160×120 Fast keeps only a 40×30 grid; at 320×240 (80×60) it has the samples it has at
     // VGA relative to M, so compare there.
     let frames = mitsuba_frames(1);
-    let full = errors(&frames, IlluminationConfig::default())[2].clone();
+    let full = errors(&frames, IlluminationConfig::default())[1].clone();
     let fast = errors(
         &frames,
         IlluminationConfig {
             mode: TransferMode::Fast,
             ..Default::default()
         },
-    )[2]
+    )[1]
     .clone();
     let (a, b) = (quantile(&full, 0.5), quantile(&fast, 0.5));
     eprintln!("320x240 directional_ambient median: full {a:.1}°, fast {b:.1}°");
