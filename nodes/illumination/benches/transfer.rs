@@ -81,7 +81,7 @@ fn transfer(c: &mut Criterion) {
     group.bench_function("solve + directional_ambient readout", |b| {
         b.iter(|| {
             let s = eq.solve(config.regularization).expect("solvable");
-            dominant(config.readout, &eq, &s.l[0], config.ambient, &search)
+            dominant(config.readout, &eq, &s.l[0], &search)
         })
     });
     group.finish();

@@ -19,13 +19,12 @@
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
-//!   ambient: sky_ground       # constant | sky_ground (world z up)
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
 //! ```
 use crate::planes::PlaneBounds;
-use crate::readout::{AmbientModel, Readout};
+use crate::readout::Readout;
 use crate::transfer::TransferMode;
 use crate::visibility::VisibilityMode;
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -82,8 +81,6 @@ pub struct IlluminationConfig {
     /// normals and a ±1-pixel edge test.
     pub normal_radius: f32,
     pub readout: Readout,
-    /// Ambient part of the directional + ambient model (all readouts' intensity).
-    pub ambient: AmbientModel,
     /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
     /// normals the fit sees and `restart_share` restarts it at a lamp switch (module `temporal`).
     pub time_constant: f64,
@@ -124,7 +121,6 @@ impl Default for IlluminationConfig {
             max_edge: 0.005,
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
-            ambient: AmbientModel::SkyGround,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,

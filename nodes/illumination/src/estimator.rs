@@ -202,7 +202,7 @@ fn light_estimate(
     let Some(s) = solution else {
         return empty;
     };
-    let Some(d) = dominant(config.readout, eq, &s.l[0], config.ambient, search) else {
+    let Some(d) = dominant(config.readout, eq, &s.l[0], search) else {
         return LightEstimate {
             sh_world: s.l[0],
             ..empty

@@ -41,7 +41,7 @@ pub use error::IlluminationError;
 pub use estimator::{IlluminationInput, LightEstimator};
 /// The most views (Gr + auxiliary buffers) the `wgpu` backend tests in one dispatch.
 pub use gpu::MAX_VIEWS as MAX_GPU_VIEWS;
-pub use readout::{AmbientModel, Dominant, Readout};
+pub use readout::{Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
 pub use transfer::{RadianceTransfer, SampleVisit, Surface, TransferImage, TransferMode};
 pub use visibility::{k_eq8, Occluder, Occluders, OcclusionView, VisibilityMode};

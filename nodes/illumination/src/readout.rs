@@ -2,7 +2,7 @@
 //! coefficients; measured on one view of a diffuse scene that is off by 60°+, because band-2/3
 //! energy the view cannot separate aliases into band 1. So besides `band1` there is
 //! `directional_ambient`: one directional light of strength a toward ω plus ambient light
-//! (constant, or sky + ground hemispheres: [`AmbientModel`]) fitted through the same transfer,
+//! (sky and ground hemispheres: [`ambient_terms`]) fitted through the same transfer,
 //! visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
 //! squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
 //! O(16²), not O(M).
@@ -23,19 +23,6 @@ pub enum Readout {
     DirectionalAmbient,
 }
 
-/// The ambient part of the directional + ambient model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AmbientModel {
-    /// One constant radiance b over the whole sphere.
-    Constant,
-    /// Separate constant radiances over the upper (sky) and lower (ground) hemisphere of the
-    /// world (z up): the floor's bounce light comes from below with its own strength, which a
-    /// single constant cannot express and which otherwise drags the directional light down.
-    #[default]
-    SkyGround,
-}
-
 /// SH of the indicator of the upper hemisphere z > 0: zonal, l₀ = √π, l₁₀ = √(3π)/2,
 /// l₂₀ = 0, l₃₀ = −√(7π)/8.
 const SKY: ShCoeffs = {
@@ -46,21 +33,13 @@ const SKY: ShCoeffs = {
     c
 };
 
-impl AmbientModel {
-    /// The SH of each ambient term at radiance 1.
-    pub fn terms(self) -> Vec<ShCoeffs> {
-        match self {
-            AmbientModel::Constant => {
-                let mut constant = [0.0; COEFFS];
-                constant[0] = AMBIENT_L0 as f32;
-                vec![constant]
-            }
-            AmbientModel::SkyGround => {
-                let ground = std::array::from_fn(|i| if i == 0 { SKY[0] } else { -SKY[i] });
-                vec![SKY, ground]
-            }
-        }
-    }
+/// The SH at radiance 1 of the ambient terms of the directional + ambient model: separate
+/// constant radiances over the upper (sky) and lower (ground) hemisphere of the world (z up). The
+/// floor's bounce light comes from below with its own strength, which a single constant over the
+/// sphere cannot express and which otherwise drags the directional light down.
+pub fn ambient_terms() -> [ShCoeffs; 2] {
+    let ground = std::array::from_fn(|i| if i == 0 { SKY[0] } else { -SKY[i] });
+    [SKY, ground]
 }
 
 /// A dominant light: unit direction toward it (world) and its strength a (the SH of the light
@@ -92,9 +71,8 @@ pub struct ModelFit {
 }
 
 impl<'a> DirectionalAmbientFit<'a> {
-    pub fn new(eq: &'a NormalEquations, model: AmbientModel) -> Self {
-        let ambient = model
-            .terms()
+    pub fn new(eq: &'a NormalEquations) -> Self {
+        let ambient = ambient_terms()
             .into_iter()
             .map(|h| {
                 let h = h.map(f64::from);
@@ -198,10 +176,9 @@ pub fn dominant(
     readout: Readout,
     eq: &NormalEquations,
     l: &ShCoeffs,
-    ambient: AmbientModel,
     candidates: &[Vec3],
 ) -> Option<Dominant> {
-    let model = DirectionalAmbientFit::new(eq, ambient);
+    let model = DirectionalAmbientFit::new(eq);
     match readout {
         Readout::Band1 => model.dominant(band1_direction(l)?),
         Readout::DirectionalAmbient => model.best(candidates),
@@ -265,16 +242,14 @@ mod tests {
         let l = eq.solve(1e-6).unwrap().l[0];
         let candidates = fibonacci_sphere(1024);
         assert!(angle(band1_direction(&l).unwrap(), light) < 1.0);
-        for model in [AmbientModel::Constant, AmbientModel::SkyGround] {
-            let d = dominant(Readout::DirectionalAmbient, &eq, &l, model, &candidates).unwrap();
-            assert!(
-                angle(d.direction, light) < 0.2,
-                "{}",
-                angle(d.direction, light)
-            );
-            assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
-            assert!((d.ambient - 0.1).abs() < 0.01, "{model:?}: {}", d.ambient);
-        }
+        let d = dominant(Readout::DirectionalAmbient, &eq, &l, &candidates).unwrap();
+        assert!(
+            angle(d.direction, light) < 0.2,
+            "{}",
+            angle(d.direction, light)
+        );
+        assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
+        assert!((d.ambient - 0.1).abs() < 0.01, "{}", d.ambient);
     }
 
     #[test]
@@ -283,7 +258,7 @@ mod tests {
         let light = Vec3::new(0.3, -0.5, 0.8).normalize();
         let mut eq = NormalEquations::default();
         let mut l = basis(light).map(|y| 2.0 * y);
-        for (li, g) in l.iter_mut().zip(AmbientModel::SkyGround.terms()[1]) {
+        for (li, g) in l.iter_mut().zip(ambient_terms()[1]) {
             *li += 0.3 * g;
         }
         for n in fibonacci_sphere(400) {
@@ -291,7 +266,7 @@ mod tests {
             let ic: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum();
             eq.add_row(&t, [ic; 4]);
         }
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::SkyGround);
+        let fit = DirectionalAmbientFit::new(&eq);
         let d = fit.best(&fibonacci_sphere(1024)).unwrap();
         assert!(
             angle(d.direction, light) < 0.5,
@@ -308,11 +283,11 @@ mod tests {
     #[test]
     fn no_light_gives_no_direction() {
         let eq = equations(Vec3::Z, 0.0, 0.0);
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::Constant);
+        let fit = DirectionalAmbientFit::new(&eq);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
         assert!(band1_direction(&[0.0; COEFFS]).is_none());
         let empty = NormalEquations::default();
-        let fit = DirectionalAmbientFit::new(&empty, AmbientModel::SkyGround);
+        let fit = DirectionalAmbientFit::new(&empty);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
     }
 }

@@ -8,8 +8,7 @@ use arlight_core::Stage;
 use arlight_illumination::readout::dominant;
 use arlight_illumination::temporal::TemporalFilter;
 use arlight_illumination::{
-    AmbientModel, IlluminationConfig, IlluminationInput, LightEstimator, Readout, TransferMode,
-    VisibilityMode,
+    IlluminationConfig, IlluminationInput, LightEstimator, Readout, TransferMode, VisibilityMode,
 };
 use common::{angle_deg, mitsuba_frames, quantile, Frame};
 
@@ -30,7 +29,7 @@ fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 2] {
         let eq = filter.update(f.stamp, &frame).clone();
         let l = eq.solve(config.regularization).unwrap().l[0];
         for (errs, readout) in out.iter_mut().zip(READOUTS) {
-            let d = dominant(readout, &eq, &l, config.ambient, &search).unwrap();
+            let d = dominant(readout, &eq, &l, &search).unwrap();
             errs.push(angle_deg(d.direction, f.light_world));
         }
     }
@@ -62,13 +61,6 @@ fn dominant_direction_accuracy_per_readout() {
             "fast, continuous K, filtered τ",
             IlluminationConfig {
                 mode: TransferMode::Fast,
-                ..base
-            },
-        ),
-        (
-            "full, constant ambient, filtered τ",
-            IlluminationConfig {
-                ambient: AmbientModel::Constant,
                 ..base
             },
         ),
