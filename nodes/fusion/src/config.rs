@@ -4,7 +4,7 @@
 //!
 //! ```yaml
 //! fusion:
-//!   volume:      { resolution: 256, size_m: 2.0, centre: [0.0, 0.0, 0.9], truncation_voxels: 4.0, max_weight: 100.0, normal_step_voxels: 1.0 }
+//!   volume:      { resolution: 256, size_m: 2.0, centre: [0.0, 0.0, 0.9], truncation_voxels: 4.0, max_weight: 100.0 }
 //!   depth_range: { min: 0.2, max: 4.0 }
 //!   tracking:
 //!     iterations: [10, 5, 4]          # pyramid levels 0 (full size), 1, 2; run coarse to fine
@@ -53,15 +53,6 @@ pub struct VolumeConfig {
     /// Cap on the running-average weight: the volume keeps adapting to a changed scene after
     /// `max_weight` frames instead of freezing (KinectFusion's W_max).
     pub max_weight: f32,
-    /// Half-baseline in voxels of the TSDF gradient that gives the published Gv its normals
-    /// (module `raycast`, `smooth_normals`); tracking's model always uses one voxel. 1 (the
-    /// model's own normals) by default: 2 averages the fused surface's noise out of Gr's Static
-    /// normals (sphere scene, 320×240: 5.0° / 4.0° → 2.8° / 2.8° median off on floor / sphere;
-    /// light through the graph: sphere 19.0° → 17.8°, demo desk 15.3° → 11.5°), but over the
-    /// evaluation suite at 640×480 it was mixed — desk lower under every lamp (front_left 12.8° →
-    /// 7.7°, right 14.8° → 5.4° noiseless), sphere 5–14° higher under every lamp, one clutter
-    /// sequence flipped (137.8°), median of the 32 static medians 17.05° → 17.5°.
-    pub normal_step_voxels: f32,
 }
 
 impl Default for VolumeConfig {
@@ -72,7 +63,6 @@ impl Default for VolumeConfig {
             centre: [0.0, 0.0, 0.9],
             truncation_voxels: 4.0,
             max_weight: 100.0,
-            normal_step_voxels: 1.0,
         }
     }
 }
@@ -311,14 +301,6 @@ impl VolumeConfig {
             "volume.max_weight",
             self.max_weight,
             "weight cap must be finite and at least 1 (one frame)",
-        )?;
-        check(
-            self.normal_step_voxels.is_finite()
-                && self.normal_step_voxels >= 0.5
-                && self.normal_step_voxels < self.truncation_voxels,
-            "volume.normal_step_voxels",
-            self.normal_step_voxels,
-            "gradient step must be at least half a voxel and inside the truncation band",
         )
     }
 }

@@ -9,7 +9,7 @@ use crate::icp::{IcpResult, Photometric};
 use crate::integrate::ProjectiveIntegrator;
 use crate::photometric::IntensityPyramid;
 use crate::pyramid::{DepthPyramid, LEVELS};
-use crate::raycast::{smooth_normals, RaycastView, Raycaster};
+use crate::raycast::{RaycastView, Raycaster};
 use crate::tracking::{Tracker, TrackingStatus};
 use crate::views::aux_views;
 use crate::volume::TsdfVolume;
@@ -208,15 +208,6 @@ impl Fusion {
             Vec::new()
         };
         self.previous_gv = Some(gv.clone());
-        let step = self.config.volume.normal_step_voxels;
-        let gv = if step == 1.0 {
-            gv
-        } else {
-            GBuffer {
-                normals: smooth_normals(&self.volume, &gv, step),
-                ..gv
-            }
-        };
         self.previous_intensity = intensity.filter(|_| report.status.integrates());
         self.frames += 1;
         Ok(FusionOutput {

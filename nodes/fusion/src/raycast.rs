@@ -122,33 +122,6 @@ impl Raycaster {
     }
 }
 
-/// `gbuffer`'s normals (a raycast of `volume`) recomputed as TSDF gradients over `voxels` voxels
-/// either side at each hit ([`TsdfVolume::gradient_over`]); pixels without a hit, or whose
-/// longer stencil leaves the grid, keep theirs.
-///
-/// Why two baselines: tracking's model wants the one-voxel gradient — with two voxels the desk
-/// orbit's ATE went 0.69 → 1.17 mm and a single wall was no longer reported degenerate
-/// correctly — while the normals the depth filter hands on in Gr (Nv on Static pixels) feed the
-/// light fit, for which the one-voxel gradient's noise is the larger error: on the sphere scene
-/// through the graph (Kinect noise, 320×240) Static normals were 5.0° / 4.0° median off on the
-/// floor / the sphere with one voxel, 2.8° / 2.8° with two.
-pub fn smooth_normals(volume: &TsdfVolume, gbuffer: &GBuffer, voxels: f32) -> Image<Vec3> {
-    let to_world = gbuffer.t_world_view.to_affine();
-    let rotate_to_view = to_world.matrix3.transpose();
-    let mut out = gbuffer.normals.clone();
-    out.par_update(|u, v, n| {
-        let z = *gbuffer.depth.get(u, v);
-        if !z.is_finite() {
-            return;
-        }
-        let p = to_world.transform_point3(gbuffer.projection.unproject(u as f32, v as f32, z));
-        if let Some(g) = volume.gradient_over(p, voxels) {
-            *n = rotate_to_view * g;
-        }
-    });
-    out
-}
-
 /// The [t_min, t_max] of `o + t·d` inside the box `lo..hi` (slab method), `None` if it misses.
 fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
     let inv = d.recip();

@@ -269,14 +269,7 @@ impl TsdfVolume {
     /// ("free"), so a surface at the edge of the observed band — seen only at a grazing angle —
     /// still has a normal. `None` outside the grid or where the gradient vanishes.
     pub fn gradient(&self, p: Vec3) -> Option<Vec3> {
-        self.gradient_over(p, 1.0)
-    }
-
-    /// [`Self::gradient`] by central differences `voxels` voxels either side: a longer baseline
-    /// averages the fused surface's residual noise out of the normal (module
-    /// [`crate::raycast`]'s [`crate::raycast::smooth_normals`]).
-    pub fn gradient_over(&self, p: Vec3, voxels: f32) -> Option<Vec3> {
-        let h = self.geometry.voxel_size * voxels;
+        let h = self.geometry.voxel_size;
         let f = |q: Vec3| -> Option<f32> {
             Some(
                 self.corners(q)?
@@ -377,35 +370,5 @@ mod tests {
         assert!(n.dot(Vec3::X) > 0.9999, "{n}");
         // Outside the outermost voxel centres there is nothing to interpolate.
         assert!(v.sample(Vec3::splat(0.79)).is_none());
-    }
-
-    #[test]
-    fn a_longer_gradient_baseline_averages_surface_noise_out_of_the_normal() {
-        // The plane of the test above with ±0.05 of pseudo-random noise on F (a millimetre-scale
-        // ripple of the fused surface): the two-voxel normal is nearer the plane's than the
-        // one-voxel one, and both are exact without noise.
-        let mut v = small();
-        let g = *v.geometry();
-        let mut state = 1u64;
-        for i in 0..v.tsdf.len() {
-            let p = g.voxel_centre(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS));
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let noise = ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.1;
-            v.tsdf[i] = p.x / g.truncation + noise;
-            v.weight[i] = 3.0;
-        }
-        let mean_error = |voxels: f32| {
-            let points = (0..50).map(|i| Vec3::new(0.0, -0.3 + 0.012 * i as f32, 0.1));
-            let sum: f32 = points
-                .map(|p| v.gradient_over(p, voxels).unwrap().angle_between(Vec3::X))
-                .sum();
-            sum.to_degrees() / 50.0
-        };
-        let (one, two) = (mean_error(1.0), mean_error(2.0));
-        // Measured: 1.58° and 1.12° (trilinear interpolation correlates neighbouring samples, so
-        // less than the halving of independent noise).
-        assert!(two < 0.8 * one, "one voxel {one}°, two {two}°");
     }
 }

@@ -4,7 +4,6 @@ mod common;
 
 use arlight_core::{GBuffer, Se3};
 use arlight_fusion::config::AuxConfig;
-use arlight_fusion::raycast::smooth_normals;
 use arlight_fusion::{
     aux_views, EmptySpace, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
 };
@@ -131,21 +130,6 @@ fn floor_normals_point_up() {
     );
     assert!(angles.len() > 2000, "{}", angles.len());
     assert!(median < 2.0 && p95 < 4.0, "median {median}° p95 {p95}°");
-}
-
-/// `volume.normal_step_voxels`' normals: the two-voxel gradient at Gv's hits points the floor up
-/// better than the model's one-voxel normals (measured: median 1.11° → 0.63°), and pixels
-/// without a hit keep no normal.
-#[test]
-fn two_voxel_normals_point_the_floor_up_better() {
-    let (gv, truth) = camera_raycast();
-    let wide = smooth_normals(fused(), gv, 2.0);
-    let one = percentile(floor_angles(gv, truth, &gv.normals), 0.5);
-    let two = percentile(floor_angles(gv, truth, &wide), 0.5);
-    eprintln!("floor normals, median: one voxel {one:.2}°, two voxels {two:.2}°");
-    assert!(two < 0.8 * one, "one voxel {one}°, two {two}°");
-    let holes = gv.depth.as_slice().iter().zip(wide.as_slice());
-    assert!(holes.filter(|(z, _)| z.is_nan()).all(|(_, n)| n.is_nan()));
 }
 
 #[test]

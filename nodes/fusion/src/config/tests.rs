@@ -32,7 +32,7 @@ fn partial_section_keeps_other_defaults() {
 #[test]
 fn impossible_values_are_rejected_naming_the_key() {
     type Spoil = fn(&mut FusionConfig);
-    let cases: [(&str, Spoil); 16] = [
+    let cases: [(&str, Spoil); 15] = [
         ("volume.resolution", |c| c.volume.resolution = 100),
         ("volume.size_m", |c| c.volume.size_m = 0.0),
         ("volume.centre", |c| c.volume.centre[1] = f32::NAN),
@@ -40,9 +40,6 @@ fn impossible_values_are_rejected_naming_the_key() {
             c.volume.truncation_voxels = 0.5
         }),
         ("volume.max_weight", |c| c.volume.max_weight = 0.0),
-        ("volume.normal_step_voxels", |c| {
-            c.volume.normal_step_voxels = 4.0
-        }),
         ("depth_range.max", |c| c.depth_range.max = 0.1),
         ("tracking.iterations", |c| c.tracking.iterations = [0; 3]),
         ("tracking.normal_gate_deg", |c| {
