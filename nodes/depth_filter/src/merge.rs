@@ -2,27 +2,15 @@
 //! volume's raycast Dv, so that static geometry comes from the smoother volume and geometry the
 //! volume has not caught up with (a moving hand) comes from the sensor at once.
 //!
-//! **Trusted fill (our addition, `merge.trusted_fill`, on by default).** Eqs 1–3 give every hole
-//! with any similar-intensity neighbour a depth. On the demo's Kinect-noise desk through fusion
-//! (10 of its 30 frames) those fills averaged 164 mm of error against 6.8 mm for Dc's valid
-//! pixels, and raised Gr's error over all pixels to 12.1 mm. Split by rule and place (frames 15
-//! and 24; "edge" = within 4 px of a true depth discontinuity):
-//!
-//! | filled by                                       | where  | px (f15 / f24) | error (f15 / f24) |
-//! |-------------------------------------------------|--------|----------------|-------------------|
-//! | Dv(p), trusted                                  | inside | 1424 / 1516    | 8.5 / 3.1 mm      |
-//! | Dv(p), trusted                                  | edge   | 2531 / 2843    | 76 / 90 mm        |
-//! | median of ΩI, Dv(p) missing                     | inside | 1057 / 3730    | 146 / 219 mm      |
-//! | median of ΩI, Dv(p) missing                     | edge   | 2647 / 2251    | 442 / 332 mm      |
-//! | D″ (eq 4) where D′ left the hole                | both   | 31 / 1124      | 571 / 485 mm      |
-//!
-//! The causes: (1) the support lies on one side of p — a projector shadow beside a nearer
-//! object, or the far floor beyond the sensor's range, where the median extrapolates the nearer,
-//! measured part (30–60 cm off); (2) the support spans a depth discontinuity (similar gray on
-//! both sides); (3) the volume's surface bleeds past a silhouette over the shadow behind it
-//! (Dv nearer than the truth by up to 1.9 m, with weights ≥ 10: the raycast, not the weights,
-//! is wrong there); (4) one or two similar pixels decide a "majority". The trusted fill keeps
-//! eqs 1–3's order but gives a depth only where it is supported, else leaves the hole:
+//! **Trusted fill (our addition, `merge.trusted_fill`, on by default; off it is eqs 1–3
+//! exactly).** Eqs 1–3 give every hole with any similar-intensity neighbour a depth: Dv(p) when
+//! most of ΩI(p) (eq 1) agrees with the volume (ΩD, eq 2), else the median of ΩI. That median is
+//! an extrapolation when the support lies on one side of p (a projector shadow beside a nearer
+//! object, the floor beyond the sensor's range), spans a depth discontinuity (similar grey on both
+//! sides) or is one or two pixels deciding a "majority"; and Dv(p) is wrong where the volume's
+//! surface bleeds past a silhouette over the shadow behind it. A wrong depth is worse than none:
+//! the light fit skips a pixel without depth but takes a filled one at its word. So the trusted
+//! fill keeps eqs 1–3's order but gives a depth only where it is supported, else leaves the hole:
 //!
 //! - fewer than [`MIN_SUPPORT`] pixels in ΩI(p): missing (no evidence either way);
 //! - the majority of ΩI agrees with the volume (2|ΩD| > |ΩI|, the static case): Dv(p) if valid
@@ -33,14 +21,10 @@
 //! - otherwise (the volume is stale or has nothing here): the median of ΩI if ΩI surrounds p and
 //!   is one surface (its sorted depths have no gap of λD or more, [`one_surface`]); else missing.
 //!
-//! Result (same 10 frames; "like for like" = Gr on Dc's valid pixels; coverage of the true
-//! surface in brackets): the default filter before (eqs 1–3) 164 mm on 8346 filled px, all
-//! pixels 12.10 mm, like for like 4.35 mm (ratio 0.635; 99.7 %); with the trusted fill 22.1 mm
-//! on 1099 px, all pixels 4.15 mm (Dc 6.84 mm), like for like 4.03 mm (0.589; 96.0 %, Dc 95.4 %).
-//! The paper's filter exactly: 175 mm on 8506 px, all pixels 13.28 mm. A centroid test instead
-//! of the four sides (within 2 px of p) measured 16.7 mm on 706 px, all pixels 4.08 mm, but
-//! leaves holes two pixels inside a small object's edge (Fig. 3a's paddle at 160×120). With the
-//! trusted fill, D″ leaves the holes D′ leaves ([`crate::denoise`]).
+//! "Surrounds" is a four-sides test rather than a centroid near p, so a hole two pixels inside a
+//! small object's edge (the paddle of `tests/fig3.rs`) still takes the object's depth. D″ (eq 4)
+//! then leaves the holes D′ leaves ([`crate::denoise`]). The errors of both fills against the
+//! truth are measured by `tests/filled_holes.rs` (README, Depth filtering).
 use crate::config::MergeConfig;
 use crate::error::{same_size, FilterError};
 use crate::median::median;
