@@ -1,6 +1,9 @@
-//! The `illumination` section of a parameter file. Defaults are the measured best (README table)
-//! where the paper gives no value; a missing key means the default, a misspelt one is an error
-//! naming it.
+//! The `illumination` section of a parameter file (Section 5.1–5.2). Defaults: the paper's
+//! continuous K (eq 8), auxiliary buffers and full sampling; our directional + ambient readout
+//! rather than the paper's band-1 direction (`readout: band1`), which the higher bands of a
+//! single view alias (module `readout`); and, where the paper gives no value, the setting the
+//! evaluation suite measured best (README, Light estimation accuracy). A missing key means the
+//! default, a misspelt one is an error naming it.
 //!
 //! ```yaml
 //! illumination:
@@ -43,9 +46,9 @@ pub struct IlluminationConfig {
     pub seed: u64,
     /// Largest displacement |yj − x| in metres.
     pub sample_radius: f32,
-    /// Metres by which sj must be in front of yj to occlude (depth noise, quantisation). 3 cm, not
-    /// 1 cm: Gr's filtered Kinect depth otherwise self-occludes (desk through the graph 16.3° →
-    /// 12.3° median, others within 1°).
+    /// Metres by which sj must be in front of yj to occlude in the depth test of eqs 7–8. It
+    /// covers depth noise and quantisation: below the noise of Gr's filtered Kinect depth, a
+    /// plane occludes itself and the fit reads the false shadow as light from elsewhere.
     pub bias: f32,
     pub visibility: VisibilityMode,
     pub mode: TransferMode,
@@ -73,16 +76,17 @@ pub struct IlluminationConfig {
     /// Largest angle between a normal and the direction to the camera (grazing normals are noisy).
     pub max_view_angle_deg: f32,
     /// Largest second difference of inverse depth over ±b pixels (module `normals`), relative
-    /// (0 on any plane): drops depth edges. 0.005, not 0.02: on Gr from noisy depth the band
-    /// around object edges, smeared by the filter, was what pulled the Kinect desk to 39°
-    /// (→ 16.3° median; true depth 160×120 11.2° → 12.4°, p90 20.5° → 13.7°).
+    /// (0 on any plane): drops depth edges, where the normal and the SSDO samples straddle two
+    /// surfaces. Tight, because the depth filter smears noisy depth into a band around object
+    /// edges whose rows otherwise dominate the error of a Kinect view.
     pub max_edge: f32,
     /// Metres: half-baseline of the normals and the edge test (module `normals`); 0 = Gr's own
     /// normals and a ±1-pixel edge test.
     pub normal_radius: f32,
     pub readout: Readout,
-    /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
-    /// normals the fit sees and `restart_share` restarts it at a lamp switch (module `temporal`).
+    /// τ of the temporal filter in seconds (0 = none; module `temporal`). Long, because the
+    /// world-space history widens the normals the fit sees beyond one view, and `restart_share`
+    /// restarts it at a lamp switch, so a long memory does not slow the switch down.
     pub time_constant: f64,
     /// A frame whose residual under the filtered light exceeds its own fit's by this share of
     /// its intensity energy IcᵀIc restarts the filter (module `temporal`: a switched lamp);

@@ -1,11 +1,18 @@
-//! Dominant-light readouts from the fitted light. The paper reads the direction from the band-1
-//! coefficients; measured on one view of a diffuse scene that is off by 60°+, because band-2/3
-//! energy the view cannot separate aliases into band 1. So besides `band1` there is
-//! `directional_ambient`: one directional light of strength a toward ω plus ambient light
-//! (sky and ground hemispheres: [`ambient_terms`]) fitted through the same transfer,
-//! visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
-//! squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
-//! O(16²), not O(M).
+//! Dominant-light readouts from the fitted light l (Section 5.2's T·l = Ic).
+//!
+//! - `band1`, the paper's: LD is the direction of l's second to fourth SH coefficients (the
+//!   band-1 vector, Section 5.3). A single view of a diffuse scene constrains bands 2–3 poorly
+//!   (the clamped cosine has no band-3 energy, module [`crate::solve`]), and the energy it
+//!   cannot separate aliases into band 1, so this direction can be far from the lamp.
+//! - `directional_ambient` (ours, the default): one directional light of strength a toward ω
+//!   plus ambient light (sky and ground hemispheres, [`ambient_terms`]) fitted through the same
+//!   transfer, visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual.
+//!   With a direction and three strengths instead of 16 free coefficients, the bands the view
+//!   cannot separate have nothing to alias into. Its least squares needs only the normal
+//!   equations (TᵀT, TᵀIc), so each candidate direction costs O(16²), not O(M).
+//!
+//! Both report the strength a of the directional + ambient fit along their direction. The two
+//! are compared in the README's Light estimation accuracy table (`readout: band1` row).
 use crate::solve::NormalEquations;
 use arlight_core::sh::{basis, ShCoeffs, COEFFS};
 use glam::Vec3;
