@@ -140,11 +140,10 @@ pub struct TrackingConfig {
     pub photometric_weight: f32,
     /// With colour, depth directions with λ < λmax/`photometric_condition` are solved from depth
     /// and the photometric term together (module [`crate::icp`]); the others from depth alone.
-    /// 10³, below `max_condition`: the default 2 m volume cuts the sphere scene's floor into a
-    /// square whose edges and noise lift the spin's eigenvalue to λmax/(1.1–10)·10³ — under 10⁴,
-    /// so colour never saw it and the yaw drifted 46° over the 30-frame orbit (now < 0.3°). 300
-    /// tracked the sphere as well but let 4-spp colour noise into the desk's weaker directions
-    /// (suite, 640×480, noiseless: ATE 0.3 → 1.7 mm; 10³ keeps 0.3 mm).
+    /// Below `max_condition`, because a direction depth constrains only weakly is not yet
+    /// degenerate: the volume's edges and noise lift a sphere's spin about its axis to about
+    /// λmax/10³–10⁴, where depth alone lets the yaw drift. Not much lower, because every
+    /// direction colour joins also takes in the colour's noise.
     pub photometric_condition: f64,
     /// How many past well-tracked poses relocalisation tries besides the last good one (0: only
     /// the last good pose).

@@ -144,10 +144,9 @@ impl NormalEquations {
     /// the others is depth's alone), judged on the sum's own scale (its largest eigenvalue over
     /// `max_condition`): intensity residuals are in other units than depth's, and measured
     /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
-    /// Measured: on the Mitsuba desk the full photometric term (every direction) moved the
-    /// tracked positions from 1.4 mm to 8.4 mm mean error; colour alone in the weak directions
-    /// (depth dropped there) cost the synthetic desk orbit 0.84 → 3.44 mm; together, 0.85 mm, and
-    /// the sphere orbit with Kinect noise 28.7 → 3.9 mm.
+    /// Colour joins depth in the weak directions only, and adds to depth there rather than
+    /// replacing it: in every direction its noise degrades what depth constrains well, and alone
+    /// in the weak ones it throws away what depth does know there (README, Tracking).
     fn remapped_step(
         &self,
         max_condition: f64,
