@@ -5,15 +5,9 @@
 //! 15°. Here both the normal and the edge test of [`crate::selection`] use differences over ±b
 //! pixels with b the pixel count of `normal_radius` metres at the pixel's depth (b = r·fx/z, at
 //! least 1), so the baseline is the same surface patch at every resolution, and the edge test
-//! rejects exactly the pixels whose four normal points straddle a depth edge.
-//!
-//! Measured (median / p90 of the default readout, `tests/graph.rs`): Mitsuba desk through the
-//! depth filter at 640×480, noiseless depth, 24.1° / 53.0° with ±1 pixel, 13.8° / 26.4° with
-//! r = 1 cm; the synthetic desk with Kinect noise through fusion and the filter 45.1° / 61.9° →
-//! 39.1° / 54.3° (→ 12.3° / 21.8° with the tighter edge test and bias, module `config`). A
-//! least-squares plane over a 5×5 grid spanning ±b was tried instead of the four points:
-//! better on Mitsuba (12.5°), worse on the sphere (20.0° vs 17.1°) and the Kinect desk (32.7°
-//! vs 12.3°), since its points are not the ones the edge test checks.
+//! rejects exactly the pixels whose four normal points straddle a depth edge. Four points rather
+//! than a least-squares plane over the ±b patch for the same reason: the normal then rests on
+//! exactly the points the edge test has checked (`tests/graph.rs` measures the variants).
 use arlight_core::{GBuffer, Image, Intrinsics, PixelSource};
 use glam::Vec3;
 

@@ -14,14 +14,10 @@
 //! axis) over its inliers, twice. The largest plane is taken and its inliers removed, up to
 //! [`MAX_PLANES`] planes each holding at least `min_share` of the points.
 //!
-//! Bounds 1 cm (at 1 m, × z² beyond) and 40°: a noisy normal is seldom 40° off, while a curved
-//! surface meets a plane at that angle only within the distance bound of it. Measured (median /
-//! p90 °, without → with): sphere, Kinect noise, through fusion and the filter at 320×240,
-//! 19.0 / 24.4 → 3.9 / 4.7 (15°: 18.2°, 25°: 12.9°, as the early frames' noisier floor normals
-//! stay outside the bound and in the 5 s history); Mitsuba through the filter 14.1 → 7.5; Mitsuba
-//! true depth 13.3 → 11.1 (160×120), 11.6 → 7.1 (320×240); the suite's 16 true-depth scene × lamp
-//! pairs 7.6 / 20.2 → 6.7 / 19.3 (desk right 17.7 → 13.1, clutter left 6.6 → 2.9; plant_leaves
-//! and the sphere within 1°).
+//! Bounds 1 cm (at 1 m, × z² beyond: the sensor's axial noise) and 40°: a noisy normal is seldom
+//! 40° off, while a curved surface meets a plane at that angle only within the distance bound of
+//! it. A tighter angle leaves the early frames' noisier floor normals unsnapped, and the
+//! temporal history keeps their rows (README, Light estimation accuracy: plane normals).
 use crate::random::SplitMix64;
 use arlight_core::{Image, Intrinsics};
 use glam::Vec3;

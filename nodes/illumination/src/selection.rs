@@ -16,12 +16,10 @@
 //! normal Nv; a Dynamic one has the filter's per-frame depth, whose normals D″ bends toward the
 //! image's isophotes (module [`crate::normals`]). A Static row weighs `static_weight` times a
 //! Dynamic one, within its bin and across bins: a bin of Dynamic rows only gets 1/`static_weight`
-//! of a Static bin's share. Within bins only, as before, the noisy normals of Dynamic pixels (a
-//! floor beyond the volume, object rims) filled bins no Static pixel reached, each with a full
-//! share: across bins too, through the graph at 320×240 (Kinect noise, median °), desk right
-//! 28.0 → 22.6, left 17.6 → 14.4, front_left 10.0 → 5.7, clutter right 28.2 → 23.6,
-//! plant_leaves_view left 27.9 → 23.6, sphere 3.9 → 4.1; frames without Static pixels (no volume
-//! yet) or with no Dynamic ones (true depth) are unchanged.
+//! of a Static bin's share. Across bins too, because the noisy normals of Dynamic pixels (a floor
+//! beyond the volume, object rims) otherwise fill bins no Static pixel reached, each with a full
+//! share. A frame with only Static or only Dynamic rows (no volume yet; true depth) is weighted as
+//! if there were no preference.
 use crate::config::IlluminationConfig;
 use crate::normals::baseline_px;
 use crate::solve::CHANNELS;

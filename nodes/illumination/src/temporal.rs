@@ -2,22 +2,19 @@
 //! [`crate::solve`], S ← e^(−Δt/τ)·S + S_frame. The transfer rows are in the world frame (the
 //! tracked pose rotates every normal), so the filtered equations accumulate the radiance samples
 //! of every recent view in world space: the fit sees the normals of many frames at once — wider
-//! coverage than one view, the main weakness of a single-view fit — and a frame with few
-//! samples barely moves the estimate.
+//! coverage than one view, whose few normals are a single-view fit's main weakness — and a frame
+//! with few samples barely moves the estimate.
 //!
 //! A long memory would make a switched lamp slow to follow, so the filter also restarts when a
 //! frame contradicts its history (ours): with l_h the history's regularised light and l_f the
 //! frame's own, the excess residual (SSE_frame(l_h) − SSE_frame(l_f)) / IcᵀIc is the share of the
 //! frame's intensity energy that the history mispredicts. Sensor noise adds to both residuals
 //! alike and cancels (a plain ratio of the two is pulled to 1 by noisy depth). While the light
-//! stays put the share stays small (l_h was fitted to other views); after a switch l_h predicts
-//! the wrong shading everywhere. Measured at 320×240 with a 1 s history: the first frame of the
-//! desk lamp switch 0.40 (true depth) / 0.30 (Kinect depth through fusion and the filter); static
-//! desk, plant sequences through the graph at most 0.09 (true depth: 0.26 once, where the view
-//! reaches new surfaces — a restart there only costs the history). Above `restart_share` (0.2)
-//! the history is dropped, so the new lamp is followed from its first frame on and τ can be long:
-//! 5 s instead of 0.1 s takes the median over the 16 static scene × lamp renders (true depth) from
-//! 8.5° to 7.6°, p90 21.6° → 20.0° (tests/accuracy.rs). Everything is keyed by the frame stamps
+//! stays put the share stays small (l_h was fitted to other views; it rises where the view reaches
+//! new surfaces, and a restart there only costs the history); after a switch l_h predicts the
+//! wrong shading everywhere. `restart_share` lies between the two (the shares are measured by
+//! `tests/accuracy.rs`, `contradictions`). Above it the history is dropped, so the new lamp is
+//! followed from its first frame on and τ can be long. Everything is keyed by the frame stamps
 //! and the frames' own content, so the graph and the one-process pipeline agree frame for frame.
 use crate::solve::NormalEquations;
 
