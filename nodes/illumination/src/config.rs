@@ -1,6 +1,9 @@
-//! The `illumination` section of a parameter file. Defaults are the measured best (README table)
-//! where the paper gives no value; a missing key means the default, a misspelt one is an error
-//! naming it.
+//! The `illumination` section of a parameter file (Section 5.1–5.2). Defaults: the paper's
+//! continuous K (eq 8), auxiliary buffers and full sampling; our directional + ambient readout
+//! rather than the paper's band-1 direction (`readout: band1`), which the higher bands of a
+//! single view alias (module `readout`); and, where the paper gives no value, the setting the
+//! evaluation suite measured best (README, Light estimation accuracy). A missing key means the
+//! default, a misspelt one is an error naming it.
 //!
 //! ```yaml
 //! illumination:
@@ -18,16 +21,13 @@
 //!   plane_min_share: 0.05     # smallest share of Gr's points a plane must hold
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
-//!   balance_fill: 0.0         # normal bins with this share of the largest one's rows count equally (0 = all)
-//!   readout: directional_ambient   # band1 (the paper's) | peak | directional_ambient
-//!   ambient: sky_ground       # constant | sky_ground (world z up)
-//!   cosine: sh                # sh | exact: the directional term's clamped cosine
+//!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
 //! ```
 use crate::planes::PlaneBounds;
-use crate::readout::{AmbientModel, Cosine, Readout};
+use crate::readout::Readout;
 use crate::transfer::TransferMode;
 use crate::visibility::VisibilityMode;
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -46,9 +46,9 @@ pub struct IlluminationConfig {
     pub seed: u64,
     /// Largest displacement |yj − x| in metres.
     pub sample_radius: f32,
-    /// Metres by which sj must be in front of yj to occlude (depth noise, quantisation). 3 cm, not
-    /// 1 cm: Gr's filtered Kinect depth otherwise self-occludes (desk through the graph 16.3° →
-    /// 12.3° median, others within 1°).
+    /// Metres by which sj must be in front of yj to occlude in the depth test of eqs 7–8. It
+    /// covers depth noise and quantisation: below the noise of Gr's filtered Kinect depth, a
+    /// plane occludes itself and the fit reads the false shadow as light from elsewhere.
     pub bias: f32,
     pub visibility: VisibilityMode,
     pub mode: TransferMode,
@@ -69,9 +69,6 @@ pub struct IlluminationConfig {
     pub static_only: bool,
     /// Relative weight of a Static row to a Dynamic one (module `selection`); 1 = no preference.
     pub static_weight: f32,
-    /// Share of the largest normal bin's rows from which a bin counts as much as the largest
-    /// (module `selection`): 0 = every normal direction equal, 1 = no balancing.
-    pub balance_fill: f32,
     /// 8-bit value above which a channel is saturated (clipped: not a measurement of shading).
     pub saturated: u8,
     /// 8-bit value every channel must exceed (black pixels carry no shading either).
@@ -79,21 +76,17 @@ pub struct IlluminationConfig {
     /// Largest angle between a normal and the direction to the camera (grazing normals are noisy).
     pub max_view_angle_deg: f32,
     /// Largest second difference of inverse depth over ±b pixels (module `normals`), relative
-    /// (0 on any plane): drops depth edges. 0.005, not 0.02: on Gr from noisy depth the band
-    /// around object edges, smeared by the filter, was what pulled the Kinect desk to 39°
-    /// (→ 16.3° median; true depth 160×120 11.2° → 12.4°, p90 20.5° → 13.7°).
+    /// (0 on any plane): drops depth edges, where the normal and the SSDO samples straddle two
+    /// surfaces. Tight, because the depth filter smears noisy depth into a band around object
+    /// edges whose rows otherwise dominate the error of a Kinect view.
     pub max_edge: f32,
     /// Metres: half-baseline of the normals and the edge test (module `normals`); 0 = Gr's own
     /// normals and a ±1-pixel edge test.
     pub normal_radius: f32,
     pub readout: Readout,
-    /// Ambient part of the directional + ambient model (all readouts' intensity).
-    pub ambient: AmbientModel,
-    /// The directional term's cosine: `exact` (max(0, n·ω) for the open part, module
-    /// `normal_bins`) or `sh` (as the band-limited transfer holds it).
-    pub cosine: Cosine,
-    /// τ of the temporal filter in seconds (0 = none). 5 s, not 0.1 s: the history widens the
-    /// normals the fit sees and `restart_share` restarts it at a lamp switch (module `temporal`).
+    /// τ of the temporal filter in seconds (0 = none; module `temporal`). Long, because the
+    /// world-space history widens the normals the fit sees beyond one view, and `restart_share`
+    /// restarts it at a lamp switch, so a long memory does not slow the switch down.
     pub time_constant: f64,
     /// A frame whose residual under the filtered light exceeds its own fit's by this share of
     /// its intensity energy IcᵀIc restarts the filter (module `temporal`: a switched lamp);
@@ -126,15 +119,12 @@ impl Default for IlluminationConfig {
             plane_min_share: 0.05,
             static_only: false,
             static_weight: 4.0,
-            balance_fill: 0.0,
             saturated: 250,
             black: 3,
             max_view_angle_deg: 75.0,
             max_edge: 0.005,
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
-            ambient: AmbientModel::SkyGround,
-            cosine: Cosine::Sh,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,
@@ -242,12 +232,6 @@ impl IlluminationConfig {
             "a relative weight, finite and positive (1 = no preference)",
         )?;
         check(
-            (0.0..=1.0).contains(&self.balance_fill),
-            "balance_fill",
-            self.balance_fill,
-            "a share of the largest bin's rows in [0, 1]",
-        )?;
-        check(
             self.normal_radius.is_finite() && self.normal_radius >= 0.0,
             "normal_radius",
             self.normal_radius,
@@ -323,7 +307,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 17] = [
+        let cases: [(&str, Spoil); 16] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -333,7 +317,6 @@ mod tests {
             ("max_view_angle_deg", |c| c.max_view_angle_deg = 120.0),
             ("max_edge", |c| c.max_edge = -1.0),
             ("static_weight", |c| c.static_weight = 0.0),
-            ("balance_fill", |c| c.balance_fill = 1.5),
             ("normal_radius", |c| c.normal_radius = f32::NAN),
             ("plane_distance", |c| c.plane_distance = -0.01),
             ("plane_angle_deg", |c| c.plane_angle_deg = 90.0),

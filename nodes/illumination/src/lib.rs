@@ -14,7 +14,7 @@
 //!   behind [`LightEstimator::transfer_image`] and the estimator's samples.
 //! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
 //! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
-//! - [`readout`]: dominant-light readouts: `band1` (the paper's), `peak`, `directional_ambient`.
+//! - [`readout`]: dominant-light readouts: `band1` (the paper's) and `directional_ambient`.
 //! - [`temporal`]: exponential forgetting of the fit across frames.
 //! - [`config`]: the `illumination` parameter section.
 //! - [`error`]: why a frame was rejected.
@@ -25,7 +25,6 @@ pub mod error;
 pub mod estimator;
 mod gpu;
 pub mod hull;
-pub mod normal_bins;
 pub mod normals;
 pub mod planes;
 pub mod random;
@@ -42,7 +41,7 @@ pub use error::IlluminationError;
 pub use estimator::{IlluminationInput, LightEstimator};
 /// The most views (Gr + auxiliary buffers) the `wgpu` backend tests in one dispatch.
 pub use gpu::MAX_VIEWS as MAX_GPU_VIEWS;
-pub use readout::{AmbientModel, Cosine, Dominant, Readout};
+pub use readout::{Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
 pub use transfer::{RadianceTransfer, SampleVisit, Surface, TransferImage, TransferMode};
 pub use visibility::{k_eq8, Occluder, Occluders, OcclusionView, VisibilityMode};

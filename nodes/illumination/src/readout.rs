@@ -1,14 +1,20 @@
-//! Dominant-light readouts from the fitted light. The paper reads the direction from the band-1
-//! coefficients; measured on one view of a diffuse scene that is off by 60°+, because band-2/3
-//! energy the view cannot separate aliases into band 1. So besides `band1` there are:
-//! - `peak`: where the reconstructed radiance l(ω) is largest;
-//! - `directional_ambient`: one directional light of strength a toward ω plus ambient light
-//!   (constant, or sky + ground hemispheres: [`AmbientModel`]) fitted through the same transfer,
-//!   visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual. Its least
-//!   squares needs only the normal equations (TᵀT, TᵀIc), so each candidate direction costs
-//!   O(16²), not O(M).
+//! Dominant-light readouts from the fitted light l (Section 5.2's T·l = Ic).
+//!
+//! - `band1`, the paper's: LD is the direction of l's second to fourth SH coefficients (the
+//!   band-1 vector, Section 5.3). A single view of a diffuse scene constrains bands 2–3 poorly
+//!   (the clamped cosine has no band-3 energy, module [`crate::solve`]), and the energy it
+//!   cannot separate aliases into band 1, so this direction can be far from the lamp.
+//! - `directional_ambient` (ours, the default): one directional light of strength a toward ω
+//!   plus ambient light (sky and ground hemispheres, [`ambient_terms`]) fitted through the same
+//!   transfer, visibility included: Ic(x) ≈ T(x)·(a·Y(ω) + Σk bk·Hk), the best ω by residual.
+//!   With a direction and three strengths instead of 16 free coefficients, the bands the view
+//!   cannot separate have nothing to alias into. Its least squares needs only the normal
+//!   equations (TᵀT, TᵀIc), so each candidate direction costs O(16²), not O(M).
+//!
+//! Both report the strength a of the directional + ambient fit along their direction. The two
+//! are compared in the README's Light estimation accuracy table (`readout: band1` row).
 use crate::solve::NormalEquations;
-use arlight_core::sh::{basis, evaluate, ShCoeffs, COEFFS};
+use arlight_core::sh::{basis, ShCoeffs, COEFFS};
 use glam::Vec3;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -19,45 +25,9 @@ use serde::{Deserialize, Serialize};
 pub enum Readout {
     /// The paper's: the direction of the band-1 coefficients.
     Band1,
-    /// The direction where the reconstructed radiance peaks.
-    Peak,
     /// The best directional + ambient model through the transfer.
     #[default]
     DirectionalAmbient,
-}
-
-/// The ambient part of the directional + ambient model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AmbientModel {
-    /// One constant radiance b over the whole sphere.
-    Constant,
-    /// Separate constant radiances over the upper (sky) and lower (ground) hemisphere of the
-    /// world (z up): the floor's bounce light comes from below with its own strength, which a
-    /// single constant cannot express and which otherwise drags the directional light down.
-    #[default]
-    SkyGround,
-}
-
-/// How the directional term of the directional + ambient model shades a normal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-///
-/// Measured (median °): the stage alone on the suite's renders with true depth at 320×240,
-/// `exact` against `sh` — desk left 8.2 / 13.1, right 10.4 / 17.7, front_right 3.0 / 6.9,
-/// front_left 12.0 / 11.3; sphere 6.3–8.7 / 5.8–6.8; all 16 scene × lamp pairs 8.0° / 17.4° (p90)
-/// against 7.6° / 20.2°. Through the graph (`arlight eval --suite default`) the two are within
-/// a degree on 33 of 34 sequences (desk right 12.9° / 14.8°): Gr's normals cost more than the
-/// truncation there. With plane normals (module `planes`) and the cross-bin Static preference
-/// `exact` is far worse over the suite (median of the static medians 17.0° against 8.87°). So
-/// `sh`, the paper's model, stays the default.
-pub enum Cosine {
-    /// The exact clamped cosine max(0, n·ω) for rows with no blocked direction (module
-    /// [`crate::normal_bins`]: the band-limited one turns side lamps toward the camera).
-    Exact,
-    /// T·Y(ω): the clamped cosine as the 16-coefficient transfer holds it (after band 2).
-    #[default]
-    Sh,
 }
 
 /// SH of the indicator of the upper hemisphere z > 0: zonal, l₀ = √π, l₁₀ = √(3π)/2,
@@ -70,21 +40,13 @@ const SKY: ShCoeffs = {
     c
 };
 
-impl AmbientModel {
-    /// The SH of each ambient term at radiance 1.
-    pub fn terms(self) -> Vec<ShCoeffs> {
-        match self {
-            AmbientModel::Constant => {
-                let mut constant = [0.0; COEFFS];
-                constant[0] = AMBIENT_L0 as f32;
-                vec![constant]
-            }
-            AmbientModel::SkyGround => {
-                let ground = std::array::from_fn(|i| if i == 0 { SKY[0] } else { -SKY[i] });
-                vec![SKY, ground]
-            }
-        }
-    }
+/// The SH at radiance 1 of the ambient terms of the directional + ambient model: separate
+/// constant radiances over the upper (sky) and lower (ground) hemisphere of the world (z up). The
+/// floor's bounce light comes from below with its own strength, which a single constant over the
+/// sphere cannot express and which otherwise drags the directional light down.
+pub fn ambient_terms() -> [ShCoeffs; 2] {
+    let ground = std::array::from_fn(|i| if i == 0 { SKY[0] } else { -SKY[i] });
+    [SKY, ground]
 }
 
 /// A dominant light: unit direction toward it (world) and its strength a (the SH of the light
@@ -105,7 +67,6 @@ pub struct DirectionalAmbientFit<'a> {
     eq: &'a NormalEquations,
     /// Hk and TᵀT·Hk.
     ambient: Vec<([f64; COEFFS], [f64; COEFFS])>,
-    cosine: Cosine,
 }
 
 /// One fitted model: strength a, ambient radiances bk, sum of squared residuals.
@@ -117,28 +78,22 @@ pub struct ModelFit {
 }
 
 impl<'a> DirectionalAmbientFit<'a> {
-    pub fn new(eq: &'a NormalEquations, model: AmbientModel, cosine: Cosine) -> Self {
-        let ambient = model
-            .terms()
+    pub fn new(eq: &'a NormalEquations) -> Self {
+        let ambient = ambient_terms()
             .into_iter()
             .map(|h| {
                 let h = h.map(f64::from);
                 (h, gram_times(eq, &h))
             })
             .collect();
-        Self {
-            eq,
-            ambient,
-            cosine,
-        }
+        Self { eq, ambient }
     }
 
     /// The best non-negative fit with the directional term toward `omega`; `None` when no
     /// positive directional term fits.
     ///
-    /// Columns: the directional D = T·Y(ω) (+ C(n·ω) with [`Cosine::Exact`], its inner products
-    /// completed from [`NormalEquations::normals`]) and each ambient T·Hk; the k×k Gram matrix
-    /// of the columns and their products with Ic come from the normal equations alone.
+    /// Columns: the directional D = T·Y(ω) and each ambient T·Hk; the k×k Gram matrix of the
+    /// columns and their products with Ic come from the normal equations alone.
     pub fn fit(&self, omega: Vec3) -> Option<ModelFit> {
         let y = basis(omega).map(f64::from);
         let gy = gram_times(self.eq, &y);
@@ -152,14 +107,6 @@ impl<'a> DirectionalAmbientFit<'a> {
             rhs[i + 1] = dot(&self.eq.rhs[0], h);
             for (j, (h2, _)) in self.ambient.iter().enumerate() {
                 gram[(i + 1, j + 1)] = dot(h2, gh);
-            }
-        }
-        if self.cosine == Cosine::Exact {
-            let c = self.eq.normals.remainder(omega);
-            gram[(0, 0)] += 2.0 * dot(&c.t, &y) + c.square;
-            rhs[0] += c.intensity;
-            for (i, (h, _)) in self.ambient.iter().enumerate() {
-                gram[(0, i + 1)] += dot(&c.t, h);
             }
         }
         for i in 1..k {
@@ -230,25 +177,17 @@ pub fn band1_direction(l: &ShCoeffs) -> Option<Vec3> {
     Vec3::new(l[3], l[1], l[2]).try_normalize()
 }
 
-/// The direction among `candidates` (refined locally) where l(ω) is largest.
-pub fn peak_direction(l: &ShCoeffs, candidates: &[Vec3]) -> Option<Vec3> {
-    search(candidates, |d| Some(evaluate(l, d) as f64))
-}
-
 /// The dominant light by `readout`; its strength from the directional + ambient fit along the
 /// chosen direction (0 when none fits), so intensities compare across readouts.
 pub fn dominant(
     readout: Readout,
     eq: &NormalEquations,
     l: &ShCoeffs,
-    ambient: AmbientModel,
-    cosine: Cosine,
     candidates: &[Vec3],
 ) -> Option<Dominant> {
-    let model = DirectionalAmbientFit::new(eq, ambient, cosine);
+    let model = DirectionalAmbientFit::new(eq);
     match readout {
         Readout::Band1 => model.dominant(band1_direction(l)?),
-        Readout::Peak => model.dominant(peak_direction(l, candidates)?),
         Readout::DirectionalAmbient => model.best(candidates),
     }
 }
@@ -310,35 +249,14 @@ mod tests {
         let l = eq.solve(1e-6).unwrap().l[0];
         let candidates = fibonacci_sphere(1024);
         assert!(angle(band1_direction(&l).unwrap(), light) < 1.0);
-        assert!(angle(peak_direction(&l, &candidates).unwrap(), light) < 1.0);
-        for model in [AmbientModel::Constant, AmbientModel::SkyGround] {
-            let d = dominant(
-                Readout::DirectionalAmbient,
-                &eq,
-                &l,
-                model,
-                Cosine::Exact,
-                &candidates,
-            )
-            .unwrap();
-            assert!(
-                angle(d.direction, light) < 0.2,
-                "{}",
-                angle(d.direction, light)
-            );
-            assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
-            assert!((d.ambient - 0.1).abs() < 0.01, "{model:?}: {}", d.ambient);
-        }
-        let via = dominant(
-            Readout::Peak,
-            &eq,
-            &l,
-            AmbientModel::Constant,
-            Cosine::Exact,
-            &candidates,
-        )
-        .unwrap();
-        assert!((via.intensity - 2.0).abs() < 0.05);
+        let d = dominant(Readout::DirectionalAmbient, &eq, &l, &candidates).unwrap();
+        assert!(
+            angle(d.direction, light) < 0.2,
+            "{}",
+            angle(d.direction, light)
+        );
+        assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
+        assert!((d.ambient - 0.1).abs() < 0.01, "{}", d.ambient);
     }
 
     #[test]
@@ -347,7 +265,7 @@ mod tests {
         let light = Vec3::new(0.3, -0.5, 0.8).normalize();
         let mut eq = NormalEquations::default();
         let mut l = basis(light).map(|y| 2.0 * y);
-        for (li, g) in l.iter_mut().zip(AmbientModel::SkyGround.terms()[1]) {
+        for (li, g) in l.iter_mut().zip(ambient_terms()[1]) {
             *li += 0.3 * g;
         }
         for n in fibonacci_sphere(400) {
@@ -355,7 +273,7 @@ mod tests {
             let ic: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum();
             eq.add_row(&t, [ic; 4]);
         }
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::SkyGround, Cosine::Exact);
+        let fit = DirectionalAmbientFit::new(&eq);
         let d = fit.best(&fibonacci_sphere(1024)).unwrap();
         assert!(
             angle(d.direction, light) < 0.5,
@@ -370,49 +288,13 @@ mod tests {
     }
 
     #[test]
-    fn the_exact_cosine_finds_a_side_lamp_the_band_limited_one_turns_toward_the_camera() {
-        // Open surfaces facing a camera on −y (normals with n·(−y) > 0.2), a lamp to the side
-        // (x) and above, shaded with the exact clamped cosine plus a constant ambient.
-        let light = Vec3::new(0.9, 0.1, 0.42).normalize();
-        let mut eq = NormalEquations::default();
-        for n in fibonacci_sphere(2000).into_iter().filter(|n| -n.y > 0.2) {
-            let t = irradiance_from_radiance(&basis(n));
-            let ic = 2.0 * n.dot(light).max(0.0) + 0.1 * std::f32::consts::PI;
-            eq.add_sample(&t, n, [ic; 4], 1.0);
-        }
-        let candidates = fibonacci_sphere(1024);
-        let l = eq.solve(1e-3).unwrap().l[0];
-        let fit = |cosine| {
-            let d = dominant(
-                Readout::DirectionalAmbient,
-                &eq,
-                &l,
-                AmbientModel::Constant,
-                cosine,
-                &candidates,
-            );
-            let d = d.unwrap();
-            (angle(d.direction, light), d.intensity)
-        };
-        let (exact, a) = fit(Cosine::Exact);
-        let (sh, _) = fit(Cosine::Sh);
-        // Measured: exact 0.09°, band-limited 1.33° (the constant ambient absorbs most of the
-        // truncation here; on rendered rooms with bounce light it is worth more, README).
-        assert!(
-            exact < 0.3 && (a - 2.0).abs() < 0.05,
-            "exact: {exact}° (a = {a})"
-        );
-        assert!(sh > 1.0, "band-limited {sh}° vs exact {exact}°");
-    }
-
-    #[test]
     fn no_light_gives_no_direction() {
         let eq = equations(Vec3::Z, 0.0, 0.0);
-        let fit = DirectionalAmbientFit::new(&eq, AmbientModel::Constant, Cosine::Exact);
+        let fit = DirectionalAmbientFit::new(&eq);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
         assert!(band1_direction(&[0.0; COEFFS]).is_none());
         let empty = NormalEquations::default();
-        let fit = DirectionalAmbientFit::new(&empty, AmbientModel::SkyGround, Cosine::Sh);
+        let fit = DirectionalAmbientFit::new(&empty);
         assert!(fit.best(&fibonacci_sphere(64)).is_none());
     }
 }

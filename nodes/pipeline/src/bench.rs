@@ -78,7 +78,7 @@ impl Row {
             "input" => Row::Input,
             "frame" => Row::Other,
             "fusion" => Row::Reconstruct,
-            "raycast" | "smooth_normals" => Row::Surface,
+            "raycast" => Row::Surface,
             "depth_filter" => Row::DynGeo,
             "illumination" => Row::LightEst,
             "radiance_transfer"
