@@ -114,6 +114,76 @@ fn eval_writes_a_report_with_and_without_ground_truth() {
     image::open(out.join("desk_kinect/error.png")).expect("error over time");
 }
 
+/// The AR check end to end: `synth --ar-objects default` renders the truth of inserting the
+/// compositor's default sphere, `eval --ar` runs the compositor and scores every AR frame per
+/// region (results.json, report.md, a picture per frame); a dataset without that truth is refused
+/// with the command that makes it.
+#[test]
+fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("desk_right_ar");
+    let d = data.to_str().unwrap();
+    let synth = |extra: &[&str], out: &str| {
+        let mut args = vec![
+            "synth", "--scene", "desk", "--light", "right", "--frames", "3", "--spp", "2", "--out",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        arlight(&args);
+    };
+    synth(&["--ar-objects", "default"], d);
+    let out = dir.path().join("eval");
+    let stdout = arlight(&["eval", "--ar", d, "--out", out.to_str().unwrap()]);
+    assert!(stdout.contains("| desk_right_ar | 3 |"), "{stdout}");
+
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let seq = &results["sequences"][0];
+    let scored: Vec<&serde_json::Value> = seq["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| !f["ar"].is_null())
+        .collect();
+    assert!(!scored.is_empty(), "no AR frame was scored: {seq}");
+    for f in &scored {
+        let ar = &f["ar"];
+        // The 6 cm sphere covers about a thousand pixels 2 px inside its outline.
+        assert!(ar["object_pixels"].as_u64().unwrap() > 500, "{ar}");
+        assert!(ar["object"].as_f64().unwrap() < 80.0, "{ar}");
+        // Away from the sphere and its effect the AR frame is the camera frame.
+        assert!(ar["outside_mean"].as_f64().unwrap() < 0.25, "{ar}");
+        let index = f["index"].as_u64().unwrap();
+        let p = out.join("desk_right_ar/ar").join(format!("{index:04}.png"));
+        let img = image::open(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(img.width() > 4 * img.height() / 2, "{}", p.display());
+    }
+    let summary = &seq["summary"]["ar"];
+    assert_eq!(
+        summary["frames"].as_u64(),
+        Some(scored.len() as u64),
+        "{summary}"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("AR frames against the truth") && !md.contains("NaN"),
+        "{md}"
+    );
+
+    let plain = dir.path().join("desk_right");
+    synth(&[], plain.to_str().unwrap());
+    let refused = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(["eval", "--ar", plain.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("eval2"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("arlight synth --ar-objects"),
+        "{err}"
+    );
+}
+
 /// The dataset's frames written as a bag the way the sensor node publishes them (color rgb8,
 /// depth 32FC1, camera_info, ground_truth/pose and ground_truth/light; namespaced as a
 /// recording under `/robot1` would be).

@@ -5,6 +5,9 @@
 //!   trajectories, pictures and report.md (arlight-eval `report`).
 //! - `arlight eval --suite default --out DIR`: renders the evaluation suite with arlight-synth
 //!   (cached in target/eval-cache/) and evaluates it the same way.
+//! - `arlight eval --ar DATASET… --out DIR`: also runs the compositor and scores each AR frame per
+//!   region against the dataset's truth of inserting the virtual objects (rgb_ar/, written by
+//!   `arlight synth --ar-objects`); pictures in DIR/<sequence>/ar/.
 //! - `arlight eval --graph [--namespace NS] --out DIR`: listens to a running graph instead (its
 //!   sensor playing a dataset), and evaluates what the stages publish.
 //! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
@@ -59,6 +62,10 @@ pub struct EvalArgs {
     /// Output folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also check the AR frames: run the compositor with the config's virtual objects and score
+    /// each AR frame per region against the dataset's rgb_ar/ (`arlight synth --ar-objects`).
+    #[arg(long)]
+    ar: bool,
     /// Evaluate a running graph: listen to its fusion, illumination and ground-truth topics.
     #[arg(long)]
     graph: bool,
@@ -105,8 +112,12 @@ pub fn run(args: EvalArgs) -> Result<()> {
         (Mode::Fast, false) => Some(60),
         _ => None,
     });
-    let mut results = run::evaluate(&sequences, &config, max_frames, args.mode.name())?;
+    let ar = args.ar.then_some(out.as_path());
+    let mut results = run::evaluate(&sequences, &config, max_frames, args.mode.name(), ar)?;
     if args.graph {
+        if args.ar {
+            bail!("--ar checks dataset folders against their rgb_ar/; it cannot listen to a graph");
+        }
         if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
             bail!(
                 "--idle-timeout {}: give a positive number of seconds",
@@ -140,6 +151,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let written = arlight_eval::report::write_all(&out, &results)
         .with_context(|| format!("writing the evaluation into {}", out.display()))?;
     println!("{}", arlight_eval::report::summary_table(&results));
+    if let Some(table) = arlight_eval::report::ar_table(&results) {
+        println!("{table}");
+    }
     println!(
         "wrote {} files to {} (report.md, results.json)",
         written.len(),

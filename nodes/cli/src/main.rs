@@ -1,6 +1,7 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
 mod ament_cmd;
+mod ar_objects;
 mod bag_cmd;
 mod bench_cmd;
 mod config_cmd;

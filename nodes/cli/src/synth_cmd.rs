@@ -1,5 +1,6 @@
 //! `arlight synth`: renders a built-in (or file) scene with the `arlight-synth` path tracer into a
-//! TUM RGB-D folder with ground truth (poses, calibration, lights.json, objects.json).
+//! TUM RGB-D folder with ground truth (poses, calibration, lights.json, objects.json; with
+//! `--ar-objects`, the frames again with the virtual objects made real).
 use anyhow::{Context, Result};
 use arlight_synth::{write_dataset, DatasetOptions, DatasetSummary, DepthNoise, RenderSettings};
 use clap::Args;
@@ -26,6 +27,11 @@ pub struct SynthArgs {
     /// Samples per pixel.
     #[arg(long, default_value_t = RenderSettings::default().spp)]
     spp: u32,
+    /// Also render every frame with a compositor config's virtual objects made real, into
+    /// rgb_ar/ (the truth `arlight eval --ar` scores AR frames against): `default` for the
+    /// compositor's default objects, or a parameter file whose `compositor:` section has them.
+    #[arg(long, value_name = "default|FILE")]
+    ar_objects: Option<String>,
     /// Write into a folder that is not empty.
     #[arg(long)]
     force: bool,
@@ -47,6 +53,12 @@ pub fn run(args: SynthArgs) -> Result<()> {
         },
         out: args.out,
         force: args.force,
+        ar_objects: match &args.ar_objects {
+            Some(spec) => {
+                crate::ar_objects::real_objects(&crate::ar_objects::compositor_config(spec)?)?
+            }
+            None => Vec::new(),
+        },
     };
     let summary = render_with_progress(&opts)?;
     println!(

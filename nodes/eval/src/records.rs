@@ -1,6 +1,7 @@
 //! What `results.json` holds: one [`FrameRecord`] per processed frame (the estimate, and where the
 //! dataset has them the truths and the errors against them), grouped per sequence. Missing values
 //! are `null` (never NaN: JSON has none), so a reader can tell "not measured" from a number.
+use crate::ar::ArScores;
 use crate::summary::SequenceSummary;
 use arlight_core::pose::StampedPose;
 use arlight_core::sh::COEFFS;
@@ -107,6 +108,9 @@ pub struct FrameRecord {
     /// This frame's ATE: ‖p_true − T p_est‖ after the sequence's alignment, metres.
     pub position_error_m: Option<f64>,
     pub depth: Option<DepthErrors>,
+    /// The AR frame against the truth of inserting the virtual objects (`arlight eval --ar`).
+    #[serde(default)]
+    pub ar: Option<ArScores>,
 }
 
 /// One sequence: what was run and every frame's record.
@@ -184,6 +188,7 @@ mod tests {
             angle_error_deg: None,
             position_error_m: None,
             depth: None,
+            ar: None,
         };
         let json = serde_json::to_value(&rec).unwrap();
         assert!(json["angle_error_deg"].is_null());

@@ -8,6 +8,7 @@
 //! DIR/<sequence>/error.png          angular error over time
 //! DIR/<sequence>/environment.png    estimated vs true light of the last frame
 //! DIR/<sequence>/trajectory.png     trajectory from above, estimated vs true
+//! DIR/<sequence>/ar/NNNN.png        AR check: truth | ours | camera | error (written by the runner)
 //! ```
 //!
 //! A value that was not measured is printed as "—", never NaN.
@@ -48,7 +49,7 @@ pub fn fmt(value: Option<f64>, digits: usize) -> String {
 }
 
 /// A sequence name made safe as a folder name.
-fn folder_name(name: &str) -> String {
+pub fn folder_name(name: &str) -> String {
     name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
@@ -92,6 +93,33 @@ pub fn summary_table(results: &ResultsFile) -> String {
         );
     }
     t
+}
+
+/// The AR frames' errors per sequence that has them (sRGB levels 0–255, module [`crate::ar`]);
+/// `None` when no sequence has the truth of inserting its virtual objects.
+pub fn ar_table(results: &ResultsFile) -> Option<String> {
+    let mut t = String::from(
+        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let mut any = false;
+    for seq in &results.sequences {
+        let Some(a) = seq.summary.ar else { continue };
+        any = true;
+        let _ = writeln!(
+            t,
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} |",
+            seq.name,
+            a.frames,
+            a.object,
+            a.effect,
+            a.no_shadow,
+            a.effect_ratio,
+            a.outside_mean,
+            a.outside_max
+        );
+    }
+    any.then_some(t)
 }
 
 /// The groups of the box plots: per scene (sequences without one under "other"), one box per
@@ -145,6 +173,19 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
         results.sequences.len(),
         summary_table(results)
     );
+
+    if let Some(table) = ar_table(results) {
+        let _ = writeln!(
+            md,
+            "## AR frames against the truth of inserting the objects\n\nMean absolute sRGB \
+             error (levels 0–255): object = where a virtual object is in front; effect = the \
+             other pixels the objects change by more than {} levels (shadows, bounce light); no \
+             shadow = the camera frame itself over the effect region; outside = the AR frame \
+             against the camera frame everywhere else (differential rendering leaves it as it \
+             was). Pictures: `<sequence>/ar/`.\n\n{table}",
+            crate::ar::EFFECT_THRESHOLD
+        );
+    }
 
     let groups = box_groups(results);
     if groups.values().flatten().any(|g| !g.values.is_empty()) {

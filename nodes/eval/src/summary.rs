@@ -1,6 +1,8 @@
 //! Per-sequence numbers: the angular error distribution (median / p90, the statistics Fig. 8's box
 //! plots show), the time the estimate takes to settle after a lamp switch, ATE/RPE of the tracked
-//! trajectory, and how much the depth filter improves on raw depth (Gr/Dc).
+//! trajectory, how much the depth filter improves on raw depth (Gr/Dc) and, where the dataset has
+//! the truth of inserting the virtual objects, the AR frames' errors per region.
+use crate::ar::ArScores;
 use crate::metrics::{self, ErrorStats, MetricError, MAX_STAMP_DIFFERENCE};
 use crate::records::FrameRecord;
 use arlight_core::pose::StampedPose;
@@ -38,6 +40,48 @@ pub struct SequenceSummary {
     pub depth_ratio_gr_dc: Option<f64>,
     /// Frames fusion did not track (lost or degenerate).
     pub untracked_frames: usize,
+    /// The AR frames' scores, where the dataset has the truth of inserting the virtual objects.
+    #[serde(default)]
+    pub ar: Option<ArSummary>,
+}
+
+/// A sequence's AR scores ([`ArScores`]): means over the frames that have them, and the
+/// effect ratio of those means (so a frame with a small effect region weighs less).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ArSummary {
+    pub frames: usize,
+    pub object: f64,
+    pub effect: f64,
+    pub no_shadow: f64,
+    /// effect / no_shadow: below 1 the AR frames reproduce part of the objects' shadows and
+    /// bounce light; 1 is no better than drawing none.
+    pub effect_ratio: f64,
+    pub outside_mean: f64,
+    /// The largest change of any frame outside the objects and their effect.
+    pub outside_max: f64,
+}
+
+impl ArSummary {
+    pub fn of(scores: &[ArScores]) -> Option<Self> {
+        let n = scores.len();
+        let mean =
+            |f: fn(&ArScores) -> f32| scores.iter().map(|s| f(s) as f64).sum::<f64>() / n as f64;
+        (n > 0).then(|| {
+            let (effect, no_shadow) = (mean(|s| s.effect), mean(|s| s.no_shadow));
+            Self {
+                frames: n,
+                object: mean(|s| s.object),
+                effect,
+                no_shadow,
+                effect_ratio: effect / no_shadow.max(1e-6),
+                outside_mean: mean(|s| s.outside_mean),
+                outside_max: scores
+                    .iter()
+                    .map(|s| s.outside_max as f64)
+                    .fold(0.0, f64::max),
+            }
+        })
+    }
 }
 
 /// The `q` quantile (0..1, nearest rank) of finite values; `None` when there are none.
@@ -163,6 +207,7 @@ pub fn summarise(frames: &mut [FrameRecord]) -> SequenceSummary {
             .iter()
             .filter(|f| matches!(f.tracking.as_str(), "lost" | "degenerate"))
             .count(),
+        ar: ArSummary::of(&frames.iter().filter_map(|f| f.ar).collect::<Vec<_>>()),
     }
 }
 
@@ -205,6 +250,7 @@ mod tests {
                     angle_error_deg: Some(e),
                     position_error_m: None,
                     depth: None,
+                    ar: None,
                 }
             })
             .collect()

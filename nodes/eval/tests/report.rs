@@ -3,6 +3,7 @@
 //! parse, and valid, non-blank PNGs.
 use arlight_core::pose::read_tum_trajectory;
 use arlight_core::{LightEstimate, Se3};
+use arlight_eval::ar::ArScores;
 use arlight_eval::records::{DepthErrors, SCHEMA_VERSION};
 use arlight_eval::{
     report, summarise, FrameRecord, LightRecord, PoseRecord, ResultsFile, SequenceResult,
@@ -61,6 +62,16 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     gr_common_mean_abs_m: Some(0.003),
                     dc_common_mean_abs_m: Some(0.006),
                 }),
+                // Every other frame of the sequence with truth has an AR check.
+                ar: (with_truth && i % 2 == 0).then_some(ArScores {
+                    object_pixels: 900,
+                    effect_pixels: 400,
+                    object: 6.0 + i as f32,
+                    effect: 10.0,
+                    no_shadow: 40.0,
+                    outside_mean: 0.01,
+                    outside_max: 1.0 + i as f32,
+                }),
             }
         })
         .collect();
@@ -90,6 +101,12 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     assert_eq!(s.depth_ratio_gr_dc, Some(0.5));
     assert!(s.switch_stamp.is_some());
     assert!(results.sequences[1].summary.ate.is_none());
+    // AR: frames 0, 2, …, 18 have scores; objects 6, 8, …, 24 average 15.
+    let ar = s.ar.expect("AR summary");
+    assert_eq!(ar.frames, 10);
+    assert!((ar.object - 15.0).abs() < 1e-9 && (ar.effect_ratio - 0.25).abs() < 1e-9);
+    assert_eq!(ar.outside_max, 19.0);
+    assert!(results.sequences[1].summary.ar.is_none());
 
     let written = report::write_all(dir.path(), &results).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
@@ -104,6 +121,9 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
         !md.contains("NaN") && !md.to_lowercase().contains(" nan "),
         "NaN in report"
     );
+    let ar_row = "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 |";
+    assert!(md.contains(ar_row), "{md}");
+    assert!(!md.contains("| no truth here | 0 |"), "{md}");
 
     let back: ResultsFile =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())

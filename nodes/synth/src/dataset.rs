@@ -1,15 +1,21 @@
 //! Writes a rendered sequence in the TUM RGB-D layout of the Mitsuba reference folder:
 //! `rgb/<t>.png`, `depth/<t>.png` (16-bit, 5000 per metre, 0 = missing), `rgb.txt`, `depth.txt`,
 //! `associations.txt`, `groundtruth.txt` (T_world_camera), `calibration.yaml`, `lights.json`,
-//! `objects.json`; with depth noise also `depth_gt/<t>.png`, the exact depth.
+//! `objects.json`; with depth noise also `depth_gt/<t>.png`, the exact depth; with AR objects
+//! also `rgb_ar/<t>.png` and `ar_objects.json` ([`DatasetOptions::ar_objects`]).
 use crate::error::SynthError;
 use crate::noise::DepthNoise;
 use crate::render::{RenderSettings, RenderedFrame, Renderer};
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
 use crate::truth;
 use arlight_core::pose::{format_tum_trajectory, StampedPose};
-use arlight_core::DepthImage;
+use arlight_core::{ColorImage, DepthImage};
 use std::path::{Path, PathBuf};
+
+/// The folder of the renderings with the AR objects made real.
+pub const AR_RGB_DIR: &str = "rgb_ar";
+/// The AR objects of those renderings (JSON list of [`Object`]).
+pub const AR_OBJECTS_FILE: &str = "ar_objects.json";
 
 /// TUM RGB-D depth PNG scale: units per metre.
 pub const DEPTH_SCALE: f32 = 5000.0;
@@ -26,6 +32,11 @@ pub struct DatasetOptions {
     pub out: PathBuf,
     /// Write into a non-empty `out` (files of the same name are overwritten).
     pub force: bool,
+    /// Objects to make real in a second rendering of every frame, written to `rgb_ar/` (same file
+    /// names as `rgb/`) with the objects in `ar_objects.json`: the ground truth of inserting them
+    /// as virtual objects into the AR frame. Same seed, so the two renderings differ by the
+    /// objects' light transport, not by sampling noise. Empty: no second rendering.
+    pub ar_objects: Vec<Object>,
 }
 
 /// What was written.
@@ -50,6 +61,19 @@ pub fn write_dataset(
     if noisy {
         dirs.push("depth_gt");
     }
+    let with_objects = if opts.ar_objects.is_empty() {
+        None
+    } else {
+        dirs.push(AR_RGB_DIR);
+        let mut scene = renderer.scene().clone();
+        scene.objects.extend(opts.ar_objects.iter().cloned());
+        Some(Renderer::new(
+            scene,
+            &opts.light,
+            opts.frames,
+            opts.settings.clone(),
+        )?)
+    };
     for d in &dirs {
         let p = opts.out.join(d);
         std::fs::create_dir_all(&p).map_err(|source| SynthError::WriteIo { path: p, source })?;
@@ -60,6 +84,13 @@ pub fn write_dataset(
     for i in 0..opts.frames {
         let frame = renderer.render_frame(i);
         write_frame(&opts.out, &frame, noisy)?;
+        if let Some(r) = &with_objects {
+            let truth = r.render_frame(i);
+            write_color(
+                &opts.out.join(AR_RGB_DIR).join(frame_file(frame.stamp)),
+                &truth.color,
+            )?;
+        }
         poses.push(StampedPose {
             stamp: frame.stamp,
             t_world_camera: frame.t_world_camera,
@@ -82,6 +113,12 @@ pub fn write_dataset(
         &opts.out.join("objects.json"),
         &serde_json::to_string_pretty(&objects).unwrap_or_default(),
     )?;
+    if with_objects.is_some() {
+        write_text(
+            &opts.out.join(AR_OBJECTS_FILE),
+            &serde_json::to_string_pretty(&opts.ar_objects).unwrap_or_default(),
+        )?;
+    }
     Ok(DatasetSummary {
         out: opts.out.clone(),
         frames: opts.frames,
@@ -113,17 +150,24 @@ pub fn frame_file(stamp: f64) -> String {
 
 fn write_frame(out: &Path, f: &RenderedFrame, noisy: bool) -> Result<(), SynthError> {
     let name = frame_file(f.stamp);
-    let rgb: Vec<u8> = f.color.as_slice().iter().flatten().copied().collect();
-    let path = out.join("rgb").join(&name);
-    image::RgbImage::from_raw(f.color.width(), f.color.height(), rgb)
-        .map(|img| img.save(&path))
-        .unwrap_or(Ok(()))
-        .map_err(|source| SynthError::Encode { path, source })?;
+    write_color(&out.join("rgb").join(&name), &f.color)?;
     write_depth(&out.join("depth").join(&name), &f.depth)?;
     if noisy {
         write_depth(&out.join("depth_gt").join(&name), &f.depth_noiseless)?;
     }
     Ok(())
+}
+
+/// 8-bit sRGB PNG of a colour frame.
+fn write_color(path: &Path, color: &ColorImage) -> Result<(), SynthError> {
+    let rgb: Vec<u8> = color.as_slice().iter().flatten().copied().collect();
+    image::RgbImage::from_raw(color.width(), color.height(), rgb)
+        .map(|img| img.save(path))
+        .unwrap_or(Ok(()))
+        .map_err(|source| SynthError::Encode {
+            path: path.to_owned(),
+            source,
+        })
 }
 
 /// 16-bit grey PNG of depth × [`DEPTH_SCALE`], 0 where no measurement.

@@ -2,10 +2,10 @@
 //! the vertical axis (yaw), a sphere and an upright cylinder, the shapes Mitsuba's reference scene
 //! is made of (`objects.json`). Exact intersections, so depth is exact to float precision.
 use glam::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// A primitive as the scene file describes it (world frame, z up, metres).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Primitive {
     /// Horizontal rectangle at height `center.z`, `size` = extent along x and y.

@@ -7,7 +7,7 @@
 use crate::error::SynthError;
 use crate::geometry::Primitive;
 use glam::Vec3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -172,7 +172,7 @@ impl Default for CameraPath {
 /// One named primitive; `velocity` (m/s) makes it move: its offset at time t is velocity·t.
 /// The shape sits under its own `shape:` key because serde cannot deny unknown fields of a
 /// flattened struct.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Object {
     pub name: String,

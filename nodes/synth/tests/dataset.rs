@@ -17,6 +17,7 @@ fn opts(out: &std::path::Path, light: &str, noise: DepthNoise) -> DatasetOptions
         },
         out: out.to_owned(),
         force: false,
+        ar_objects: Vec::new(),
     }
 }
 
@@ -111,4 +112,52 @@ fn renders_are_deterministic_per_seed() {
         a.depth_noiseless.to_u16(5000.0),
         c.depth_noiseless.to_u16(5000.0)
     );
+}
+
+/// With AR objects, rgb_ar/ holds every frame again with the objects made real: the same image
+/// where nothing reaches the objects (same seed, same samples), a different one where they are
+/// seen, and ar_objects.json names them.
+#[test]
+fn ar_objects_are_rendered_beside_the_camera_frames() {
+    use arlight_synth::geometry::Primitive;
+    use arlight_synth::scene::Object;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("seq");
+    let sphere = Object {
+        name: "virtual".into(),
+        shape: Primitive::Sphere {
+            center: [0.3, -0.25, 0.46],
+            radius: 0.06,
+        },
+        albedo: [0.8, 0.8, 0.8],
+        velocity: None,
+    };
+    let o = DatasetOptions {
+        scene: "desk".into(),
+        frames: 2,
+        ar_objects: vec![sphere.clone()],
+        ..opts(&out, "right", DepthNoise::None)
+    };
+    write_dataset(&o, |_, _| {}).unwrap();
+    let read: Vec<Object> =
+        serde_json::from_str(&std::fs::read_to_string(out.join("ar_objects.json")).unwrap())
+            .unwrap();
+    assert_eq!(read, vec![sphere]);
+    for name in ["1700000000.000000.png", "1700000000.033333.png"] {
+        let camera = image::open(out.join("rgb").join(name)).unwrap().into_rgb8();
+        let truth = image::open(out.join("rgb_ar").join(name))
+            .unwrap()
+            .into_rgb8();
+        let same = camera
+            .pixels()
+            .zip(truth.pixels())
+            .filter(|(a, b)| a == b)
+            .count();
+        let all = camera.pixels().len();
+        assert!(same < all, "{name}: the sphere is not in view");
+        assert!(
+            2 * same > all,
+            "{name}: only {same} of {all} pixels unchanged"
+        );
+    }
 }

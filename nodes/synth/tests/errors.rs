@@ -78,6 +78,7 @@ fn non_empty_output_folder_is_refused_unless_forced() {
         },
         out: dir.path().to_owned(),
         force: false,
+        ar_objects: Vec::new(),
     };
     let err = write_dataset(&opts, |_, _| {}).unwrap_err();
     assert!(matches!(err, SynthError::OutputNotEmpty { .. }));

@@ -78,6 +78,7 @@ pub(crate) fn cached_sequence(seq: &Sequence, root: &Path) -> Result<PathBuf> {
         },
         out: dir.clone(),
         force: true,
+        ar_objects: Vec::new(),
     };
     let summary = crate::synth_cmd::render_with_progress(&opts)?;
     println!(

@@ -168,6 +168,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             angle_error_deg: angle,
             position_error_m: None,
             depth: None,
+            ar: None,
         });
     }
     let summary = summarise(&mut frames);

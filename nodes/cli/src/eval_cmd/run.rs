@@ -3,16 +3,19 @@
 //! folder has — groundtruth.txt (pose), lights.json (light), and the noiseless depth (depth_gt/,
 //! or depth/ itself when calibration.yaml says `depth_noise: none`) — or, for a bag, the
 //! `ground_truth/*` topics it recorded.
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use arlight_core::config::ConfigFile;
 use arlight_core::DepthImage;
+use arlight_eval::ar::{focus, picture, ArScores, Regions};
 use arlight_eval::depth::depth_errors;
 use arlight_eval::metrics::angle_deg;
 use arlight_eval::records::SCHEMA_VERSION;
+use arlight_eval::report::folder_name;
 use arlight_eval::{summarise, FrameRecord, LightRecord, ResultsFile, SequenceResult};
 use arlight_pipeline::{run_source, FrameResult, Pipeline, PipelineConfig};
-use arlight_sensor::tum::decode::read_depth;
+use arlight_sensor::tum::decode::{read_color, read_depth};
 use arlight_sensor::TumSource;
+use arlight_synth::dataset::{frame_file, AR_RGB_DIR};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -107,24 +110,77 @@ fn record(index: usize, r: &FrameResult, truth_depth: Option<&DepthImage>) -> Fr
         angle_error_deg: angle.filter(|a| a.is_finite()),
         position_error_m: None,
         depth: truth_depth.map(|t| depth_errors(&r.gr.depth, &r.frame.depth, t)),
+        ar: None,
     }
 }
 
-/// Runs one sequence (at most `max_frames` frames) and summarises it.
+/// The AR check of one frame: the AR frame scored per region against `rgb_ar/` (the scene
+/// rendered with the virtual objects made real), and truth | ours | camera | 4× error written
+/// to `pictures/NNNN.png`. `None` when the compositor made no frame (no estimate yet).
+fn ar_check(
+    folder: &Path,
+    index: usize,
+    r: &FrameResult,
+    pictures: &Path,
+) -> Result<Option<ArScores>> {
+    let Some(Ok(composite)) = &r.composite else {
+        return Ok(None);
+    };
+    let file = folder.join(AR_RGB_DIR).join(frame_file(r.frame.stamp));
+    let truth = read_color(&file)?;
+    if truth.width() != composite.image.width() || truth.height() != composite.image.height() {
+        bail!(
+            "{}: {}×{} against the camera's {}×{}: render the truth at the dataset's size",
+            file.display(),
+            truth.width(),
+            truth.height(),
+            composite.image.width(),
+            composite.image.height()
+        );
+    }
+    let camera = &r.frame.color;
+    let regions = Regions::new(camera, &truth, &composite.virtual_mask);
+    let scores = ArScores::new(camera, &truth, &composite.image, &regions);
+    std::fs::create_dir_all(pictures)
+        .with_context(|| format!("creating {}", pictures.display()))?;
+    let path = pictures.join(format!("{index:04}.png"));
+    picture(camera, &truth, &composite.image, focus(&regions, 8), 2)
+        .save(&path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(Some(scores))
+}
+
+/// Runs one sequence (at most `max_frames` frames) and summarises it. With `ar` (the output
+/// folder), the compositor runs too and each AR frame is checked against the dataset's truth of
+/// inserting the config's virtual objects ([`ar_check`]; pictures in `DIR/<sequence>/ar/`).
 pub fn evaluate_sequence(
     seq: &Sequence,
     config: &PipelineConfig,
     max_frames: Option<usize>,
+    ar: Option<&Path>,
 ) -> Result<SequenceResult> {
     if super::bag::is_bag(&seq.path) {
+        if ar.is_some() {
+            bail!(
+                "{}: the AR check needs a dataset folder with rgb_ar/, not a bag",
+                seq.path.display()
+            );
+        }
         return evaluate_bag(seq, config, max_frames);
     }
+    if ar.is_some() {
+        crate::ar_objects::check_dataset(&seq.path, &config.compositor)?;
+    }
+    let pictures = ar.map(|dir| dir.join(folder_name(&seq.name)).join("ar"));
     let source = TumSource::open(&seq.path, &config.sensor.tum_options())
         .with_context(|| format!("opening dataset {}", seq.path.display()))?;
     let gt_depth = noiseless_depth_files(&source);
     let depth_scale = source.camera().depth_scale;
     let total = max_frames.map_or(source.pairs().len(), |m| m.min(source.pairs().len()));
-    let mut pipeline = Pipeline::new(config)?.without_compositor();
+    let mut pipeline = Pipeline::new(config)?;
+    if ar.is_none() {
+        pipeline = pipeline.without_compositor();
+    }
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} frames, {elapsed}")
@@ -142,7 +198,11 @@ pub fn evaluate_sequence(
                 Some(p) => Some(read_depth(p, depth_scale)?),
                 None => None,
             };
-            frames.push(record(frames.len(), &r, truth.as_ref()));
+            let mut rec = record(frames.len(), &r, truth.as_ref());
+            if let Some(dir) = &pictures {
+                rec.ar = ar_check(&seq.path, rec.index, &r, dir)?;
+            }
+            frames.push(rec);
             bar.inc(1);
             Ok(())
         },
@@ -196,10 +256,11 @@ pub fn evaluate(
     config: &PipelineConfig,
     max_frames: Option<usize>,
     mode: &str,
+    ar: Option<&Path>,
 ) -> Result<ResultsFile> {
     let mut out = Vec::with_capacity(sequences.len());
     for seq in sequences {
-        let result = evaluate_sequence(seq, config, max_frames)?;
+        let result = evaluate_sequence(seq, config, max_frames, ar)?;
         let s = &result.summary;
         eprintln!(
             "{}: {} frames, angle median {} / p90 {} °, ATE RMSE {} mm",

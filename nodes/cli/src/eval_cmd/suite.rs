@@ -76,6 +76,7 @@ fn render(scene: &str, lamp: &str, frames: usize, spp: u32) -> Result<PathBuf> {
         },
         out: dir.clone(),
         force: true,
+        ar_objects: Vec::new(),
     };
     render_with_progress(&opts)?;
     std::fs::write(dir.join("complete"), "")
