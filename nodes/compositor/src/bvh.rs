@@ -60,8 +60,9 @@ impl ObjectBvh {
         })
     }
 
-    /// Whether the ray o + t·d, 0 < t, meets a triangle (any hit).
-    pub fn hit(&self, o: Vec3, d: Vec3, inv: Vec3) -> bool {
+    /// Whether the ray o + t·d, 0 < t < `t_max`, meets a triangle (any hit); `d` need not be
+    /// a unit vector (t is in units of |d|).
+    pub fn hit(&self, o: Vec3, d: Vec3, inv: Vec3, t_max: f32) -> bool {
         let mut stack = [0u32; 64];
         let mut top = 1;
         while top > 0 {
@@ -75,7 +76,7 @@ impl ObjectBvh {
                 let first = node.index as usize;
                 if self.tris[first..first + node.count as usize]
                     .iter()
-                    .any(|t| triangle(t, o, d))
+                    .any(|t| triangle(t, o, d, t_max))
                 {
                     return true;
                 }
@@ -148,7 +149,7 @@ fn slab(min: Vec3, max: Vec3, o: Vec3, inv: Vec3) -> bool {
 
 /// Möller–Trumbore, any t > 0, both sides.
 #[inline]
-fn triangle(t: &[Vec3; 3], o: Vec3, d: Vec3) -> bool {
+fn triangle(t: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> bool {
     let [a, e1, e2] = *t;
     let p = d.cross(e2);
     let det = e1.dot(p);
@@ -166,7 +167,8 @@ fn triangle(t: &[Vec3; 3], o: Vec3, d: Vec3) -> bool {
     if v < 0.0 || u + v > 1.0 {
         return false;
     }
-    e2.dot(q) * inv > 1e-5
+    let t = e2.dot(q) * inv;
+    t > 1e-5 && t < t_max
 }
 
 #[cfg(test)]
@@ -190,11 +192,18 @@ mod tests {
             let o = Vec3::new(a.cos(), a.sin(), (a * 0.37).sin()) * 0.8;
             let target = Vec3::new((a * 1.3).sin(), (a * 0.7).cos(), (a * 2.1).sin()) * 0.35;
             let d = (target - o).normalize();
-            let brute = bvh.tris.iter().any(|t| triangle(t, o, d));
-            if brute != bvh.hit(o, d, d.recip()) {
-                mismatches += 1;
+            // Unbounded, and bounded short of the sphere's far side (0.8 m away at most).
+            for t_max in [f32::INFINITY, 0.5 + 0.1 * (i % 5) as f32] {
+                let brute = bvh.tris.iter().any(|t| triangle(t, o, d, t_max));
+                if brute != bvh.hit(o, d, d.recip(), t_max) {
+                    mismatches += 1;
+                }
             }
         }
         assert_eq!(mismatches, 0);
+        // From outside toward the centre 0.8 m away the first hit is at 0.5 m: not within 0.45.
+        let o = Vec3::new(0.8, 0.0, 0.0);
+        assert!(bvh.hit(o, Vec3::NEG_X, Vec3::NEG_X.recip(), 0.55));
+        assert!(!bvh.hit(o, Vec3::NEG_X, Vec3::NEG_X.recip(), 0.45));
     }
 }

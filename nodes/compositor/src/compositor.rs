@@ -204,6 +204,7 @@ impl Compositor {
             &self.transfer,
             &real,
             &virtual_only,
+            (self.config.shadows == Shadows::Directional).then_some(&self.casters),
             g_prime,
             &real_zone,
             mode,
@@ -238,10 +239,13 @@ impl Compositor {
                 .as_ref(),
         );
         let _span_combine = info_span!("combine_layers").entered();
+        // On a real pixel a virtual object only takes light away (its bounce is R′i): where l
+        // is negative in the directions it blocks (SH ringing beside a strong light),
+        // (T′ − T)·l would brighten the surface, so R′d stays at most Rd.
         let rd_prime_sh = Image::from_fn(color.width(), color.height(), |u, v| {
             let (a, b) = (real_px.get(u, v), virtual_px.get(u, v));
             if *labels[0].get(u, v) == REAL {
-                a[0] + a[1]
+                a[0] + a[1].min(0.0)
             } else {
                 b[0]
             }

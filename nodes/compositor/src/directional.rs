@@ -98,7 +98,7 @@ impl Casters {
                 let c = obj.centre - o;
                 let t = c.dot(d);
                 let miss = t < -obj.radius || c.length_squared() - t * t > obj.radius.powi(2);
-                !miss && obj.hit(o, d, inv)
+                !miss && obj.hit(o, d, inv, f32::INFINITY)
             })
         };
         let rays = cone.rays();
@@ -120,6 +120,27 @@ impl Casters {
             .filter(|&i| blocked(cone.direction(i, turn)))
             .count();
         1.0 - (first + rest) as f32 / rays as f32
+    }
+
+    /// Whether a virtual object blocks direction ω from surface (x, n) within `distance`: the
+    /// exact test for the virtual occluders of eq 8's samples. Screen-space occlusion (a sample
+    /// point hidden from the camera counts as blocked) is right for the real scene, where Rd
+    /// and R′d share it and its mistakes cancel in eq 13; a virtual object's screen-space
+    /// mistakes appear in R′d alone — a dark halo on the surfaces behind its silhouette, which
+    /// its rays never meet.
+    pub fn blocks(&self, x: Vec3, n: Vec3, omega: Vec3, distance: f32) -> bool {
+        let o = x + n * RAY_OFFSET;
+        let inv = omega.recip();
+        self.objects.iter().any(|obj| {
+            let c = obj.centre - o;
+            let t = c.dot(omega);
+            let reach = obj.radius + distance;
+            let miss = t < -obj.radius
+                || t > reach
+                || c.length_squared() - t * t > obj.radius.powi(2)
+                || c.length_squared() > reach * reach;
+            !miss && obj.hit(o, omega, inv, distance)
+        })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -339,6 +360,25 @@ mod tests {
             scale: 1.0,
         })
         .unwrap()
+    }
+
+    /// The exact test of eq 8's virtual occluders: along the ray and within the distance only.
+    #[test]
+    fn blocks_only_along_the_ray_and_within_the_distance() {
+        let casters = Casters::new(&[ball([0.0, 0.0, 1.0], 0.1)]);
+        let (x, n) = (Vec3::ZERO, Vec3::Z);
+        assert!(
+            casters.blocks(x, n, Vec3::Z, 0.95),
+            "the sphere's near side is at 0.9 m"
+        );
+        assert!(
+            !casters.blocks(x, n, Vec3::Z, 0.85),
+            "the ray stops short of it"
+        );
+        assert!(!casters.blocks(x, n, Vec3::X, 5.0), "beside it");
+        assert!(!casters.blocks(x, n, Vec3::NEG_Z, 5.0), "away from it");
+        let grazing = Vec3::new(0.15, 0.0, 1.0).normalize();
+        assert!(!casters.blocks(x, n, grazing, 5.0), "past its rim");
     }
 
     #[test]

@@ -144,16 +144,21 @@ pub const REAL_CHANNELS: usize = 5;
 
 /// On the real pixels of `class`: [T·l, (T′ − T)·l, R′i] from one walk over the samples. Each
 /// sample is tested against the real buffers (K, Rd's own visibility) and against the virtual
-/// objects alone (`virtual_layers`, within the sample radius: K_v); the virtual object blocks
-/// what the real scene left open, K − min(K, K_v), and that part of the sample, lit by the
-/// virtual surface it hit, is the real pixel's bounce light from it (eq 14: only interaction
-/// with virtual geometry). Where no sample meets a virtual object both differences are exactly
-/// 0. Not clamped ([`finish`]).
+/// objects. With `casters` (`shadows: directional`): a ray from x along ωj within the sample
+/// radius ([`Casters::blocks`]), exact where the screen-space test darkens the surfaces behind
+/// the object's silhouette, which its rays never meet; the ray takes away what the real scene
+/// left open, K. Without (`shadows: sh`, the paper's SSDO): the sample point against the
+/// virtual objects' buffers alone (`virtual_layers`, within the sample radius: K_v), which
+/// take away K − min(K, K_v). The blocked part of the sample, lit by the virtual surface those
+/// buffers show there, is the real pixel's bounce light from it (eq 14: only interaction with
+/// virtual geometry). Where nothing virtual blocks a sample both differences are exactly 0.
+/// Not clamped ([`finish`]).
 #[allow(clippy::too_many_arguments)]
 pub fn real_pixels(
     transfer: &RadianceTransfer,
     real: &Occluders,
     virtual_layers: &Occluders,
+    casters: Option<&Casters>,
     g_prime: &GBuffer,
     class: &Image<u16>,
     mode: TransferMode,
@@ -170,9 +175,16 @@ pub fn real_pixels(
         let s = surface(g_prime, &world_from_view, u, v)?;
         let mut dt = [0.0f32; COEFFS];
         let mut ri = Vec3::ZERO;
+        let reach = transfer.sample_radius();
         let t = transfer.transfer_t_visiting(real, s, block, |sample| {
-            let (k_v, occluder) = virtual_layers.occlusion(s.x, sample.y, sample.omega);
-            let newly = sample.k - k_v.min(sample.k);
+            let (newly, occluder) = match casters {
+                Some(c) if c.blocks(s.x, s.n, sample.omega, reach) => (sample.k, None),
+                Some(_) => (0.0, None),
+                None => {
+                    let (k_v, occluder) = virtual_layers.occlusion(s.x, sample.y, sample.omega);
+                    (sample.k - k_v.min(sample.k), occluder)
+                }
+            };
             if newly <= 0.0 {
                 return;
             }
@@ -182,7 +194,8 @@ pub fn real_pixels(
             if let Some(src) = sources {
                 let by_virtual = SampleVisit {
                     k: 1.0 - newly,
-                    occluder,
+                    occluder: occluder
+                        .or_else(|| virtual_layers.occlusion(s.x, sample.y, sample.omega).1),
                     ..*sample
                 };
                 ri += src.sample(s.x, s.n, &by_virtual, true);
