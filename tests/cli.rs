@@ -186,5 +186,8 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
         let marker = format!("<!-- arlight bench --mode {mode} -->");
         assert_eq!(report.matches(&marker).count(), 1, "{report}");
     }
-    assert!(report.contains("Commit "), "{report}");
+    assert!(
+        report.contains("` at commit ") && report.contains("`arlight bench "),
+        "{report}"
+    );
 }

@@ -16,7 +16,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 #[derive(Args)]
@@ -85,8 +85,7 @@ struct Measured {
     width: u32,
     height: u32,
     voxels: u32,
-    /// Frames played, and timed (after the warm-up).
-    played: usize,
+    /// Frames timed (after the warm-up).
     frames: usize,
     update: RowStats,
     rows: Vec<(Row, RowStats)>,
@@ -160,7 +159,6 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     );
     let measured = measure(
         &frames,
-        args.frames,
         args.mode,
         (k.width, k.height),
         config.fusion.volume.resolution,
@@ -175,7 +173,12 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     println!("wrote {}", json_path.display());
     if let Some(dir) = &args.report {
-        let path = write_report(dir, &root, &measured, &table)?;
+        let path = crate::results_doc::write_section(
+            dir,
+            &format!("arlight bench --mode {}", args.mode.name()),
+            &format!("Table 1, {} mode", args.mode.name()),
+            &table,
+        )?;
         println!(
             "wrote the {} section of {}",
             args.mode.name(),
@@ -187,7 +190,6 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
 
 fn measure(
     frames: &[FrameTimes],
-    played: usize,
     mode: Mode,
     (width, height): (u32, u32),
     voxels: u32,
@@ -219,7 +221,6 @@ fn measure(
         width,
         height,
         voxels,
-        played,
         frames: frames.len(),
         fps: 1e3 / update.mean_ms.max(f64::MIN_POSITIVE),
         update,
@@ -324,73 +325,4 @@ fn json(m: &Measured) -> serde_json::Value {
         "rows": rows,
         "span_mean_ms": spans,
     })
-}
-
-/// Replaces (or appends) this mode's section of `dir/results.md`, headed by the commit and the
-/// machine that produced it.
-fn write_report(dir: &Path, root: &Path, m: &Measured, table: &str) -> Result<PathBuf> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let path = dir.join("results.md");
-    let old = match std::fs::read_to_string(&path) {
-        Ok(text) => text,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            "# Results\n\nEach section is written by the command named in it.\n".into()
-        }
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let begin = format!("<!-- arlight bench --mode {} -->", m.mode.name());
-    let end = format!("<!-- end arlight bench --mode {} -->", m.mode.name());
-    let section = format!(
-        "{begin}\n## Table 1, {} mode: `arlight bench --mode {} --frames {}`\n\nCommit {}, {}.\n\n{table}{end}\n",
-        m.mode.name(),
-        m.mode.name(),
-        m.played,
-        commit(root),
-        machine(),
-    );
-    let text = match (old.find(&begin), old.find(&end)) {
-        (Some(b), Some(e)) if e > b => {
-            let after = &old[e + end.len()..];
-            format!("{}{section}{}", &old[..b], after.trim_start_matches('\n'))
-        }
-        _ => format!("{}\n\n{section}", old.trim_end()),
-    };
-    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(path)
-}
-
-/// The checkout's commit, `+changes` when tracked files differ from it; "unknown commit" outside
-/// a git checkout.
-fn commit(root: &Path) -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .arg("-C")
-            .arg(root)
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
-    };
-    match git(&["rev-parse", "--short", "HEAD"]) {
-        Some(hash) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
-            Some(s) if !s.is_empty() => format!("{hash}+changes"),
-            _ => hash,
-        },
-        None => "unknown commit".into(),
-    }
-}
-
-/// The CPU model and how many threads this process may run.
-fn machine() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|c| {
-            c.lines()
-                .find_map(|l| l.strip_prefix("model name"))
-                .map(|l| l.trim_start_matches([' ', '\t', ':']).to_owned())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!("{model}, {threads} threads")
 }

@@ -11,6 +11,7 @@ mod launch;
 mod node_cmd;
 mod record_cmd;
 mod replay_cmd;
+mod results_doc;
 mod run_cmd;
 mod sensor_cmd;
 mod synth_cmd;
