@@ -8,6 +8,10 @@
 //! - `arlight eval --ar DATASET… --out DIR`: also runs the compositor and scores each AR frame per
 //!   region against the dataset's truth of inserting the virtual objects (rgb_ar/, written by
 //!   `arlight synth --ar-objects`); pictures in DIR/<sequence>/ar/.
+//! - `arlight eval --suite ar --out DIR`: the AR check on the desk under side, front and back
+//!   lamps, rendered with the config's virtual objects made real.
+//! - `--report DIR` (any of the above) also writes the summary tables as a section of
+//!   DIR/results.md.
 //! - `arlight eval --graph [--namespace NS] --out DIR`: listens to a running graph instead (its
 //!   sensor playing a dataset), and evaluates what the stages publish.
 //! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
@@ -26,9 +30,11 @@ use std::path::PathBuf;
 /// How much work an evaluation does (the suite's sizes are in [`suite`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Mode {
-    /// Datasets: at most 60 frames each. Suite: short renders at 4 spp.
+    /// Datasets: at most 60 frames each. Suites: short renders (default: 4 spp; ar: 6 frames
+    /// at 32 spp).
     Fast,
-    /// Datasets: every frame. Suite: longer renders at 16 spp.
+    /// Datasets: every frame. Suites: longer renders (default: 16 spp; ar: 30 frames at 64
+    /// spp).
     Full,
 }
 
@@ -47,7 +53,8 @@ pub struct EvalArgs {
     /// lights.json and depth_gt/ are used when present), or rosbag2 bag folders with the camera
     /// topics (and ground_truth/pose, ground_truth/light when recorded).
     datasets: Vec<PathBuf>,
-    /// Evaluate a generated suite instead of (or besides) folders: `default`.
+    /// Evaluate a generated suite instead of (or besides) folders: `default` (light, tracking,
+    /// depth) or `ar` (the AR check under side, front and back lamps; implies `--ar`).
     #[arg(long)]
     suite: Option<String>,
     #[arg(long, value_enum, default_value = "fast")]
@@ -62,6 +69,10 @@ pub struct EvalArgs {
     /// Output folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write the summary tables as this evaluation's section of DIR/results.md (e.g.
+    /// `--report docs`).
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
     /// Also check the AR frames: run the compositor with the config's virtual objects and score
     /// each AR frame per region against the dataset's rgb_ar/ (`arlight synth --ar-objects`).
     #[arg(long)]
@@ -98,21 +109,23 @@ pub fn run(args: EvalArgs) -> Result<()> {
         .iter()
         .map(|p| run::Sequence::folder(p))
         .collect();
+    let config = run::load_config(args.config.as_deref())?;
+    let ar_suite = args.suite.as_deref() == Some("ar");
     match args.suite.as_deref() {
         None => {}
         Some("default") => sequences.extend(suite::prepare(args.mode)?),
-        Some(other) => bail!("unknown suite `{other}`; the one suite is `default`"),
+        Some("ar") => sequences.extend(suite::prepare_ar(args.mode, &config.compositor)?),
+        Some(other) => bail!("unknown suite `{other}`; the suites are `default` and `ar`"),
     }
     if sequences.is_empty() && !args.graph {
-        bail!("nothing to evaluate: name dataset folders, --suite default or --graph");
+        bail!("nothing to evaluate: name dataset folders, --suite default|ar or --graph");
     }
-    let config = run::load_config(args.config.as_deref())?;
     let max_frames = args.frames.or(match (args.mode, args.suite.is_some()) {
         // Suite sequences are rendered at the mode's length already.
         (Mode::Fast, false) => Some(60),
         _ => None,
     });
-    let ar = args.ar.then_some(out.as_path());
+    let ar = (args.ar || ar_suite).then_some(out.as_path());
     let mut results = run::evaluate(&sequences, &config, max_frames, args.mode.name(), ar)?;
     if args.graph {
         if args.ar {
@@ -151,8 +164,24 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let written = arlight_eval::report::write_all(&out, &results)
         .with_context(|| format!("writing the evaluation into {}", out.display()))?;
     println!("{}", arlight_eval::report::summary_table(&results));
-    if let Some(table) = arlight_eval::report::ar_table(&results) {
+    let ar_table = arlight_eval::report::ar_table(&results);
+    if let Some(table) = &ar_table {
         println!("{table}");
+    }
+    if let Some(dir) = &args.report {
+        let mut body = arlight_eval::report::summary_table(&results);
+        if let Some(table) = &ar_table {
+            body = format!("{body}\nAR frames (sRGB levels; docs/evaluation.md):\n\n{table}");
+        }
+        let what = match args.suite.as_deref() {
+            Some(suite) => format!("--suite {suite}"),
+            None if args.ar => "--ar".into(),
+            None => "datasets".into(),
+        };
+        let key = format!("arlight eval {what} --mode {}", args.mode.name());
+        let title = format!("Evaluation: {what}, {} mode", args.mode.name());
+        let path = crate::results_doc::write_section(dir, &key, &title, &body)?;
+        println!("wrote its section of {}", path.display());
     }
     println!(
         "wrote {} files to {} (report.md, results.json)",

@@ -86,7 +86,8 @@ pub struct Placement {
 }
 
 /// Five placements in a half circle on the camera's side of the scene (the orbit looks from −y
-/// toward +y), like the paper's lamp set-up; `front_left` is the Mitsuba reference's lamp.
+/// toward +y), like the paper's lamp set-up, and one behind the scene facing the camera
+/// (`back`); `front_left` is the Mitsuba reference's lamp.
 pub fn default_placements() -> BTreeMap<String, Placement> {
     [
         ("left", 180.0),
@@ -94,6 +95,7 @@ pub fn default_placements() -> BTreeMap<String, Placement> {
         ("front", -90.0),
         ("front_right", -45.0),
         ("right", 0.0),
+        ("back", 90.0),
     ]
     .into_iter()
     .map(|(n, az)| {

@@ -11,6 +11,9 @@ use super::run::Sequence;
 use super::Mode;
 use crate::synth_cmd::render_with_progress;
 use anyhow::{Context, Result};
+use arlight_compositor::CompositorConfig;
+use arlight_synth::dataset::{AR_OBJECTS_FILE, AR_RGB_DIR};
+use arlight_synth::scene::Object;
 use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
 use std::path::{Path, PathBuf};
 
@@ -59,9 +62,17 @@ fn cache_root() -> Result<PathBuf> {
     Ok(root.canonicalize().unwrap_or(root))
 }
 
-/// Renders `scene`/`lamp` with Kinect noise unless the cache has it; returns its folder.
-fn render(scene: &str, lamp: &str, frames: usize, spp: u32) -> Result<PathBuf> {
-    let dir = cache_root()?.join(format!("{scene}_{lamp}_{frames}f_kinect_{spp}spp"));
+/// Renders `scene`/`lamp` with Kinect noise unless the cache has it, and with `ar_objects` the
+/// truth of inserting them ([`DatasetOptions::ar_objects`]); returns its folder.
+fn render(
+    scene: &str,
+    lamp: &str,
+    frames: usize,
+    spp: u32,
+    ar_objects: Vec<Object>,
+) -> Result<PathBuf> {
+    let ar = if ar_objects.is_empty() { "" } else { "_ar" };
+    let dir = cache_root()?.join(format!("{scene}_{lamp}_{frames}f_kinect_{spp}spp{ar}"));
     if dir.join("complete").is_file() {
         return Ok(dir);
     }
@@ -76,7 +87,7 @@ fn render(scene: &str, lamp: &str, frames: usize, spp: u32) -> Result<PathBuf> {
         },
         out: dir.clone(),
         force: true,
-        ar_objects: Vec::new(),
+        ar_objects,
     };
     render_with_progress(&opts)?;
     std::fs::write(dir.join("complete"), "")
@@ -98,7 +109,14 @@ fn noiseless_twin(noisy: &Path) -> Result<PathBuf> {
     }
     let io = |what: &str, p: &Path| format!("{what} {}", p.display());
     std::fs::create_dir_all(&dir).with_context(|| io("creating", &dir))?;
-    for (link, target) in [("rgb", "rgb"), ("depth", "depth_gt")] {
+    for (link, target) in [
+        ("rgb", "rgb"),
+        ("depth", "depth_gt"),
+        (AR_RGB_DIR, AR_RGB_DIR),
+    ] {
+        if !noisy.join(target).is_dir() {
+            continue;
+        }
         let l = dir.join(link);
         let _ = std::fs::remove_file(&l);
         std::os::unix::fs::symlink(noisy.join(target), &l).with_context(|| io("linking", &l))?;
@@ -109,6 +127,7 @@ fn noiseless_twin(noisy: &Path) -> Result<PathBuf> {
         "associations.txt",
         "groundtruth.txt",
         "lights.json",
+        AR_OBJECTS_FILE,
     ] {
         let from = noisy.join(file);
         if from.is_file() {
@@ -151,7 +170,7 @@ pub fn prepare(mode: Mode) -> Result<Vec<Sequence>> {
     let mut out = Vec::new();
     for scene in SCENES {
         for lamp in LAMPS {
-            let noisy = render(scene, lamp, s.frames, s.spp)?;
+            let noisy = render(scene, lamp, s.frames, s.spp, Vec::new())?;
             let clean = noiseless_twin(&noisy)?;
             out.push(sequence(format!("{scene}_{lamp}"), clean, scene, lamp));
             out.push(sequence(
@@ -162,19 +181,58 @@ pub fn prepare(mode: Mode) -> Result<Vec<Sequence>> {
             ));
         }
     }
-    let paddle = render("desk_dynamic", "front_left", s.dynamic_frames, s.spp)?;
+    let paddle = render(
+        "desk_dynamic",
+        "front_left",
+        s.dynamic_frames,
+        s.spp,
+        Vec::new(),
+    )?;
     out.push(sequence(
         "desk_dynamic_front_left_kinect".into(),
         paddle,
         "desk_dynamic",
         "front_left",
     ));
-    let switch = render("desk", "switch", s.switch_frames, s.spp)?;
+    let switch = render("desk", "switch", s.switch_frames, s.spp, Vec::new())?;
     out.push(sequence(
         "desk_switch_kinect".into(),
         switch,
         "desk",
         "switch",
     ));
+    Ok(out)
+}
+
+/// The AR suite's lamps: beside the scene, in front of it (behind the camera) and behind it.
+pub const AR_LAMPS: [&str; 4] = ["right", "left", "front", "back"];
+
+/// Frames and samples per pixel of the AR suite: the truth's path-tracing noise must stay below
+/// the effect region's 3-level threshold, so 32 spp at the least.
+fn ar_sizes(mode: Mode) -> (usize, u32) {
+    match mode {
+        Mode::Fast => (6, 32),
+        Mode::Full => (30, 64),
+    }
+}
+
+/// The AR suite (`arlight eval --suite ar`): the desk under each of [`AR_LAMPS`], rendered with
+/// `compositor`'s virtual objects made real beside the camera frames, noiseless and with Kinect
+/// noise.
+pub fn prepare_ar(mode: Mode, compositor: &CompositorConfig) -> Result<Vec<Sequence>> {
+    let (frames, spp) = ar_sizes(mode);
+    let objects = crate::ar_objects::real_objects(compositor)?;
+    let mut out = Vec::new();
+    for lamp in AR_LAMPS {
+        let noisy = render("desk", lamp, frames, spp, objects.clone())?;
+        let clean = noiseless_twin(&noisy)?;
+        out.push(sequence(format!("ar_desk_{lamp}"), clean, "desk", lamp));
+        out.push(sequence(
+            format!("ar_desk_{lamp}_kinect"),
+            noisy,
+            "desk",
+            lamp,
+        ));
+    }
     Ok(out)
 }
