@@ -1,10 +1,10 @@
 //! The graph split over two "hosts": the sensor node in one network namespace, fusion, the depth
 //! filter, illumination and a listener in another, joined by a veth pair this test makes. DDS
-//! discovery is unicast only: `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (no multicast; the nodes
-//! of one host find each other on loopback) and `ROS_STATIC_PEERS` = the other host. Fast DDS is
-//! held to UDP (`FASTDDS_BUILTIN_TRANSPORTS=UDPv4`: no shared memory, which
-//! would bypass the network between processes of one machine). The light estimate must still
-//! arrive — the settings the README gives for a sensor on a robot and the rest on a GPU box.
+//! discovery is unicast only: `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (no multicast; the nodes of
+//! one host find each other on loopback) and `ROS_STATIC_PEERS` = the other host. Fast DDS is held
+//! to UDP (`FASTDDS_BUILTIN_TRANSPORTS=UDPv4`: no shared memory, which would bypass the network
+//! between processes of one machine). The light estimate must still arrive — the settings
+//! docs/graph.md ("Across hosts") gives for a sensor on a robot and the rest on a GPU box.
 mod common;
 
 use std::io::Read;

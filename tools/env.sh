@@ -1,6 +1,6 @@
 # Source this file to get arlight's ROS 2 environment in a shell:  . tools/env.sh
 # It only sets variables; `tools/setup.sh` (run by ./arlight and make) installs what they point at.
-# Why each variable: README, section "ROS 2 toolchain".
+# Why each variable: docs/setup.md, "A ROS shell".
 _arlight_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
 export ARLIGHT_ROOT="$_arlight_root"
 export ARLIGHT_PREFIX="$_arlight_root/.ros/venv"

@@ -29,7 +29,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 0)]
     wait_for_subscribers: usize,
     /// Seconds the publishers stay up after the last message so reliable subscribers get it
-    /// (more when much data was published fast: see the README's "Bags").
+    /// (more when much data was published fast: see docs/bags.md, "Player").
     #[arg(long, default_value_t = 1.0)]
     linger: f64,
     /// `--ros-args …`: remaps, namespace (read by rcl).

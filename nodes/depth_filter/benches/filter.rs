@@ -1,7 +1,7 @@
 //! The depth filter's passes and full chain at 640×480 (the Kinect's VGA), on the synthetic
 //! lagging-volume frame of the tests: `cargo bench -p arlight-depth-filter`. The full chain runs
 //! on both backends (`backend: cpu` and `backend: wgpu`, the WGSL passes; on a machine without a
-//! GPU that is Mesa's lavapipe, so the wgpu number is a CPU's too — see README "GPU backend").
+//! GPU that is Mesa's lavapipe, so the wgpu number is a CPU's too — see docs/gpu.md).
 #[path = "../tests/common/mod.rs"]
 mod common;
 

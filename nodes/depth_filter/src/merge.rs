@@ -23,8 +23,8 @@
 //!
 //! "Surrounds" is a four-sides test rather than a centroid near p, so a hole two pixels inside a
 //! small object's edge (the paddle of `tests/fig3.rs`) still takes the object's depth. D″ (eq 4)
-//! then leaves the holes D′ leaves ([`crate::denoise`]). The errors of both fills against the
-//! truth are measured by `tests/filled_holes.rs` (README, Depth filtering).
+//! then leaves the holes D′ leaves ([`crate::denoise`]). The errors of both fills against the truth
+//! are measured by `tests/filled_holes.rs` (docs/results.md, `arlight eval --suite default`).
 use crate::config::MergeConfig;
 use crate::error::{same_size, FilterError};
 use crate::median::median;

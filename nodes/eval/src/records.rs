@@ -157,7 +157,7 @@ impl SequenceResult {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResultsFile {
     pub schema_version: u32,
-    /// `fast` or `full` (see the README's Evaluation section).
+    /// `fast` or `full` (docs/evaluation.md, The evaluation suite).
     pub mode: String,
     pub sequences: Vec<SequenceResult>,
 }

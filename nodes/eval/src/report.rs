@@ -1,7 +1,7 @@
 //! Everything `arlight eval` writes into its output folder, from the per-frame records:
 //!
 //! ```text
-//! DIR/results.json                  every sequence, its summary and every frame (README schema)
+//! DIR/results.json                  every sequence, its summary and every frame (docs/evaluation.md)
 //! DIR/report.md                     the tables and the pictures below
 //! DIR/boxplot_<scene>.png           angular error per lamp of each scene (Fig. 8)
 //! DIR/<sequence>/trajectory.txt     the tracked poses, TUM format
@@ -61,7 +61,7 @@ pub fn folder_name(name: &str) -> String {
         .collect()
 }
 
-/// The summary table of every sequence (also what the README shows).
+/// The summary table of every sequence (also what `--report` writes into docs/results.md).
 pub fn summary_table(results: &ResultsFile) -> String {
     let mut t = String::from(
         "| sequence | frames | angle median / p90 (°) | re-converged after switch (s) | ATE RMSE (mm) | RPE trans / rot (mm, °) | depth error Gr / Dc (mm) | Gr/Dc | untracked |\n\

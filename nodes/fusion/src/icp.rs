@@ -145,8 +145,8 @@ impl NormalEquations {
     /// `max_condition`): intensity residuals are in other units than depth's, and measured
     /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
     /// Colour joins depth in the weak directions only, and adds to depth there rather than
-    /// replacing it: in every direction its noise degrades what depth constrains well, and alone
-    /// in the weak ones it throws away what depth does know there (README, Tracking).
+    /// replacing it: in every direction its noise degrades what depth constrains well, and alone in
+    /// the weak ones it throws away what depth does know there (docs/architecture.md, Tracking).
     fn remapped_step(
         &self,
         max_condition: f64,

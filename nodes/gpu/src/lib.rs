@@ -13,7 +13,7 @@
 //! - [`error`]: [`GpuError`], what can go wrong, each naming the fix.
 //!
 //! On machines without a GPU, wgpu runs on Mesa's lavapipe (software Vulkan): see
-//! `/work/shared/wgpu-on-cpu.md` and the README's "GPU backend" section.
+//! `/work/shared/wgpu-on-cpu.md` and docs/gpu.md.
 pub mod backend;
 pub mod buffer;
 pub mod context;

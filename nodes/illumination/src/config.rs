@@ -1,8 +1,8 @@
 //! The `illumination` section of a parameter file (Section 5.1–5.2). Defaults: the paper's
 //! continuous K (eq 8), auxiliary buffers and full sampling; our directional + ambient readout
-//! rather than the paper's band-1 direction (`readout: band1`), which the higher bands of a
-//! single view alias (module `readout`); and, where the paper gives no value, the setting the
-//! evaluation suite measured best (README, Light estimation accuracy). A missing key means the
+//! rather than the paper's band-1 direction (`readout: band1`), which the higher bands of a single
+//! view alias (module `readout`); and, where the paper gives no value, the setting the evaluation
+//! suite measured best (docs/results.md, `arlight eval --suite default`). A missing key means the
 //! default, a misspelt one is an error naming it.
 //!
 //! ```yaml

@@ -16,8 +16,8 @@
 //!
 //! Bounds 1 cm (at 1 m, × z² beyond: the sensor's axial noise) and 40°: a noisy normal is seldom
 //! 40° off, while a curved surface meets a plane at that angle only within the distance bound of
-//! it. A tighter angle leaves the early frames' noisier floor normals unsnapped, and the
-//! temporal history keeps their rows (README, Light estimation accuracy: plane normals).
+//! it. A tighter angle leaves the early frames' noisier floor normals unsnapped, and the temporal
+//! history keeps their rows (docs/results.md, `arlight eval --suite default`).
 use crate::random::SplitMix64;
 use arlight_core::{Image, Intrinsics};
 use glam::Vec3;

@@ -12,7 +12,7 @@
 //!   equations (TᵀT, TᵀIc), so each candidate direction costs O(16²), not O(M).
 //!
 //! Both report the strength a of the directional + ambient fit along their direction. The two
-//! are compared in the README's Light estimation accuracy table (`readout: band1` row).
+//! are compared by `arlight eval --suite default` (docs/results.md).
 use crate::solve::NormalEquations;
 use arlight_core::sh::{basis, ShCoeffs, COEFFS};
 use glam::Vec3;

@@ -1,8 +1,9 @@
 //! Build-script helper shared by every crate whose binaries or tests link rcl.
 //!
 //! The ROS 2 wheels' librcl pulls in the `*_rosidl_generator_py` libraries, which use libpython
-//! without declaring it (README, "ROS 2 toolchain", fix 2). `cargo:rustc-link-arg-*` applies only
-//! to the package that prints it, so each such package calls [`link_libpython`] from its build.rs.
+//! without declaring it (docs/setup.md, "The three fixes the wheels need": libpython).
+//! `cargo:rustc-link-arg-*` applies only to the package that prints it, so each such package calls
+//! [`link_libpython`] from its build.rs.
 use std::process::Command;
 
 /// Links libpython of the project's ROS prefix interpreter into every linked target of the

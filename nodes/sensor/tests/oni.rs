@@ -225,11 +225,10 @@ fn a_cut_file_delivers_the_frames_before_the_cut_then_one_clear_error() {
         "{errors:?}"
     );
 
-    // Not asked of OpenNI2's own player: on this cut file it delivered frames 0 and 1 and one
-    // error, but then crashed the process (SIGSEGV, after the test had passed) in 2 of the 4 CI
-    // rehearsals of session 3 that reached it. At the damage the file driver's thread spins
+    // Not asked of OpenNI2's own player: on a cut file it can deliver the frames before the
+    // damage and then crash the process, because at the damage its file driver's thread spins
     // through its unlocked stream list until the device closes, so destroying the streams races
-    // with it whatever the order (issue #4). The README says to play damaged recordings with
+    // with it whatever the order. docs/parameters.md says to play damaged recordings with
     // `oni_reader: rust`.
 }
 
