@@ -26,7 +26,7 @@ use crate::field;
 use crate::raster::REAL;
 use arlight_core::{GBuffer, Image};
 use arlight_illumination::transfer::surface;
-use arlight_illumination::{OcclusionView, TransferMode};
+use arlight_illumination::TransferMode;
 use glam::{Affine3A, Vec3};
 
 use crate::bvh::ObjectBvh;
@@ -215,10 +215,15 @@ pub fn pixel_noise(u: u32, v: u32) -> f32 {
     (52.982_918 * (0.067_110_56 * u as f32 + 0.005_837_15 * v as f32).fract()).fract()
 }
 
-/// Real occluders toward the light: a march through the real buffers with the SSDO depth test.
+/// Real occluders toward the light: a march from x toward the light that stops in shadow where
+/// a step is inside real geometry — hidden, by more than the bias, in every buffer that has a
+/// surface at its pixel (the intersection of what the views see as solid: the real scene's
+/// visual hull). Hidden in one buffer is no shadow test: a step toward a light behind the scene
+/// passes behind every surface the camera sees, and in a side view nearly every point of the
+/// scene is behind something, so a virtual object under a front or back lamp came out black.
 #[derive(Debug, Clone)]
 pub struct RealMarch<'a> {
-    views: Vec<OcclusionView<'a>>,
+    buffers: Vec<(&'a GBuffer, Affine3A)>,
     bias: f32,
     distance: f32,
 }
@@ -228,23 +233,47 @@ impl<'a> RealMarch<'a> {
     /// `distance`: metres marched.
     pub fn new(buffers: impl IntoIterator<Item = &'a GBuffer>, bias: f32, distance: f32) -> Self {
         Self {
-            views: buffers.into_iter().map(OcclusionView::new).collect(),
+            buffers: buffers
+                .into_iter()
+                .map(|b| (b, b.t_world_view.to_affine().inverse()))
+                .collect(),
             bias,
             distance,
         }
     }
 
-    /// 0 when a step from surface (x, n) toward `toward` is hidden in a buffer, else 1; `jitter`
-    /// in [0, 1) shifts the steps.
+    /// Whether world point `y` is inside real geometry: hidden in every buffer with a surface
+    /// at its pixel, and there is at least one.
+    fn inside(&self, y: Vec3) -> bool {
+        let mut hidden = false;
+        for (buffer, view_from_world) in &self.buffers {
+            let projection = &buffer.projection;
+            let Some((uv, depth_y)) = projection.project(view_from_world.transform_point3(y))
+            else {
+                continue;
+            };
+            let at = buffer
+                .depth
+                .get_checked(uv.x.round() as i64, uv.y.round() as i64);
+            let Some(&depth_s) = at.filter(|d| d.is_finite()) else {
+                continue;
+            };
+            if depth_s >= depth_y - self.bias {
+                return false;
+            }
+            hidden = true;
+        }
+        hidden
+    }
+
+    /// 0 when a step from surface (x, n) toward `toward` is inside real geometry, else 1;
+    /// `jitter` in [0, 1) shifts the steps.
     pub fn visibility(&self, x: Vec3, n: Vec3, toward: Vec3, jitter: f32) -> f32 {
         let o = x + n * RAY_OFFSET;
         let span = (self.distance - MARCH_START).max(0.0);
         let hidden = (0..MARCH_STEPS).any(|k| {
             let t = MARCH_START + span * (k as f32 + jitter) / MARCH_STEPS as f32;
-            let y = o + toward * t;
-            self.views
-                .iter()
-                .any(|v| v.occluder(y, self.bias).is_some())
+            self.inside(o + toward * t)
         });
         if hidden {
             0.0
