@@ -4,6 +4,7 @@
 use crate::config::{BilateralConfig, DepthRange};
 use arlight_core::{DepthImage, Image, Intrinsics};
 use glam::Vec3;
+use rayon::prelude::*;
 use tracing::info_span;
 
 /// Pyramid levels (level 0 is the full-size frame; each next level halves the size).
@@ -86,54 +87,81 @@ impl DepthPyramid {
 /// The edge-preserving bilateral filter (Tomasi and Manduchi; KinectFusion eq 2): a weighted mean
 /// of valid neighbours within `radius`, weighted by exp(−Δpx²/2σs² − Δz²/2σd²). Missing pixels
 /// stay missing (no hole filling: ICP must not match invented surface).
+///
+/// Branch-free over the window: the image is copied into a frame `radius` pixels wide and its
+/// missing pixels are [`MISSING`], whose range weight is exactly 0, so every tap of every pixel
+/// runs the same arithmetic and the border needs no clipping. A missing tap adds +0 to both
+/// sums, so the result is bit for bit that of skipping it.
 pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthImage {
-    let (w, h) = (depth.width(), depth.height());
+    let (w, h) = (depth.width() as usize, depth.height() as usize);
     if config.radius == 0 || w == 0 {
         return depth.clone();
     }
     let r = config.radius as usize;
-    let src = depth.as_slice();
+    let side = 2 * r + 1;
     let inv_s = 1.0 / (2.0 * config.sigma_space * config.sigma_space);
-    let spatial: Vec<f32> = (0..=r * r * 2)
-        .map(|d2| (-(d2 as f32) * inv_s).exp())
+    // The window's spatial weights, row-major.
+    let spatial: Vec<f32> = (0..side * side)
+        .map(|i| {
+            let (du, dv) = ((i % side).abs_diff(r), (i / side).abs_diff(r));
+            (-((du * du + dv * dv) as f32) * inv_s).exp()
+        })
         .collect();
     let range = RangeKernel::new(config.sigma_depth);
-    let mut out = Image::filled(w, h, f32::NAN);
-    out.par_update(|u, v, o| {
-        let (u, v) = (u as usize, v as usize);
-        let z0 = src[v * w as usize + u];
-        if !z0.is_finite() {
-            return;
-        }
-        let (mut sum, mut norm) = (0.0, 0.0);
-        // The window clipped to the image, one source row slice per window row.
-        let (u0, u1) = (u.saturating_sub(r), (u + r).min(w as usize - 1));
-        let (v0, v1) = (v.saturating_sub(r), (v + r).min(h as usize - 1));
-        for sv in v0..=v1 {
-            let dv = sv.abs_diff(v);
-            let row = &src[sv * w as usize..][u0..=u1];
-            for (su, &z) in (u0..).zip(row) {
-                if !z.is_finite() {
-                    continue;
-                }
-                let du = su.abs_diff(u);
-                let k = spatial[du * du + dv * dv] * range.weight(z - z0);
-                sum += k * z;
-                norm += k;
+    let pw = w + 2 * r;
+    let mut framed = vec![MISSING; pw * (h + 2 * r)];
+    for (dst, src) in framed
+        .chunks_exact_mut(pw)
+        .skip(r)
+        .zip(depth.as_slice().chunks_exact(w))
+    {
+        for (d, &z) in dst[r..r + w].iter_mut().zip(src) {
+            if z.is_finite() {
+                *d = z;
             }
         }
-        *o = sum / norm;
-    });
+    }
+    let mut out = Image::filled(w as u32, h as u32, f32::NAN);
+    out.as_mut_slice()
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(v, row)| {
+            for (u, o) in row.iter_mut().enumerate() {
+                let z0 = framed[(v + r) * pw + u + r];
+                if z0 == MISSING {
+                    continue;
+                }
+                let (mut sum, mut norm) = (0.0, 0.0);
+                for (dv, ks) in spatial.chunks_exact(side).enumerate() {
+                    let taps = &framed[(v + dv) * pw + u..][..side];
+                    for (&z, &s) in taps.iter().zip(ks) {
+                        let k = s * range.weight(z - z0);
+                        sum += k * z;
+                        norm += k;
+                    }
+                }
+                *o = sum / norm;
+            }
+        });
     out
 }
 
+/// A missing depth inside [`bilateral_filter`]: finite, so that a tap's k·z is 0·MISSING = 0, and
+/// so far from any depth that its range weight is 0.
+const MISSING: f32 = f32::MAX;
+
 /// The bilateral filter's range weight exp(−Δz²/2σd²), tabulated every σd/64 out to 6σd and
 /// interpolated linearly (within 4·10⁻⁵ of the exact weight, 0 beyond 6σd where it is below
-/// 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time.
+/// 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time. Each entry holds its value
+/// and the step to the next; the last entry is 0 with no step, and |Δz| beyond it is clamped to
+/// it, so the lookup has no branch and an infinite |Δz| weighs 0.
 struct RangeKernel {
-    table: Vec<f32>,
+    /// Per entry: the weight and the step to the next entry's.
+    table: Vec<[f32; 2]>,
     /// Table entries per metre of |Δz|.
     per_metre: f32,
+    /// The index of the last entry, as the clamp of the table position.
+    last: f32,
 }
 
 impl RangeKernel {
@@ -141,27 +169,27 @@ impl RangeKernel {
     const SIGMAS: usize = 6;
 
     fn new(sigma_depth: f32) -> Self {
-        let table = (0..=Self::PER_SIGMA * Self::SIGMAS)
+        let table: Vec<f32> = (0..=Self::PER_SIGMA * Self::SIGMAS)
             .map(|i| {
                 let x = i as f32 / Self::PER_SIGMA as f32;
                 (-0.5 * x * x).exp()
             })
             .collect();
+        let steps = table.windows(2).map(|ab| [ab[0], ab[1] - ab[0]]);
         Self {
-            table,
+            table: steps.chain([[0.0; 2]]).collect(),
             per_metre: Self::PER_SIGMA as f32 / sigma_depth,
+            last: (Self::PER_SIGMA * Self::SIGMAS) as f32,
         }
     }
 
     #[inline]
     fn weight(&self, dz: f32) -> f32 {
-        let x = dz.abs() * self.per_metre;
-        let i = x as usize;
-        if i + 1 >= self.table.len() {
-            return 0.0;
-        }
-        let (a, b) = (self.table[i], self.table[i + 1]);
-        a + (b - a) * (x - i as f32)
+        let x = (dz.abs() * self.per_metre).min(self.last);
+        // x is in [0, last]: the i32 conversion is exact and cheaper than one to usize.
+        let i = x as i32;
+        let [base, slope] = self.table[i as usize];
+        base + slope * (x - i as f32)
     }
 }
 
@@ -267,6 +295,54 @@ mod tests {
             let dz = 0.2 * i as f32 / 10_000.0 - 0.1;
             let exact = (-dz * dz / (2.0 * sigma * sigma)).exp();
             assert!((kernel.weight(dz) - exact).abs() < 4e-5, "{dz}");
+        }
+    }
+
+    /// The filter's definition, pixel by pixel: valid taps of the window clipped to the image.
+    fn windowed_bilateral(depth: &DepthImage, config: &BilateralConfig) -> DepthImage {
+        let r = config.radius as i64;
+        let range = RangeKernel::new(config.sigma_depth);
+        let inv_s = 1.0 / (2.0 * config.sigma_space * config.sigma_space);
+        Image::from_fn(depth.width(), depth.height(), |u, v| {
+            let z0 = *depth.get(u, v);
+            if !z0.is_finite() {
+                return f32::NAN;
+            }
+            let (mut sum, mut norm) = (0.0, 0.0);
+            for dv in -r..=r {
+                for du in -r..=r {
+                    let Some(&z) = depth.get_checked(u as i64 + du, v as i64 + dv) else {
+                        continue;
+                    };
+                    if z.is_finite() {
+                        let k =
+                            (-((du * du + dv * dv) as f32) * inv_s).exp() * range.weight(z - z0);
+                        sum += k * z;
+                        norm += k;
+                    }
+                }
+            }
+            sum / norm
+        })
+    }
+
+    #[test]
+    fn branch_free_bilateral_is_the_windowed_one_bit_for_bit() {
+        // Noise, two depth steps, holes and a hole at the border.
+        let depth = Image::from_fn(37, 23, |u, v| {
+            let noise = ((u * 7919 + v * 104_729) % 97) as f32 * 1e-4;
+            match (u, v) {
+                (0, _) | (5, 5) | (20..=22, 10..=12) => f32::NAN,
+                (30.., _) => f32::INFINITY,
+                (u, _) if u < 12 => 1.0 + noise,
+                _ => 1.08 + noise,
+            }
+        });
+        let config = BilateralConfig::default();
+        let fast = bilateral_filter(&depth, &config);
+        let reference = windowed_bilateral(&depth, &config);
+        for (a, b) in fast.as_slice().iter().zip(reference.as_slice()) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
         }
     }
 
