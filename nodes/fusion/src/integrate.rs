@@ -11,8 +11,9 @@
 //! A marked block's voxels in front of the band (η > µ) are updated to F = 1, which carves free
 //! space near surfaces; far free space stays unobserved.
 use crate::config::{DepthRange, BLOCK};
-use crate::volume::TsdfVolume;
+use crate::volume::{TsdfVolume, VolumeGeometry};
 use arlight_core::{DepthImage, Intrinsics, Se3};
+use glam::{Affine3A, Vec3, Vec3A};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tracing::info_span;
@@ -77,6 +78,7 @@ impl ProjectiveIntegrator {
         let marked = self.mark_band_blocks(volume, depth, intrinsics, t_world_camera);
         let t_camera_world = t_world_camera.inverse().to_affine();
         let (g, blocks) = volume.blocks_mut();
+        let axes = VoxelAxes::new(&g, &t_camera_world);
         let mu = g.truncation;
         let (width, height) = (depth.width() as f32, depth.height() as f32);
         let voxels = blocks
@@ -84,32 +86,40 @@ impl ProjectiveIntegrator {
             .map(|(b, ((tsdf, weight), observed))| {
                 *observed = true;
                 let mut updated = 0;
-                for (local, (f_old, w_old)) in tsdf.iter_mut().zip(weight.iter_mut()).enumerate() {
-                    let p =
-                        t_camera_world.transform_point3(g.voxel_centre(g.block_voxel(b, local)));
-                    let Some(uv) = intrinsics.project(p) else {
-                        continue;
-                    };
-                    let (u, v) = (uv.x.round(), uv.y.round());
-                    if u < 0.0 || v < 0.0 || u >= width || v >= height {
-                        continue;
+                let first = g.block_voxel(b, 0);
+                let mut voxels = tsdf.iter_mut().zip(weight.iter_mut());
+                for i in first.x..first.x + BLOCK {
+                    for j in first.y..first.y + BLOCK {
+                        let xy = axes.x[i as usize] + axes.y[j as usize];
+                        let column = voxels.by_ref().take(BLOCK as usize);
+                        for (k, (f_old, w_old)) in (first.z..).zip(column) {
+                            let p =
+                                Vec3::from(xy + axes.z[k as usize] + t_camera_world.translation);
+                            let Some(uv) = intrinsics.project(p) else {
+                                continue;
+                            };
+                            let (u, v) = (uv.x.round(), uv.y.round());
+                            if u < 0.0 || v < 0.0 || u >= width || v >= height {
+                                continue;
+                            }
+                            let z = *depth.get(u as u32, v as u32);
+                            if !self.usable(z) {
+                                continue;
+                            }
+                            let eta = projective_sdf(z, p.z);
+                            if eta < -mu {
+                                continue;
+                            }
+                            fuse_voxel(
+                                f_old,
+                                w_old,
+                                (eta / mu).min(1.0),
+                                FRAME_WEIGHT,
+                                g.max_weight,
+                            );
+                            updated += 1;
+                        }
                     }
-                    let z = *depth.get(u as u32, v as u32);
-                    if !self.usable(z) {
-                        continue;
-                    }
-                    let eta = projective_sdf(z, p.z);
-                    if eta < -mu {
-                        continue;
-                    }
-                    fuse_voxel(
-                        f_old,
-                        w_old,
-                        (eta / mu).min(1.0),
-                        FRAME_WEIGHT,
-                        g.max_weight,
-                    );
-                    updated += 1;
                 }
                 updated
             });
@@ -162,12 +172,38 @@ impl ProjectiveIntegrator {
     }
 }
 
+/// A voxel centre in the camera frame, T_camera_world·c with c = origin + (v + ½)·voxel_size, as
+/// sums of per-index columns: `x[i] + y[j] + z[k] + translation` is, operation for operation, the
+/// affine transform of the centre ((X·cx + Y·cy) + Z·cz) + t, so the integration's inner loop
+/// adds three vectors per voxel instead of decoding its index and transforming its centre.
+struct VoxelAxes {
+    x: Vec<Vec3A>,
+    y: Vec<Vec3A>,
+    z: Vec<Vec3A>,
+}
+
+impl VoxelAxes {
+    fn new(g: &VolumeGeometry, t_camera_world: &Affine3A) -> Self {
+        let m = &t_camera_world.matrix3;
+        let column = |axis: Vec3A, origin: f32| -> Vec<Vec3A> {
+            (0..g.resolution)
+                .map(|i| axis * (origin + (i as f32 + 0.5) * g.voxel_size))
+                .collect()
+        };
+        Self {
+            x: column(m.x_axis, g.origin.x),
+            y: column(m.y_axis, g.origin.y),
+            z: column(m.z_axis, g.origin.z),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::config::VolumeConfig;
     use arlight_core::Image;
-    use glam::{UVec3, Vec3};
+    use glam::UVec3;
 
     #[test]
     fn running_average_converges_and_caps_the_weight() {
@@ -181,6 +217,34 @@ mod tests {
         }
         assert_eq!(w, 3.0);
         assert!((f - 0.2).abs() < 0.02, "{f}");
+    }
+
+    #[test]
+    fn voxel_axes_are_the_transformed_centres_bit_for_bit() {
+        let volume = TsdfVolume::new(&VolumeConfig {
+            resolution: 32,
+            ..VolumeConfig::default()
+        })
+        .unwrap();
+        let g = *volume.geometry();
+        let pose = Se3::look_at(
+            glam::DVec3::new(0.7, -1.9, 1.3),
+            glam::DVec3::new(0.1, 0.2, 0.6),
+            glam::DVec3::Z,
+        )
+        .unwrap()
+        .inverse()
+        .to_affine();
+        let axes = VoxelAxes::new(&g, &pose);
+        for v in [UVec3::ZERO, UVec3::new(31, 7, 19), UVec3::new(3, 30, 12)] {
+            let (i, j, k) = (v.x as usize, v.y as usize, v.z as usize);
+            let sum = Vec3::from(axes.x[i] + axes.y[j] + axes.z[k] + pose.translation);
+            let exact = pose.transform_point3(g.voxel_centre(v));
+            assert_eq!(
+                sum.to_array().map(f32::to_bits),
+                exact.to_array().map(f32::to_bits)
+            );
+        }
     }
 
     #[test]
