@@ -32,9 +32,11 @@ use crate::photometric::{IntensityPyramid, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
 use arlight_core::{GBuffer, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 use rayon::prelude::*;
 use tracing::info_span;
+
+mod equations;
+use equations::NormalEquations;
 
 /// Fewest associated pairs a step is computed from; fewer is a failed alignment, not a
 /// degenerate one (the frame does not overlap the model).
@@ -77,125 +79,6 @@ pub struct IcpResult {
     pub degenerate_directions: usize,
 }
 
-/// The accumulated normal equations of one association pass.
-#[derive(Debug, Clone, Copy)]
-struct NormalEquations {
-    jtj: Matrix6<f64>,
-    jtr: Vector6<f64>,
-    r2: f64,
-    pairs: usize,
-}
-
-impl NormalEquations {
-    fn zero() -> Self {
-        Self {
-            jtj: Matrix6::zeros(),
-            jtr: Vector6::zeros(),
-            r2: 0.0,
-            pairs: 0,
-        }
-    }
-
-    #[inline]
-    fn add_pair(&mut self, p: Vec3, q: Vec3, n: Vec3) {
-        let (p, n) = (p.as_dvec3(), n.as_dvec3());
-        let r = (p - q.as_dvec3()).dot(n);
-        let c = p.cross(n);
-        self.add_row(&[c.x, c.y, c.z, n.x, n.y, n.z], r, 1.0);
-        self.r2 += r * r;
-        self.pairs += 1;
-    }
-
-    /// Adds w·jjᵀ and w·j·r (neither the residual sum nor the pair count).
-    #[inline]
-    fn add_row(&mut self, j: &[f64; 6], r: f64, w: f64) {
-        // Plain loops over the upper triangle: twice fewer products than the full outer
-        // product, and no generic matrix code in the per-pixel loop.
-        for a in 0..6 {
-            let wa = w * j[a];
-            for (b, jb) in j.iter().enumerate().skip(a) {
-                self.jtj[(a, b)] += wa * jb;
-            }
-            self.jtr[a] += wa * r;
-        }
-    }
-
-    /// JᵀJ with its lower triangle filled from the upper one.
-    fn symmetric(&self) -> Matrix6<f64> {
-        let mut m = self.jtj;
-        m.fill_lower_triangle_with_upper_triangle();
-        m
-    }
-
-    fn merge(mut self, other: Self) -> Self {
-        self.jtj += other.jtj;
-        self.jtr += other.jtr;
-        self.r2 += other.r2;
-        self.pairs += other.pairs;
-        self
-    }
-
-    /// The Gauss–Newton step remapped to the well-constrained subspace (module docs), the number
-    /// of degenerate directions it left at zero and λmax/λmin of this (depth) system; `None` when
-    /// JᵀJ has no positive eigenvalue.
-    ///
-    /// With `photometric`, depth directions weaker than λmax/`colour_condition` are solved from
-    /// depth and colour together (the photometric system added in their span only; the step in
-    /// the others is depth's alone), judged on the sum's own scale (its largest eigenvalue over
-    /// `max_condition`): intensity residuals are in other units than depth's, and measured
-    /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
-    /// Colour joins depth in the weak directions only, and adds to depth there rather than
-    /// replacing it: in every direction its noise degrades what depth constrains well, and alone
-    /// in the weak ones it throws away what depth does know there (README, Tracking).
-    fn remapped_step(
-        &self,
-        max_condition: f64,
-        photometric: Option<(&NormalEquations, f64)>,
-    ) -> Option<(Vector6<f64>, usize, f64)> {
-        let h = self.symmetric();
-        let eig = SymmetricEigen::new(h);
-        let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
-        if !(hi.is_finite() && hi > 0.0) {
-            return None;
-        }
-        let condition = if lo <= 0.0 { f64::INFINITY } else { hi / lo };
-        let Some((photo, colour_condition)) = photometric else {
-            let (xi, free) = solve_constrained(&eig, &(-self.jtr), hi / max_condition);
-            return Some((xi, free, condition));
-        };
-        let weak_floor = hi / colour_condition.min(max_condition);
-        let (xi, weak) = solve_constrained(&eig, &(-self.jtr), weak_floor);
-        if weak == 0 {
-            return Some((xi, 0, condition));
-        }
-        let weak_space = projector(
-            eig.eigenvalues
-                .iter()
-                .zip(eig.eigenvectors.column_iter())
-                .filter_map(|(&l, v)| (!(l >= weak_floor && l > 0.0)).then_some(v.into_owned())),
-        );
-        let combined = weak_space * (h + photo.symmetric()) * weak_space;
-        let ce = SymmetricEigen::new(combined);
-        let floor = (ce.eigenvalues.max() / max_condition).max(hi / max_condition.powi(2));
-        let (xi_weak, unsolved) =
-            solve_constrained(&ce, &(-(weak_space * (self.jtr + photo.jtr))), floor);
-        let free = weak.saturating_sub(6 - unsolved);
-        Some((xi + xi_weak, free, condition))
-    }
-
-    /// λmax/λmin of JᵀJ (∞ when singular).
-    #[cfg(test)]
-    fn condition(&self) -> f64 {
-        let eig = SymmetricEigen::new(self.symmetric()).eigenvalues;
-        let (lo, hi) = (eig.min(), eig.max());
-        if lo <= 0.0 {
-            f64::INFINITY
-        } else {
-            hi / lo
-        }
-    }
-}
-
 /// The photometric input of an alignment (see [`crate::photometric`]): the current frame's
 /// intensity pyramid and the previous frame's, whose level-0 pixels are those of the model view
 /// (the previous frame's Gv), and the term's weight.
@@ -205,30 +88,6 @@ pub struct Photometric<'a> {
     pub reference: &'a IntensityPyramid,
     /// Metres of point-to-plane residual one unit of intensity counts as.
     pub weight: f32,
-}
-
-/// Σ v·vᵀ over `vectors` (unit, orthogonal): the projector onto their span.
-fn projector(vectors: impl Iterator<Item = Vector6<f64>>) -> Matrix6<f64> {
-    vectors.fold(Matrix6::zeros(), |p, v| p + v * v.transpose())
-}
-
-/// Σ vᵢ (vᵢᵀ g) / λᵢ over the eigenpairs with λᵢ ≥ `floor`, and how many were below it.
-fn solve_constrained(
-    eig: &SymmetricEigen<f64, nalgebra::U6>,
-    g: &Vector6<f64>,
-    floor: f64,
-) -> (Vector6<f64>, usize) {
-    let mut xi = Vector6::zeros();
-    let mut free = 0;
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
-        if l >= floor && l > 0.0 {
-            let v = eig.eigenvectors.column(i);
-            xi += v * (v.dot(g) / l);
-        } else {
-            free += 1;
-        }
-    }
-    (xi, free)
 }
 
 /// Point-to-plane ICP with the gates of a [`TrackingConfig`].
