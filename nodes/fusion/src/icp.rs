@@ -28,7 +28,7 @@
 //! λmax/`photometric_condition`) — colour helps where depth is weak or blind, and a scene depth
 //! constrains well tracks as with depth alone; what both leave degenerate follows the prior.
 use crate::config::TrackingConfig;
-use crate::photometric::{IntensityPyramid, MAX_RESIDUAL};
+use crate::photometric::{IntensityFrame, IntensityPyramid, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
 use arlight_core::{GBuffer, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
@@ -90,6 +90,29 @@ pub struct Photometric<'a> {
     pub weight: f32,
 }
 
+/// One pyramid level's photometric reference ([`IcpTracker::photometric_reference`]): the
+/// level's depth and current intensity, and the model points q (model frame) with their reference
+/// intensity, in pixel order.
+struct PhotometricReference<'a> {
+    level: &'a PyramidLevel,
+    current: &'a IntensityFrame,
+    points: Vec<(Vec3, f32)>,
+    /// The term's weight on the normal equations (`photometric_weight`²).
+    weight: f64,
+}
+
+/// Photometric points per parallel task.
+const CHUNK: usize = 4096;
+
+/// The sum of per-task normal equations in task order: the same for every thread schedule,
+/// where rayon's `reduce` sums in the order its tasks happened to split.
+fn ordered_sum(parts: impl IndexedParallelIterator<Item = NormalEquations>) -> NormalEquations {
+    let parts: Vec<NormalEquations> = parts.collect();
+    parts
+        .into_iter()
+        .fold(NormalEquations::zero(), NormalEquations::merge)
+}
+
 /// Point-to-plane ICP with the gates of a [`TrackingConfig`].
 #[derive(Debug, Clone, Copy)]
 pub struct IcpTracker {
@@ -136,14 +159,20 @@ impl IcpTracker {
         let mut final_step = 0.0;
         let mut degenerate_directions = 0;
         'levels: for level in (0..LEVELS).rev() {
+            // With colour, the level's reference points, which do not move with the pose; the
+            // term is there (and adds nothing) even where they cannot be had.
+            let reference = photometric
+                .as_ref()
+                .map(|photo| Self::photometric_reference(level, frame.level(level), model, photo));
             for _ in 0..self.iterations[level] {
                 let eq = self.associate(frame.level(level), model, &t_model_camera);
                 if eq.pairs < MIN_PAIRS {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 }
-                let photo = photometric.as_ref().map(|photo| {
-                    self.photometric(level, frame.level(level), model, &t_model_camera, photo)
+                let photo = reference.as_ref().map(|reference| match reference {
+                    Some(reference) => self.photometric(reference, &t_model_camera),
+                    None => NormalEquations::zero(),
                 });
                 let Some((xi, free, condition)) = eq.remapped_step(
                     self.max_condition,
@@ -188,28 +217,22 @@ impl IcpTracker {
         }
     }
 
-    /// The photometric normal equations (weighted, no pairs counted) of pyramid level `index`
-    /// at `t_model_camera`: every 2^index-th model pixel with depth and a reference intensity
-    /// (the level's, at that pixel's centre), seen by the current camera at `level`, not
-    /// occluded in its depth and within [`MAX_RESIDUAL`].
-    fn photometric(
-        &self,
+    /// The pose-independent half of pyramid level `index`'s photometric term: every
+    /// 2^index-th model pixel with depth and a reference intensity (the level's, at that
+    /// pixel's centre), as its model point and that intensity. `None` (the term adds nothing)
+    /// when `model` is not perspective or the sizes do not match the level's.
+    fn photometric_reference<'a>(
         index: usize,
-        level: &PyramidLevel,
+        level: &'a PyramidLevel,
         model: &GBuffer,
-        t_model_camera: &Se3,
-        photo: &Photometric<'_>,
-    ) -> NormalEquations {
+        photo: &Photometric<'a>,
+    ) -> Option<PhotometricReference<'a>> {
         let Projection::Perspective(k) = model.projection else {
-            return NormalEquations::zero();
+            return None;
         };
-        let (Some(reference), Some(current), Some(full)) = (
-            photo.reference.level(index),
-            photo.current.level(index),
-            photo.reference.level(0),
-        ) else {
-            return NormalEquations::zero();
-        };
+        let reference = photo.reference.level(index)?;
+        let current = photo.current.level(index)?;
+        let full = photo.reference.level(0)?;
         let kl = level.intrinsics;
         let size = (kl.width, kl.height);
         if (full.intensity.width(), full.intensity.height()) != (k.width, k.height)
@@ -217,58 +240,81 @@ impl IcpTracker {
             || (current.intensity.width(), current.intensity.height()) != size
             || (level.depth.width(), level.depth.height()) != size
         {
-            return NormalEquations::zero();
+            return None;
         }
-        let t_camera_model = t_model_camera.inverse().to_affine();
-        let r_model_camera = t_model_camera.to_affine().matrix3;
-        let w = (photo.weight as f64).powi(2);
         let stride = 1u32 << index;
         // The full-size model pixel nearest level pixel (i, j)'s centre, and where that model
         // pixel lies in the level's (Intrinsics::downsampled) pixel coordinates.
         let centre = stride / 2;
         let to_level = |x: u32| (x as f32 + 0.5) / stride as f32 - 0.5;
-        (0..kl.height)
+        let points = (0..kl.height)
             .into_par_iter()
-            .fold(NormalEquations::zero, |mut eq, j| {
+            .flat_map_iter(|j| {
                 let v = (j * stride + centre).min(k.height - 1);
-                for i in 0..kl.width {
+                (0..kl.width).filter_map(move |i| {
                     let u = (i * stride + centre).min(k.width - 1);
                     let d = *model.depth.get(u, v);
-                    let Some((i_ref, _)) = reference.sample(to_level(u), to_level(v)) else {
-                        continue;
-                    };
-                    if !(d.is_finite() && i_ref.is_finite()) {
-                        continue;
-                    }
-                    let q = k.unproject(u as f32, v as f32, d);
-                    let p = t_camera_model.transform_point3(q);
-                    let Some(xy) = kl.project(p) else {
-                        continue;
-                    };
-                    let seen = level
-                        .depth
-                        .get_checked(xy.x.round() as i64, xy.y.round() as i64)
-                        .copied()
-                        .unwrap_or(f32::NAN);
-                    if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
-                        continue;
-                    }
-                    let Some((i, g)) = current.sample(xy.x, xy.y) else {
-                        continue;
-                    };
-                    let r = i - i_ref;
-                    if r.abs() > MAX_RESIDUAL {
-                        continue;
-                    }
-                    let (gx, gy) = (g.x * kl.fx / p.z, g.y * kl.fy / p.z);
-                    let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
-                    let gm = (r_model_camera * gc).as_dvec3();
-                    let c = gm.cross(q.as_dvec3());
-                    eq.add_row(&[c.x, c.y, c.z, -gm.x, -gm.y, -gm.z], r as f64, w);
-                }
-                eq
+                    let (i_ref, _) = reference.sample(to_level(u), to_level(v))?;
+                    (d.is_finite() && i_ref.is_finite())
+                        .then(|| (k.unproject(u as f32, v as f32, d), i_ref))
+                })
             })
-            .reduce(NormalEquations::zero, NormalEquations::merge)
+            .collect();
+        Some(PhotometricReference {
+            level,
+            current,
+            points,
+            weight: (photo.weight as f64).powi(2),
+        })
+    }
+
+    /// The photometric normal equations (weighted, no pairs counted) of `reference`'s level at
+    /// `t_model_camera`: its points seen by the current camera, not occluded in the level's
+    /// depth and within [`MAX_RESIDUAL`].
+    fn photometric(
+        &self,
+        reference: &PhotometricReference<'_>,
+        t_model_camera: &Se3,
+    ) -> NormalEquations {
+        let PhotometricReference {
+            level,
+            current,
+            weight: w,
+            ..
+        } = *reference;
+        let kl = level.intrinsics;
+        let t_camera_model = t_model_camera.inverse().to_affine();
+        let r_model_camera = t_model_camera.to_affine().matrix3;
+        ordered_sum(reference.points.par_chunks(CHUNK).map(|points| {
+            let mut eq = NormalEquations::zero();
+            for &(q, i_ref) in points {
+                let p = t_camera_model.transform_point3(q);
+                let Some(xy) = kl.project(p) else {
+                    continue;
+                };
+                let seen = level
+                    .depth
+                    .get_checked(xy.x.round() as i64, xy.y.round() as i64)
+                    .copied()
+                    .unwrap_or(f32::NAN);
+                if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
+                    continue;
+                }
+                let Some((i, g)) = current.sample(xy.x, xy.y) else {
+                    continue;
+                };
+                let r = i - i_ref;
+                if r.abs() > MAX_RESIDUAL {
+                    continue;
+                }
+                let (gx, gy) = (g.x * kl.fx / p.z, g.y * kl.fy / p.z);
+                let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
+                let gm = (r_model_camera * gc).as_dvec3();
+                let c = gm.cross(q.as_dvec3());
+                eq.add_row(&[c.x, c.y, c.z, -gm.x, -gm.y, -gm.z], r as f64, w);
+            }
+            eq
+        }))
     }
 
     /// One projective association pass over `level`: the normal equations of the pairs that pass
@@ -285,40 +331,40 @@ impl IcpTracker {
         if width == 0 {
             return NormalEquations::zero();
         }
-        level
+        let rows = level
             .points
             .as_slice()
             .par_chunks(width)
-            .zip(level.normals.as_slice().par_chunks(width))
-            .fold(NormalEquations::zero, |mut eq, (points, normals)| {
-                for (&pc, &nc) in points.iter().zip(normals) {
-                    if !nc.is_finite() {
-                        continue;
-                    }
-                    let p = a.transform_point3(pc);
-                    let Some((uv, _)) = model.projection.project(p) else {
-                        continue;
-                    };
-                    let (u, v) = (uv.x.round(), uv.y.round());
-                    if u < 0.0 || v < 0.0 || u >= mw as f32 || v >= mh as f32 {
-                        continue;
-                    }
-                    let (u, v) = (u as u32, v as u32);
-                    let (d, nm) = (*model.depth.get(u, v), *model.normals.get(u, v));
-                    if !(d.is_finite() && nm.is_finite()) {
-                        continue;
-                    }
-                    let q = model.projection.unproject(u as f32, v as f32, d);
-                    if p.distance(q) > self.distance_gate
-                        || (a.matrix3 * nc).dot(nm) < self.cos_normal_gate
-                    {
-                        continue;
-                    }
-                    eq.add_pair(p, q, nm);
+            .zip(level.normals.as_slice().par_chunks(width));
+        ordered_sum(rows.map(|(points, normals)| {
+            let mut eq = NormalEquations::zero();
+            for (&pc, &nc) in points.iter().zip(normals) {
+                if !nc.is_finite() {
+                    continue;
                 }
-                eq
-            })
-            .reduce(NormalEquations::zero, NormalEquations::merge)
+                let p = a.transform_point3(pc);
+                let Some((uv, _)) = model.projection.project(p) else {
+                    continue;
+                };
+                let (u, v) = (uv.x.round(), uv.y.round());
+                if u < 0.0 || v < 0.0 || u >= mw as f32 || v >= mh as f32 {
+                    continue;
+                }
+                let (u, v) = (u as u32, v as u32);
+                let (d, nm) = (*model.depth.get(u, v), *model.normals.get(u, v));
+                if !(d.is_finite() && nm.is_finite()) {
+                    continue;
+                }
+                let q = model.projection.unproject(u as f32, v as f32, d);
+                if p.distance(q) > self.distance_gate
+                    || (a.matrix3 * nc).dot(nm) < self.cos_normal_gate
+                {
+                    continue;
+                }
+                eq.add_pair(p, q, nm);
+            }
+            eq
+        }))
     }
 }
 
