@@ -8,6 +8,7 @@
 use crate::config::BLOCK;
 use crate::volume::TsdfVolume;
 use glam::{UVec3, Vec3};
+use std::ops::ControlFlow;
 
 /// The `t` at which the ray `o + t·d`, now at `t` inside an unobserved block, enters the next
 /// observed block; `None` when it leaves the grid or passes `t_end` first.
@@ -33,44 +34,75 @@ pub(crate) fn next_observed_block(
     // The t of the next face crossing per axis (∞ along an axis the ray does not move on), and
     // the t between successive crossings.
     let next_face = cell.as_vec3() + Vec3::select(forward, Vec3::ONE, Vec3::ZERO);
-    let mut t_face = Vec3::select(
+    let t_face = Vec3::select(
         db.cmpeq(Vec3::ZERO),
         Vec3::INFINITY,
         t + (next_face - start).abs() * inv,
-    )
-    .to_array();
-    let inv = inv.to_array();
+    );
     // Per axis, the blocks left before the grid face the ray leaves by, and the step of the
     // block's storage index (the traversal walks the observed flags in storage order).
-    let mut left = UVec3::select(forward, UVec3::splat(blocks - 1) - cell, cell).to_array();
-    let stride = [UVec3::X, UVec3::Y, UVec3::Z].map(|axis| g.block_index(axis) as isize);
-    let stride: [isize; 3] = std::array::from_fn(|a| {
-        if forward.test(a) {
-            stride[a]
-        } else {
-            -stride[a]
+    let left = UVec3::select(forward, UVec3::splat(blocks - 1) - cell, cell);
+    let axis = |a: usize| {
+        let stride = g.block_index(UVec3::AXES[a]) as isize;
+        Axis {
+            t_face: t_face[a],
+            inv: inv[a],
+            left: left[a],
+            stride: if forward.test(a) { stride } else { -stride },
         }
-    });
+    };
+    let (mut x, mut y, mut z) = (axis(0), axis(1), axis(2));
     let observed = volume.observed_blocks();
     let mut index = g.block_index(cell) as isize;
+    // Each axis in its own variables (not an array indexed by the axis), so the loop keeps
+    // them in registers.
     loop {
-        let axis = if t_face[0] <= t_face[1] && t_face[0] <= t_face[2] {
-            0
-        } else if t_face[1] <= t_face[2] {
-            1
+        let step = if x.t_face <= y.t_face && x.t_face <= z.t_face {
+            x.cross(&mut index, observed, t_end)
+        } else if y.t_face <= z.t_face {
+            y.cross(&mut index, observed, t_end)
         } else {
-            2
+            z.cross(&mut index, observed, t_end)
         };
-        let t_cross = t_face[axis];
-        if t_cross > t_end || left[axis] == 0 {
-            return None;
+        if let ControlFlow::Break(entry) = step {
+            return entry;
         }
-        left[axis] -= 1;
-        index += stride[axis];
-        if observed[index as usize] {
-            return Some(t_cross);
+    }
+}
+
+/// One axis of the block traversal.
+struct Axis {
+    /// The t of the ray's next crossing of a block face across this axis (∞ if it never does).
+    t_face: f32,
+    /// The t between successive crossings.
+    inv: f32,
+    /// Blocks left before the grid face the ray leaves by.
+    left: u32,
+    /// The step of the block's storage index.
+    stride: isize,
+}
+
+impl Axis {
+    /// Crosses into the next block along this axis (block `index` in storage order): breaks
+    /// with its entry t when it is observed, with `None` past `t_end` or the grid.
+    #[inline(always)]
+    fn cross(
+        &mut self,
+        index: &mut isize,
+        observed: &[bool],
+        t_end: f32,
+    ) -> ControlFlow<Option<f32>> {
+        let t_cross = self.t_face;
+        if t_cross > t_end || self.left == 0 {
+            return ControlFlow::Break(None);
         }
-        t_face[axis] += inv[axis];
+        self.left -= 1;
+        *index += self.stride;
+        if observed[*index as usize] {
+            return ControlFlow::Break(Some(t_cross));
+        }
+        self.t_face += self.inv;
+        ControlFlow::Continue(())
     }
 }
 
