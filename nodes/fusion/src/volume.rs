@@ -213,14 +213,26 @@ impl TsdfVolume {
 
     /// The storage indices and trilinear coefficients of the 8 voxels around world point `p`,
     /// corner `c` at offset (c & 1, c >> 1 & 1, c >> 2); `None` outside the outermost voxel
-    /// centres. The raycaster's innermost function: corners inside one block (7 in 8 per axis)
-    /// are fixed storage offsets from the first, and only the others go through [`VolumeGeometry::index`].
+    /// centres. The raycaster's innermost function.
     #[inline]
     fn corners(&self, p: Vec3) -> Option<[(usize, f32); 8]> {
+        let (base, weights) = self.cell(p, 0)?;
+        let indices = self.corner_indices(base);
+        Some(std::array::from_fn(|corner| {
+            (indices[corner], weights[corner])
+        }))
+    }
+
+    /// The voxel below world point `p` on every axis (the trilinear cell's corner 0) and the
+    /// cell's 8 trilinear coefficients, in [`Self::corners`]' corner order; `None` unless
+    /// `margin` more voxels lie beyond the cell on every side.
+    #[inline]
+    fn cell(&self, p: Vec3, margin: u32) -> Option<(UVec3, [f32; 8])> {
         let g = &self.geometry;
         let c = (p - g.origin) / g.voxel_size - 0.5;
         let base = c.floor();
-        if base.min_element() < 0.0 || base.max_element() + 1.0 >= g.resolution as f32 {
+        let margin = margin as f32;
+        if base.min_element() < margin || base.max_element() + 1.0 + margin >= g.resolution as f32 {
             return None;
         }
         let (f1, base) = (c - base, base.as_uvec3());
@@ -235,15 +247,21 @@ impl TsdfVolume {
             f0.x * f1.y * f1.z,
             f1.x * f1.y * f1.z,
         ];
+        Some((base, weights))
+    }
+
+    /// The storage indices of the 8 corners of the cell whose corner 0 is voxel `base` (inside
+    /// the grid with its +1 neighbours): corners inside one block (7 in 8 per axis) are fixed
+    /// storage offsets from the first, and only the others go through [`VolumeGeometry::index`].
+    #[inline]
+    fn corner_indices(&self, base: UVec3) -> [usize; 8] {
+        let g = &self.geometry;
         let first = g.index(base);
-        let indices = if (base % BLOCK).cmplt(UVec3::splat(BLOCK - 1)).all() {
+        if (base % BLOCK).cmplt(UVec3::splat(BLOCK - 1)).all() {
             CORNER_OFFSETS.map(|offset| first + offset)
         } else {
             std::array::from_fn(|corner| g.index(base + corner_offset(corner)))
-        };
-        Some(std::array::from_fn(|corner| {
-            (indices[corner], weights[corner])
-        }))
+        }
     }
 
     /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
@@ -267,19 +285,18 @@ impl TsdfVolume {
     /// surface normal: it points away from the surface into free space, towards the sensors that
     /// observed it). Differentiates the stored F with unobserved voxels at their initial F = 1
     /// ("free"), so a surface at the edge of the observed band — seen only at a grazing angle —
-    /// still has a normal. `None` outside the grid or where the gradient vanishes.
+    /// still has a normal. `None` outside the grid (less one voxel) or where the gradient vanishes.
+    ///
+    /// The six points p ± one voxel share p's trilinear coefficients, each on the cell moved by
+    /// one voxel: one cell lookup, six sets of corner indices.
     pub fn gradient(&self, p: Vec3) -> Option<Vec3> {
-        let h = self.geometry.voxel_size;
-        let f = |q: Vec3| -> Option<f32> {
-            Some(
-                self.corners(q)?
-                    .iter()
-                    .map(|&(i, k)| k * self.tsdf[i])
-                    .sum(),
-            )
+        let (base, weights) = self.cell(p, 1)?;
+        let f = |cell: UVec3| -> f32 {
+            let indices = self.corner_indices(cell);
+            (0..8).map(|c| weights[c] * self.tsdf[indices[c]]).sum()
         };
-        let diff = |axis: Vec3| Some(f(p + axis * h)? - f(p - axis * h)?);
-        Vec3::new(diff(Vec3::X)?, diff(Vec3::Y)?, diff(Vec3::Z)?).try_normalize()
+        let diff = |axis: UVec3| f(base + axis) - f(base - axis);
+        Vec3::new(diff(UVec3::X), diff(UVec3::Y), diff(UVec3::Z)).try_normalize()
     }
 
     /// F, W (storage order) and the per-block observed flags, whole: what the GPU integrator
@@ -350,6 +367,38 @@ mod tests {
             let i = g.index(v);
             assert_eq!(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS), v);
         }
+    }
+
+    #[test]
+    fn gradient_is_the_central_difference_of_the_trilinear_field() {
+        let mut v = small();
+        let g = *v.geometry();
+        // A curved field, so every corner of every cell matters.
+        for i in 0..v.tsdf.len() {
+            let p = g.voxel_centre(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS));
+            v.tsdf[i] = (3.0 * p.x).sin() + p.y * p.z - 0.5 * p.z * p.z;
+        }
+        // The definition: F trilinear at p ± one voxel along each axis, each its own lookup.
+        let f = |q: Vec3| -> f32 {
+            v.corners(q)
+                .unwrap()
+                .iter()
+                .map(|&(i, k)| k * v.tsdf[i])
+                .sum()
+        };
+        let h = g.voxel_size;
+        for p in [
+            Vec3::new(0.13, -0.2, 0.31),
+            Vec3::new(-0.42, 0.37, -0.05),
+            Vec3::new(0.55, 0.6, -0.61),
+        ] {
+            let d = |axis: Vec3| f(p + axis * h) - f(p - axis * h);
+            let reference = Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z)).normalize();
+            let n = v.gradient(p).unwrap();
+            assert!(n.dot(reference) > 1.0 - 1e-6, "{n} vs {reference}");
+        }
+        // The central differences need a voxel beyond the cell on every side.
+        assert!(v.gradient(Vec3::new(0.0, 0.0, 0.68)).is_none());
     }
 
     #[test]
