@@ -41,8 +41,12 @@ use equations::NormalEquations;
 /// Fewest associated pairs a step is computed from; fewer is a failed alignment, not a
 /// degenerate one (the frame does not overlap the model).
 pub const MIN_PAIRS: usize = 64;
-/// A step smaller than this (radians and metres) ends a level's iterations.
-const CONVERGED_STEP: f64 = 1e-6;
+/// A step smaller than this (|ω| in radians + |τ| in metres) ends a level's iterations: 10 µm
+/// (10 µrad, 10 µm at a metre) is two orders below a depth sensor's noise and the residual of a
+/// tracked frame. Below it the steps are noise: with Kinect noise they hover between 10⁻⁵ and
+/// 10⁻⁶ for several more iterations, each a full pass over the level, and move the pose by
+/// microns. (KinectFusion runs its fixed iterations to the end.)
+const CONVERGED_STEP: f64 = 1e-5;
 
 /// How an alignment ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
