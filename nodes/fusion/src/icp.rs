@@ -28,19 +28,25 @@
 //! λmax/`photometric_condition`) — colour helps where depth is weak or blind, and a scene depth
 //! constrains well tracks as with depth alone; what both leave degenerate follows the prior.
 use crate::config::TrackingConfig;
-use crate::photometric::{IntensityPyramid, MAX_RESIDUAL};
+use crate::photometric::{IntensityFrame, IntensityPyramid, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
 use arlight_core::{GBuffer, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 use rayon::prelude::*;
 use tracing::info_span;
+
+mod equations;
+use equations::NormalEquations;
 
 /// Fewest associated pairs a step is computed from; fewer is a failed alignment, not a
 /// degenerate one (the frame does not overlap the model).
 pub const MIN_PAIRS: usize = 64;
-/// A step smaller than this (radians and metres) ends a level's iterations.
-const CONVERGED_STEP: f64 = 1e-6;
+/// A step smaller than this (|ω| in radians + |τ| in metres) ends a level's iterations: 10 µm
+/// (10 µrad, 10 µm at a metre) is two orders below a depth sensor's noise and the residual of a
+/// tracked frame. Below it the steps are noise: with Kinect noise they hover between 10⁻⁵ and
+/// 10⁻⁶ for several more iterations, each a full pass over the level, and move the pose by
+/// microns. (KinectFusion runs its fixed iterations to the end.)
+const CONVERGED_STEP: f64 = 1e-5;
 
 /// How an alignment ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,125 +83,6 @@ pub struct IcpResult {
     pub degenerate_directions: usize,
 }
 
-/// The accumulated normal equations of one association pass.
-#[derive(Debug, Clone, Copy)]
-struct NormalEquations {
-    jtj: Matrix6<f64>,
-    jtr: Vector6<f64>,
-    r2: f64,
-    pairs: usize,
-}
-
-impl NormalEquations {
-    fn zero() -> Self {
-        Self {
-            jtj: Matrix6::zeros(),
-            jtr: Vector6::zeros(),
-            r2: 0.0,
-            pairs: 0,
-        }
-    }
-
-    #[inline]
-    fn add_pair(&mut self, p: Vec3, q: Vec3, n: Vec3) {
-        let (p, n) = (p.as_dvec3(), n.as_dvec3());
-        let r = (p - q.as_dvec3()).dot(n);
-        let c = p.cross(n);
-        self.add_row(&[c.x, c.y, c.z, n.x, n.y, n.z], r, 1.0);
-        self.r2 += r * r;
-        self.pairs += 1;
-    }
-
-    /// Adds w·jjᵀ and w·j·r (neither the residual sum nor the pair count).
-    #[inline]
-    fn add_row(&mut self, j: &[f64; 6], r: f64, w: f64) {
-        // Plain loops over the upper triangle: twice fewer products than the full outer
-        // product, and no generic matrix code in the per-pixel loop.
-        for a in 0..6 {
-            let wa = w * j[a];
-            for (b, jb) in j.iter().enumerate().skip(a) {
-                self.jtj[(a, b)] += wa * jb;
-            }
-            self.jtr[a] += wa * r;
-        }
-    }
-
-    /// JᵀJ with its lower triangle filled from the upper one.
-    fn symmetric(&self) -> Matrix6<f64> {
-        let mut m = self.jtj;
-        m.fill_lower_triangle_with_upper_triangle();
-        m
-    }
-
-    fn merge(mut self, other: Self) -> Self {
-        self.jtj += other.jtj;
-        self.jtr += other.jtr;
-        self.r2 += other.r2;
-        self.pairs += other.pairs;
-        self
-    }
-
-    /// The Gauss–Newton step remapped to the well-constrained subspace (module docs), the number
-    /// of degenerate directions it left at zero and λmax/λmin of this (depth) system; `None` when
-    /// JᵀJ has no positive eigenvalue.
-    ///
-    /// With `photometric`, depth directions weaker than λmax/`colour_condition` are solved from
-    /// depth and colour together (the photometric system added in their span only; the step in
-    /// the others is depth's alone), judged on the sum's own scale (its largest eigenvalue over
-    /// `max_condition`): intensity residuals are in other units than depth's, and measured
-    /// against depth's λmax a sphere's spin looked unconstrained by colour too and never moved.
-    /// Colour joins depth in the weak directions only, and adds to depth there rather than
-    /// replacing it: in every direction its noise degrades what depth constrains well, and alone in
-    /// the weak ones it throws away what depth does know there (docs/architecture.md, Tracking).
-    fn remapped_step(
-        &self,
-        max_condition: f64,
-        photometric: Option<(&NormalEquations, f64)>,
-    ) -> Option<(Vector6<f64>, usize, f64)> {
-        let h = self.symmetric();
-        let eig = SymmetricEigen::new(h);
-        let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
-        if !(hi.is_finite() && hi > 0.0) {
-            return None;
-        }
-        let condition = if lo <= 0.0 { f64::INFINITY } else { hi / lo };
-        let Some((photo, colour_condition)) = photometric else {
-            let (xi, free) = solve_constrained(&eig, &(-self.jtr), hi / max_condition);
-            return Some((xi, free, condition));
-        };
-        let weak_floor = hi / colour_condition.min(max_condition);
-        let (xi, weak) = solve_constrained(&eig, &(-self.jtr), weak_floor);
-        if weak == 0 {
-            return Some((xi, 0, condition));
-        }
-        let weak_space = projector(
-            eig.eigenvalues
-                .iter()
-                .zip(eig.eigenvectors.column_iter())
-                .filter_map(|(&l, v)| (!(l >= weak_floor && l > 0.0)).then_some(v.into_owned())),
-        );
-        let combined = weak_space * (h + photo.symmetric()) * weak_space;
-        let ce = SymmetricEigen::new(combined);
-        let floor = (ce.eigenvalues.max() / max_condition).max(hi / max_condition.powi(2));
-        let (xi_weak, unsolved) =
-            solve_constrained(&ce, &(-(weak_space * (self.jtr + photo.jtr))), floor);
-        let free = weak.saturating_sub(6 - unsolved);
-        Some((xi + xi_weak, free, condition))
-    }
-
-    /// λmax/λmin of JᵀJ (∞ when singular).
-    #[cfg(test)]
-    fn condition(&self) -> f64 {
-        let eig = SymmetricEigen::new(self.symmetric()).eigenvalues;
-        let (lo, hi) = (eig.min(), eig.max());
-        if lo <= 0.0 {
-            f64::INFINITY
-        } else {
-            hi / lo
-        }
-    }
-}
-
 /// The photometric input of an alignment (see [`crate::photometric`]): the current frame's
 /// intensity pyramid and the previous frame's, whose level-0 pixels are those of the model view
 /// (the previous frame's Gv), and the term's weight.
@@ -207,28 +94,27 @@ pub struct Photometric<'a> {
     pub weight: f32,
 }
 
-/// Σ v·vᵀ over `vectors` (unit, orthogonal): the projector onto their span.
-fn projector(vectors: impl Iterator<Item = Vector6<f64>>) -> Matrix6<f64> {
-    vectors.fold(Matrix6::zeros(), |p, v| p + v * v.transpose())
+/// One pyramid level's photometric reference ([`IcpTracker::photometric_reference`]): the
+/// level's depth and current intensity, and the model points q (model frame) with their reference
+/// intensity, in pixel order.
+struct PhotometricReference<'a> {
+    level: &'a PyramidLevel,
+    current: &'a IntensityFrame,
+    points: Vec<(Vec3, f32)>,
+    /// The term's weight on the normal equations (`photometric_weight`²).
+    weight: f64,
 }
 
-/// Σ vᵢ (vᵢᵀ g) / λᵢ over the eigenpairs with λᵢ ≥ `floor`, and how many were below it.
-fn solve_constrained(
-    eig: &SymmetricEigen<f64, nalgebra::U6>,
-    g: &Vector6<f64>,
-    floor: f64,
-) -> (Vector6<f64>, usize) {
-    let mut xi = Vector6::zeros();
-    let mut free = 0;
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
-        if l >= floor && l > 0.0 {
-            let v = eig.eigenvectors.column(i);
-            xi += v * (v.dot(g) / l);
-        } else {
-            free += 1;
-        }
-    }
-    (xi, free)
+/// Photometric points per parallel task.
+const CHUNK: usize = 4096;
+
+/// The sum of per-task normal equations in task order: the same for every thread schedule,
+/// where rayon's `reduce` sums in the order its tasks happened to split.
+fn ordered_sum(parts: impl IndexedParallelIterator<Item = NormalEquations>) -> NormalEquations {
+    let parts: Vec<NormalEquations> = parts.collect();
+    parts
+        .into_iter()
+        .fold(NormalEquations::zero(), NormalEquations::merge)
 }
 
 /// Point-to-plane ICP with the gates of a [`TrackingConfig`].
@@ -277,14 +163,20 @@ impl IcpTracker {
         let mut final_step = 0.0;
         let mut degenerate_directions = 0;
         'levels: for level in (0..LEVELS).rev() {
+            // With colour, the level's reference points, which do not move with the pose; the
+            // term is there (and adds nothing) even where they cannot be had.
+            let reference = photometric
+                .as_ref()
+                .map(|photo| Self::photometric_reference(level, frame.level(level), model, photo));
             for _ in 0..self.iterations[level] {
                 let eq = self.associate(frame.level(level), model, &t_model_camera);
                 if eq.pairs < MIN_PAIRS {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 }
-                let photo = photometric.as_ref().map(|photo| {
-                    self.photometric(level, frame.level(level), model, &t_model_camera, photo)
+                let photo = reference.as_ref().map(|reference| match reference {
+                    Some(reference) => self.photometric(reference, &t_model_camera),
+                    None => NormalEquations::zero(),
                 });
                 let Some((xi, free, condition)) = eq.remapped_step(
                     self.max_condition,
@@ -329,28 +221,22 @@ impl IcpTracker {
         }
     }
 
-    /// The photometric normal equations (weighted, no pairs counted) of pyramid level `index`
-    /// at `t_model_camera`: every 2^index-th model pixel with depth and a reference intensity
-    /// (the level's, at that pixel's centre), seen by the current camera at `level`, not
-    /// occluded in its depth and within [`MAX_RESIDUAL`].
-    fn photometric(
-        &self,
+    /// The pose-independent half of pyramid level `index`'s photometric term: every
+    /// 2^index-th model pixel with depth and a reference intensity (the level's, at that
+    /// pixel's centre), as its model point and that intensity. `None` (the term adds nothing)
+    /// when `model` is not perspective or the sizes do not match the level's.
+    fn photometric_reference<'a>(
         index: usize,
-        level: &PyramidLevel,
+        level: &'a PyramidLevel,
         model: &GBuffer,
-        t_model_camera: &Se3,
-        photo: &Photometric<'_>,
-    ) -> NormalEquations {
+        photo: &Photometric<'a>,
+    ) -> Option<PhotometricReference<'a>> {
         let Projection::Perspective(k) = model.projection else {
-            return NormalEquations::zero();
+            return None;
         };
-        let (Some(reference), Some(current), Some(full)) = (
-            photo.reference.level(index),
-            photo.current.level(index),
-            photo.reference.level(0),
-        ) else {
-            return NormalEquations::zero();
-        };
+        let reference = photo.reference.level(index)?;
+        let current = photo.current.level(index)?;
+        let full = photo.reference.level(0)?;
         let kl = level.intrinsics;
         let size = (kl.width, kl.height);
         if (full.intensity.width(), full.intensity.height()) != (k.width, k.height)
@@ -358,58 +244,81 @@ impl IcpTracker {
             || (current.intensity.width(), current.intensity.height()) != size
             || (level.depth.width(), level.depth.height()) != size
         {
-            return NormalEquations::zero();
+            return None;
         }
-        let t_camera_model = t_model_camera.inverse().to_affine();
-        let r_model_camera = t_model_camera.to_affine().matrix3;
-        let w = (photo.weight as f64).powi(2);
         let stride = 1u32 << index;
         // The full-size model pixel nearest level pixel (i, j)'s centre, and where that model
         // pixel lies in the level's (Intrinsics::downsampled) pixel coordinates.
         let centre = stride / 2;
         let to_level = |x: u32| (x as f32 + 0.5) / stride as f32 - 0.5;
-        (0..kl.height)
+        let points = (0..kl.height)
             .into_par_iter()
-            .fold(NormalEquations::zero, |mut eq, j| {
+            .flat_map_iter(|j| {
                 let v = (j * stride + centre).min(k.height - 1);
-                for i in 0..kl.width {
+                (0..kl.width).filter_map(move |i| {
                     let u = (i * stride + centre).min(k.width - 1);
                     let d = *model.depth.get(u, v);
-                    let Some((i_ref, _)) = reference.sample(to_level(u), to_level(v)) else {
-                        continue;
-                    };
-                    if !(d.is_finite() && i_ref.is_finite()) {
-                        continue;
-                    }
-                    let q = k.unproject(u as f32, v as f32, d);
-                    let p = t_camera_model.transform_point3(q);
-                    let Some(xy) = kl.project(p) else {
-                        continue;
-                    };
-                    let seen = level
-                        .depth
-                        .get_checked(xy.x.round() as i64, xy.y.round() as i64)
-                        .copied()
-                        .unwrap_or(f32::NAN);
-                    if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
-                        continue;
-                    }
-                    let Some((i, g)) = current.sample(xy.x, xy.y) else {
-                        continue;
-                    };
-                    let r = i - i_ref;
-                    if r.abs() > MAX_RESIDUAL {
-                        continue;
-                    }
-                    let (gx, gy) = (g.x * kl.fx / p.z, g.y * kl.fy / p.z);
-                    let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
-                    let gm = (r_model_camera * gc).as_dvec3();
-                    let c = gm.cross(q.as_dvec3());
-                    eq.add_row(&[c.x, c.y, c.z, -gm.x, -gm.y, -gm.z], r as f64, w);
-                }
-                eq
+                    let (i_ref, _) = reference.sample(to_level(u), to_level(v))?;
+                    (d.is_finite() && i_ref.is_finite())
+                        .then(|| (k.unproject(u as f32, v as f32, d), i_ref))
+                })
             })
-            .reduce(NormalEquations::zero, NormalEquations::merge)
+            .collect();
+        Some(PhotometricReference {
+            level,
+            current,
+            points,
+            weight: (photo.weight as f64).powi(2),
+        })
+    }
+
+    /// The photometric normal equations (weighted, no pairs counted) of `reference`'s level at
+    /// `t_model_camera`: its points seen by the current camera, not occluded in the level's
+    /// depth and within [`MAX_RESIDUAL`].
+    fn photometric(
+        &self,
+        reference: &PhotometricReference<'_>,
+        t_model_camera: &Se3,
+    ) -> NormalEquations {
+        let PhotometricReference {
+            level,
+            current,
+            weight: w,
+            ..
+        } = *reference;
+        let kl = level.intrinsics;
+        let t_camera_model = t_model_camera.inverse().to_affine();
+        let r_model_camera = t_model_camera.to_affine().matrix3;
+        ordered_sum(reference.points.par_chunks(CHUNK).map(|points| {
+            let mut eq = NormalEquations::zero();
+            for &(q, i_ref) in points {
+                let p = t_camera_model.transform_point3(q);
+                let Some(xy) = kl.project(p) else {
+                    continue;
+                };
+                let seen = level
+                    .depth
+                    .get_checked(xy.x.round() as i64, xy.y.round() as i64)
+                    .copied()
+                    .unwrap_or(f32::NAN);
+                if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
+                    continue;
+                }
+                let Some((i, g)) = current.sample(xy.x, xy.y) else {
+                    continue;
+                };
+                let r = i - i_ref;
+                if r.abs() > MAX_RESIDUAL {
+                    continue;
+                }
+                let (gx, gy) = (g.x * kl.fx / p.z, g.y * kl.fy / p.z);
+                let gc = Vec3::new(gx, gy, -(gx * p.x + gy * p.y) / p.z);
+                let gm = (r_model_camera * gc).as_dvec3();
+                let c = gm.cross(q.as_dvec3());
+                eq.add_row(&[c.x, c.y, c.z, -gm.x, -gm.y, -gm.z], r as f64, w);
+            }
+            eq
+        }))
     }
 
     /// One projective association pass over `level`: the normal equations of the pairs that pass
@@ -426,40 +335,40 @@ impl IcpTracker {
         if width == 0 {
             return NormalEquations::zero();
         }
-        level
+        let rows = level
             .points
             .as_slice()
             .par_chunks(width)
-            .zip(level.normals.as_slice().par_chunks(width))
-            .fold(NormalEquations::zero, |mut eq, (points, normals)| {
-                for (&pc, &nc) in points.iter().zip(normals) {
-                    if !nc.is_finite() {
-                        continue;
-                    }
-                    let p = a.transform_point3(pc);
-                    let Some((uv, _)) = model.projection.project(p) else {
-                        continue;
-                    };
-                    let (u, v) = (uv.x.round(), uv.y.round());
-                    if u < 0.0 || v < 0.0 || u >= mw as f32 || v >= mh as f32 {
-                        continue;
-                    }
-                    let (u, v) = (u as u32, v as u32);
-                    let (d, nm) = (*model.depth.get(u, v), *model.normals.get(u, v));
-                    if !(d.is_finite() && nm.is_finite()) {
-                        continue;
-                    }
-                    let q = model.projection.unproject(u as f32, v as f32, d);
-                    if p.distance(q) > self.distance_gate
-                        || (a.matrix3 * nc).dot(nm) < self.cos_normal_gate
-                    {
-                        continue;
-                    }
-                    eq.add_pair(p, q, nm);
+            .zip(level.normals.as_slice().par_chunks(width));
+        ordered_sum(rows.map(|(points, normals)| {
+            let mut eq = NormalEquations::zero();
+            for (&pc, &nc) in points.iter().zip(normals) {
+                if !nc.is_finite() {
+                    continue;
                 }
-                eq
-            })
-            .reduce(NormalEquations::zero, NormalEquations::merge)
+                let p = a.transform_point3(pc);
+                let Some((uv, _)) = model.projection.project(p) else {
+                    continue;
+                };
+                let (u, v) = (uv.x.round(), uv.y.round());
+                if u < 0.0 || v < 0.0 || u >= mw as f32 || v >= mh as f32 {
+                    continue;
+                }
+                let (u, v) = (u as u32, v as u32);
+                let (d, nm) = (*model.depth.get(u, v), *model.normals.get(u, v));
+                if !(d.is_finite() && nm.is_finite()) {
+                    continue;
+                }
+                let q = model.projection.unproject(u as f32, v as f32, d);
+                if p.distance(q) > self.distance_gate
+                    || (a.matrix3 * nc).dot(nm) < self.cos_normal_gate
+                {
+                    continue;
+                }
+                eq.add_pair(p, q, nm);
+            }
+            eq
+        }))
     }
 }
 
