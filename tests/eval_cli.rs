@@ -157,7 +157,19 @@ fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
         let p = out.join("desk_right_ar/ar").join(format!("{index:04}.png"));
         let img = image::open(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         assert!(img.width() > 4 * img.height() / 2, "{}", p.display());
+        // The same frame under the dataset's true light: the same regions (they depend on the
+        // geometry only), and its own picture.
+        let truth = &f["ar_true_light"];
+        assert_eq!(truth["object_pixels"], ar["object_pixels"], "{truth}");
+        assert_eq!(truth["effect_pixels"], ar["effect_pixels"], "{truth}");
+        let p = out
+            .join("desk_right_ar/ar_true_light")
+            .join(format!("{index:04}.png"));
+        assert!(p.is_file(), "{}", p.display());
     }
+    // Under the true light, a side lamp's virtual shadow is nearer the truth than no shadow.
+    let truth = &seq["summary"]["ar_true_light"];
+    assert!(truth["effect_ratio"].as_f64().unwrap() < 1.0, "{truth}");
     let summary = &seq["summary"]["ar"];
     assert_eq!(
         summary["frames"].as_u64(),

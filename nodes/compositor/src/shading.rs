@@ -11,7 +11,7 @@ use crate::directional::{real_visibility_at, Casters, Cone, Sun};
 use crate::field::{self, Smooth, NO_SURFACE};
 use crate::indirect::Sources;
 use crate::raster::REAL;
-use arlight_core::sh::{ShCoeffs, COEFFS};
+use arlight_core::sh::{ShCoeffs, COEFFS, Y00};
 use arlight_core::{GBuffer, Image, LightEstimate};
 use arlight_illumination::selection::linear_intensity;
 use arlight_illumination::transfer::surface;
@@ -19,9 +19,6 @@ use arlight_illumination::{Occluders, RadianceTransfer, SampleVisit, TransferMod
 use glam::Vec3;
 use rayon::prelude::*;
 use std::f32::consts::PI;
-
-/// Y₀₀.
-const Y00: f32 = 0.282_094_8;
 
 /// Which light shaded a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -124,6 +124,31 @@ impl LightsFile {
         })
     }
 
+    /// The true light of `frame` in the camera's linear image units: the l that the illumination
+    /// stage's fit T·l = Ic (Section 5.2) finds on Lambertian surfaces of `albedo`, with the
+    /// dominant light's strength a of its directional + ambient model. A surface of albedo ρ
+    /// under incident radiance L reflects ρ/π·∫L·cos, which the image records × `exposure`, so
+    /// l = exposure·ρ/π·L and a = exposure·ρ/π·L_lamp·Ω, Ω the lamp's solid angle from the
+    /// reference point (its SH's constant term without the environment's, over Y₀₀). Shaded
+    /// with it, the compositor's AR frame is the one a perfect light estimate would give.
+    pub fn image_light(&self, frame: &FrameLight, albedo: f32) -> Option<LightEstimate> {
+        let truth = self.true_light(frame)?;
+        let k = (self.exposure as f32) * albedo / std::f32::consts::PI;
+        let environment = self
+            .lights
+            .iter()
+            .filter(|l| l.area.is_none())
+            .map(|l| l.radiance_rgb.iter().sum::<f64>() / 3.0)
+            .sum::<f64>() as f32;
+        let lamp_c0 = truth.sh_world[0] - environment * (4.0 * std::f32::consts::PI).sqrt();
+        Some(LightEstimate {
+            sh_world: truth.sh_world.map(|c| c * k),
+            ambient_sh_rgb: truth.ambient_sh_rgb.map(|c| c * k),
+            intensity: k * lamp_c0.max(0.0) / sh::Y00,
+            ..truth
+        })
+    }
+
     /// The ground truth of the frame with this stamp (within half a frame at 30 Hz).
     pub fn frame_at(&self, stamp: f64) -> Option<&FrameLight> {
         self.frames
@@ -167,6 +192,36 @@ mod tests {
         let toward = sh::evaluate(&truth.sh_world, truth.dominant_direction_world);
         assert!(toward > sh::evaluate(&truth.sh_world, -truth.dominant_direction_world) + 1.0);
         assert_eq!(truth.ambient_sh_rgb[3..6], [-0.54389; 3]);
+    }
+
+    /// Shaded with the image light, an open surface of the albedo facing the lamp has the
+    /// image value the renderer's radiometry gives it: exposure·ρ/π·E.
+    #[test]
+    fn the_image_light_shades_a_surface_as_the_camera_records_it() {
+        let f = LightsFile::load(&mitsuba()).unwrap();
+        let fr = f.frame_at(1700000000.0333).unwrap();
+        let (truth, light) = (f.true_light(fr).unwrap(), f.image_light(fr, 0.5).unwrap());
+        let k = f.exposure as f32 * 0.5 / std::f32::consts::PI;
+        // A constant environment of radiance 0.08 gives E = π·0.08 on an open surface; the
+        // lamp's part of the constant term is L·Ω·Y₀₀ with L = 40.
+        let omega =
+            (truth.sh_world[0] - 0.08 * (4.0 * std::f32::consts::PI).sqrt()) / sh::Y00 / 40.0;
+        assert!(
+            omega > 0.0 && omega < 0.2,
+            "a 0.5 m lamp at ~2 m: {omega} sr"
+        );
+        assert!((light.intensity - k * 40.0 * omega).abs() < 1e-4 * light.intensity);
+        for (a, b) in light.sh_world.iter().zip(truth.sh_world) {
+            assert!((a - k * b).abs() < 1e-6, "{a} vs {}", k * b);
+        }
+        // a·Y(LD) carries almost all of the lamp's SH (a small lamp is nearly directional).
+        let along = sh::evaluate(&light.sh_world, light.dominant_direction_world);
+        let y = sh::basis(light.dominant_direction_world);
+        let lamp_only: f32 = y.iter().map(|c| c * c).sum::<f32>() * light.intensity;
+        assert!(
+            (along - lamp_only).abs() < 0.2 * along,
+            "{along} vs {lamp_only}"
+        );
     }
 
     #[test]

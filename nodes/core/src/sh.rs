@@ -20,13 +20,16 @@ pub const fn index(l: usize, m: isize) -> usize {
     l * l + (l as isize + m) as usize
 }
 
+/// Y₀₀ = 1/√(4π), the constant basis function.
+pub const Y00: f32 = 0.282_094_8;
+
 /// The 16 basis functions at a unit direction `d`.
 #[inline]
 pub fn basis(d: Vec3) -> ShCoeffs {
     let (x, y, z) = (d.x, d.y, d.z);
     let (x2, y2, z2) = (x * x, y * y, z * z);
     [
-        0.282_094_8,
+        Y00,
         0.488_602_5 * y,
         0.488_602_5 * z,
         0.488_602_5 * x,

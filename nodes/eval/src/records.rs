@@ -111,6 +111,10 @@ pub struct FrameRecord {
     /// The AR frame against the truth of inserting the virtual objects (`arlight eval --ar`).
     #[serde(default)]
     pub ar: Option<ArScores>,
+    /// The same with the light estimate replaced by the true light in image units
+    /// (`LightsFile::image_light`): what the compositor alone gets wrong.
+    #[serde(default)]
+    pub ar_true_light: Option<ArScores>,
 }
 
 /// One sequence: what was run and every frame's record.
@@ -189,6 +193,7 @@ mod tests {
             position_error_m: None,
             depth: None,
             ar: None,
+            ar_true_light: None,
         };
         let json = serde_json::to_value(&rec).unwrap();
         assert!(json["angle_error_deg"].is_null());

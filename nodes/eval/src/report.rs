@@ -99,16 +99,17 @@ pub fn summary_table(results: &ResultsFile) -> String {
 /// `None` when no sequence has the truth of inserting its virtual objects.
 pub fn ar_table(results: &ResultsFile) -> Option<String> {
     let mut t = String::from(
-        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max |\n\
-         |---|---|---|---|---|---|---|\n",
+        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max | true light: object | true light: effect / no shadow |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
     for seq in &results.sequences {
         let Some(a) = seq.summary.ar else { continue };
         any = true;
+        let truth = seq.summary.ar_true_light;
         let _ = writeln!(
             t,
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} |",
             seq.name,
             a.frames,
             a.object,
@@ -116,7 +117,9 @@ pub fn ar_table(results: &ResultsFile) -> Option<String> {
             a.no_shadow,
             a.effect_ratio,
             a.outside_mean,
-            a.outside_max
+            a.outside_max,
+            fmt(truth.map(|t| t.object), 1),
+            fmt(truth.map(|t| t.effect_ratio), 2),
         );
     }
     any.then_some(t)
@@ -182,7 +185,9 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
              other pixels the objects change by more than {} levels (shadows, bounce light); no \
              shadow = the camera frame itself over the effect region; outside = the AR frame \
              against the camera frame everywhere else (differential rendering leaves it as it \
-             was). Pictures: `<sequence>/ar/`.\n\n{table}",
+             was). True light: the same frames shaded with the true light instead of the \
+             estimate, the compositor's own share of the error. Pictures: `<sequence>/ar/` \
+             (and `<sequence>/ar_true_light/`).\n\n{table}",
             crate::ar::EFFECT_THRESHOLD
         );
     }

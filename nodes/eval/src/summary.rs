@@ -43,6 +43,9 @@ pub struct SequenceSummary {
     /// The AR frames' scores, where the dataset has the truth of inserting the virtual objects.
     #[serde(default)]
     pub ar: Option<ArSummary>,
+    /// The same under the true light (the compositor's own share of the error).
+    #[serde(default)]
+    pub ar_true_light: Option<ArSummary>,
 }
 
 /// A sequence's AR scores ([`ArScores`]): means over the frames that have them, and the
@@ -208,6 +211,12 @@ pub fn summarise(frames: &mut [FrameRecord]) -> SequenceSummary {
             .filter(|f| matches!(f.tracking.as_str(), "lost" | "degenerate"))
             .count(),
         ar: ArSummary::of(&frames.iter().filter_map(|f| f.ar).collect::<Vec<_>>()),
+        ar_true_light: ArSummary::of(
+            &frames
+                .iter()
+                .filter_map(|f| f.ar_true_light)
+                .collect::<Vec<_>>(),
+        ),
     }
 }
 
@@ -251,6 +260,7 @@ mod tests {
                     position_error_m: None,
                     depth: None,
                     ar: None,
+                    ar_true_light: None,
                 }
             })
             .collect()

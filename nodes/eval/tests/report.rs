@@ -72,6 +72,16 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     outside_mean: 0.01,
                     outside_max: 1.0 + i as f32,
                 }),
+                // Under the true light: every fourth frame, half the effect error.
+                ar_true_light: (with_truth && i % 4 == 0).then_some(ArScores {
+                    object_pixels: 900,
+                    effect_pixels: 400,
+                    object: 4.0,
+                    effect: 5.0,
+                    no_shadow: 40.0,
+                    outside_mean: 0.01,
+                    outside_max: 1.0,
+                }),
             }
         })
         .collect();
@@ -107,6 +117,9 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     assert!((ar.object - 15.0).abs() < 1e-9 && (ar.effect_ratio - 0.25).abs() < 1e-9);
     assert_eq!(ar.outside_max, 19.0);
     assert!(results.sequences[1].summary.ar.is_none());
+    let truth = s.ar_true_light.expect("AR summary under the true light");
+    assert_eq!(truth.frames, 5);
+    assert!((truth.effect_ratio - 0.125).abs() < 1e-9);
 
     let written = report::write_all(dir.path(), &results).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
@@ -121,7 +134,7 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
         !md.contains("NaN") && !md.to_lowercase().contains(" nan "),
         "NaN in report"
     );
-    let ar_row = "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 |";
+    let ar_row = "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 | 0.12 |";
     assert!(md.contains(ar_row), "{md}");
     assert!(!md.contains("| no truth here | 0 |"), "{md}");
 

@@ -44,6 +44,8 @@ pub struct FrameResult {
     pub fusion: FusionOutput,
     /// Gr from the depth filter.
     pub gr: GBuffer,
+    /// The auxiliary buffers the light estimate and the compositor used (fusion's latest).
+    pub aux: Vec<GBuffer>,
     /// The light estimate; `Err` says why this frame has none (too few samples, …), as the
     /// illumination node logs it and publishes nothing.
     pub light: Result<LightEstimate, String>,
@@ -165,6 +167,7 @@ impl Pipeline {
             frame,
             fusion,
             gr,
+            aux: self.aux.clone(),
             light,
             composite,
             times: StageTimes {

@@ -169,6 +169,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             position_error_m: None,
             depth: None,
             ar: None,
+            ar_true_light: None,
         });
     }
     let summary = summarise(&mut frames);

@@ -4,7 +4,9 @@
 //! or depth/ itself when calibration.yaml says `depth_noise: none`) — or, for a bag, the
 //! `ground_truth/*` topics it recorded.
 use anyhow::{bail, Context, Result};
+use arlight_compositor::{Composite, Compositor, CompositorInput};
 use arlight_core::config::ConfigFile;
+use arlight_core::ground_truth::LightsFile;
 use arlight_core::DepthImage;
 use arlight_eval::ar::{focus, picture, ArScores, Regions};
 use arlight_eval::depth::depth_errors;
@@ -111,21 +113,20 @@ fn record(index: usize, r: &FrameResult, truth_depth: Option<&DepthImage>) -> Fr
         position_error_m: None,
         depth: truth_depth.map(|t| depth_errors(&r.gr.depth, &r.frame.depth, t)),
         ar: None,
+        ar_true_light: None,
     }
 }
 
-/// The AR check of one frame: the AR frame scored per region against `rgb_ar/` (the scene
+/// The AR check of one frame: `composite` scored per region against `rgb_ar/` (the scene
 /// rendered with the virtual objects made real), and truth | ours | camera | 4× error written
-/// to `pictures/NNNN.png`. `None` when the compositor made no frame (no estimate yet).
+/// to `pictures/NNNN.png`.
 fn ar_check(
     folder: &Path,
     index: usize,
     r: &FrameResult,
+    composite: &Composite,
     pictures: &Path,
-) -> Result<Option<ArScores>> {
-    let Some(Ok(composite)) = &r.composite else {
-        return Ok(None);
-    };
+) -> Result<ArScores> {
     let file = folder.join(AR_RGB_DIR).join(frame_file(r.frame.stamp));
     let truth = read_color(&file)?;
     if truth.width() != composite.image.width() || truth.height() != composite.image.height() {
@@ -147,7 +148,51 @@ fn ar_check(
     picture(camera, &truth, &composite.image, focus(&regions, 8), 2)
         .save(&path)
         .with_context(|| format!("writing {}", path.display()))?;
-    Ok(Some(scores))
+    Ok(scores)
+}
+
+/// The AR check's second compositor: the frame's own Gr and auxiliary buffers shaded with the
+/// dataset's true light (in image units for the compositor's reference albedo) instead of the
+/// estimate, which separates what the compositor gets wrong from what the light estimate does.
+struct TrueLight {
+    compositor: Compositor,
+    lights: LightsFile,
+}
+
+impl TrueLight {
+    /// `None` when the folder has no lights.json (then only the estimate's frames are scored).
+    fn open(folder: &Path, config: &PipelineConfig) -> Result<Option<Self>> {
+        let path = folder.join("lights.json");
+        if !path.is_file() {
+            eprintln!(
+                "{}: no lights.json, so the AR frames are not also scored under the true light",
+                folder.display()
+            );
+            return Ok(None);
+        }
+        Ok(Some(Self {
+            compositor: Compositor::new(config.compositor.clone())?,
+            lights: LightsFile::load(&path)?,
+        }))
+    }
+
+    /// The AR frame of `r` under the true light of its stamp.
+    fn composite(&self, r: &FrameResult) -> Result<Option<Composite>> {
+        let albedo = self.compositor.config().reference_albedo;
+        let Some(light) = self
+            .lights
+            .frame_at(r.frame.stamp)
+            .and_then(|f| self.lights.image_light(f, albedo))
+        else {
+            return Ok(None);
+        };
+        let input = CompositorInput {
+            gr: r.gr.clone(),
+            aux: r.aux.clone(),
+            light,
+        };
+        Ok(Some(self.compositor.composite(&input)?))
+    }
 }
 
 /// Runs one sequence (at most `max_frames` frames) and summarises it. With `ar` (the output
@@ -171,7 +216,11 @@ pub fn evaluate_sequence(
     if ar.is_some() {
         crate::ar_objects::check_dataset(&seq.path, &config.compositor)?;
     }
-    let pictures = ar.map(|dir| dir.join(folder_name(&seq.name)).join("ar"));
+    let pictures = ar.map(|dir| dir.join(folder_name(&seq.name)));
+    let true_light = match ar {
+        Some(_) => TrueLight::open(&seq.path, config)?,
+        None => None,
+    };
     let source = TumSource::open(&seq.path, &config.sensor.tum_options())
         .with_context(|| format!("opening dataset {}", seq.path.display()))?;
     let gt_depth = noiseless_depth_files(&source);
@@ -200,7 +249,16 @@ pub fn evaluate_sequence(
             };
             let mut rec = record(frames.len(), &r, truth.as_ref());
             if let Some(dir) = &pictures {
-                rec.ar = ar_check(&seq.path, rec.index, &r, dir)?;
+                // No composite before the first estimate.
+                if let Some(Ok(c)) = &r.composite {
+                    rec.ar = Some(ar_check(&seq.path, rec.index, &r, c, &dir.join("ar"))?);
+                    if let Some(c) = true_light.as_ref().map(|t| t.composite(&r)).transpose()? {
+                        let dir = dir.join("ar_true_light");
+                        rec.ar_true_light = c
+                            .map(|c| ar_check(&seq.path, rec.index, &r, &c, &dir))
+                            .transpose()?;
+                    }
+                }
             }
             frames.push(rec);
             bar.inc(1);
