@@ -144,7 +144,6 @@ impl Compositor {
                 march: self.config.real_shadows.then(|| {
                     RealMarch::new(
                         std::iter::once(&input.gr).chain(&input.aux),
-                        self.config.bias,
                         self.config.real_shadow_distance,
                     )
                 }),

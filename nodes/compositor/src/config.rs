@@ -23,7 +23,7 @@
 //!   light_radius_deg: 7.0       # directional: the light's angular radius (penumbra)
 //!   shadow_rays: 16             # directional: rays per pixel over that disc
 //!   real_shadows: true          # directional: march toward the light through the real buffers
-//!   real_shadow_distance: 0.5   # metres of that march
+//!   real_shadow_distance: 1.5   # metres of that march
 //! ```
 //!
 //! The paper's path exactly is `shadows: sh` with `tone_map: reinhard`.
@@ -108,7 +108,7 @@ fn one() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToneMap {
-    /// Reinhard et al.'s global operator (the paper's ref [23]): Ls = a·R/R̄ with R̄ the
+    /// The paper's eq 13: Reinhard et al.'s global operator (ref [23]), Ls = a·R/R̄ with R̄ the
     /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls).
     #[default]
     Reinhard,
@@ -196,7 +196,7 @@ impl Default for CompositorConfig {
             light_radius_deg: 7.0,
             shadow_rays: 16,
             real_shadows: true,
-            real_shadow_distance: 0.5,
+            real_shadow_distance: 1.5,
         }
     }
 }

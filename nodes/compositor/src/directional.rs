@@ -19,9 +19,10 @@
 //!   exactly against the virtual meshes in the world (a bounding sphere per object, then a BVH
 //!   of its triangles); the fraction that escapes.
 //! - real occluders (`real_shadows`): a march from x toward LD through the real buffers (Gr and
-//!   the auxiliary ones) with the SSDO's own depth test ([`OcclusionView::occluder`]); 0 when a
-//!   step is hidden. It is evaluated on Gr for Rd and reused for R′d on real pixels, so on a real
-//!   pixel it only decides whether there was direct light for the virtual object to take away.
+//!   the auxiliary ones, [`RealMarch`]); 0 when a step is inside real geometry (hidden in every
+//!   buffer that has a surface there). It is evaluated on Gr for Rd and reused for R′d on real
+//!   pixels, so on a real pixel it only decides whether there was direct light for the virtual
+//!   object to take away.
 use crate::field;
 use crate::raster::REAL;
 use arlight_core::{GBuffer, Image};
@@ -34,10 +35,19 @@ use crate::mesh::PlacedObject;
 
 /// Metres a shadow ray starts off its surface (along the normal), against self-hits.
 const RAY_OFFSET: f32 = 2e-3;
-/// Steps of the real-occluder march.
-const MARCH_STEPS: u32 = 16;
+/// Metres between the steps of the real-occluder march: a 4 cm table top crossed at 40° holds
+/// three of them, so the march does not step over thin occluders.
+const MARCH_STEP: f32 = 0.015;
+/// Most steps of one march (bounds the cost of a long `real_shadow_distance`).
+const MAX_MARCH_STEPS: u32 = 128;
 /// Metres from x where the march starts (nearer, the surface hides itself).
 const MARCH_START: f32 = 0.02;
+/// Metres a step must lie behind a buffer's surface to be hidden in that buffer. Smaller than
+/// the SSDO's bias (eq 8): a step inside a 4 cm table top, or just inside an occluder's
+/// silhouette, is hidden by less than 3 cm in the view facing that surface, and the march already
+/// needs every buffer to agree before it calls a step inside, which keeps depth noise from
+/// casting shadows.
+pub const MARCH_BIAS: f32 = 0.01;
 
 /// The virtual meshes as shadow casters.
 #[derive(Debug, Clone, Default)]
@@ -224,20 +234,17 @@ pub fn pixel_noise(u: u32, v: u32) -> f32 {
 #[derive(Debug, Clone)]
 pub struct RealMarch<'a> {
     buffers: Vec<(&'a GBuffer, Affine3A)>,
-    bias: f32,
     distance: f32,
 }
 
 impl<'a> RealMarch<'a> {
-    /// `buffers`: Gr then the auxiliary buffers (real geometry only); `bias` as the SSDO's;
-    /// `distance`: metres marched.
-    pub fn new(buffers: impl IntoIterator<Item = &'a GBuffer>, bias: f32, distance: f32) -> Self {
+    /// `buffers`: Gr then the auxiliary buffers (real geometry only); `distance`: metres marched.
+    pub fn new(buffers: impl IntoIterator<Item = &'a GBuffer>, distance: f32) -> Self {
         Self {
             buffers: buffers
                 .into_iter()
                 .map(|b| (b, b.t_world_view.to_affine().inverse()))
                 .collect(),
-            bias,
             distance,
         }
     }
@@ -258,7 +265,7 @@ impl<'a> RealMarch<'a> {
             let Some(&depth_s) = at.filter(|d| d.is_finite()) else {
                 continue;
             };
-            if depth_s >= depth_y - self.bias {
+            if depth_s >= depth_y - MARCH_BIAS {
                 return false;
             }
             hidden = true;
@@ -271,8 +278,9 @@ impl<'a> RealMarch<'a> {
     pub fn visibility(&self, x: Vec3, n: Vec3, toward: Vec3, jitter: f32) -> f32 {
         let o = x + n * RAY_OFFSET;
         let span = (self.distance - MARCH_START).max(0.0);
-        let hidden = (0..MARCH_STEPS).any(|k| {
-            let t = MARCH_START + span * (k as f32 + jitter) / MARCH_STEPS as f32;
+        let steps = ((span / MARCH_STEP).ceil() as u32).clamp(1, MAX_MARCH_STEPS);
+        let hidden = (0..steps).any(|k| {
+            let t = MARCH_START + span * (k as f32 + jitter) / steps as f32;
             self.inside(o + toward * t)
         });
         if hidden {
