@@ -179,8 +179,6 @@ impl Compositor {
             views.iter().map(|v| v.t_world_view.to_affine()).collect();
         let albedo: Vec<Vec3> = self.objects.iter().map(|o| o.albedo).collect();
         let n = self.config.n_directions as f32;
-        let r = self.config.sample_radius;
-        let no_rd = Image::filled(color.width(), color.height(), f32::NAN);
         // The sources of the bounce light: on real pixels the virtual objects alone (their
         // layers), on virtual pixels everything in G′.
         let sources = light
@@ -191,12 +189,10 @@ impl Compositor {
                 world_from_view: &world_from_view,
                 labels: &layer_labels,
                 albedo: &albedo,
-                rd: &no_rd,
                 color,
                 toward_light: d,
                 intensity: i,
                 reference_albedo: self.config.reference_albedo,
-                patch_area: 2.0 * PI * r * r / n,
                 solid_angle: 4.0 * PI / n,
             });
         let real_px = shading::real_pixels(
@@ -220,7 +216,10 @@ impl Compositor {
         let direct_rd = direct.as_ref().map(|d| d.map(|x| x[0]));
         let direct_prime = direct.as_ref().map(|d| d.map(|x| x[1]));
         let rd = shading::finish(&real_px.map(|x| x[0]), direct_rd.as_ref());
-        // R′i on virtual pixels reads the real sources' albedo Ic/Rd, so Rd comes first.
+        // Behind a virtual object G′ shows no real surface; Gr does (the table under a sphere).
+        let real_gr = self.transfer.occluders(&input.gr, &[]);
+        let gr_labels = [Image::filled(color.width(), color.height(), REAL)];
+        let gr_from_view = [world_from_view[0]];
         let virtual_px = shading::virtual_pixels(
             &self.transfer,
             &merged,
@@ -229,13 +228,22 @@ impl Compositor {
             mode,
             &sh,
             sources
-                .map(|src| Sources {
-                    views: &views,
-                    labels: &labels,
-                    rd: &rd,
-                    ..src
+                .map(|src| {
+                    let seen = Sources {
+                        views: &views,
+                        labels: &labels,
+                        ..src
+                    };
+                    let behind = Sources {
+                        views: std::slice::from_ref(&input.gr),
+                        world_from_view: &gr_from_view,
+                        labels: &gr_labels,
+                        ..src
+                    };
+                    (seen, behind)
                 })
-                .as_ref(),
+                .as_ref()
+                .map(|(seen, behind)| (seen, (&real_gr, behind))),
         );
         let _span_combine = info_span!("combine_layers").entered();
         // On a real pixel a virtual object only takes light away (its bounce is R′i): where l

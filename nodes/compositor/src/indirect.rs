@@ -1,19 +1,23 @@
 //! One-bounce indirect light (Section 5.3, eqs 10–12): a sample yj found blocked by a surface
-//! point sj makes sj a small diffuse emitter lit by the dominant light LD (without a further
-//! visibility test, as in the paper), colored by its albedo A(sj).
+//! point sj makes sj a small diffuse emitter toward x.
 //!
 //! Eq 10 as implemented, in the units of Rd = T·l (the intensity of a real surface of the
 //! reference albedo A_r, module [`crate::config`]):
 //!
-//!   Ri(x) = (1/π) Σj (1 − K(x, ωj)) A(sj) I_D max(0, n(sj)·LD) max(0, n(x)·tj) ΔΩj,
-//!   ΔΩj = min(ΔA·max(0, n(sj)·(−tj))/|x − sj|², 4π/N),
+//!   Ri(x) = (A_r/π) Σj (1 − K(x, ωj)) Is(sj) max(0, n(x)·tj) ΔΩj,   ΔΩj = 4π/N,
 //!
-//! with I_D the estimate's dominant intensity (SH a·Y(LD), so I_D·max(0, n·LD) is the direct
-//! intensity of an A_r surface) and tj = (sj − x)/|sj − x|. The area form of eq 11's "form factor"
-//! F = (n(x)·tj)(n(sj)·(−tj))/(π|x − sj|²) needs the patch area ΔA that sample j stands for, which
-//! the paper leaves implicit; we take SSDO's ΔA = π r²/N_hemisphere (Ritschel et al. 2009) with
-//! N/2 directions per hemisphere, ΔA = 2π r²/N, and cap the solid angle of one patch at its
-//! direction's 4π/N so a contact point cannot emit without bound.
+//! with tj = (sj − x)/|sj − x| and Is(sj) the source's intensity in image units: for a real
+//! surface the camera sees, Ic there (what it really sends, shadows, colour and its own bounce
+//! light included); otherwise the paper's model, a surface of albedo A(sj) lit by the dominant
+//! light without a further visibility test, (A(sj)/A_r)·I_D·max(0, n(sj)·LD) (I_D the
+//! estimate's dominant intensity, SH a·Y(LD), so I_D·max(0, n·LD) is the direct intensity of an
+//! A_r surface). ΔΩj is the solid angle of direction j, the same the transfer T of eqs 6–8
+//! weights that direction's light with: the bounce light replaces exactly the light the source
+//! blocks, so a point enclosed by surfaces of intensity Is gets what they send, A_r·Is. The area
+//! form of eq 11's "form factor" (SSDO's patch ΔA = 2πr²/N over |x − sj|², Ritschel et al.
+//! 2009) is not: sources farther than the sample radius's patch spacing got less than the
+//! solid angle they block, a virtual sphere's shadowed half a third of the light the table
+//! sends it.
 //!
 //! Signs: light travels from sj to x, so x must face sj (n(x)·tj > 0) and sj must face x
 //! (n(sj)·(−tj) > 0). Eq 12 as printed, G = max(0, sgn(n(x)·(−tj))), would pass only when x faces
@@ -22,7 +26,7 @@
 use crate::raster::REAL;
 use arlight_core::image::srgb_to_linear;
 use arlight_core::{GBuffer, Image};
-use arlight_illumination::SampleVisit;
+use arlight_illumination::{Occluder, SampleVisit};
 use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
 
@@ -38,8 +42,6 @@ pub struct Sources<'a> {
     pub labels: &'a [Image<u16>],
     /// Albedo of each virtual object.
     pub albedo: &'a [Vec3],
-    /// Rd of the camera view (real albedo estimate Ic/Rd of real sources seen by the camera).
-    pub rd: &'a Image<f32>,
     /// Ic of the camera view.
     pub color: &'a Image<[u8; 3]>,
     /// The dominant light: unit direction toward it and intensity I_D.
@@ -47,15 +49,16 @@ pub struct Sources<'a> {
     pub intensity: f32,
     /// A_r.
     pub reference_albedo: f32,
-    /// ΔA = 2π r²/N.
-    pub patch_area: f32,
     /// 4π/N.
     pub solid_angle: f32,
 }
 
 impl Sources<'_> {
-    /// The contribution of one sample to Ri(x) for the surface (x, n), without the 1/π and I_D
-    /// factors ([`Self::finish`] applies them); zero unless a source blocks it, and with
+    /// The contribution of one sample to Ri(x) for the surface (x, n): (A_r/π)·Is·cos·ΔΩ·(1 − K)
+    /// with Is the source's intensity in image units — what the camera records of it where it
+    /// is a real surface the camera sees (its shadows, colour and own bounce light included,
+    /// which the model below would have to guess), else (A(sj)/A_r)·I_D·max(0, n(sj)·LD), eq 10's
+    /// source lit by the dominant light. Zero unless a source blocks the sample, and with
     /// `virtual_only` unless that source is virtual geometry.
     #[inline]
     pub fn sample(&self, x: Vec3, n: Vec3, sample: &SampleVisit, virtual_only: bool) -> Vec3 {
@@ -75,37 +78,33 @@ impl Sources<'_> {
         let Some(n_s) = n_s.try_normalize() else {
             return Vec3::ZERO;
         };
-        let d = occ.s - x;
-        let r2 = d.length_squared();
-        let Some(t) = d.try_normalize() else {
+        let Some(t) = (occ.s - x).try_normalize() else {
             return Vec3::ZERO;
         };
-        let (cos_x, cos_s, lit) = (n.dot(t), -n_s.dot(t), n_s.dot(self.toward_light));
-        if cos_x <= 0.0 || cos_s <= 0.0 || lit <= 0.0 {
+        let (cos_x, cos_s) = (n.dot(t), -n_s.dot(t));
+        if cos_x <= 0.0 || cos_s <= 0.0 {
             return Vec3::ZERO;
         }
-        let omega = (self.patch_area * cos_s / r2).min(self.solid_angle);
-        let albedo = if label != REAL {
-            self.albedo[label as usize]
-        } else if occ.view == 0 {
-            self.real_albedo(u, v)
+        let intensity = if label == REAL && occ.view == 0 {
+            Vec3::from(self.color.get(u, v).map(srgb_to_linear))
         } else {
-            Vec3::splat(self.reference_albedo)
+            let lit = n_s.dot(self.toward_light);
+            if lit <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let albedo = if label != REAL {
+                self.albedo[label as usize]
+            } else {
+                Vec3::splat(self.reference_albedo)
+            };
+            albedo / self.reference_albedo * (self.intensity * lit)
         };
-        albedo * (blocked * lit * cos_x * omega)
+        intensity * (self.reference_albedo / PI * blocked * cos_x * self.solid_angle)
     }
 
-    /// Σ of [`Self::sample`] → Ri(x).
-    #[inline]
-    pub fn finish(&self, sum: Vec3) -> Vec3 {
-        sum * (self.intensity / PI)
-    }
-
-    /// The albedo of a real camera pixel, A_r·Ic/Rd per channel in [0, 1] (A_r where Rd is 0).
-    pub fn real_albedo(&self, u: u32, v: u32) -> Vec3 {
-        let rd = *self.rd.get(u, v);
-        let ic = Vec3::from(self.color.get(u, v).map(srgb_to_linear));
-        relative_albedo(ic, rd, self.reference_albedo) * self.reference_albedo
+    /// Whether `occ` is a virtual surface.
+    pub fn is_virtual(&self, occ: &Occluder) -> bool {
+        *self.labels[occ.view].get(occ.pixel.0, occ.pixel.1) != REAL
     }
 }
 

@@ -198,13 +198,17 @@ pub fn real_pixels(
                 ri += src.sample(s.x, s.n, &by_virtual, true);
             }
         });
-        let ri = sources.map_or(Vec3::ZERO, |src| src.finish(ri));
         Some([dot(&t, l), dot(&dt, l), ri.x, ri.y, ri.z])
     })
 }
 
 /// On the virtual pixels of `class`: [T′·l, R′i] against G′ and the auxiliary buffers with the
 /// virtual objects (`merged`), the bounce light from every source; smoothed over each object.
+///
+/// `sources`: those G′ shows, and Gr's occluders with their sources. A sample that G′ finds
+/// hidden behind a virtual surface is tested against Gr too: where a real surface hides it
+/// there, that surface is its source — G′ cannot show the real surface behind the object (the
+/// table under a virtual sphere, the brightest source of its shadowed half).
 pub fn virtual_pixels(
     transfer: &RadianceTransfer,
     merged: &Occluders,
@@ -212,7 +216,7 @@ pub fn virtual_pixels(
     class: &Image<u16>,
     mode: TransferMode,
     l: &ShCoeffs,
-    sources: Option<&Sources>,
+    sources: Option<(&Sources, (&Occluders, &Sources))>,
 ) -> Image<[f32; 4]> {
     let _span = tracing::info_span!("rd_virtual").entered();
     let world_from_view = g_prime.t_world_view.to_affine();
@@ -224,12 +228,28 @@ pub fn virtual_pixels(
         let s = surface(g_prime, &world_from_view, u, v)?;
         let mut ri = Vec3::ZERO;
         let t = match sources {
-            Some(src) => transfer.transfer_t_visiting(merged, s, block, |sample| {
-                ri += src.sample(s.x, s.n, sample, false);
-            }),
+            Some((seen, (real, behind))) => {
+                transfer.transfer_t_visiting(merged, s, block, |sample| {
+                    let hidden_by_real =
+                        sample
+                            .occluder
+                            .filter(|o| seen.is_virtual(o))
+                            .and_then(|_| {
+                                let (k, occluder) = real.occlusion(s.x, sample.y, sample.omega);
+                                occluder.map(|o| SampleVisit {
+                                    k,
+                                    occluder: Some(o),
+                                    ..*sample
+                                })
+                            });
+                    ri += match &hidden_by_real {
+                        Some(by_real) => behind.sample(s.x, s.n, by_real, false),
+                        None => seen.sample(s.x, s.n, sample, false),
+                    };
+                })
+            }
             None => transfer.transfer_t(merged, s, block),
         };
-        let ri = sources.map_or(Vec3::ZERO, |src| src.finish(ri));
         Some([dot(&t, l), ri.x, ri.y, ri.z])
     })
 }

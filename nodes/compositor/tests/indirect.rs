@@ -85,3 +85,55 @@ fn a_red_box_reddens_the_white_wall_beside_it_and_nothing_far_away() {
         }
     }
 }
+
+/// R′i of the virtual sphere's lowest visible pixels over a real floor of camera gray `gray`.
+fn underside_bounce(gray: u8) -> f32 {
+    let k = intrinsics(160, 120, 150.0);
+    let floor = [Solid::Plane {
+        point: Vec3::ZERO,
+        normal: Vec3::Z,
+    }];
+    let input = CompositorInput {
+        gr: gbuffer(k, look_at([0.0, -1.2, 1.0], [0.0, 0.0, 0.0]), &floor, gray),
+        aux: vec![],
+        light: directional_light(Vec3::new(1.0, -0.3, 0.8), 0.5, 0.03),
+    };
+    let c = Compositor::new(config(vec![sphere("ball", [0.0, 0.0, 0.1], 0.1, [0.8; 3])])).unwrap();
+    let layers = c.layers(&input).unwrap();
+    let labels = &layers.labels[0];
+    let lowest = (0..labels.height())
+        .rev()
+        .find(|&v| (0..labels.width()).any(|u| *labels.get(u, v) != u16::MAX))
+        .expect("the sphere is in view");
+    let (mut sum, mut n) = (0.0, 0.0);
+    for v in lowest - 3..=lowest - 1 {
+        for u in 0..labels.width() {
+            if *labels.get(u, v) != u16::MAX {
+                sum += layers.ri_prime.get(u, v).x;
+                n += 1.0;
+            }
+        }
+    }
+    sum / n
+}
+
+/// The floor under a virtual sphere is its underside's light: R′i there follows what the camera
+/// records of the floor (a brighter floor, proportionally more bounce), and is a good part of the
+/// A_r·Ic a surface facing straight down onto it would get — the samples within the sample
+/// radius see only part of the floor, but each blocked direction brings its whole solid angle
+/// (eq 10; SSDO's patch-area form gave under an eighth).
+#[test]
+fn the_floor_lights_the_underside_of_a_virtual_sphere_as_the_camera_sees_it() {
+    let (dim, bright) = (underside_bounce(100), underside_bounce(140));
+    let lin = |g: u8| arlight_core::image::srgb_to_linear(g);
+    let expected = lin(140) / lin(100);
+    assert!(
+        (bright / dim - expected).abs() < 0.05 * expected,
+        "bounce {dim} → {bright}, floor ×{expected}"
+    );
+    let full = 0.5 * lin(140);
+    assert!(
+        bright > 0.125 * full && bright < full,
+        "{bright} against A_r·Ic = {full}"
+    );
+}
