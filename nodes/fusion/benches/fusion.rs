@@ -5,7 +5,8 @@ mod common;
 
 use arlight_fusion::config::FusionConfig;
 use arlight_fusion::{
-    DepthPyramid, EmptySpace, IcpTracker, ProjectiveIntegrator, RaycastView, Raycaster, TsdfVolume,
+    aux_views, DepthPyramid, EmptySpace, IcpTracker, ProjectiveIntegrator, RayStarts, RaycastView,
+    Raycaster, TsdfVolume,
 };
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -40,6 +41,28 @@ fn steps(c: &mut Criterion) {
         });
     }
     let model = Raycaster.raycast(&volume, &view);
+    // What the pipeline raycasts: Gv from the starts the last Gv and this frame's depth predict,
+    // and (every `aux.every_n_frames`) the auxiliary views.
+    let next_view = RaycastView::camera(k, next.t_world_camera, config.depth_range);
+    let starts = RayStarts::predict(
+        k,
+        &next.t_world_camera,
+        &model,
+        &next.depth,
+        volume.truncation(),
+    )
+    .expect("Gv is a perspective buffer of k");
+    c.bench_function("raycast Gv 640x480 from 256^3, predicted starts", |b| {
+        b.iter(|| Raycaster.raycast_from(&volume, &next_view, &starts))
+    });
+    let aux = aux_views(&volume, &config.aux, &next.t_world_camera, None);
+    c.bench_function("raycast 3 aux views 256x256 from 256^3", |b| {
+        b.iter(|| {
+            aux.iter()
+                .map(|v| Raycaster.raycast(&volume, v))
+                .collect::<Vec<_>>()
+        })
+    });
     let reference = Raycaster.raycast_with(&volume, &view, EmptySpace::StepTruncation);
     eprintln!(
         "skip blocks vs step truncation: depth within 1 mm on {:.4} of the pixels",
