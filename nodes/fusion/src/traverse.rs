@@ -25,8 +25,9 @@ pub(crate) fn next_observed_block(
     // The ray in block units: block (i, j, k) spans [i, i + 1) × [j, j + 1) × [k, k + 1).
     let start = (o + d * t - g.origin) / edge;
     let db = d / edge;
+    // Clamped into the grid, then truncated: the floor of a non-negative value without the libm
+    // call `f32::floor` is on baseline x86-64.
     let cell = start
-        .floor()
         .clamp(Vec3::ZERO, Vec3::splat((blocks - 1) as f32))
         .as_uvec3();
     let forward = db.cmpgt(Vec3::ZERO);

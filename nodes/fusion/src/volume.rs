@@ -108,11 +108,10 @@ impl VolumeGeometry {
     /// The block holding world point `p`, `None` outside the workspace.
     #[inline]
     pub fn block_of(&self, p: Vec3) -> Option<usize> {
-        let g = ((p - self.origin) / self.voxel_size).floor();
-        if g.min_element() < 0.0 || g.max_element() >= self.resolution as f32 {
-            return None;
-        }
-        Some(self.block_index(g.as_uvec3() / BLOCK))
+        let g = (p - self.origin) / self.voxel_size;
+        let inside = g.cmpge(Vec3::ZERO) & g.cmplt(Vec3::splat(self.resolution as f32));
+        // Non-negative past the check, so the truncating conversion is the floor.
+        inside.all().then(|| self.block_index(g.as_uvec3() / BLOCK))
     }
 }
 
@@ -226,16 +225,22 @@ impl TsdfVolume {
     /// The voxel below world point `p` on every axis (the trilinear cell's corner 0) and the
     /// cell's 8 trilinear coefficients, in [`Self::corners`]' corner order; `None` unless
     /// `margin` more voxels lie beyond the cell on every side.
+    ///
+    /// For an integer m, ⌊c⌋ ≥ m exactly when c ≥ m, so the bounds are checked on c itself; past
+    /// them c is non-negative and its floor is the truncating conversion, one instruction where
+    /// `f32::floor` is a libm call (baseline x86-64 has no rounding instruction), on the
+    /// raycaster's innermost path.
     #[inline]
     fn cell(&self, p: Vec3, margin: u32) -> Option<(UVec3, [f32; 8])> {
         let g = &self.geometry;
         let c = (p - g.origin) / g.voxel_size - 0.5;
-        let base = c.floor();
         let margin = margin as f32;
-        if base.min_element() < margin || base.max_element() + 1.0 + margin >= g.resolution as f32 {
+        let (lo, hi) = (margin, g.resolution as f32 - 1.0 - margin);
+        if !(c.cmpge(Vec3::splat(lo)) & c.cmplt(Vec3::splat(hi))).all() {
             return None;
         }
-        let (f1, base) = (c - base, base.as_uvec3());
+        let base = c.as_uvec3();
+        let f1 = c - base.as_vec3();
         let f0 = 1.0 - f1;
         let weights = [
             f0.x * f0.y * f0.z,
