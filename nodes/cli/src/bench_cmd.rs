@@ -302,11 +302,18 @@ fn table(m: &Measured) -> String {
 }
 
 fn json(m: &Measured) -> serde_json::Value {
-    let stats = |s: &RowStats| serde_json::json!({"median_ms": s.median_ms, "p90_ms": s.p90_ms, "mean_ms": s.mean_ms});
+    let stats = |s: &RowStats, cpu: f64| {
+        serde_json::json!({
+            "median_ms": s.median_ms,
+            "p90_ms": s.p90_ms,
+            "mean_ms": s.mean_ms,
+            "cpu_mean_ms": cpu,
+        })
+    };
     let mut rows = serde_json::Map::new();
-    rows.insert("Update".into(), stats(&m.update));
-    for (row, s) in &m.rows {
-        rows.insert(row.name().into(), stats(s));
+    rows.insert("Update".into(), stats(&m.update, m.update_cpu_ms));
+    for ((row, s), cpu) in m.rows.iter().zip(&m.rows_cpu_ms) {
+        rows.insert(row.name().into(), stats(s, *cpu));
     }
     let spans: serde_json::Map<String, serde_json::Value> = m
         .spans
