@@ -187,7 +187,7 @@ impl Compositor {
             .map(|(d, i)| Sources {
                 views: &layers,
                 world_from_view: &world_from_view,
-                labels: &layer_labels,
+                labels: Some(&layer_labels),
                 albedo: &albedo,
                 color,
                 toward_light: d,
@@ -218,7 +218,6 @@ impl Compositor {
         let rd = shading::finish(&real_px.map(|x| x[0]), direct_rd.as_ref());
         // Behind a virtual object G′ shows no real surface; Gr does (the table under a sphere).
         let real_gr = self.transfer.occluders(&input.gr, &[]);
-        let gr_labels = [Image::filled(color.width(), color.height(), REAL)];
         let gr_from_view = [world_from_view[0]];
         let virtual_px = shading::virtual_pixels(
             &self.transfer,
@@ -231,13 +230,13 @@ impl Compositor {
                 .map(|src| {
                     let seen = Sources {
                         views: &views,
-                        labels: &labels,
+                        labels: Some(&labels),
                         ..src
                     };
                     let behind = Sources {
                         views: std::slice::from_ref(&input.gr),
                         world_from_view: &gr_from_view,
-                        labels: &gr_labels,
+                        labels: None,
                         ..src
                     };
                     (seen, behind)

@@ -39,7 +39,8 @@ pub struct Sources<'a> {
     /// Per view: its `t_world_view` as an affine map (normals into the world).
     pub world_from_view: &'a [Affine3A],
     /// Per view: the object seen at each pixel, [`REAL`] for real geometry.
-    pub labels: &'a [Image<u16>],
+    /// `None`: real geometry only (Gr alone).
+    pub labels: Option<&'a [Image<u16>]>,
     /// Albedo of each virtual object.
     pub albedo: &'a [Vec3],
     /// Ic of the camera view.
@@ -70,7 +71,7 @@ impl Sources<'_> {
             return Vec3::ZERO;
         }
         let (view, (u, v)) = (&self.views[occ.view], occ.pixel);
-        let label = *self.labels[occ.view].get(u, v);
+        let label = self.label(&occ);
         if virtual_only && label == REAL {
             return Vec3::ZERO;
         }
@@ -104,7 +105,13 @@ impl Sources<'_> {
 
     /// Whether `occ` is a virtual surface.
     pub fn is_virtual(&self, occ: &Occluder) -> bool {
-        *self.labels[occ.view].get(occ.pixel.0, occ.pixel.1) != REAL
+        self.label(occ) != REAL
+    }
+
+    #[inline]
+    fn label(&self, occ: &Occluder) -> u16 {
+        self.labels
+            .map_or(REAL, |l| *l[occ.view].get(occ.pixel.0, occ.pixel.1))
     }
 }
 

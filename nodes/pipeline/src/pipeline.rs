@@ -18,6 +18,7 @@ use arlight_depth_filter::{DepthFilter, FilterInput};
 use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback};
 use arlight_illumination::{IlluminationInput, LightEstimator};
 use arlight_sensor::RgbdFrame;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Wall time each stage took on one frame (the benchmark's per-stage numbers).
@@ -45,7 +46,7 @@ pub struct FrameResult {
     /// Gr from the depth filter.
     pub gr: GBuffer,
     /// The auxiliary buffers the light estimate and the compositor used (fusion's latest).
-    pub aux: Vec<GBuffer>,
+    pub aux: Arc<Vec<GBuffer>>,
     /// The light estimate; `Err` says why this frame has none (too few samples, …), as the
     /// illumination node logs it and publishes nothing.
     pub light: Result<LightEstimate, String>,
@@ -62,7 +63,7 @@ pub struct Pipeline {
     estimator: LightEstimator,
     compositor: Option<Compositor>,
     /// The auxiliary buffers of fusion's latest update.
-    aux: Vec<GBuffer>,
+    aux: Arc<Vec<GBuffer>>,
     /// The estimates that place fusion's light view.
     feedback: LightFeedback,
     frames: usize,
@@ -83,7 +84,7 @@ impl Pipeline {
                 .map_err(|e| invalid("depth_filter")(&e))?,
             estimator: LightEstimator::new(config.illumination)?,
             compositor: Some(Compositor::new(config.compositor.clone())?),
-            aux: Vec::new(),
+            aux: Arc::default(),
             feedback: LightFeedback::new(config.fusion.aux.light_lag_frames),
             frames: 0,
         })
@@ -132,14 +133,14 @@ impl Pipeline {
         })?;
         let t2 = Instant::now();
         if !fusion.aux.is_empty() {
-            self.aux = fusion.aux.clone();
+            self.aux = Arc::new(fusion.aux.clone());
         }
         let t_world_camera: Se3 = gr.t_world_view;
         let light = self
             .estimator
             .estimate(IlluminationInput {
                 gr: gr.clone(),
-                aux: self.aux.clone(),
+                aux: self.aux.to_vec(),
                 t_world_camera,
                 stamp: frame.stamp,
             })
@@ -154,7 +155,7 @@ impl Pipeline {
             (Some(c), Ok(l)) => Some(
                 c.composite(&CompositorInput {
                     gr: gr.clone(),
-                    aux: self.aux.clone(),
+                    aux: self.aux.to_vec(),
                     light: l.clone(),
                 })
                 .map_err(|e| e.to_string()),
@@ -167,7 +168,7 @@ impl Pipeline {
             frame,
             fusion,
             gr,
-            aux: self.aux.clone(),
+            aux: Arc::clone(&self.aux),
             light,
             composite,
             times: StageTimes {

@@ -188,7 +188,7 @@ impl TrueLight {
         };
         let input = CompositorInput {
             gr: r.gr.clone(),
-            aux: r.aux.clone(),
+            aux: r.aux.to_vec(),
             light,
         };
         Ok(Some(self.compositor.composite(&input)?))
