@@ -1,16 +1,16 @@
 //! The AR compositing node (Section 5.3–5.4, differential rendering): pairs each Gr from the
-//! depth filter with the light estimate of the same frame by exact stamp, takes fusion's newest
-//! auxiliary buffers at or before that frame (as the illumination node does), rasterises the
+//! depth filter with the light estimate of the same frame by exact stamp, waits for fusion's
+//! auxiliary buffers of that frame (as the illumination node does), rasterises the
 //! virtual objects into them and publishes the AR frame Ifinal = Id + Ii (eq 15) on
 //! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
+use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::runner::{self, NodeError};
-use crate::sync::{aux_for, drain_aux_sets, stamp_ns, time_from_ns, ExactSync};
+use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
 use r2r::{arlight_msgs, sensor_msgs};
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
@@ -62,8 +62,10 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?;
     let mut aux_sub =
         n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
+    let mut status_sub =
+        n.subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
     let mut sync: ExactSync<Part, 2> = ExactSync::new([true, true], MAX_PENDING);
-    let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
+    let mut gate: AuxGate<[Option<Part>; 2]> = AuxGate::new(AUX_PATIENCE);
     let mut stats = CompositorStats::default();
     tracing::info!(node = %sn.name(), objects = compositor.objects().len(), "compositor node started");
 
@@ -78,7 +80,7 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
                 Err(e) => tracing::error!("new parameters not applied: {e}"),
             }
         }
-        drain_aux_sets(&mut aux_sub, &mut aux_sets);
+        gate.drain(&mut aux_sub, &mut status_sub);
         let mut ready = Vec::new();
         stats.rejected += sync.drain(
             &mut gr_sub,
@@ -97,11 +99,14 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
             |m| convert::light_from_msg(m).map(Part::Light),
             &mut ready,
         );
-        for (stamp, [gr, light]) in ready {
+        for (stamp, parts) in ready {
+            gate.push(stamp, parts);
+        }
+        let fusion_up = sn.has_publisher("fusion/status");
+        while let Some((stamp, [gr, light], aux)) = gate.next(fusion_up) {
             let (Some(Part::Gr(gr, frame_id)), Some(Part::Light(light))) = (gr, light) else {
                 continue;
             };
-            let (_, aux) = aux_for(&mut aux_sets, stamp);
             let input = CompositorInput {
                 gr: *gr,
                 aux,

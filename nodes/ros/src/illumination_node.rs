@@ -4,20 +4,16 @@
 //! (toward the light, world frame) and `illumination/environment` (the estimated light as an
 //! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
 //! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
+use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::runner::{self, NodeError};
-use crate::sync::{aux_for, drain_aux_sets, stamp_ns, time_from_ns};
+use crate::sync::{stamp_ns, time_from_ns};
 use crate::{convert, qos};
-use arlight_core::{frames, sh, GBuffer};
+use arlight_core::{frames, sh};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
-use std::collections::{BTreeMap, VecDeque};
 use std::path::Path;
-use std::time::{Duration, Instant};
-
-/// How long a Gr waits for its frame's status and auxiliary set before it is estimated with the
-/// newest earlier set (a fusion node that stopped, a lost message).
-const AUX_PATIENCE: Duration = Duration::from_secs(5);
+use std::time::Duration;
 
 /// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
 const ENV_WIDTH: u32 = 128;
@@ -54,18 +50,12 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         "illumination/environment",
         qos::stage_output(),
     )?;
-    // Auxiliary sets by stamp: each Gr uses the newest set made at or before its own frame, as
-    // the one-process pipeline does, however far fusion has run ahead of the depth filter.
-    let mut aux_sets: BTreeMap<i64, Vec<GBuffer>> = BTreeMap::new();
-    let mut aux_in_use = None;
-    // fusion/status says per frame whether an auxiliary set of that stamp is coming: a Gr waits
-    // for its frame's status (and that set) while a fusion node runs. Keep-all, so no status is
-    // pushed out of a short reader history while this node is busy estimating.
+    // Each Gr waits for the auxiliary set of its frame. Keep-all statuses, so none is pushed out
+    // of a short reader history while this node is busy estimating.
     let mut status_sub = sn
         .node
         .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
-    let mut aux_due: BTreeMap<i64, bool> = BTreeMap::new();
-    let mut waiting: VecDeque<(Instant, arlight_msgs::msg::GBuffer)> = VecDeque::new();
+    let mut gate: AuxGate<arlight_msgs::msg::GBuffer> = AuxGate::new(AUX_PATIENCE);
     tracing::info!(node = %sn.name(), "illumination node started");
 
     while !sn.shutting_down() {
@@ -80,33 +70,12 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 Err(e) => tracing::error!("new parameters not applied: {e}"),
             }
         }
-        // The auxiliary buffers change every few frames (fusion's `aux.every_n_frames`).
-        drain_aux_sets(&mut aux_sub, &mut aux_sets);
-        while let Some(Some(m)) = status_sub.next().now_or_never() {
-            aux_due.insert(stamp_ns(&m.header.stamp), m.aux_updated);
-        }
+        gate.drain(&mut aux_sub, &mut status_sub);
         while let Some(Some(m)) = gr_sub.next().now_or_never() {
-            waiting.push_back((Instant::now(), m));
+            gate.push(stamp_ns(&m.header.stamp), m);
         }
         let fusion_up = sn.has_publisher("fusion/status");
-        while let Some((since, m)) = waiting.front() {
-            let s = stamp_ns(&m.header.stamp);
-            let ready = match aux_due.get(&s) {
-                _ if !fusion_up => true,
-                Some(false) => true,
-                Some(true) => aux_sets.contains_key(&s),
-                None => false,
-            };
-            if !ready && since.elapsed() < AUX_PATIENCE {
-                break;
-            }
-            if !ready {
-                tracing::warn!("Gr of {s} ns: its frame's auxiliary buffers did not arrive within {AUX_PATIENCE:?}; using the newest earlier set");
-            }
-            let Some((_, m)) = waiting.pop_front() else {
-                break;
-            };
-            aux_due = aux_due.split_off(&s);
+        while let Some((_, m, aux)) = gate.next(fusion_up) {
             let (gr, stamp) = match convert::gbuffer_from_msg(&m) {
                 Ok(g) => g,
                 Err(e) => {
@@ -116,11 +85,6 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             };
             let camera_frame = m.header.frame_id.clone();
             let t_world_camera = gr.t_world_view;
-            let (aux_stamp, aux) = aux_for(&mut aux_sets, stamp_ns(&m.header.stamp));
-            if aux_stamp != aux_in_use {
-                tracing::info!("Gr of {stamp:.6} and later: auxiliary buffers of {aux_stamp:?} ns");
-                aux_in_use = aux_stamp;
-            }
             let input = IlluminationInput {
                 gr,
                 aux,

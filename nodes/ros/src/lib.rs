@@ -1,6 +1,7 @@
 //! arlight-ros: everything that touches r2r. Stage libraries know nothing of ROS; this crate
 //! converts between their types and ROS messages, picks QoS, reads parameters, and runs a stage as
 //! a node (nvblox_ros's role for nvblox).
+pub mod aux_gate;
 pub mod bag;
 pub mod compositor_node;
 pub mod convert;

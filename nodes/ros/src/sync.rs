@@ -120,34 +120,6 @@ impl<T, const N: usize> ExactSync<T, N> {
     }
 }
 
-/// Moves every auxiliary set (`fusion/aux_gbuffers`) `stream` has ready into `sets` by stamp; a
-/// malformed one is logged and dropped.
-pub fn drain_aux_sets(
-    stream: &mut (impl futures::Stream<Item = r2r::arlight_msgs::msg::GBufferArray> + Unpin),
-    sets: &mut BTreeMap<i64, Vec<arlight_core::GBuffer>>,
-) {
-    use futures::{FutureExt, StreamExt};
-    while let Some(Some(m)) = stream.next().now_or_never() {
-        match crate::convert::gbuffer_array_from_msg(&m) {
-            Ok((buffers, _)) => {
-                sets.insert(stamp_ns(&m.header.stamp), buffers);
-            }
-            Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
-        }
-    }
-}
-
-/// The newest auxiliary set made at or before `stamp` (empty before the first), forgetting the
-/// older ones no later frame can want: the illumination and compositor nodes pair each Gr with
-/// fusion's auxiliary buffers this way, as the one-process pipeline does.
-pub fn aux_for<T: Clone>(sets: &mut BTreeMap<i64, Vec<T>>, stamp: i64) -> (Option<i64>, Vec<T>) {
-    let Some(&key) = sets.range(..=stamp).next_back().map(|(k, _)| k) else {
-        return (None, Vec::new());
-    };
-    *sets = sets.split_off(&key);
-    (Some(key), sets[&key].clone())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,19 +164,5 @@ mod tests {
         let t = r2r::builtin_interfaces::msg::Time { sec: 2, nanosec: 5 };
         assert_eq!(stamp_ns(&t), 2_000_000_005);
         assert_eq!(time_from_ns(stamp_ns(&t)), t);
-    }
-
-    fn set(n: usize) -> Vec<usize> {
-        vec![n; n]
-    }
-
-    #[test]
-    fn gr_takes_the_newest_set_at_or_before_its_stamp() {
-        let mut sets = BTreeMap::from([(10, set(1)), (20, set(2)), (30, set(3))]);
-        assert_eq!(aux_for(&mut sets, 5), (None, vec![]));
-        assert_eq!(aux_for(&mut sets, 25), (Some(20), set(2)));
-        assert_eq!(sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
-        assert_eq!(aux_for(&mut sets, 30).1.len(), 3);
-        assert_eq!(aux_for(&mut sets, 31).0, Some(30));
     }
 }

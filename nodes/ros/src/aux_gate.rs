@@ -1,0 +1,167 @@
+//! Pairs each frame with fusion's auxiliary buffers of that frame, as the one-process pipeline
+//! does. The sets (`fusion/aux_gbuffers`) travel apart from Gr and the light estimate, and a set
+//! may arrive after the frame it belongs to: `fusion/status` says per frame whether a set of that
+//! stamp is coming (`aux_updated`), so a frame waits for its status and that set while a fusion
+//! node runs, then takes the newest set made at or before its stamp. The illumination and
+//! compositor nodes both use it, so the light estimate and the AR frame of a frame see the same
+//! auxiliary views.
+use crate::sync::{stamp_ns, StampNs};
+use arlight_core::GBuffer;
+use futures::{FutureExt, Stream, StreamExt};
+use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
+use std::collections::{BTreeMap, VecDeque};
+use std::time::{Duration, Instant};
+
+/// How long a frame waits for its status and auxiliary set before it goes on with the newest
+/// earlier set (a fusion node that stopped, a lost message).
+pub const AUX_PATIENCE: Duration = Duration::from_secs(5);
+
+/// Frames waiting for their auxiliary set, in arrival order, and the sets and statuses seen.
+pub struct AuxGate<T, A = GBuffer> {
+    sets: BTreeMap<StampNs, Vec<A>>,
+    due: BTreeMap<StampNs, bool>,
+    waiting: VecDeque<(Instant, StampNs, T)>,
+    in_use: Option<StampNs>,
+    patience: Duration,
+}
+
+impl<T, A: Clone> AuxGate<T, A> {
+    pub fn new(patience: Duration) -> Self {
+        Self {
+            sets: BTreeMap::new(),
+            due: BTreeMap::new(),
+            waiting: VecDeque::new(),
+            in_use: None,
+            patience,
+        }
+    }
+
+    /// Records that frame `stamp`'s status says a set is (`true`) or is not coming.
+    pub fn status(&mut self, stamp: StampNs, aux_updated: bool) {
+        self.due.insert(stamp, aux_updated);
+    }
+
+    /// Stores the auxiliary set made at frame `stamp`.
+    pub fn set(&mut self, stamp: StampNs, set: Vec<A>) {
+        self.sets.insert(stamp, set);
+    }
+
+    /// Queues `item` of frame `stamp` until its set is here.
+    pub fn push(&mut self, stamp: StampNs, item: T) {
+        self.waiting.push_back((Instant::now(), stamp, item));
+    }
+
+    /// The oldest waiting frame whose set is here, or for which none is coming, with the newest
+    /// set at or before its stamp (empty before the first). While no fusion node runs
+    /// (`fusion_up` false) nothing is awaited; a frame that waited longer than the patience goes
+    /// on with what there is, with a warning. Frames leave in the order they came.
+    pub fn next(&mut self, fusion_up: bool) -> Option<(StampNs, T, Vec<A>)> {
+        let &(since, stamp, _) = self.waiting.front()?;
+        let ready = !fusion_up
+            || match self.due.get(&stamp) {
+                Some(&coming) => !coming || self.sets.contains_key(&stamp),
+                None => false,
+            };
+        if !ready {
+            if since.elapsed() < self.patience {
+                return None;
+            }
+            tracing::warn!(
+                "frame {stamp} ns: its auxiliary buffers did not arrive within {:?}; using the newest earlier set",
+                self.patience
+            );
+        }
+        let (_, stamp, item) = self.waiting.pop_front()?;
+        self.due = self.due.split_off(&stamp);
+        let (key, set) = self.newest_at_or_before(stamp);
+        if key != self.in_use {
+            tracing::info!("frame {stamp} ns and later: auxiliary buffers of {key:?} ns");
+            self.in_use = key;
+        }
+        Some((stamp, item, set))
+    }
+
+    /// The newest set made at or before `stamp`, forgetting the older ones no later frame can
+    /// want.
+    fn newest_at_or_before(&mut self, stamp: StampNs) -> (Option<StampNs>, Vec<A>) {
+        let Some(&key) = self.sets.range(..=stamp).next_back().map(|(k, _)| k) else {
+            return (None, Vec::new());
+        };
+        self.sets = self.sets.split_off(&key);
+        (Some(key), self.sets[&key].clone())
+    }
+}
+
+impl<T> AuxGate<T> {
+    /// Takes in every auxiliary set and status the subscriptions have ready; a malformed set is
+    /// logged and dropped.
+    pub fn drain(
+        &mut self,
+        sets: &mut (impl Stream<Item = GBufferArray> + Unpin),
+        statuses: &mut (impl Stream<Item = TrackingStatus> + Unpin),
+    ) {
+        while let Some(Some(m)) = sets.next().now_or_never() {
+            match crate::convert::gbuffer_array_from_msg(&m) {
+                Ok((buffers, _)) => self.set(stamp_ns(&m.header.stamp), buffers),
+                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
+            }
+        }
+        while let Some(Some(m)) = statuses.next().now_or_never() {
+            self.status(stamp_ns(&m.header.stamp), m.aux_updated);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(n: usize) -> Vec<usize> {
+        vec![n; n]
+    }
+
+    #[test]
+    fn a_frame_takes_the_newest_set_at_or_before_its_stamp() {
+        let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
+        for (stamp, n) in [(10, 1), (20, 2), (30, 3)] {
+            g.set(stamp, set(n));
+        }
+        for (stamp, item) in [(5, "a"), (25, "b"), (30, "c"), (31, "d")] {
+            g.push(stamp, item);
+        }
+        assert_eq!(g.next(false), Some((5, "a", vec![])));
+        assert_eq!(g.next(false), Some((25, "b", set(2))));
+        assert_eq!(g.sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
+        assert_eq!(g.next(false), Some((30, "c", set(3))));
+        assert_eq!(g.next(false), Some((31, "d", set(3))));
+        assert_eq!(g.next(false), None);
+    }
+
+    #[test]
+    fn while_fusion_runs_a_frame_waits_for_its_own_set() {
+        let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
+        g.set(10, set(1));
+        g.push(20, "gr@20");
+        assert_eq!(g.next(true), None, "no status for frame 20 yet");
+        g.status(20, true);
+        assert_eq!(g.next(true), None, "its set is announced but not here");
+        g.set(20, set(2));
+        assert_eq!(g.next(true), Some((20, "gr@20", set(2))));
+        g.push(30, "gr@30");
+        g.status(30, false);
+        assert_eq!(
+            g.next(true),
+            Some((30, "gr@30", set(2))),
+            "no set is coming"
+        );
+    }
+
+    #[test]
+    fn a_frame_whose_set_is_lost_goes_on_after_the_patience() {
+        let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::ZERO);
+        g.set(10, set(1));
+        g.push(20, "gr@20");
+        g.status(20, true);
+        assert_eq!(g.next(true), Some((20, "gr@20", set(1))));
+    }
+}
