@@ -7,9 +7,10 @@
 //! orthographic Gr) are errors.
 use crate::config::{CompositorConfig, Shadows, SECTION};
 use crate::differential::{self, Buffers};
-use crate::directional::{self, Casters, Cone, RealMarch, Sun};
+use crate::directional::{self, Casters, Cone, Sun};
 use crate::error::CompositorError;
 use crate::indirect::Sources;
+use crate::march::RealMarch;
 use crate::mesh::{self, PlacedObject};
 use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
