@@ -10,7 +10,7 @@ use crate::differential::{self, Buffers};
 use crate::directional::{self, Casters, Cone, Sun};
 use crate::error::CompositorError;
 use crate::indirect::Sources;
-use crate::march::RealMarch;
+use crate::march::{FarMarch, RealMarch};
 use crate::mesh::{self, PlacedObject};
 use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
@@ -220,6 +220,7 @@ impl Compositor {
         // Behind a virtual object G′ shows no real surface; Gr does (the table under a sphere).
         let real_gr = self.transfer.occluders(&input.gr, &[]);
         let gr_from_view = [world_from_view[0]];
+        let far = FarMarch::new(&input.gr);
         let virtual_px = shading::virtual_pixels(
             &self.transfer,
             &merged,
@@ -243,7 +244,7 @@ impl Compositor {
                     (seen, behind)
                 })
                 .as_ref()
-                .map(|(seen, behind)| (seen, (&real_gr, behind))),
+                .map(|(seen, behind)| (seen, (&real_gr, behind), &far)),
         );
         let _span_combine = info_span!("combine_layers").entered();
         // On a real pixel a virtual object only takes light away (its bounce is R′i): where l

@@ -10,6 +10,7 @@
 use crate::directional::{real_visibility_at, Casters, Cone, Sun};
 use crate::field::{self, Smooth, NO_SURFACE};
 use crate::indirect::Sources;
+use crate::march::{pixel_noise, FarMarch};
 use crate::raster::REAL;
 use arlight_core::sh::{ShCoeffs, COEFFS, Y00};
 use arlight_core::{GBuffer, Image, LightEstimate};
@@ -205,10 +206,14 @@ pub fn real_pixels(
 /// On the virtual pixels of `class`: [T′·l, R′i] against G′ and the auxiliary buffers with the
 /// virtual objects (`merged`), the bounce light from every source; smoothed over each object.
 ///
-/// `sources`: those G′ shows, and Gr's occluders with their sources. A sample that G′ finds
-/// hidden behind a virtual surface is tested against Gr too: where a real surface hides it
-/// there, that surface is its source — G′ cannot show the real surface behind the object (the
-/// table under a virtual sphere, the brightest source of its shadowed half).
+/// `sources`: those G′ shows, Gr's occluders with their sources, and Gr's far march. A sample
+/// that G′ finds hidden behind a virtual surface is tested against Gr too: where a real surface
+/// hides it there, that surface is its source — G′ cannot show the real surface behind the
+/// object (the table under a virtual sphere, the brightest source of its shadowed half). A
+/// sample nothing blocks within the sample radius is followed on through Gr ([`FarMarch`]):
+/// where its direction meets a real surface, that surface is the direction's light instead of
+/// l(ω) — its bounce (eq 10) is added and its share of T′ (eq 6's Y(ω)·cos·ΔΩ) taken away, as a
+/// blocked sample's is.
 pub fn virtual_pixels(
     transfer: &RadianceTransfer,
     merged: &Occluders,
@@ -216,7 +221,7 @@ pub fn virtual_pixels(
     class: &Image<u16>,
     mode: TransferMode,
     l: &ShCoeffs,
-    sources: Option<(&Sources, (&Occluders, &Sources))>,
+    sources: Option<(&Sources, (&Occluders, &Sources), &FarMarch)>,
 ) -> Image<[f32; 4]> {
     let _span = tracing::info_span!("rd_virtual").entered();
     let world_from_view = g_prime.t_world_view.to_affine();
@@ -228,8 +233,31 @@ pub fn virtual_pixels(
         let s = surface(g_prime, &world_from_view, u, v)?;
         let mut ri = Vec3::ZERO;
         let t = match sources {
-            Some((seen, (real, behind))) => {
-                transfer.transfer_t_visiting(merged, s, block, |sample| {
+            Some((seen, (real, behind), far)) => {
+                let noise = pixel_noise(u, v);
+                let mut j = 0u32;
+                let mut t_far = [0.0f32; COEFFS];
+                let mut t = transfer.transfer_t_visiting(merged, s, block, |sample| {
+                    j += 1;
+                    if sample.k >= 1.0 {
+                        let jitter = (noise + j as f32 * GOLDEN).fract();
+                        let from = (sample.y - s.x).length();
+                        let Some(occluder) =
+                            far.first_surface(s.x, s.n, sample.omega, from, jitter)
+                        else {
+                            return;
+                        };
+                        for (tz, yz) in t_far.iter_mut().zip(sample.weight) {
+                            *tz += sample.cosine * yz;
+                        }
+                        let by_real = SampleVisit {
+                            k: 0.0,
+                            occluder: Some(occluder),
+                            ..*sample
+                        };
+                        ri += behind.sample(s.x, s.n, &by_real, false);
+                        return;
+                    }
                     let hidden_by_real =
                         sample
                             .occluder
@@ -246,13 +274,21 @@ pub fn virtual_pixels(
                         Some(by_real) => behind.sample(s.x, s.n, by_real, false),
                         None => seen.sample(s.x, s.n, sample, false),
                     };
-                })
+                });
+                for (tz, fz) in t.iter_mut().zip(&t_far) {
+                    *tz -= fz;
+                }
+                t
             }
             None => transfer.transfer_t(merged, s, block),
         };
         Some([dot(&t, l), ri.x, ri.y, ri.z])
     })
 }
+
+/// The golden ratio's fractional part: successive directions' march jitters, offset by it from
+/// the pixel's noise, spread evenly over [0, 1).
+const GOLDEN: f32 = 0.618_034;
 
 /// Pixels between the tone mapper's samples along each axis.
 const TONE_STRIDE: u32 = 16;
