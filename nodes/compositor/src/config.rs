@@ -104,20 +104,18 @@ fn one() -> f32 {
     1.0
 }
 
-/// Eq 13's tone mapper T applied to Rd and R′d.
+/// How Rd and R′d change the camera image (module [`crate::tonemap`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToneMap {
-    /// The paper's eq 13: Reinhard et al.'s global operator (ref [23]), Ls = a·R/R̄ with R̄ the
-    /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls).
+    /// Debevec's differential rendering in the fitted units: Id = Ic + ρ·(R′d − Rd), ρ = Ic/Rd
+    /// clamped to a white surface's albedo; a shadow darkens by the share of light it blocks.
     #[default]
+    #[serde(alias = "ratio")]
+    Differential,
+    /// The paper's eq 13: Reinhard et al.'s global operator (ref [23]), Ls = a·R/R̄ with R̄ the
+    /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls), Id = Ic·(1 + T(R′d) − T(Rd)).
     Reinhard,
-    /// T(R) = R: Id = Ic(1 + R′d − Rd), R in linear image units.
-    #[serde(alias = "none")]
-    Off,
-    /// Not eq 13 but classic differential rendering (Debevec 1998) with the same model:
-    /// Id = Ic·R′d/Rd, which is exact when Ic = A·Rd.
-    Ratio,
 }
 
 /// How the dominant light's shadow is rendered. The paper's SSDO path gives a virtual object
@@ -367,7 +365,7 @@ mod tests {
     #[test]
     fn objects_parse_with_every_shape_and_rotation() {
         let c = parse(
-            "compositor:\n  mode: fast\n  tone_map: none\n  objects:\n    - name: a\n      shape: { type: box, size: [0.1, 0.2, 0.3] }\n      t_world_object: { translation: [1, 2, 3], quaternion: [0, 0, 0, 1] }\n    - name: b\n      shape: { type: mesh, path: bunny.obj }\n      albedo: [0.9, 0.1, 0.1]\n      scale: 2\n",
+            "compositor:\n  mode: fast\n  tone_map: reinhard\n  objects:\n    - name: a\n      shape: { type: box, size: [0.1, 0.2, 0.3] }\n      t_world_object: { translation: [1, 2, 3], quaternion: [0, 0, 0, 1] }\n    - name: b\n      shape: { type: mesh, path: bunny.obj }\n      albedo: [0.9, 0.1, 0.1]\n      scale: 2\n",
         )
         .unwrap();
         assert_eq!(c.mode, TransferMode::Fast);
@@ -376,7 +374,7 @@ mod tests {
             parse("compositor:\n  shadows: sh\n").unwrap().shadows,
             Shadows::Sh
         );
-        assert_eq!(c.tone_map, ToneMap::Off);
+        assert_eq!(c.tone_map, ToneMap::Reinhard);
         assert_eq!(
             c.objects[0].shape,
             VirtualShape::Box {

@@ -1,7 +1,8 @@
 //! Differential rendering into the camera image (Section 5.4, eqs 13–15), in linear light: Ic is
 //! decoded from sRGB, combined, and encoded back.
 //!
-//! - Real pixels: Id = Ic·(1 + T(R′d) − T(Rd)) (eq 13, T from [`crate::tonemap`]), plus
+//! - Real pixels: Id from Rd, R′d and Ic ([`crate::tonemap`]: eq 13's Ic·(1 + T(R′d) − T(Rd))
+//!   or Ic + ρ·(R′d − Rd)), plus
 //!   Ii = ρ(x)·R′i (eqs 14–15) with ρ(x) = Ic/Rd the pixel's albedo relative to A_r
 //!   ([`crate::indirect::relative_albedo`]), since R′i is the intensity an A_r surface would get.
 //! - Virtual pixels: (A_v/A_r)·(R′d + R′i) — the intensity of a surface of albedo A_v under the
@@ -30,7 +31,7 @@ pub struct Buffers<'a> {
     pub reference_albedo: f32,
 }
 
-/// The final image Ifinal = Id + Ii and the differential buffer T(R′d) − T(Rd) (the factor − 1;
+/// The final image Ifinal = Id + Ii and the differential buffer Id/Ic − 1 (of the channels' sum;
 /// 0 on virtual pixels and where there is no surface).
 pub fn combine(b: &Buffers, tone: &ToneMapper) -> (ColorImage, Image<f32>) {
     let (w, h) = (b.color.width(), b.color.height());
@@ -54,15 +55,18 @@ pub fn combine(b: &Buffers, tone: &ToneMapper) -> (ColorImage, Image<f32>) {
                 return;
             }
             let rd = b.rd.as_slice()[i];
-            let f = tone.factor(rd, rd_prime);
-            *delta = f - 1.0;
-            if f == 1.0 && ri == Vec3::ZERO {
+            if !ToneMapper::changes(rd, rd_prime) && ri == Vec3::ZERO {
                 *out = ic;
                 return;
             }
             let linear = Vec3::from(ic.map(srgb_to_linear));
             let rho = relative_albedo(linear, rd, b.reference_albedo);
-            *out = encode(linear * f + rho * ri);
+            let id = tone.apply(linear, rho, rd, rd_prime);
+            let sum = linear.element_sum();
+            if sum > 0.0 {
+                *delta = id.element_sum() / sum - 1.0;
+            }
+            *out = encode(id + rho * ri);
         });
     (
         Image::from_vec(w, h, image).expect("sized from the camera image"),

@@ -7,12 +7,22 @@
 //! would change T(R′d) − T(Rd) on every pixel of the frame, far from the object too, and
 //! differential rendering's promise (pixels the object does not affect stay as they were) would
 //! break.
+//!
+//! The default is not eq 13 but differential rendering as Debevec (1998) defined it, in the
+//! units the light was fitted in: Id = Ic + ρ·(R′d − Rd), the light the object takes away
+//! times the pixel's albedo ρ relative to A_r — the same ρ = Ic/Rd, clamped to the albedo of a
+//! white surface, that weights the bounce light (eq 14, [`crate::indirect::relative_albedo`]).
+//! Where Ic = ρ·Rd it is Ic·R′d/Rd: a shadow that blocks 80 % of the light darkens the surface
+//! by 80 %. Eq 13's compressive T darkens it far less (by 12 % at key 0.18 on a surface at the
+//! log-average: T's slope there is a quarter of its value), so real shadows came out half as
+//! dark as the path tracer's. The clamp bounds what a pixel the model leaves nearly unlit
+//! (Rd → 0, lit in Ic by light l does not explain) can lose to what a white surface under Rd
+//! would have received, where Ic·R′d/Rd would turn it black.
 use crate::config::ToneMap;
+use glam::Vec3;
 
 /// δ of the log-average (keeps black pixels from sending it to 0).
 const DELTA: f32 = 1e-4;
-/// Rd below which the `ratio` mode leaves a pixel unchanged (no shading to scale).
-const MIN_RD: f32 = 1e-4;
 
 /// The tone mapper of one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,35 +50,35 @@ impl ToneMapper {
                 };
                 key / log_average
             }
-            ToneMap::Off | ToneMap::Ratio => 1.0,
+            ToneMap::Differential => 1.0,
         };
         Self { kind, scale }
     }
 
-    /// T(R).
+    /// Reinhard's T(R).
     #[inline]
-    pub fn map(&self, r: f32) -> f32 {
-        let r = r.max(0.0);
-        match self.kind {
-            ToneMap::Reinhard => {
-                let l = self.scale * r;
-                l / (1.0 + l)
-            }
-            ToneMap::Off | ToneMap::Ratio => r,
-        }
+    fn map(&self, r: f32) -> f32 {
+        let l = self.scale * r.max(0.0);
+        l / (1.0 + l)
     }
 
-    /// The factor Id/Ic of eq 13, 1 + T(R′d) − T(Rd) (`ratio`: R′d/Rd), never negative; exactly
-    /// 1 where R′d = Rd, and 1 where either is not finite (no surface, nothing to change).
+    /// Whether Rd → R′d changes a pixel at all: not where they are equal or either is not
+    /// finite (no surface, nothing to change).
     #[inline]
-    pub fn factor(&self, rd: f32, rd_prime: f32) -> f32 {
-        if !(rd.is_finite() && rd_prime.is_finite()) || rd == rd_prime {
-            return 1.0;
+    pub fn changes(rd: f32, rd_prime: f32) -> bool {
+        rd.is_finite() && rd_prime.is_finite() && rd != rd_prime
+    }
+
+    /// Id of a real pixel of linear colour `ic` and relative albedo `rho` (module docs), never
+    /// negative: eq 13's Ic·(1 + T(R′d) − T(Rd)), or Ic + ρ·(R′d − Rd).
+    #[inline]
+    pub fn apply(&self, ic: Vec3, rho: Vec3, rd: f32, rd_prime: f32) -> Vec3 {
+        if !Self::changes(rd, rd_prime) {
+            return ic;
         }
         match self.kind {
-            ToneMap::Ratio if rd.max(0.0) < MIN_RD => 1.0,
-            ToneMap::Ratio => (rd_prime.max(0.0) / rd).max(0.0),
-            _ => (1.0 + self.map(rd_prime) - self.map(rd)).max(0.0),
+            ToneMap::Reinhard => ic * (1.0 + self.map(rd_prime) - self.map(rd)).max(0.0),
+            ToneMap::Differential => (ic + rho * (rd_prime.max(0.0) - rd.max(0.0))).max(Vec3::ZERO),
         }
     }
 }
@@ -87,14 +97,34 @@ mod tests {
     }
 
     #[test]
-    fn factor_is_one_where_nothing_changed_and_darkens_a_shadow() {
-        for kind in [ToneMap::Reinhard, ToneMap::Off, ToneMap::Ratio] {
+    fn leaves_unchanged_pixels_and_darkens_a_shadow() {
+        let (ic, rho) = (Vec3::new(0.3, 0.2, 0.1), Vec3::new(1.0, 0.6, 0.3));
+        for kind in [ToneMap::Reinhard, ToneMap::Differential] {
             let t = ToneMapper::new(kind, 0.18, &[0.3]);
-            assert_eq!(t.factor(0.3, 0.3), 1.0);
-            assert_eq!(t.factor(f32::NAN, 0.1), 1.0);
-            let f = t.factor(0.3, 0.1);
-            assert!((0.0..1.0).contains(&f), "{kind:?}: {f}");
+            assert_eq!(t.apply(ic, rho, 0.3, 0.3), ic);
+            assert_eq!(t.apply(ic, rho, f32::NAN, 0.1), ic);
+            let id = t.apply(ic, rho, 0.3, 0.1);
+            assert!(
+                id.cmplt(ic).all() && id.cmpge(Vec3::ZERO).all(),
+                "{kind:?}: {id}"
+            );
         }
-        assert!((ToneMapper::new(ToneMap::Ratio, 0.18, &[]).factor(0.4, 0.1) - 0.25).abs() < 1e-6);
+    }
+
+    /// Differential rendering takes away what the shadow blocks: where Ic = ρ·Rd, Ic·R′d/Rd; a
+    /// pixel brighter than the model explains loses no more than a white surface would.
+    #[test]
+    fn differential_scales_by_the_light_left_and_bounds_the_loss() {
+        let t = ToneMapper::new(ToneMap::Differential, 0.18, &[]);
+        let rho = Vec3::new(0.8, 0.4, 0.2);
+        let ic = rho * 0.5;
+        let id = t.apply(ic, rho, 0.5, 0.1);
+        assert!(id.abs_diff_eq(ic * 0.2, 1e-6), "{id}");
+        // Rd = 0.01 against Ic = 0.5: ρ is clamped at 2 (A_r = 0.5), so 2·0.01 is lost, not all.
+        let id = t.apply(Vec3::splat(0.5), Vec3::splat(2.0), 0.01, 0.0);
+        assert!(id.abs_diff_eq(Vec3::splat(0.48), 1e-6), "{id}");
+        // Reinhard darkens the same 80 % shadow by far less.
+        let r = ToneMapper::new(ToneMap::Reinhard, 0.18, &[0.5]).apply(ic, rho, 0.5, 0.1);
+        assert!(r.x > 0.5 * ic.x, "{r}");
     }
 }

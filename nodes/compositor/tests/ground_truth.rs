@@ -226,7 +226,7 @@ fn the_composite_shadow_is_closer_to_the_path_traced_truth_than_a_naive_paste() 
             paste.object
         );
         for shadows in [Shadows::Sh, Shadows::Directional] {
-            for tone_map in [ToneMap::Reinhard, ToneMap::Off, ToneMap::Ratio] {
+            for tone_map in [ToneMap::Reinhard, ToneMap::Differential] {
                 let e = composite(
                     &case,
                     CompositorConfig {
