@@ -16,7 +16,7 @@
 //!   visibility: continuous      # eq 8 (K/χ) | binary
 //!   mode: full                  # full | fast (OursFast: 4×4 grid, bicubic upsampling)
 //!   indirect: true              # one-bounce indirect light Ii (eqs 10–12, 14)
-//!   tone_map: reinhard          # eq 13's T: reinhard | off (alias none) | ratio
+//!   tone_map: reinhard          # eq 13's T (reinhard) | differential (Ic + ρ·(R′d − Rd))
 //!   key: 0.18                   # Reinhard's key a (middle grey)
 //!   reference_albedo: 0.5       # the real scene's mean albedo A_r absorbed into l
 //!   shadows: directional        # sh (the paper's eq 13 path) | directional (shadow rays)
@@ -108,14 +108,14 @@ fn one() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToneMap {
-    /// Debevec's differential rendering in the fitted units: Id = Ic + ρ·(R′d − Rd), ρ = Ic/Rd
-    /// clamped to a white surface's albedo; a shadow darkens by the share of light it blocks.
-    #[default]
-    #[serde(alias = "ratio")]
-    Differential,
     /// The paper's eq 13: Reinhard et al.'s global operator (ref [23]), Ls = a·R/R̄ with R̄ the
     /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls), Id = Ic·(1 + T(R′d) − T(Rd)).
+    #[default]
     Reinhard,
+    /// Debevec's differential rendering in the fitted units: Id = Ic + ρ·(R′d − Rd), ρ = Ic/Rd
+    /// clamped to a white surface's albedo; a shadow darkens by the share of light it blocks.
+    #[serde(alias = "ratio")]
+    Differential,
 }
 
 /// How the dominant light's shadow is rendered. The paper's SSDO path gives a virtual object

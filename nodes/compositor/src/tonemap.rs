@@ -8,7 +8,7 @@
 //! differential rendering's promise (pixels the object does not affect stay as they were) would
 //! break.
 //!
-//! The default is not eq 13 but differential rendering as Debevec (1998) defined it, in the
+//! `differential` is not eq 13 but differential rendering as Debevec (1998) defined it, in the
 //! units the light was fitted in: Id = Ic + ρ·(R′d − Rd), the light the object takes away
 //! times the pixel's albedo ρ relative to A_r — the same ρ = Ic/Rd, clamped to the albedo of a
 //! white surface, that weights the bounce light (eq 14, [`crate::indirect::relative_albedo`]).
