@@ -222,7 +222,7 @@ fn block_skipping_raycast_equals_the_stepping_one() {
 /// Rays that start at the surface predicted from the previous frame's Gv (frame 12's, moved into
 /// frame 13's camera) and frame 13's depth find what rays from the near plane find — but for
 /// silhouettes and grazing surfaces, where the march's samples fall elsewhere along the ray —
-/// and are as close to the true depth; most tiles get a prediction.
+/// and are as close to the true depth; most rays get a prediction.
 #[test]
 fn predicted_starts_find_the_surface_the_near_plane_finds() {
     let volume = fused();
@@ -244,7 +244,7 @@ fn predicted_starts_find_the_surface_the_near_plane_finds() {
     let from_prediction = Raycaster.raycast_from(volume, &view, &starts);
     let agreement = depth_agreement(&from_prediction, gv);
     eprintln!(
-        "predicted tiles {:.3}, agreement {agreement:.5}",
+        "predicted rays {:.3}, agreement {agreement:.5}",
         starts.predicted_fraction()
     );
     assert!(starts.predicted_fraction() > 0.5);
