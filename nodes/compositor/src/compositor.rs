@@ -214,9 +214,9 @@ impl Compositor {
             .as_ref()
             .zip(v_real.as_ref())
             .map(|(sun, vr)| directional::direct_terms(g_prime, &zone, sun, vr));
-        let direct_rd = direct.as_ref().map(|d| d.map(|x| x[0]));
-        let direct_prime = direct.as_ref().map(|d| d.map(|x| x[1]));
-        let rd = shading::finish(&real_px.map(|x| x[0]), direct_rd.as_ref());
+        let direct_rd = direct.as_ref().map(|d| d.par_map(|x| x[0]));
+        let direct_prime = direct.as_ref().map(|d| d.par_map(|x| x[1]));
+        let rd = shading::finish(&real_px.par_map(|x| x[0]), direct_rd.as_ref());
         // Behind a virtual object G′ shows no real surface; Gr does (the table under a sphere).
         let real_gr = self.transfer.occluders(&input.gr, &[]);
         let gr_from_view = [world_from_view[0]];
@@ -250,7 +250,7 @@ impl Compositor {
         // On a real pixel a virtual object only takes light away (its bounce is R′i): where l
         // is negative in the directions it blocks (SH ringing beside a strong light),
         // (T′ − T)·l would brighten the surface, so R′d stays at most Rd.
-        let rd_prime_sh = Image::from_fn(color.width(), color.height(), |u, v| {
+        let rd_prime_sh = Image::par_from_fn(color.width(), color.height(), |u, v| {
             let (a, b) = (real_px.get(u, v), virtual_px.get(u, v));
             if *labels[0].get(u, v) == REAL {
                 a[0] + a[1].min(0.0)
@@ -258,7 +258,7 @@ impl Compositor {
                 b[0]
             }
         });
-        let ri_prime = Image::from_fn(color.width(), color.height(), |u, v| {
+        let ri_prime = Image::par_from_fn(color.width(), color.height(), |u, v| {
             let x = if *labels[0].get(u, v) == REAL {
                 &real_px.get(u, v)[2..5]
             } else {

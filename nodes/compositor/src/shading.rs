@@ -86,7 +86,7 @@ fn dot(t: &ShCoeffs, l: &ShCoeffs) -> f32 {
 /// Per-pixel class of `buffer` for the fast mode's joint upsampling: `labels` where given
 /// (virtual objects), [`REAL`] on other surfaces, [`NO_SURFACE`] where there is none.
 pub fn classes(buffer: &GBuffer, labels: Option<&Image<u16>>) -> Image<u16> {
-    Image::from_fn(buffer.depth.width(), buffer.depth.height(), |u, v| {
+    Image::par_from_fn(buffer.depth.width(), buffer.depth.height(), |u, v| {
         let (z, n) = (*buffer.depth.get(u, v), *buffer.normals.get(u, v));
         if !(z.is_finite() && z > 0.0 && n.is_finite()) {
             NO_SURFACE
@@ -128,7 +128,7 @@ pub fn zone(
 
 /// `class` with the pixels of the other kind (virtual when `real`, real otherwise) removed.
 pub fn only(class: &Image<u16>, real: bool) -> Image<u16> {
-    class.map(|&c| {
+    class.par_map(|&c| {
         if c == NO_SURFACE || (c == REAL) == real {
             c
         } else {
@@ -330,8 +330,8 @@ pub fn tone_samples(
 /// max(0, sh + direct) per pixel (`direct` absent: max(0, sh)); NaN stays NaN.
 pub fn finish(sh: &Image<f32>, direct: Option<&Image<f32>>) -> Image<f32> {
     match direct {
-        None => sh.map(|&r| if r.is_nan() { r } else { r.max(0.0) }),
-        Some(d) => Image::from_fn(sh.width(), sh.height(), |u, v| {
+        None => sh.par_map(|&r| if r.is_nan() { r } else { r.max(0.0) }),
+        Some(d) => Image::par_from_fn(sh.width(), sh.height(), |u, v| {
             let (a, b) = (*sh.get(u, v), *d.get(u, v));
             if a.is_nan() {
                 a

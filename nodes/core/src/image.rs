@@ -124,6 +124,33 @@ impl<T> Image<T> {
 }
 
 impl<T: Send> Image<T> {
+    /// [`Image::from_fn`] with rows in parallel (rayon): a per-pixel pass of a stage's CPU
+    /// kernel whose `f` reads other images and keeps no state between pixels. Single-threaded
+    /// passes over a 640×480 frame left one of two cores idle for a few milliseconds each.
+    pub fn par_from_fn(width: u32, height: u32, f: impl Fn(u32, u32) -> T + Sync) -> Self {
+        let rows: Vec<Vec<T>> = (0..height)
+            .into_par_iter()
+            .map(|v| (0..width).map(|u| f(u, v)).collect())
+            .collect();
+        Self {
+            width,
+            height,
+            data: rows.into_iter().flatten().collect(),
+        }
+    }
+
+    /// [`Image::map`] over the pixels in parallel (rayon).
+    pub fn par_map<U: Send>(&self, f: impl Fn(&T) -> U + Sync) -> Image<U>
+    where
+        T: Sync,
+    {
+        Image {
+            width: self.width,
+            height: self.height,
+            data: self.data.par_iter().map(&f).collect(),
+        }
+    }
+
     /// Calls `f(u, v, &mut pixel)` for every pixel, rows in parallel (rayon): the per-pixel loop
     /// of the stages' CPU kernels, written once.
     pub fn par_update(&mut self, f: impl Fn(u32, u32, &mut T) + Sync) {
@@ -232,6 +259,16 @@ mod tests {
         }
         let mut empty: Image<u8> = Image::filled(0, 3, 0);
         empty.par_update(|_, _, _| unreachable!());
+    }
+
+    #[test]
+    fn parallel_constructors_agree_with_the_serial_ones() {
+        let f = |u: u32, v: u32| u * 1000 + v;
+        let serial = Image::from_fn(37, 23, f);
+        let parallel = Image::par_from_fn(37, 23, f);
+        assert_eq!(parallel, serial);
+        assert_eq!(parallel.par_map(|x| x + 1), serial.map(|x| x + 1));
+        assert!(Image::par_from_fn(0, 4, f).is_empty());
     }
 
     #[test]

@@ -63,13 +63,13 @@ impl IntensityPyramid {
 
 /// Rec. 601 luma of the sRGB values ([`arlight_core::image::luma`]), 0–1.
 fn luma(color: &ColorImage) -> Image<f32> {
-    color.map(|&rgb| arlight_core::image::luma(rgb) / 255.0)
+    color.par_map(|&rgb| arlight_core::image::luma(rgb) / 255.0)
 }
 
 /// The 2×2 mean (the last row or column of an odd size is dropped, as `half_size` does).
 fn half_intensity(i: &Image<f32>) -> Image<f32> {
     let (w, h) = ((i.width() / 2).max(1), (i.height() / 2).max(1));
-    Image::from_fn(w, h, |u, v| {
+    Image::par_from_fn(w, h, |u, v| {
         let at = |du, dv| {
             i.get_checked((2 * u + du) as i64, (2 * v + dv) as i64)
                 .copied()
@@ -83,7 +83,7 @@ impl IntensityFrame {
     /// The frame of an intensity image (0–1) with its central-difference gradient.
     pub fn from_intensity(intensity: Image<f32>) -> Self {
         let (w, h) = (intensity.width(), intensity.height());
-        let gradient = Image::from_fn(w, h, |u, v| {
+        let gradient = Image::par_from_fn(w, h, |u, v| {
             if u == 0 || v == 0 || u + 1 >= w || v + 1 >= h {
                 return Vec2::ZERO;
             }

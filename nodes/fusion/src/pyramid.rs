@@ -46,7 +46,7 @@ impl DepthPyramid {
         range: &DepthRange,
     ) -> Self {
         let _span = info_span!("depth_pyramid").entered();
-        let clipped = depth.map(|&z| if usable(z, range) { z } else { f32::NAN });
+        let clipped = depth.par_map(|&z| if usable(z, range) { z } else { f32::NAN });
         let max_step = 3.0 * bilateral.sigma_depth;
         let mut current = bilateral_filter(&clipped, bilateral);
         let mut levels = Vec::with_capacity(LEVELS);
@@ -199,7 +199,7 @@ impl RangeKernel {
 /// Matches [`Intrinsics::downsampled`]'s pixel-centre convention.
 pub fn half_size(depth: &DepthImage, max_step: f32) -> DepthImage {
     let (w, h) = ((depth.width() / 2).max(1), (depth.height() / 2).max(1));
-    Image::from_fn(w, h, |u, v| {
+    Image::par_from_fn(w, h, |u, v| {
         let block = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(du, dv)| {
             depth
                 .get_checked((2 * u + du) as i64, (2 * v + dv) as i64)
@@ -228,7 +228,7 @@ pub fn points_and_normals(
     max_step: f32,
 ) -> (Image<Vec3>, Image<Vec3>) {
     let nan = Vec3::splat(f32::NAN);
-    let points = Image::from_fn(depth.width(), depth.height(), |u, v| {
+    let points = Image::par_from_fn(depth.width(), depth.height(), |u, v| {
         let z = *depth.get(u, v);
         if z.is_finite() {
             intrinsics.unproject(u as f32, v as f32, z)
@@ -236,7 +236,7 @@ pub fn points_and_normals(
             nan
         }
     });
-    let normals = Image::from_fn(depth.width(), depth.height(), |u, v| {
+    let normals = Image::par_from_fn(depth.width(), depth.height(), |u, v| {
         let c = *points.get(u, v);
         let at = |du: i64, dv: i64| {
             points

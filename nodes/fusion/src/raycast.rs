@@ -294,11 +294,11 @@ impl Raycaster {
             view: view.view.clone(),
             projection: view.projection,
             t_world_view: view.t_world_view,
-            depth: Image::from_fn(width, height, |u, v| at(u, v).map_or(f32::NAN, |h| h.depth)),
-            normals: Image::from_fn(width, height, |u, v| {
+            depth: Image::par_from_fn(width, height, |u, v| at(u, v).map_or(f32::NAN, |h| h.depth)),
+            normals: Image::par_from_fn(width, height, |u, v| {
                 at(u, v).map_or(nan, |h| rotate_to_view * h.normal_world)
             }),
-            weights: Some(Image::from_fn(width, height, |u, v| {
+            weights: Some(Image::par_from_fn(width, height, |u, v| {
                 at(u, v).map_or(0.0, |h| h.weight)
             })),
             color: None,
