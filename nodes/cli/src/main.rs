@@ -19,6 +19,21 @@ mod topic_cmd;
 
 use clap::{Parser, Subcommand};
 
+/// Frame-sized buffers from the heap, not from mmap: every frame allocates and frees a few
+/// dozen 1–4 MB images, which glibc by default maps for each allocation, unmaps when freed and
+/// faults in again page by page on the next frame — a few percent of a frame's CPU time spent
+/// in the kernel. Above the threshold (64 MiB: the volume's planes) allocations are still
+/// mapped; freed heap memory is trimmed only past 256 MiB.
+fn keep_frame_buffers() {
+    #[cfg(target_env = "gnu")]
+    // SAFETY: mallopt only changes glibc's allocation policy; called first in main, before
+    // any thread exists. A refused option leaves the default policy.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "arlight",
@@ -67,6 +82,7 @@ fn main() -> std::process::ExitCode {
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
     use tracing_subscriber::Layer;
+    keep_frame_buffers();
     let cli = Cli::parse();
     // The bench's timer sees every span of arlight's crates, whatever ARLIGHT_LOG prints.
     let clock = matches!(cli.command, Command::Bench(_)).then(arlight_pipeline::SpanClock::new);
