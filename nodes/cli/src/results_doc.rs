@@ -55,8 +55,9 @@ fn command_line() -> String {
     words.join(" ")
 }
 
-/// The checkout's commit, `+changes` when tracked files differ from it; "unknown commit" outside
-/// a git checkout.
+/// The checkout's commit, `+changes` when tracked files differ from it — other than the
+/// results files themselves, which one report command leaves changed for the next; "unknown
+/// commit" outside a git checkout.
 fn commit() -> String {
     let root = crate::demo::root();
     let git = |args: &[&str]| {
@@ -70,7 +71,14 @@ fn commit() -> String {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
     };
     match git(&["rev-parse", "--short", "HEAD"]) {
-        Some(hash) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
+        Some(hash) => match git(&[
+            "status",
+            "--porcelain",
+            "--untracked-files=no",
+            "--",
+            ".",
+            ":(exclude,glob)**/results.md",
+        ]) {
             Some(s) if !s.is_empty() => format!("{hash}+changes"),
             _ => hash,
         },
