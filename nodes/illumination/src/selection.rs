@@ -27,6 +27,7 @@ use crate::transfer::TransferMode;
 use arlight_core::sh::fibonacci_sphere;
 use arlight_core::{GBuffer, Intrinsics, PixelSource};
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// One row of the fit: a cell of the transfer grid, its intensities ([`CHANNELS`] order) and its
 /// least-squares weight (mean 1 over a frame's rows when balanced).
@@ -63,8 +64,11 @@ pub fn select_samples(
     let min_cos = config.max_view_angle_deg.to_radians().cos();
     let bins = fibonacci_sphere(NORMAL_BINS);
     let mut by_normal: Vec<Vec<Sample>> = vec![Vec::new(); NORMAL_BINS];
-    let candidates = (0..gh)
-        .flat_map(|j| (0..gw).map(move |i| (i, j)))
+    // Rows in parallel (collected in row order, so the selection does not depend on the
+    // schedule): at full size the candidates are every pixel, and each is binned by normal.
+    let candidates: Vec<(usize, Sample)> = (0..gh)
+        .into_par_iter()
+        .flat_map_iter(|j| (0..gw).map(move |i| (i, j)))
         .filter_map(|(i, j)| {
             let (u, v) = mode.grid_pixel(i, j, w, h);
             let source = gr.source.as_ref().map(|s| *s.get(u, v));
@@ -92,7 +96,8 @@ pub fn select_samples(
                 };
                 (nearest(&bins, *gr.normals.get(u, v)), sample)
             })
-        });
+        })
+        .collect();
     for (bin, sample) in candidates {
         by_normal[bin].push(sample);
     }
