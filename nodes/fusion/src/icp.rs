@@ -162,6 +162,10 @@ impl IcpTracker {
         let mut outcome = IcpOutcome::Converged;
         let mut final_step = 0.0;
         let mut degenerate_directions = 0;
+        // The full-size pairs of the pose the last step started from, when that step was below
+        // CONVERGED_STEP: it moved the pose by microns, so they are the final pose's pairs and
+        // the closing association pass is not needed.
+        let mut settled: Option<NormalEquations> = None;
         'levels: for level in (0..LEVELS).rev() {
             // With colour, the level's reference points, which do not move with the pose; the
             // term is there (and adds nothing) even where they cannot be had.
@@ -197,6 +201,7 @@ impl IcpTracker {
                 t_model_camera = Se3::new(DQuat::from_scaled_axis(omega), tau) * t_model_camera;
                 final_step = omega.length() + tau.length();
                 if final_step < CONVERGED_STEP {
+                    settled = (level == 0).then_some(eq);
                     break;
                 }
             }
@@ -208,7 +213,10 @@ impl IcpTracker {
                 outcome = IcpOutcome::Degenerate;
             }
         }
-        let last = self.associate(frame.level(0), model, &t_model_camera);
+        let last = match settled.filter(|_| outcome != IcpOutcome::TooFewPairs) {
+            Some(eq) => eq,
+            None => self.associate(frame.level(0), model, &t_model_camera),
+        };
         let valid = frame.valid_pixels().max(1);
         IcpResult {
             outcome,
