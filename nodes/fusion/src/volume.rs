@@ -122,6 +122,9 @@ pub(crate) type BlockMut<'a> = ((&'a mut [f32], &'a mut [f32]), &'a mut bool);
 #[derive(Debug, Clone)]
 pub struct TsdfVolume {
     geometry: VolumeGeometry,
+    /// 1 / voxel_size: the raycaster's samples form a chain of dependent steps, and a multiply
+    /// is a third of a divide's latency on that chain.
+    voxels_per_metre: f32,
     tsdf: Vec<f32>,
     weight: Vec<f32>,
     /// Per block: whether any frame's truncation band reached it. No trilinear sample exists in
@@ -143,6 +146,7 @@ impl TsdfVolume {
                 truncation: config.truncation_voxels * voxel_size,
                 max_weight: config.max_weight,
             },
+            voxels_per_metre: 1.0 / voxel_size,
             tsdf: vec![1.0; n * n * n],
             weight: vec![0.0; n * n * n],
             observed_blocks: vec![false; n * n * n / BLOCK_VOXELS],
@@ -233,7 +237,7 @@ impl TsdfVolume {
     #[inline]
     fn cell(&self, p: Vec3, margin: u32) -> Option<(UVec3, [f32; 8])> {
         let g = &self.geometry;
-        let c = (p - g.origin) / g.voxel_size - 0.5;
+        let c = (p - g.origin) * self.voxels_per_metre - 0.5;
         let margin = margin as f32;
         let (lo, hi) = (margin, g.resolution as f32 - 1.0 - margin);
         if !(c.cmpge(Vec3::splat(lo)) & c.cmplt(Vec3::splat(hi))).all() {
