@@ -280,10 +280,14 @@ impl Raycaster {
                 for u0 in (0..w).step_by(TILE) {
                     for (dv, row) in rows.chunks_mut(w).enumerate() {
                         let v = band * TILE + dv;
-                        for (u, hit) in row.iter_mut().enumerate().skip(u0).take(TILE) {
-                            let start = starts.map_or(0.0, |s| s.at(u, v));
-                            let ray = (u as f32, v as f32, start);
-                            *hit = march(volume, view, &to_world, empty_space, ray);
+                        let tile_row = &mut row[u0..(u0 + TILE).min(w)];
+                        for (i, hits) in tile_row.chunks_mut(LOCKSTEP).enumerate() {
+                            let u = u0 + i * LOCKSTEP;
+                            let ray = |l: usize| {
+                                let start = starts.map_or(0.0, |s| s.at(u + l, v));
+                                ((u + l) as f32, v as f32, start)
+                            };
+                            march_lockstep(volume, view, &to_world, empty_space, ray, hits);
                         }
                     }
                 }
@@ -315,69 +319,140 @@ fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
     (t0 <= t1).then_some((t0, t1))
 }
 
-/// Marches pixel (u, v)'s ray from depth `start` on (see the module docs).
-fn march(
+/// Rays marched side by side by one thread, a step of each in turn.
+const LOCKSTEP: usize = 4;
+
+/// Marches the rays `ray(0..hits.len())` ((u, v, start) each) into `hits`, a step of each in
+/// turn. A ray's steps form a chain — each step's length is the sample it just read — whose
+/// latency, not the core's throughput, sets its time; the chains of different rays are
+/// independent, so the core overlaps them.
+fn march_lockstep(
     volume: &TsdfVolume,
     view: &RaycastView,
     to_world: &Affine3A,
     empty_space: EmptySpace,
-    (u, v, start): (f32, f32, f32),
-) -> Option<Hit> {
-    let o_view = view.projection.unproject(u, v, 0.0);
-    let d_view = view.projection.unproject(u, v, 1.0) - o_view;
-    let (o, d) = (
-        to_world.transform_point3(o_view),
-        to_world.transform_vector3(d_view),
-    );
-    let (lo, hi) = volume.bounds();
-    let (t0, t1) = clip_to_box(o, d, lo, hi)?;
-    let (mut t, t_end) = (t0.max(view.near).max(start), t1.min(view.far));
-    // World distance per unit of t.
-    let scale = d.length();
-    let mu = volume.truncation() / scale;
-    let min_step = 0.5 * volume.voxel_size() / scale;
-    let mut previous: Option<(f32, f32)> = None;
-    let mut last_unobserved: Option<f32> = None;
-    while t <= t_end {
-        match volume.sample(o + d * t) {
+    ray: impl Fn(usize) -> (f32, f32, f32),
+    hits: &mut [Option<Hit>],
+) {
+    let mut rays: [Option<Ray>; LOCKSTEP] = std::array::from_fn(|l| {
+        (l < hits.len())
+            .then(|| Ray::new(volume, view, to_world, ray(l)))
+            .flatten()
+    });
+    for hit in hits.iter_mut() {
+        *hit = None;
+    }
+    loop {
+        let mut marching = false;
+        for (ray, hit) in rays.iter_mut().zip(hits.iter_mut()) {
+            let Some(r) = ray else { continue };
+            match r.step(volume, empty_space) {
+                Some(found) => {
+                    *hit = found;
+                    *ray = None;
+                }
+                None => marching = true,
+            }
+        }
+        if !marching {
+            return;
+        }
+    }
+}
+
+/// One pixel's ray `o + t·d` (module docs) between its marching steps.
+#[derive(Debug, Clone, Copy)]
+struct Ray {
+    o: Vec3,
+    d: Vec3,
+    t: f32,
+    t_end: f32,
+    /// µ and half a voxel in units of t.
+    mu: f32,
+    min_step: f32,
+    /// The last positive sample (t₊, F₊) since the ray left unobserved space.
+    previous: Option<(f32, f32)>,
+    /// The last t at which the ray was in unobserved space.
+    last_unobserved: Option<f32>,
+}
+
+impl Ray {
+    /// Pixel (u, v)'s ray from depth `start` on; `None` when it misses the workspace.
+    fn new(
+        volume: &TsdfVolume,
+        view: &RaycastView,
+        to_world: &Affine3A,
+        (u, v, start): (f32, f32, f32),
+    ) -> Option<Self> {
+        let o_view = view.projection.unproject(u, v, 0.0);
+        let d_view = view.projection.unproject(u, v, 1.0) - o_view;
+        let (o, d) = (
+            to_world.transform_point3(o_view),
+            to_world.transform_vector3(d_view),
+        );
+        let (lo, hi) = volume.bounds();
+        let (t0, t1) = clip_to_box(o, d, lo, hi)?;
+        // World distance per unit of t.
+        let scale = d.length();
+        Some(Self {
+            o,
+            d,
+            t: t0.max(view.near).max(start),
+            t_end: t1.min(view.far),
+            mu: volume.truncation() / scale,
+            min_step: 0.5 * volume.voxel_size() / scale,
+            previous: None,
+            last_unobserved: None,
+        })
+    }
+
+    /// One step of the march; `Some` with the ray's result when it has ended.
+    #[inline]
+    fn step(&mut self, volume: &TsdfVolume, empty_space: EmptySpace) -> Option<Option<Hit>> {
+        let (o, d, min_step) = (self.o, self.d, self.min_step);
+        if self.t > self.t_end {
+            return Some(None);
+        }
+        match volume.sample(o + d * self.t) {
             None => {
-                if let Some(last) = previous.take() {
+                if let Some(last) = self.previous.take() {
                     // The F·µ step left the observed band: the surface may lie in between.
-                    match fine_search(volume, o, d, last, t, min_step) {
-                        Ok(hit) => return hit,
-                        Err(resume) => t = resume,
+                    match fine_search(volume, o, d, last, self.t, min_step) {
+                        Ok(hit) => return Some(hit),
+                        Err(resume) => self.t = resume,
                     }
                 }
-                last_unobserved = Some(t);
-                if volume.block_observed(o + d * t) {
-                    t += min_step;
+                self.last_unobserved = Some(self.t);
+                if volume.block_observed(o + d * self.t) {
+                    self.t += min_step;
                 } else if empty_space == EmptySpace::StepTruncation {
-                    t += mu;
+                    self.t += self.mu;
                 } else {
                     // The µ steps the reference would take up to the next observed block, without
                     // its samples (all unobserved): the same samples follow, bit for bit.
-                    let entry = next_observed_block(volume, o, d, t, t_end)?;
-                    t += mu;
-                    while t < entry {
-                        last_unobserved = Some(t);
-                        t += mu;
+                    let Some(entry) = next_observed_block(volume, o, d, self.t, self.t_end) else {
+                        return Some(None);
+                    };
+                    self.t += self.mu;
+                    while self.t < entry {
+                        self.last_unobserved = Some(self.t);
+                        self.t += self.mu;
                     }
                 }
+                None
             }
-            Some(s) if s.tsdf < 0.0 => {
-                return match (previous, last_unobserved) {
-                    (Some(last), _) => refine(volume, o, d, last, (t, s.tsdf)),
-                    (None, Some(tu)) => observed_boundary(volume, o, d, tu, t, min_step),
-                    (None, None) => None,
-                };
-            }
+            Some(s) if s.tsdf < 0.0 => Some(match (self.previous, self.last_unobserved) {
+                (Some(last), _) => refine(volume, o, d, last, (self.t, s.tsdf)),
+                (None, Some(tu)) => observed_boundary(volume, o, d, tu, self.t, min_step),
+                (None, None) => None,
+            }),
             Some(s) => {
-                previous = Some((t, s.tsdf));
-                t += (s.tsdf * mu).max(min_step);
+                self.previous = Some((self.t, s.tsdf));
+                self.t += (s.tsdf * self.mu).max(min_step);
+                None
             }
         }
     }
-    None
 }
 
 /// A ray that goes from unobserved space straight into negative F meets a surface whose free side
