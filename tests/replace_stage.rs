@@ -98,8 +98,20 @@ fn illumination_alone_on_a_recorded_bag_gives_the_live_estimates() {
     unsafe { libc::kill(recorder.id() as i32, libc::SIGINT) };
     assert!(recorder.wait().unwrap().success(), "recorder exit");
 
-    // Only an illumination node, in another namespace, fed by the bag.
+    // Only an illumination node, in another namespace, fed by the bag. Its estimates keep a
+    // history of 5 for late joiners: the replay starts once this observer has discovered the
+    // node's light publisher, or the first frames' estimates could be gone before it matched.
     let _alone = start_node(&again, &["node", "illumination", "--ros-args"]);
+    let light_topic = format!("/{again}/illumination/light");
+    spin_until(
+        &mut [],
+        Duration::from_secs(60),
+        "the replaying illumination node's light publisher",
+        || {
+            n.get_publishers_info_by_topic(&light_topic, false)
+                .is_ok_and(|p| !p.is_empty())
+        },
+    );
     let remap = |from: &str| format!("{from}:={}", from.replace(&live, &again));
     let replay = Command::new(env!("CARGO_BIN_EXE_arlight"))
         .args([
