@@ -127,16 +127,13 @@ impl<T: Send> Image<T> {
     /// [`Image::from_fn`] with rows in parallel (rayon): a per-pixel pass of a stage's CPU
     /// kernel whose `f` reads other images and keeps no state between pixels. Single-threaded
     /// passes over a 640×480 frame left one of two cores idle for a few milliseconds each.
-    pub fn par_from_fn(width: u32, height: u32, f: impl Fn(u32, u32) -> T + Sync) -> Self {
-        let rows: Vec<Vec<T>> = (0..height)
-            .into_par_iter()
-            .map(|v| (0..width).map(|u| f(u, v)).collect())
-            .collect();
-        Self {
-            width,
-            height,
-            data: rows.into_iter().flatten().collect(),
-        }
+    pub fn par_from_fn(width: u32, height: u32, f: impl Fn(u32, u32) -> T + Sync) -> Self
+    where
+        T: Clone + Default,
+    {
+        let mut image = Self::filled(width, height, T::default());
+        image.par_update(|u, v, x| *x = f(u, v));
+        image
     }
 
     /// [`Image::map`] over the pixels in parallel (rayon).
