@@ -13,6 +13,7 @@
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view;
 //!   `traverse`, its empty-space skipping over the block grid.
+//! - [`ray_starts`]: [`RayStarts`], where Gv's rays start: just before the predicted surface.
 //! - [`light_feedback`]: [`LightFeedback`], which light estimate places the light view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
 //! - [`config`]: the `fusion` parameter section; [`error`]: why a frame was rejected.
@@ -29,6 +30,7 @@ pub mod integrate;
 pub mod light_feedback;
 pub mod photometric;
 pub mod pyramid;
+pub mod ray_starts;
 pub mod raycast;
 pub mod tracking;
 mod traverse;

@@ -21,17 +21,12 @@
 //! unobserved space meets a surface whose free side no camera saw ([`observed_boundary`]).
 //!
 //! **Starting at the predicted surface** ([`RayStarts`], [`Raycaster::raycast_from`]): Gv's rays
-//! need not march from the near plane through the free space in front of the camera.
-//! KinectFusion predicts the surface from the previous frame's raycast; here the previous Gv,
-//! moved into this frame's camera, and this frame's own measurement (just integrated) predict a
-//! depth per pixel, and each ray starts at the nearest prediction within [`RayStarts::REACH`]
-//! pixels of it, less a margin of three truncation distances. A ray with no prediction that near
-//! starts where its 8×8 tile does: at the nearest prediction over the tile and its neighbours,
-//! less the margin. Tiles on the image border (new content enters there) and tiles without a
-//! prediction start at the near plane.
+//! need not march from the near plane; module [`crate::ray_starts`] says where they start.
+pub use crate::ray_starts::RayStarts;
+use crate::ray_starts::TILE;
 use crate::traverse::next_observed_block;
 use crate::volume::TsdfVolume;
-use arlight_core::{DepthImage, GBuffer, Image, Intrinsics, Projection, Se3};
+use arlight_core::{GBuffer, Image, Projection, Se3};
 use glam::{Affine3A, Vec3};
 use rayon::prelude::*;
 use tracing::info_span;
@@ -70,160 +65,6 @@ pub enum EmptySpace {
     StepTruncation,
 }
 
-/// Edge of the pixel tiles rays are marched in.
-const TILE: usize = 8;
-
-/// Per pixel of a perspective view (row-major), the depth along the view axis where its ray
-/// starts marching; 0 (the near plane) where nothing is predicted (module docs).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RayStarts {
-    intrinsics: Intrinsics,
-    depth: Vec<f32>,
-}
-
-impl RayStarts {
-    /// Truncation distances µ between the nearest predicted depth and a ray's start: the
-    /// fused surface lies within µ of the measurements, and the previous frame's one moved by
-    /// this frame's tracking error, far less than 2µ.
-    pub const MARGIN_MU: f32 = 3.0;
-    /// Pixels around a ray whose predictions it starts before: the previous Gv moved into this
-    /// camera leaves one-pixel gaps between the pixels it lands on, and a ray beside a
-    /// silhouette may meet the nearer surface.
-    pub const REACH: usize = 2;
-
-    /// The starts of camera `k` at `t_world_camera` from `previous` (the last Gv, any pose;
-    /// `None` when it is not a perspective buffer of `k`'s size) and `depth` (this frame's Dc,
-    /// already integrated), µ = `truncation` metres.
-    pub fn predict(
-        k: Intrinsics,
-        t_world_camera: &Se3,
-        previous: &GBuffer,
-        depth: &DepthImage,
-        truncation: f32,
-    ) -> Option<Self> {
-        let Projection::Perspective(kp) = previous.projection else {
-            return None;
-        };
-        let (w, h) = (k.width as usize, k.height as usize);
-        if (kp.width, kp.height) != (k.width, k.height)
-            || (depth.width(), depth.height()) != (k.width, k.height)
-        {
-            return None;
-        }
-        // The nearest predicted depth per pixel: Dc's, and the previous Gv's points moved into
-        // this camera, each on the pixel it lands on.
-        let mut nearest: Vec<f32> = depth
-            .as_slice()
-            .iter()
-            .map(|&z| if z.is_finite() { z } else { f32::INFINITY })
-            .collect();
-        let t_camera_previous = (t_world_camera.inverse() * previous.t_world_view).to_affine();
-        for (i, &z) in previous.depth.as_slice().iter().enumerate() {
-            if z.is_finite() {
-                let (u, v) = ((i % w) as f32, (i / w) as f32);
-                let p = t_camera_previous.transform_point3(kp.unproject(u, v, z));
-                if let Some(uv) = k.project(p) {
-                    let (u, v) = (uv.x.round(), uv.y.round());
-                    if p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32 {
-                        let at = &mut nearest[v as usize * w + u as usize];
-                        *at = at.min(p.z);
-                    }
-                }
-            }
-        }
-        let margin = Self::MARGIN_MU * truncation;
-        let tiles = tile_starts(&nearest, w, h, margin);
-        let tiles_x = w.div_ceil(TILE);
-        let mut depth = min_filter(&nearest, w, h, Self::REACH);
-        depth.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-            let tiles = &tiles[v / TILE * tiles_x..];
-            for (u, z) in row.iter_mut().enumerate() {
-                let tile = tiles[u / TILE];
-                *z = if tile > 0.0 && z.is_finite() {
-                    (*z - margin).max(tile)
-                } else {
-                    tile
-                };
-            }
-        });
-        Some(Self {
-            intrinsics: k,
-            depth,
-        })
-    }
-
-    /// The start of pixel (u, v)'s ray.
-    #[inline]
-    fn at(&self, u: usize, v: usize) -> f32 {
-        self.depth[v * self.intrinsics.width as usize + u]
-    }
-
-    /// Fraction of the rays that start beyond the near plane.
-    pub fn predicted_fraction(&self) -> f32 {
-        let n = self.depth.iter().filter(|&&z| z > 0.0).count();
-        n as f32 / self.depth.len().max(1) as f32
-    }
-}
-
-/// Per 8×8 tile (row-major, the last row and column of tiles may be partial) of a `w × h`
-/// image of `nearest` predicted depths (∞ = none): the nearest over the tile and its neighbours
-/// less `margin` (at least 0), where the tile has a prediction and is not on the image border;
-/// 0 elsewhere.
-fn tile_starts(nearest: &[f32], w: usize, h: usize, margin: f32) -> Vec<f32> {
-    let (tiles_x, tiles_y) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let mut tile_nearest = vec![f32::INFINITY; tiles_x * tiles_y];
-    for (v, row) in nearest.chunks(w).enumerate() {
-        let tiles = &mut tile_nearest[v / TILE * tiles_x..];
-        for (tile, zs) in tiles.iter_mut().zip(row.chunks(TILE)) {
-            *tile = zs.iter().copied().fold(*tile, f32::min);
-        }
-    }
-    let start = |tx: usize, ty: usize| -> f32 {
-        if tx == 0 || ty == 0 || tx + 1 >= tiles_x || ty + 1 >= tiles_y {
-            return 0.0;
-        }
-        if !tile_nearest[ty * tiles_x + tx].is_finite() {
-            return 0.0;
-        }
-        let mut z = f32::INFINITY;
-        for ny in ty - 1..=ty + 1 {
-            for nx in tx - 1..=tx + 1 {
-                z = z.min(tile_nearest[ny * tiles_x + nx]);
-            }
-        }
-        (z - margin).max(0.0)
-    };
-    (0..tiles_x * tiles_y)
-        .map(|i| start(i % tiles_x, i / tiles_x))
-        .collect()
-}
-
-/// The minimum of `values` (a `w × h` image) over each pixel's (2·`reach` + 1)² neighbourhood,
-/// clipped at the border; separable, a row pass then a column pass.
-fn min_filter(values: &[f32], w: usize, h: usize, reach: usize) -> Vec<f32> {
-    let window = |len: usize, i: usize| i.saturating_sub(reach)..(i + reach + 1).min(len);
-    let mut rows = vec![f32::INFINITY; w * h];
-    rows.par_chunks_mut(w)
-        .zip(values.par_chunks(w))
-        .for_each(|(out, row)| {
-            for (u, m) in out.iter_mut().enumerate() {
-                *m = row[window(w, u)]
-                    .iter()
-                    .copied()
-                    .fold(f32::INFINITY, f32::min);
-            }
-        });
-    let mut out = vec![f32::INFINITY; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(v, out)| {
-        for y in window(h, v) {
-            for (m, &r) in out.iter_mut().zip(&rows[y * w..(y + 1) * w]) {
-                *m = m.min(r);
-            }
-        }
-    });
-    out
-}
-
 /// Raycasts [`TsdfVolume`]s into G-buffers.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Raycaster;
@@ -254,7 +95,7 @@ impl Raycaster {
         view: &RaycastView,
         starts: &RayStarts,
     ) -> GBuffer {
-        let fits = view.projection == Projection::Perspective(starts.intrinsics);
+        let fits = view.projection == Projection::Perspective(starts.intrinsics());
         self.raycast_tiles(volume, view, EmptySpace::SkipBlocks, fits.then_some(starts))
     }
 
