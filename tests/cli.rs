@@ -191,3 +191,64 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
         "{report}"
     );
 }
+
+/// `arlight bench --graph` on a tiny run (4 frames, one warm-up, a 64³ volume): the same frames
+/// go through the five launched nodes, and bench.json says what a subscriber at the end saw —
+/// throughput beside the one-process FPS of the same run, the camera → AR frame latency, and
+/// every node's CPU time and memory.
+#[test]
+fn bench_graph_measures_the_launched_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    // Its own DDS domain: the graph's topics are not namespaced.
+    let domain = (48 + std::process::id() % 40 + 1).to_string();
+    let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .env("ARLIGHT_ROOT", root)
+        .env("ROS_DOMAIN_ID", &domain)
+        .args(["bench", "--graph", "--mode", "fast", "--frames", "4"])
+        .args(["--spp", "1", "--set", "fusion.volume.resolution=64"])
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("run arlight");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("| graph / one-process |"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
+            .unwrap();
+    let graph = &json["graph"];
+    assert_eq!(graph["frames"], 3, "{json}");
+    assert!(graph["fps"].as_f64().unwrap() > 0.0, "{json}");
+    assert!(
+        graph["one_process_fps"].as_f64() == json["fps"].as_f64(),
+        "{json}"
+    );
+    let latency = json["latency_ms_median"].as_f64().unwrap();
+    assert!(
+        latency > 0.0 && latency <= graph["latency_ms_p90"].as_f64().unwrap(),
+        "{json}"
+    );
+    let nodes = graph["nodes"].as_object().unwrap();
+    let cpu = |name: &str| nodes[name]["cpu_ms_per_frame"].as_f64().unwrap();
+    for name in [
+        "sensor",
+        "fusion",
+        "depth_filter",
+        "illumination",
+        "compositor",
+    ] {
+        // CPU time comes in clock ticks (10 ms): a node that does little may show none.
+        assert!(cpu(name).is_finite() && cpu(name) >= 0.0, "{name}: {json}");
+        assert!(
+            nodes[name]["peak_rss_mb"].as_f64().unwrap() > 1.0,
+            "{name}: {json}"
+        );
+    }
+    // Tracking, integration and the ray cast cost more than the sensor's reading and sending.
+    assert!(cpu("fusion") > cpu("sensor"), "{json}");
+}

@@ -127,6 +127,7 @@ fn shipped_launch_files_show_their_arguments() {
         "tum",
         "openni2",
         "demo",
+        "bench",
         "from_bag",
         "illumination_from_bag",
     ] {

@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// Output folder for bench.json.
     #[arg(long)]
     out: PathBuf,
+    /// Then play the same frames through the five-node graph (launch/bench.launch.yaml, one
+    /// process per node) and measure throughput and camera → AR frame latency at a subscriber.
+    #[arg(long)]
+    graph: bool,
     /// Also write the table as this mode's section of DIR/results.md (e.g. `--report docs`).
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
@@ -168,22 +172,48 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     println!("{table}");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut json = json(&measured);
+    let graph = if args.graph {
+        let logs = args.out.join("graph-logs");
+        let g = crate::bench_graph::measure(&crate::bench_graph::GraphRun {
+            data: &data,
+            config: &config_path,
+            mode: args.mode.name(),
+            set: &args.set,
+            frames: args.frames,
+            warmup: args.warmup,
+            logs: &logs,
+        })?;
+        let graph_table = crate::bench_graph::table(&g, measured.fps);
+        println!("{graph_table}");
+        json["latency_ms_median"] = g.latency.median_ms.into();
+        json["graph"] = crate::bench_graph::json(&g, measured.fps);
+        Some(graph_table)
+    } else {
+        None
+    };
     let json_path = args.out.join("bench.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&json(&measured))?)
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
     println!("wrote {}", json_path.display());
     if let Some(dir) = &args.report {
-        let path = crate::results_doc::write_section(
-            dir,
-            &format!("arlight bench --mode {}", args.mode.name()),
-            &format!("Table 1, {} mode", args.mode.name()),
-            &table,
-        )?;
-        println!(
-            "wrote the {} section of {}",
-            args.mode.name(),
-            path.display()
-        );
+        let mode = args.mode.name();
+        let mut sections = vec![(
+            format!("arlight bench --mode {mode}"),
+            format!("Table 1, {mode} mode"),
+            table,
+        )];
+        if let Some(graph_table) = graph {
+            sections.push((
+                format!("arlight bench --mode {mode} --graph"),
+                format!("The graph, {mode} mode"),
+                graph_table,
+            ));
+        }
+        for (command, title, body) in sections {
+            let path = crate::results_doc::write_section(dir, &command, &title, &body)?;
+            println!("wrote the {title} section of {}", path.display());
+        }
     }
     Ok(())
 }
@@ -228,23 +258,9 @@ fn measure(
         update_cpu_ms: rows_cpu_ms.iter().sum(),
         rows_cpu_ms,
         spans,
-        peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
+        peak_rss_mb: crate::bench_graph::peak_rss_mb("self").unwrap_or(f64::NAN),
         no_estimate,
     }
-}
-
-/// The process's peak resident set (VmHWM of /proc/self/status), MB.
-fn peak_rss_mb() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))?
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb / 1024.0)
 }
 
 /// Table 1 as Markdown: our median, p90 and mean beside the paper's column, then the spans that

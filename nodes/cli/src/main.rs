@@ -4,6 +4,7 @@ mod ament_cmd;
 mod ar_objects;
 mod bag_cmd;
 mod bench_cmd;
+mod bench_graph;
 mod config_cmd;
 mod demo;
 mod eval_cmd;

@@ -191,6 +191,14 @@ impl Graph {
         Ok(None)
     }
 
+    /// The running nodes' names and process ids, for measuring them (`arlight bench --graph`).
+    pub fn pids(&self) -> Vec<(String, u32)> {
+        self.procs
+            .iter()
+            .filter_map(|p| Some((p.spec.name.clone(), p.child.as_ref()?.id())))
+            .collect()
+    }
+
     pub fn all_finished(&self) -> bool {
         self.procs.iter().all(|p| p.finished.is_some())
     }
