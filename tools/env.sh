@@ -21,6 +21,7 @@ export PYTHONPATH="$ARLIGHT_PREFIX/lib/python3.11/site-packages"
 export PATH="$ARLIGHT_PREFIX/bin:$PATH"
 export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_arlight_root/config/fastdds.xml}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-47}"
 export ROS_LOG_DIR="$_arlight_root/target/ros-log"
