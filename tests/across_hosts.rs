@@ -3,7 +3,7 @@
 //! discovery is unicast only: `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (no multicast; the nodes of
 //! one host find each other on loopback) and `ROS_STATIC_PEERS` = the other host. Fast DDS is held
 //! to UDP (`FASTDDS_BUILTIN_TRANSPORTS=UDPv4`: no shared memory, which would bypass the network
-//! between processes of one machine). The light estimate must still arrive — the settings
+//! between processes of one machine) with the profile `ARLIGHT_NETWORK=hosts` selects. The light estimate must still arrive — the settings
 //! docs/graph.md ("Across hosts") gives for a sensor on a robot and the rest on a GPU box.
 mod common;
 
@@ -80,6 +80,15 @@ impl Remote {
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             .env("ROS_STATIC_PEERS", peer)
             .env("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+            // The profile tools/env.sh sets with ARLIGHT_NETWORK=hosts; its default one keeps
+            // DDS on loopback.
+            .env(
+                "FASTRTPS_DEFAULT_PROFILES_FILE",
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../../config/fastdds-hosts.xml"
+                ),
+            )
             .stdout(stdout)
             .stderr(Stdio::inherit())
             .spawn()

@@ -188,6 +188,23 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
         },
     );
 
+    // DDS stays on loopback (config/fastdds.xml): no socket of the graph, nor of this
+    // observer, is bound to an address another host could reach.
+    for (name, pid) in [
+        ("fusion", _fusion.pid()),
+        ("depth_filter", _filter.pid()),
+        ("illumination", _illumination.pid()),
+        ("compositor", _compositor.pid()),
+        ("sensor", _sensor.pid()),
+        ("the test's observer", std::process::id()),
+    ] {
+        let exposed = common::exposed_sockets(pid);
+        assert!(
+            exposed.is_empty(),
+            "{name} listens beyond loopback: {exposed:?}"
+        );
+    }
+
     // Tracking: every frame tracked (or the bootstrapped first), positions within 1 cm of truth.
     assert_eq!(statuses.len(), 30);
     assert_eq!(

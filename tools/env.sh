@@ -21,10 +21,28 @@ export PYTHONPATH="$ARLIGHT_PREFIX/lib/python3.11/site-packages"
 export PATH="$ARLIGHT_PREFIX/bin:$PATH"
 export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_arlight_root/config/fastdds.xml}"
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# DDS stays on this host (config/fastdds.xml: loopback only) unless ARLIGHT_NETWORK=hosts
+# (config/fastdds-hosts.xml; docs/graph.md, "Across hosts"). A profile of the user's own wins;
+# one of ours left by an earlier sourcing is replaced by the mode's.
+case "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" in
+  "" | "$_arlight_root"/config/fastdds*.xml) _arlight_ours=1 ;;
+  *) _arlight_ours=0 ;;
+esac
+if [ "${ARLIGHT_NETWORK:-loopback}" = hosts ]; then
+  [ "$_arlight_ours" = 1 ] && export FASTRTPS_DEFAULT_PROFILES_FILE="$_arlight_root/config/fastdds-hosts.xml"
+  [ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-SYSTEM_DEFAULT}" = SYSTEM_DEFAULT ] && export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+else
+  [ "$_arlight_ours" = 1 ] && export FASTRTPS_DEFAULT_PROFILES_FILE="$_arlight_root/config/fastdds.xml"
+  case "${ROS_STATIC_PEERS:+peers}${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" in
+    "" | SYSTEM_DEFAULT | LOCALHOST) ;;
+    *) echo "arlight: ROS_STATIC_PEERS or ROS_AUTOMATIC_DISCOVERY_RANGE is set, but DDS stays on loopback; export ARLIGHT_NETWORK=hosts before sourcing tools/env.sh to reach other hosts" >&2 ;;
+  esac
+  # The profile binds loopback and finds peers there; rmw's LOCALHOST mode would add a UDP
+  # transport of its own on every interface.
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+fi
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-47}"
 export ROS_LOG_DIR="$_arlight_root/target/ros-log"
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
-unset _arlight_root _arlight_ld _d _arlight_ifaces
+unset _arlight_root _arlight_ld _d _arlight_ifaces _arlight_ours

@@ -75,6 +75,54 @@ impl Drop for NodeProc {
     }
 }
 
+impl NodeProc {
+    pub fn pid(&self) -> u32 {
+        self.0.id()
+    }
+}
+
+/// The sockets of process `pid` bound to an address other than loopback, as `proto addr:port`:
+/// what another host could send to. From /proc: the process's socket inodes (its fds) looked
+/// up in its network namespace's udp/tcp tables, whose addresses are hex in host byte order.
+pub fn exposed_sockets(pid: u32) -> Vec<String> {
+    let inodes: std::collections::HashSet<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .map(|d| {
+            d.filter_map(|e| std::fs::read_link(e.ok()?.path()).ok())
+                .filter_map(|l| {
+                    let l = l.to_string_lossy().into_owned();
+                    Some(l.strip_prefix("socket:[")?.strip_suffix(']')?.to_owned())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut exposed = Vec::new();
+    for proto in ["udp", "tcp", "udp6", "tcp6"] {
+        let table = std::fs::read_to_string(format!("/proc/{pid}/net/{proto}")).unwrap_or_default();
+        for line in table.lines().skip(1) {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            let (Some(local), Some(inode)) = (f.get(1), f.get(9)) else {
+                continue;
+            };
+            let Some((addr, port)) = local.split_once(':') else {
+                continue;
+            };
+            // 127.0.0.0/8 is "7F" in the last byte of the v4 word; ::1 and ::ffff:127.x in v6.
+            let loopback = match addr.len() {
+                8 => addr.ends_with("7F"),
+                _ => {
+                    addr == "00000000000000000000000001000000"
+                        || (addr.starts_with("0000000000000000FFFF0000") && addr.ends_with("7F"))
+                }
+            };
+            if inodes.contains(*inode) && !loopback {
+                let port = u16::from_str_radix(port, 16).unwrap_or(0);
+                exposed.push(format!("{proto} {addr}:{port}"));
+            }
+        }
+    }
+    exposed
+}
+
 /// Starts `arlight <args>` (`node <stage> --ros-args …`) with its namespace set to `/ns`.
 pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
