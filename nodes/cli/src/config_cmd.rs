@@ -2,7 +2,7 @@
 //! section with the defaults filled in, or the first error naming the file and key.
 use anyhow::Result;
 use arlight_compositor::CompositorConfig;
-use arlight_core::config::{ConfigError, ConfigFile};
+use arlight_core::config::{ConfigError, ConfigFile, SECTIONS};
 use arlight_depth_filter::DepthFilterConfig;
 use arlight_fusion::FusionConfig;
 use arlight_illumination::IlluminationConfig;
@@ -23,15 +23,6 @@ enum Verb {
     Check { file: PathBuf },
 }
 
-/// The stage sections a parameter file may hold, in pipeline order (Fig. 2b).
-pub const SECTIONS: [&str; 5] = [
-    "sensor",
-    "fusion",
-    "depth_filter",
-    "illumination",
-    "compositor",
-];
-
 /// The effective YAML of one section of [`SECTIONS`], or an error naming the bad key.
 fn effective(file: &ConfigFile, section: &str) -> Result<serde_yaml::Value, ConfigError> {
     Ok(match section {
@@ -43,18 +34,9 @@ fn effective(file: &ConfigFile, section: &str) -> Result<serde_yaml::Value, Conf
     })
 }
 
-/// Loads `path` and resolves every section, rejecting sections no stage knows.
+/// Loads `path` (which refuses sections no stage knows) and resolves every section.
 pub fn check(path: &std::path::Path) -> Result<Vec<(String, serde_yaml::Value)>, ConfigError> {
     let file = ConfigFile::load(path)?;
-    for name in file.sections() {
-        if !SECTIONS.contains(&name.as_str()) {
-            return Err(file.invalid(
-                &name,
-                "(section)",
-                &format!("unknown section; the sections are {}", SECTIONS.join(", ")),
-            ));
-        }
-    }
     SECTIONS
         .iter()
         .map(|s| Ok((s.to_string(), effective(&file, s)?)))

@@ -66,6 +66,17 @@ impl InvalidParameter {
     }
 }
 
+/// The sections a parameter file may hold, in pipeline order (Fig. 2b). Any other top-level key
+/// is an error wherever a file is read (nodes, `run`, `eval`, `bench`, `config check`) and in a
+/// `--set` override: a misspelt section would otherwise leave its stage on the defaults, silently.
+pub const SECTIONS: [&str; 5] = [
+    "sensor",
+    "fusion",
+    "depth_filter",
+    "illumination",
+    "compositor",
+];
+
 /// A loaded parameter file.
 #[derive(Debug, Clone)]
 pub struct ConfigFile {
@@ -99,10 +110,44 @@ impl ConfigFile {
                 })
             }
         };
-        Ok(Self {
+        let file = Self {
             path: path.to_owned(),
             root,
-        })
+        };
+        for name in file.root.keys() {
+            match name.as_str() {
+                Some(n) => file.known_section(n)?,
+                None => {
+                    return Err(file.invalid(
+                        &format!("{name:?}"),
+                        "(section)",
+                        "a section name must be a string",
+                    ))
+                }
+            }
+        }
+        Ok(file)
+    }
+
+    /// `Ok` when `name` is one of [`SECTIONS`], else the error naming it, the sections there are
+    /// and the closest one.
+    fn known_section(&self, name: &str) -> Result<(), ConfigError> {
+        if SECTIONS.contains(&name) {
+            return Ok(());
+        }
+        let closest = SECTIONS
+            .iter()
+            .min_by_key(|s| edit_distance(s, name))
+            .filter(|s| edit_distance(s, name) <= 3)
+            .map_or(String::new(), |s| format!(" (did you mean `{s}`?)"));
+        Err(self.invalid(
+            name,
+            "(section)",
+            &format!(
+                "unknown section{closest}; the sections are {}",
+                SECTIONS.join(", ")
+            ),
+        ))
     }
 
     pub fn path(&self) -> &Path {
@@ -126,6 +171,7 @@ impl ConfigFile {
                 "expected section.key, e.g. fusion.volume.resolution",
             ));
         }
+        self.known_section(parts[0])?;
         let mut map = &mut self.root;
         for part in &parts[..parts.len() - 1] {
             let entry = map
@@ -140,14 +186,6 @@ impl ConfigFile {
         }
         map.insert(parts[parts.len() - 1].into(), parsed);
         Ok(())
-    }
-
-    /// The names of the top-level sections present.
-    pub fn sections(&self) -> Vec<String> {
-        self.root
-            .keys()
-            .filter_map(|k| k.as_str().map(str::to_owned))
-            .collect()
     }
 
     /// Deserializes section `name` (the stage's defaults when the section is absent); errors name
@@ -195,6 +233,24 @@ impl ConfigFile {
     }
 }
 
+/// Levenshtein distance, for "did you mean" hints.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,7 +291,7 @@ mod tests {
                 k: 10
             }
         );
-        let absent: Filter = f.section("nothing").unwrap();
+        let absent: Filter = f.section("fusion").unwrap();
         assert_eq!(absent, Filter::default());
     }
 
@@ -295,10 +351,10 @@ mod tests {
 
     #[test]
     fn set_overrides_nested_keys_and_checks_them_on_read() {
-        let mut f = ConfigFile::parse("merge: {k: 20}\n", Path::new("c.yaml")).unwrap();
-        f.set("merge.lambda_d", "0.03").unwrap();
-        f.set("merge.k", "8").unwrap();
-        let m: Merge = f.section("merge").unwrap();
+        let mut f = ConfigFile::parse("fusion: {k: 20}\n", Path::new("c.yaml")).unwrap();
+        f.set("fusion.lambda_d", "0.03").unwrap();
+        f.set("fusion.k", "8").unwrap();
+        let m: Merge = f.section("fusion").unwrap();
         assert_eq!(
             m,
             Merge {
@@ -306,12 +362,34 @@ mod tests {
                 k: 8
             }
         );
-        f.set("other.deep.key", "true").unwrap();
-        assert!(f.sections().contains(&"other".to_string()));
-        assert!(f.set("merge", "1").is_err(), "a bare section is not a key");
-        assert!(f.set("merge.k.x", "1").is_err(), "k holds a value");
-        f.set("merge.kk", "1").unwrap();
-        let e = f.section::<Merge>("merge").unwrap_err().to_string();
-        assert!(e.contains("merge.kk") || e.contains("kk"), "{e}");
+        f.set("compositor.deep.key", "true").unwrap();
+        assert!(f.root.contains_key("compositor"));
+        assert!(f.set("fusion", "1").is_err(), "a bare section is not a key");
+        assert!(f.set("fusion.k.x", "1").is_err(), "k holds a value");
+        f.set("fusion.kk", "1").unwrap();
+        let e = f.section::<Merge>("fusion").unwrap_err().to_string();
+        assert!(e.contains("fusion.kk") || e.contains("kk"), "{e}");
+    }
+
+    #[test]
+    fn unknown_sections_are_refused_in_files_and_overrides() {
+        let e = ConfigFile::parse("fuson:\n  k: 1\n", Path::new("c.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("c.yaml") && e.contains("`fuson`"), "{e}");
+        assert!(e.contains("did you mean `fusion`?"), "{e}");
+        assert!(e.contains("sensor, fusion, depth_filter"), "{e}");
+        let e = ConfigFile::parse("1: {}\n", Path::new("c.yaml")).unwrap_err();
+        assert!(e.to_string().contains("must be a string"), "{e}");
+        let mut f = parse("fusion: {}\n");
+        let e = f
+            .set("fuson.volume.resolution", "64")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `fusion`?"), "{e}");
+        assert_eq!(f.root.len(), 1, "nothing was added");
+        let e = f.set("lighting.x", "1").unwrap_err().to_string();
+        assert!(e.contains("unknown section;"), "{e}");
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }
