@@ -112,6 +112,56 @@ fn eval_writes_a_report_with_and_without_ground_truth() {
     }
     image::open(out.join("boxplot_other.png")).expect("box plot of the sequence with truth");
     image::open(out.join("desk_kinect/error.png")).expect("error over time");
+
+    // Every depth image 8-bit: `eval` and `run` read nothing, so both fail and say why, and
+    // eval still writes what it found.
+    let broken = dir.path().join("eight_bit_depth");
+    strip_truth(&data, &broken);
+    std::fs::remove_file(broken.join("depth")).unwrap();
+    std::fs::create_dir(broken.join("depth")).unwrap();
+    for entry in std::fs::read_dir(data.join("depth")).unwrap() {
+        let name = entry.unwrap().file_name();
+        image::GrayImage::new(640, 480)
+            .save(broken.join("depth").join(name))
+            .unwrap();
+    }
+    let b = broken.to_str().unwrap();
+    let out2 = dir.path().join("eval_broken");
+    let failed = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(["eval", b, "--out", out2.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert!(!failed.status.success(), "{err}");
+    assert!(
+        err.contains("no frame was processed of eight_bit_depth (5 frames: unreadable ("),
+        "{err}"
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out2.join("results.json")).unwrap()).unwrap();
+    let unreadable = &results["sequences"][0]["not_processed"]["unreadable"];
+    let total: u64 = unreadable
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 5, "{results}");
+    let md = std::fs::read_to_string(out2.join("report.md")).unwrap();
+    assert!(md.contains("Not processed: 5 frames: unreadable ("), "{md}");
+
+    let config = dir.path().join("broken.yaml");
+    std::fs::write(&config, format!("sensor: {{source: tum, path: {b:?}}}\n")).unwrap();
+    let failed = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(["run", config.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert!(!failed.status.success(), "{err}");
+    assert!(
+        err.contains("no frame was processed (source: frames 0, skipped 5 ("),
+        "{err}"
+    );
 }
 
 /// The AR check end to end: `synth --ar-objects default` renders the truth of inserting the

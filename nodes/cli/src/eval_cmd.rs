@@ -188,6 +188,23 @@ pub fn run(args: EvalArgs) -> Result<()> {
         written.len(),
         out.display()
     );
+    // Written first, so what was evaluated is kept; but a sequence of which no frame was
+    // processed has measured nothing, and a script must not read its empty summary as a pass.
+    let empty: Vec<String> = results
+        .sequences
+        .iter()
+        .filter(|s| s.frames.is_empty())
+        .map(|s| match s.not_processed.describe() {
+            d if d.is_empty() => format!("{} (no frames)", s.name),
+            d => format!("{} ({d})", s.name),
+        })
+        .collect();
+    if !empty.is_empty() {
+        bail!(
+            "no frame was processed of {}; the log above names each skipped file",
+            empty.join("; ")
+        );
+    }
     Ok(())
 }
 

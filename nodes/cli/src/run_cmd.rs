@@ -2,7 +2,7 @@
 //! through `arlight-pipeline` (no DDS, no serialization), as fast as it computes. Prints a line
 //! per frame and the per-stage timings; `--out` keeps the estimated trajectory, the light and the
 //! AR frames.
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use arlight_core::config::ConfigFile;
 use arlight_core::pose::{format_tum_trajectory, StampedPose};
 use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
@@ -114,6 +114,18 @@ pub fn run(args: RunArgs) -> Result<()> {
         println!(
             "wrote {}/trajectory.txt, light.jsonl and ar/",
             out.display()
+        );
+    }
+    if summary.processed == 0 {
+        let first = summary
+            .failed
+            .first()
+            .map_or(String::new(), |(stamp, why)| {
+                format!("; first rejected frame {stamp:.6}: {why}")
+            });
+        bail!(
+            "no frame was processed (source: {}{first}); the log above names each skipped file",
+            summary.playback
         );
     }
     Ok(())

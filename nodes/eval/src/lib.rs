@@ -18,5 +18,7 @@ pub mod records;
 pub mod report;
 pub mod summary;
 
-pub use records::{FrameRecord, LightRecord, PoseRecord, ResultsFile, SequenceResult};
+pub use records::{
+    FrameRecord, LightRecord, NotProcessed, PoseRecord, ResultsFile, SequenceResult,
+};
 pub use summary::{summarise, SequenceSummary};

@@ -129,6 +129,49 @@ pub struct SequenceResult {
     pub lamp: Option<String>,
     pub summary: SequenceSummary,
     pub frames: Vec<FrameRecord>,
+    /// Frames of the sequence that have no record, and why: a summary over fewer frames than
+    /// the sequence holds says so instead of looking complete.
+    #[serde(default)]
+    pub not_processed: NotProcessed,
+}
+
+/// The frames of a sequence that yielded no record.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NotProcessed {
+    /// Frames the source could not read, by reason (`corrupt_image`, `wrong_image_size`, …;
+    /// each was logged with its file).
+    pub unreadable: std::collections::BTreeMap<String, u64>,
+    /// Frames a stage rejected: stamp and reason.
+    pub rejected: Vec<(f64, String)>,
+}
+
+impl NotProcessed {
+    pub fn count(&self) -> u64 {
+        self.unreadable.values().sum::<u64>() + self.rejected.len() as u64
+    }
+
+    /// `3 frames: unreadable (corrupt_image 2), rejected 1 (first: 1.500000: …)`, or "" for none.
+    pub fn describe(&self) -> String {
+        if self.count() == 0 {
+            return String::new();
+        }
+        let mut parts = Vec::new();
+        if !self.unreadable.is_empty() {
+            let why: Vec<String> = self
+                .unreadable
+                .iter()
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect();
+            parts.push(format!("unreadable ({})", why.join(", ")));
+        }
+        if let Some((stamp, why)) = self.rejected.first() {
+            parts.push(format!(
+                "rejected by a stage {} (first: {stamp:.6}: {why})",
+                self.rejected.len()
+            ));
+        }
+        format!("{} frames: {}", self.count(), parts.join(", "))
+    }
 }
 
 impl SequenceResult {

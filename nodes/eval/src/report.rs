@@ -215,6 +215,9 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
         write(&traj, &format_tum_trajectory(&seq.trajectory()))?;
         written.push(traj);
         let _ = writeln!(md, "## {}\n\nSource: `{}`\n", seq.name, seq.path);
+        if seq.not_processed.count() > 0 {
+            let _ = writeln!(md, "Not processed: {}.\n", seq.not_processed.describe());
+        }
         if seq.frames.iter().any(|f| f.angle_error_deg.is_some()) {
             let p = sub.join("error.png");
             plots::error_over_time(&p, seq)?;

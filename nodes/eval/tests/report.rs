@@ -93,6 +93,7 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
         lamp: with_truth.then(|| "switch".into()),
         summary,
         frames,
+        not_processed: Default::default(),
     }
 }
 
@@ -121,6 +122,11 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     assert_eq!(truth.frames, 5);
     assert!((truth.effect_ratio - 0.125).abs() < 1e-9);
 
+    let mut results = results;
+    results.sequences[1].not_processed = arlight_eval::NotProcessed {
+        unreadable: [("corrupt_image".to_string(), 2)].into(),
+        rejected: vec![(1.5, "fusion: depth has no valid pixel".into())],
+    };
     let written = report::write_all(dir.path(), &results).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     for seq in &results.sequences {
@@ -134,6 +140,16 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
         !md.contains("NaN") && !md.to_lowercase().contains(" nan "),
         "NaN in report"
     );
+    // Frames without a record are named in the sequence's section, not left out quietly.
+    assert!(
+        md.contains("Not processed: 3 frames: unreadable (corrupt_image 2), rejected by a stage 1 (first: 1.500000: fusion: depth has no valid pixel)."),
+        "{md}"
+    );
+    assert_eq!(md.matches("Not processed:").count(), 1, "{md}");
+    let back: ResultsFile =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(back.sequences[1].not_processed.count(), 3);
     let ar_row = "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 | 0.12 |";
     assert!(md.contains(ar_row), "{md}");
     assert!(!md.contains("| no truth here | 0 |"), "{md}");

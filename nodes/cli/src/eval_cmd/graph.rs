@@ -180,5 +180,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
         lamp: None,
         summary,
         frames,
+        // A listener sees what the graph published, not what it dropped.
+        not_processed: Default::default(),
     })
 }

@@ -13,7 +13,9 @@ use arlight_eval::depth::depth_errors;
 use arlight_eval::metrics::angle_deg;
 use arlight_eval::records::SCHEMA_VERSION;
 use arlight_eval::report::folder_name;
-use arlight_eval::{summarise, FrameRecord, LightRecord, ResultsFile, SequenceResult};
+use arlight_eval::{
+    summarise, FrameRecord, LightRecord, NotProcessed, ResultsFile, SequenceResult,
+};
 use arlight_pipeline::{run_source, FrameResult, Pipeline, PipelineConfig};
 use arlight_sensor::tum::decode::{read_color, read_depth};
 use arlight_sensor::TumSource;
@@ -269,6 +271,15 @@ pub fn evaluate_sequence(
     for (stamp, why) in &summary.failed {
         eprintln!("{}: frame {stamp:.6} not processed: {why}", seq.name);
     }
+    let not_processed = NotProcessed {
+        unreadable: summary
+            .playback
+            .skipped
+            .iter()
+            .map(|(k, n)| (k.to_string(), *n))
+            .collect(),
+        rejected: summary.failed,
+    };
     let summary = summarise(&mut frames);
     Ok(SequenceResult {
         name: seq.name.clone(),
@@ -277,6 +288,7 @@ pub fn evaluate_sequence(
         lamp: seq.lamp.clone(),
         summary,
         frames,
+        not_processed,
     })
 }
 
@@ -290,11 +302,15 @@ fn evaluate_bag(
     frames.truncate(max_frames.unwrap_or(usize::MAX));
     let mut pipeline = Pipeline::new(config)?.without_compositor();
     let mut records = Vec::with_capacity(frames.len());
+    let mut not_processed = NotProcessed::default();
     for frame in frames {
         let stamp = frame.stamp;
         match pipeline.process(frame, intrinsics) {
             Ok(r) => records.push(record(records.len(), &r, None)),
-            Err(e) => eprintln!("{}: frame {stamp:.6} not processed: {e}", seq.name),
+            Err(e) => {
+                eprintln!("{}: frame {stamp:.6} not processed: {e}", seq.name);
+                not_processed.rejected.push((stamp, e.to_string()));
+            }
         }
     }
     let summary = summarise(&mut records);
@@ -305,6 +321,7 @@ fn evaluate_bag(
         lamp: seq.lamp.clone(),
         summary,
         frames: records,
+        not_processed,
     })
 }
 
@@ -328,6 +345,13 @@ pub fn evaluate(
             arlight_eval::report::fmt(s.angle_p90_deg, 1),
             arlight_eval::report::fmt(s.ate.map(|a| a.rmse * 1000.0), 1),
         );
+        if result.not_processed.count() > 0 {
+            eprintln!(
+                "{}: not processed: {}",
+                result.name,
+                result.not_processed.describe()
+            );
+        }
         out.push(result);
     }
     Ok(ResultsFile {
