@@ -85,17 +85,33 @@ pub struct ConfigFile {
 }
 
 impl ConfigFile {
-    /// Reads and parses `path`.
+    /// Reads and parses `path`; a file larger than [`crate::yaml_limits::MAX_BYTES`] is refused
+    /// before it is read.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let io = |source| ConfigError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        let bytes = std::fs::metadata(path).map_err(io)?.len();
+        if bytes > crate::yaml_limits::MAX_BYTES as u64 {
+            return Err(ConfigError::Syntax {
+                path: path.to_owned(),
+                message: crate::yaml_limits::LimitError::TooLarge {
+                    bytes: bytes as usize,
+                }
+                .to_string(),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
         Self::parse(&text, path)
     }
 
-    /// Parses YAML text; `path` is only used in messages.
+    /// Parses YAML text within [`crate::yaml_limits`]; `path` is only used in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        crate::yaml_limits::check(text).map_err(|e| ConfigError::Syntax {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
         let value: serde_yaml::Value =
             serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
                 path: path.to_owned(),

@@ -14,6 +14,7 @@
 //! - [`light`]: the lighting estimate the illumination stage produces.
 //! - [`config`]: YAML parameter files with errors that name the offending key.
 //! - [`stage`]: the typed-inputs → typed-outputs interface every stage library implements.
+//! - [`yaml_limits`]: size and nesting bounds checked before YAML is parsed.
 pub mod camera;
 pub mod config;
 pub mod frames;
@@ -26,6 +27,7 @@ pub mod sh;
 pub mod sh_rotation;
 pub mod shading_input;
 pub mod stage;
+pub mod yaml_limits;
 
 pub use camera::Intrinsics;
 pub use gbuffer::{GBuffer, PixelSource, Projection};
