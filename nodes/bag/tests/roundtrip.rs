@@ -1,61 +1,10 @@
 //! Bags written by [`BagWriter`] read back byte for byte through [`BagReader`], across split
 //! files and with zstd; damaged bags give errors naming the file and the fix, and `reindex`
 //! recovers what a killed recorder had flushed.
-use arlight_bag::{
-    definitions::MessageDefinition, reindex, BagError, BagMetadata, BagReader, BagWriter,
-    QosProfile, TopicSpec, WriterOptions,
-};
-use std::path::Path;
+mod common;
 
-const T0: u64 = 1_700_000_000_000_000_000;
-
-fn spec(name: &str, type_name: &str) -> TopicSpec {
-    TopicSpec {
-        name: name.into(),
-        type_name: type_name.into(),
-        offered_qos_profiles: vec![QosProfile::default()],
-        definition: MessageDefinition {
-            encoding: "ros2msg".into(),
-            text: "uint8[] data\n".into(),
-            type_hash: "RIHS01_00".into(),
-        },
-    }
-}
-
-/// A message whose bytes say which one it is (and are not very compressible).
-fn payload(i: u64, len: usize) -> Vec<u8> {
-    let mut x = i.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    (0..len)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x as u8
-        })
-        .collect()
-}
-
-/// Writes `n` messages alternating between /a (20 kB) and /b (100 B), 10 ms apart.
-fn write_bag(dir: &Path, options: WriterOptions, n: u64) -> BagMetadata {
-    let mut w = BagWriter::create(dir, options).unwrap();
-    w.add_topic(spec("/a", "pkg/msg/Big")).unwrap();
-    w.add_topic(spec("/b", "pkg/msg/Small")).unwrap();
-    for i in 0..n {
-        let (topic, len) = if i % 2 == 0 {
-            ("/a", 20_000)
-        } else {
-            ("/b", 100)
-        };
-        w.write(
-            topic,
-            T0 + i * 10_000_000,
-            T0 + i * 10_000_000 - 5,
-            &payload(i, len),
-        )
-        .unwrap();
-    }
-    w.finish().unwrap()
-}
+use arlight_bag::{reindex, BagError, BagReader, BagWriter, QosProfile, WriterOptions};
+use common::{message, payload, spec, write_bag, T0};
 
 #[test]
 fn split_zstd_bag_reads_back_every_message_in_order() {
@@ -85,13 +34,11 @@ fn split_zstd_bag_reads_back_every_message_in_order() {
     assert_eq!(all.len(), 100);
     for (i, msg) in all.iter().enumerate() {
         let i = i as u64;
-        assert_eq!(msg.topic, if i.is_multiple_of(2) { "/a" } else { "/b" });
+        let (topic, data) = message(i);
+        assert_eq!(msg.topic, topic);
         assert_eq!(msg.log_time, T0 + i * 10_000_000);
         assert_eq!(msg.publish_time, T0 + i * 10_000_000 - 5);
-        assert_eq!(
-            msg.data,
-            payload(i, if i.is_multiple_of(2) { 20_000 } else { 100 })
-        );
+        assert_eq!(msg.data, data);
     }
     let only_b = reader
         .messages(Some(["/b".to_string()].into()))
@@ -163,11 +110,7 @@ fn truncated_and_missing_files_name_the_file_and_reindex_recovers() {
     assert_eq!(msgs.len() as u64, recovered);
     // The recovered prefix is the original one, byte for byte.
     for (i, m) in msgs.iter().enumerate() {
-        let i = i as u64;
-        assert_eq!(
-            m.data,
-            payload(i, if i.is_multiple_of(2) { 20_000 } else { 100 })
-        );
+        assert_eq!(m.data, message(i as u64).1);
     }
     let qos = &reader.metadata().topic("/a").unwrap().topic_metadata;
     assert_eq!(qos.offered_qos_profiles, vec![QosProfile::default()]);
@@ -260,9 +203,11 @@ fn reindex_recovers_a_prefix_wherever_the_file_is_cut() {
             .collect();
         assert_eq!(msgs.len() as u64, n);
         for (i, m) in msgs.iter().enumerate() {
-            let i = i as u64;
-            let len = if i.is_multiple_of(2) { 20_000 } else { 100 };
-            assert_eq!(m.data, payload(i, len), "cut at {tenth}/10, message {i}");
+            assert_eq!(
+                m.data,
+                message(i as u64).1,
+                "cut at {tenth}/10, message {i}"
+            );
         }
     }
     assert!(last > 20, "a file cut at 90% keeps most messages ({last})");
