@@ -73,7 +73,7 @@ pub fn format_size(bytes: u64) -> String {
 }
 
 /// `s.nnnnnnnnn`.
-fn seconds(ns: u64) -> String {
+pub(crate) fn seconds(ns: u64) -> String {
     format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000)
 }
 

@@ -8,10 +8,12 @@
 //! - [`writer`]: MCAP files with the ros2 profile, chunked, optionally zstd, split by size or
 //!   duration;
 //! - [`reader`]: the messages of every file in order, with errors that name the file and fix;
+//! - [`file_reader`]: one MCAP file's messages that pass their chunk's CRC, and what fails;
 //! - [`reindex`]: metadata.yaml rebuilt from the files, truncated files repaired;
 //! - [`info`]: the `ros2 bag info` summary.
 pub mod definitions;
 pub mod error;
+pub mod file_reader;
 pub mod info;
 pub mod metadata;
 pub mod qos;
@@ -21,6 +23,7 @@ pub mod writer;
 
 pub use definitions::{DefinitionSource, MessageDefinition};
 pub use error::BagError;
+pub use file_reader::{Damage, Place};
 pub use metadata::BagMetadata;
 pub use qos::QosProfile;
 pub use reader::{BagMessage, BagReader};

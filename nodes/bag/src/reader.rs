@@ -1,12 +1,14 @@
 //! Reading a bag folder: metadata.yaml, then the messages of every file it lists, in order,
 //! streamed (memory holds one chunk, not the bag). A file that is missing, cut short or
 //! damaged is an error naming it and the fix before anything is played where that can be
-//! known up front (both MCAP magics), else at the first bad record.
+//! known up front (both MCAP magics), else at the first bad record. Every chunk is checked
+//! against its CRC as it is read ([`crate::file_reader`]): one that fails is skipped.
 use crate::error::BagError;
+use crate::file_reader::{Damage, FileReader};
 use crate::metadata::BagMetadata;
 use std::collections::HashSet;
 use std::fs::File;
-use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// One recorded message.
@@ -72,6 +74,7 @@ impl BagReader {
             pending: self.files.iter().rev().cloned().collect(),
             current: None,
             topics,
+            damage: Vec::new(),
         }
     }
 }
@@ -107,22 +110,23 @@ pub(crate) fn check_complete(path: &Path) -> Result<(), BagError> {
     Ok(())
 }
 
-/// Reader options for one file: no record can be longer than the file, which also keeps a
-/// damaged length field from overflowing inside the mcap crate.
-pub(crate) fn read_options(file: &File) -> mcap::sans_io::LinearReaderOptions {
-    let len = file.metadata().map(|m| m.len()).unwrap_or(u64::MAX);
-    mcap::sans_io::LinearReaderOptions::default()
-        .with_record_length_limit(usize::try_from(len).unwrap_or(usize::MAX))
-}
-
-type McapFileReader = mcap::io::MessageReader<BufReader<File>>;
-
-/// The stream of [`BagMessage`]s of a bag; ends after the first error.
+/// The stream of [`BagMessage`]s of a bag, of the messages that verify. A damaged chunk is
+/// skipped, logged as an error and kept in [`Messages::damage`]: the rest of the bag still
+/// plays. The stream ends after the first error, where a file cannot be read on.
 pub struct Messages {
     /// Files still to read, last first.
     pending: Vec<PathBuf>,
-    current: Option<(PathBuf, McapFileReader, u64)>,
+    /// The file being read and how many messages it gave.
+    current: Option<(FileReader, u64)>,
     topics: Option<HashSet<String>>,
+    damage: Vec<Damage>,
+}
+
+impl Messages {
+    /// What was skipped so far, in the order it was found.
+    pub fn damage(&self) -> &[Damage] {
+        &self.damage
+    }
 }
 
 impl Iterator for Messages {
@@ -132,31 +136,33 @@ impl Iterator for Messages {
         loop {
             if self.current.is_none() {
                 let path = self.pending.pop()?;
-                let file = match File::open(&path) {
-                    Ok(f) => f,
+                match FileReader::open(&path) {
+                    Ok(reader) => self.current = Some((reader, 0)),
                     Err(e) => {
                         self.pending.clear();
-                        return Some(Err(BagError::io(&path)(e)));
+                        return Some(Err(e));
                     }
-                };
-                let options = read_options(&file);
-                let reader = mcap::io::MessageReader::new_with_options(
-                    BufReader::with_capacity(1 << 20, file),
-                    options,
-                );
-                self.current = Some((path, reader, 0));
+                }
             }
-            let (path, reader, count) = self.current.as_mut()?;
-            match reader.next() {
+            let (reader, count) = self.current.as_mut()?;
+            let next = reader.next();
+            for d in reader.take_damage() {
+                tracing::error!("{d}");
+                self.damage.push(d);
+            }
+            match next {
                 None => self.current = None,
                 Some(Err(e)) => {
-                    let err = BagError::Corrupt {
-                        path: path.clone(),
-                        reason: format!("{e}, after {count} readable messages"),
+                    let e = match e {
+                        BagError::Corrupt { path, reason } => BagError::Corrupt {
+                            path,
+                            reason: format!("{reason}, after {count} readable messages"),
+                        },
+                        e => e,
                     };
                     self.current = None;
                     self.pending.clear();
-                    return Some(Err(err));
+                    return Some(Err(e));
                 }
                 Some(Ok(m)) => {
                     *count += 1;

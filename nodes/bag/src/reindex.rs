@@ -1,16 +1,18 @@
 //! `arlight bag reindex`: rebuilds metadata.yaml from the `.mcap` files of a folder (like
-//! `ros2 bag reindex`) and repairs files a killed recorder left without their end: the
-//! messages of every complete chunk are copied into a finished file, the damaged original is
-//! kept beside it as `<name>.damaged`. Topics, types, offered QoS and type hashes come from
-//! the files' channels and schemas, which carry everything metadata.yaml says.
+//! `ros2 bag reindex`) and repairs files a killed recorder left without their end, or with a
+//! chunk or section that fails its CRC: the messages of every complete chunk that verifies are
+//! copied into a finished file, the damaged original is kept beside it as `<name>.damaged`.
+//! Topics, types, offered QoS and type hashes come from the files' channels and schemas, which
+//! carry everything metadata.yaml says.
 use crate::error::BagError;
+use crate::file_reader::{Damage, FileReader};
 use crate::metadata::{
     BagMetadata, FileInformation, Nanoseconds, TimePoint, TopicInformation, TopicMetadata,
 };
 use crate::qos::profiles_from_yaml;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// What reindexing found and did.
@@ -99,7 +101,7 @@ fn split_index(p: &Path) -> u64 {
         .unwrap_or(u64::MAX)
 }
 
-/// Reads one file to its end (or first damage).
+/// Reads the messages of one file that verify, noting what does not and where it stops.
 fn scan(path: &Path) -> Result<Scanned, BagError> {
     let name = path
         .file_name()
@@ -114,14 +116,16 @@ fn scan(path: &Path) -> Result<Scanned, BagError> {
     let (mut first, mut last) = (u64::MAX, 0u64);
     let mut topics: Vec<TopicInformation> = Vec::new();
     let mut topic_index: HashMap<String, usize> = HashMap::new();
-    let file = File::open(path).map_err(BagError::io(path))?;
-    let mut problem = None;
-    let options = crate::reader::read_options(&file);
-    for m in mcap::io::MessageReader::new_with_options(BufReader::new(file), options) {
+    let mut reader = FileReader::open(path)?;
+    let mut broken = None;
+    for m in reader.by_ref() {
         let m = match m {
             Ok(m) => m,
             Err(e) => {
-                problem = Some(e.to_string());
+                broken = Some(match e {
+                    BagError::Corrupt { reason, .. } => reason,
+                    e => e.to_string(),
+                });
                 break;
             }
         };
@@ -165,12 +169,15 @@ fn scan(path: &Path) -> Result<Scanned, BagError> {
         info.starting_time.nanoseconds_since_epoch = first;
         info.duration.nanoseconds = last - first;
     }
-    if problem.is_none() {
+    let mut problems: Vec<String> = reader.take_damage().iter().map(Damage::what).collect();
+    problems.extend(broken);
+    if problems.is_empty() {
         // Messages all read, yet the end may still be missing (killed between chunks).
         if let Err(BagError::Corrupt { reason, .. }) = crate::reader::check_complete(path) {
-            problem = Some(reason);
+            problems.push(reason);
         }
     }
+    let problem = (!problems.is_empty()).then(|| problems.join("; "));
     Ok(Scanned {
         info,
         topics,
@@ -178,12 +185,13 @@ fn scan(path: &Path) -> Result<Scanned, BagError> {
     })
 }
 
-/// Copies the readable messages of `path` into a finished file in its place; the original is
-/// renamed `<name>.damaged`. Returns how many messages were recovered.
+/// Copies the messages of `path` that verify (every chunk that passes its CRC, up to where the
+/// file stops) into a finished file in its place; the original is renamed `<name>.damaged`.
+/// Returns how many messages were recovered.
 fn repair(path: &Path) -> Result<u64, BagError> {
     let tmp = path.with_extension("mcap.repairing");
     let damaged = path.with_extension("mcap.damaged");
-    let input = File::open(path).map_err(BagError::io(path))?;
+    let input = FileReader::open(path)?;
     let output = File::create(&tmp).map_err(BagError::io(&tmp))?;
     let mut writer = mcap::WriteOptions::new()
         .profile("ros2")
@@ -192,8 +200,7 @@ fn repair(path: &Path) -> Result<u64, BagError> {
         .map_err(BagError::mcap(&tmp))?;
     let mut channels: HashMap<u16, u16> = HashMap::new();
     let mut recovered = 0u64;
-    let options = crate::reader::read_options(&input).with_skip_end_magic(true);
-    for m in mcap::io::MessageReader::new_with_options(BufReader::new(input), options) {
+    for m in input {
         let Ok(m) = m else { break };
         let id = match channels.get(&m.channel.id) {
             Some(&id) => id,

@@ -89,7 +89,13 @@ fn refuses_to_overwrite_a_bag() {
 fn truncated_and_missing_files_name_the_file_and_reindex_recovers() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("cut");
-    write_bag(&dir, WriterOptions::default(), 40);
+    // Chunks of about three /a messages: a cut chunk cannot be checked against its CRC, so
+    // only the complete chunks before the cut are recovered.
+    let options = WriterOptions {
+        chunk_size: 64 * 1024,
+        ..Default::default()
+    };
+    write_bag(&dir, options, 40);
     let file = dir.join("cut_0.mcap");
     let len = std::fs::metadata(&file).unwrap().len();
     // Cut the file in its data section: the summary and footer are gone.
