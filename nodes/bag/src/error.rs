@@ -57,6 +57,18 @@ pub enum BagError {
         existing: String,
         new: String,
     },
+    #[error(
+        "{path}: topic {topic} has type {metadata} there but {files} in the .mcap files, so replay \
+         would publish {files} bytes as {metadata}; rewrite metadata.yaml from the files with \
+         `arlight bag reindex {dir}`",
+        dir = .path.parent().map(|p| p.display().to_string()).unwrap_or_default()
+    )]
+    TopicTypeMismatch {
+        path: PathBuf,
+        topic: String,
+        metadata: String,
+        files: String,
+    },
     #[error("{dir}: no .mcap files to reindex")]
     NothingToReindex { dir: PathBuf },
 }

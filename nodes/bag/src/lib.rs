@@ -7,10 +7,12 @@
 //!   the MCAP schemas;
 //! - [`writer`]: MCAP files with the ros2 profile, chunked, optionally zstd, split by size or
 //!   duration;
+//! - [`crosscheck`]: metadata.yaml against the files' summaries, the files winning;
 //! - [`reader`]: the messages of every file in order, with errors that name the file and fix;
 //! - [`file_reader`]: one MCAP file's messages that pass their chunk's CRC, and what fails;
 //! - [`reindex`]: metadata.yaml rebuilt from the files, truncated files repaired;
 //! - [`info`]: the `ros2 bag info` summary.
+pub mod crosscheck;
 pub mod definitions;
 pub mod error;
 pub mod file_reader;
@@ -21,6 +23,7 @@ pub mod reader;
 pub mod reindex;
 pub mod writer;
 
+pub use crosscheck::{Disagreement, Mismatch};
 pub use definitions::{DefinitionSource, MessageDefinition};
 pub use error::BagError;
 pub use file_reader::{Damage, Place};

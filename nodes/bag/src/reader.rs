@@ -3,8 +3,9 @@
 //! damaged is an error naming it and the fix before anything is played where that can be
 //! known up front (both MCAP magics), else at the first bad record. Every chunk is checked
 //! against its CRC as it is read ([`crate::file_reader`]): one that fails is skipped.
+use crate::crosscheck::{reconcile, Disagreement};
 use crate::error::BagError;
-use crate::file_reader::{Damage, FileReader};
+use crate::file_reader::{read_summary, Damage, FileReader};
 use crate::metadata::BagMetadata;
 use std::collections::HashSet;
 use std::fs::File;
@@ -29,15 +30,19 @@ pub struct BagReader {
     dir: PathBuf,
     metadata: BagMetadata,
     files: Vec<PathBuf>,
+    disagreements: Vec<Disagreement>,
 }
 
 impl BagReader {
-    /// Opens bag folder `dir`: reads metadata.yaml and checks every listed file is there and is
-    /// a complete MCAP file (magic at both ends).
+    /// Opens bag folder `dir`: reads metadata.yaml, checks every listed file is there and is
+    /// a complete MCAP file (magic at both ends), and checks metadata.yaml against the files'
+    /// summaries ([`crate::crosscheck`]): [`BagReader::metadata`] is what the files say, each
+    /// difference is logged as a warning and kept in [`BagReader::disagreements`].
     pub fn open(dir: &Path) -> Result<Self, BagError> {
-        let metadata = BagMetadata::read(dir)?;
+        let listed = BagMetadata::read(dir)?;
         let mut files = Vec::new();
-        for rel in &metadata.relative_file_paths {
+        let mut summaries = Vec::new();
+        for rel in &listed.relative_file_paths {
             // rosbag2 and rosbags resolve the names inside the folder, whatever path prefix
             // the writer recorded.
             let name = Path::new(rel).file_name().unwrap_or(rel.as_ref());
@@ -46,19 +51,31 @@ impl BagReader {
                 return Err(BagError::MissingFile { path });
             }
             check_complete(&path)?;
+            summaries.push((rel.clone(), read_summary(&path)?));
             files.push(path);
+        }
+        let (metadata, disagreements) = reconcile(&listed, &BagMetadata::path_in(dir), &summaries)?;
+        for d in &disagreements {
+            tracing::warn!("{d}");
         }
         Ok(BagReader {
             dir: dir.into(),
             metadata,
             files,
+            disagreements,
         })
+    }
+
+    /// Where metadata.yaml differs from the files (which [`BagReader::metadata`] follows).
+    pub fn disagreements(&self) -> &[Disagreement] {
+        &self.disagreements
     }
 
     pub fn dir(&self) -> &Path {
         &self.dir
     }
 
+    /// metadata.yaml, with the files' topics, types, formats and counts where they differ.
     pub fn metadata(&self) -> &BagMetadata {
         &self.metadata
     }

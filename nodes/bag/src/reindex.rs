@@ -101,6 +101,31 @@ fn split_index(p: &Path) -> u64 {
         .unwrap_or(u64::MAX)
 }
 
+/// What metadata.yaml says of a topic, from its MCAP channel: rosbag2 stores the offered QoS and
+/// type hash in the channel's metadata, the type as the schema's name.
+pub(crate) fn topic_metadata(channel: &mcap::Channel) -> TopicMetadata {
+    let qos = channel
+        .metadata
+        .get("offered_qos_profiles")
+        .map(|t| profiles_from_yaml(t).unwrap_or_default())
+        .unwrap_or_default();
+    TopicMetadata {
+        name: channel.topic.clone(),
+        type_name: channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default(),
+        serialization_format: channel.message_encoding.clone(),
+        offered_qos_profiles: qos,
+        type_description_hash: channel
+            .metadata
+            .get("topic_type_hash")
+            .cloned()
+            .unwrap_or_default(),
+    }
+}
+
 /// Reads the messages of one file that verify, noting what does not and where it stops.
 fn scan(path: &Path) -> Result<Scanned, BagError> {
     let name = path
@@ -132,31 +157,11 @@ fn scan(path: &Path) -> Result<Scanned, BagError> {
         let i = match topic_index.get(&m.channel.topic) {
             Some(&i) => i,
             None => {
-                let ch = &m.channel;
-                let qos = ch
-                    .metadata
-                    .get("offered_qos_profiles")
-                    .map(|t| profiles_from_yaml(t).unwrap_or_default())
-                    .unwrap_or_default();
                 topics.push(TopicInformation {
-                    topic_metadata: TopicMetadata {
-                        name: ch.topic.clone(),
-                        type_name: ch
-                            .schema
-                            .as_ref()
-                            .map(|s| s.name.clone())
-                            .unwrap_or_default(),
-                        serialization_format: ch.message_encoding.clone(),
-                        offered_qos_profiles: qos,
-                        type_description_hash: ch
-                            .metadata
-                            .get("topic_type_hash")
-                            .cloned()
-                            .unwrap_or_default(),
-                    },
+                    topic_metadata: topic_metadata(&m.channel),
                     message_count: 0,
                 });
-                topic_index.insert(ch.topic.clone(), topics.len() - 1);
+                topic_index.insert(m.channel.topic.clone(), topics.len() - 1);
                 topics.len() - 1
             }
         };
