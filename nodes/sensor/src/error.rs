@@ -48,7 +48,7 @@ pub enum SourceError {
         fix: &'static str,
     },
 
-    #[error("calibration {path}: {reason}; fix the key there (flat keys fx fy cx cy width height depth_scale) or delete the file to use `sensor.intrinsics`")]
+    #[error("calibration {path}: {reason}; fix the key there or delete the file to use `sensor.intrinsics`")]
     Calibration { path: PathBuf, reason: String },
 
     #[error(transparent)]

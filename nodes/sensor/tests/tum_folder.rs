@@ -290,6 +290,10 @@ fn nan_producing_calibrations() {
             "depth_scale = 0",
         ),
         (
+            "width: 8\nheight: 6\nfx: 10\nfy: 10\ncx: 3.5\ncy: 2.5\ndistortion: [0, .nan, 0, 0, 0]\n",
+            "distortion holds NaN",
+        ),
+        (
             "width: 8\nheight: 6\nfx: 10\nfy: 10\ncy: 2.5\n",
             "missing field `cx`",
         ),
@@ -303,6 +307,29 @@ fn nan_producing_calibrations() {
         assert!(msg.contains(&calib) && msg.contains(says), "{says}: {msg}");
         assert!(msg.contains("fix the key there"), "{msg}");
     }
+}
+
+#[test]
+fn a_misspelt_calibration_key_is_refused() {
+    // `depthscale` instead of `depth_scale`: read as the TUM default 5000, the depth would be
+    // five times too short.
+    let f = Folder::simple(1);
+    f.calibration(
+        "width: 8\nheight: 6\nfx: 10\nfy: 10\ncx: 3.5\ncy: 2.5\ndepthscale: 1000\nfps: 30\n",
+    );
+    let msg = err_text(f.open());
+    let calib = f.file("calibration.yaml").display().to_string();
+    assert!(
+        msg.starts_with(&format!(
+            "calibration {calib}: unknown key `depthscale` (did you mean depth_scale?)"
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("the keys are width height fx fy cx cy depth_scale distortion (the camera)"),
+        "{msg}"
+    );
+    assert!(msg.contains("fix the key there"), "{msg}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Which camera a TUM folder was recorded with. In order of precedence: a `calibration.yaml` in
-//! the folder (flat keys `fx fy cx cy width height depth_scale`, other keys ignored — it travels
-//! with the images, so it wins), explicit `sensor.intrinsics`, then a preset: the published
-//! calibrations of the TUM RGB-D Freiburg 1/2/3 color cameras, or the ROS default.
+//! the folder (it travels with the images, so it wins; its keys: [`CAMERA_KEYS`] and
+//! [`NOTE_KEYS`]), explicit `sensor.intrinsics`, then a preset: the published calibrations of the
+//! TUM RGB-D Freiburg 1/2/3 color cameras, or the ROS default.
 use crate::error::{InvalidOption, SourceError};
 use arlight_core::Intrinsics;
 use serde::{Deserialize, Serialize};
@@ -94,8 +94,33 @@ pub struct Camera {
     pub origin: String,
 }
 
-/// The keys of `calibration.yaml` we read; serde skips the others (camera_model, fps, …).
+/// The keys of `calibration.yaml` that set the camera (`depth_scale` and `distortion` optional).
+pub const CAMERA_KEYS: [&str; 8] = [
+    "width",
+    "height",
+    "fx",
+    "fy",
+    "cx",
+    "cy",
+    "depth_scale",
+    "distortion",
+];
+
+/// Keys our renderers (and the Mitsuba reference sequences) write to describe the images: for
+/// people and other tools (`arlight eval` reads `depth_noise`), not read here.
+pub const NOTE_KEYS: [&str; 6] = [
+    "camera_model",
+    "fps",
+    "depth_type",
+    "color_encoding",
+    "exposure",
+    "depth_noise",
+];
+
+/// The [`CAMERA_KEYS`] of `calibration.yaml`. Only those keys reach it, so `deny_unknown_fields`
+/// turns a camera key without a field here into an error instead of a value skipped.
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct CalibrationFile {
     fx: f32,
     fy: f32,
@@ -104,6 +129,51 @@ struct CalibrationFile {
     width: u32,
     height: u32,
     depth_scale: Option<f32>,
+    /// plumb_bob k1 k2 p1 p2 k3; absent = images without distortion.
+    distortion: Option<[f64; 5]>,
+}
+
+/// Why `key` is not a key of `calibration.yaml`: the closest known key when it is a likely
+/// misspelling, and every key there is. A key the reader does not know is refused rather than
+/// skipped, because a misspelt `depth_scale` would otherwise fall back to the default and scale
+/// every depth image wrongly without a word.
+fn unknown_key(key: &str) -> String {
+    let lower = key.to_lowercase();
+    let closest = CAMERA_KEYS
+        .iter()
+        .chain(&NOTE_KEYS)
+        .map(|k| (strsim::damerau_levenshtein(&lower, k), *k))
+        .min_by_key(|(d, _)| *d)
+        .filter(|(d, _)| *d <= (key.len() / 3).max(1));
+    let hint = closest.map_or(String::new(), |(_, k)| format!(" (did you mean {k}?)"));
+    format!(
+        "unknown key `{key}`{hint}; the keys are {} (the camera) and {} (notes)",
+        CAMERA_KEYS.join(" "),
+        NOTE_KEYS.join(" ")
+    )
+}
+
+/// The camera keys of a `calibration.yaml` mapping, after refusing keys that are neither camera
+/// nor note keys.
+fn camera_keys(text: &str) -> Result<serde_yaml::Mapping, String> {
+    let value: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
+    let serde_yaml::Value::Mapping(map) = value else {
+        return Err("not a mapping of `key: value` lines".into());
+    };
+    let mut camera = serde_yaml::Mapping::new();
+    for (key, value) in map {
+        let name = match key.as_str() {
+            Some(name) => name.to_owned(),
+            None => serde_yaml::to_string(&key)
+                .map_or_else(|_| format!("{key:?}"), |s| s.trim().to_owned()),
+        };
+        if CAMERA_KEYS.contains(&name.as_str()) {
+            camera.insert(key, value);
+        } else if !NOTE_KEYS.contains(&name.as_str()) {
+            return Err(unknown_key(&name));
+        }
+    }
+    Ok(camera)
 }
 
 const DEPTH_SCALE_RULE: &str =
@@ -145,8 +215,8 @@ pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, Sourc
         reason,
     };
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-    let de = serde_yaml::Deserializer::from_str(&text);
-    let file: CalibrationFile = serde_path_to_error::deserialize(de).map_err(|e| {
+    let camera = serde_yaml::Value::Mapping(camera_keys(&text).map_err(bad)?);
+    let file: CalibrationFile = serde_path_to_error::deserialize(camera).map_err(|e| {
         let key = e.path().to_string();
         if key == "." {
             bad(e.inner().to_string())
@@ -163,6 +233,12 @@ pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, Sourc
         cy: file.cy,
     };
     intrinsics.validate().map_err(|e| bad(e.to_string()))?;
+    let distortion = file.distortion.unwrap_or([0.0; 5]);
+    if let Some(k) = distortion.iter().find(|k| !k.is_finite()) {
+        return Err(bad(format!(
+            "distortion holds {k}: the five plumb_bob coefficients k1 k2 p1 p2 k3 must be finite"
+        )));
+    }
     let depth_scale = match file.depth_scale {
         Some(s) if depth_scale_ok(s) => s,
         Some(s) => return Err(bad(format!("depth_scale = {s} {DEPTH_SCALE_RULE}"))),
@@ -170,7 +246,7 @@ pub fn read_calibration(path: &Path, default_scale: f32) -> Result<Camera, Sourc
     };
     Ok(Camera {
         intrinsics,
-        distortion: [0.0; 5],
+        distortion,
         depth_scale,
         origin: path.display().to_string(),
     })
@@ -246,17 +322,54 @@ mod tests {
     }
 
     #[test]
-    fn calibration_file_wins_and_ignores_other_keys() {
+    fn calibration_file_wins_with_its_notes_and_distortion() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(
             dir.path().join("calibration.yaml"),
-            "# note\ncamera_model: pinhole\nwidth: 320\nheight: 240\nfx: 300\nfy: 301\ncx: 160\ncy: 120\ndistortion: [0, 0, 0, 0, 0]\n",
+            "# note\ncamera_model: pinhole\nwidth: 320\nheight: 240\nfx: 300\nfy: 301\ncx: 160\ncy: 120\ndistortion: [0.1, -0.2, 0, 0, 0.3]\n",
         )
         .unwrap();
         let cam = resolve_camera(dir.path(), None, IntrinsicsPreset::Fr1, 5000.0).unwrap();
         assert_eq!((cam.intrinsics.width, cam.intrinsics.fy), (320, 301.0));
         assert_eq!(cam.depth_scale, 5000.0);
+        assert_eq!(cam.distortion, [0.1, -0.2, 0.0, 0.0, 0.3]);
         assert!(cam.origin.ends_with("calibration.yaml"));
+    }
+
+    #[test]
+    fn every_camera_and_note_key_is_read() {
+        // What arlight synth writes: every key of CAMERA_KEYS and NOTE_KEYS once.
+        let text = "camera_model: pinhole\nwidth: 640\nheight: 480\nfx: 525.0\nfy: 525.0\ncx: 319.5\ncy: 239.5\ndepth_scale: 1000.0\ndistortion: [0.0, 0.0, 0.0, 0.0, 0.0]\nfps: 30.0\ndepth_type: z_along_optical_axis\ncolor_encoding: srgb_8bit (linear radiance * exposure, clipped)\nexposure: 1.0\ndepth_noise: kinect\n";
+        let keys: Vec<&str> = text.lines().map(|l| l.split(':').next().unwrap()).collect();
+        let mut known: Vec<&str> = CAMERA_KEYS.iter().chain(&NOTE_KEYS).copied().collect();
+        known.sort_unstable();
+        assert_eq!(keys.len(), known.len());
+        assert!(
+            keys.iter().all(|k| known.binary_search(k).is_ok()),
+            "{keys:?}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("calibration.yaml");
+        std::fs::write(&path, text).unwrap();
+        let cam = read_calibration(&path, 5000.0).unwrap();
+        assert_eq!(cam.depth_scale, 1000.0);
+        assert_eq!(cam.intrinsics, Intrinsics::kinect_vga());
+    }
+
+    #[test]
+    fn unknown_keys_suggest_the_closest() {
+        assert!(
+            unknown_key("depthscale").starts_with("unknown key `depthscale` (did you mean depth_scale?); the keys are width height fx fy cx cy depth_scale distortion (the camera) and camera_model fps"),
+            "{}",
+            unknown_key("depthscale")
+        );
+        assert!(unknown_key("Depth_Scale").contains("did you mean depth_scale?"));
+        assert!(unknown_key("fz").contains("did you mean fx?"));
+        assert!(unknown_key("focal_length").starts_with("unknown key `focal_length`; the keys are"));
+        let err = camera_keys("[1, 2]").unwrap_err();
+        assert!(err.contains("not a mapping"), "{err}");
+        let err = camera_keys("fx: 1\n3: 4\n").unwrap_err();
+        assert!(err.starts_with("unknown key `3`"), "{err}");
     }
 
     #[test]
