@@ -332,6 +332,61 @@ fn a_misspelt_calibration_key_is_refused() {
     assert!(msg.contains("fix the key there"), "{msg}");
 }
 
+/// The stamp, color index (blue channel) and depth index of every frame `src` plays.
+fn played(src: &mut TumSource) -> Vec<(f64, u8, u16)> {
+    let mut out = Vec::new();
+    while let Some(frame) = src.next_frame().unwrap() {
+        let depth = (*frame.depth.get(1, 0) * 1000.0).round() as u16;
+        out.push((frame.stamp, frame.color.get(0, 0)[2], (depth - 1001) / 100));
+    }
+    out
+}
+
+/// The list file `name` with its image lines in reverse order.
+fn reverse_lines(f: &Folder, name: &str) {
+    let text = std::fs::read_to_string(f.file(name)).unwrap();
+    let mut lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    lines.reverse();
+    std::fs::write(f.file(name), lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn unsorted_lists_play_in_stamp_order() {
+    let all = vec![(STAMPS[0], 0, 0), (STAMPS[1], 1, 1), (STAMPS[2], 2, 2)];
+    let f = Folder::simple(3);
+    reverse_lines(&f, "rgb.txt");
+    assert_eq!(played(&mut f.open().unwrap()), all);
+    reverse_lines(&f, "depth.txt");
+    assert_eq!(played(&mut f.open().unwrap()), all);
+    let assoc: String = (0..3)
+        .rev()
+        .map(|i| format!("{0:.6} rgb/{0:.6}.png {0:.6} depth/{0:.6}.png\n", STAMPS[i]))
+        .collect();
+    std::fs::write(f.file("associations.txt"), assoc).unwrap();
+    assert_eq!(played(&mut f.open().unwrap()), all);
+}
+
+#[test]
+fn a_repeated_stamp_is_refused_naming_both_lines() {
+    let f = Folder::simple(3);
+    let rgb = f.file("rgb.txt");
+    // Lines 3–5 hold the images; line 6 gives image 2 the stamp of image 0 (line 3).
+    let text = std::fs::read_to_string(&rgb).unwrap() + "10.000000 rgb/10.066667.png\n";
+    std::fs::write(&rgb, text).unwrap();
+    let msg = err_text(f.open());
+    let name = rgb.display();
+    assert!(
+        msg.starts_with(&format!(
+            "{name}:6: stamp 10 repeats the stamp of {name}:3; "
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("delete the line that names the wrong image"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn empty_lists_and_unpairable_stamps() {
     let f = Folder::new(&[1.0, 2.0], &[1.5, 2.5]);

@@ -21,114 +21,157 @@ pub struct FramePair {
 /// The frames of a sequence, and the color images that did not make it (logged at open).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Association {
-    /// In stamp order, each color and each depth image used at most once.
+    /// In color stamp order, each color and each depth image used at most once.
     pub pairs: Vec<FramePair>,
     /// Color images without a depth image within the tolerance.
     pub unmatched: Vec<ListEntry>,
-    /// Color images whose stamp is not after the previous one (a clock jump or an edited file);
-    /// real-time pacing cannot play time backwards, so they are left out.
-    pub out_of_order: Vec<ListEntry>,
 }
 
 const LIST_FIX: &str = "each line is `timestamp filename` (`#` starts a comment)";
 const ASSOC_FIX: &str =
     "each line is `rgb_stamp rgb_file depth_stamp depth_file` (TUM associate.py rgb.txt depth.txt)";
+const DUPLICATE_FIX: &str =
+    "a list holds one image per stamp: delete the line that names the wrong image";
 
-/// Splits list text into numbered lines of `n` fields, skipping blanks and `#` comments.
-fn fields<'a>(
-    text: &'a str,
-    path: &'a Path,
-    n: usize,
-    fix: &'static str,
-) -> impl Iterator<Item = Result<(usize, Vec<&'a str>), SourceError>> + 'a {
-    text.lines().enumerate().filter_map(move |(i, line)| {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            return None;
-        }
-        let f: Vec<&str> = line.split_whitespace().collect();
-        Some(if f.len() == n {
-            Ok((i + 1, f))
-        } else {
-            Err(SourceError::ListLine {
-                path: path.to_owned(),
-                line: i + 1,
-                reason: format!("expected {n} fields, found {}", f.len()),
-                fix,
-            })
-        })
-    })
+/// How a list file is read: `path` names it in errors.
+#[derive(Debug, Clone, Copy)]
+pub struct ListFile<'a> {
+    pub path: &'a Path,
 }
 
-fn stamp(s: &str, path: &Path, line: usize, fix: &'static str) -> Result<f64, SourceError> {
-    s.parse::<f64>()
-        .ok()
-        .filter(|t| t.is_finite())
-        .ok_or_else(|| SourceError::ListLine {
-            path: path.to_owned(),
+impl ListFile<'_> {
+    fn line_error(&self, line: usize, reason: String, fix: &'static str) -> SourceError {
+        SourceError::ListLine {
+            path: self.path.to_owned(),
             line,
-            reason: format!("timestamp `{s}` is not a finite number"),
+            reason,
             fix,
-        })
-}
-
-/// Parses `rgb.txt` / `depth.txt` text; `path` names the file in errors.
-pub fn parse_list(text: &str, path: &Path) -> Result<Vec<ListEntry>, SourceError> {
-    fields(text, path, 2, LIST_FIX)
-        .map(|r| {
-            let (line, f) = r?;
-            Ok(ListEntry {
-                stamp: stamp(f[0], path, line, LIST_FIX)?,
-                file: PathBuf::from(f[1]),
-            })
-        })
-        .collect()
-}
-
-/// Parses `associations.txt` text into pairs, keeping only those in increasing color stamp.
-pub fn parse_associations(text: &str, path: &Path) -> Result<Association, SourceError> {
-    let mut all = Vec::new();
-    for r in fields(text, path, 4, ASSOC_FIX) {
-        let (line, f) = r?;
-        all.push(FramePair {
-            rgb: ListEntry {
-                stamp: stamp(f[0], path, line, ASSOC_FIX)?,
-                file: PathBuf::from(f[1]),
-            },
-            depth: ListEntry {
-                stamp: stamp(f[2], path, line, ASSOC_FIX)?,
-                file: PathBuf::from(f[3]),
-            },
-        });
-    }
-    let mut out = Association::default();
-    for pair in all {
-        match out.pairs.last() {
-            Some(prev) if pair.rgb.stamp <= prev.rgb.stamp => out.out_of_order.push(pair.rgb),
-            _ => out.pairs.push(pair),
         }
     }
-    Ok(out)
+
+    /// Splits list text into numbered lines of `n` fields, skipping blanks and `#` comments.
+    fn fields<'t>(
+        &'t self,
+        text: &'t str,
+        n: usize,
+        fix: &'static str,
+    ) -> impl Iterator<Item = Result<(usize, Vec<&'t str>), SourceError>> + 't {
+        text.lines().enumerate().filter_map(move |(i, line)| {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                return None;
+            }
+            let f: Vec<&str> = line.split_whitespace().collect();
+            Some(if f.len() == n {
+                Ok((i + 1, f))
+            } else {
+                Err(self.line_error(
+                    i + 1,
+                    format!("expected {n} fields, found {}", f.len()),
+                    fix,
+                ))
+            })
+        })
+    }
+
+    fn entry(
+        &self,
+        stamp: &str,
+        file: &str,
+        line: usize,
+        fix: &'static str,
+    ) -> Result<ListEntry, SourceError> {
+        let stamp = stamp
+            .parse::<f64>()
+            .ok()
+            .filter(|t| t.is_finite())
+            .ok_or_else(|| {
+                self.line_error(
+                    line,
+                    format!("timestamp `{stamp}` is not a finite number"),
+                    fix,
+                )
+            })?;
+        Ok(ListEntry {
+            stamp,
+            file: PathBuf::from(file),
+        })
+    }
+
+    /// Entries in stamp order, refusing two with one stamp. Lists are sorted because TUM's
+    /// `associate.py` sorts them too, and a list merged from two recordings or edited by hand
+    /// is still a valid sequence. A repeated stamp is refused, not resolved: `associate.py`
+    /// silently keeps the last of the two lines, keeping the first would disagree with it, and
+    /// the list cannot say which image the camera took at that instant — so the error names
+    /// both lines and the owner decides.
+    fn in_stamp_order<T>(
+        &self,
+        mut numbered: Vec<(usize, T)>,
+        stamp: impl Fn(&T) -> f64,
+    ) -> Result<Vec<T>, SourceError> {
+        // Stable: of two equal stamps, the earlier line stays first.
+        numbered.sort_by(|(_, a), (_, b)| stamp(a).total_cmp(&stamp(b)));
+        if let Some(w) = numbered
+            .windows(2)
+            .find(|w| stamp(&w[0].1) == stamp(&w[1].1))
+        {
+            return Err(self.line_error(
+                w[1].0,
+                format!(
+                    "stamp {} repeats the stamp of {}:{}",
+                    stamp(&w[0].1),
+                    self.path.display(),
+                    w[0].0
+                ),
+                DUPLICATE_FIX,
+            ));
+        }
+        Ok(numbered.into_iter().map(|(_, entry)| entry).collect())
+    }
+
+    /// Parses `rgb.txt` / `depth.txt` text into entries in stamp order.
+    pub fn parse_list(&self, text: &str) -> Result<Vec<ListEntry>, SourceError> {
+        let numbered = self
+            .fields(text, 2, LIST_FIX)
+            .map(|r| {
+                let (line, f) = r?;
+                Ok((line, self.entry(f[0], f[1], line, LIST_FIX)?))
+            })
+            .collect::<Result<Vec<_>, SourceError>>()?;
+        self.in_stamp_order(numbered, |e| e.stamp)
+    }
+
+    /// Parses `associations.txt` text into pairs in color stamp order.
+    pub fn parse_associations(&self, text: &str) -> Result<Association, SourceError> {
+        let numbered = self
+            .fields(text, 4, ASSOC_FIX)
+            .map(|r| {
+                let (line, f) = r?;
+                let pair = FramePair {
+                    rgb: self.entry(f[0], f[1], line, ASSOC_FIX)?,
+                    depth: self.entry(f[2], f[3], line, ASSOC_FIX)?,
+                };
+                Ok((line, pair))
+            })
+            .collect::<Result<Vec<_>, SourceError>>()?;
+        Ok(Association {
+            pairs: self.in_stamp_order(numbered, |p| p.rgb.stamp)?,
+            unmatched: Vec::new(),
+        })
+    }
 }
 
 /// Pairs each color image with a depth image at most `tolerance` seconds away, as TUM's
 /// `associate.py` does: candidate pairs are taken closest first, so each image is used at most
 /// once and a dropped depth frame leaves its color image unmatched instead of stealing a
-/// neighbour's depth.
+/// neighbour's depth. Pairs come in the order of `rgb` ([`ListFile::parse_list`] sorts it).
 pub fn associate(rgb: &[ListEntry], depth: &[ListEntry], tolerance: f64) -> Association {
     let mut out = Association::default();
-    let mut color: Vec<&ListEntry> = Vec::with_capacity(rgb.len());
-    for e in rgb {
-        match color.last() {
-            Some(prev) if e.stamp <= prev.stamp => out.out_of_order.push(e.clone()),
-            _ => color.push(e),
-        }
-    }
     let mut by_stamp: Vec<&ListEntry> = depth.iter().collect();
     by_stamp.sort_by(|a, b| a.stamp.total_cmp(&b.stamp));
 
     let mut candidates = Vec::new();
-    for (i, c) in color.iter().enumerate() {
+    for (i, c) in rgb.iter().enumerate() {
         let first = by_stamp.partition_point(|d| d.stamp < c.stamp - tolerance);
         for (j, d) in by_stamp.iter().enumerate().skip(first) {
             if d.stamp > c.stamp + tolerance {
@@ -139,7 +182,7 @@ pub fn associate(rgb: &[ListEntry], depth: &[ListEntry], tolerance: f64) -> Asso
     }
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
 
-    let mut match_of: Vec<Option<usize>> = vec![None; color.len()];
+    let mut match_of: Vec<Option<usize>> = vec![None; rgb.len()];
     let mut depth_used = vec![false; by_stamp.len()];
     for (_, i, j) in candidates {
         if match_of[i].is_none() && !depth_used[j] {
@@ -147,7 +190,7 @@ pub fn associate(rgb: &[ListEntry], depth: &[ListEntry], tolerance: f64) -> Asso
             depth_used[j] = true;
         }
     }
-    for (c, m) in color.into_iter().zip(match_of) {
+    for (c, m) in rgb.iter().zip(match_of) {
         match m {
             Some(j) => out.pairs.push(FramePair {
                 rgb: c.clone(),
@@ -173,10 +216,16 @@ mod tests {
             .collect()
     }
 
+    fn list(path: &str) -> ListFile<'_> {
+        ListFile {
+            path: Path::new(path),
+        }
+    }
+
     #[test]
     fn parses_lists_with_comments() {
         let text = "# color images\n# timestamp filename\n\n1.5 rgb/a.png\n  2.25   rgb/b.png  \n";
-        let got = parse_list(text, Path::new("rgb.txt")).unwrap();
+        let got = list("rgb.txt").parse_list(text).unwrap();
         assert_eq!(got, {
             let mut e = entries(&[1.5, 2.25], "rgb");
             e[0].file = "rgb/a.png".into();
@@ -187,15 +236,57 @@ mod tests {
 
     #[test]
     fn list_errors_name_file_and_line() {
-        let err = parse_list("# x\n1.0 a.png\n2.0\n", Path::new("/d/rgb.txt")).unwrap_err();
+        let err = list("/d/rgb.txt")
+            .parse_list("# x\n1.0 a.png\n2.0\n")
+            .unwrap_err();
         let msg = err.to_string();
         assert!(
             msg.starts_with("/d/rgb.txt:3: expected 2 fields, found 1"),
             "{msg}"
         );
         assert!(msg.contains("timestamp filename"), "{msg}");
-        let err = parse_list("nan a.png\n", Path::new("depth.txt")).unwrap_err();
+        let err = list("depth.txt").parse_list("nan a.png\n").unwrap_err();
         assert!(err.to_string().contains("`nan` is not a finite number"));
+    }
+
+    #[test]
+    fn lists_are_sorted_by_stamp() {
+        let got = list("rgb.txt")
+            .parse_list("2.0 rgb/2.png\n1.0 rgb/1.png\n3.0 rgb/3.png\n")
+            .unwrap();
+        let stamps: Vec<f64> = got.iter().map(|e| e.stamp).collect();
+        assert_eq!(stamps, vec![1.0, 2.0, 3.0]);
+        assert_eq!(got[0].file, PathBuf::from("rgb/1.png"));
+        let a = list("associations.txt")
+            .parse_associations("2.0 rgb/2.png 2.01 depth/2.png\n1.0 rgb/1.png 1.01 depth/1.png\n")
+            .unwrap();
+        let got: Vec<(f64, f64)> = a
+            .pairs
+            .iter()
+            .map(|p| (p.rgb.stamp, p.depth.stamp))
+            .collect();
+        assert_eq!(got, vec![(1.0, 1.01), (2.0, 2.01)]);
+    }
+
+    #[test]
+    fn a_repeated_stamp_names_both_lines() {
+        let text = "# rgb\n1.0 rgb/a.png\n2.0 rgb/b.png\n1.000 rgb/c.png\n";
+        let msg = list("/d/rgb.txt").parse_list(text).unwrap_err().to_string();
+        assert!(
+            msg.starts_with("/d/rgb.txt:4: stamp 1 repeats the stamp of /d/rgb.txt:2; a list holds one image per stamp"),
+            "{msg}"
+        );
+        let text = "1.0 rgb/a.png 1.0 depth/a.png\n1.0 rgb/b.png 1.1 depth/b.png\n";
+        let msg = list("/d/associations.txt")
+            .parse_associations(text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with(
+                "/d/associations.txt:2: stamp 1 repeats the stamp of /d/associations.txt:1"
+            ),
+            "{msg}"
+        );
     }
 
     #[test]
@@ -219,7 +310,7 @@ mod tests {
                 (0.1333, 0.1215)
             ]
         );
-        assert!(a.unmatched.is_empty() && a.out_of_order.is_empty());
+        assert!(a.unmatched.is_empty());
     }
 
     #[test]
@@ -250,23 +341,21 @@ mod tests {
     }
 
     #[test]
-    fn tolerance_is_configurable_and_out_of_order_color_is_dropped() {
-        let rgb = entries(&[0.0, 0.5, 0.4, 1.0], "rgb");
-        let depth = entries(&[0.05, 0.55, 0.45, 1.05], "depth");
+    fn tolerance_is_configurable() {
+        let rgb = entries(&[0.0, 0.4, 0.5, 1.0], "rgb");
+        let depth = entries(&[0.05, 0.45, 0.55, 1.05], "depth");
         assert_eq!(associate(&rgb, &depth, 0.02).pairs.len(), 0);
-        let a = associate(&rgb, &depth, 0.06);
-        assert_eq!(a.pairs.len(), 3);
-        assert_eq!(a.out_of_order, entries(&[0.4], "rgb"));
+        assert_eq!(associate(&rgb, &depth, 0.06).pairs.len(), 4);
     }
 
     #[test]
     fn associations_file_is_read_as_is() {
         let text = "# assoc\n1.0 rgb/1.png 1.01 depth/1.png\n2.0 rgb/2.png 1.99 depth/2.png\n";
-        let a = parse_associations(text, Path::new("associations.txt")).unwrap();
+        let a = list("associations.txt").parse_associations(text).unwrap();
         assert_eq!(a.pairs.len(), 2);
         assert_eq!(a.pairs[1].depth.stamp, 1.99);
         assert_eq!(a.pairs[1].depth.file, PathBuf::from("depth/2.png"));
-        let err = parse_associations("1.0 rgb/1.png\n", Path::new("associations.txt"));
+        let err = list("associations.txt").parse_associations("1.0 rgb/1.png\n");
         assert!(err.unwrap_err().to_string().contains("expected 4 fields"));
     }
 }

@@ -15,7 +15,7 @@ use crate::frame::{FrameSource, GroundTruth, RgbdFrame};
 use arlight_core::ground_truth::LightsFile;
 use arlight_core::{Image, Intrinsics};
 use calibration::{resolve_camera, Camera, IntrinsicsPreset, TUM_DEPTH_SCALE};
-use lists::{associate, parse_associations, parse_list, Association, FramePair};
+use lists::{associate, Association, FramePair, ListFile};
 use std::path::{Path, PathBuf};
 use trajectory::Trajectory;
 
@@ -69,14 +69,14 @@ fn read_text(path: &Path) -> Result<String, SourceError> {
 }
 
 /// The folder's frames: `associations.txt` when present, else rgb.txt ⋈ depth.txt.
-fn read_association(folder: &Path, tolerance: f64) -> Result<Association, SourceError> {
+fn read_association(folder: &Path, options: &TumOptions) -> Result<Association, SourceError> {
     let assoc = folder.join("associations.txt");
     if assoc.is_file() {
-        return parse_associations(&read_text(&assoc)?, &assoc);
+        return ListFile { path: &assoc }.parse_associations(&read_text(&assoc)?);
     }
     let (rgb_path, depth_path) = (folder.join("rgb.txt"), folder.join("depth.txt"));
-    let rgb = parse_list(&read_text(&rgb_path)?, &rgb_path)?;
-    let depth = parse_list(&read_text(&depth_path)?, &depth_path)?;
+    let rgb = ListFile { path: &rgb_path }.parse_list(&read_text(&rgb_path)?)?;
+    let depth = ListFile { path: &depth_path }.parse_list(&read_text(&depth_path)?)?;
     if rgb.is_empty() || depth.is_empty() {
         let empty = if rgb.is_empty() { rgb_path } else { depth_path };
         return Err(SourceError::NoFrames {
@@ -84,6 +84,7 @@ fn read_association(folder: &Path, tolerance: f64) -> Result<Association, Source
             reason: "the list names no images".into(),
         });
     }
+    let tolerance = options.association_tolerance_s;
     let a = associate(&rgb, &depth, tolerance);
     if a.pairs.is_empty() {
         return Err(SourceError::NoFrames {
@@ -92,6 +93,17 @@ fn read_association(folder: &Path, tolerance: f64) -> Result<Association, Source
                 "no color image of rgb.txt has a depth image of depth.txt within {tolerance} s: raise `sensor.association_tolerance_s` or provide associations.txt"
             ),
         });
+    }
+    if let Some(first) = a.unmatched.first() {
+        tracing::warn!(
+            "{} of {} color images of {} have no depth image of {} within {tolerance} s and are left out, the first {} at {}: raise `sensor.association_tolerance_s` if the clocks drift apart",
+            a.unmatched.len(),
+            rgb.len(),
+            rgb_path.display(),
+            depth_path.display(),
+            first.file.display(),
+            first.stamp
+        );
     }
     Ok(a)
 }
@@ -119,15 +131,7 @@ impl TumSource {
             options.preset,
             options.depth_scale,
         )?;
-        let association = read_association(folder, tolerance)?;
-        if !association.unmatched.is_empty() || !association.out_of_order.is_empty() {
-            tracing::warn!(
-                folder = %folder.display(),
-                unmatched = association.unmatched.len(),
-                out_of_order = association.out_of_order.len(),
-                "color images left out: no depth within {tolerance} s, or stamp not after the previous one"
-            );
-        }
+        let association = read_association(folder, options)?;
         let gt_path = folder.join("groundtruth.txt");
         let trajectory = gt_path
             .is_file()
