@@ -76,6 +76,10 @@ pub struct SensorConfig {
     pub depth_scale: f32,
     /// Largest color–depth stamp difference that still pairs (TUM associate.py: 0.02 s).
     pub association_tolerance_s: f64,
+    /// Let the lists of a TUM folder name images outside it (absolute paths, `..` above the
+    /// folder). Off, such a line is refused: a list is data, and one naming `/etc/passwd` would
+    /// have the sensor read and publish any file the process can read.
+    pub allow_outside_paths: bool,
     pub rate: RateMode,
     /// Real-time speed factor (2 = twice as fast as recorded).
     pub speed: f64,
@@ -155,6 +159,7 @@ impl Default for SensorConfig {
             intrinsics: None,
             depth_scale: TUM_DEPTH_SCALE,
             association_tolerance_s: 0.02,
+            allow_outside_paths: false,
             rate: RateMode::RealTime,
             speed: 1.0,
             fixed_rate_hz: 30.0,
@@ -289,6 +294,7 @@ impl SensorConfig {
             intrinsics: self.intrinsics,
             depth_scale: self.depth_scale,
             association_tolerance_s: self.association_tolerance_s,
+            allow_outside_paths: self.allow_outside_paths,
         }
     }
 }
@@ -394,10 +400,11 @@ mod tests {
     #[test]
     fn keys_parse() {
         let cfg = parse(
-            "sensor:\n  source: tum\n  path: /data/fr1_xyz\n  intrinsics_preset: fr1\n  rate: fixed\n  fixed_rate_hz: 10\n  loop: true\n  intrinsics: {width: 320, height: 240, fx: 260, fy: 260, cx: 160, cy: 120}\n",
+            "sensor:\n  source: tum\n  path: /data/fr1_xyz\n  intrinsics_preset: fr1\n  rate: fixed\n  fixed_rate_hz: 10\n  loop: true\n  allow_outside_paths: true\n  intrinsics: {width: 320, height: 240, fx: 260, fy: 260, cx: 160, cy: 120}\n",
         )
         .unwrap();
         assert_eq!(cfg.intrinsics_preset, IntrinsicsPreset::Fr1);
+        assert!(cfg.tum_options().allow_outside_paths);
         assert!(cfg.loop_playback);
         assert_eq!(cfg.intrinsics.unwrap().width, 320);
         assert_eq!(

@@ -388,6 +388,55 @@ fn a_repeated_stamp_is_refused_naming_both_lines() {
 }
 
 #[test]
+fn list_paths_outside_the_folder_are_refused_unless_allowed() {
+    let f = Folder::simple(2);
+    let elsewhere = tempfile::tempdir().unwrap();
+    let outside = elsewhere.path().join("x.png");
+    color_of(7).save(&outside).unwrap();
+    let (rgb, depth) = (f.file("rgb.txt"), f.file("depth.txt"));
+    let (rgb_list, depth_list) = (
+        std::fs::read_to_string(&rgb).unwrap(),
+        std::fs::read_to_string(&depth).unwrap(),
+    );
+    let with_outside =
+        |bad: &str| format!("# color\n10.000000 rgb/10.000000.png\n10.033333 {bad}\n");
+    for bad in [
+        "../../outside/x.png",
+        "/etc/passwd",
+        outside.to_str().unwrap(),
+    ] {
+        std::fs::write(&rgb, with_outside(bad)).unwrap();
+        let msg = err_text(f.open());
+        let want = format!(
+            "{}:3: image path `{bad}` leaves the dataset folder; ",
+            rgb.display()
+        );
+        assert!(msg.starts_with(&want), "{msg}");
+        assert!(msg.contains("`sensor.allow_outside_paths: true`"), "{msg}");
+    }
+    std::fs::write(&rgb, rgb_list).unwrap();
+    std::fs::write(&depth, "10.000000 depth/../../../etc/passwd\n").unwrap();
+    let msg = err_text(f.open());
+    let want = format!(
+        "{}:1: image path `depth/../../../etc/passwd` leaves",
+        depth.display()
+    );
+    assert!(msg.starts_with(&want), "{msg}");
+
+    // Allowed, the absolute path is read: frame 1 is the image outside the folder.
+    std::fs::write(&depth, depth_list).unwrap();
+    std::fs::write(&rgb, with_outside(outside.to_str().unwrap())).unwrap();
+    let cfg = SensorConfig {
+        path: Some(f.path().to_owned()),
+        allow_outside_paths: true,
+        ..SensorConfig::default()
+    };
+    let mut src = open_source(&cfg).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().color.get(0, 0)[2], 0);
+    assert_eq!(src.next_frame().unwrap().unwrap().color.get(0, 0)[2], 7);
+}
+
+#[test]
 fn empty_lists_and_unpairable_stamps() {
     let f = Folder::new(&[1.0, 2.0], &[1.5, 2.5]);
     let msg = err_text(f.open());

@@ -2,7 +2,7 @@
 //! comments) paired by nearest stamp, or a ready-made `associations.txt`
 //! (`rgb_stamp rgb_file depth_stamp depth_file`, the output of TUM's `associate.py rgb.txt depth.txt`).
 use crate::error::SourceError;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// One line of `rgb.txt` or `depth.txt`; `file` is relative to the dataset folder.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,11 +32,14 @@ const ASSOC_FIX: &str =
     "each line is `rgb_stamp rgb_file depth_stamp depth_file` (TUM associate.py rgb.txt depth.txt)";
 const DUPLICATE_FIX: &str =
     "a list holds one image per stamp: delete the line that names the wrong image";
+const OUTSIDE_FIX: &str = "image paths are relative to the dataset folder and stay in it (a symlink inside it may point anywhere); set `sensor.allow_outside_paths: true` to read images elsewhere";
 
 /// How a list file is read: `path` names it in errors.
 #[derive(Debug, Clone, Copy)]
 pub struct ListFile<'a> {
     pub path: &'a Path,
+    /// Accept image paths that leave the dataset folder (see [`stays_inside`]).
+    pub allow_outside_paths: bool,
 }
 
 impl ListFile<'_> {
@@ -92,10 +95,15 @@ impl ListFile<'_> {
                     fix,
                 )
             })?;
-        Ok(ListEntry {
-            stamp,
-            file: PathBuf::from(file),
-        })
+        let file = PathBuf::from(file);
+        if !self.allow_outside_paths && !stays_inside(&file) {
+            return Err(self.line_error(
+                line,
+                format!("image path `{}` leaves the dataset folder", file.display()),
+                OUTSIDE_FIX,
+            ));
+        }
+        Ok(ListEntry { stamp, file })
     }
 
     /// Entries in stamp order, refusing two with one stamp. Lists are sorted because TUM's
@@ -161,6 +169,27 @@ impl ListFile<'_> {
     }
 }
 
+/// Whether `file`, taken from the dataset folder, stays inside it: relative, and no `..` climbs
+/// above the folder. A list is data that may come from anywhere, and one naming `/etc/passwd` or
+/// `../../other/x.png` would have the sensor read files its owner never meant to publish. The
+/// rule is judged on the text, not by resolving symlinks: a link inside the folder is the
+/// folder owner's own choice (`arlight eval`'s noiseless twins link `rgb/` to another render).
+pub fn stays_inside(file: &Path) -> bool {
+    let mut depth = 0usize;
+    for c in file.components() {
+        match c {
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+            Component::ParentDir => match depth.checked_sub(1) {
+                Some(d) => depth = d,
+                None => return false,
+            },
+            Component::RootDir | Component::Prefix(_) => return false,
+        }
+    }
+    true
+}
+
 /// Pairs each color image with a depth image at most `tolerance` seconds away, as TUM's
 /// `associate.py` does: candidate pairs are taken closest first, so each image is used at most
 /// once and a dropped depth frame leaves its color image unmatched instead of stealing a
@@ -219,6 +248,7 @@ mod tests {
     fn list(path: &str) -> ListFile<'_> {
         ListFile {
             path: Path::new(path),
+            allow_outside_paths: false,
         }
     }
 
@@ -287,6 +317,40 @@ mod tests {
             ),
             "{msg}"
         );
+    }
+
+    #[test]
+    fn paths_must_stay_in_the_dataset_folder() {
+        for inside in ["rgb/a.png", "./rgb/a.png", "rgb/../depth/a.png", "a.png"] {
+            assert!(stays_inside(Path::new(inside)), "{inside}");
+        }
+        for outside in ["/etc/passwd", "../x.png", "rgb/../../x.png", "./../x.png"] {
+            assert!(!stays_inside(Path::new(outside)), "{outside}");
+        }
+        let text = "1.0 rgb/a.png\n2.0 ../../outside/x.png\n";
+        let msg = list("/d/rgb.txt").parse_list(text).unwrap_err().to_string();
+        assert!(
+            msg.starts_with(
+                "/d/rgb.txt:2: image path `../../outside/x.png` leaves the dataset folder; "
+            ),
+            "{msg}"
+        );
+        assert!(msg.contains("sensor.allow_outside_paths: true"), "{msg}");
+        let text = "1.0 rgb/a.png 1.0 /etc/passwd\n";
+        let msg = list("/d/associations.txt")
+            .parse_associations(text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with("/d/associations.txt:1: image path `/etc/passwd` leaves"),
+            "{msg}"
+        );
+        let allowed = ListFile {
+            allow_outside_paths: true,
+            ..list("rgb.txt")
+        };
+        let got = allowed.parse_list("1.0 /data/shared/x.png\n").unwrap();
+        assert_eq!(got[0].file, PathBuf::from("/data/shared/x.png"));
     }
 
     #[test]

@@ -30,6 +30,8 @@ pub struct TumOptions {
     pub depth_scale: f32,
     /// Largest color–depth (and color–ground-truth) stamp difference that still pairs, seconds.
     pub association_tolerance_s: f64,
+    /// Read images the lists name outside the dataset folder ([`lists::stays_inside`]).
+    pub allow_outside_paths: bool,
 }
 
 impl Default for TumOptions {
@@ -39,6 +41,7 @@ impl Default for TumOptions {
             intrinsics: None,
             depth_scale: TUM_DEPTH_SCALE,
             association_tolerance_s: 0.02,
+            allow_outside_paths: false,
         }
     }
 }
@@ -68,15 +71,22 @@ fn read_text(path: &Path) -> Result<String, SourceError> {
     })
 }
 
+fn list<'a>(path: &'a Path, options: &TumOptions) -> ListFile<'a> {
+    ListFile {
+        path,
+        allow_outside_paths: options.allow_outside_paths,
+    }
+}
+
 /// The folder's frames: `associations.txt` when present, else rgb.txt ⋈ depth.txt.
 fn read_association(folder: &Path, options: &TumOptions) -> Result<Association, SourceError> {
     let assoc = folder.join("associations.txt");
     if assoc.is_file() {
-        return ListFile { path: &assoc }.parse_associations(&read_text(&assoc)?);
+        return list(&assoc, options).parse_associations(&read_text(&assoc)?);
     }
     let (rgb_path, depth_path) = (folder.join("rgb.txt"), folder.join("depth.txt"));
-    let rgb = ListFile { path: &rgb_path }.parse_list(&read_text(&rgb_path)?)?;
-    let depth = ListFile { path: &depth_path }.parse_list(&read_text(&depth_path)?)?;
+    let rgb = list(&rgb_path, options).parse_list(&read_text(&rgb_path)?)?;
+    let depth = list(&depth_path, options).parse_list(&read_text(&depth_path)?)?;
     if rgb.is_empty() || depth.is_empty() {
         let empty = if rgb.is_empty() { rgb_path } else { depth_path };
         return Err(SourceError::NoFrames {
