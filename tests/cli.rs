@@ -112,6 +112,24 @@ fn shipped_config_files_are_valid() {
     assert!(checked >= 1, "no config/*.yaml found");
 }
 
+/// A reader that has gone before the first line (`arlight config check F | head -0`, or `head -1`
+/// once the output outgrows the pipe's buffer): arlight ends normally, without a panic message.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/demo.yaml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .args(["config", "check", demo])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run arlight");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+}
+
 /// `arlight bench` on a tiny run (2 frames, one timed, a 64³ volume): bench.json carries the keys
 /// a script reads, every row of the paper's Table 1 has its statistics, the rows partition the
 /// frame (their means sum to the mean Update), and `--report` keeps one section per mode.

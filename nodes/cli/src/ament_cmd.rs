@@ -50,7 +50,7 @@ pub fn run(args: AmentArgs) -> Result<()> {
     let program = std::env::current_exe().context("cannot find this program's path")?;
     let prefix = absolute(&args.prefix)?;
     install(&prefix, &root, &program)?;
-    println!(
+    say!(
         "installed the ament package arlight into {} ({} executables); add it to AMENT_PREFIX_PATH:\n  export AMENT_PREFIX_PATH={}:$AMENT_PREFIX_PATH",
         prefix.display(),
         EXECUTABLES.len(),

@@ -32,18 +32,18 @@ pub fn run(args: BagArgs) -> Result<()> {
             // Opening checks every file is there and complete, so a damaged bag is reported
             // here rather than half-way through a replay.
             let reader = BagReader::open(&bag)?;
-            print!("{}", format_info(reader.metadata(), &bag));
+            let _ = crate::out::stdout(format_args!("{}", format_info(reader.metadata(), &bag)));
         }
         Verb::Reindex { bag } => {
             let report = reindex(&bag).with_context(|| format!("reindexing {}", bag.display()))?;
             for (path, recovered, reason) in &report.repaired {
-                eprintln!(
+                say_err!(
                     "repaired {} ({reason}): {recovered} messages recovered, original kept as {}.damaged",
                     path.display(),
                     path.display()
                 );
             }
-            eprintln!(
+            say_err!(
                 "wrote {}: {} messages on {} topic(s) in {} file(s)",
                 bag.join("metadata.yaml").display(),
                 report.metadata.message_count,

@@ -147,7 +147,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     )?;
     bar.finish_and_clear();
     if !summary.failed.is_empty() {
-        eprintln!(
+        say_err!(
             "{} frames failed in a stage (first: {:.6}: {})",
             summary.failed.len(),
             summary.failed[0].0,
@@ -169,7 +169,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         no_estimate,
     );
     let table = table(&measured);
-    println!("{table}");
+    say!("{table}");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut json = json(&measured);
@@ -185,7 +185,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
             logs: &logs,
         })?;
         let graph_table = crate::bench_graph::table(&g, measured.fps);
-        println!("{graph_table}");
+        say!("{graph_table}");
         json["latency_ms_median"] = g.latency.median_ms.into();
         json["graph"] = crate::bench_graph::json(&g, measured.fps);
         Some(graph_table)
@@ -195,7 +195,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     let json_path = args.out.join("bench.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
-    println!("wrote {}", json_path.display());
+    say!("wrote {}", json_path.display());
     if let Some(dir) = &args.report {
         let mode = args.mode.name();
         let mut sections = vec![(
@@ -212,7 +212,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         }
         for (command, title, body) in sections {
             let path = crate::results_doc::write_section(dir, &command, &title, &body)?;
-            println!("wrote the {title} section of {}", path.display());
+            say!("wrote the {title} section of {}", path.display());
         }
     }
     Ok(())

@@ -65,9 +65,9 @@ pub fn run(args: ConfigArgs) -> Result<()> {
     match args.verb {
         Verb::Check { file } => {
             for (section, value) in check(&file)? {
-                println!("{section}:\n{}", indent(&serde_yaml::to_string(&value)?));
+                say!("{section}:\n{}", indent(&serde_yaml::to_string(&value)?));
             }
-            println!("{}: ok", file.display());
+            say!("{}: ok", file.display());
             Ok(())
         }
     }

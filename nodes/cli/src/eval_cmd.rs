@@ -149,7 +149,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
                 args.namespace.trim_matches('/').replace('/', "_")
             )
         };
-        eprintln!(
+        say_err!(
             "listening to the graph{}…",
             if args.namespace.is_empty() {
                 String::new()
@@ -163,10 +163,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     let written = arlight_eval::report::write_all(&out, &results)
         .with_context(|| format!("writing the evaluation into {}", out.display()))?;
-    println!("{}", arlight_eval::report::summary_table(&results));
+    say!("{}", arlight_eval::report::summary_table(&results));
     let ar_table = arlight_eval::report::ar_table(&results);
     if let Some(table) = &ar_table {
-        println!("{table}");
+        say!("{table}");
     }
     if let Some(dir) = &args.report {
         let mut body = arlight_eval::report::summary_table(&results);
@@ -181,9 +181,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
         let key = format!("arlight eval {what} --mode {}", args.mode.name());
         let title = format!("Evaluation: {what}, {} mode", args.mode.name());
         let path = crate::results_doc::write_section(dir, &key, &title, &body)?;
-        println!("wrote its section of {}", path.display());
+        say!("wrote its section of {}", path.display());
     }
-    println!(
+    say!(
         "wrote {} files to {} (report.md, results.json)",
         written.len(),
         out.display()
@@ -193,7 +193,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
 
 /// Prints one statistics block the way evo_ape / evo_rpe print theirs.
 fn print_stats(title: &str, s: &ErrorStats) {
-    println!("{title}");
+    say!("{title}");
     for (name, v) in [
         ("max", s.max),
         ("mean", s.mean),
@@ -203,9 +203,9 @@ fn print_stats(title: &str, s: &ErrorStats) {
         ("sse", s.sse),
         ("std", s.std),
     ] {
-        println!("{name:>10}\t{v:.9}");
+        say!("{name:>10}\t{v:.9}");
     }
-    println!();
+    say!();
 }
 
 /// `--tum-ate EST GT`.
@@ -216,7 +216,7 @@ fn tum_ate(est: &std::path::Path, gt: &std::path::Path, delta: usize, max_diff: 
         .with_context(|| format!("ATE of {} against {}", est.display(), gt.display()))?;
     let rpe = metrics::rpe(&estimate, &reference, max_diff, delta)
         .with_context(|| format!("RPE of {} against {}", est.display(), gt.display()))?;
-    println!(
+    say!(
         "{} of {} estimated poses associated with {} (max. stamp difference {max_diff} s)\n",
         ate.stats.count,
         estimate.len(),

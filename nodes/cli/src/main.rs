@@ -1,5 +1,7 @@
 //! `arlight`: one program for every node and tool, so a user needs one binary on PATH and the
 //! launcher can start any stage as `arlight node <stage>`. Each subcommand lives in its own module.
+#[macro_use]
+mod out;
 mod ament_cmd;
 mod ar_objects;
 mod bag_cmd;
@@ -123,7 +125,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("arlight: error: {e:#}");
+            say_err!("arlight: error: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }

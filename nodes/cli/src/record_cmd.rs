@@ -93,7 +93,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
     .with_context(|| format!("recording into {}", output.display()))?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
-    eprintln!(
+    say_err!(
         "wrote {} of {} received messages ({}, {:.1} MB/s over {:.1} s) on {} topic(s) to {}",
         metadata.message_count,
         stats.received,

@@ -79,7 +79,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     })
     .with_context(|| format!("replaying {}", args.bag.display()))?;
     bar.finish_and_clear();
-    eprintln!(
+    say_err!(
         "published {} messages ({} full pass(es)) from {}",
         stats.published,
         stats.passes,

@@ -80,18 +80,18 @@ pub fn run(args: RunArgs) -> Result<()> {
                 let path = dir.join(format!("{stamp:.6}.png"));
                 crate::demo::save_png(&c.image, &path)?;
             }
-            (Some(Err(e)), _) => bar.suspend(|| eprintln!("{stamp:.6}: no AR frame: {e}")),
+            (Some(Err(e)), _) => bar.suspend(|| say_err!("{stamp:.6}: no AR frame: {e}")),
             _ => {}
         }
         let ms = r.times.total().as_secs_f64() * 1e3;
-        bar.suspend(|| println!("{stamp:.6} {:?} {line} ({ms:.0} ms)", r.fusion.status));
+        bar.suspend(|| say!("{stamp:.6} {:?} {line} ({ms:.0} ms)", r.fusion.status));
         bar.inc(1);
         Ok(())
     })?;
     bar.finish_and_clear();
     let n = summary.processed.max(1) as u32;
     let ms = |d: Duration| (d / n).as_secs_f64() * 1e3;
-    println!(
+    say!(
         "{} frames in {:.1} s ({} failed, source: {}); mean per frame: fusion {:.1} ms, depth_filter {:.1} ms, illumination {:.1} ms, compositor {:.1} ms",
         summary.processed,
         started.elapsed().as_secs_f64(),
@@ -111,7 +111,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         };
         write("trajectory.txt", &format_tum_trajectory(&poses))?;
         write("light.jsonl", &lights)?;
-        println!(
+        say!(
             "wrote {}/trajectory.txt, light.jsonl and ar/",
             out.display()
         );

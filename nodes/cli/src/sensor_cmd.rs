@@ -78,7 +78,7 @@ pub fn run(args: SensorArgs) -> Result<()> {
     };
     let frames = record(input.as_mut(), &args.out, options)?;
     let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
-    println!(
+    say!(
         "{}: {frames} frames, {:.1} MB",
         args.out.display(),
         bytes as f64 / 1e6

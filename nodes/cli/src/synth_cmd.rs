@@ -61,7 +61,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
         },
     };
     let summary = render_with_progress(&opts)?;
-    println!(
+    say!(
         "wrote {} frames to {} ({:.2} s per frame)",
         summary.frames,
         summary.out.display(),

@@ -48,7 +48,7 @@ pub fn run(args: TopicArgs) -> Result<()> {
             let mut topics: Vec<_> = node.get_topic_names_and_types()?.into_iter().collect();
             topics.sort();
             for (name, types) in topics {
-                println!("{name} [{}]", types.join(", "));
+                say!("{name} [{}]", types.join(", "));
             }
             Ok(())
         }
@@ -104,7 +104,11 @@ fn echo(
         while let Some(Some(msg)) = sub.next().now_or_never() {
             let mut value = msg.with_context(|| format!("cannot decode a {msg_type} message"))?;
             elide_arrays(&mut value, max_array);
-            println!("{value}");
+            match crate::out::stdout(format_args!("{value}\n")) {
+                // The reader has gone (`| head -1`): it has what it wanted.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+                written => written.context("cannot print to stdout")?,
+            }
             printed += 1;
             last = Instant::now();
             if count.is_some_and(|c| printed >= c) {

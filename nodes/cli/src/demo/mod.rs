@@ -64,7 +64,7 @@ pub(crate) fn cached_sequence(seq: &Sequence, root: &Path) -> Result<PathBuf> {
     );
     let dir = root.join("target/demo-cache").join(key);
     if dir.join("complete").is_file() {
-        println!("synthetic sequence: {} (cached)", dir.display());
+        say!("synthetic sequence: {} (cached)", dir.display());
         return Ok(dir);
     }
     let opts = DatasetOptions {
@@ -81,7 +81,7 @@ pub(crate) fn cached_sequence(seq: &Sequence, root: &Path) -> Result<PathBuf> {
         ar_objects: Vec::new(),
     };
     let summary = crate::synth_cmd::render_with_progress(&opts)?;
-    println!(
+    say!(
         "synthetic sequence: {} ({:.2} s per frame)",
         dir.display(),
         summary.seconds_per_frame
@@ -133,7 +133,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     // the void.
     let mut collector = Collector::new()?;
     let mut graph = Graph::start(&launch.nodes, Logs::Dir(args.out.clone()))?;
-    println!(
+    say!(
         "graph from {}: sensor → fusion → depth_filter → illumination → compositor, recorder → {}; logs in {}",
         launch_file.display(),
         bag.display(),
@@ -191,8 +191,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
     );
     let path = args.out.join("report.md");
     std::fs::write(&path, &report)?;
-    println!("{report}");
-    println!(
+    say!("{report}");
+    say!(
         "wrote {}, {} frame pictures in {} and the AR frames in {}",
         path.display(),
         observed.len(),

@@ -115,7 +115,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
                         .estimate = Some(l);
                     estimates += 1;
                 }
-                Err(e) => eprintln!("illumination/light: malformed message left out: {e}"),
+                Err(e) => say_err!("illumination/light: malformed message left out: {e}"),
             }
             got = true;
         }

@@ -164,7 +164,7 @@ impl TrueLight {
     fn open(folder: &Path, config: &PipelineConfig) -> Result<Option<Self>> {
         let path = folder.join("lights.json");
         if !path.is_file() {
-            eprintln!(
+            say_err!(
                 "{}: no lights.json, so the AR frames are not also scored under the true light",
                 folder.display()
             );
@@ -267,7 +267,7 @@ pub fn evaluate_sequence(
     )?;
     bar.finish_and_clear();
     for (stamp, why) in &summary.failed {
-        eprintln!("{}: frame {stamp:.6} not processed: {why}", seq.name);
+        say_err!("{}: frame {stamp:.6} not processed: {why}", seq.name);
     }
     let summary = summarise(&mut frames);
     Ok(SequenceResult {
@@ -294,7 +294,7 @@ fn evaluate_bag(
         let stamp = frame.stamp;
         match pipeline.process(frame, intrinsics) {
             Ok(r) => records.push(record(records.len(), &r, None)),
-            Err(e) => eprintln!("{}: frame {stamp:.6} not processed: {e}", seq.name),
+            Err(e) => say_err!("{}: frame {stamp:.6} not processed: {e}", seq.name),
         }
     }
     let summary = summarise(&mut records);
@@ -320,7 +320,7 @@ pub fn evaluate(
     for seq in sequences {
         let result = evaluate_sequence(seq, config, max_frames, ar)?;
         let s = &result.summary;
-        eprintln!(
+        say_err!(
             "{}: {} frames, angle median {} / p90 {} °, ATE RMSE {} mm",
             result.name,
             s.frames,

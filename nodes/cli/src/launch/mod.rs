@@ -49,7 +49,7 @@ pub fn run(args: LaunchArgs) -> Result<()> {
     if args.show_args {
         for (name, default, description) in file::declared_args(&args.file)? {
             let default = default.map_or("(required)".into(), |d| format!("default `{d}`"));
-            println!("{name}: {description} — {default}");
+            say!("{name}: {description} — {default}");
         }
         return Ok(());
     }
