@@ -290,6 +290,10 @@ fn nan_producing_calibrations() {
             "depth_scale = 0",
         ),
         (
+            "width: 8\nheight: 6\nfx: 10\nfy: 10\ncx: 3.5\ncy: 2.5\ndistortion: [0, .nan, 0, 0, 0]\n",
+            "distortion holds NaN",
+        ),
+        (
             "width: 8\nheight: 6\nfx: 10\nfy: 10\ncy: 2.5\n",
             "missing field `cx`",
         ),
@@ -303,6 +307,133 @@ fn nan_producing_calibrations() {
         assert!(msg.contains(&calib) && msg.contains(says), "{says}: {msg}");
         assert!(msg.contains("fix the key there"), "{msg}");
     }
+}
+
+#[test]
+fn a_misspelt_calibration_key_is_refused() {
+    // `depthscale` instead of `depth_scale`: read as the TUM default 5000, the depth would be
+    // five times too short.
+    let f = Folder::simple(1);
+    f.calibration(
+        "width: 8\nheight: 6\nfx: 10\nfy: 10\ncx: 3.5\ncy: 2.5\ndepthscale: 1000\nfps: 30\n",
+    );
+    let msg = err_text(f.open());
+    let calib = f.file("calibration.yaml").display().to_string();
+    assert!(
+        msg.starts_with(&format!(
+            "calibration {calib}: unknown key `depthscale` (did you mean depth_scale?)"
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("the keys are width height fx fy cx cy depth_scale distortion (the camera)"),
+        "{msg}"
+    );
+    assert!(msg.contains("fix the key there"), "{msg}");
+}
+
+/// The stamp, color index (blue channel) and depth index of every frame `src` plays.
+fn played(src: &mut TumSource) -> Vec<(f64, u8, u16)> {
+    let mut out = Vec::new();
+    while let Some(frame) = src.next_frame().unwrap() {
+        let depth = (*frame.depth.get(1, 0) * 1000.0).round() as u16;
+        out.push((frame.stamp, frame.color.get(0, 0)[2], (depth - 1001) / 100));
+    }
+    out
+}
+
+/// The list file `name` with its image lines in reverse order.
+fn reverse_lines(f: &Folder, name: &str) {
+    let text = std::fs::read_to_string(f.file(name)).unwrap();
+    let mut lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    lines.reverse();
+    std::fs::write(f.file(name), lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn unsorted_lists_play_in_stamp_order() {
+    let all = vec![(STAMPS[0], 0, 0), (STAMPS[1], 1, 1), (STAMPS[2], 2, 2)];
+    let f = Folder::simple(3);
+    reverse_lines(&f, "rgb.txt");
+    assert_eq!(played(&mut f.open().unwrap()), all);
+    reverse_lines(&f, "depth.txt");
+    assert_eq!(played(&mut f.open().unwrap()), all);
+    let assoc: String = (0..3)
+        .rev()
+        .map(|i| format!("{0:.6} rgb/{0:.6}.png {0:.6} depth/{0:.6}.png\n", STAMPS[i]))
+        .collect();
+    std::fs::write(f.file("associations.txt"), assoc).unwrap();
+    assert_eq!(played(&mut f.open().unwrap()), all);
+}
+
+#[test]
+fn a_repeated_stamp_is_refused_naming_both_lines() {
+    let f = Folder::simple(3);
+    let rgb = f.file("rgb.txt");
+    // Lines 3–5 hold the images; line 6 gives image 2 the stamp of image 0 (line 3).
+    let text = std::fs::read_to_string(&rgb).unwrap() + "10.000000 rgb/10.066667.png\n";
+    std::fs::write(&rgb, text).unwrap();
+    let msg = err_text(f.open());
+    let name = rgb.display();
+    assert!(
+        msg.starts_with(&format!(
+            "{name}:6: stamp 10 repeats the stamp of {name}:3; "
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("delete the line that names the wrong image"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn list_paths_outside_the_folder_are_refused_unless_allowed() {
+    let f = Folder::simple(2);
+    let elsewhere = tempfile::tempdir().unwrap();
+    let outside = elsewhere.path().join("x.png");
+    color_of(7).save(&outside).unwrap();
+    let (rgb, depth) = (f.file("rgb.txt"), f.file("depth.txt"));
+    let (rgb_list, depth_list) = (
+        std::fs::read_to_string(&rgb).unwrap(),
+        std::fs::read_to_string(&depth).unwrap(),
+    );
+    let with_outside =
+        |bad: &str| format!("# color\n10.000000 rgb/10.000000.png\n10.033333 {bad}\n");
+    for bad in [
+        "../../outside/x.png",
+        "/etc/passwd",
+        outside.to_str().unwrap(),
+    ] {
+        std::fs::write(&rgb, with_outside(bad)).unwrap();
+        let msg = err_text(f.open());
+        let want = format!(
+            "{}:3: image path `{bad}` leaves the dataset folder; ",
+            rgb.display()
+        );
+        assert!(msg.starts_with(&want), "{msg}");
+        assert!(msg.contains("`sensor.allow_outside_paths: true`"), "{msg}");
+    }
+    std::fs::write(&rgb, rgb_list).unwrap();
+    std::fs::write(&depth, "10.000000 depth/../../../etc/passwd\n").unwrap();
+    let msg = err_text(f.open());
+    let want = format!(
+        "{}:1: image path `depth/../../../etc/passwd` leaves",
+        depth.display()
+    );
+    assert!(msg.starts_with(&want), "{msg}");
+
+    // Allowed, the absolute path is read: frame 1 is the image outside the folder.
+    std::fs::write(&depth, depth_list).unwrap();
+    std::fs::write(&rgb, with_outside(outside.to_str().unwrap())).unwrap();
+    let cfg = SensorConfig {
+        path: Some(f.path().to_owned()),
+        allow_outside_paths: true,
+        ..SensorConfig::default()
+    };
+    let mut src = open_source(&cfg).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().color.get(0, 0)[2], 0);
+    assert_eq!(src.next_frame().unwrap().unwrap().color.get(0, 0)[2], 7);
 }
 
 #[test]

@@ -166,7 +166,7 @@ impl TrueLight {
     fn open(folder: &Path, config: &PipelineConfig) -> Result<Option<Self>> {
         let path = folder.join("lights.json");
         if !path.is_file() {
-            eprintln!(
+            say_err!(
                 "{}: no lights.json, so the AR frames are not also scored under the true light",
                 folder.display()
             );
@@ -269,7 +269,7 @@ pub fn evaluate_sequence(
     )?;
     bar.finish_and_clear();
     for (stamp, why) in &summary.failed {
-        eprintln!("{}: frame {stamp:.6} not processed: {why}", seq.name);
+        say_err!("{}: frame {stamp:.6} not processed: {why}", seq.name);
     }
     let not_processed = NotProcessed {
         unreadable: summary
@@ -308,7 +308,7 @@ fn evaluate_bag(
         match pipeline.process(frame, intrinsics) {
             Ok(r) => records.push(record(records.len(), &r, None)),
             Err(e) => {
-                eprintln!("{}: frame {stamp:.6} not processed: {e}", seq.name);
+                say_err!("{}: frame {stamp:.6} not processed: {e}", seq.name);
                 not_processed.rejected.push((stamp, e.to_string()));
             }
         }
@@ -337,7 +337,7 @@ pub fn evaluate(
     for seq in sequences {
         let result = evaluate_sequence(seq, config, max_frames, ar)?;
         let s = &result.summary;
-        eprintln!(
+        say_err!(
             "{}: {} frames, angle median {} / p90 {} °, ATE RMSE {} mm",
             result.name,
             s.frames,
@@ -346,7 +346,7 @@ pub fn evaluate(
             arlight_eval::report::fmt(s.ate.map(|a| a.rmse * 1000.0), 1),
         );
         if result.not_processed.count() > 0 {
-            eprintln!(
+            say_err!(
                 "{}: not processed: {}",
                 result.name,
                 result.not_processed.describe()
