@@ -358,7 +358,7 @@ mod tests {
             (c.n_directions, c.sample_radius, c.bias, c.seed),
             (ill.n_directions, ill.sample_radius, ill.bias, ill.seed)
         );
-        assert_eq!(parse("other: {}\n").unwrap(), c);
+        assert_eq!(parse("fusion: {}\n").unwrap(), c);
         assert_eq!(c.objects.len(), 1);
     }
 

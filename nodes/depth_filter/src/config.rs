@@ -270,7 +270,7 @@ mod tests {
         assert!(!paper.merge.trusted_fill);
         assert_eq!(paper.validate(), Ok(()));
         assert_eq!(c.validate(), Ok(()));
-        assert_eq!(parse("other: {}\n").unwrap(), c);
+        assert_eq!(parse("fusion: {}\n").unwrap(), c);
     }
 
     #[test]

@@ -16,7 +16,7 @@ fn defaults_are_the_papers_setup_and_valid() {
         (0.1, 20.0)
     );
     assert_eq!(c.validate(), Ok(()));
-    assert_eq!(parse("other: {}\n").unwrap(), c);
+    assert_eq!(parse("sensor: {}\n").unwrap(), c);
     assert_eq!(c.initial_pose.to_se3(), Se3::IDENTITY);
 }
 
