@@ -1,7 +1,8 @@
 //! `arlight bench`: the demo's synthetic sequence (rendered and cached when missing) through the
 //! one-process pipeline, timed by the stages' own `tracing` spans ([`arlight_pipeline::bench`]),
 //! and printed as the paper's Table 1 (Section 6.3) beside the paper's own rows. Writes
-//! `DIR/bench.json`; with `--report`, also the mode's section of `docs/results.md`.
+//! `DIR/bench.json`; with `--report`, also the mode's sections of `docs/results.md` (Table 1, and
+//! with `--graph` the graph's table).
 //!
 //! Table 1's Update is the whole frame (its FPS is 1000 / Update), so Update is the total here
 //! and the other rows partition it; FPS is 1000 / mean Update. The first `--warmup` frames (the
@@ -212,7 +213,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         }
         for (command, title, body) in sections {
             let path = crate::results_doc::write_section(dir, &command, &title, &body)?;
-            say!("wrote the {title} section of {}", path.display());
+            say!("wrote the section \"{title}\" of {}", path.display());
         }
     }
     Ok(())
