@@ -288,7 +288,10 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_partial_sections_keep_them() {
         assert_eq!(IlluminationConfig::default().validate(), Ok(()));
-        assert_eq!(parse("fusion: {}\n").unwrap(), IlluminationConfig::default());
+        assert_eq!(
+            parse("fusion: {}\n").unwrap(),
+            IlluminationConfig::default()
+        );
         let c =
             parse("illumination:\n  mode: fast\n  readout: band1\n  visibility: binary\n").unwrap();
         assert_eq!(c.mode, TransferMode::Fast);

@@ -331,6 +331,9 @@ pub fn open_source(cfg: &SensorConfig) -> Result<Box<dyn FrameSource>, SourceErr
                 kind: "oni",
                 what: "an .oni recording",
             })?;
+            if crate::oni::digest::verify(path)? == crate::oni::digest::Verified::Match {
+                tracing::info!("{}: matches its side-car SHA-256", path.display());
+            }
             let reader = match cfg.oni_reader {
                 OniReaderKind::Auto => {
                     let (chosen, why) = crate::oni::choose_reader(path)?;

@@ -9,9 +9,11 @@
 //!   recordings play without OpenNI2 installed; [`source`]: [`RustOniSource`], it as a
 //!   frame source, optionally from a `start_frame`.
 //! - [`auto`]: [`choose_reader`], what `oni_reader: auto` plays a file with.
+//! - [`digest`]: the side-car SHA-256 the writer leaves and opening verifies.
 use std::path::{Path, PathBuf};
 
 pub mod auto;
+pub mod digest;
 pub mod format;
 pub mod reader;
 pub mod source;

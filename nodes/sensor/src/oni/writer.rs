@@ -165,8 +165,8 @@ impl OniWriter {
         self.new_data(COLOR_NODE, ts, &color)
     }
 
-    /// Writes the end record and patches frame counts and the largest timestamp in; returns
-    /// the number of frames written.
+    /// Writes the end record, patches frame counts and the largest timestamp in and leaves the
+    /// side-car digest ([`crate::oni::digest`]); returns the number of frames written.
     pub fn finish(mut self) -> Result<u32, OniError> {
         self.record(RECORD_END, 0, 0, Fields::default(), &[])?;
         self.out.flush().map_err(|e| OniError::io(&self.path, e))?;
@@ -194,6 +194,7 @@ impl OniWriter {
         })();
         let result = result.and_then(|()| self.out.get_ref().sync_all());
         result.map_err(|e| OniError::io(&self.path, e))?;
+        crate::oni::digest::write(&self.path)?;
         Ok(frames)
     }
 
