@@ -4,11 +4,10 @@
 //! **Holes D″ left (our addition, `cleanup.fill_missing: false` by default).** A pixel D″ left
 //! missing had no valid neighbour of similar intensity, so the assumption above fails exactly
 //! there: eq 5 would fill it from whatever is in its 3×3 window, typically the nearer surface
-//! beside a projector shadow. We leave such pixels missing. On the Kinect-noise desk sequence
-//! without Gv (10 of 30 frames, median per frame) these were 1333 of the 6722 filled pixels and
-//! their error averaged about 0.4 m: filling them raised the mean error of the filled pixels
-//! from 120 to 174 mm and the error over all pixels from 8.9 to 12.5 mm (Dc: 7.2 mm), for 0.7 %
-//! more coverage (98.9 → 99.6 % of the pixels with a true depth).
+//! beside a projector shadow. We leave such pixels missing: on Kinect-noise depth without Gv
+//! they are about a fifth of the filled pixels and wrong by decimetres, so filling them costs
+//! far more accuracy than the coverage it adds (a hole is better than a wrong depth for the
+//! shading).
 use crate::config::CleanupConfig;
 use crate::window::{fit, is_depth, par_rows, window_median, Scratch, Window};
 use arlight_core::DepthImage;

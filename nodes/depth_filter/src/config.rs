@@ -39,10 +39,9 @@ pub struct MergeConfig {
     /// Our addition: fill a hole of Dc only where the volume or the support region vouches for
     /// the depth, else leave it missing; with it, D″ leaves D′'s holes too (a hole is better
     /// than a wrong depth for the shading). `false` is eqs 1–3, every hole with support filled.
-    /// On by default because measured better on the demo's Kinect-noise desk through fusion
-    /// (10 of 30 frames): filled pixels' error 164 → 22.1 mm (8346 → 1099 px), all pixels
-    /// 12.10 → 4.15 mm (Dc 6.84 mm), like for like 4.35 → 4.03 mm, coverage of the true surface
-    /// 99.7 → 96.0 % (Dc 95.4 %); see [`crate::merge`].
+    /// On by default: on Kinect-noise depth through fusion it fills a seventh as many pixels,
+    /// each far closer to the true depth, and Gr's error drops below Dc's at a coverage still
+    /// above Dc's; see [`crate::merge`] and the depth-filtering rows of docs/results.md.
     pub trusted_fill: bool,
 }
 

@@ -1,4 +1,4 @@
-//! The paper's Fig. 3 cases and the accuracy goals, through the public interface, on
+//! The paper's Fig. 3 cases and the filter's accuracy floors, through the public interface, on
 //! synthetic 160×120 frames (tests/common).
 mod common;
 
@@ -120,7 +120,7 @@ fn fig3b_holes_on_static_geometry_are_filled_from_the_volume() {
     assert!(mean_err < 0.0015, "mean error {mean_err}");
 }
 
-/// The accuracy goal: MAE of Gr vs the noiseless depth below 0.7× that of noisy Dc.
+/// The accuracy floor: MAE of Gr vs the noiseless depth below 0.7× that of noisy Dc.
 #[test]
 fn gr_is_more_accurate_than_the_noisy_sensor() {
     let scene = Scene::new(W, H).with_paddle(110, 8);

@@ -2,7 +2,7 @@
 //! noiseless and with the Kinect-like depth noise of arlight-synth (axial σ growing with z²,
 //! lateral edge jitter, projector shadows, dropouts at grazing angles), depth only and with the
 //! photometric term as the nodes run it: the trajectory's ATE RMSE (TUM convention) must stay
-//! within the floors, 2 cm noiseless and 4 cm with noise, and every frame be tracked.
+//! within the floors, 2 cm noiseless and 4 cm with noise, and every frame be tracked.
 mod orbit;
 
 use arlight_fusion::TrackingStatus;

@@ -9,10 +9,10 @@
 //! depth constrains track exactly as with depth alone.
 //!
 //! Measured: depth only 277 mm ATE RMSE (noiseless and Kinect: every frame degenerate, 3 lost
-//! with noise); with colour 59.1 mm noiseless, 3.9 mm with Kinect noise (none lost; 60.9 / 28.7 mm
-//! before the photometric term ran coarse to fine and in depth's weak directions as well as its
-//! free ones). Floors: 1 cm with Kinect noise (the 2 cm for the desk); noiseless the
-//! issue's 2 cm is **not met** (the azimuth is under-estimated by ≈ 0.35° a frame, cause not
+//! with noise); with colour 59.1 mm noiseless, 3.9 mm with Kinect noise (none lost; the
+//! photometric term runs coarse to fine and in depth's weak directions as well as its free
+//! ones). Floors: 1 cm with Kinect noise (the project's goal is 2 cm on the desk); noiseless the
+//! 2 cm goal is **not met** (the azimuth is under-estimated by ≈ 0.35° a frame, cause not
 //! found), so 7 cm only guards against regressions; colour must cut the depth-only error to a
 //! third or less, and depth alone must lose no noiseless frame.
 mod orbit;

@@ -145,13 +145,12 @@ fn table() {
     }
 }
 
-/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 7.5° / 8.1° (before:
-/// 24.6° / 57.5°), the sphere through fusion and the filter with Kinect noise 4.1° / 4.2°
-/// (before: 32.2° / 35.9°), under the 6° (3.9° / 4.7° before the Static preference
-/// held across normal bins, module `selection`); the desk (front_left lamp) likewise 5.7° / 6.7°
-/// (before: 38.6° / 52.4°), under the 12°. Until module `planes` these were 14.1° and
-/// 19.0°: what was left on the sphere was Gr's floor normals (the volume's Nv, 5° median off;
-/// the same frames with the true floor normals gave 8.7°), now snapped to the floor plane's.
+/// At 320×240 (debug-build speed), measured: Mitsuba through the filter 7.5° / 8.1° (median /
+/// p90), the sphere through fusion and the filter with Kinect noise 4.1° / 4.2°, the desk
+/// (front_left lamp) 5.7° / 6.7°. The bounds are the project's floors, 6° on the sphere and 12°
+/// on the desk. What these depend on: Gr's floor normals snapped to the floor plane's (module
+/// `planes`; the volume's Nv alone is about 5° off there) and the Static preference across
+/// normal bins (module `selection`).
 #[test]
 fn default_through_the_graph_at_320x240() {
     let mitsuba = through_graph(&tum_frames(&mitsuba_dir(), "depth", 1), false);

@@ -4,7 +4,7 @@
 //! OpenNI2 parts run with the `openni2` feature (the default) and open and close several file
 //! players one after another in this process, which is what crashed this binary inside
 //! libOniFile before `OpenNi2Source` tore players down only once their thread was parked
-//! (issue #4; `OpenNi2Source::open_recording`). The `Dummy` device's smoke test is in
+//! (`OpenNi2Source::open_recording`). The `Dummy` device's smoke test is in
 //! `oni_dummy.rs`, a process of its own.
 use arlight_core::{ColorImage, DepthImage, Intrinsics};
 use arlight_sensor::oni::record;

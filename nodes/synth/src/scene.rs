@@ -146,7 +146,7 @@ pub struct Orbit {
 
 impl Default for Orbit {
     /// Fitted to `../shared/data/mitsuba/desk_front_left/groundtruth.txt` (residual < 1e-9 m):
-    /// ~5 cm and 1.5° between frames, as the issue asks.
+    /// ~5 cm and 1.5° between frames, a hand-held camera's motion at 30 Hz.
     fn default() -> Self {
         Self {
             start_azimuth_deg: -111.75,

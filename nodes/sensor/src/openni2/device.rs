@@ -182,8 +182,8 @@ impl OpenNi2Source {
     /// count.
     ///
     /// The file driver's own repeat is on where the count is known (this source still ends
-    /// after one pass; `rewind` reopens the file), because of how that driver tears down
-    /// (issue #4). Its playback thread (libOniFile `PlayerDevice::MainLoop`) walks the device's
+    /// after one pass; `rewind` reopens the file), because of how that driver tears down. Its
+    /// playback thread (libOniFile `PlayerDevice::MainLoop`) walks the device's
     /// stream list without a lock and reads each stream's started flag between records, and
     /// `oniStreamDestroy` unlinks and deletes the stream, also without a lock: a stream destroyed
     /// while the thread is between records is a use-after-free (SIGSEGV in that thread, seen in
