@@ -304,24 +304,45 @@ fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
     let domain = (48 + std::process::id() % 40).to_string();
     let tmp = tempfile::tempdir().unwrap();
     let (source, dir) = (tmp.path().join("source"), tmp.path().join("load"));
+    // 300 images and, after every 20th, three poses on each of two small topics: 390 in all.
     const N: u32 = 300;
-    let topic = "/load/color/image_raw";
+    let (topic, small) = ("/load/color/image_raw", ["/load/pose", "/load/camera_pose"]);
     let mut w = arlight_bag::BagWriter::create(&source, Default::default()).unwrap();
-    w.add_topic(arlight_bag::TopicSpec {
-        name: topic.into(),
-        type_name: "sensor_msgs/msg/Image".into(),
-        offered_qos_profiles: vec![arlight_bag::QosProfile::default()],
-        definition: arlight_bag::DefinitionSource::from_env().full_text("sensor_msgs/msg/Image"),
-    })
-    .unwrap();
+    let mut definitions = arlight_bag::DefinitionSource::from_env();
+    for (name, type_name) in [
+        (topic, "sensor_msgs/msg/Image"),
+        (small[0], "geometry_msgs/msg/PoseStamped"),
+        (small[1], "geometry_msgs/msg/PoseStamped"),
+    ] {
+        w.add_topic(arlight_bag::TopicSpec {
+            name: name.into(),
+            type_name: type_name.into(),
+            offered_qos_profiles: vec![arlight_bag::QosProfile::default()],
+            definition: definitions.full_text(type_name),
+        })
+        .unwrap();
+    }
     let frames: Vec<Vec<u8>> = (0..16)
         .map(|i| image(i).to_serialized_bytes().unwrap())
         .collect();
+    let poses: Vec<Vec<u8>> = (0..N / 20 * 3)
+        .map(|i| pose(i).to_serialized_bytes().unwrap())
+        .collect();
+    let mut t = 1_700_000_000_000_000_000u64;
     for i in 0..N {
-        let t = 1_700_000_000_000_000_000 + u64::from(i) * 1_000_000;
+        t += 1_000_000;
         w.write(topic, t, t, &frames[(i % 16) as usize]).unwrap();
+        if i % 20 == 19 {
+            for k in 0..3 {
+                t += 1_000;
+                for name in small {
+                    w.write(name, t, t, &poses[(i / 20 * 3 + k) as usize])
+                        .unwrap();
+                }
+            }
+        }
     }
-    w.finish().unwrap();
+    assert_eq!(w.finish().unwrap().message_count, 390);
 
     let d = dir.to_str().unwrap();
     let mut rec = Recorder(
@@ -332,7 +353,8 @@ fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
             .spawn()
             .unwrap(),
     );
-    // Published back to back (rate 0) on a reliable keep-all publisher, as fast as DDS takes it.
+    // Published back to back (rate 0) on reliable keep-all publishers, as fast as DDS takes
+    // them, with the default acknowledgement wait: replay returns once the recorder has all.
     let start = Instant::now();
     let played = arlight()
         .args([
@@ -349,7 +371,7 @@ fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
     let play_s = start.elapsed().as_secs_f64();
     let said = String::from_utf8_lossy(&played.stderr);
     assert!(played.status.success(), "{said}");
-    assert!(said.contains(&format!("published {N} messages")), "{said}");
+    assert!(said.contains("published 390 messages"), "{said}");
     rec.signal(libc::SIGINT);
     assert!(
         rec.wait(Duration::from_secs(60)).success(),
@@ -377,5 +399,12 @@ fn recorder_loses_nothing_under_load_and_stops_cleanly_on_sigint() {
     );
     for (i, d) in written.iter().enumerate() {
         assert_eq!(d, &frames[i % 16], "message {i}");
+    }
+    for name in small {
+        let got: Vec<Vec<u8>> = bag
+            .messages(Some([name.to_string()].into()))
+            .map(|m| m.unwrap().data)
+            .collect();
+        assert_eq!(got, poses, "{name}: every pose, in order");
     }
 }

@@ -28,10 +28,10 @@ pub struct ReplayArgs {
     /// Hold the first message until every replayed topic has this many subscribers.
     #[arg(long, default_value_t = 0)]
     wait_for_subscribers: usize,
-    /// Seconds the publishers stay up after the last message so reliable subscribers get it
-    /// (more when much data was published fast: see docs/bags.md, "Player").
-    #[arg(long, default_value_t = 1.0)]
-    linger: f64,
+    /// Longest wait (s) after the last message for every reliable subscriber to acknowledge
+    /// all of it; the replay ends as soon as they have, and fails naming any topic they had not.
+    #[arg(long, alias = "linger", default_value_t = 10.0)]
+    ack_timeout: f64,
     /// `--ros-args …`: remaps, namespace (read by rcl).
     #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true)]
     ros_args: Vec<String>,
@@ -47,8 +47,8 @@ fn parse_remap(s: &str) -> Result<(String, String), String> {
 }
 
 pub fn run(args: ReplayArgs) -> Result<()> {
-    if !(args.linger >= 0.0 && args.linger.is_finite()) {
-        bail!("--linger {}: give seconds >= 0", args.linger);
+    if !(args.ack_timeout >= 0.0 && args.ack_timeout.is_finite()) {
+        bail!("--ack-timeout {}: give seconds >= 0", args.ack_timeout);
     }
     if args.start_offset < 0.0 {
         bail!("--start-offset {}: give seconds >= 0", args.start_offset);
@@ -60,7 +60,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     options.remaps = args.remap;
     options.start_offset = args.start_offset;
     options.wait_for_subscribers = args.wait_for_subscribers;
-    options.linger = std::time::Duration::from_secs_f64(args.linger);
+    options.ack_timeout = std::time::Duration::from_secs_f64(args.ack_timeout);
     let bar = ProgressBar::hidden();
     let mut started = false;
     let stats = replay(options, |s| {
@@ -85,5 +85,18 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         stats.passes,
         args.bag.display()
     );
+    if !stats.unacknowledged.is_empty() {
+        let topics: Vec<String> = stats
+            .unacknowledged
+            .iter()
+            .map(|u| format!("{} ({} published; {})", u.topic, u.published, u.reason))
+            .collect();
+        bail!(
+            "the subscribers of {} did not acknowledge every message, so the last ones may be \
+             lost to them: give a subscriber that is slower than the replay more time with \
+             --ack-timeout S, or replay at a rate > 0",
+            topics.join(", ")
+        );
+    }
     Ok(())
 }

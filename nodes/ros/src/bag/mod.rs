@@ -1,6 +1,7 @@
 //! Recording and replaying rosbag2 bags over r2r's raw (serialized CDR) subscriptions and
 //! publishers: messages are never decoded, so any type in the prefix is recorded and replayed
 //! byte for byte. The storage is `arlight_bag`; this module only wires it to the graph.
+pub mod acked;
 pub mod recorder;
 pub mod replayer;
 

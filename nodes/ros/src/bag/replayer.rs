@@ -2,7 +2,10 @@
 //! stamps included), on their recorded topics or remapped ones, with the recorded spacing of
 //! their receive times scaled by `rate` — or, with rate 0, back to back on reliable keep-all
 //! publishers, so DDS's flow control paces them to what the subscribers take. Each topic is
-//! offered the QoS its publishers offered when it was recorded.
+//! offered the QoS its publishers offered when it was recorded. After the last message the
+//! player waits until every reliable subscriber acknowledged what it published
+//! ([`super::acked`]), so a replay that ends has been delivered, not just sent.
+use super::acked::{Acked, AckedNode, PublisherId};
 use super::{absolute, qos_from_bag, BagNodeError};
 use arlight_bag::{metadata::TopicMetadata, BagReader};
 use std::collections::{HashMap, HashSet};
@@ -26,11 +29,10 @@ pub struct ReplayOptions {
     pub start_offset: f64,
     /// Hold the first message until every topic has this many subscribers (0: start at once).
     pub wait_for_subscribers: usize,
-    /// How long the publishers stay up after the last message, so reliable subscribers
-    /// receive it (a destroyed DDS writer stops resending). r2r exposes no
-    /// `wait_for_all_acked`, so the player adds the time the data still in flight needs at
-    /// [`ASSUMED_DRAIN_BYTES_PER_S`].
-    pub linger: Duration,
+    /// The longest the player waits after the last message for its reliable subscribers to
+    /// acknowledge everything (a destroyed DDS writer stops resending, so what is unconfirmed
+    /// when it exits is lost to them). The wait ends as soon as they have.
+    pub ack_timeout: Duration,
 }
 
 impl ReplayOptions {
@@ -43,16 +45,10 @@ impl ReplayOptions {
             remaps: Vec::new(),
             start_offset: 0.0,
             wait_for_subscribers: 0,
-            linger: Duration::from_secs(1),
+            ack_timeout: Duration::from_secs(10),
         }
     }
 }
-
-/// The slowest rate at which DDS is assumed to deliver queued bytes to a local subscriber, for
-/// the linger after the last message: a quarter of what Fast DDS measured from player to
-/// recorder with 0.9 MB images on this project's 2-core machine (183-205 MB/s, tests/
-/// bag_record_replay.rs), so a busy machine still gets everything.
-pub const ASSUMED_DRAIN_BYTES_PER_S: f64 = 50e6;
 
 /// How long subscriber counts must stay unchanged before `wait_for_subscribers` lets the first
 /// message go.
@@ -69,6 +65,28 @@ pub struct ReplayStats {
     pub passes: u64,
     /// Bytes published.
     pub bytes: u64,
+    /// Topics whose subscribers had not acknowledged every message when the player stopped
+    /// waiting ([`ReplayOptions::ack_timeout`]): the last ones may be lost to them.
+    pub unacknowledged: Vec<Unacknowledged>,
+}
+
+/// A replayed topic whose delivery the player could not confirm.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Unacknowledged {
+    /// The published (remapped) name.
+    pub topic: String,
+    /// Messages published on it.
+    pub published: u64,
+    /// Why: the timeout passed, or the rmw implementation cannot tell.
+    pub reason: String,
+}
+
+/// A topic's publisher and what went out on it.
+struct Outlet {
+    id: PublisherId,
+    /// The published (remapped) name.
+    name: String,
+    published: u64,
 }
 
 /// The QoS a topic is replayed with, as rosbag2's `adapt_offer_to_recorded_offers` picks it:
@@ -116,8 +134,9 @@ fn replay_qos(topic: &TopicMetadata, unpaced: bool) -> r2r::QosProfile {
     q
 }
 
-/// Replays the bag; returns when it ends (after `linger`), or on SIGINT/SIGTERM. `progress`
-/// sees the counts after every message.
+/// Replays the bag; returns when it ends and its reliable subscribers acknowledged it (or
+/// `ack_timeout` passed: see [`ReplayStats::unacknowledged`]), or on SIGINT/SIGTERM.
+/// `progress` sees the counts after every message.
 pub fn replay(
     options: ReplayOptions,
     mut progress: impl FnMut(&ReplayStats),
@@ -151,9 +170,8 @@ pub fn replay(
         .map(|(a, b)| (absolute(a), absolute(b)))
         .collect();
 
-    let ctx = r2r::Context::create()?;
-    let mut node = r2r::Node::create(ctx, "arlight_player", "")?;
-    let mut publishers: HashMap<String, r2r::PublisherUntyped> = HashMap::new();
+    let mut node = AckedNode::create("arlight_player")?;
+    let mut publishers: HashMap<String, Outlet> = HashMap::new();
     let mut stats = ReplayStats::default();
     for t in &metadata.topics_with_message_count {
         let name = &t.topic_metadata.name;
@@ -163,15 +181,20 @@ pub fn replay(
         let out = remaps.get(name).unwrap_or(name);
         let type_name = &t.topic_metadata.type_name;
         let qos = replay_qos(&t.topic_metadata, options.rate == 0.0);
-        let p = node
-            .create_publisher_untyped(out, type_name, qos)
-            .map_err(|e| BagNodeError::UnknownType {
-                topic: out.clone(),
-                type_name: type_name.clone(),
-                reason: e.to_string(),
-            })?;
+        let id =
+            node.create_publisher(out, type_name, qos)
+                .map_err(|e| BagNodeError::UnknownType {
+                    topic: out.clone(),
+                    type_name: type_name.clone(),
+                    reason: e.to_string(),
+                })?;
         stats.per_pass += t.message_count;
-        publishers.insert(name.clone(), p);
+        let outlet = Outlet {
+            id,
+            name: out.clone(),
+            published: 0,
+        };
+        publishers.insert(name.clone(), outlet);
     }
     if options.wait_for_subscribers > 0 {
         tracing::info!(
@@ -186,7 +209,7 @@ pub fn replay(
         loop {
             let counts: Vec<usize> = publishers
                 .values()
-                .map(|p| p.get_inter_process_subscription_count().unwrap_or(0))
+                .map(|p| node.subscription_count(p.id).unwrap_or(0))
                 .collect();
             if counts != last {
                 last = counts;
@@ -206,7 +229,6 @@ pub fn replay(
     let filter = (!chosen.is_empty()).then(|| chosen.clone());
     let skip_before = metadata.starting_time.nanoseconds_since_epoch
         + (options.start_offset.max(0.0) * 1e9) as u64;
-    let first_publish = Instant::now();
     'passes: loop {
         let (mut wall_start, mut bag_start) = (None::<Instant>, 0u64);
         for m in reader.messages(filter.clone()) {
@@ -214,7 +236,7 @@ pub fn replay(
             if m.log_time < skip_before {
                 continue;
             }
-            let Some(p) = publishers.get(&m.topic) else {
+            let Some(p) = publishers.get_mut(&m.topic) else {
                 continue;
             };
             if options.rate > 0.0 {
@@ -235,10 +257,12 @@ pub fn replay(
             if shutdown.load(Ordering::SeqCst) {
                 break 'passes;
             }
-            p.publish_raw(&m.data).map_err(|e| BagNodeError::Publish {
-                topic: m.topic.clone(),
-                reason: e.to_string(),
-            })?;
+            node.publish_raw(p.id, &m.data)
+                .map_err(|e| BagNodeError::Publish {
+                    topic: m.topic.clone(),
+                    reason: e.to_string(),
+                })?;
+            p.published += 1;
             stats.published += 1;
             stats.bytes += m.data.len() as u64;
             progress(&stats);
@@ -248,14 +272,61 @@ pub fn replay(
             break;
         }
     }
-    // What could still be queued if delivery ran at the assumed rate since the first message.
-    let drained = first_publish.elapsed().as_secs_f64() * ASSUMED_DRAIN_BYTES_PER_S;
-    let in_flight = (stats.bytes as f64 - drained).max(0.0) / ASSUMED_DRAIN_BYTES_PER_S;
-    let until = Instant::now() + options.linger + Duration::from_secs_f64(in_flight);
-    while Instant::now() < until && !shutdown.load(Ordering::SeqCst) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    stats.unacknowledged = wait_for_acks(&node, &publishers, options.ack_timeout, || {
+        shutdown.load(Ordering::SeqCst)
+    })?;
     Ok(stats)
+}
+
+/// Waits until every matched reliable subscriber of every topic acknowledged all it was sent,
+/// at most `timeout` in all; returns the topics still unconfirmed then. Waits in short steps
+/// so SIGINT/SIGTERM (`stopped`) ends it promptly, without a report: the user asked to stop.
+fn wait_for_acks(
+    node: &AckedNode,
+    publishers: &HashMap<String, Outlet>,
+    timeout: Duration,
+    stopped: impl Fn() -> bool,
+) -> Result<Vec<Unacknowledged>, BagNodeError> {
+    const STEP: Duration = Duration::from_millis(100);
+    let deadline = Instant::now() + timeout;
+    let mut outlets: Vec<&Outlet> = publishers.values().filter(|p| p.published > 0).collect();
+    outlets.sort_by(|a, b| a.name.cmp(&b.name));
+    let mut unconfirmed = Vec::new();
+    for p in outlets {
+        let reason = loop {
+            if stopped() {
+                return Ok(Vec::new());
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            let acked = node.wait_for_all_acked(p.id, left.min(STEP)).map_err(|e| {
+                BagNodeError::Publish {
+                    topic: p.name.clone(),
+                    reason: format!("waiting for its subscribers' acknowledgements: {e}"),
+                }
+            })?;
+            match acked {
+                Acked::All => break None,
+                Acked::Unsupported => {
+                    break Some("the rmw implementation cannot report acknowledgements".into())
+                }
+                Acked::Pending if left <= STEP => {
+                    break Some(format!(
+                        "not acknowledged within {:.1} s",
+                        timeout.as_secs_f64()
+                    ))
+                }
+                Acked::Pending => {}
+            }
+        };
+        if let Some(reason) = reason {
+            unconfirmed.push(Unacknowledged {
+                topic: p.name.clone(),
+                published: p.published,
+                reason,
+            });
+        }
+    }
+    Ok(unconfirmed)
 }
 
 #[cfg(test)]
