@@ -71,6 +71,19 @@ pub enum BagError {
     },
     #[error("{dir}: no .mcap files to reindex")]
     NothingToReindex { dir: PathBuf },
+    #[error(
+        "{path}: no space left on device after {written} messages; the bag is unfinished (no \
+         metadata.yaml). Free space, then run `arlight bag reindex {dir}`: it recovers the \
+         {flushed} messages on disk at the last flush and those of later chunks that reached it",
+        dir = .path.parent().map(|p| p.display().to_string()).unwrap_or_default()
+    )]
+    DiskFull {
+        path: PathBuf,
+        /// Messages the writer took.
+        written: u64,
+        /// Messages in the file when it was last flushed.
+        flushed: u64,
+    },
 }
 
 impl BagError {
@@ -81,9 +94,13 @@ impl BagError {
 
     pub(crate) fn mcap(path: impl Into<PathBuf>) -> impl FnOnce(mcap::McapError) -> Self {
         let path = path.into();
-        move |e| BagError::Mcap {
-            path,
-            reason: e.to_string(),
+        // mcap's own message for an I/O error does not say which one.
+        move |e| match e {
+            mcap::McapError::Io(source) => BagError::Io { path, source },
+            e => BagError::Mcap {
+                path,
+                reason: e.to_string(),
+            },
         }
     }
 }

@@ -105,6 +105,8 @@ pub struct BagWriter {
     by_name: HashMap<String, usize>,
     current: Option<OpenFile>,
     next_index: usize,
+    /// Messages in the files as of the last flush or finished file: what survives a failure.
+    flushed: u64,
 }
 
 impl BagWriter {
@@ -135,6 +137,7 @@ impl BagWriter {
             by_name: HashMap::new(),
             current: None,
             next_index: 0,
+            flushed: 0,
         })
     }
 
@@ -181,6 +184,17 @@ impl BagWriter {
     /// Writes one serialized (CDR) message of `topic`, received at `log_time` and sent at
     /// `publish_time` (ns since the epoch).
     pub fn write(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        self.write_message(topic, log_time, publish_time, data)
+            .map_err(|e| self.disk_full(e))
+    }
+
+    fn write_message(
         &mut self,
         topic: &str,
         log_time: u64,
@@ -234,9 +248,26 @@ impl BagWriter {
     /// nothing written before this call (`arlight bag reindex` recovers it).
     pub fn flush(&mut self) -> Result<(), BagError> {
         if let Some(file) = self.current.as_mut() {
-            file.writer.flush().map_err(BagError::mcap(&file.path))?;
+            let flushed = file.writer.flush().map_err(BagError::mcap(&file.path));
+            flushed.map_err(|e| self.disk_full(e))?;
         }
+        self.flushed = self.metadata.message_count;
         Ok(())
+    }
+
+    /// A write that failed for want of space, as the error that says so, how many messages
+    /// were taken and how many the file held at the last flush (what `reindex` recovers).
+    fn disk_full(&self, e: BagError) -> BagError {
+        match e {
+            BagError::Io { path, source } if source.kind() == std::io::ErrorKind::StorageFull => {
+                BagError::DiskFull {
+                    path,
+                    written: self.metadata.message_count,
+                    flushed: self.flushed,
+                }
+            }
+            e => e,
+        }
     }
 
     /// Messages written so far.
@@ -246,8 +277,10 @@ impl BagWriter {
 
     /// Finishes the last file and writes metadata.yaml; returns what it says.
     pub fn finish(mut self) -> Result<BagMetadata, BagError> {
-        self.close_file()?;
-        self.metadata.write(&self.dir)?;
+        let finished = self
+            .close_file()
+            .and_then(|()| self.metadata.write(&self.dir));
+        finished.map_err(|e| self.disk_full(e))?;
         Ok(self.metadata.clone())
     }
 
@@ -326,6 +359,7 @@ impl BagWriter {
         file.writer.finish().map_err(BagError::mcap(&file.path))?;
         let mut tracked = file.writer.into_inner();
         tracked.flush().map_err(BagError::io(&file.path))?;
+        self.flushed = self.metadata.message_count;
         Ok(())
     }
 }

@@ -117,79 +117,91 @@ pub fn record(
     let mut stats = RecordStats::default();
     let (mut last_discovery, mut last_flush, mut last_progress) =
         (None::<Instant>, Instant::now(), Instant::now());
-    let send = |tx: &mpsc::Sender<Command>, c: Command| {
-        tx.send(c)
-            .map_err(|_| BagNodeError::WriterGone("it ended early; see the error above".into()))
-    };
+    let send = |tx: &mpsc::Sender<Command>, c: Command| tx.send(c).map_err(|_| writer_ended());
     let mut waiting_logged = false;
-    while !shutdown.load(Ordering::SeqCst) && !stop(&stats) {
-        if last_discovery.is_none_or(|t| t.elapsed() >= options.discovery_interval) {
-            last_discovery = Some(Instant::now());
-            for (spec, stream, qos) in
-                discover(&mut node, &options, &wanted, &mut known, &mut definitions)
-            {
-                tracing::info!(
-                    "recording {} [{}], offered QoS {:?}",
-                    spec.name,
-                    spec.type_name,
-                    spec.offered_qos_profiles
-                        .first()
-                        .map(|q| (q.reliability, q.durability))
-                );
-                subs.push(Subscription {
-                    topic: spec.name.clone(),
-                    stream,
-                    qos,
-                    checked: HashSet::new(),
-                });
-                send(&tx, Command::Topic(Box::new(spec)))?;
-                stats.topics = subs.len();
+    // Everything that takes messages, so that however it ends the writer thread is joined:
+    // it finishes the bag, or its error (a full disk) is the one reported.
+    let mut take = || -> Result<(), BagNodeError> {
+        while !shutdown.load(Ordering::SeqCst) && !stop(&stats) {
+            if last_discovery.is_none_or(|t| t.elapsed() >= options.discovery_interval) {
+                last_discovery = Some(Instant::now());
+                for (spec, stream, qos) in
+                    discover(&mut node, &options, &wanted, &mut known, &mut definitions)
+                {
+                    tracing::info!(
+                        "recording {} [{}], offered QoS {:?}",
+                        spec.name,
+                        spec.type_name,
+                        spec.offered_qos_profiles
+                            .first()
+                            .map(|q| (q.reliability, q.durability))
+                    );
+                    subs.push(Subscription {
+                        topic: spec.name.clone(),
+                        stream,
+                        qos,
+                        checked: HashSet::new(),
+                    });
+                    send(&tx, Command::Topic(Box::new(spec)))?;
+                    stats.topics = subs.len();
+                }
+                if !waiting_logged && subs.len() < wanted.len() {
+                    let missing: Vec<&String> =
+                        wanted.iter().filter(|t| !known.contains(*t)).collect();
+                    tracing::info!("waiting for publishers of {missing:?}");
+                    waiting_logged = true;
+                }
             }
-            if !waiting_logged && subs.len() < wanted.len() {
-                let missing: Vec<&String> = wanted.iter().filter(|t| !known.contains(*t)).collect();
-                tracing::info!("waiting for publishers of {missing:?}");
-                waiting_logged = true;
+            if subs.is_empty() {
+                // rcl_wait on an empty wait set fails and leaves rcutils' error state set.
+                std::thread::sleep(Duration::from_millis(5));
+            } else {
+                node.spin_once(Duration::from_millis(5));
             }
-        }
-        if subs.is_empty() {
-            // rcl_wait on an empty wait set fails and leaves rcutils' error state set.
-            std::thread::sleep(Duration::from_millis(5));
-        } else {
-            node.spin_once(Duration::from_millis(5));
-        }
-        drain(&mut subs, &tx, &mut stats, &backlog)?;
-        let queued = backlog.load(Ordering::Relaxed);
-        if queued > BACKLOG_WARNING && !backlog_warned {
-            tracing::warn!(
+            drain(&mut subs, &tx, &mut stats, &backlog)?;
+            let queued = backlog.load(Ordering::Relaxed);
+            if queued > BACKLOG_WARNING && !backlog_warned {
+                tracing::warn!(
                 "{} received but not yet written: the disk (or zstd) is slower than the topics; \
                  nothing is dropped, memory grows until it catches up",
                 arlight_bag::info::format_size(queued)
             );
+            }
+            backlog_warned = queued > BACKLOG_WARNING;
+            if last_flush.elapsed() >= options.flush_interval {
+                check_late_publishers(&node, &mut subs);
+                send(&tx, Command::Flush)?;
+                last_flush = Instant::now();
+            }
+            if last_progress.elapsed() >= Duration::from_millis(100) {
+                progress(&stats);
+                last_progress = Instant::now();
+            }
         }
-        backlog_warned = queued > BACKLOG_WARNING;
-        if last_flush.elapsed() >= options.flush_interval {
-            check_late_publishers(&node, &mut subs);
-            send(&tx, Command::Flush)?;
-            last_flush = Instant::now();
+        // Take what DDS already delivered before closing: spin without waiting until dry.
+        for _ in 0..if subs.is_empty() { 0 } else { 1000 } {
+            node.spin_once(Duration::ZERO);
+            if drain(&mut subs, &tx, &mut stats, &backlog)? == 0 {
+                break;
+            }
         }
-        if last_progress.elapsed() >= Duration::from_millis(100) {
-            progress(&stats);
-            last_progress = Instant::now();
-        }
-    }
-    // Take what DDS already delivered before closing: spin without waiting until dry.
-    for _ in 0..if subs.is_empty() { 0 } else { 1000 } {
-        node.spin_once(Duration::ZERO);
-        if drain(&mut subs, &tx, &mut stats, &backlog)? == 0 {
-            break;
-        }
-    }
-    progress(&stats);
+        progress(&stats);
+        Ok(())
+    };
+    let taken = take();
     drop(tx);
-    let metadata = thread
+    let written = thread
         .join()
-        .map_err(|_| BagNodeError::WriterGone("it panicked".into()))??;
+        .map_err(|_| BagNodeError::WriterGone("it panicked".into()))?;
+    // A send fails only because the writer thread ended, on the error it returns.
+    let metadata = written?;
+    taken?;
     Ok((metadata, stats))
+}
+
+/// What a send reports when the writer thread has ended; the thread's own error supersedes it.
+fn writer_ended() -> BagNodeError {
+    BagNodeError::WriterGone("it ended before the recording did".into())
 }
 
 /// Takes every message the last spin delivered; r2r queues at most one per subscription per
@@ -212,7 +224,7 @@ fn drain(
                 log_time: now_ns(),
                 data,
             })
-            .map_err(|_| BagNodeError::WriterGone("it ended early; see the error above".into()))?;
+            .map_err(|_| writer_ended())?;
         }
     }
     Ok(n)
