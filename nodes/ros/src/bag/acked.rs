@@ -31,7 +31,8 @@ pub enum Acked {
 pub struct AckedNode {
     context: Box<rcl::rcl_context_t>,
     node: Box<rcl::rcl_node_t>,
-    /// Boxed: rcl keeps pointers to them.
+    /// Boxed: rcl keeps pointers to them, so they must not move when the Vec grows.
+    #[allow(clippy::vec_box)]
     publishers: Vec<Box<rcl::rcl_publisher_t>>,
 }
 
