@@ -5,14 +5,14 @@
 //! V stays the CPU's [`TsdfVolume`] (tracking and raycasting read it there, and a reset clears
 //! it there). A frame takes two submissions: upload the depth and mark the band's blocks, read
 //! the marks back; then upload F and W of the marked blocks only (a few MiB, not V's 128 MiB at
-//! 256³), integrate them, and read them back into V. The volume must fit one storage binding
-//! (lavapipe: 128 MiB = 256³ × f32 per plane), the most a frame could mark.
+//! 256³), integrate them, and read them back into V. A plane of V must fit one storage binding
+//! (lavapipe: 128 MiB, so up to 320³ × f32), the most a frame could mark.
 //!
 //! Not guaranteed bit-identical to the CPU: a voxel's camera point is three multiply-adds whose
 //! rounding a shader compiler may change (fused multiply-adds), so a voxel projecting within
 //! rounding of a pixel border could read the neighbouring pixel, and WGSL's division may be
 //! off by an ulp. `src/gpu_tests.rs` holds both within a stated tolerance; on lavapipe they
-//! are identical (0 differing voxels at 128³ and 256³).
+//! are identical (0 differing voxels at 128³ and 320³).
 use crate::config::{DepthRange, BLOCK};
 use crate::integrate::{IntegrationStats, FRAME_WEIGHT};
 use crate::volume::TsdfVolume;

@@ -111,7 +111,20 @@ fn integration_matches_the_cpu_at_128() {
     backends_agree(128);
 }
 
+/// The largest volume the adapter binds, up to 512³ (F and W of both volumes take 2 GiB of host
+/// memory there): lavapipe binds 128 MiB, so 320³; a GPU, 512³.
 #[test]
-fn integration_matches_the_cpu_at_256_the_largest_lavapipe_binds() {
-    backends_agree(256);
+fn integration_matches_the_cpu_at_the_largest_volume_the_adapter_binds() {
+    let gpu = GpuContext::shared().expect("a Vulkan adapter (tools/env.sh)");
+    let max = gpu.limits.max_storage_buffer_binding_size;
+    let resolution = common::largest_bound_resolution(max).min(512);
+    eprintln!(
+        "adapter `{}` binds {max} bytes: {resolution}³",
+        gpu.info.name
+    );
+    assert!(
+        resolution >= 256,
+        "a 256³ volume (64 MiB planes) fits: {max} bytes"
+    );
+    backends_agree(resolution);
 }

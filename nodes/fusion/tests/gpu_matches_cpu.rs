@@ -61,21 +61,44 @@ fn tracking_with_the_wgsl_integration_matches_the_cpu() {
     }
 }
 
+/// The refusal on the adapter at hand, whatever it binds: the smallest resolution whose V plane
+/// (resolution³ × f32) exceeds the adapter's storage binding is refused before anything is
+/// allocated, naming the buffer, the sizes and both fixes. Lavapipe binds 128 MiB (328³
+/// refused, 320³ fits); a GPU binding 4 GiB − 1 refuses 1024³. Vulkan's maxStorageBufferRange
+/// is a uint32_t and the config allows 1024³ = 2³² bytes per plane, so on every Vulkan adapter
+/// some valid volume is refused. The largest that fits is accepted and matches the CPU (voxel by
+/// voxel, `src/gpu_tests.rs`).
 #[test]
 fn a_volume_beyond_one_storage_binding_is_refused_naming_the_fix() {
+    let gpu = arlight_gpu::GpuContext::shared().expect("a Vulkan adapter (tools/env.sh)");
+    let max = gpu.limits.max_storage_buffer_binding_size;
+    let resolution = largest_bound_resolution(max) + arlight_fusion::config::BLOCK;
+    eprintln!(
+        "adapter `{}` binds {max} bytes: {resolution}³ is refused",
+        gpu.info.name
+    );
+    assert!(
+        resolution <= 1024,
+        "adapter `{}` binds {max} bytes, more than the largest V plane (1024³ × 4 bytes)",
+        gpu.info.name
+    );
     let config = FusionConfig {
         volume: VolumeConfig {
-            resolution: 512,
+            resolution,
             ..VolumeConfig::default()
         },
         backend: Backend::Wgpu,
         ..FusionConfig::default()
     };
-    // 512³ × f32 = 512 MiB per plane; lavapipe binds 128 MiB (a GPU binding that much passes).
-    let Err(err) = Fusion::new(config) else {
-        return;
-    };
-    let err = err.to_string();
-    assert!(err.starts_with("fusion.backend = wgpu: buffer `V"), "{err}");
+    let err = Fusion::new(config)
+        .expect_err("a plane beyond the binding")
+        .to_string();
+    let bytes = u64::from(resolution).pow(3) * 4;
+    assert!(
+        err.starts_with("fusion.backend = wgpu: buffer `V (fusion.volume.resolution³ × f32)`"),
+        "{err}"
+    );
+    assert!(err.contains(&format!("needs {bytes} bytes")), "{err}");
+    assert!(err.contains(&format!("binds at most {max} bytes")), "{err}");
     assert!(err.contains("`backend: cpu`"), "{err}");
 }

@@ -84,3 +84,15 @@ pub fn depth_agreement(a: &GBuffer, b: &GBuffer) -> f32 {
         .count();
     agree as f32 / a.depth.as_slice().len() as f32
 }
+
+/// The largest resolution V may have (a multiple of the 8³ block, `VolumeConfig::validate`)
+/// whose planes (resolution³ × f32 each) fit one storage binding of `max_binding` bytes: what
+/// `backend: wgpu` accepts on an adapter with that limit; one block more is refused.
+pub fn largest_bound_resolution(max_binding: u64) -> u32 {
+    let block = arlight_fusion::config::BLOCK;
+    let mut r = 0;
+    while u64::from(r + block).pow(3) * 4 <= max_binding {
+        r += block;
+    }
+    r
+}
