@@ -14,6 +14,7 @@
 //! - [`light`]: the lighting estimate the illumination stage produces.
 //! - [`config`]: YAML parameter files with errors that name the offending key.
 //! - [`stage`]: the typed-inputs → typed-outputs interface every stage library implements.
+//! - [`skip`]: how a test without its hardware skips, and fails instead under `CI=true`.
 //! - [`yaml_limits`]: size and nesting bounds checked before YAML is parsed.
 pub mod camera;
 pub mod config;
@@ -26,6 +27,7 @@ pub mod pose;
 pub mod sh;
 pub mod sh_rotation;
 pub mod shading_input;
+pub mod skip;
 pub mod stage;
 pub mod yaml_limits;
 

@@ -15,10 +15,12 @@
 //! coefficients; and no cell further off than two such flipped samples. Measured on lavapipe
 //! (LLVM 15): see the printed lines (numbers in the module docs of `nodes/illumination/src/gpu/mod.rs`).
 //!
-//! Skipped, with a message, where no Vulkan adapter exists.
+//! Skipped, with a message, where no Vulkan adapter exists; under `CI=true` that fails instead
+//! ([`arlight_core::skip`]).
 mod common;
 
 use arlight_core::sh::basis;
+use arlight_core::skip::skip;
 use arlight_core::{GBuffer, Stage};
 use arlight_fusion::{Fusion, FusionConfig, FusionInput};
 use arlight_gpu::{GpuContext, GpuError};
@@ -28,7 +30,7 @@ use arlight_illumination::{
 use common::*;
 use std::time::Instant;
 
-/// False (and a message) where the wgpu backend cannot run.
+/// False (and a message; a failure under `CI=true`) where the wgpu backend cannot run.
 fn have_gpu(test: &str) -> bool {
     match GpuContext::shared() {
         Ok(gpu) => {
@@ -36,7 +38,8 @@ fn have_gpu(test: &str) -> bool {
             true
         }
         Err(e @ GpuError::NoAdapter { .. }) => {
-            eprintln!("{test}: SKIPPED, no wgpu adapter: {e}");
+            // The error names the fix (a Vulkan driver, WGPU_BACKEND).
+            skip(test, &format!("no wgpu adapter: {e}"));
             false
         }
         Err(e) => panic!("{test}: {e}"),

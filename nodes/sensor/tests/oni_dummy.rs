@@ -2,8 +2,10 @@
 //! Dummy driver's streams cannot be stopped without crashing (module `openni2::device`: they are
 //! left running until the process exits), and such a thread running beside the other OpenNI2
 //! tests (the file driver's players) is the likeliest cause of the SIGSEGV that once ended the
-//! `oni` test binary in a CI rehearsal, when this test still lived there.
+//! `oni` test binary in a CI rehearsal, when this test still lived there. Without the driver it
+//! skips, and fails under `CI=true` ([`arlight_core::skip`]).
 #![cfg(feature = "openni2")]
+use arlight_core::skip::skip;
 use arlight_sensor::{FrameSource, OpenNi2Source, VideoModeOptions};
 use std::path::Path;
 
@@ -12,8 +14,10 @@ const DUMMY_DRIVER: &str = "/usr/lib/x86_64-linux-gnu/OpenNI2/Drivers/libDummyDe
 #[test]
 fn dummy_device_smoke() {
     if !Path::new(DUMMY_DRIVER).exists() {
-        println!("skipped: OpenNI2's Dummy driver {DUMMY_DRIVER} is not installed (libopenni2-0)");
-        return;
+        return skip(
+            "dummy_device_smoke",
+            &format!("OpenNI2's Dummy driver {DUMMY_DRIVER} is not installed: apt-get install libopenni2-0"),
+        );
     }
     // A mode the device does not list is refused with the modes it does.
     let err = OpenNi2Source::open_device(Some("Dummy"), VideoModeOptions::default(), None)
