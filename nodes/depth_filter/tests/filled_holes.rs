@@ -3,9 +3,10 @@
 //! for like" came from the filled pixels. See `arlight_depth_filter::merge` for where their error
 //! came from and what the trusted fill changed; this test holds the result.
 //!
-//! Sequences: the demo's own rendering (`arlight demo`, in the build folder; skipped when absent)
-//! and the Mitsuba desk (always on disk) with tests/common's Kinect-like noise. Every frame is
-//! fused in order from the true first pose; every third frame from the third on is filtered.
+//! Sequences: the demo's own rendering (`arlight demo`'s cache in the build folder, rendered by
+//! the test when absent) and the Mitsuba desk (always on disk) with tests/common's Kinect-like
+//! noise. Every frame is fused in order from the true first pose; every third frame from the
+//! third on is filtered.
 mod common;
 
 use arlight_core::{ColorImage, DepthImage, GBuffer, Image, Intrinsics, Se3, Stage};
@@ -183,12 +184,7 @@ fn check(name: &str, frames: &[Frame], filled_bound_mm: Option<f64>) {
 /// within 4 px of a depth edge (15–25 mm, the raycast's silhouettes), see `merge`.
 #[test]
 fn filled_holes_are_accurate_on_the_demo_kinect_sequence() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../target/demo-cache/desk_front_left_30f_kinect_16spp");
-    if !dir.join("depth_gt").is_dir() {
-        eprintln!("skipped: no demo sequence at {}", dir.display());
-        return;
-    }
+    let dir = common::demo_sequence();
     let truth = |depth: &Path| {
         let path = depth.to_string_lossy().replace("/depth/", "/depth_gt/");
         read_depth(Path::new(&path))

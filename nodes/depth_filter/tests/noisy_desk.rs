@@ -1,7 +1,7 @@
 //! Gr against the exact depth on a real-looking scene without Gv (the missing-Gv policy): the
 //! Mitsuba desk (gray table on a gray floor, sphere, boxes, cylinder; 640×480) with Kinect-like
-//! noise added deterministically (tests/common `sensor_depth`), and — when it is on disk — the
-//! demo's own Kinect-noise rendering of the same scene.
+//! noise added deterministically (tests/common `sensor_depth`), and the demo's own Kinect-noise
+//! rendering of the same scene (rendered into the build folder's cache when absent).
 //!
 //! Where the error comes from (the demo sequence, 10 of its 30 frames, medians per frame; the
 //! report that started this was "Dc 7.3 mm, Gr 12.4 mm", Gr counted on every pixel it has):
@@ -220,16 +220,11 @@ fn gr_does_not_worsen_like_for_like_depth_and_bounds_hole_fill_error_on_noisy_mi
     }
 }
 
-/// The sequence of the report, rendered by the demo (`arlight demo`) into the build folder:
-/// checked when present, skipped with a note when not (CI relies on the Mitsuba test above).
+/// The sequence of the report, the demo's (`arlight demo`) in the build folder's cache,
+/// rendered by the test when absent.
 #[test]
 fn gr_does_not_worsen_like_for_like_depth_on_the_demo_kinect_sequence() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../target/demo-cache/desk_front_left_30f_kinect_16spp");
-    if !dir.join("depth_gt").is_dir() {
-        eprintln!("skipped: no demo sequence at {}", dir.display());
-        return;
-    }
+    let dir = common::demo_sequence();
     let frames: Vec<_> = [0, 15]
         .into_iter()
         .map(|i| {

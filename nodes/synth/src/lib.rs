@@ -13,7 +13,9 @@
 //! - [`gbuffer`]: the exact G-buffer of a rendered frame (true depth and normals).
 //! - [`truth`]: `lights.json` (true SH at the reference point) and `objects.json`.
 //! - [`dataset`]: the TUM-layout writer.
+//! - [`cache`]: the demo's renderings, kept under `target/demo-cache/` and rendered when absent.
 //! - [`rng`]: the per-pixel counter-based RNG that makes renders deterministic per seed.
+pub mod cache;
 pub mod dataset;
 pub mod error;
 pub mod gbuffer;

@@ -212,3 +212,26 @@ pub fn volume(scene: &Scene, t_world_camera: Se3) -> GBuffer {
         source: None,
     }
 }
+
+/// The folder of the demo's sequence (`arlight demo`'s default: the desk, Kinect noise, 30
+/// frames at 16 spp) in the build folder's `target/demo-cache/`, rendered there first when
+/// absent (half a second a frame on two cores), so the tests that hold its numbers always run.
+pub fn demo_sequence() -> std::path::PathBuf {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let seq = arlight_synth::cache::Sequence::DEMO;
+    let cached =
+        arlight_synth::cache::cached_sequence(&seq, &root, |_, _| {}).unwrap_or_else(|e| {
+            panic!(
+                "rendering the demo sequence into {}: {e}",
+                seq.dir(&root).display()
+            )
+        });
+    if let Some(r) = &cached.rendered {
+        eprintln!(
+            "rendered {} ({:.2} s per frame)",
+            r.out.display(),
+            r.seconds_per_frame
+        );
+    }
+    cached.dir
+}
