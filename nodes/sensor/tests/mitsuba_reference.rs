@@ -209,14 +209,3 @@ fn two_views_back_project_onto_the_same_surfaces() {
     let wrong = world_points(&f15, &k, &t15.inverse(), 4);
     assert!(median_nn(&wrong, &map) > 0.03);
 }
-
-#[test]
-fn frame_read_time() {
-    let src = open();
-    let t = std::time::Instant::now();
-    for i in 0..src.pairs().len() {
-        src.read_frame(i).unwrap().unwrap();
-    }
-    let per_frame = t.elapsed() / src.pairs().len() as u32;
-    eprintln!("TUM 640x480 frame read (PNG decode both, test profile): {per_frame:?}");
-}
