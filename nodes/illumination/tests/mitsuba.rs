@@ -36,10 +36,16 @@ fn errors(frames: &[Frame], config: IlluminationConfig) -> [Vec<f32>; 2] {
     out
 }
 
+/// Every cell of the table is held under a ceiling: what it measures (release, 30 frames at
+/// 160×120; the comment beside each) plus a margin, 5° on the paper's band-1 readout (kept as
+/// the baseline the other is compared against) and 1.5° on the median / 2° on the p90 of
+/// `directional_ambient`, the readout the stage uses. The margins cover a change of summation
+/// order; a regression of the estimate (a worse transfer, filter or readout) breaks them.
 #[test]
 fn dominant_direction_accuracy_per_readout() {
     let frames = mitsuba_frames(2);
     let base = IlluminationConfig::default();
+    // (variant, config, ceilings [band1, directional_ambient] × [median, p90] in degrees)
     let variants = [
         (
             "full, continuous K, per frame",
@@ -47,8 +53,15 @@ fn dominant_direction_accuracy_per_readout() {
                 time_constant: 0.0,
                 ..base
             },
+            // measured 59.1 / 69.5, 12.4 / 15.2
+            [[64.1, 74.5], [13.9, 17.2]],
         ),
-        ("full, continuous K, filtered τ", base),
+        (
+            "full, continuous K, filtered τ",
+            base,
+            // measured 57.2 / 58.2, 11.1 / 12.2
+            [[62.2, 63.2], [12.6, 14.2]],
+        ),
         (
             "fast, continuous K, per frame",
             IlluminationConfig {
@@ -56,6 +69,8 @@ fn dominant_direction_accuracy_per_readout() {
                 mode: TransferMode::Fast,
                 ..base
             },
+            // measured 53.7 / 66.0, 13.9 / 17.0
+            [[58.7, 71.0], [15.4, 19.0]],
         ),
         (
             "fast, continuous K, filtered τ",
@@ -63,6 +78,8 @@ fn dominant_direction_accuracy_per_readout() {
                 mode: TransferMode::Fast,
                 ..base
             },
+            // measured 47.0 / 53.2, 12.7 / 13.9
+            [[52.0, 58.2], [14.2, 15.9]],
         ),
         (
             "full, binary K, per frame",
@@ -71,6 +88,8 @@ fn dominant_direction_accuracy_per_readout() {
                 visibility: VisibilityMode::Binary,
                 ..base
             },
+            // measured 53.7 / 64.6, 12.6 / 16.4
+            [[58.7, 69.6], [14.1, 18.4]],
         ),
     ];
     eprintln!(
@@ -78,12 +97,26 @@ fn dominant_direction_accuracy_per_readout() {
         "variant (median / p90 °)", "band1", "directional_ambient"
     );
     let mut medians = Vec::new();
-    for (name, config) in variants {
+    let mut over = Vec::new();
+    for (name, config, ceilings) in variants {
         let e = errors(&frames, config);
-        let cell = |v: &Vec<f32>| format!("{:.1} / {:.1}", quantile(v, 0.5), quantile(v, 0.9));
-        eprintln!("{name:<34} {:>20} {:>24}", cell(&e[0]), cell(&e[1]));
-        medians.push(e.map(|v| quantile(&v, 0.5)));
+        let cells = e.each_ref().map(|v| [quantile(v, 0.5), quantile(v, 0.9)]);
+        let text = |[m, p]: [f32; 2]| format!("{m:.1} / {p:.1}");
+        eprintln!("{name:<34} {:>20} {:>24}", text(cells[0]), text(cells[1]));
+        for ((readout, cell), ceiling) in READOUTS.iter().zip(cells).zip(ceilings) {
+            for ((what, got), max) in ["median", "p90"].iter().zip(cell).zip(ceiling) {
+                if got.is_nan() || got >= max {
+                    over.push(format!("{name}, {readout:?} {what}: {got}° ≥ {max}°"));
+                }
+            }
+        }
+        medians.push(cells.map(|c| c[0]));
     }
+    assert!(
+        over.is_empty(),
+        "cells over their ceiling:\n{}",
+        over.join("\n")
+    );
     // The readout this crate adds beats the paper's band-1 readout by far.
     assert!(medians[1][1] < 0.5 * medians[1][0], "{medians:?}");
 }
