@@ -6,12 +6,13 @@
 //! Table 1's Update is the whole frame (its FPS is 1000 / Update), so Update is the total here
 //! and the other rows partition it; FPS is 1000 / mean Update. The first `--warmup` frames (the
 //! bootstrap frame tracks nothing and integrates into an empty volume) are left out.
-use crate::demo::{cached_sequence, root, Sequence};
+use crate::demo::{cached_sequence, root};
 use crate::run_cmd::load_with_overrides;
 use anyhow::{Context, Result};
 use arlight_pipeline::{
     run_source, FrameTimes, Pipeline, PipelineConfig, Row, RowStats, SpanClock,
 };
+use arlight_synth::cache::Sequence;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;

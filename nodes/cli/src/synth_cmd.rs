@@ -2,10 +2,11 @@
 //! TUM RGB-D folder with ground truth (poses, calibration, lights.json, objects.json; with
 //! `--ar-objects`, the frames again with the virtual objects made real).
 use anyhow::{Context, Result};
+use arlight_synth::cache::{cached_sequence, Cached, Sequence};
 use arlight_synth::{write_dataset, DatasetOptions, DatasetSummary, DepthNoise, RenderSettings};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct SynthArgs {
@@ -70,16 +71,34 @@ pub fn run(args: SynthArgs) -> Result<()> {
     Ok(())
 }
 
-/// Writes the dataset `opts` describes with a progress bar (used by `synth` and `demo`).
+/// Writes the dataset `opts` describes with a progress bar.
 pub fn render_with_progress(opts: &DatasetOptions) -> Result<DatasetSummary> {
-    let bar = ProgressBar::new(opts.frames as u64);
+    let bar = progress_bar(opts.frames, &opts.scene, &opts.light)?;
+    let summary = write_dataset(opts, |done, _| bar.set_position(done as u64))?;
+    bar.finish();
+    Ok(summary)
+}
+
+/// The demo's cached sequence `seq` under `root`, rendered with a progress bar when absent
+/// (used by `demo` and `bench`).
+pub fn cached_with_progress(seq: &Sequence, root: &Path) -> Result<Cached> {
+    let bar = progress_bar(seq.frames, seq.scene, seq.light)?;
+    let cached = cached_sequence(seq, root, |done, _| bar.set_position(done as u64))?;
+    if cached.rendered.is_some() {
+        bar.finish();
+    } else {
+        bar.finish_and_clear();
+    }
+    Ok(cached)
+}
+
+fn progress_bar(frames: usize, scene: &str, light: &str) -> Result<ProgressBar> {
+    let bar = ProgressBar::new(frames as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {elapsed} (eta {eta})")
             .context("progress bar template")?
             .progress_chars("=> "),
     );
-    bar.set_message(format!("rendering {} / {}", opts.scene, opts.light));
-    let summary = write_dataset(opts, |done, _| bar.set_position(done as u64))?;
-    bar.finish();
-    Ok(summary)
+    bar.set_message(format!("rendering {scene} / {light}"));
+    Ok(bar)
 }

@@ -12,7 +12,7 @@ use crate::launch::file::LaunchFile;
 use crate::launch::supervise::{Graph, Logs};
 use anyhow::{bail, Context, Result};
 use arlight_core::image::Image;
-use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
+use arlight_synth::cache::Sequence;
 use clap::Args;
 use collect::{Collector, Observed};
 use std::fmt::Write as _;
@@ -25,27 +25,19 @@ pub struct DemoArgs {
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
     /// Built-in scene of the synthetic renderer.
-    #[arg(long, default_value = "desk")]
+    #[arg(long, default_value = Sequence::DEMO.scene)]
     scene: String,
     /// Lamp placement or `switch`.
-    #[arg(long, default_value = "front_left")]
+    #[arg(long, default_value = Sequence::DEMO.light)]
     light: String,
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = Sequence::DEMO.frames)]
     frames: usize,
     /// Samples per pixel of the renderer.
-    #[arg(long, default_value_t = RenderSettings::default().spp)]
+    #[arg(long, default_value_t = Sequence::DEMO.spp)]
     spp: u32,
     /// Parameter file for the nodes.
     #[arg(long, default_value = "config/demo.yaml")]
     config: PathBuf,
-}
-
-/// A synthetic sequence of the renderer: what names its cache folder.
-pub(crate) struct Sequence<'a> {
-    pub scene: &'a str,
-    pub light: &'a str,
-    pub frames: usize,
-    pub spp: u32,
 }
 
 /// Where arlight's files are: `ARLIGHT_ROOT` (set by tools/env.sh), else the working folder.
@@ -55,42 +47,19 @@ pub(crate) fn root() -> PathBuf {
         .unwrap_or_else(|_| PathBuf::from("."))
 }
 
-/// Renders `seq` (Kinect depth noise) once per set of options into `root/target/demo-cache`, so
-/// a second demo or bench starts at once.
+/// `seq` (Kinect depth noise) from `root/target/demo-cache`, rendered with a progress bar the
+/// first time ([`arlight_synth::cache`]), so a second demo or bench starts at once.
 pub(crate) fn cached_sequence(seq: &Sequence, root: &Path) -> Result<PathBuf> {
-    let key = format!(
-        "{}_{}_{}f_kinect_{}spp",
-        seq.scene, seq.light, seq.frames, seq.spp
-    );
-    let dir = root.join("target/demo-cache").join(key);
-    if dir.join("complete").is_file() {
-        say!("synthetic sequence: {} (cached)", dir.display());
-        return Ok(dir);
+    let cached = crate::synth_cmd::cached_with_progress(seq, root)?;
+    match &cached.rendered {
+        None => say!("synthetic sequence: {} (cached)", cached.dir.display()),
+        Some(summary) => say!(
+            "synthetic sequence: {} ({:.2} s per frame)",
+            cached.dir.display(),
+            summary.seconds_per_frame
+        ),
     }
-    let opts = DatasetOptions {
-        scene: seq.scene.into(),
-        light: seq.light.into(),
-        frames: seq.frames,
-        settings: RenderSettings {
-            spp: seq.spp,
-            noise: DepthNoise::Kinect,
-            ..RenderSettings::default()
-        },
-        out: dir.clone(),
-        force: true,
-        ar_objects: Vec::new(),
-    };
-    let summary = crate::synth_cmd::render_with_progress(&opts)?;
-    say!(
-        "synthetic sequence: {} ({:.2} s per frame)",
-        dir.display(),
-        summary.seconds_per_frame
-    );
-    std::fs::write(
-        dir.join("complete"),
-        format!("{:.3} s per frame\n", summary.seconds_per_frame),
-    )?;
-    Ok(dir)
+    Ok(cached.dir)
 }
 
 pub fn run(args: DemoArgs) -> Result<()> {
