@@ -1,5 +1,6 @@
 //! Every message of the topic contract crosses r2r → r2r with its values intact: the arlight_msgs
-//! types, the wire-compatible tf2_msgs/TFMessage, and the sensor/geometry types the stages use.
+//! types (fusion/status included), the wire-compatible tf2_msgs/TFMessage, and the
+//! sensor/geometry types the stages use.
 mod common;
 
 use arlight_core::gbuffer::{GBuffer, PixelSource, Projection};
@@ -210,4 +211,71 @@ fn camera_topics_cross() {
     );
     let info = exchange(&convert::camera_info_msg(&k, 2.0, "cam"));
     assert_eq!(convert::camera_info_from_msg(&info).unwrap(), k);
+}
+
+#[test]
+fn tracking_status_crosses_with_its_alignment() {
+    use arlight_fusion::{IcpOutcome, IcpResult, TrackingStatus};
+    use r2r::arlight_msgs::msg::TrackingStatus as Msg;
+    let icp = IcpResult {
+        outcome: IcpOutcome::TooFewPairs,
+        t_world_camera: Se3::new(DQuat::from_rotation_y(0.3), DVec3::new(0.1, 0.2, 1.4)),
+        rmse: 0.0123,
+        inliers: 812,
+        inlier_ratio: 0.0042,
+        // A singular system: ∞ must survive the wire.
+        condition: f64::INFINITY,
+        degenerate_directions: 0,
+    };
+    let stamp = r2r::builtin_interfaces::msg::Time {
+        sec: 1_700_000_000,
+        nanosec: 33_333_333,
+    };
+    let lost = exchange(&convert::tracking_status_msg(
+        TrackingStatus::Lost,
+        Some(&icp),
+        true,
+        stamp.clone(),
+        "world",
+    ));
+    assert_eq!(
+        lost.header.stamp, stamp,
+        "the depth frame's stamp, to the ns"
+    );
+    assert_eq!(lost.header.frame_id, "world");
+    assert_eq!(lost.status, Msg::LOST as u8);
+    assert_eq!((lost.rmse, lost.inlier_ratio), (0.0123, 0.0042));
+    assert_eq!(lost.condition, f64::INFINITY);
+    assert!(!lost.integrated, "a lost frame is not fused into V");
+    assert!(lost.aux_updated, "the auxiliary set of this stamp follows");
+
+    let relocalised = exchange(&convert::tracking_status_msg(
+        TrackingStatus::Relocalised,
+        Some(&IcpResult {
+            condition: 57.5,
+            ..icp
+        }),
+        false,
+        stamp.clone(),
+        "world",
+    ));
+    assert_eq!(relocalised.status, Msg::RELOCALISED as u8);
+    assert_eq!(relocalised.condition, 57.5);
+    assert!(relocalised.integrated && !relocalised.aux_updated);
+
+    let bootstrapped = exchange(&convert::tracking_status_msg(
+        TrackingStatus::Bootstrapped,
+        None,
+        false,
+        stamp,
+        "world",
+    ));
+    assert_eq!(bootstrapped.status, Msg::BOOTSTRAPPED as u8);
+    let alignment = (
+        bootstrapped.rmse,
+        bootstrapped.inlier_ratio,
+        bootstrapped.condition,
+    );
+    assert_eq!(alignment, (0.0, 0.0, 0.0), "zeros when bootstrapped");
+    assert!(bootstrapped.integrated);
 }

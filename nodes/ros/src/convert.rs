@@ -6,6 +6,7 @@ mod gbuffer;
 mod image;
 mod light;
 mod pose;
+mod status;
 mod time;
 
 pub use camera_info::{camera_info_from_msg, camera_info_msg};
@@ -15,6 +16,7 @@ pub use light::{dominant_direction_msg, light_from_msg, light_msg};
 pub use pose::{
     pose_from_msg, pose_msg, pose_stamped_msg, se3_from_transform, tf_message, transform_msg,
 };
+pub use status::tracking_status_msg;
 pub use time::{header, stamp_from_time, time_from_stamp};
 
 /// Why a message could not be turned into a stage input.

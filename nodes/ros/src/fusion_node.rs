@@ -28,16 +28,6 @@ const INFO: usize = 1;
 const POSE: usize = 2;
 const COLOR: usize = 3;
 
-fn status_code(s: TrackingStatus) -> u8 {
-    match s {
-        TrackingStatus::Bootstrapped => 0,
-        TrackingStatus::Tracking => 1,
-        TrackingStatus::Degenerate => 2,
-        TrackingStatus::Lost => 3,
-        TrackingStatus::Relocalised => 4,
-    }
-}
-
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut sn =
@@ -214,19 +204,13 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             let mut pose = convert::pose_stamped_msg(&out.t_world_camera, secs, frames::WORLD);
             pose.header.stamp = time.clone();
             pose_pub.publish(&pose)?;
-            let icp = out.icp.as_ref();
-            status_pub.publish(&arlight_msgs::msg::TrackingStatus {
-                header: r2r::std_msgs::msg::Header {
-                    stamp: time.clone(),
-                    frame_id: frames::WORLD.into(),
-                },
-                status: status_code(out.status),
-                rmse: icp.map_or(0.0, |r| r.rmse),
-                inlier_ratio: icp.map_or(0.0, |r| r.inlier_ratio),
-                condition: icp.map_or(0.0, |r| r.condition),
-                integrated: out.status.integrates(),
-                aux_updated: !out.aux.is_empty(),
-            })?;
+            status_pub.publish(&convert::tracking_status_msg(
+                out.status,
+                out.icp.as_ref(),
+                !out.aux.is_empty(),
+                time.clone(),
+                frames::WORLD,
+            ))?;
             if !matches!(
                 out.status,
                 TrackingStatus::Tracking | TrackingStatus::Bootstrapped
