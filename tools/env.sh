@@ -8,8 +8,10 @@ export ROS_DISTRO=jazzy ROS_VERSION=2 ROS_PYTHON_VERSION=3
 export AMENT_PREFIX_PATH="$ARLIGHT_PREFIX"
 # r2r keys its generated bindings on AMENT_PREFIX_PATH/CMAKE_PREFIX_PATH/IDL_PACKAGE_FILTER only,
 # not on the .msg files: a second CMAKE_PREFIX_PATH entry named after the hash of our built
-# interface packages (tools/setup.sh's stamps) makes it regenerate when msgs/ changes. The entry
-# is a folder that does not exist, which CMake and r2r skip.
+# interface packages (tools/setup.sh's stamps) makes it regenerate when msgs/ changes, and when
+# tools/ros-requirements.txt does (a message wheel such as diagnostic_msgs added to the prefix):
+# those stamps hash the fixes stamp, which hashes the wheel list's. The entry is a folder that
+# does not exist, which CMake and r2r skip.
 _arlight_ifaces="$({ cat "$_arlight_root"/.ros/stamps/msgs-* 2>/dev/null || true; } | sha256sum | cut -c1-12)"
 export CMAKE_PREFIX_PATH="$ARLIGHT_PREFIX:$_arlight_root/.ros/interfaces-$_arlight_ifaces"
 _arlight_ld="$ARLIGHT_PREFIX/lib"
