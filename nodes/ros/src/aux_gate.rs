@@ -94,21 +94,26 @@ impl<T, A: Clone> AuxGate<T, A> {
 
 impl<T> AuxGate<T> {
     /// Takes in every auxiliary set and status the subscriptions have ready; a malformed set is
-    /// logged and dropped.
+    /// logged and dropped. Returns how many sets were malformed.
     pub fn drain(
         &mut self,
         sets: &mut (impl Stream<Item = GBufferArray> + Unpin),
         statuses: &mut (impl Stream<Item = TrackingStatus> + Unpin),
-    ) {
+    ) -> usize {
+        let mut malformed = 0;
         while let Some(Some(m)) = sets.next().now_or_never() {
             match crate::convert::gbuffer_array_from_msg(&m) {
                 Ok((buffers, _)) => self.set(stamp_ns(&m.header.stamp), buffers),
-                Err(e) => tracing::warn!("ignoring malformed auxiliary buffers: {e}"),
+                Err(e) => {
+                    malformed += 1;
+                    tracing::warn!("ignoring malformed auxiliary buffers: {e}");
+                }
             }
         }
         while let Some(Some(m)) = statuses.next().now_or_never() {
             self.status(stamp_ns(&m.header.stamp), m.aux_updated);
         }
+        malformed
     }
 }
 

@@ -80,25 +80,35 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
                 Err(e) => tracing::error!("new parameters not applied: {e}"),
             }
         }
-        gate.drain(&mut aux_sub, &mut status_sub);
+        let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
+        sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
+        sn.watch_input("filter/gbuffer");
         let mut ready = Vec::new();
-        stats.rejected += sync.drain(
-            &mut gr_sub,
-            GR,
-            |m| stamp_ns(&m.header.stamp),
-            |m| {
-                convert::gbuffer_from_msg(m)
-                    .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
-            },
-            &mut ready,
+        let diag = &mut sn.diag;
+        stats.rejected += diag.took(
+            "filter/gbuffer",
+            &sync.drain(
+                &mut gr_sub,
+                GR,
+                |m| stamp_ns(&m.header.stamp),
+                |m| {
+                    convert::gbuffer_from_msg(m)
+                        .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
+                },
+                &mut ready,
+            ),
         );
-        stats.rejected += sync.drain(
-            &mut light_sub,
-            LIGHT,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::light_from_msg(m).map(Part::Light),
-            &mut ready,
+        stats.rejected += diag.took(
+            "illumination/light",
+            &sync.drain(
+                &mut light_sub,
+                LIGHT,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::light_from_msg(m).map(Part::Light),
+                &mut ready,
+            ),
         );
+        diag.dropped(sync.dropped());
         for (stamp, parts) in ready {
             gate.push(stamp, parts);
         }
@@ -129,7 +139,18 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
             mask_msg.header.stamp = time;
             mask_pub.publish(&mask_msg)?;
             stats.published += 1;
+            sn.diag.output(stamp);
+            sn.diag.hardware_id(&frame_id);
         }
+        sn.diag.tally(
+            "composite",
+            "rejected",
+            &[
+                ("published", stats.published as u64),
+                ("rejected", stats.rejected as u64),
+                ("unpaired", sync.dropped() as u64),
+            ],
+        );
     }
     tracing::info!(
         published = stats.published,

@@ -84,36 +84,50 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
         // Gv is awaited only while some fusion node publishes it.
         let fusion_up = sn.has_publisher("fusion/gbuffer");
         sync.set_required(GV, fusion_up);
+        sn.watch_input("camera/color/image_raw");
         let mut ready = Vec::new();
-        let st = &mut stats;
-        st.rejected += sync.drain(
-            &mut color,
-            COLOR,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())),
-            &mut ready,
+        let (st, diag) = (&mut stats, &mut sn.diag);
+        st.rejected += diag.took(
+            "camera/color/image_raw",
+            &sync.drain(
+                &mut color,
+                COLOR,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())),
+                &mut ready,
+            ),
         );
-        st.rejected += sync.drain(
-            &mut depth,
-            DEPTH,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::depth_from_msg(m).map(Part::Depth),
-            &mut ready,
+        st.rejected += diag.took(
+            "camera/depth/image",
+            &sync.drain(
+                &mut depth,
+                DEPTH,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::depth_from_msg(m).map(Part::Depth),
+                &mut ready,
+            ),
         );
-        st.rejected += sync.drain(
-            &mut info,
-            INFO,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::camera_info_from_msg(m).map(Part::Info),
-            &mut ready,
+        st.rejected += diag.took(
+            "camera/color/camera_info",
+            &sync.drain(
+                &mut info,
+                INFO,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::camera_info_from_msg(m).map(Part::Info),
+                &mut ready,
+            ),
         );
-        st.rejected += sync.drain(
-            &mut gv,
-            GV,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g))),
-            &mut ready,
+        st.rejected += diag.took(
+            "fusion/gbuffer",
+            &sync.drain(
+                &mut gv,
+                GV,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g))),
+                &mut ready,
+            ),
         );
+        diag.dropped(sync.dropped());
         while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
             ready.push(set);
         }
@@ -150,6 +164,8 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
                     msg.header.stamp = time_from_ns(stamp);
                     out.publish(&msg)?;
                     stats.published += 1;
+                    sn.diag.output(stamp);
+                    sn.diag.hardware_id(&frame_id);
                 }
                 Err(e) => {
                     stats.rejected += 1;
@@ -157,6 +173,15 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
                 }
             }
         }
+        sn.diag.tally(
+            "filter",
+            "rejected",
+            &[
+                ("published", stats.published as u64),
+                ("rejected", stats.rejected as u64),
+                ("without_gv", stats.without_gv as u64),
+            ],
+        );
     }
     tracing::info!(
         published = stats.published,

@@ -7,6 +7,7 @@
 //! estimate on `illumination/light` places the light-view buffer. With
 //! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
 //! stamp; optional while no color publisher runs) adds the photometric term to tracking.
+use crate::diagnostics::Level;
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
@@ -35,6 +36,18 @@ fn status_code(s: TrackingStatus) -> u8 {
         TrackingStatus::Degenerate => 2,
         TrackingStatus::Lost => 3,
         TrackingStatus::Relocalised => 4,
+    }
+}
+
+/// The `fusion: tracking` level: a lost frame is an ERROR (its pose was kept and it was not
+/// integrated), a degenerate one a WARN (some degrees of freedom came from the motion prior).
+fn tracking_level(s: TrackingStatus) -> (Level, &'static str) {
+    match s {
+        TrackingStatus::Bootstrapped => (Level::Ok, "bootstrapped"),
+        TrackingStatus::Tracking => (Level::Ok, "tracking"),
+        TrackingStatus::Relocalised => (Level::Ok, "relocalised"),
+        TrackingStatus::Degenerate => (Level::Warn, "degenerate"),
+        TrackingStatus::Lost => (Level::Error, "lost"),
     }
 }
 
@@ -129,38 +142,54 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             COLOR,
             color.is_some() && sn.has_publisher("camera/color/image_raw"),
         );
-        take_light(&mut light, &mut feedback);
+        let bad_light = take_light(&mut light, &mut feedback);
+        sn.diag.malformed("illumination/light", bad_light);
+        sn.watch_input("camera/depth/image");
         let mut ready = Vec::new();
-        sync.drain(
-            &mut depth,
-            DEPTH,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())),
-            &mut ready,
+        let diag = &mut sn.diag;
+        diag.took(
+            "camera/depth/image",
+            &sync.drain(
+                &mut depth,
+                DEPTH,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())),
+                &mut ready,
+            ),
         );
-        sync.drain(
-            &mut info,
-            INFO,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::camera_info_from_msg(m).map(Part::Info),
-            &mut ready,
+        diag.took(
+            "camera/depth/camera_info",
+            &sync.drain(
+                &mut info,
+                INFO,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::camera_info_from_msg(m).map(Part::Info),
+                &mut ready,
+            ),
         );
-        sync.drain(
-            &mut gt_pose,
-            POSE,
-            |m| stamp_ns(&m.header.stamp),
-            |m| convert::pose_from_msg(&m.pose).map(Part::Pose),
-            &mut ready,
+        diag.took(
+            "ground_truth/pose",
+            &sync.drain(
+                &mut gt_pose,
+                POSE,
+                |m| stamp_ns(&m.header.stamp),
+                |m| convert::pose_from_msg(&m.pose).map(Part::Pose),
+                &mut ready,
+            ),
         );
         if let Some(color) = color.as_mut() {
-            sync.drain(
-                color,
-                COLOR,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::color_from_msg(m).map(Part::Color),
-                &mut ready,
+            diag.took(
+                "camera/color/image_raw",
+                &sync.drain(
+                    color,
+                    COLOR,
+                    |m| stamp_ns(&m.header.stamp),
+                    |m| convert::color_from_msg(m).map(Part::Color),
+                    &mut ready,
+                ),
             );
         }
+        diag.dropped(sync.dropped());
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }
@@ -178,7 +207,8 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 let deadline = Instant::now() + light_wait;
                 while !feedback.has_wanted() && Instant::now() < deadline && !sn.shutting_down() {
                     sn.spin(Duration::from_millis(5));
-                    take_light(&mut light, &mut feedback);
+                    let bad_light = take_light(&mut light, &mut feedback);
+                    sn.diag.malformed("illumination/light", bad_light);
                 }
                 if !feedback.has_wanted() {
                     tracing::warn!("light estimate not in after {light_wait:?}: frame {stamp} ns places its light view with an older one");
@@ -246,24 +276,52 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);
             gv.header.stamp = time.clone();
             gv_pub.publish(&gv)?;
+            sn.diag.output(stamp);
+            sn.diag.hardware_id(&frame_id);
+            let (level, state) = tracking_level(out.status);
+            // No alignment on a bootstrapped frame.
+            let na = || "n/a".to_owned();
+            sn.diag.state(
+                "tracking",
+                level,
+                format!("{state} (frame {secs:.6})"),
+                &[
+                    ("state", state.to_owned()),
+                    ("rmse_m", icp.map_or_else(na, |r| format!("{:.5}", r.rmse))),
+                    (
+                        "inlier_ratio",
+                        icp.map_or_else(na, |r| format!("{:.3}", r.inlier_ratio)),
+                    ),
+                    (
+                        "condition",
+                        icp.map_or_else(na, |r| format!("{:.3e}", r.condition)),
+                    ),
+                    ("integrated", out.status.integrates().to_string()),
+                ],
+            );
         }
     }
     tracing::info!("fusion node stopped");
     Ok(())
 }
 
-/// Hands the light estimates that came back to `feedback`.
+/// Hands the light estimates that came back to `feedback`; returns how many were malformed.
 fn take_light(
     light: &mut (impl futures::Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
     feedback: &mut LightFeedback,
-) {
+) -> usize {
+    let mut malformed = 0;
     while let Some(Some(m)) = light.next().now_or_never() {
         match convert::light_from_msg(&m) {
             Ok(l) => feedback.offer(
                 stamp_ns(&m.header.stamp) as f64 * 1e-9,
                 l.trusted_direction_world(),
             ),
-            Err(e) => tracing::warn!("ignoring a malformed light estimate: {e}"),
+            Err(e) => {
+                malformed += 1;
+                tracing::warn!("ignoring a malformed light estimate: {e}");
+            }
         }
     }
+    malformed
 }

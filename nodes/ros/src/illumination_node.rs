@@ -5,6 +5,7 @@
 //! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
 //! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
 use crate::aux_gate::{AuxGate, AUX_PATIENCE};
+use crate::diagnostics::Level;
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns};
 use crate::{convert, qos};
@@ -18,6 +19,11 @@ use std::time::Duration;
 /// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
 const ENV_WIDTH: u32 = 128;
 const ENV_HEIGHT: u32 = 64;
+
+/// Under this confidence `illumination: light` is a WARN: the fit terms of the confidence
+/// (relative residual, sample count, conditioning; `arlight_illumination::confidence`) then say
+/// the estimate is mostly guesswork, and at 0 the compositor shades under an ambient light.
+pub const LOW_CONFIDENCE: f32 = 0.25;
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
@@ -70,8 +76,11 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 Err(e) => tracing::error!("new parameters not applied: {e}"),
             }
         }
-        gate.drain(&mut aux_sub, &mut status_sub);
+        let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
+        sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
+        sn.watch_input("filter/gbuffer");
         while let Some(Some(m)) = gr_sub.next().now_or_never() {
+            sn.diag.input(stamp_ns(&m.header.stamp));
             gate.push(stamp_ns(&m.header.stamp), m);
         }
         let fusion_up = sn.has_publisher("fusion/status");
@@ -80,6 +89,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 Ok(g) => g,
                 Err(e) => {
                     tracing::warn!("dropping a malformed Gr: {e}");
+                    sn.diag.malformed("filter/gbuffer", 1);
                     continue;
                 }
             };
@@ -112,6 +122,25 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             );
             env.header.stamp = time;
             env_pub.publish(&env)?;
+            sn.diag.output(stamp_ns(&m.header.stamp));
+            sn.diag.hardware_id(&camera_frame);
+            let c = estimate.confidence;
+            let (level, message) = if c < LOW_CONFIDENCE {
+                (Level::Warn, format!("confidence {c:.2}, under {LOW_CONFIDENCE}: the light is barely constrained by this frame"))
+            } else {
+                (Level::Ok, format!("confidence {c:.2}"))
+            };
+            sn.diag.state(
+                "light",
+                level,
+                message,
+                &[
+                    ("confidence", format!("{c:.4}")),
+                    ("residual", format!("{:.5}", estimate.residual)),
+                    ("samples", estimate.sample_count.to_string()),
+                    ("intensity", format!("{:.4}", estimate.intensity)),
+                ],
+            );
         }
     }
     tracing::info!("illumination node stopped");

@@ -6,6 +6,7 @@ pub mod bag;
 pub mod compositor_node;
 pub mod convert;
 pub mod depth_filter_node;
+pub mod diagnostics;
 pub mod fusion_node;
 pub mod illumination_node;
 pub mod params;

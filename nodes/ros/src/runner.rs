@@ -1,16 +1,19 @@
 //! The generic part of every stage node: load the stage's config section (paper defaults where
 //! the file is silent), create the r2r node (rcl applies `--ros-args` remaps, `__ns` and
 //! `__node`), expose every config key as a ROS parameter with command-line overrides applied,
-//! and stop cleanly on SIGINT/SIGTERM. A stage node is then only its topics and its loop.
+//! publish the node's [`crate::diagnostics`] on `/diagnostics`, and stop cleanly on
+//! SIGINT/SIGTERM. A stage node is then only its topics and its loop.
+use crate::diagnostics::{self, Monitor};
 use crate::params::{self, ParamError};
 use arlight_core::config::{ConfigError, ConfigFile};
 use futures::{Future, Stream};
+use r2r::diagnostic_msgs::msg::DiagnosticArray;
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
 use std::pin::Pin;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Why a node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +46,10 @@ pub struct StageNode<C> {
     live: bool,
     /// A run-time change has been applied to `config` and not yet taken by the node.
     changed: bool,
+    /// What the node counts for its statuses, published by [`StageNode::spin`].
+    pub diag: Monitor,
+    diag_pub: r2r::Publisher<DiagnosticArray>,
+    diag_sent: Instant,
 }
 
 /// Starts node `name` with section `section` of `config_file` (or the defaults). `validate`
@@ -69,6 +76,11 @@ where
         reason: e.to_string(),
     })?;
     let (services, events) = node.make_parameter_handler()?;
+    // Absolute, as diagnostic_updater publishes it: one topic for the whole graph, whatever the
+    // namespace; the status names carry the node name (after `__node` remapping).
+    let diag_pub =
+        node.create_publisher::<DiagnosticArray>("/diagnostics", crate::qos::reliable())?;
+    let diag = Monitor::new(&node.name()?);
     Ok(StageNode {
         node,
         config,
@@ -78,6 +90,9 @@ where
         validate: Box::new(move |c| validate(c).map_err(|e| e.to_string())),
         live: false,
         changed: false,
+        diag,
+        diag_pub,
+        diag_sent: Instant::now(),
     })
 }
 
@@ -116,9 +131,11 @@ impl<C> StageNode<C> {
 
 impl<C: Serialize + DeserializeOwned> StageNode<C> {
     /// Processes ROS events for up to `timeout` (returns early when one arrives), including
-    /// parameter service requests and the changes they make.
+    /// parameter service requests and the changes they make, and publishes the diagnostics when
+    /// a [`diagnostics::PERIOD`] has passed.
     pub fn spin(&mut self, timeout: Duration) {
         self.node.spin_once(timeout);
+        self.publish_diagnostics();
         let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
         let _ = self.param_services.as_mut().poll(&mut cx);
         while let std::task::Poll::Ready(Some((name, value))) =
@@ -132,6 +149,27 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
                     "parameter {name} set to {value:?}: it takes effect when the node restarts"
                 );
             }
+        }
+    }
+
+    fn publish_diagnostics(&mut self) {
+        let now = Instant::now();
+        if now.duration_since(self.diag_sent) < diagnostics::PERIOD {
+            return;
+        }
+        self.diag_sent = now;
+        let since_epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        let msg = DiagnosticArray {
+            header: r2r::std_msgs::msg::Header {
+                stamp: crate::sync::time_from_ns(since_epoch.as_nanos() as i64),
+                frame_id: String::new(),
+            },
+            status: self.diag.report(now),
+        };
+        if let Err(e) = self.diag_pub.publish(&msg) {
+            tracing::warn!("cannot publish /diagnostics ({e}); the node goes on without them");
         }
     }
 
@@ -190,6 +228,13 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
         }
     }
 
+    /// Updates whether the node's main input `topic` is live (has a publisher) for its
+    /// frequency status.
+    pub fn watch_input(&mut self, topic: &str) {
+        let live = self.has_publisher(topic);
+        self.diag.expect(topic, live);
+    }
+
     /// True while some node publishes `topic`.
     pub fn has_publisher(&self, topic: &str) -> bool {
         self.node
@@ -212,6 +257,7 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
             }
             if !logged {
                 tracing::info!("waiting for a publisher of {name}");
+                self.diag.expect(topic, false);
                 logged = true;
             }
             // Keep serving (parameter services) while waiting.

@@ -3,6 +3,7 @@
 //! (32FC1 m), both `camera_info`s (depth is registered to color), and for sources with ground
 //! truth `ground_truth/pose` and `ground_truth/light`. All names are relative, so a namespace
 //! or remap works. Frames that fail to read are logged and skipped; the node keeps serving.
+use crate::diagnostics::Monitor;
 use crate::runner::{self, NodeError, StageNode};
 use crate::sensor_gates::{ListenerGate, PaceGate};
 use crate::{convert, qos};
@@ -73,6 +74,10 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
         )
     });
     let mut pace_sub = None;
+    // The sensor's input is its source: frames read, from reading to publishing as latency.
+    let input = format!("the {} source", cfg.source.name());
+    sn.diag.hardware_id(&cfg.color_frame_id);
+    let mut published = 0u64;
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
     while !sn.shutting_down() {
@@ -80,9 +85,16 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
             Step::Frame { frame, pace } => (frame, pace),
             Step::Skipped(e) => {
                 tracing::warn!("skipping a frame: {e}");
+                tally(
+                    &mut sn.diag,
+                    playback.stats(),
+                    published,
+                    pace_gate.as_ref(),
+                );
                 continue;
             }
             Step::End => {
+                sn.diag.expect(&input, false);
                 // Stay up: reliable subscribers may still be receiving the last frames, which a
                 // publisher that exits takes with it. A launcher or Ctrl-C stops the node.
                 tracing::info!(
@@ -95,6 +107,9 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 break;
             }
         };
+        // The source's stamp, before `stamps: now` replaces it: the frame's key for its latency.
+        let key = (frame.stamp * 1e9).round() as i64;
+        sn.diag.input(key);
         // Serve ROS events until the frame is due (or a step request came) and enough
         // subscribers listen (`wait_for_subscribers`: no frame is published into the void).
         let (mut requested, mut held) = (false, false);
@@ -103,6 +118,10 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 break;
             }
             let listening = gate.open(out.subscriber_counts());
+            // Frames are due while the expected subscribers listen and the source plays at its
+            // own pace (not frame by frame on request).
+            sn.diag
+                .expect(&input, listening && !matches!(pace, Pace::OnRequest));
             // `pace_on`: subscribe once the topic (and so its type) exists; hold frames until then.
             if pace_sub.is_none() && !cfg.pace_on.is_empty() {
                 pace_sub = subscribe_pace(&mut sn, &cfg.pace_on)?;
@@ -143,9 +162,17 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
                 .map_or(frame.stamp, |d| d.as_secs_f64());
         }
         publish(&out, &playback.source().intrinsics(), &frame, &cfg)?;
+        sn.diag.output(key);
+        published += 1;
         if let Some(g) = pace_gate.as_mut() {
             g.published(Instant::now());
         }
+        tally(
+            &mut sn.diag,
+            playback.stats(),
+            published,
+            pace_gate.as_ref(),
+        );
         if held {
             // Held back for subscribers: the schedule restarts here instead of bursting.
             playback.restart_pacing();
@@ -161,6 +188,21 @@ pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
     }
     tracing::info!("sensor node stopped: {}", playback.stats());
     Ok(playback.stats().clone())
+}
+
+/// `sensor: playback`: frames published and skipped (a WARN while frames fail to read), and
+/// frames the pace gate gave up on.
+fn tally(diag: &mut Monitor, stats: &PlaybackStats, published: u64, pace: Option<&PaceGate>) {
+    diag.tally(
+        "playback",
+        "skipped",
+        &[
+            ("published", published),
+            ("skipped", stats.skipped.values().sum()),
+            ("given_up", pace.map_or(0, |g| g.timed_out)),
+            ("loops", stats.loops),
+        ],
+    );
 }
 
 /// A raw subscription to `topic` once some node publishes it (its type from the graph), with the

@@ -22,6 +22,15 @@ pub fn time_from_ns(ns: StampNs) -> r2r::builtin_interfaces::msg::Time {
     }
 }
 
+/// What [`ExactSync::drain`] took from one subscription.
+#[derive(Debug, Default)]
+pub struct Drained {
+    /// The stamps of the messages taken, in arrival order.
+    pub stamps: Vec<StampNs>,
+    /// Messages dropped as malformed.
+    pub malformed: usize,
+}
+
 /// Collects up to `N` parts per stamp; a set is complete when every required part is present.
 pub struct ExactSync<T, const N: usize> {
     pending: BTreeMap<StampNs, [Option<T>; N]>,
@@ -85,8 +94,8 @@ impl<T, const N: usize> ExactSync<T, N> {
     }
 
     /// Moves every message `stream` has ready into part `slot`, converting each with `conv`, and
-    /// appends the sets this completed to `ready`. Returns how many messages were malformed
-    /// (each logged and dropped: one bad message costs its frame, not the node).
+    /// appends the sets this completed to `ready`. Returns the stamps taken and how many messages
+    /// were malformed (each logged and dropped: one bad message costs its frame, not the node).
     pub fn drain<M, E: std::fmt::Display>(
         &mut self,
         stream: &mut (impl futures::Stream<Item = M> + Unpin),
@@ -94,19 +103,23 @@ impl<T, const N: usize> ExactSync<T, N> {
         stamp: impl Fn(&M) -> StampNs,
         conv: impl Fn(&M) -> Result<T, E>,
         ready: &mut Vec<(StampNs, [Option<T>; N])>,
-    ) -> usize {
+    ) -> Drained {
         use futures::{FutureExt, StreamExt};
-        let mut malformed = 0;
+        let mut drained = Drained::default();
         while let Some(Some(m)) = stream.next().now_or_never() {
             match conv(&m) {
-                Ok(part) => ready.extend(self.add(stamp(&m), slot, part)),
+                Ok(part) => {
+                    let t = stamp(&m);
+                    drained.stamps.push(t);
+                    ready.extend(self.add(t, slot, part));
+                }
                 Err(e) => {
-                    malformed += 1;
+                    drained.malformed += 1;
                     tracing::warn!("dropping a malformed message: {e}");
                 }
             }
         }
-        malformed
+        drained
     }
 
     /// Sets dropped incomplete so far.
