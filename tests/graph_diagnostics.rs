@@ -1,0 +1,273 @@
+//! `/diagnostics` of the five-node graph on the Mitsuba sequence, read by rclpy (the official
+//! Python client, nothing we wrote) as rqt_robot_monitor or an aggregator would: every node
+//! reports `<node>: frequency` with a positive input and output rate, a latency and level OK
+//! while frames flow, and its stage's health — fusion its tracking state, illumination its light
+//! confidence (WARN exactly under the documented threshold), the depth filter, compositor and
+//! sensor what they published. A malformed light estimate then turns the frequency status of
+//! both its subscribers to ERROR, naming the topic.
+mod common;
+
+use arlight_ros::illumination_node::LOW_CONFIDENCE;
+use arlight_ros::{convert, qos, r2r};
+use common::{spin_until, start_node as start};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const MITSUBA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mitsuba/desk_front_left"
+);
+const OK: u64 = 0;
+const WARN: u64 = 1;
+
+/// The rclpy echo of `/diagnostics`, killed when the test ends however it ends.
+struct Echo(std::process::Child);
+
+impl Drop for Echo {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn num(status: &Value, key: &str) -> f64 {
+    status["values"][key]
+        .as_str()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number {key} in {status}"))
+}
+
+/// Every status received, by name, in arrival order.
+type Seen = BTreeMap<String, Vec<Value>>;
+
+/// Takes statuses from the echo into `seen` until `done` holds; panics with `what` after `limit`.
+fn receive(
+    rx: &mpsc::Receiver<Value>,
+    seen: &mut Seen,
+    limit: Duration,
+    what: &str,
+    done: &dyn Fn(&Seen) -> bool,
+) {
+    let start = Instant::now();
+    while !done(seen) {
+        let left = limit.checked_sub(start.elapsed()).unwrap_or_else(|| {
+            panic!("timed out after {limit:?} waiting for {what}; statuses seen: {seen:#?}")
+        });
+        match rx.recv_timeout(left.min(Duration::from_millis(200))) {
+            Ok(v) => {
+                let name = v["name"].as_str().expect("a status name").to_owned();
+                seen.entry(name).or_default().push(v);
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => panic!("the rclpy echo ended early"),
+        }
+    }
+}
+
+/// What the test waits for in each node's frequency status: OK, with frames in and out and a
+/// latency.
+fn flowing(status: &Value) -> bool {
+    status["level"] == OK
+        && num(status, "input_rate_hz") > 0.0
+        && num(status, "output_rate_hz") > 0.0
+        && status["values"].get("latency_mean_ms").is_some()
+}
+
+#[test]
+fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
+    let pid = std::process::id();
+    let ns = format!("diagnostics_test_{pid}");
+    // Node names of our own: `/diagnostics` is one topic for every graph on this ROS domain, and
+    // status names carry the node name.
+    let names = [
+        "fusion",
+        "depth_filter",
+        "illumination",
+        "compositor",
+        "sensor",
+    ]
+    .map(|n| (n, format!("{n}_{pid}")));
+    let name = |stage: &str| names.iter().find(|(s, _)| *s == stage).unwrap().1.clone();
+    let python = std::env::var("ARLIGHT_PREFIX")
+        .map(|p| format!("{p}/bin/python"))
+        .expect("ARLIGHT_PREFIX (run through `make test`)");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/python/echo_diagnostics.py"
+    );
+    let mut child = Command::new(python)
+        .arg(script)
+        // Longer than every wait below together, so a wait times out before the echo ends.
+        .arg("240")
+        .args(names.iter().map(|(_, n)| format!("{n}: ")))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("start python");
+    let stdout = child.stdout.take().unwrap();
+    let _echo = Echo(child);
+    let (tx, rx) = mpsc::channel::<Value>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let v = serde_json::from_str(&line).expect("one JSON status per line from rclpy");
+            if tx.send(v).is_err() {
+                break;
+            }
+        }
+    });
+
+    let node = |stage: &str, extra: &[&str]| {
+        let mut args = vec!["node", stage, "--ros-args"];
+        args.extend_from_slice(extra);
+        let rename = format!("__node:={}", name(stage));
+        args.extend_from_slice(&["-r", &rename]);
+        start(&ns, &args)
+    };
+    // A small volume and OursFast, as the pipeline graph test runs them.
+    let _fusion = node("fusion", &["-p", "volume.resolution:=128"]);
+    let _filter = node("depth_filter", &[]);
+    let _illumination = node("illumination", &[]);
+    let _compositor = node("compositor", &["-p", "mode:=fast"]);
+
+    let mut seen = Seen::new();
+    // The idle stages already report (the rclpy subscription has matched): waiting is OK.
+    receive(
+        &rx,
+        &mut seen,
+        Duration::from_secs(30),
+        "the idle stages' statuses",
+        &|seen| {
+            ["fusion", "depth_filter", "illumination", "compositor"]
+                .iter()
+                .all(|s| seen.contains_key(&format!("{}: frequency", name(s))))
+        },
+    );
+    for s in ["fusion", "depth_filter", "illumination", "compositor"] {
+        let first = &seen[&format!("{}: frequency", name(s))][0];
+        assert_eq!(first["level"], OK, "{first}");
+        assert!(
+            first["message"]
+                .as_str()
+                .unwrap()
+                .starts_with("waiting for input from "),
+            "{first}"
+        );
+    }
+
+    // Paced by the AR frames, as the other graph tests are.
+    let mut sensor_args = common::sensor_args(MITSUBA, 5.0, 2, &["pace_on:=compositor/image"]);
+    sensor_args.extend(["-r".into(), format!("__node:={}", name("sensor"))]);
+    let _sensor = start(
+        &ns,
+        &sensor_args.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let stage_status = |s: &str, what: &str| format!("{}: {what}", name(s));
+    receive(
+        &rx,
+        &mut seen,
+        Duration::from_secs(90),
+        "every node's statuses while frames flow",
+        &|seen| {
+            let any = |key: &str, f: &dyn Fn(&Value) -> bool| {
+                seen.get(key).is_some_and(|v| v.iter().any(f))
+            };
+            names
+                .iter()
+                .all(|(s, _)| any(&stage_status(s, "frequency"), &flowing))
+                && any(&stage_status("fusion", "tracking"), &|v| {
+                    v["values"]["state"] == "tracking"
+                })
+                && any(&stage_status("illumination", "light"), &|_| true)
+                && any(&stage_status("depth_filter", "filter"), &|v| {
+                    num(v, "published") > 0.0
+                })
+                && any(&stage_status("compositor", "composite"), &|v| {
+                    num(v, "published") > 0.0
+                })
+                && any(&stage_status("sensor", "playback"), &|v| {
+                    num(v, "published") > 0.0
+                })
+        },
+    );
+
+    for (s, _) in &names {
+        let ok = seen[&stage_status(s, "frequency")]
+            .iter()
+            .find(|v| flowing(v))
+            .unwrap();
+        assert!(num(ok, "latency_mean_ms") > 0.0, "{ok}");
+        assert!(
+            num(ok, "latency_max_ms") >= num(ok, "latency_mean_ms"),
+            "{ok}"
+        );
+        assert_eq!(num(ok, "malformed_total"), 0.0, "{ok}");
+        assert!(ok["message"].as_str().unwrap().contains(" Hz in, "), "{ok}");
+        assert_eq!(ok["hardware_id"], "camera_color_optical_frame", "{ok}");
+    }
+    let tracking = &seen[&stage_status("fusion", "tracking")];
+    let t = tracking
+        .iter()
+        .find(|v| v["values"]["state"] == "tracking")
+        .unwrap();
+    assert_eq!(t["level"], OK, "{t}");
+    assert!(num(t, "rmse_m") > 0.0, "{t}");
+    assert!((0.0..=1.0).contains(&num(t, "inlier_ratio")), "{t}");
+    assert_eq!(t["values"]["integrated"], "true", "{t}");
+    for l in &seen[&stage_status("illumination", "light")] {
+        let c = num(l, "confidence");
+        assert!((0.0..=1.0).contains(&c), "{l}");
+        // The value is printed to 4 decimals; the level was decided on the exact one.
+        if (c - LOW_CONFIDENCE as f64).abs() > 1e-4 {
+            let want = if c < LOW_CONFIDENCE as f64 { WARN } else { OK };
+            assert_eq!(
+                l["level"], want,
+                "confidence {c} against {LOW_CONFIDENCE}: {l}"
+            );
+        }
+        assert!(num(l, "samples") > 0.0, "{l}");
+        assert!(num(l, "residual") >= 0.0, "{l}");
+    }
+
+    // A light estimate with confidence 2: fusion and the compositor drop it, and say so.
+    let mut n = common::node("diagnostics_bad_light");
+    let bad_pub = n
+        .create_publisher::<r2r::arlight_msgs::msg::LightEstimate>(
+            &format!("/{ns}/illumination/light"),
+            qos::stage_output(),
+        )
+        .unwrap();
+    spin_until(
+        &mut [],
+        Duration::from_secs(30),
+        "fusion's and the compositor's light subscriptions",
+        || bad_pub.get_inter_process_subscription_count().unwrap_or(0) >= 2,
+    );
+    let mut bad = convert::light_msg(&Default::default(), "world", "camera_color_optical_frame");
+    bad.confidence = 2.0;
+    bad_pub.publish(&bad).unwrap();
+    let error_on_light = |v: &Value| {
+        v["level"] == 2
+            && v["message"]
+                .as_str()
+                .unwrap()
+                .contains("1 on illumination/light")
+            && num(v, "malformed_total") == 1.0
+    };
+    receive(
+        &rx,
+        &mut seen,
+        Duration::from_secs(30),
+        "ERROR for the malformed light estimate",
+        &|seen| {
+            ["fusion", "compositor"].iter().all(|s| {
+                seen[&stage_status(s, "frequency")]
+                    .iter()
+                    .any(error_on_light)
+            })
+        },
+    );
+}
