@@ -108,10 +108,14 @@ impl Drop for Remote {
 fn light_estimate_arrives_with_the_sensor_on_another_host() {
     let hosts = match Hosts::create(std::process::id() % 10_000) {
         Ok(h) => h,
-        // Only where the test may not make network namespaces (no CAP_NET_ADMIN): say so.
+        // Only where the test may not make network namespaces (no CAP_NET_ADMIN): say so, and
+        // fail under CI=true, which runs as root.
         Err(e) if e.contains("Operation not permitted") => {
-            eprintln!("skipped: cannot create network namespaces here ({e})");
-            return;
+            let why = format!("cannot create network namespaces here (run as root): {e}");
+            return arlight_core::skip::skip(
+                "light_estimate_arrives_with_the_sensor_on_another_host",
+                &why,
+            );
         }
         Err(e) => panic!("{e}"),
     };

@@ -8,7 +8,7 @@ mod common;
 use arlight_bag::BagReader;
 use arlight_ros::{qos, r2r};
 use bag_support::{arlight, image, run_arlight, wait_matched};
-use common::{cannot_run, node, unique_topic};
+use common::{node, unique_topic};
 use r2r::sensor_msgs::msg::Image;
 use r2r::WrappedTypesupport;
 use std::path::{Path, PathBuf};
@@ -59,7 +59,12 @@ fn a_full_disk_is_named_and_what_was_flushed_is_recovered() {
     let tmp = tempfile::tempdir().unwrap();
     let disk = match Tmpfs::mount(&tmp.path().join("disk"), "6m") {
         Ok(d) => d,
-        Err(why) => return cannot_run(&why),
+        Err(why) => {
+            return arlight_core::skip::skip(
+                "a_full_disk_is_named_and_what_was_flushed_is_recovered",
+                &why,
+            )
+        }
     };
     let dir = disk.0.join("full");
     let topic = format!("/{}", unique_topic("full_disk"));

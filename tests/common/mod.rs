@@ -18,16 +18,6 @@ pub fn unique_topic(base: &str) -> String {
     )
 }
 
-/// For a test that cannot run here (`why` says what is missing): under `CI=true` it fails,
-/// since CI must run every test; elsewhere it says it skipped.
-pub fn cannot_run(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("skipped: {why}");
-}
-
 /// A node of its own for one test.
 pub fn node(name: &str) -> r2r::Node {
     let ctx = r2r::Context::create().expect("ROS context (run the tests through `make test`)");
