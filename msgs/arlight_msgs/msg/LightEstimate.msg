@@ -24,6 +24,10 @@ geometry_msgs/Vector3 dominant_direction_camera
 
 # Radiance of the dominant light along dominant_direction (renderer units: linear, as the image).
 float32 intensity
+# The light without the dominant light (sky and ground hemispheres of the directional + ambient
+# fit), sh_bands^2 coefficients in the basis above, header.frame_id: add it beside a dominant
+# light that you shade and shadow yourself, as ARCore's main light and ambient SH.
+float32[] ambient_sh_coefficients
 # RMS residual of the least-squares fit T*l = Ic, in linear intensity units.
 float32 residual
 # 0 = do not use, 1 = fully trusted; from residual, sample count and conditioning.

@@ -15,7 +15,7 @@ use crate::mesh::{self, PlacedObject};
 use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
 use crate::tonemap::ToneMapper;
-use arlight_core::sh::{basis, ShCoeffs};
+use arlight_core::sh::ShCoeffs;
 use arlight_core::shading_input::check_shading_inputs;
 use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Stage};
 use arlight_illumination::{RadianceTransfer, SamplingPattern};
@@ -134,7 +134,7 @@ impl Compositor {
         }
         let light = Light::for_frame(&input.light, &input.gr);
         let mode = self.config.mode;
-        // `directional`: the SH without the dominant light, which the direct term shades.
+        // `directional`: the direct term shades the dominant light, the estimate's ambient the rest.
         let sun = light
             .dominant
             .filter(|_| self.config.shadows == Shadows::Directional)
@@ -150,10 +150,7 @@ impl Compositor {
                 }),
             });
         let sh: ShCoeffs = match &sun {
-            Some(sun) => {
-                let y = basis(sun.cone.toward);
-                std::array::from_fn(|i| light.sh[i] - sun.intensity * y[i])
-            }
+            Some(_) => light.ambient,
             None => light.sh,
         };
         let reach = self.config.sample_radius;

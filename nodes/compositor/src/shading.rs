@@ -37,6 +37,9 @@ pub enum LightUsed {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Light {
     pub sh: ShCoeffs,
+    /// The light without the dominant one (the estimate's `ambient_sh_world`), which
+    /// `shadows: directional` shades beside its explicit direct term.
+    pub ambient: ShCoeffs,
     /// Unit direction toward the dominant light and its intensity I_D (no indirect light without).
     pub dominant: Option<(Vec3, f32)>,
     pub used: LightUsed,
@@ -53,6 +56,7 @@ impl Light {
             let i = estimate.intensity;
             return Self {
                 sh: estimate.sh_world,
+                ambient: estimate.ambient_sh_world,
                 dominant: d.filter(|_| i.is_finite() && i > 0.0).map(|d| (d, i)),
                 used: LightUsed::Estimate,
             };
@@ -72,6 +76,7 @@ impl Light {
         sh[0] = mean / (PI * Y00);
         Self {
             sh,
+            ambient: sh,
             dominant: None,
             used: LightUsed::Ambient,
         }

@@ -97,6 +97,15 @@ impl LightsFile {
         })
     }
 
+    /// Radiance of the constant environment (the lights without an area, mean of r, g, b).
+    fn environment_radiance(&self) -> f32 {
+        self.lights
+            .iter()
+            .filter(|l| l.area.is_none())
+            .map(|l| l.radiance_rgb.iter().sum::<f64>() / 3.0)
+            .sum::<f64>() as f32
+    }
+
     /// The true light of `frame` as a [`LightEstimate`] (what `ground_truth/light` publishes):
     /// the active lamp's incident-radiance SH at the reference point (lamp + environment; the
     /// monochrome SH is the mean of r, g, b as our lamps are white), its directions, radiance as
@@ -111,6 +120,8 @@ impl LightsFile {
             |c: usize| -> ShCoeffs { std::array::from_fn(|i| area.sh_world_rgb[i][c] as f32) };
         let (r, g, b) = (channel(0), channel(1), channel(2));
         let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let mut ambient = [0.0; COEFFS];
+        ambient[0] = self.environment_radiance() * (4.0 * std::f32::consts::PI).sqrt();
         Some(LightEstimate {
             stamp: frame.timestamp,
             sh_world: std::array::from_fn(|i| (r[i] + g[i] + b[i]) / 3.0),
@@ -118,6 +129,7 @@ impl LightsFile {
             dominant_direction_world: v(frame.dominant_light_dir_world).normalize_or_zero(),
             dominant_direction_camera: v(frame.dominant_light_dir_camera).normalize_or_zero(),
             intensity: (lamp.radiance_rgb.iter().sum::<f64>() / 3.0) as f32,
+            ambient_sh_world: ambient,
             residual: 0.0,
             confidence: 1.0,
             sample_count: 0,
@@ -134,18 +146,44 @@ impl LightsFile {
     pub fn image_light(&self, frame: &FrameLight, albedo: f32) -> Option<LightEstimate> {
         let truth = self.true_light(frame)?;
         let k = (self.exposure as f32) * albedo / std::f32::consts::PI;
-        let environment = self
-            .lights
-            .iter()
-            .filter(|l| l.area.is_none())
-            .map(|l| l.radiance_rgb.iter().sum::<f64>() / 3.0)
-            .sum::<f64>() as f32;
-        let lamp_c0 = truth.sh_world[0] - environment * (4.0 * std::f32::consts::PI).sqrt();
+        let lamp_c0 = truth.sh_world[0] - truth.ambient_sh_world[0];
         Some(LightEstimate {
             sh_world: truth.sh_world.map(|c| c * k),
             ambient_sh_rgb: truth.ambient_sh_rgb.map(|c| c * k),
+            ambient_sh_world: truth.ambient_sh_world.map(|c| c * k),
             intensity: k * lamp_c0.max(0.0) / sh::Y00,
             ..truth
+        })
+    }
+
+    /// [`Self::image_light`] as seen from `point` (world, where virtual objects stand): the lamp
+    /// as a distant light toward its centre from there, a = exposure·ρ/π·L_lamp·Ω with Ω its
+    /// solid angle from there, over the environment. A lamp 2 m from the scene centre is 15 %
+    /// brighter and several degrees off at an object 40 cm toward it; shading that object with
+    /// the reference point's lamp would charge the compositor with the far-field error.
+    /// `dominant_direction_camera` stays the reference point's (the file has no camera pose).
+    pub fn image_light_at(
+        &self,
+        frame: &FrameLight,
+        albedo: f32,
+        point: Vec3,
+    ) -> Option<LightEstimate> {
+        let base = self.image_light(frame, albedo)?;
+        let lamp = self.lights.iter().find(|l| l.name == frame.active_light)?;
+        let area = lamp.area.as_ref()?;
+        let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let to_lamp = v(area.center_world) - point;
+        let toward = to_lamp.try_normalize()?;
+        let cos = v(area.emitting_normal_world).dot(-toward).max(0.0);
+        let omega = (area.size_m[0] * area.size_m[1]) as f32 * cos / to_lamp.length_squared();
+        let k = (self.exposure as f32) * albedo / std::f32::consts::PI;
+        let a = k * (lamp.radiance_rgb.iter().sum::<f64>() / 3.0) as f32 * omega;
+        let y = sh::basis(toward);
+        Some(LightEstimate {
+            sh_world: std::array::from_fn(|i| base.ambient_sh_world[i] + a * y[i]),
+            dominant_direction_world: toward,
+            intensity: a,
+            ..base
         })
     }
 
@@ -222,6 +260,45 @@ mod tests {
             (along - lamp_only).abs() < 0.2 * along,
             "{along} vs {lamp_only}"
         );
+    }
+
+    /// Seen from the reference point, the lamp of the point-relative light is the file's; seen
+    /// from a point toward the lamp it is brighter by the inverse square and points from there.
+    #[test]
+    fn the_image_light_at_a_point_is_the_lamp_seen_from_there() {
+        let f = LightsFile::load(&mitsuba()).unwrap();
+        let fr = f.frame_at(1700000000.0333).unwrap();
+        let at_reference = Vec3::new(0.0, 0.0, 0.45);
+        let (far, near) = (
+            f.image_light(fr, 0.5).unwrap(),
+            f.image_light_at(fr, 0.5, at_reference).unwrap(),
+        );
+        assert!(
+            near.dominant_direction_world
+                .angle_between(far.dominant_direction_world)
+                < 1e-3
+        );
+        assert!(
+            (near.intensity / far.intensity - 1.0).abs() < 0.02,
+            "{near:?} {far:?}"
+        );
+        assert_eq!(near.ambient_sh_world, far.ambient_sh_world);
+        let lamp = f.lights[0].area.as_ref().unwrap();
+        let centre = Vec3::new(
+            lamp.center_world[0] as f32,
+            lamp.center_world[1] as f32,
+            lamp.center_world[2] as f32,
+        );
+        let halfway = at_reference.lerp(centre, 0.5);
+        let closer = f.image_light_at(fr, 0.5, halfway).unwrap();
+        assert!(
+            (closer.intensity / near.intensity - 4.0).abs() < 0.05,
+            "{}",
+            closer.intensity
+        );
+        let toward = (centre - halfway).normalize();
+        assert!(closer.dominant_direction_world.angle_between(toward) < 1e-4);
+        assert!(sh::evaluate(&closer.sh_world, toward) > sh::evaluate(&near.sh_world, toward));
     }
 
     #[test]

@@ -17,6 +17,12 @@ pub struct LightEstimate {
     pub dominant_direction_camera: Vec3,
     /// Radiance of the dominant light (linear image units).
     pub intensity: f32,
+    /// The light without the dominant light, world frame ([`crate::sh`] convention): what a
+    /// renderer adds beside the dominant light when it shades and shadows that one itself (as
+    /// ARCore's main light and ambient SH). The estimator's directional + ambient fit gives sky
+    /// and ground hemispheres here; it is not `sh_world` − intensity·Y(direction), whose
+    /// truncation rings negative beside a strong light.
+    pub ambient_sh_world: ShCoeffs,
     /// RMS residual of the fit T·l = Ic.
     pub residual: f32,
     /// 0 = do not use, 1 = fully trusted.
@@ -34,6 +40,7 @@ impl Default for LightEstimate {
             dominant_direction_world: Vec3::Z,
             dominant_direction_camera: Vec3::NEG_Y,
             intensity: 0.0,
+            ambient_sh_world: [0.0; COEFFS],
             residual: 0.0,
             confidence: 0.0,
             sample_count: 0,

@@ -55,8 +55,16 @@ pub fn ambient_terms() -> [ShCoeffs; 2] {
 pub struct Dominant {
     pub direction: Vec3,
     pub intensity: f32,
-    /// Mean ambient radiance of the same fit (over the sphere).
-    pub ambient: f32,
+    /// The same fit's ambient light Σk bk·Hk as SH: the light without the dominant one, which a
+    /// renderer that shades the dominant light explicitly (with shadows) adds beside it.
+    pub ambient: ShCoeffs,
+}
+
+impl Dominant {
+    /// Mean radiance of the ambient light over the sphere.
+    pub fn ambient_mean(&self) -> f32 {
+        self.ambient[0] / AMBIENT_L0 as f32
+    }
 }
 
 /// The directional + ambient model through the normal equations: Ic ≈ T·(a·Y(ω) + Σk bk·Hk)
@@ -143,20 +151,22 @@ impl<'a> DirectionalAmbientFit<'a> {
     /// The fit along `direction` as a [`Dominant`] (strength 0 when none fits).
     pub fn dominant(&self, direction: Vec3) -> Option<Dominant> {
         let fit = self.fit(direction);
-        let (a, ambient) = fit.map_or((0.0, 0.0), |f| {
-            let mean = self
-                .ambient
-                .iter()
-                .zip(&f.b)
-                .map(|((h, _), b)| b * h[0])
-                .sum::<f64>()
-                / AMBIENT_L0;
-            (f.a, mean)
+        let (a, ambient) = fit.map_or((0.0, [0.0; COEFFS]), |f| {
+            let sh = std::array::from_fn(|i| {
+                let c: f64 = self
+                    .ambient
+                    .iter()
+                    .zip(&f.b)
+                    .map(|((h, _), b)| b * h[i])
+                    .sum();
+                c as f32
+            });
+            (f.a, sh)
         });
         Some(Dominant {
             direction,
             intensity: a as f32,
-            ambient: ambient as f32,
+            ambient,
         })
     }
 }
@@ -256,7 +266,11 @@ mod tests {
             angle(d.direction, light)
         );
         assert!((d.intensity - 2.0).abs() < 0.01, "{}", d.intensity);
-        assert!((d.ambient - 0.1).abs() < 0.01, "{}", d.ambient);
+        assert!(
+            (d.ambient_mean() - 0.1).abs() < 0.01,
+            "{}",
+            d.ambient_mean()
+        );
     }
 
     #[test]

@@ -18,7 +18,7 @@ use std::time::Duration;
 enum Part {
     /// Gr and the frame id of the camera it was made in.
     Gr(Box<GBuffer>, String),
-    Light(LightEstimate),
+    Light(Box<LightEstimate>),
 }
 const GR: usize = 0;
 const LIGHT: usize = 1;
@@ -104,7 +104,7 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
                 &mut light_sub,
                 LIGHT,
                 |m| stamp_ns(&m.header.stamp),
-                |m| convert::light_from_msg(m).map(Part::Light),
+                |m| convert::light_from_msg(m).map(|l| Part::Light(Box::new(l))),
                 &mut ready,
             ),
         );
@@ -120,7 +120,7 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
             let input = CompositorInput {
                 gr: *gr,
                 aux,
-                light,
+                light: *light,
             };
             let composite = match compositor.process(input) {
                 Ok(c) => c,

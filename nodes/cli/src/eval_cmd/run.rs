@@ -20,6 +20,7 @@ use arlight_pipeline::{run_source, FrameResult, Pipeline, PipelineConfig};
 use arlight_sensor::tum::decode::{read_color, read_depth};
 use arlight_sensor::TumSource;
 use arlight_synth::dataset::{frame_file, AR_RGB_DIR};
+use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -156,9 +157,12 @@ fn ar_check(
 /// The AR check's second compositor: the frame's own Gr and auxiliary buffers shaded with the
 /// dataset's true light (in image units for the compositor's reference albedo) instead of the
 /// estimate, which separates what the compositor gets wrong from what the light estimate does.
+/// The lamp is taken as seen from the virtual objects' centre ([`LightsFile::image_light_at`]).
 struct TrueLight {
     compositor: Compositor,
     lights: LightsFile,
+    /// Mean vertex of the virtual objects (world).
+    at: Vec3,
 }
 
 impl TrueLight {
@@ -172,9 +176,17 @@ impl TrueLight {
             );
             return Ok(None);
         }
+        let compositor = Compositor::new(config.compositor.clone())?;
+        let vertices: Vec<Vec3> = compositor
+            .objects()
+            .iter()
+            .flat_map(|o| o.mesh.positions.iter().copied())
+            .collect();
+        let at = vertices.iter().sum::<Vec3>() / vertices.len().max(1) as f32;
         Ok(Some(Self {
-            compositor: Compositor::new(config.compositor.clone())?,
+            compositor,
             lights: LightsFile::load(&path)?,
+            at,
         }))
     }
 
@@ -184,7 +196,7 @@ impl TrueLight {
         let Some(light) = self
             .lights
             .frame_at(r.frame.stamp)
-            .and_then(|f| self.lights.image_light(f, albedo))
+            .and_then(|f| self.lights.image_light_at(f, albedo, self.at))
         else {
             return Ok(None);
         };

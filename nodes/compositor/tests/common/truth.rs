@@ -97,6 +97,9 @@ pub fn case(lamp: &'static str, frame: usize, spp: u32) -> TruthCase {
     }
     let omega =
         lamp_now.area() * lamp_now.normal.dot(-to_lamp.normalize()) / to_lamp.length_squared();
+    let environment = renderer.scene().environment_radiance[1];
+    true_light.ambient_sh_world = [0.0; 16];
+    true_light.ambient_sh_world[0] = scale * environment * (4.0 * PI).sqrt();
     true_light.dominant_direction_world = to_lamp.normalize();
     true_light.intensity = scale * lamp_now.radiance.y * omega;
     true_light.confidence = 1.0;

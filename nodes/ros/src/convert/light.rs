@@ -40,6 +40,7 @@ pub fn light_msg(l: &LightEstimate, world_frame: &str, camera_frame: &str) -> Li
         camera_frame_id: camera_frame.to_owned(),
         dominant_direction_camera: vec3(l.dominant_direction_camera),
         intensity: l.intensity,
+        ambient_sh_coefficients: l.ambient_sh_world.to_vec(),
         residual: l.residual,
         confidence: l.confidence,
         sample_count: l.sample_count,
@@ -48,20 +49,28 @@ pub fn light_msg(l: &LightEstimate, world_frame: &str, camera_frame: &str) -> Li
 
 /// The estimate of a message; refuses band counts we do not use and NaN anywhere.
 pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
-    if m.sh_bands as usize != BANDS || m.sh_coefficients.len() != COEFFS {
+    if m.sh_bands as usize != BANDS
+        || m.sh_coefficients.len() != COEFFS
+        || m.ambient_sh_coefficients.len() != COEFFS
+    {
         return Err(ConvertError::Value {
             topic_type: TYPE,
             field: "sh_coefficients",
             value: format!(
-                "{} bands, {} coefficients",
+                "{} bands, {} coefficients, {} ambient coefficients",
                 m.sh_bands,
-                m.sh_coefficients.len()
+                m.sh_coefficients.len(),
+                m.ambient_sh_coefficients.len()
             ),
             fix: "arlight uses 4 bands = 16 coefficients",
         });
     }
     let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
-    if !finite(&m.sh_coefficients) || !finite(&m.ambient_sh_rgb) || m.ambient_sh_rgb.len() != 27 {
+    if !finite(&m.sh_coefficients)
+        || !finite(&m.ambient_sh_coefficients)
+        || !finite(&m.ambient_sh_rgb)
+        || m.ambient_sh_rgb.len() != 27
+    {
         return Err(ConvertError::Value {
             topic_type: TYPE,
             field: "sh_coefficients",
@@ -84,6 +93,7 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
         dominant_direction_world: unit("dominant_direction", &m.dominant_direction)?,
         dominant_direction_camera: unit("dominant_direction_camera", &m.dominant_direction_camera)?,
         intensity: m.intensity,
+        ambient_sh_world: std::array::from_fn(|i| m.ambient_sh_coefficients[i]),
         residual: m.residual,
         confidence: m.confidence,
         sample_count: m.sample_count,
@@ -110,6 +120,7 @@ mod tests {
             dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
             dominant_direction_camera: Vec3::new(0.0, -1.0, 0.0),
             intensity: 40.0,
+            ambient_sh_world: std::array::from_fn(|i| 0.5 - i as f32 * 0.01),
             residual: 0.02,
             confidence: 0.9,
             sample_count: 1234,
@@ -123,6 +134,7 @@ mod tests {
         assert_eq!(m.ambient_sh_rgb.len(), 27);
         let back = light_from_msg(&m).unwrap();
         assert_eq!(back.sh_world, l.sh_world);
+        assert_eq!(back.ambient_sh_world, l.ambient_sh_world);
         assert!((back.stamp - l.stamp).abs() < 1e-6);
         assert!(
             back.dominant_direction_world
