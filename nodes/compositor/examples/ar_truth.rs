@@ -25,13 +25,13 @@ fn main() -> anyhow::Result<()> {
             "full",
             Shadows::Directional,
             TransferMode::Full,
-            ToneMap::Reinhard,
+            ToneMap::Differential,
         ),
         (
             "fast",
             Shadows::Directional,
             TransferMode::Fast,
-            ToneMap::Reinhard,
+            ToneMap::Differential,
         ),
         ("paper", Shadows::Sh, TransferMode::Fast, ToneMap::Reinhard),
     ];

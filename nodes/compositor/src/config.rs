@@ -16,7 +16,7 @@
 //!   visibility: continuous      # eq 8 (K/χ) | binary
 //!   mode: full                  # full | fast (OursFast: 4×4 grid, bicubic upsampling)
 //!   indirect: true              # one-bounce indirect light Ii (eqs 10–12, 14)
-//!   tone_map: reinhard          # eq 13's T (reinhard) | differential (Ic + ρ·(R′d − Rd))
+//!   tone_map: differential      # Ic + ρ·(R′d − Rd) | reinhard (eq 13's T)
 //!   key: 0.18                   # Reinhard's key a (middle grey)
 //!   reference_albedo: 0.5       # the real scene's mean albedo A_r absorbed into l
 //!   shadows: directional        # sh (the paper's eq 13 path) | directional (shadow rays)
@@ -110,10 +110,10 @@ fn one() -> f32 {
 pub enum ToneMap {
     /// The paper's eq 13: Reinhard et al.'s global operator (ref [23]), Ls = a·R/R̄ with R̄ the
     /// log-average of Rd over the real surfaces, T(R) = Ls/(1 + Ls), Id = Ic·(1 + T(R′d) − T(Rd)).
-    #[default]
     Reinhard,
     /// Debevec's differential rendering in the fitted units: Id = Ic + ρ·(R′d − Rd), ρ = Ic/Rd
-    /// clamped to a white surface's albedo; a shadow darkens by the share of light it blocks.
+    /// at most 1; a shadow darkens by the share of light it blocks, as the path tracer's do.
+    #[default]
     #[serde(alias = "ratio")]
     Differential,
 }
@@ -187,7 +187,7 @@ impl Default for CompositorConfig {
             visibility: ill.visibility,
             mode: TransferMode::Full,
             indirect: true,
-            tone_map: ToneMap::Reinhard,
+            tone_map: ToneMap::Differential,
             key: 0.18,
             reference_albedo: 0.5,
             shadows: Shadows::Directional,

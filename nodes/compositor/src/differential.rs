@@ -60,7 +60,7 @@ pub fn combine(b: &Buffers, tone: &ToneMapper) -> (ColorImage, Image<f32>) {
                 return;
             }
             let linear = Vec3::from(ic.map(srgb_to_linear));
-            let rho = relative_albedo(linear, rd, b.reference_albedo);
+            let rho = relative_albedo(linear, rd);
             let id = tone.apply(linear, rho, rd, rd_prime);
             let sum = linear.element_sum();
             if sum > 0.0 {

@@ -115,12 +115,20 @@ impl Sources<'_> {
     }
 }
 
-/// A real pixel's albedo relative to A_r, Ic/Rd per channel, in [0, 1/A_r]; 1 (the reference)
+/// A real pixel's albedo relative to A_r, Ic/Rd per channel, in [0, 1]; 1 (the reference)
 /// where Rd is not positive and finite.
+///
+/// Above 1 the image alone cannot tell a brighter surface from light that Rd = T·l does not
+/// hold — the real surfaces' bounce light between each other, which no term of Rd carries
+/// under the true light and the fit's ambient terms carry only on average. Taken as albedo,
+/// that light would be scaled with the direct light a virtual object blocks: the umbra of a
+/// virtual sphere on a table lit by a side lamp came out at a third of the path tracer's
+/// (0.02 against 0.065 linear). So a pixel brighter than the model keeps the reference albedo
+/// and the excess is light the object does not take away.
 #[inline]
-pub fn relative_albedo(ic_linear: Vec3, rd: f32, reference_albedo: f32) -> Vec3 {
+pub fn relative_albedo(ic_linear: Vec3, rd: f32) -> Vec3 {
     if rd.is_finite() && rd > 1e-4 {
-        (ic_linear / rd).clamp(Vec3::ZERO, Vec3::splat(1.0 / reference_albedo))
+        (ic_linear / rd).clamp(Vec3::ZERO, Vec3::ONE)
     } else {
         Vec3::ONE
     }

@@ -1,5 +1,6 @@
-//! Eq 13's tone mapper T: "a tone mapper [23] … based on the average intensity of each buffer",
-//! because Rd and R′d are high dynamic range while Ic is a low dynamic range camera image.
+//! How Rd and R′d change a real pixel: differential rendering in the fitted units (the default)
+//! or eq 13's tone mapper T, "a tone mapper [23] … based on the average intensity of each
+//! buffer", because Rd and R′d are high dynamic range while Ic is a low dynamic range image.
 //!
 //! Reinhard et al.'s global operator (SIGGRAPH 2002, the paper's ref [23]): with the log-average
 //! R̄ = exp(mean ln(δ + Rd)) over the real surfaces, Ls = a·R/R̄ and T(R) = Ls/(1 + Ls), key a.
@@ -10,14 +11,14 @@
 //!
 //! `differential` is not eq 13 but differential rendering as Debevec (1998) defined it, in the
 //! units the light was fitted in: Id = Ic + ρ·(R′d − Rd), the light the object takes away
-//! times the pixel's albedo ρ relative to A_r — the same ρ = Ic/Rd, clamped to the albedo of a
-//! white surface, that weights the bounce light (eq 14, [`crate::indirect::relative_albedo`]).
+//! times the pixel's albedo ρ relative to A_r — the same ρ = Ic/Rd, at most 1, that weights the
+//! bounce light (eq 14, [`crate::indirect::relative_albedo`], which says why at most 1).
 //! Where Ic = ρ·Rd it is Ic·R′d/Rd: a shadow that blocks 80 % of the light darkens the surface
 //! by 80 %. Eq 13's compressive T darkens it far less (by 12 % at key 0.18 on a surface at the
-//! log-average: T's slope there is a quarter of its value), so real shadows came out half as
-//! dark as the path tracer's. The clamp bounds what a pixel the model leaves nearly unlit
-//! (Rd → 0, lit in Ic by light l does not explain) can lose to what a white surface under Rd
-//! would have received, where Ic·R′d/Rd would turn it black.
+//! log-average: T's slope there is a quarter of its value), so its shadows come out half as
+//! dark as the path tracer's (docs/results.md, the AR suite's `tone_map` table). A pixel the
+//! model leaves nearly unlit (Rd → 0, lit in Ic by light l does not explain) loses at most
+//! what an A_r surface under Rd would have received, where Ic·R′d/Rd would turn it black.
 use crate::config::ToneMap;
 use glam::Vec3;
 
@@ -112,7 +113,7 @@ mod tests {
     }
 
     /// Differential rendering takes away what the shadow blocks: where Ic = ρ·Rd, Ic·R′d/Rd; a
-    /// pixel brighter than the model explains loses no more than a white surface would.
+    /// pixel brighter than the model explains loses only what an A_r surface would.
     #[test]
     fn differential_scales_by_the_light_left_and_bounds_the_loss() {
         let t = ToneMapper::new(ToneMap::Differential, 0.18, &[]);
@@ -120,9 +121,13 @@ mod tests {
         let ic = rho * 0.5;
         let id = t.apply(ic, rho, 0.5, 0.1);
         assert!(id.abs_diff_eq(ic * 0.2, 1e-6), "{id}");
-        // Rd = 0.01 against Ic = 0.5: ρ is clamped at 2 (A_r = 0.5), so 2·0.01 is lost, not all.
-        let id = t.apply(Vec3::splat(0.5), Vec3::splat(2.0), 0.01, 0.0);
-        assert!(id.abs_diff_eq(Vec3::splat(0.48), 1e-6), "{id}");
+        // Rd = 0.01 against Ic = 0.5: ρ is 1, so 0.01 is lost, not all.
+        let ic = Vec3::splat(0.5);
+        let rho = crate::indirect::relative_albedo(ic, 0.01);
+        assert_eq!(rho, Vec3::ONE);
+        let id = t.apply(ic, rho, 0.01, 0.0);
+        assert!(id.abs_diff_eq(Vec3::splat(0.49), 1e-6), "{id}");
+        let ic = rho * 0.5;
         // Reinhard darkens the same 80 % shadow by far less.
         let r = ToneMapper::new(ToneMap::Reinhard, 0.18, &[0.5]).apply(ic, rho, 0.5, 0.1);
         assert!(r.x > 0.5 * ic.x, "{r}");

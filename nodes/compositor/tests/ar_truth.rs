@@ -3,7 +3,7 @@
 //! `arlight_eval::ar`. With the true light (which separates the compositor from the light
 //! estimate) and with the estimate: away from the object and its effect the frame stays the
 //! camera's; under the true light with `tone_map: differential` the object is within 8 levels
-//! and the shadow of a side lamp removes more than half the no-shadow error; eq 13's tone map is
+//! and the shadow of a side lamp removes three fifths of the no-shadow error; eq 13's tone map is
 //! never worse than drawing no shadow. `cargo run --example ar_truth` prints the table and
 //! writes the pictures.
 #[path = "common/truth.rs"]
@@ -83,7 +83,7 @@ fn the_ar_frame_against_the_truth_under_side_front_and_back_lamps() {
                     // more than half of the no-shadow error beside the lamp, a third in front
                     // of and behind it.
                     assert!(s.object < 8.0, "{what}: {s:?}");
-                    let bound = if side { 0.45 } else { 0.9 };
+                    let bound = if side { 0.4 } else { 0.9 };
                     assert!(s.effect_ratio() < bound, "{what}: {s:?}");
                 }
                 if !differential {

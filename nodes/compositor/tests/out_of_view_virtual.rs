@@ -194,11 +194,12 @@ fn scene_2_is_as_described() {
 /// `shadows: directional` (measured): the shadow rays meet the virtual meshes themselves, so both
 /// spheres shadow the floor where the geometry says, with or without the top view (which adds
 /// only the ambient term's occlusion):
-/// - low sphere: 336 pixels darker by > 1 level (at most 7), Id/Ic 0.929 on the 276 pixels of
-///   the hard shadow (lowest 0.907), centroid 4.6 mm from the hard shadow's (3.9 mm without the
-///   top view), 99.9 % of the darkening within 4 cm of it;
-/// - high sphere (a soft shadow: the 7° lamp is larger than the sphere's 4.5°): 387 pixels,
-///   at most 4 levels, Id/Ic 0.960 in the hard shadow, centroid 8.7 mm off, 96.8 % within 4 cm.
+/// - low sphere: 448 pixels darker by > 1 level (at most 48), Id/Ic 0.56 on the 276 pixels of
+///   the hard shadow, centroid 0.6 mm from the hard shadow's, 98 % of the darkening within 4 cm
+///   of it;
+/// - high sphere (a soft shadow: the 7° lamp is larger than the sphere's 4.5°, and 1.27 m up
+///   its penumbra is 30 cm wide): 705 pixels, at most 48 levels, Id/Ic 0.63 in the hard
+///   shadow, centroid 5.7 mm off, 78 % within 4 cm.
 ///
 /// Before the compositor's fix an object that no buffer saw (here: without the top view) cast
 /// nothing in this mode: the frame was returned untouched as soon as no view saw the object.
@@ -213,7 +214,8 @@ fn a_virtual_object_outside_the_view_shadows_the_visible_floor() {
                 "{r:?}"
             );
             assert!(r.centroid.distance(r.expected) < 0.02, "{r:?}");
-            assert!(r.near_fraction > 0.9, "{r:?}");
+            let near = if o.centre.z < 0.5 { 0.9 } else { 0.7 };
+            assert!(r.near_fraction > near, "{r:?}");
             assert!(r.hard_factor < 0.98 && r.factor_min < -0.04, "{r:?}");
         }
         let low = case_2(&low_occluder(), Shadows::Directional, aux);

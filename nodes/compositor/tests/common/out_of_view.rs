@@ -1,6 +1,6 @@
 //! Helpers of the out-of-view shadow tests (`out_of_view_real.rs`, `out_of_view_virtual.rs`).
 use super::*;
-use arlight_compositor::{Compositor, CompositorConfig, Shadows};
+use arlight_compositor::{Compositor, CompositorConfig, Shadows, ToneMap};
 use arlight_core::GBuffer;
 use glam::Vec3;
 
@@ -51,6 +51,11 @@ pub fn corners(min: Vec3, max: Vec3) -> Vec<Vec3> {
 pub fn compositor(objects: Vec<arlight_compositor::VirtualObject>, shadows: Shadows) -> Compositor {
     let c = CompositorConfig {
         shadows,
+        // `sh` is the paper's path, which tone maps by eq 13.
+        tone_map: match shadows {
+            Shadows::Sh => ToneMap::Reinhard,
+            Shadows::Directional => ToneMap::Differential,
+        },
         // Only the shadowing is measured here (the bounce light has its own tests).
         indirect: false,
         ..config(objects)
