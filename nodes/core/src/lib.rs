@@ -12,6 +12,7 @@
 //! - [`sh_rotation`]: SH coefficients turned into another frame (world → camera, robot).
 //! - [`ground_truth`]: the `lights.json` ground-truth light files (Mitsuba and our renderer).
 //! - [`light`]: the lighting estimate the illumination stage produces.
+//! - [`light_view`]: the estimate shown: the arrow toward the light, its colour, the light frame.
 //! - [`config`]: YAML parameter files with errors that name the offending key.
 //! - [`stage`]: the typed-inputs → typed-outputs interface every stage library implements.
 //! - [`skip`]: how a test without its hardware skips, and fails instead under `CI=true`.
@@ -23,6 +24,7 @@ pub mod gbuffer;
 pub mod ground_truth;
 pub mod image;
 pub mod light;
+pub mod light_view;
 pub mod pose;
 pub mod sh;
 pub mod sh_rotation;

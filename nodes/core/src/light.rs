@@ -57,6 +57,22 @@ impl LightEstimate {
 }
 
 impl LightEstimate {
+    /// The irradiance on an unoccluded surface facing the dominant light, in the fit's linear
+    /// image units: E = a + ∫ L_amb(ω) max(0, ω·d) dω, with a = `intensity` and L_amb the
+    /// ambient SH (`ambient_sh_world`) turned into irradiance by the clamped-cosine convolution
+    /// ([`crate::sh::irradiance_from_radiance`], Ramamoorthi & Hanrahan 2001), evaluated at the
+    /// world direction d toward the light. The fit absorbs the real surfaces' albedo/π into the
+    /// light (T·l = Ic, Section 5.2 of the paper), so E is the linear intensity that a real
+    /// surface facing the light would show in the image: what an exposure controller wants to
+    /// keep in range. The dominant light counts in full (a delta light of SH a·Y(d) gives
+    /// exactly a on the surface facing it, which its band-limited SH would overstate by 1/16).
+    /// Clamped at 0, since truncated ambient SH can ring slightly negative; 0 without a light.
+    pub fn irradiance_toward_light(&self) -> f32 {
+        let ambient = crate::sh::irradiance_from_radiance(&self.ambient_sh_world);
+        let e = self.intensity + crate::sh::evaluate(&ambient, self.dominant_direction_world);
+        e.max(0.0)
+    }
+
     /// The SH light in another frame: `t_world_frame` maps that frame's points into the world
     /// (e.g. the camera pose, for the light as the camera sees it — ARKit/ARCore users expect
     /// camera-relative coefficients). Evaluating the result at a direction of that frame gives
@@ -72,6 +88,39 @@ mod tests {
     use super::*;
     use crate::sh::{evaluate, fibonacci_sphere, project};
     use glam::DVec3;
+
+    #[test]
+    fn irradiance_toward_the_light_is_the_direct_strength_plus_the_ambient_irradiance() {
+        // A constant ambient radiance b gives E = π·b on any surface (∫ max(0, cos) dω = π).
+        let (a, b) = (2.5_f32, 0.3_f32);
+        let light = LightEstimate {
+            dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
+            intensity: a,
+            ambient_sh_world: project(|_| b, 20_000),
+            confidence: 0.7,
+            ..LightEstimate::default()
+        };
+        let e = light.irradiance_toward_light();
+        let want = a + std::f32::consts::PI * b;
+        assert!((e - want).abs() < 1e-3, "{e} vs {want}");
+        // A sky hemisphere (z > 0) of radiance b: π·b on a surface facing straight up, none of
+        // it on one facing straight down (the direction is the world one, not the camera's).
+        let sky = project(|d| if d.z > 0.0 { b } else { 0.0 }, 20_000);
+        let up = LightEstimate {
+            dominant_direction_world: Vec3::Z,
+            intensity: 0.0,
+            ambient_sh_world: sky,
+            ..light.clone()
+        };
+        let e_up = up.irradiance_toward_light();
+        assert!((e_up - std::f32::consts::PI * b).abs() < 0.02, "{e_up}");
+        let down = LightEstimate {
+            dominant_direction_world: Vec3::NEG_Z,
+            ..up
+        };
+        assert!(down.irradiance_toward_light() < 0.02);
+        assert_eq!(LightEstimate::default().irradiance_toward_light(), 0.0);
+    }
 
     #[test]
     fn sh_in_the_camera_frame_describes_the_same_physical_light() {
