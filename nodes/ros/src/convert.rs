@@ -5,6 +5,7 @@ mod camera_info;
 mod gbuffer;
 mod image;
 mod light;
+mod light_view;
 mod pose;
 mod status;
 mod time;
@@ -13,6 +14,7 @@ pub use camera_info::{camera_info_from_msg, camera_info_msg};
 pub use gbuffer::{gbuffer_array_from_msg, gbuffer_array_msg, gbuffer_from_msg, gbuffer_msg};
 pub use image::{color_from_msg, color_msg, depth_from_msg, depth_m_msg, depth_mm_msg, mono_msg};
 pub use light::{dominant_direction_msg, light_from_msg, light_msg};
+pub use light_view::{illuminance_msg, light_frame_tf, marker_msg, MARKER_ID, MARKER_NS};
 pub use pose::{
     pose_from_msg, pose_msg, pose_stamped_msg, se3_from_transform, tf_message, transform_msg,
 };

@@ -1,24 +1,20 @@
 //! The illumination estimation node (Section 5.1–5.2, "RadTransfer" and "LightEst"): radiance
 //! transfer on Gr (with the auxiliary buffers of V as extra occluders) and the SH light fit.
-//! Publishes `illumination/light` (arlight_msgs/LightEstimate), `illumination/dominant_direction`
-//! (toward the light, world frame) and `illumination/environment` (the estimated light as an
-//! equirectangular picture for a person). The pose is Gr's `t_world_view`, which the depth
-//! filter takes from fusion's Gv; without fusion the world frame is the camera frame.
+//! Publishes the estimate, its direction, an environment picture, an RViz arrow, the
+//! `light_dominant` tf frame and an illuminance reading ([`crate::light_outputs`]). The pose is
+//! Gr's `t_world_view`, which the depth filter takes from fusion's Gv; without fusion the world
+//! frame is the camera frame.
 use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::diagnostics::Level;
+use crate::light_outputs::LightOutputs;
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns};
 use crate::{convert, qos};
-use arlight_core::{frames, sh};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
-use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
+use r2r::arlight_msgs;
 use std::path::Path;
 use std::time::Duration;
-
-/// Size of the environment picture: 2:1 equirectangular, enough for a low-order SH.
-const ENV_WIDTH: u32 = 128;
-const ENV_HEIGHT: u32 = 64;
 
 /// Under this confidence `illumination: light` is a WARN: the fit terms of the confidence
 /// (relative residual, sample count, conditioning; `arlight_illumination::confidence`) then say
@@ -44,18 +40,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
     let mut aux_sub =
         n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
-    let light_pub = n.create_publisher::<arlight_msgs::msg::LightEstimate>(
-        "illumination/light",
-        qos::stage_output(),
-    )?;
-    let dir_pub = n.create_publisher::<geometry_msgs::msg::Vector3Stamped>(
-        "illumination/dominant_direction",
-        qos::stage_output(),
-    )?;
-    let env_pub = n.create_publisher::<sensor_msgs::msg::Image>(
-        "illumination/environment",
-        qos::stage_output(),
-    )?;
+    let outputs = LightOutputs::new(n)?;
     // Each Gr waits for the auxiliary set of its frame. Keep-all statuses, so none is pushed out
     // of a short reader history while this node is busy estimating.
     let mut status_sub = sn
@@ -109,19 +94,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 }
             };
             let time = time_from_ns(stamp_ns(&m.header.stamp));
-            let mut light = convert::light_msg(&estimate, frames::WORLD, &camera_frame);
-            light.header.stamp = time.clone();
-            light_pub.publish(&light)?;
-            let mut dir = convert::dominant_direction_msg(&estimate, frames::WORLD);
-            dir.header.stamp = time.clone();
-            dir_pub.publish(&dir)?;
-            let mut env = convert::color_msg(
-                &sh::equirect_picture(&estimate.sh_world, ENV_WIDTH, ENV_HEIGHT),
-                stamp,
-                frames::WORLD,
-            );
-            env.header.stamp = time;
-            env_pub.publish(&env)?;
+            outputs.publish(&estimate, &t_world_camera, &camera_frame, &time)?;
             sn.diag.output(stamp_ns(&m.header.stamp));
             sn.diag.hardware_id(&camera_frame);
             let c = estimate.confidence;
