@@ -9,13 +9,10 @@ mod common;
 
 use arlight_ros::illumination_node::LOW_CONFIDENCE;
 use arlight_ros::{convert, qos, r2r};
+use common::rclpy::{Echo, Seen};
 use common::{spin_until, start_node as start};
 use serde_json::Value;
-use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
-use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MITSUBA: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -24,16 +21,6 @@ const MITSUBA: &str = concat!(
 const OK: u64 = 0;
 const WARN: u64 = 1;
 
-/// The rclpy echo of `/diagnostics`, killed when the test ends however it ends.
-struct Echo(std::process::Child);
-
-impl Drop for Echo {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 fn num(status: &Value, key: &str) -> f64 {
     status["values"][key]
         .as_str()
@@ -41,31 +28,15 @@ fn num(status: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("no number {key} in {status}"))
 }
 
-/// Every status received, by name, in arrival order.
-type Seen = BTreeMap<String, Vec<Value>>;
-
-/// Takes statuses from the echo into `seen` until `done` holds; panics with `what` after `limit`.
+/// Takes statuses from the echo into `seen`, by status name, until `done` holds.
 fn receive(
-    rx: &mpsc::Receiver<Value>,
+    echo: &Echo,
     seen: &mut Seen,
     limit: Duration,
     what: &str,
     done: &dyn Fn(&Seen) -> bool,
 ) {
-    let start = Instant::now();
-    while !done(seen) {
-        let left = limit.checked_sub(start.elapsed()).unwrap_or_else(|| {
-            panic!("timed out after {limit:?} waiting for {what}; statuses seen: {seen:#?}")
-        });
-        match rx.recv_timeout(left.min(Duration::from_millis(200))) {
-            Ok(v) => {
-                let name = v["name"].as_str().expect("a status name").to_owned();
-                seen.entry(name).or_default().push(v);
-            }
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
-            Err(mpsc::RecvTimeoutError::Disconnected) => panic!("the rclpy echo ended early"),
-        }
-    }
+    common::rclpy::receive(echo, "name", seen, limit, what, done)
 }
 
 /// What the test waits for in each node's frequency status: OK, with frames in and out and a
@@ -92,33 +63,10 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
     ]
     .map(|n| (n, format!("{n}_{pid}")));
     let name = |stage: &str| names.iter().find(|(s, _)| *s == stage).unwrap().1.clone();
-    let python = std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)");
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../tests/python/echo_diagnostics.py"
-    );
-    let mut child = Command::new(python)
-        .arg(script)
-        // Longer than every wait below together, so a wait times out before the echo ends.
-        .arg("240")
-        .args(names.iter().map(|(_, n)| format!("{n}: ")))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("start python");
-    let stdout = child.stdout.take().unwrap();
-    let _echo = Echo(child);
-    let (tx, rx) = mpsc::channel::<Value>();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            let v = serde_json::from_str(&line).expect("one JSON status per line from rclpy");
-            if tx.send(v).is_err() {
-                break;
-            }
-        }
-    });
+    // Longer than every wait below together, so a wait times out before the echo ends.
+    let mut echo_args = vec!["240".to_owned()];
+    echo_args.extend(names.iter().map(|(_, n)| format!("{n}: ")));
+    let echo = common::rclpy::echo("echo_diagnostics.py", &echo_args);
 
     let node = |stage: &str, extra: &[&str]| {
         let mut args = vec!["node", stage, "--ros-args"];
@@ -136,7 +84,7 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
     let mut seen = Seen::new();
     // The idle stages already report (the rclpy subscription has matched): waiting is OK.
     receive(
-        &rx,
+        &echo,
         &mut seen,
         Duration::from_secs(30),
         "the idle stages' statuses",
@@ -167,7 +115,7 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
     );
     let stage_status = |s: &str, what: &str| format!("{}: {what}", name(s));
     receive(
-        &rx,
+        &echo,
         &mut seen,
         Duration::from_secs(90),
         "every node's statuses while frames flow",
@@ -258,7 +206,7 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
             && num(v, "malformed_total") == 1.0
     };
     receive(
-        &rx,
+        &echo,
         &mut seen,
         Duration::from_secs(30),
         "ERROR for the malformed light estimate",

@@ -92,11 +92,8 @@ fn run_time_changes_are_applied_or_refused_and_restored() {
 /// Runs `tests/python/SCRIPT NODE ARGS…` with the prefix's Python (rclpy) and parses the JSON it
 /// prints.
 fn rclpy(script: &str, node: &str, args: &[&str]) -> serde_json::Value {
-    let python = std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)");
     let script = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new(python)
+    let out = Command::new(common::rclpy::python())
         .arg(script)
         .arg(node)
         .args(args)

@@ -4,17 +4,12 @@ mod common;
 
 use arlight_core::{Image, LightEstimate};
 use arlight_ros::{convert, qos, r2r};
+use common::rclpy::python;
 use common::{node, spin_until, unique_topic};
 use glam::Vec3;
 use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn python() -> String {
-    std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)")
-}
 
 #[test]
 fn rclpy_receives_light_and_image_from_r2r() {

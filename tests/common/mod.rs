@@ -2,6 +2,8 @@
 //! topic names unique per test so tests running in parallel never see each other's messages.
 #![allow(dead_code)] // each test binary uses a different subset
 
+pub mod rclpy;
+
 use arlight_ros::r2r;
 use futures::{FutureExt, Stream, StreamExt};
 use std::process::{Child, Command, Stdio};
