@@ -23,6 +23,15 @@ use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
 use tracing::info_span;
 
+/// Sample radii within which a real surface sj counts as blocking a sample (eq 8's depth test,
+/// [`arlight_illumination::Occluders::with_reach`]). A buffer's depth test finds whatever
+/// surface lies in front of yj along that buffer's ray, and in a side view that is often an
+/// object across the table: the desk's blue box, 65 cm from a virtual sphere, "blocked" a third
+/// of the sphere's upper directions in the left view and took their light away. Two radii, not
+/// one, because the first surface a view shows may be the far face of an occluder that reaches
+/// the segment (the top of a shelf above the object).
+const OCCLUDER_REACH: f32 = 2.0;
+
 /// One frame for the compositor.
 #[derive(Debug, Clone)]
 pub struct CompositorInput {
@@ -167,8 +176,14 @@ impl Compositor {
             let (real, virt) = (shading::only(&zone, true), shading::only(&zone, false));
             (zone, real, virt)
         };
-        let real = self.transfer.occluders(&input.gr, &input.aux);
-        let merged = self.transfer.occluders(g_prime, &views[1..]);
+        let real = self
+            .transfer
+            .occluders(&input.gr, &input.aux)
+            .with_reach(OCCLUDER_REACH * reach);
+        let merged = self
+            .transfer
+            .occluders(g_prime, &views[1..])
+            .with_reach(OCCLUDER_REACH * reach);
         let virtual_only = self
             .transfer
             .occluders(&layers[0], &layers[1..])
@@ -215,7 +230,10 @@ impl Compositor {
         let direct_prime = direct.as_ref().map(|d| d.par_map(|x| x[1]));
         let rd = shading::finish(&real_px.par_map(|x| x[0]), direct_rd.as_ref());
         // Behind a virtual object G′ shows no real surface; Gr does (the table under a sphere).
-        let real_gr = self.transfer.occluders(&input.gr, &[]);
+        let real_gr = self
+            .transfer
+            .occluders(&input.gr, &[])
+            .with_reach(OCCLUDER_REACH * reach);
         let gr_from_view = [world_from_view[0]];
         let far = FarMarch::new(&input.gr);
         let virtual_px = shading::virtual_pixels(

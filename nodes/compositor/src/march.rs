@@ -25,6 +25,12 @@ const MARCH_START: f32 = 0.02;
 /// needs every buffer to agree before it calls a step inside, which keeps depth noise from
 /// casting shadows.
 pub const MARCH_BIAS: f32 = 0.01;
+/// Metres a step may lie behind a buffer's surface and still be inside that surface's object:
+/// the thickness of the real objects the march expects (a 40 cm sphere is crossed by steps
+/// within 20 cm of its near side). A view whose surface is farther in front says nothing about
+/// the step — without this bound a wall across the room in a side view, in front of every
+/// step that leaves the camera's frustum, put the whole frame in shadow.
+const MARCH_THICKNESS: f32 = 0.25;
 
 /// Interleaved gradient noise (Jimenez 2014) in [0, 1): a per-pixel turn of the ray spiral and
 /// jitter of the march, so the few rays give fine noise, not bands.
@@ -34,9 +40,9 @@ pub fn pixel_noise(u: u32, v: u32) -> f32 {
 }
 
 /// Real occluders toward the light: a march from x toward the light that stops in shadow where
-/// a step is inside real geometry — hidden, by more than the bias, in every buffer that has a
-/// surface at its pixel (the intersection of what the views see as solid: the real scene's
-/// visual hull). Hidden in one buffer is no shadow test: a step toward a light behind the scene
+/// a step is inside real geometry — hidden, by more than the bias and less than
+/// [`MARCH_THICKNESS`], in every buffer that has a surface at its pixel (the intersection of
+/// what the views see as solid: the real scene's visual hull). Hidden in one buffer is no shadow test: a step toward a light behind the scene
 /// passes behind every surface the camera sees, and in a side view nearly every point of the
 /// scene is behind something, so a virtual object under a front or back lamp came out black.
 #[derive(Debug, Clone)]
@@ -58,7 +64,7 @@ impl<'a> RealMarch<'a> {
     }
 
     /// Whether world point `y` is inside real geometry: hidden in every buffer with a surface
-    /// at its pixel, and there is at least one.
+    /// at its pixel within [`MARCH_THICKNESS`] in front of it, and there is at least one.
     fn inside(&self, y: Vec3) -> bool {
         let mut hidden = false;
         for (buffer, view_from_world) in &self.buffers {
@@ -75,6 +81,11 @@ impl<'a> RealMarch<'a> {
             };
             if depth_s >= depth_y - MARCH_BIAS {
                 return false;
+            }
+            if depth_y - depth_s > MARCH_THICKNESS {
+                // A surface this far in front is some other object along the view's ray (a
+                // wall across the room in a side view), not one the step is inside of.
+                continue;
             }
             hidden = true;
         }

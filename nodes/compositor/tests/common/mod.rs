@@ -102,10 +102,13 @@ pub fn gbuffer(k: Intrinsics, t_world_camera: Se3, solids: &[Solid], gray: u8) -
 /// ambient radiance `ambient` (both in the fitted A·l units).
 pub fn directional_light(toward: Vec3, a: f32, ambient: f32) -> LightEstimate {
     let toward = toward.normalize();
+    let mut ambient_sh = [0.0; COEFFS];
+    ambient_sh[0] = ambient * (4.0 * std::f32::consts::PI).sqrt();
     let mut sh: [f32; COEFFS] = basis(toward).map(|b| a * b);
-    sh[0] += ambient * (4.0 * std::f32::consts::PI).sqrt();
+    sh[0] += ambient_sh[0];
     LightEstimate {
         sh_world: sh,
+        ambient_sh_world: ambient_sh,
         dominant_direction_world: toward,
         intensity: a,
         confidence: 1.0,
