@@ -5,8 +5,9 @@
 //! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::aux_gate::{AuxGate, AUX_PATIENCE};
+use crate::intake::Intake;
 use crate::runner::{self, NodeError};
-use crate::sync::{stamp_ns, time_from_ns, ExactSync};
+use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
@@ -83,32 +84,15 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
         let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
         sn.watch_input("filter/gbuffer");
-        let mut ready = Vec::new();
-        let diag = &mut sn.diag;
-        stats.rejected += diag.took(
-            "filter/gbuffer",
-            &sync.drain(
-                &mut gr_sub,
-                GR,
-                |m| stamp_ns(&m.header.stamp),
-                |m| {
-                    convert::gbuffer_from_msg(m)
-                        .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
-                },
-                &mut ready,
-            ),
-        );
-        stats.rejected += diag.took(
-            "illumination/light",
-            &sync.drain(
-                &mut light_sub,
-                LIGHT,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::light_from_msg(m).map(|l| Part::Light(Box::new(l))),
-                &mut ready,
-            ),
-        );
-        diag.dropped(sync.dropped());
+        let mut intake = Intake::new(&mut sync, &mut sn.diag);
+        stats.rejected += intake.take("filter/gbuffer", &mut gr_sub, GR, |m| {
+            convert::gbuffer_from_msg(m)
+                .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
+        });
+        stats.rejected += intake.take("illumination/light", &mut light_sub, LIGHT, |m| {
+            convert::light_from_msg(m).map(|l| Part::Light(Box::new(l)))
+        });
+        let ready = intake.finish();
         for (stamp, parts) in ready {
             gate.push(stamp, parts);
         }

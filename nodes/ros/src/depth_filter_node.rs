@@ -3,8 +3,9 @@
 //! `filter/gbuffer`. While no fusion node publishes `fusion/gbuffer` (or it misses a frame), the
 //! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
 //! the camera frame as world (logged once).
+use crate::intake::Intake;
 use crate::runner::{self, NodeError};
-use crate::sync::{stamp_ns, time_from_ns, ExactSync};
+use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
@@ -85,49 +86,20 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
         let fusion_up = sn.has_publisher("fusion/gbuffer");
         sync.set_required(GV, fusion_up);
         sn.watch_input("camera/color/image_raw");
-        let mut ready = Vec::new();
-        let (st, diag) = (&mut stats, &mut sn.diag);
-        st.rejected += diag.took(
-            "camera/color/image_raw",
-            &sync.drain(
-                &mut color,
-                COLOR,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone())),
-                &mut ready,
-            ),
-        );
-        st.rejected += diag.took(
-            "camera/depth/image",
-            &sync.drain(
-                &mut depth,
-                DEPTH,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::depth_from_msg(m).map(Part::Depth),
-                &mut ready,
-            ),
-        );
-        st.rejected += diag.took(
-            "camera/color/camera_info",
-            &sync.drain(
-                &mut info,
-                INFO,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::camera_info_from_msg(m).map(Part::Info),
-                &mut ready,
-            ),
-        );
-        st.rejected += diag.took(
-            "fusion/gbuffer",
-            &sync.drain(
-                &mut gv,
-                GV,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g))),
-                &mut ready,
-            ),
-        );
-        diag.dropped(sync.dropped());
+        let mut intake = Intake::new(&mut sync, &mut sn.diag);
+        stats.rejected += intake.take("camera/color/image_raw", &mut color, COLOR, |m| {
+            convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone()))
+        });
+        stats.rejected += intake.take("camera/depth/image", &mut depth, DEPTH, |m| {
+            convert::depth_from_msg(m).map(Part::Depth)
+        });
+        stats.rejected += intake.take("camera/color/camera_info", &mut info, INFO, |m| {
+            convert::camera_info_from_msg(m).map(Part::Info)
+        });
+        stats.rejected += intake.take("fusion/gbuffer", &mut gv, GV, |m| {
+            convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g)))
+        });
+        let mut ready = intake.finish();
         while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
             ready.push(set);
         }

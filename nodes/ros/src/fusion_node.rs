@@ -8,6 +8,7 @@
 //! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
 //! stamp; optional while no color publisher runs) adds the photometric term to tracking.
 use crate::diagnostics::Level;
+use crate::intake::Intake;
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns, ExactSync};
 use crate::{convert, qos};
@@ -135,51 +136,22 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         let bad_light = take_light(&mut light, &mut feedback);
         sn.diag.malformed("illumination/light", bad_light);
         sn.watch_input("camera/depth/image");
-        let mut ready = Vec::new();
-        let diag = &mut sn.diag;
-        diag.took(
-            "camera/depth/image",
-            &sync.drain(
-                &mut depth,
-                DEPTH,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone())),
-                &mut ready,
-            ),
-        );
-        diag.took(
-            "camera/depth/camera_info",
-            &sync.drain(
-                &mut info,
-                INFO,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::camera_info_from_msg(m).map(Part::Info),
-                &mut ready,
-            ),
-        );
-        diag.took(
-            "ground_truth/pose",
-            &sync.drain(
-                &mut gt_pose,
-                POSE,
-                |m| stamp_ns(&m.header.stamp),
-                |m| convert::pose_from_msg(&m.pose).map(Part::Pose),
-                &mut ready,
-            ),
-        );
+        let mut intake = Intake::new(&mut sync, &mut sn.diag);
+        intake.take("camera/depth/image", &mut depth, DEPTH, |m| {
+            convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone()))
+        });
+        intake.take("camera/depth/camera_info", &mut info, INFO, |m| {
+            convert::camera_info_from_msg(m).map(Part::Info)
+        });
+        intake.take("ground_truth/pose", &mut gt_pose, POSE, |m| {
+            convert::pose_from_msg(&m.pose).map(Part::Pose)
+        });
         if let Some(color) = color.as_mut() {
-            diag.took(
-                "camera/color/image_raw",
-                &sync.drain(
-                    color,
-                    COLOR,
-                    |m| stamp_ns(&m.header.stamp),
-                    |m| convert::color_from_msg(m).map(Part::Color),
-                    &mut ready,
-                ),
-            );
+            intake.take("camera/color/image_raw", color, COLOR, |m| {
+                convert::color_from_msg(m).map(Part::Color)
+            });
         }
-        diag.dropped(sync.dropped());
+        let mut ready = intake.finish();
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }

@@ -9,6 +9,7 @@ pub mod depth_filter_node;
 pub mod diagnostics;
 pub mod fusion_node;
 pub mod illumination_node;
+pub mod intake;
 pub mod light_outputs;
 pub mod params;
 pub mod qos;

@@ -22,6 +22,32 @@ pub fn time_from_ns(ns: StampNs) -> r2r::builtin_interfaces::msg::Time {
     }
 }
 
+/// A message that belongs to one frame: the stamp in its header is the stamp of the depth frame
+/// it came from, the key [`ExactSync`] pairs parts by.
+pub trait Stamped {
+    /// The header stamp, as [`stamp_ns`] reads it.
+    fn stamp(&self) -> StampNs;
+}
+
+/// [`Stamped`] for message types whose `header` is a `std_msgs/Header`.
+macro_rules! stamped_by_header {
+    ($($t:ty),+ $(,)?) => {
+        $(impl Stamped for $t {
+            fn stamp(&self) -> StampNs {
+                stamp_ns(&self.header.stamp)
+            }
+        })+
+    };
+}
+
+stamped_by_header!(
+    r2r::sensor_msgs::msg::Image,
+    r2r::sensor_msgs::msg::CameraInfo,
+    r2r::geometry_msgs::msg::PoseStamped,
+    r2r::arlight_msgs::msg::GBuffer,
+    r2r::arlight_msgs::msg::LightEstimate,
+);
+
 /// What [`ExactSync::drain`] took from one subscription.
 #[derive(Debug, Default)]
 pub struct Drained {
@@ -93,14 +119,14 @@ impl<T, const N: usize> ExactSync<T, N> {
         ready.then(|| (stamp, self.pending.remove(&stamp).expect("key just seen")))
     }
 
-    /// Moves every message `stream` has ready into part `slot`, converting each with `conv`, and
-    /// appends the sets this completed to `ready`. Returns the stamps taken and how many messages
-    /// were malformed (each logged and dropped: one bad message costs its frame, not the node).
-    pub fn drain<M, E: std::fmt::Display>(
+    /// Moves every message `stream` has ready into part `slot` at its header stamp, converting
+    /// each with `conv`, and appends the sets this completed to `ready`. Returns the stamps taken
+    /// and how many messages were malformed (each logged and dropped: one bad message costs its
+    /// frame, not the node).
+    pub fn drain<M: Stamped, E: std::fmt::Display>(
         &mut self,
         stream: &mut (impl futures::Stream<Item = M> + Unpin),
         slot: usize,
-        stamp: impl Fn(&M) -> StampNs,
         conv: impl Fn(&M) -> Result<T, E>,
         ready: &mut Vec<(StampNs, [Option<T>; N])>,
     ) -> Drained {
@@ -109,7 +135,7 @@ impl<T, const N: usize> ExactSync<T, N> {
         while let Some(Some(m)) = stream.next().now_or_never() {
             match conv(&m) {
                 Ok(part) => {
-                    let t = stamp(&m);
+                    let t = m.stamp();
                     drained.stamps.push(t);
                     ready.extend(self.add(t, slot, part));
                 }
