@@ -7,15 +7,19 @@
 //! estimate on `illumination/light` places the light-view buffer. With
 //! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
 //! stamp; optional while no color publisher runs) adds the photometric term to tracking.
-use crate::diagnostics::Level;
-use crate::intake::Intake;
-use crate::runner::{self, NodeError};
-use crate::sync::{stamp_ns, time_from_ns, ExactSync};
+use crate::diagnostics::{Level, Monitor};
+use crate::fusion_outputs::FusionOutputs;
+use crate::intake::{Intake, Set};
+use crate::runner::{self, NodeError, StageNode};
+use crate::sync::{ExactSync, StampNs, Stamped};
 use crate::{convert, qos};
-use arlight_core::{frames, ColorImage, DepthImage, Intrinsics, Se3};
-use arlight_fusion::{Fusion, FusionConfig, FusionInput, LightFeedback, TrackingStatus};
-use futures::{FutureExt, StreamExt};
-use r2r::{arlight_msgs, geometry_msgs, sensor_msgs, tf2_msgs};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Se3};
+use arlight_fusion::{
+    Fusion, FusionConfig, FusionInput, FusionOutput, LightFeedback, TrackingStatus,
+};
+use futures::{FutureExt, Stream, StreamExt};
+use glam::DVec3;
+use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -29,6 +33,87 @@ const DEPTH: usize = 0;
 const INFO: usize = 1;
 const POSE: usize = 2;
 const COLOR: usize = 3;
+
+/// One complete input set.
+struct Frame {
+    stamp: StampNs,
+    depth: DepthImage,
+    /// The depth camera's frame id: the child frame of the published pose, the frame of Gv.
+    frame_id: String,
+    intrinsics: Intrinsics,
+    /// The source's ground-truth pose of this stamp, awaited until the first frame bootstraps.
+    first_pose: Option<Se3>,
+    /// Ic, for the photometric term.
+    color: Option<ColorImage>,
+}
+
+impl Frame {
+    /// The frame of a set the synchroniser released; none without its depth and intrinsics.
+    fn from_set((stamp, [d, i, p, c]): Set<Part, 4>) -> Option<Self> {
+        let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else {
+            return None;
+        };
+        Some(Self {
+            stamp,
+            depth,
+            frame_id,
+            intrinsics,
+            first_pose: match p {
+                Some(Part::Pose(t)) => Some(t),
+                _ => None,
+            },
+            color: match c {
+                Some(Part::Color(c)) => Some(c),
+                _ => None,
+            },
+        })
+    }
+}
+
+/// The stage and what the node keeps beside it, all made from the parameters: a parameter
+/// change rebuilds it, `fusion/reset` clears it.
+struct FusionState {
+    fusion: Fusion,
+    /// The estimates of `illumination/light` that place the light-view buffer.
+    feedback: LightFeedback,
+    /// How long a due light view waits for its estimate.
+    light_wait: Duration,
+    /// A frame has been fused since the start or the last rebuild or reset; until then the next
+    /// frame waits for the source's ground-truth pose of its stamp.
+    bootstrapped: bool,
+}
+
+impl FusionState {
+    fn new(config: FusionConfig) -> Result<Self, arlight_fusion::SetupError> {
+        Ok(Self {
+            fusion: Fusion::new(config)?,
+            feedback: LightFeedback::new(config.aux.light_lag_frames),
+            light_wait: Duration::from_secs_f32(config.aux.light_wait_s),
+            bootstrapped: false,
+        })
+    }
+
+    /// `ros2 param set`: the volume and tracking are built from the parameters, so a change
+    /// starts them over (as `fusion/reset` does); parameters the stage rejects are not applied.
+    fn rebuild(&mut self, config: FusionConfig) {
+        match Self::new(config) {
+            Ok(state) => {
+                *self = state;
+                tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
+            }
+            Err(e) => tracing::error!("new parameters not applied: {e}"),
+        }
+    }
+
+    /// `fusion/reset`: clears V, tracking and the light estimates; the next frame bootstraps
+    /// again, from its ground-truth pose when the source has one.
+    fn reset(&mut self, light_lag_frames: u32) {
+        self.fusion.reset();
+        self.feedback = LightFeedback::new(light_lag_frames);
+        self.bootstrapped = false;
+        tracing::info!("reset: volume and tracking cleared; the next frame bootstraps");
+    }
+}
 
 /// The `fusion: tracking` level: a lost frame is an ERROR (its pose was kept and it was not
 /// integrated), a degenerate one a WARN (some degrees of freedom came from the motion prior).
@@ -48,25 +133,12 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
     // Parameters set at run time are applied from now on, also while waiting for inputs.
     sn.accept_live_changes();
-    let mut fusion = Fusion::new(sn.config).map_err(|e| NodeError::Invalid {
+    let mut state = FusionState::new(sn.config).map_err(|e| NodeError::Invalid {
         node: "fusion".into(),
         reason: e.to_string(),
     })?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
-    let n = &mut sn.node;
-    let tf = n.create_publisher::<tf2_msgs::msg::TFMessage>("/tf", qos::stage_output())?;
-    let pose_pub =
-        n.create_publisher::<geometry_msgs::msg::PoseStamped>("fusion/pose", qos::stage_output())?;
-    let status_pub = n.create_publisher::<arlight_msgs::msg::TrackingStatus>(
-        "fusion/status",
-        qos::stage_output(),
-    )?;
-    let gv_pub =
-        n.create_publisher::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
-    let aux_pub = n.create_publisher::<arlight_msgs::msg::GBufferArray>(
-        "fusion/aux_gbuffers",
-        qos::latched(),
-    )?;
+    let outputs = FusionOutputs::new(&mut sn.node)?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
         return Ok(());
     };
@@ -93,48 +165,30 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     let mut light =
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, false, false], 30);
-    // `fusion/reset` (std_msgs/Empty) clears V and tracking: the next frame bootstraps again,
-    // from its ground-truth pose when the source has one.
+    // `fusion/reset` (std_msgs/Empty): see `FusionState::reset`.
     let mut reset = n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?;
-    let mut bootstrapped = false;
-    let mut feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
-    let mut light_wait = Duration::from_secs_f32(sn.config.aux.light_wait_s);
     tracing::info!(node = %sn.name(), "fusion node started");
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
-        // `ros2 param set`: the volume and tracking are built from the parameters, so a change
-        // starts them over (as `fusion/reset` does).
         if let Some(config) = sn.take_change() {
-            match Fusion::new(*config) {
-                Ok(f) => {
-                    fusion = f;
-                    feedback = LightFeedback::new(config.aux.light_lag_frames);
-                    light_wait = Duration::from_secs_f32(config.aux.light_wait_s);
-                    bootstrapped = false;
-                    tracing::info!(
-                        "fusion rebuilt with the new parameters; the next frame bootstraps"
-                    );
-                }
-                Err(e) => tracing::error!("new parameters not applied: {e}"),
-            }
+            state.rebuild(*config);
         }
         if let Some(Some(_)) = reset.next().now_or_never() {
             while let Some(Some(_)) = reset.next().now_or_never() {}
-            fusion.reset();
-            feedback = LightFeedback::new(sn.config.aux.light_lag_frames);
-            bootstrapped = false;
-            tracing::info!("reset: volume and tracking cleared; the next frame bootstraps");
+            state.reset(sn.config.aux.light_lag_frames);
         }
         // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
         // same stamp when the source publishes one.
-        sync.set_required(POSE, !bootstrapped && sn.has_publisher("ground_truth/pose"));
+        sync.set_required(
+            POSE,
+            !state.bootstrapped && sn.has_publisher("ground_truth/pose"),
+        );
         sync.set_required(
             COLOR,
             color.is_some() && sn.has_publisher("camera/color/image_raw"),
         );
-        let bad_light = take_light(&mut light, &mut feedback);
-        sn.diag.malformed("illumination/light", bad_light);
+        take_light(&mut sn.diag, &mut light, &mut state.feedback);
         sn.watch_input("camera/depth/image");
         let mut intake = Intake::new(&mut sync, &mut sn.diag);
         intake.take("camera/depth/image", &mut depth, DEPTH, |m| {
@@ -155,129 +209,124 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }
-        for (stamp, [d, i, p, c]) in ready {
-            let (Some(Part::Depth(depth, frame_id)), Some(Part::Info(intrinsics))) = (d, i) else {
-                continue;
-            };
-            let first_pose = match p {
-                Some(Part::Pose(t)) => Some(t),
-                _ => None,
-            };
-            // A light view is due: wait (bounded) for the estimate it follows, so the view is
-            // the same however late the illumination stage runs.
-            if fusion.updates_aux_next() && sn.has_publisher("illumination/light") {
-                let deadline = Instant::now() + light_wait;
-                while !feedback.has_wanted() && Instant::now() < deadline && !sn.shutting_down() {
-                    sn.spin(Duration::from_millis(5));
-                    let bad_light = take_light(&mut light, &mut feedback);
-                    sn.diag.malformed("illumination/light", bad_light);
-                }
-                if !feedback.has_wanted() {
-                    tracing::warn!("light estimate not in after {light_wait:?}: frame {stamp} ns places its light view with an older one");
-                }
-            }
-            let light = feedback.next_frame(stamp as f64 * 1e-9);
-            if let (true, Some((from, _))) = (fusion.updates_aux_next(), light) {
-                tracing::info!("light view of frame {stamp} ns follows the estimate of {from:.6}");
-            }
-            let out = match fusion.fuse(FusionInput {
-                depth,
-                intrinsics,
-                first_pose,
-                light_direction: light.map(|(_, d)| d),
-                color: match c {
-                    Some(Part::Color(c)) => Some(c),
-                    _ => None,
-                },
-            }) {
-                Ok(out) => out,
-                Err(e) => {
-                    tracing::warn!("frame {stamp} ns not fused: {e}");
-                    continue;
-                }
-            };
-            bootstrapped = true;
-            let time = time_from_ns(stamp);
-            let secs = stamp as f64 * 1e-9;
-            let mut tf_msg =
-                convert::tf_message(&out.t_world_camera, secs, frames::WORLD, &frame_id);
-            tf_msg.transforms[0].header.stamp = time.clone();
-            tf.publish(&tf_msg)?;
-            let mut pose = convert::pose_stamped_msg(&out.t_world_camera, secs, frames::WORLD);
-            pose.header.stamp = time.clone();
-            pose_pub.publish(&pose)?;
-            status_pub.publish(&convert::tracking_status_msg(
-                out.status,
-                out.icp.as_ref(),
-                !out.aux.is_empty(),
-                time.clone(),
-                frames::WORLD,
-            ))?;
-            if !matches!(
-                out.status,
-                TrackingStatus::Tracking | TrackingStatus::Bootstrapped
-            ) {
-                tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
-            }
-            // The auxiliary buffers before Gv: they must reach the illumination node before
-            // the Gr that the depth filter makes from this Gv.
-            if !out.aux.is_empty() {
-                let mut aux = convert::gbuffer_array_msg(&out.aux, secs, frames::WORLD);
-                aux.header.stamp = time.clone();
-                for b in &mut aux.buffers {
-                    b.header.stamp = time.clone();
-                }
-                aux_pub.publish(&aux)?;
-            }
-            let mut gv = convert::gbuffer_msg(&out.gv, secs, &frame_id);
-            gv.header.stamp = time.clone();
-            gv_pub.publish(&gv)?;
-            sn.diag.output(stamp);
-            sn.diag.hardware_id(&frame_id);
-            let (level, state) = tracking_level(out.status);
-            // No alignment on a bootstrapped frame.
-            let (icp, na) = (out.icp.as_ref(), || "n/a".to_owned());
-            sn.diag.state(
-                "tracking",
-                level,
-                format!("{state} (frame {secs:.6})"),
-                &[
-                    ("state", state.to_owned()),
-                    ("rmse_m", icp.map_or_else(na, |r| format!("{:.5}", r.rmse))),
-                    (
-                        "inlier_ratio",
-                        icp.map_or_else(na, |r| format!("{:.3}", r.inlier_ratio)),
-                    ),
-                    (
-                        "condition",
-                        icp.map_or_else(na, |r| format!("{:.3e}", r.condition)),
-                    ),
-                    ("integrated", out.status.integrates().to_string()),
-                ],
-            );
+        for frame in ready.into_iter().filter_map(Frame::from_set) {
+            fuse_frame(&mut sn, &mut state, &mut light, &outputs, frame)?;
         }
     }
     tracing::info!("fusion node stopped");
     Ok(())
 }
 
-/// Hands the light estimates that came back to `feedback`; returns how many were malformed.
+/// Fuses `frame` into V and publishes what came of it; a frame the stage cannot fuse is logged
+/// and skipped (its outputs are not published, the node runs on).
+fn fuse_frame(
+    sn: &mut StageNode<FusionConfig>,
+    state: &mut FusionState,
+    light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
+    outputs: &FusionOutputs,
+    frame: Frame,
+) -> Result<(), NodeError> {
+    let stamp = frame.stamp;
+    let light_direction = light_view_direction(sn, state, light, stamp);
+    let out = match state.fusion.fuse(FusionInput {
+        depth: frame.depth,
+        intrinsics: frame.intrinsics,
+        first_pose: frame.first_pose,
+        light_direction,
+        color: frame.color,
+    }) {
+        Ok(out) => out,
+        Err(e) => {
+            tracing::warn!("frame {stamp} ns not fused: {e}");
+            return Ok(());
+        }
+    };
+    state.bootstrapped = true;
+    outputs.publish(&out, stamp, &frame.frame_id)?;
+    sn.diag.output(stamp);
+    sn.diag.hardware_id(&frame.frame_id);
+    record_tracking(&mut sn.diag, &out, stamp);
+    Ok(())
+}
+
+/// The light direction that places the light view of frame `stamp`, when one is due. It follows
+/// the estimate of an earlier frame (`aux.light_lag_frames`); while an illumination node runs,
+/// the frame waits (at most `aux.light_wait_s`) for that estimate, so the view is the same
+/// however late the illumination stage runs.
+fn light_view_direction(
+    sn: &mut StageNode<FusionConfig>,
+    state: &mut FusionState,
+    light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
+    stamp: StampNs,
+) -> Option<DVec3> {
+    let due = state.fusion.updates_aux_next();
+    if due && sn.has_publisher("illumination/light") {
+        let wait = state.light_wait;
+        let deadline = Instant::now() + wait;
+        while !state.feedback.has_wanted() && Instant::now() < deadline && !sn.shutting_down() {
+            sn.spin(Duration::from_millis(5));
+            take_light(&mut sn.diag, light, &mut state.feedback);
+        }
+        if !state.feedback.has_wanted() {
+            tracing::warn!("light estimate not in after {wait:?}: frame {stamp} ns places its light view with an older one");
+        }
+    }
+    let light = state.feedback.next_frame(stamp as f64 * 1e-9);
+    if let (true, Some((from, _))) = (due, light) {
+        tracing::info!("light view of frame {stamp} ns follows the estimate of {from:.6}");
+    }
+    light.map(|(_, d)| d)
+}
+
+/// The `fusion: tracking` status of the frame fused at `stamp`, and a warning in the log when it
+/// was not tracked cleanly.
+fn record_tracking(diag: &mut Monitor, out: &FusionOutput, stamp: StampNs) {
+    let secs = stamp as f64 * 1e-9;
+    if !matches!(
+        out.status,
+        TrackingStatus::Tracking | TrackingStatus::Bootstrapped
+    ) {
+        tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
+    }
+    let (level, state) = tracking_level(out.status);
+    // No alignment on a bootstrapped frame.
+    let (icp, na) = (out.icp.as_ref(), || "n/a".to_owned());
+    diag.state(
+        "tracking",
+        level,
+        format!("{state} (frame {secs:.6})"),
+        &[
+            ("state", state.to_owned()),
+            ("rmse_m", icp.map_or_else(na, |r| format!("{:.5}", r.rmse))),
+            (
+                "inlier_ratio",
+                icp.map_or_else(na, |r| format!("{:.3}", r.inlier_ratio)),
+            ),
+            (
+                "condition",
+                icp.map_or_else(na, |r| format!("{:.3e}", r.condition)),
+            ),
+            ("integrated", out.status.integrates().to_string()),
+        ],
+    );
+}
+
+/// Hands the light estimates that came back to `feedback`; the malformed ones are logged,
+/// dropped and counted on `illumination/light`.
 fn take_light(
-    light: &mut (impl futures::Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
+    diag: &mut Monitor,
+    light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
     feedback: &mut LightFeedback,
-) -> usize {
+) {
     let mut malformed = 0;
     while let Some(Some(m)) = light.next().now_or_never() {
         match convert::light_from_msg(&m) {
-            Ok(l) => feedback.offer(
-                stamp_ns(&m.header.stamp) as f64 * 1e-9,
-                l.trusted_direction_world(),
-            ),
+            Ok(l) => feedback.offer(m.stamp() as f64 * 1e-9, l.trusted_direction_world()),
             Err(e) => {
                 malformed += 1;
                 tracing::warn!("ignoring a malformed light estimate: {e}");
             }
         }
     }
-    malformed
+    diag.malformed("illumination/light", malformed);
 }
