@@ -115,6 +115,10 @@ pub struct FrameRecord {
     /// (`LightsFile::image_light`): what the compositor alone gets wrong.
     #[serde(default)]
     pub ar_true_light: Option<ArScores>,
+    /// The same frame through the paper's path (`shadows: sh`, `tone_map: reinhard`: eq 13
+    /// exactly) with the estimate: the baseline the default compositor is compared with.
+    #[serde(default)]
+    pub ar_paper: Option<ArScores>,
 }
 
 /// One sequence: what was run and every frame's record.
@@ -237,12 +241,18 @@ mod tests {
             depth: None,
             ar: None,
             ar_true_light: None,
+            ar_paper: None,
         };
-        let json = serde_json::to_value(&rec).unwrap();
+        let mut json = serde_json::to_value(&rec).unwrap();
         assert!(json["angle_error_deg"].is_null());
         assert_eq!(json["estimate"]["sh_world"].as_array().unwrap().len(), 16);
         assert_eq!(json["t_world_camera"]["rotation_xyzw"][3], 1.0);
-        let back: FrameRecord = serde_json::from_value(json).unwrap();
+        let back: FrameRecord = serde_json::from_value(json.clone()).unwrap();
         assert_eq!(back, rec);
+        // A results.json without the paper's scores (an older run) still reads: a field added,
+        // none changed meaning, so the schema version stays.
+        json.as_object_mut().unwrap().remove("ar_paper");
+        let back: FrameRecord = serde_json::from_value(json).unwrap();
+        assert_eq!(back.ar_paper, None);
     }
 }

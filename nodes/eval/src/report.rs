@@ -9,6 +9,8 @@
 //! DIR/<sequence>/environment.png    estimated vs true light of the last frame
 //! DIR/<sequence>/trajectory.png     trajectory from above, estimated vs true
 //! DIR/<sequence>/ar/NNNN.png        AR check: truth | ours | camera | error (written by the runner)
+//! DIR/<sequence>/ar_true_light/     the same under the true light
+//! DIR/<sequence>/ar_paper/          the same through the paper's path (eq 13 exactly)
 //! ```
 //!
 //! A value that was not measured is printed as "—", never NaN.
@@ -99,17 +101,17 @@ pub fn summary_table(results: &ResultsFile) -> String {
 /// `None` when no sequence has the truth of inserting its virtual objects.
 pub fn ar_table(results: &ResultsFile) -> Option<String> {
     let mut t = String::from(
-        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max | true light: object | true light: effect / no shadow |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max | true light: object | true light: effect / no shadow | paper: object | paper: effect / no shadow |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
     for seq in &results.sequences {
         let Some(a) = seq.summary.ar else { continue };
         any = true;
-        let truth = seq.summary.ar_true_light;
+        let (truth, paper) = (seq.summary.ar_true_light, seq.summary.ar_paper);
         let _ = writeln!(
             t,
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} | {} | {} |",
             seq.name,
             a.frames,
             a.object,
@@ -120,6 +122,8 @@ pub fn ar_table(results: &ResultsFile) -> Option<String> {
             a.outside_max,
             fmt(truth.map(|t| t.object), 1),
             fmt(truth.map(|t| t.effect_ratio), 2),
+            fmt(paper.map(|p| p.object), 1),
+            fmt(paper.map(|p| p.effect_ratio), 2),
         );
     }
     any.then_some(t)
@@ -186,8 +190,10 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
              shadow = the camera frame itself over the effect region; outside = the AR frame \
              against the camera frame everywhere else (differential rendering leaves it as it \
              was). True light: the same frames shaded with the true light instead of the \
-             estimate, the compositor's own share of the error. Pictures: `<sequence>/ar/` \
-             (and `<sequence>/ar_true_light/`).\n\n{table}",
+             estimate, the compositor's own share of the error. Paper: the same frames through \
+             the paper's path (SSDO shadows and Reinhard's operator, eq 13) with the estimate, \
+             the baseline. Pictures: `<sequence>/ar/` (and `<sequence>/ar_true_light/`, \
+             `<sequence>/ar_paper/`).\n\n{table}",
             crate::ar::EFFECT_THRESHOLD
         );
     }

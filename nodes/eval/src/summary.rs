@@ -46,6 +46,9 @@ pub struct SequenceSummary {
     /// The same under the true light (the compositor's own share of the error).
     #[serde(default)]
     pub ar_true_light: Option<ArSummary>,
+    /// The same through the paper's path with the estimate (the baseline).
+    #[serde(default)]
+    pub ar_paper: Option<ArSummary>,
 }
 
 /// A sequence's AR scores ([`ArScores`]): means over the frames that have them, and the
@@ -65,6 +68,14 @@ pub struct ArSummary {
 }
 
 impl ArSummary {
+    /// The summary of the scores `pick` takes from the frames that have them.
+    pub fn of_frames(
+        frames: &[FrameRecord],
+        pick: fn(&FrameRecord) -> Option<ArScores>,
+    ) -> Option<Self> {
+        Self::of(&frames.iter().filter_map(pick).collect::<Vec<_>>())
+    }
+
     pub fn of(scores: &[ArScores]) -> Option<Self> {
         let n = scores.len();
         let mean =
@@ -210,13 +221,9 @@ pub fn summarise(frames: &mut [FrameRecord]) -> SequenceSummary {
             .iter()
             .filter(|f| matches!(f.tracking.as_str(), "lost" | "degenerate"))
             .count(),
-        ar: ArSummary::of(&frames.iter().filter_map(|f| f.ar).collect::<Vec<_>>()),
-        ar_true_light: ArSummary::of(
-            &frames
-                .iter()
-                .filter_map(|f| f.ar_true_light)
-                .collect::<Vec<_>>(),
-        ),
+        ar: ArSummary::of_frames(frames, |f| f.ar),
+        ar_true_light: ArSummary::of_frames(frames, |f| f.ar_true_light),
+        ar_paper: ArSummary::of_frames(frames, |f| f.ar_paper),
     }
 }
 
@@ -261,6 +268,7 @@ mod tests {
                     depth: None,
                     ar: None,
                     ar_true_light: None,
+                    ar_paper: None,
                 }
             })
             .collect()

@@ -82,6 +82,17 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     outside_mean: 0.01,
                     outside_max: 1.0,
                 }),
+                // Through the paper's path: every AR frame, an effect no nearer than no shadow
+                // and an object error that grows with the frame.
+                ar_paper: (with_truth && i % 2 == 0).then_some(ArScores {
+                    object_pixels: 900,
+                    effect_pixels: 400,
+                    object: 20.0 + i as f32,
+                    effect: 36.0,
+                    no_shadow: 40.0,
+                    outside_mean: 0.01,
+                    outside_max: 2.0,
+                }),
             }
         })
         .collect();
@@ -121,6 +132,11 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     let truth = s.ar_true_light.expect("AR summary under the true light");
     assert_eq!(truth.frames, 5);
     assert!((truth.effect_ratio - 0.125).abs() < 1e-9);
+    // The paper's path: objects 20, 22, …, 38 average 29; effect 36 of no shadow's 40.
+    let paper = s.ar_paper.expect("AR summary of the paper's path");
+    assert_eq!(paper.frames, 10);
+    assert!((paper.object - 29.0).abs() < 1e-9 && (paper.effect_ratio - 0.9).abs() < 1e-9);
+    assert!(results.sequences[1].summary.ar_paper.is_none());
 
     let mut results = results;
     results.sequences[1].not_processed = arlight_eval::NotProcessed {
@@ -150,8 +166,15 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
             .unwrap();
     assert_eq!(back.sequences[1].not_processed.count(), 3);
-    let ar_row = "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 | 0.12 |";
+    let ar_row =
+        "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 | 0.12 | 29.0 | 0.90 |";
     assert!(md.contains(ar_row), "{md}");
+    assert!(
+        md.contains(
+            "| true light: effect / no shadow | paper: object | paper: effect / no shadow |\n"
+        ),
+        "{md}"
+    );
     assert!(!md.contains("| no truth here | 0 |"), "{md}");
 
     let back: ResultsFile =
@@ -159,6 +182,8 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
             .unwrap();
     assert_eq!(back.sequences.len(), 2);
     assert_eq!(back.sequences[0].frames.len(), 20);
+    assert_eq!(back.sequences[0].summary.ar_paper, Some(paper));
+    assert_eq!(back.sequences[0].frames[2].ar_paper.unwrap().object, 22.0);
     assert!(back.sequences[0].frames[5].position_error_m.is_some());
 
     let traj = read_tum_trajectory(&dir.path().join("no_truth_here/trajectory.txt")).unwrap();

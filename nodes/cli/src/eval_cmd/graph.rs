@@ -170,6 +170,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             depth: None,
             ar: None,
             ar_true_light: None,
+            ar_paper: None,
         });
     }
     let summary = summarise(&mut frames);

@@ -117,6 +117,7 @@ fn record(index: usize, r: &FrameResult, truth_depth: Option<&DepthImage>) -> Fr
         depth: truth_depth.map(|t| depth_errors(&r.gr.depth, &r.frame.depth, t)),
         ar: None,
         ar_true_light: None,
+        ar_paper: None,
     }
 }
 
