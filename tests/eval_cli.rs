@@ -166,8 +166,9 @@ fn eval_writes_a_report_with_and_without_ground_truth() {
 
 /// The AR check end to end: `synth --ar-objects default` renders the truth of inserting the
 /// compositor's default sphere, `eval --ar` runs the compositor and scores every AR frame per
-/// region (results.json, report.md, a picture per frame); a dataset without that truth is refused
-/// with the command that makes it.
+/// region (results.json, report.md, a picture per frame), under the estimate, the true light and
+/// through the paper's path; a dataset without that truth is refused with the command that makes
+/// it.
 #[test]
 fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
     let dir = tempfile::tempdir().unwrap();
@@ -216,6 +217,26 @@ fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
             .join("desk_right_ar/ar_true_light")
             .join(format!("{index:04}.png"));
         assert!(p.is_file(), "{}", p.display());
+        // The paper's path with the same estimate: the same regions, finite scores, its own
+        // picture.
+        let paper = &f["ar_paper"];
+        assert_eq!(paper["object_pixels"], ar["object_pixels"], "{paper}");
+        assert_eq!(paper["effect_pixels"], ar["effect_pixels"], "{paper}");
+        for key in [
+            "object",
+            "effect",
+            "no_shadow",
+            "outside_mean",
+            "outside_max",
+        ] {
+            let v = paper[key].as_f64();
+            assert!(v.is_some_and(f64::is_finite), "ar_paper.{key}: {paper}");
+        }
+        assert_eq!(paper["no_shadow"], ar["no_shadow"], "{paper}");
+        let p = out
+            .join("desk_right_ar/ar_paper")
+            .join(format!("{index:04}.png"));
+        assert!(p.is_file(), "{}", p.display());
     }
     // Under the true light, a side lamp's virtual shadow is nearer the truth than no shadow.
     let truth = &seq["summary"]["ar_true_light"];
@@ -226,11 +247,40 @@ fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
         Some(scored.len() as u64),
         "{summary}"
     );
+    // The paper's SSDO shadow and Reinhard's operator are another method than the default's
+    // shadow rays and differential tone mapping: their effect ratios differ.
+    let paper = &seq["summary"]["ar_paper"];
+    assert_eq!(paper["frames"], summary["frames"], "{paper}");
+    let (ours, theirs) = (
+        summary["effect_ratio"].as_f64().unwrap(),
+        paper["effect_ratio"].as_f64().unwrap(),
+    );
+    assert!(
+        theirs.is_finite() && (ours - theirs).abs() > 0.05,
+        "default {ours} vs paper {theirs}"
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         md.contains("AR frames against the truth") && !md.contains("NaN"),
         "{md}"
     );
+    let mut table = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| sequence | AR frames |"));
+    let header = table.next().unwrap_or_else(|| panic!("no AR table: {md}"));
+    assert!(
+        header.ends_with("| paper: object | paper: effect / no shadow |"),
+        "{header}"
+    );
+    let row = table.nth(1).unwrap();
+    let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells.len(), 11, "{row}");
+    assert_eq!(
+        cells[9],
+        format!("{:.1}", paper["object"].as_f64().unwrap()),
+        "{row}"
+    );
+    assert_eq!(cells[10], format!("{theirs:.2}"), "{row}");
 
     let plain = dir.path().join("desk_right");
     synth(&[], plain.to_str().unwrap());

@@ -7,7 +7,8 @@
 //!   (cached in target/eval-cache/) and evaluates it the same way.
 //! - `arlight eval --ar DATASET… --out DIR`: also runs the compositor and scores each AR frame per
 //!   region against the dataset's truth of inserting the virtual objects (rgb_ar/, written by
-//!   `arlight synth --ar-objects`); pictures in DIR/<sequence>/ar/.
+//!   `arlight synth --ar-objects`), and the same frames under the true light and through the
+//!   paper's path; pictures in DIR/<sequence>/ar/, ar_true_light/ and ar_paper/.
 //! - `arlight eval --suite ar --out DIR`: the AR check on the desk under side, front and back
 //!   lamps, rendered with the config's virtual objects made real.
 //! - `--report DIR` (any of the above) also writes the summary tables as a section of
@@ -16,6 +17,7 @@
 //!   sensor playing a dataset), and evaluates what the stages publish.
 //! - `arlight eval --tum-ate EST GT`: ATE and RPE of any two TUM trajectory files, printed as
 //!   evo prints them (tests/eval_evo.rs holds the numbers to evo's).
+mod ar_frames;
 mod bag;
 mod graph;
 mod run;

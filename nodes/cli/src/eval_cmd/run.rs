@@ -3,12 +3,10 @@
 //! folder has — groundtruth.txt (pose), lights.json (light), and the noiseless depth (depth_gt/,
 //! or depth/ itself when calibration.yaml says `depth_noise: none`) — or, for a bag, the
 //! `ground_truth/*` topics it recorded.
+use super::ar_frames::ArFrames;
 use anyhow::{bail, Context, Result};
-use arlight_compositor::{Composite, Compositor, CompositorInput};
 use arlight_core::config::ConfigFile;
-use arlight_core::ground_truth::LightsFile;
 use arlight_core::DepthImage;
-use arlight_eval::ar::{focus, picture, ArScores, Regions};
 use arlight_eval::depth::depth_errors;
 use arlight_eval::metrics::angle_deg;
 use arlight_eval::records::SCHEMA_VERSION;
@@ -17,10 +15,8 @@ use arlight_eval::{
     summarise, FrameRecord, LightRecord, NotProcessed, ResultsFile, SequenceResult,
 };
 use arlight_pipeline::{run_source, FrameResult, Pipeline, PipelineConfig};
-use arlight_sensor::tum::decode::{read_color, read_depth};
+use arlight_sensor::tum::decode::read_depth;
 use arlight_sensor::TumSource;
-use arlight_synth::dataset::{frame_file, AR_RGB_DIR};
-use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -121,98 +117,9 @@ fn record(index: usize, r: &FrameResult, truth_depth: Option<&DepthImage>) -> Fr
     }
 }
 
-/// The AR check of one frame: `composite` scored per region against `rgb_ar/` (the scene
-/// rendered with the virtual objects made real), and truth | ours | camera | 4× error written
-/// to `pictures/NNNN.png`.
-fn ar_check(
-    folder: &Path,
-    index: usize,
-    r: &FrameResult,
-    composite: &Composite,
-    pictures: &Path,
-) -> Result<ArScores> {
-    let file = folder.join(AR_RGB_DIR).join(frame_file(r.frame.stamp));
-    let truth = read_color(&file)?;
-    if truth.width() != composite.image.width() || truth.height() != composite.image.height() {
-        bail!(
-            "{}: {}×{} against the camera's {}×{}: render the truth at the dataset's size",
-            file.display(),
-            truth.width(),
-            truth.height(),
-            composite.image.width(),
-            composite.image.height()
-        );
-    }
-    let camera = &r.frame.color;
-    let regions = Regions::new(camera, &truth, &composite.virtual_mask);
-    let scores = ArScores::new(camera, &truth, &composite.image, &regions);
-    std::fs::create_dir_all(pictures)
-        .with_context(|| format!("creating {}", pictures.display()))?;
-    let path = pictures.join(format!("{index:04}.png"));
-    picture(camera, &truth, &composite.image, focus(&regions, 8), 2)
-        .save(&path)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(scores)
-}
-
-/// The AR check's second compositor: the frame's own Gr and auxiliary buffers shaded with the
-/// dataset's true light (in image units for the compositor's reference albedo) instead of the
-/// estimate, which separates what the compositor gets wrong from what the light estimate does.
-/// The lamp is taken as seen from the virtual objects' centre ([`LightsFile::image_light_at`]).
-struct TrueLight {
-    compositor: Compositor,
-    lights: LightsFile,
-    /// Mean vertex of the virtual objects (world).
-    at: Vec3,
-}
-
-impl TrueLight {
-    /// `None` when the folder has no lights.json (then only the estimate's frames are scored).
-    fn open(folder: &Path, config: &PipelineConfig) -> Result<Option<Self>> {
-        let path = folder.join("lights.json");
-        if !path.is_file() {
-            say_err!(
-                "{}: no lights.json, so the AR frames are not also scored under the true light",
-                folder.display()
-            );
-            return Ok(None);
-        }
-        let compositor = Compositor::new(config.compositor.clone())?;
-        let vertices: Vec<Vec3> = compositor
-            .objects()
-            .iter()
-            .flat_map(|o| o.mesh.positions.iter().copied())
-            .collect();
-        let at = vertices.iter().sum::<Vec3>() / vertices.len().max(1) as f32;
-        Ok(Some(Self {
-            compositor,
-            lights: LightsFile::load(&path)?,
-            at,
-        }))
-    }
-
-    /// The AR frame of `r` under the true light of its stamp.
-    fn composite(&self, r: &FrameResult) -> Result<Option<Composite>> {
-        let albedo = self.compositor.config().reference_albedo;
-        let Some(light) = self
-            .lights
-            .frame_at(r.frame.stamp)
-            .and_then(|f| self.lights.image_light_at(f, albedo, self.at))
-        else {
-            return Ok(None);
-        };
-        let input = CompositorInput {
-            gr: r.gr.clone(),
-            aux: r.aux.to_vec(),
-            light,
-        };
-        Ok(Some(self.compositor.composite(&input)?))
-    }
-}
-
 /// Runs one sequence (at most `max_frames` frames) and summarises it. With `ar` (the output
 /// folder), the compositor runs too and each AR frame is checked against the dataset's truth of
-/// inserting the config's virtual objects ([`ar_check`]; pictures in `DIR/<sequence>/ar/`).
+/// inserting the config's virtual objects ([`ArFrames`]; pictures in `DIR/<sequence>/ar/`).
 pub fn evaluate_sequence(
     seq: &Sequence,
     config: &PipelineConfig,
@@ -228,14 +135,9 @@ pub fn evaluate_sequence(
         }
         return evaluate_bag(seq, config, max_frames);
     }
-    if ar.is_some() {
-        crate::ar_objects::check_dataset(&seq.path, &config.compositor)?;
-    }
-    let pictures = ar.map(|dir| dir.join(folder_name(&seq.name)));
-    let true_light = match ar {
-        Some(_) => TrueLight::open(&seq.path, config)?,
-        None => None,
-    };
+    let ar_frames = ar
+        .map(|dir| ArFrames::open(&seq.path, dir.join(folder_name(&seq.name)), config))
+        .transpose()?;
     let source = TumSource::open(&seq.path, &config.sensor.tum_options())
         .with_context(|| format!("opening dataset {}", seq.path.display()))?;
     let gt_depth = noiseless_depth_files(&source);
@@ -263,17 +165,9 @@ pub fn evaluate_sequence(
                 None => None,
             };
             let mut rec = record(frames.len(), &r, truth.as_ref());
-            if let Some(dir) = &pictures {
-                // No composite before the first estimate.
-                if let Some(Ok(c)) = &r.composite {
-                    rec.ar = Some(ar_check(&seq.path, rec.index, &r, c, &dir.join("ar"))?);
-                    if let Some(c) = true_light.as_ref().map(|t| t.composite(&r)).transpose()? {
-                        let dir = dir.join("ar_true_light");
-                        rec.ar_true_light = c
-                            .map(|c| ar_check(&seq.path, rec.index, &r, &c, &dir))
-                            .transpose()?;
-                    }
-                }
+            // No composite before the first estimate.
+            if let (Some(check), Some(Ok(c))) = (&ar_frames, &r.composite) {
+                check.score(&mut rec, &r, c)?;
             }
             frames.push(rec);
             bar.inc(1);
