@@ -67,18 +67,7 @@ fn marker_light_frame_and_illuminance_follow_each_light_estimate() {
         "echo_light_outputs.py",
         &["240".into(), ns.clone(), camera.clone()],
     );
-    let _fusion = start(
-        &ns,
-        &[
-            "node",
-            "fusion",
-            "--ros-args",
-            "-p",
-            "volume.resolution:=128",
-        ],
-    );
-    let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
-    let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
+    let _stages = common::start_estimation_stages(&ns);
     let frame_ids = [
         format!("color_frame_id:={camera}"),
         format!("depth_frame_id:={camera}"),

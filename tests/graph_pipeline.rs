@@ -7,7 +7,7 @@
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
-use common::{node, spin_until, start_node as start};
+use common::{node, spin_until, start_estimation_stages, start_node as start};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -57,19 +57,7 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
         .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("compositor/image"), q)
         .unwrap();
 
-    // A small volume keeps the debug-free release test quick; the workspace still holds the desk.
-    let _fusion = start(
-        &ns,
-        &[
-            "node",
-            "fusion",
-            "--ros-args",
-            "-p",
-            "volume.resolution:=128",
-        ],
-    );
-    let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
-    let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
+    let [fusion, filter, illumination] = start_estimation_stages(&ns);
     // OursFast (4×4 grid, upsampled): a full-frame composite costs more than the light estimate.
     let _compositor = start(
         &ns,
@@ -191,9 +179,9 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
     // DDS stays on loopback (config/fastdds.xml): no socket of the graph, nor of this
     // observer, is bound to an address another host could reach.
     for (name, pid) in [
-        ("fusion", _fusion.pid()),
-        ("depth_filter", _filter.pid()),
-        ("illumination", _illumination.pid()),
+        ("fusion", fusion.pid()),
+        ("depth_filter", filter.pid()),
+        ("illumination", illumination.pid()),
         ("compositor", _compositor.pid()),
         ("sensor", _sensor.pid()),
         ("the test's observer", std::process::id()),

@@ -135,6 +135,26 @@ pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
     NodeProc(cmd.spawn().expect("start arlight node"))
 }
 
+/// Fusion, the depth filter and the illumination node in `/ns`: the stages between a sensor and
+/// the compositor. A 128³ volume keeps the release tests quick; the workspace still holds the
+/// desk.
+pub fn start_estimation_stages(ns: &str) -> [NodeProc; 3] {
+    [
+        start_node(
+            ns,
+            &[
+                "node",
+                "fusion",
+                "--ros-args",
+                "-p",
+                "volume.resolution:=128",
+            ],
+        ),
+        start_node(ns, &["node", "depth_filter", "--ros-args"]),
+        start_node(ns, &["node", "illumination", "--ros-args"]),
+    ]
+}
+
 /// `arlight` arguments of a sensor node playing the TUM folder `folder` losslessly at `rate_hz`,
 /// holding the first frame until `wait_for` subscribers listen; `extra` parameters follow.
 pub fn sensor_args(folder: &str, rate_hz: f64, wait_for: usize, extra: &[&str]) -> Vec<String> {
