@@ -130,8 +130,8 @@ pub enum Shadows {
     /// a virtual object shadows through the SSDO directions it blocks.
     Sh,
     /// The dominant light shaded and shadowed explicitly (module [`crate::directional`]):
-    /// R = T·(l − a·Y(LD)) + a·max(0, n·LD)·V(x, LD), V from shadow rays against the virtual
-    /// meshes and (`real_shadows`) a march through the real buffers.
+    /// R = T·l_amb + a·max(0, n·LD)·V(x, LD) with the estimate's ambient l_amb, V from shadow
+    /// rays against the virtual meshes and (`real_shadows`) a march through the real buffers.
     #[default]
     Directional,
 }

@@ -4,14 +4,17 @@
 //!
 //! The illumination stage's `directional_ambient` readout fits one directional light of SH
 //! strength a toward LD (light a·Y(LD), module `arlight_illumination::readout`) plus ambient
-//! light; the estimate carries that a as `intensity`. The shading splits l into
+//! light; the estimate carries that a as `intensity` and the ambient part (its sky and ground
+//! hemispheres) as `ambient_sh_world`, l_amb. The shading is that model's:
 //!
-//!   R(x) = T(x)·(l − a·Y(LD)) + a·max(0, n·LD)·V(x, LD),
+//!   R(x) = T(x)·l_amb + a·max(0, n·LD)·V(x, LD),
 //!
 //! the first term the SSDO transfer of everything but the dominant light (as in the paper's
 //! path, ambient occlusion included), the second its exact clamped cosine — which T·a·Y(LD)
-//! only band-limits — times the visibility toward the light. With V = 1 and an open surface the
-//! two agree up to the band limit, so Rd still predicts Ic where the paper's T·l did.
+//! only band-limits — times the visibility toward the light. l − a·Y(LD) in place of l_amb
+//! would carry the band limit's ringing, negative beside a strong lamp (−0.03 to −0.05 of
+//! irradiance on an upward face under the true light of the desk), which took a fifth of a
+//! virtual object's light.
 //!
 //! V is the product of
 //! - virtual occluders: rays from x through a cone of angular radius `light_radius_deg` about LD
