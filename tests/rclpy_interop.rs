@@ -58,6 +58,8 @@ fn rclpy_receives_light_and_image_from_r2r() {
         sh_world: std::array::from_fn(|i| 0.1 * i as f32 - 0.5),
         ambient_sh_rgb: std::array::from_fn(|i| i as f32),
         dominant_direction_world: Vec3::new(-0.454519, -0.454519, 0.766044),
+        intensity_rgb: [0.75, 0.5, 0.25],
+        ambient_sh_world: std::array::from_fn(|i| 0.05 * i as f32),
         confidence: 0.75,
         sample_count: 999,
         ..Default::default()
@@ -111,6 +113,16 @@ fn rclpy_receives_light_and_image_from_r2r() {
         .collect();
     assert_eq!(sh, light.sh_world.to_vec());
     assert_eq!(l["ambient"].as_array().unwrap().len(), 27);
+    let floats = |key: &str| -> Vec<f32> {
+        l[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap() as f32)
+            .collect()
+    };
+    assert_eq!(floats("ambient_sh"), light.ambient_sh_world.to_vec());
+    assert_eq!(floats("intensity_rgb"), light.intensity_rgb.to_vec());
     assert!((l["dir"][2].as_f64().unwrap() - 0.766044).abs() < 1e-6);
     assert_eq!(l["samples"], 999);
     assert!((l["confidence"].as_f64().unwrap() - 0.75).abs() < 1e-7);

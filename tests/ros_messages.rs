@@ -133,6 +133,7 @@ fn light_estimate_crosses() {
         dominant_direction_world: Vec3::new(-0.454519, -0.454519, 0.766044),
         dominant_direction_camera: Vec3::new(-0.253736, -0.467312, -0.846899),
         intensity: 40.0,
+        intensity_rgb: [48.0, 40.0, 25.0],
         ambient_sh_world: std::array::from_fn(|i| 0.3 - i as f32 * 0.02),
         residual: 0.013,
         confidence: 0.87,
@@ -148,6 +149,7 @@ fn light_estimate_crosses() {
     assert_eq!(back.sh_world, l.sh_world);
     assert_eq!(back.ambient_sh_rgb, l.ambient_sh_rgb);
     assert_eq!(back.ambient_sh_world, l.ambient_sh_world);
+    assert_eq!(back.intensity_rgb, l.intensity_rgb);
     assert!(
         back.dominant_direction_world
             .distance(l.dominant_direction_world)

@@ -31,6 +31,8 @@ def main() -> int:
             "sh_bands": m.sh_bands,
             "sh": [float(x) for x in m.sh_coefficients],
             "ambient": [float(x) for x in m.ambient_sh_rgb],
+            "ambient_sh": [float(x) for x in m.ambient_sh_coefficients],
+            "intensity_rgb": [float(x) for x in m.intensity_rgb],
             "dir": [m.dominant_direction.x, m.dominant_direction.y, m.dominant_direction.z],
             "confidence": m.confidence,
             "samples": m.sample_count,

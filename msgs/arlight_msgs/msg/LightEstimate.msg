@@ -24,6 +24,8 @@ geometry_msgs/Vector3 dominant_direction_camera
 
 # Radiance of the dominant light along dominant_direction (renderer units: linear, as the image).
 float32 intensity
+# The same fitted to linear r, g, b separately: the dominant light's colour and strength.
+float32[3] intensity_rgb
 # The light without the dominant light (sky and ground hemispheres of the directional + ambient
 # fit), sh_bands^2 coefficients in the basis above, header.frame_id: add it beside a dominant
 # light that you shade and shadow yourself, as ARCore's main light and ambient SH.

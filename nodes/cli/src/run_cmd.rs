@@ -140,6 +140,7 @@ fn light_json(l: &arlight_core::LightEstimate) -> serde_json::Value {
         "sh_coefficients": l.sh_world,
         "ambient_sh_rgb": l.ambient_sh_rgb.to_vec(),
         "intensity": l.intensity,
+        "intensity_rgb": l.intensity_rgb,
         "ambient_sh_coefficients": l.ambient_sh_world,
         "residual": l.residual,
         "confidence": l.confidence,

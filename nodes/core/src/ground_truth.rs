@@ -129,6 +129,7 @@ impl LightsFile {
             dominant_direction_world: v(frame.dominant_light_dir_world).normalize_or_zero(),
             dominant_direction_camera: v(frame.dominant_light_dir_camera).normalize_or_zero(),
             intensity: (lamp.radiance_rgb.iter().sum::<f64>() / 3.0) as f32,
+            intensity_rgb: lamp.radiance_rgb.map(|c| c as f32),
             ambient_sh_world: ambient,
             residual: 0.0,
             confidence: 1.0,
@@ -152,6 +153,9 @@ impl LightsFile {
             ambient_sh_rgb: truth.ambient_sh_rgb.map(|c| c * k),
             ambient_sh_world: truth.ambient_sh_world.map(|c| c * k),
             intensity: k * lamp_c0.max(0.0) / sh::Y00,
+            intensity_rgb: truth.intensity_rgb.map(|c| {
+                k * lamp_c0.max(0.0) / sh::Y00 * c / truth.intensity.max(f32::MIN_POSITIVE)
+            }),
             ..truth
         })
     }
@@ -183,6 +187,9 @@ impl LightsFile {
             sh_world: std::array::from_fn(|i| base.ambient_sh_world[i] + a * y[i]),
             dominant_direction_world: toward,
             intensity: a,
+            intensity_rgb: base
+                .intensity_rgb
+                .map(|c| a * c / base.intensity.max(f32::MIN_POSITIVE)),
             ..base
         })
     }

@@ -15,8 +15,11 @@ pub struct LightEstimate {
     pub dominant_direction_world: Vec3,
     /// The same in the camera optical frame of the frame it came from.
     pub dominant_direction_camera: Vec3,
-    /// Radiance of the dominant light (linear image units).
+    /// Radiance of the dominant light (linear image units), fitted to the luminance.
     pub intensity: f32,
+    /// The same fitted to linear r, g, b separately: the dominant light's colour and strength
+    /// per channel.
+    pub intensity_rgb: [f32; 3],
     /// The light without the dominant light, world frame ([`crate::sh`] convention): what a
     /// renderer adds beside the dominant light when it shades and shadows that one itself (as
     /// ARCore's main light and ambient SH). The estimator's directional + ambient fit gives sky
@@ -40,6 +43,7 @@ impl Default for LightEstimate {
             dominant_direction_world: Vec3::Z,
             dominant_direction_camera: Vec3::NEG_Y,
             intensity: 0.0,
+            intensity_rgb: [0.0; 3],
             ambient_sh_world: [0.0; COEFFS],
             residual: 0.0,
             confidence: 0.0,

@@ -221,6 +221,7 @@ fn light_estimate(
         dominant_direction_world: d.direction,
         dominant_direction_camera: camera,
         intensity: d.intensity,
+        intensity_rgb: d.intensity_rgb,
         ambient_sh_world: d.ambient,
         residual: s.residual_rms[0],
         confidence: if fresh && d.intensity > 0.0 {

@@ -55,6 +55,9 @@ pub fn ambient_terms() -> [ShCoeffs; 2] {
 pub struct Dominant {
     pub direction: Vec3,
     pub intensity: f32,
+    /// The strength of the same direction fitted to r, g and b separately: the light's colour
+    /// (a white lamp on coloured surfaces stays white, as the albedo is in every channel's l).
+    pub intensity_rgb: [f32; 3],
     /// The same fit's ambient light Σk bk·Hk as SH: the light without the dominant one, which a
     /// renderer that shades the dominant light explicitly (with shadows) adds beside it.
     pub ambient: ShCoeffs,
@@ -103,16 +106,22 @@ impl<'a> DirectionalAmbientFit<'a> {
     /// Columns: the directional D = T·Y(ω) and each ambient T·Hk; the k×k Gram matrix of the
     /// columns and their products with Ic come from the normal equations alone.
     pub fn fit(&self, omega: Vec3) -> Option<ModelFit> {
+        self.fit_channel(omega, 0)
+    }
+
+    /// [`Self::fit`] against channel `c` of Ic ([`crate::solve::CHANNELS`] order: luminance,
+    /// then r, g, b): the same columns, that channel's right-hand side.
+    pub fn fit_channel(&self, omega: Vec3, c: usize) -> Option<ModelFit> {
         let y = basis(omega).map(f64::from);
         let gy = gram_times(self.eq, &y);
         let k = 1 + self.ambient.len();
         let mut gram = DMatrix::zeros(k, k);
         let mut rhs = DVector::zeros(k);
         gram[(0, 0)] = dot(&y, &gy);
-        rhs[0] = dot(&self.eq.rhs[0], &y);
+        rhs[0] = dot(&self.eq.rhs[c], &y);
         for (i, (h, gh)) in self.ambient.iter().enumerate() {
             gram[(0, i + 1)] = dot(h, &gy);
-            rhs[i + 1] = dot(&self.eq.rhs[0], h);
+            rhs[i + 1] = dot(&self.eq.rhs[c], h);
             for (j, (h2, _)) in self.ambient.iter().enumerate() {
                 gram[(i + 1, j + 1)] = dot(h2, gh);
             }
@@ -132,7 +141,7 @@ impl<'a> DirectionalAmbientFit<'a> {
                 if x.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || x[0] <= 0.0 {
                     return None;
                 }
-                let sse = (self.eq.sq[0] - 2.0 * x.dot(&r) + x.dot(&(&a * &x))).max(0.0);
+                let sse = (self.eq.sq[c] - 2.0 * x.dot(&r) + x.dot(&(&a * &x))).max(0.0);
                 let mut b = vec![0.0; k - 1];
                 for (i, &col) in active.iter().enumerate().skip(1) {
                     b[col - 1] = x[i];
@@ -163,9 +172,14 @@ impl<'a> DirectionalAmbientFit<'a> {
             });
             (f.a, sh)
         });
+        let intensity_rgb = std::array::from_fn(|c| {
+            self.fit_channel(direction, c + 1)
+                .map_or(0.0, |f| f.a as f32)
+        });
         Some(Dominant {
             direction,
             intensity: a as f32,
+            intensity_rgb,
             ambient,
         })
     }
@@ -270,6 +284,35 @@ mod tests {
             (d.ambient_mean() - 0.1).abs() < 0.01,
             "{}",
             d.ambient_mean()
+        );
+    }
+
+    /// A warm lamp (r 2.0, g 1.5, b 1.0) over a grey ambient: each channel's fit along the
+    /// direction recovers that channel's strength.
+    #[test]
+    fn the_lamp_colour_is_fitted_per_channel() {
+        let light = Vec3::new(0.2, -0.6, 0.77).normalize();
+        let rgb = [2.0f32, 1.5, 1.0];
+        let mut eq = NormalEquations::default();
+        for n in fibonacci_sphere(400) {
+            let t = irradiance_from_radiance(&basis(n));
+            let channel = |a: f32| {
+                let mut l = basis(light).map(|y| a * y);
+                l[0] += 0.1 * AMBIENT_L0 as f32;
+                t.iter().zip(&l).map(|(x, y)| x * y).sum::<f32>()
+            };
+            let [r, g, b] = rgb.map(channel);
+            eq.add_row(&t, [0.2126 * r + 0.7152 * g + 0.0722 * b, r, g, b]);
+        }
+        let d = DirectionalAmbientFit::new(&eq).dominant(light).unwrap();
+        for (got, want) in d.intensity_rgb.iter().zip(rgb) {
+            assert!((got - want).abs() < 0.01 * want, "{:?}", d.intensity_rgb);
+        }
+        let luminance = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+        assert!(
+            (d.intensity - luminance).abs() < 0.01 * luminance,
+            "{}",
+            d.intensity
         );
     }
 

@@ -40,6 +40,7 @@ pub fn light_msg(l: &LightEstimate, world_frame: &str, camera_frame: &str) -> Li
         camera_frame_id: camera_frame.to_owned(),
         dominant_direction_camera: vec3(l.dominant_direction_camera),
         intensity: l.intensity,
+        intensity_rgb: l.intensity_rgb.to_vec(),
         ambient_sh_coefficients: l.ambient_sh_world.to_vec(),
         residual: l.residual,
         confidence: l.confidence,
@@ -68,13 +69,15 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
     let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
     if !finite(&m.sh_coefficients)
         || !finite(&m.ambient_sh_coefficients)
+        || !finite(&m.intensity_rgb)
+        || m.intensity_rgb.len() != 3
         || !finite(&m.ambient_sh_rgb)
         || m.ambient_sh_rgb.len() != 27
     {
         return Err(ConvertError::Value {
             topic_type: TYPE,
             field: "sh_coefficients",
-            value: "non-finite values or ambient_sh_rgb not 27 long".into(),
+            value: "non-finite values, ambient_sh_rgb not 27 long or intensity_rgb not 3".into(),
             fix: "publish finite SH coefficients",
         });
     }
@@ -93,6 +96,7 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
         dominant_direction_world: unit("dominant_direction", &m.dominant_direction)?,
         dominant_direction_camera: unit("dominant_direction_camera", &m.dominant_direction_camera)?,
         intensity: m.intensity,
+        intensity_rgb: std::array::from_fn(|i| m.intensity_rgb[i]),
         ambient_sh_world: std::array::from_fn(|i| m.ambient_sh_coefficients[i]),
         residual: m.residual,
         confidence: m.confidence,
@@ -120,6 +124,7 @@ mod tests {
             dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
             dominant_direction_camera: Vec3::new(0.0, -1.0, 0.0),
             intensity: 40.0,
+            intensity_rgb: [44.0, 40.0, 30.0],
             ambient_sh_world: std::array::from_fn(|i| 0.5 - i as f32 * 0.01),
             residual: 0.02,
             confidence: 0.9,
@@ -135,6 +140,7 @@ mod tests {
         let back = light_from_msg(&m).unwrap();
         assert_eq!(back.sh_world, l.sh_world);
         assert_eq!(back.ambient_sh_world, l.ambient_sh_world);
+        assert_eq!(back.intensity_rgb, l.intensity_rgb);
         assert!((back.stamp - l.stamp).abs() < 1e-6);
         assert!(
             back.dominant_direction_world
