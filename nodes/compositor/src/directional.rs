@@ -34,8 +34,9 @@ use arlight_illumination::TransferMode;
 use glam::{Affine3A, Vec3};
 
 use crate::bvh::ObjectBvh;
-use crate::march::{pixel_noise, RealMarch, RAY_OFFSET};
+use crate::march::pixel_noise;
 use crate::mesh::PlacedObject;
+use arlight_illumination::shadow::{RealMarch, RAY_OFFSET};
 
 /// The virtual meshes as shadow casters.
 #[derive(Debug, Clone, Default)]

@@ -22,6 +22,7 @@
 //!   static_only: false
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
+//!   shadow_distance: 1.5      # metres of the dominant light's shadow march in its strength fit
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
@@ -84,6 +85,9 @@ pub struct IlluminationConfig {
     /// normals and a ±1-pixel edge test.
     pub normal_radius: f32,
     pub readout: Readout,
+    /// Metres the dominant light's shadow march reaches when its strength and the ambient light
+    /// are fitted (module `direct`); the compositor's `real_shadow_distance` for the same march.
+    pub shadow_distance: f32,
     /// τ of the temporal filter in seconds (0 = none; module `temporal`). Long, because the
     /// world-space history widens the normals the fit sees beyond one view, and `restart_share`
     /// restarts it at a lamp switch, so a long memory does not slow the switch down.
@@ -125,6 +129,7 @@ impl Default for IlluminationConfig {
             max_edge: 0.005,
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
+            shadow_distance: 1.5,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,
@@ -256,6 +261,12 @@ impl IlluminationConfig {
             "a share of Gr's points in (0, 1]",
         )?;
         check(
+            self.shadow_distance.is_finite() && self.shadow_distance > 0.0,
+            "shadow_distance",
+            self.shadow_distance,
+            "metres, finite and positive",
+        )?;
+        check(
             self.time_constant.is_finite() && self.time_constant >= 0.0,
             "time_constant",
             self.time_constant,
@@ -310,7 +321,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 16] = [
+        let cases: [(&str, Spoil); 17] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -326,6 +337,7 @@ mod tests {
             ("plane_min_share", |c| c.plane_min_share = 0.0),
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("restart_share", |c| c.restart_share = 1.5),
+            ("shadow_distance", |c| c.shadow_distance = 0.0),
             ("regularization", |c| c.regularization = -1e-3),
         ];
         for (key, spoil) in cases {

@@ -1,21 +1,24 @@
 //! The illumination stage: Gr (+ auxiliary buffers, pose, stamp) in, [`LightEstimate`] out —
 //! sample selection → radiance transfer T at the samples → normal equations of T·l = Ic →
-//! temporal filter → regularised solve → dominant-light readout → confidence.
+//! temporal filter → regularised solve → dominant-light readout → its strength and the ambient
+//! light refitted with the light's shadow traced (module [`crate::direct`]) → confidence.
 //!
 //! Unknown albedo: Ic = A·T·l, and one white light cannot be told from a lighter surface, so
 //! the fit returns A·l (per channel for the rgb SH). The dominant direction and the ratio of
 //! directional to ambient light survive unchanged; absolute intensities are albedo-scaled.
 use crate::config::{Backend, IlluminationConfig, SECTION};
+use crate::direct::{DirectEquations, Row};
 use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
 use crate::planes::snap_to_planes;
-use crate::readout::dominant;
+use crate::readout::{dominant, Dominant};
 use crate::selection::select_samples;
+use crate::shadow::RealMarch;
 use crate::solve::{LightSolution, NormalEquations};
 use crate::temporal::TemporalFilter;
-use crate::transfer::{RadianceTransfer, TransferImage, TransferMode};
+use crate::transfer::{surface, RadianceTransfer, TransferImage, TransferMode};
 use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
 use arlight_core::shading_input::check_shading_inputs;
 use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3, Stage};
@@ -48,6 +51,8 @@ pub struct LightEstimator {
     gpu: Option<Arc<GpuTransfer>>,
     search: Vec<Vec3>,
     temporal: TemporalFilter,
+    /// The refit's equations over the same history as `temporal`'s.
+    direct: DirectEquations,
 }
 
 impl LightEstimator {
@@ -79,6 +84,7 @@ impl LightEstimator {
                 config.restart_share,
                 config.regularization,
             ),
+            direct: DirectEquations::default(),
             config,
         })
     }
@@ -109,6 +115,7 @@ impl LightEstimator {
     /// Forgets the temporal state.
     pub fn reset(&mut self) {
         self.temporal.reset();
+        self.direct = DirectEquations::default();
     }
 
     /// This frame's normal equations alone (no temporal state), from Gr at its own
@@ -118,6 +125,15 @@ impl LightEstimator {
         gr: &GBuffer,
         aux: &[GBuffer],
     ) -> Result<NormalEquations, IlluminationError> {
+        Ok(self.frame_rows(gr, aux)?.0)
+    }
+
+    /// [`Self::frame_equations`] and the rows they sum, for the refit of [`crate::direct`].
+    fn frame_rows(
+        &self,
+        gr: &GBuffer,
+        aux: &[GBuffer],
+    ) -> Result<(NormalEquations, Vec<Row>), IlluminationError> {
         let intrinsics = check_inputs(gr, aux)?;
         let refit;
         let c = &self.config;
@@ -148,11 +164,22 @@ impl LightEstimator {
             None => self.transfer.transfer_at(gr, aux, mode, &cells),
             Some(gpu) => gpu.transfer_at(gr, aux, mode, &cells)?,
         };
+        let world_from_view = gr.t_world_view.to_affine();
+        let (w, h) = (gr.depth.width(), gr.depth.height());
+        let rows: Vec<Row> = samples
+            .iter()
+            .zip(t)
+            .filter_map(|(&sample, t)| {
+                let (u, v) = mode.grid_pixel(sample.cell.0, sample.cell.1, w, h);
+                let surface = surface(gr, &world_from_view, u, v)?;
+                Some(Row { sample, surface, t })
+            })
+            .collect();
         let mut eq = NormalEquations::default();
-        for (t, s) in t.iter().zip(&samples) {
-            eq.add_weighted_row(t, s.ic, s.weight);
+        for row in &rows {
+            eq.add_weighted_row(&row.t, row.sample.ic, row.sample.weight);
         }
-        Ok(eq)
+        Ok((eq, rows))
     }
 
     /// The filtered estimate after folding in `input`.
@@ -168,14 +195,39 @@ impl LightEstimator {
             stamp,
         } = input;
         gr.t_world_view = t_world_camera;
-        let frame = self.frame_equations(&gr, &aux)?;
-        let filtered = self.temporal.update(stamp, &frame);
+        let (frame, rows) = self.frame_rows(&gr, &aux)?;
+        let filtered = self.temporal.update(stamp, &frame).clone();
+        let factor = self.temporal.last_factor();
         let _span = info_span!("light_solve").entered();
+        let solution = filtered.solve(self.config.regularization);
+        let dominant = solution
+            .as_ref()
+            .and_then(|s| dominant(self.config.readout, &filtered, &s.l[0], &self.search));
+        let frame_direct = match &dominant {
+            Some(d) => {
+                let _span = info_span!("direct_refit").entered();
+                let aux = if self.config.use_aux { &aux[..] } else { &[] };
+                let march =
+                    RealMarch::new(std::iter::once(&gr).chain(aux), self.config.shadow_distance);
+                DirectEquations::of_rows(&rows, d.direction, &march)
+            }
+            None => DirectEquations::default(),
+        };
+        self.direct.decay_and_add(factor, &frame_direct);
+        // Where no lit row is left (the march shadows every sample), the SH fit's strengths stand.
+        let dominant = dominant.map(|d| {
+            let refit = self.direct.dominant(d.direction);
+            if refit.intensity > 0.0 {
+                refit
+            } else {
+                d
+            }
+        });
         Ok(light_estimate(
-            filtered,
-            filtered.solve(self.config.regularization).as_ref(),
+            &filtered,
+            solution.as_ref(),
+            dominant,
             &self.config,
-            &self.search,
             t_world_camera,
             stamp,
             frame.rows,
@@ -183,13 +235,14 @@ impl LightEstimator {
     }
 }
 
-/// The estimate from solved normal equations; confidence 0 (and the default light) without a
-/// solution, a dominant light, or `min_samples` rows in this frame.
+/// The estimate from solved normal equations and the dominant light read from them; confidence
+/// 0 (and the default light) without a solution, a dominant light, or `min_samples` rows in this
+/// frame.
 fn light_estimate(
     eq: &NormalEquations,
     solution: Option<&LightSolution>,
+    dominant: Option<Dominant>,
     config: &IlluminationConfig,
-    search: &[Vec3],
     t_world_camera: Se3,
     stamp: f64,
     frame_rows: f64,
@@ -202,7 +255,7 @@ fn light_estimate(
     let Some(s) = solution else {
         return empty;
     };
-    let Some(d) = dominant(config.readout, eq, &s.l[0], search) else {
+    let Some(d) = dominant else {
         return LightEstimate {
             sh_world: s.l[0],
             ..empty

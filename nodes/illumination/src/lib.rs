@@ -15,11 +15,14 @@
 //! - [`selection`]: which pixels become rows of T·l = Ic; sRGB decoding of Ic.
 //! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
 //! - [`readout`]: dominant-light readouts: `band1` (the paper's) and `directional_ambient`.
+//! - [`shadow`]: the dominant light's shadow march through the real buffers.
+//! - [`direct`]: the dominant light's strength and the ambient light, with that shadow traced.
 //! - [`temporal`]: exponential forgetting of the fit across frames.
 //! - [`config`]: the `illumination` parameter section.
 //! - [`error`]: why a frame was rejected.
 //! - [`random`]: the deterministic jitter source.
 pub mod config;
+pub mod direct;
 pub mod directions;
 pub mod error;
 pub mod estimator;
@@ -30,6 +33,7 @@ pub mod planes;
 pub mod random;
 pub mod readout;
 pub mod selection;
+pub mod shadow;
 pub mod solve;
 pub mod temporal;
 pub mod transfer;

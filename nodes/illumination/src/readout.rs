@@ -129,26 +129,7 @@ impl<'a> DirectionalAmbientFit<'a> {
         for i in 1..k {
             gram[(i, 0)] = gram[(0, i)];
         }
-        (0..1usize << (k - 1))
-            .filter_map(|mask| {
-                let active: Vec<usize> = std::iter::once(0)
-                    .chain((1..k).filter(|i| mask >> (i - 1) & 1 == 1))
-                    .collect();
-                let n = active.len();
-                let a = DMatrix::from_fn(n, n, |r, c| gram[(active[r], active[c])]);
-                let r = DVector::from_fn(n, |i, _| rhs[active[i]]);
-                let x = a.clone().cholesky()?.solve(&r);
-                if x.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || x[0] <= 0.0 {
-                    return None;
-                }
-                let sse = (self.eq.sq[c] - 2.0 * x.dot(&r) + x.dot(&(&a * &x))).max(0.0);
-                let mut b = vec![0.0; k - 1];
-                for (i, &col) in active.iter().enumerate().skip(1) {
-                    b[col - 1] = x[i];
-                }
-                Some(ModelFit { a: x[0], b, sse })
-            })
-            .min_by(|p, q| p.sse.total_cmp(&q.sse))
+        nonnegative_fit(&gram, &rhs, self.eq.sq[c])
     }
 
     /// The best model over `candidates`, refined locally.
@@ -159,30 +140,65 @@ impl<'a> DirectionalAmbientFit<'a> {
 
     /// The fit along `direction` as a [`Dominant`] (strength 0 when none fits).
     pub fn dominant(&self, direction: Vec3) -> Option<Dominant> {
-        let fit = self.fit(direction);
-        let (a, ambient) = fit.map_or((0.0, [0.0; COEFFS]), |f| {
+        Some(Dominant::from_fits(
+            direction,
+            self.fit(direction),
+            std::array::from_fn(|c| self.fit_channel(direction, c + 1)),
+        ))
+    }
+}
+
+impl Dominant {
+    /// The dominant light toward `direction` from the fits of one model: `luminance` gives the
+    /// strength and the ambient SH, `rgb` the strength per channel (0 where a channel has no fit).
+    pub fn from_fits(
+        direction: Vec3,
+        luminance: Option<ModelFit>,
+        rgb: [Option<ModelFit>; 3],
+    ) -> Self {
+        let (a, ambient) = luminance.map_or((0.0, [0.0; COEFFS]), |f| {
+            let terms = ambient_terms();
             let sh = std::array::from_fn(|i| {
-                let c: f64 = self
-                    .ambient
-                    .iter()
-                    .zip(&f.b)
-                    .map(|((h, _), b)| b * h[i])
-                    .sum();
+                let c: f64 = terms.iter().zip(&f.b).map(|(h, b)| b * h[i] as f64).sum();
                 c as f32
             });
             (f.a, sh)
         });
-        let intensity_rgb = std::array::from_fn(|c| {
-            self.fit_channel(direction, c + 1)
-                .map_or(0.0, |f| f.a as f32)
-        });
-        Some(Dominant {
+        Dominant {
             direction,
             intensity: a as f32,
-            intensity_rgb,
+            intensity_rgb: rgb.map(|f| f.map_or(0.0, |f| f.a as f32)),
             ambient,
-        })
+        }
     }
+}
+
+/// Non-negative least squares of a small model, min ‖A·x − Ic‖², from its Gram matrix AᵀA,
+/// AᵀIc and IcᵀIc: column 0 is the directional light (x₀ > 0), the others ambient terms (xᵢ ≥ 0).
+/// The active sets of the ambient terms are enumerated (2^(k−1) tiny Cholesky solves, k ≤ 3)
+/// and the feasible one with the least residual wins; `None` when none is feasible.
+pub fn nonnegative_fit(gram: &DMatrix<f64>, rhs: &DVector<f64>, sq: f64) -> Option<ModelFit> {
+    let k = rhs.len();
+    (0..1usize << (k - 1))
+        .filter_map(|mask| {
+            let active: Vec<usize> = std::iter::once(0)
+                .chain((1..k).filter(|i| mask >> (i - 1) & 1 == 1))
+                .collect();
+            let n = active.len();
+            let a = DMatrix::from_fn(n, n, |r, c| gram[(active[r], active[c])]);
+            let r = DVector::from_fn(n, |i, _| rhs[active[i]]);
+            let x = a.clone().cholesky()?.solve(&r);
+            if x.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || x[0] <= 0.0 {
+                return None;
+            }
+            let sse = (sq - 2.0 * x.dot(&r) + x.dot(&(&a * &x))).max(0.0);
+            let mut b = vec![0.0; k - 1];
+            for (i, &col) in active.iter().enumerate().skip(1) {
+                b[col - 1] = x[i];
+            }
+            Some(ModelFit { a: x[0], b, sse })
+        })
+        .min_by(|p, q| p.sse.total_cmp(&q.sse))
 }
 
 fn gram_times(eq: &NormalEquations, v: &[f64; COEFFS]) -> [f64; COEFFS] {

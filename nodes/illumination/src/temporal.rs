@@ -25,6 +25,8 @@ pub struct TemporalFilter {
     restart_share: f64,
     regularization: f64,
     state: Option<(f64, NormalEquations)>,
+    /// The forgetting factor the last update applied to the history (0: it restarted).
+    last_factor: f64,
 }
 
 impl TemporalFilter {
@@ -37,6 +39,7 @@ impl TemporalFilter {
             restart_share,
             regularization,
             state: None,
+            last_factor: 0.0,
         }
     }
 
@@ -90,7 +93,14 @@ impl TemporalFilter {
             .get_or_insert_with(|| (stamp, NormalEquations::default()));
         state.decay_and_add(factor, frame);
         *last = stamp;
+        self.last_factor = factor;
         state
+    }
+
+    /// The factor the last [`Self::update`] multiplied the history by (0 when it restarted):
+    /// other sums over the same frames (the refit of [`crate::direct`]) forget with it.
+    pub fn last_factor(&self) -> f64 {
+        self.last_factor
     }
 
     /// Forgets everything (a new sequence, a relocalisation).
@@ -166,7 +176,9 @@ mod tests {
         assert!(same < 0.02 && switched > 0.2, "{same} {switched}");
         let rows = history.rows;
         assert!(f.update(1.0 / 30.0, &view(views[1], lamp_a)).rows > 1.9 * rows * 0.99);
+        assert!((f.last_factor() - (-1.0f64 / 300.0).exp()).abs() < 1e-12);
         let after = f.update(2.0 / 30.0, &view(views[1], lamp_b)).rows;
         assert_eq!(after, view(views[1], lamp_b).rows, "history dropped");
+        assert_eq!(f.last_factor(), 0.0);
     }
 }

@@ -1,0 +1,246 @@
+//! The dominant light's strength a and the ambient light bk with the light's shadow traced (ours,
+//! beside the readouts of module [`crate::readout`]).
+//!
+//! The direction search models the dominant light in SH, a·Y(ω), through T. Band-limited to
+//! band 3, that light is a lobe some 40° wide, and T's visibility (eqs 7–8) takes from it only
+//! the directions blocked near ω: a pixel in a compact object's shadow keeps most of the lobe.
+//! The SH model cannot make a shadow dark, so fitted to real shadows it removes the light they
+//! have from the sky instead (sky ≈ 0) and makes the lamp stronger to keep the lit surfaces as
+//! bright. A renderer that shades the dominant light with a hard shadow (the compositor's
+//! `shadows: directional`) then draws black shadows and overlit faces.
+//!
+//! Along the chosen direction ω the strengths are therefore fitted again with the light as that
+//! renderer shades it:
+//!
+//! Ic(x) ≈ a·max(0, n·ω)·V(x, ω) + Σk bk·T(x)·Hk,   a > 0, bk ≥ 0,
+//!
+//! V from the shadow march through the real buffers ([`crate::shadow::RealMarch`], the one the
+//! compositor shades real occluders with) and the ambient terms Hk (sky and ground,
+//! [`crate::readout::ambient_terms`]) through T as in the search. Three columns: the rows' normal
+//! equations are 3×3 and fold over frames with the SH fit's forgetting factor
+//! ([`crate::temporal`]), so both fits see the same history.
+use crate::readout::{ambient_terms, nonnegative_fit, Dominant, ModelFit};
+use crate::selection::Sample;
+use crate::shadow::RealMarch;
+use crate::solve::CHANNELS;
+use crate::transfer::Surface;
+use arlight_core::sh::ShCoeffs;
+use glam::Vec3;
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+/// Columns of the model: the shadowed directional light, then the sky and ground terms.
+pub const TERMS: usize = 3;
+
+/// One row of the light fit as this refit needs it: the sample, its surface and its T.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    pub sample: Sample,
+    pub surface: Surface,
+    pub t: ShCoeffs,
+}
+
+/// Normal equations of the model's [`TERMS`] columns for the [`CHANNELS`] right-hand sides.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DirectEquations {
+    gram: [[f64; TERMS]; TERMS],
+    rhs: [[f64; TERMS]; CHANNELS],
+    sq: [f64; CHANNELS],
+    /// Weighted rows, after forgetting.
+    pub rows: f64,
+}
+
+impl DirectEquations {
+    /// The equations of `rows` with the dominant light toward `omega` (world, unit), shadowed
+    /// by `march`. The march is the cost (up to a hundred steps a row), so rows run in parallel.
+    pub fn of_rows(rows: &[Row], omega: Vec3, march: &RealMarch) -> Self {
+        let terms = ambient_terms();
+        let columns: Vec<[f64; TERMS]> = rows
+            .par_iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let cosine = row.surface.n.dot(omega).max(0.0);
+                // Steps shifted per row by the golden ratio: rows sample the march's gaps evenly.
+                let jitter = (i as f32 * 0.618_034).fract();
+                let v = if cosine > 0.0 {
+                    march.visibility(row.surface.x, row.surface.n, omega, jitter)
+                } else {
+                    0.0
+                };
+                let ambient = |h: &ShCoeffs| -> f64 {
+                    row.t.iter().zip(h).map(|(t, h)| (t * h) as f64).sum()
+                };
+                [(cosine * v) as f64, ambient(&terms[0]), ambient(&terms[1])]
+            })
+            .collect();
+        let mut eq = Self::default();
+        for (row, columns) in rows.iter().zip(columns) {
+            eq.add_row(columns, row.sample.ic, row.sample.weight);
+        }
+        eq
+    }
+
+    /// Adds one row with least-squares weight `w`.
+    pub fn add_row(&mut self, columns: [f64; TERMS], ic: [f32; CHANNELS], w: f32) {
+        let w = w as f64;
+        for (g, &ci) in self.gram.iter_mut().zip(&columns) {
+            for (gij, &cj) in g.iter_mut().zip(&columns) {
+                *gij += w * ci * cj;
+            }
+        }
+        for ((rhs, sq), &i) in self.rhs.iter_mut().zip(&mut self.sq).zip(&ic) {
+            for (r, &ci) in rhs.iter_mut().zip(&columns) {
+                *r += w * ci * i as f64;
+            }
+            *sq += w * i as f64 * i as f64;
+        }
+        self.rows += w;
+    }
+
+    /// `self = factor·self + other` (the forgetting of [`crate::temporal`]).
+    pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
+        for (a, b) in self
+            .gram
+            .iter_mut()
+            .flatten()
+            .zip(other.gram.iter().flatten())
+        {
+            *a = factor * *a + b;
+        }
+        for (a, b) in self
+            .rhs
+            .iter_mut()
+            .flatten()
+            .zip(other.rhs.iter().flatten())
+        {
+            *a = factor * *a + b;
+        }
+        for (a, b) in self.sq.iter_mut().zip(&other.sq) {
+            *a = factor * *a + b;
+        }
+        self.rows = factor * self.rows + other.rows;
+    }
+
+    /// The non-negative fit of channel `c` ([`CHANNELS`] order); `None` when no positive
+    /// directional strength fits (no row lit, or no data).
+    pub fn fit(&self, c: usize) -> Option<ModelFit> {
+        let gram = DMatrix::from_fn(TERMS, TERMS, |i, j| self.gram[i][j]);
+        let rhs = DVector::from_fn(TERMS, |i, _| self.rhs[c][i]);
+        nonnegative_fit(&gram, &rhs, self.sq[c])
+    }
+
+    /// The dominant light toward `direction` with this model's strengths.
+    pub fn dominant(&self, direction: Vec3) -> Dominant {
+        Dominant::from_fits(
+            direction,
+            self.fit(0),
+            std::array::from_fn(|c| self.fit(c + 1)),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arlight_core::sh::{basis, irradiance_from_radiance};
+    use arlight_core::{GBuffer, Image, Intrinsics, Projection, Se3};
+    use std::f32::consts::PI;
+
+    /// A floor at z = 0 seen from 1 m above (camera looking down), with a box 20 cm tall
+    /// standing on its left part (pixels u < 16), as the only buffer.
+    fn floor_with_box() -> GBuffer {
+        let k = Intrinsics {
+            width: 64,
+            height: 64,
+            fx: 64.0,
+            fy: 64.0,
+            cx: 31.5,
+            cy: 31.5,
+        };
+        // View looking down −z from (0, 0, 1): view +z is world −z (a half turn about x).
+        let t_world_view = Se3::new(
+            glam::DQuat::from_rotation_x(std::f64::consts::PI),
+            glam::DVec3::new(0.0, 0.0, 1.0),
+        );
+        GBuffer {
+            view: "camera".into(),
+            projection: Projection::Perspective(k),
+            t_world_view,
+            depth: Image::from_fn(64, 64, |u, _| if u < 16 { 0.8 } else { 1.0 }),
+            normals: Image::filled(64, 64, Vec3::NEG_Z),
+            weights: None,
+            color: None,
+            source: None,
+        }
+    }
+
+    /// Floor points lit by a lamp toward `omega` of strength `a` plus a sky of radiance `sky`:
+    /// Ic = a·cos·V + π·sky (the unoccluded sky's irradiance on an upward face), V = 0 for
+    /// the points the box shadows.
+    #[test]
+    fn shadowed_floor_gives_the_lamp_and_the_sky_their_own_strengths() {
+        let gr = floor_with_box();
+        let march = RealMarch::new([&gr], 1.5);
+        // Light from the left (−x) at 45°: the box's top edge (x = −0.19 m, 20 cm up) shadows
+        // the floor up to x ≈ 0; rows within 3 cm of that edge are left out.
+        let omega = Vec3::new(-1.0, 0.0, 1.0).normalize();
+        let (a, sky) = (2.0f32, 0.1f32);
+        let t = irradiance_from_radiance(&basis(Vec3::Z));
+        let rows: Vec<Row> = (0..40)
+            .map(|i| Vec3::new(-0.2 + 0.015 * i as f32, 0.05, 0.0))
+            .filter(|x| x.x.abs() > 0.03)
+            .enumerate()
+            .map(|(i, x)| {
+                let shadowed = x.x < 0.0;
+                let ic = a * omega.z * if shadowed { 0.0 } else { 1.0 } + PI * sky;
+                Row {
+                    sample: Sample {
+                        cell: (i as u32, 0),
+                        ic: [ic; CHANNELS],
+                        weight: 1.0,
+                    },
+                    surface: Surface { x, n: Vec3::Z },
+                    t,
+                }
+            })
+            .collect();
+        let eq = DirectEquations::of_rows(&rows, omega, &march);
+        let fit = eq.fit(0).expect("a lit floor fits");
+        assert!((fit.a - a as f64).abs() < 0.05, "{fit:?}");
+        // The sky term's irradiance on an upward face is π·sky (the hemisphere's SH through T).
+        assert!((fit.b[0] - sky as f64).abs() < 0.01, "{fit:?}");
+        let d = eq.dominant(omega);
+        assert!(
+            (d.ambient_mean() - 0.5 * sky).abs() < 0.01,
+            "{}",
+            d.ambient_mean()
+        );
+        // Forgetting: half the history plus the same frame again keeps the same fit.
+        let mut twice = eq.clone();
+        twice.decay_and_add(0.5, &eq);
+        assert!((twice.fit(0).unwrap().a - fit.a).abs() < 1e-9);
+        assert!((twice.rows - 1.5 * rows.len() as f64).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_lit_row_has_no_fit() {
+        let gr = floor_with_box();
+        let march = RealMarch::new([&gr], 1.5);
+        let rows = [Row {
+            sample: Sample {
+                cell: (0, 0),
+                ic: [0.3; CHANNELS],
+                weight: 1.0,
+            },
+            surface: Surface {
+                x: Vec3::new(0.1, 0.0, 0.0),
+                n: Vec3::Z,
+            },
+            t: irradiance_from_radiance(&basis(Vec3::Z)),
+        }];
+        // The light from below the floor: cos = 0 for every row, no directional strength.
+        let eq = DirectEquations::of_rows(&rows, Vec3::NEG_Z, &march);
+        assert!(eq.fit(0).is_none());
+        assert_eq!(eq.dominant(Vec3::NEG_Z).intensity, 0.0);
+    }
+}
