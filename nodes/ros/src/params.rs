@@ -1,9 +1,14 @@
 //! ROS parameters from a stage's config struct. Every key of the stage's YAML section (with the
 //! paper's values as defaults) becomes a ROS parameter named by its dotted path
 //! (`merge.lambda_d`), so `--ros-args -p merge.lambda_d:=0.03` and a params file override it, and
-//! the parameter services show the values in force. One generic mapping instead of a hand-written
-//! list per node means a new config field is a ROS parameter without further code.
-use r2r::{Parameter, ParameterValue};
+//! the parameter services ([`services`]) show the values in force, each described by its row of
+//! docs/parameters.md ([`docs`]). One generic mapping instead of a hand-written list per node
+//! means a new config field is a ROS parameter without further code.
+pub mod docs;
+pub mod services;
+
+use docs::ParamDoc;
+use r2r::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
 use serde_yaml::{Mapping, Value};
 
@@ -14,6 +19,9 @@ pub enum ParamError {
     Invalid { key: String, message: String },
     #[error("parameter `{key}` has no place in this node's config: known parameters are {known}")]
     Unknown { key: String, known: String },
+    /// A value outside the range docs/parameters.md gives ([`services::out_of_range`]).
+    #[error("{0}")]
+    OutOfRange(String),
 }
 
 /// The YAML of a config with its f32 fields shown as written: serde_yaml widens an f32 to f64,
@@ -180,24 +188,45 @@ pub fn apply<C: Serialize + DeserializeOwned>(
     })
 }
 
-/// Declares every config key as a parameter of `node`, taking command-line overrides
-/// (`--ros-args -p key:=value`, already loaded by rcl) into the returned config. Parameters the
-/// node was given that the config does not know are reported, not ignored.
+/// The parameter every ROS 2 node has beside its own; not a key of any stage config.
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
+/// The stage config `base` with the node's command-line overrides (`--ros-args -p key:=value`,
+/// already loaded by rcl) applied, and the `use_sim_time` it was given. Parameters the config
+/// does not know are reported, not ignored; a value outside the range `docs` gives is refused
+/// as a set request would be.
 pub fn declare<C: Serialize + DeserializeOwned>(
     node: &r2r::Node,
     base: &C,
-) -> Result<C, ParamError> {
-    let mut params = node.params.lock().unwrap_or_else(|e| e.into_inner());
-    let overrides: Vec<(String, ParameterValue)> = params
+    docs: &[ParamDoc],
+) -> Result<(C, bool), ParamError> {
+    let given = node.params.lock().unwrap_or_else(|e| e.into_inner());
+    let use_sim_time = matches!(
+        given.get(USE_SIM_TIME).map(|p| &p.value),
+        Some(ParameterValue::Bool(true))
+    );
+    let overrides: Vec<(String, ParameterValue)> = given
         .iter()
-        .filter(|(k, _)| k.as_str() != "use_sim_time")
+        .filter(|(k, _)| k.as_str() != USE_SIM_TIME)
         .map(|(k, p)| (k.clone(), p.value.clone()))
         .collect();
     let config = apply(base, &overrides)?;
-    for (key, value) in flatten(&config) {
-        params.insert(key, Parameter::new(value));
+    check_ranges(&config, docs)?;
+    Ok((config, use_sim_time))
+}
+
+/// The first value of `config` outside its range in `docs`.
+pub fn check_ranges<C: Serialize>(config: &C, docs: &[ParamDoc]) -> Result<(), ParamError> {
+    for (key, value) in flatten(config) {
+        if let Some(reason) = docs
+            .iter()
+            .find(|d| d.key == key)
+            .and_then(|d| services::out_of_range(d, &value))
+        {
+            return Err(ParamError::OutOfRange(reason));
+        }
     }
-    Ok(config)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -4,13 +4,13 @@
 //! publish the node's [`crate::diagnostics`] on `/diagnostics`, and stop cleanly on
 //! SIGINT/SIGTERM. A stage node is then only its topics and its loop.
 use crate::diagnostics::{self, Monitor};
+use crate::params::services::{ParamServices, Parameters};
 use crate::params::{self, ParamError};
 use arlight_core::config::{ConfigError, ConfigFile};
-use futures::{Future, Stream};
 use r2r::diagnostic_msgs::msg::DiagnosticArray;
+use r2r::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
-use std::pin::Pin;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -36,14 +36,13 @@ pub struct StageNode<C> {
     pub node: r2r::Node,
     pub config: C,
     shutdown: Arc<AtomicBool>,
-    /// The parameter services (list/get/set/describe), so `ros2 param` and rclpy clients see the
-    /// node's parameters; polled after every spin.
-    param_services: Pin<Box<dyn Future<Output = ()> + Send>>,
-    param_events: Pin<Box<dyn Stream<Item = (String, r2r::ParameterValue)> + Send>>,
+    /// The parameter services (list, get, describe, set …), so `ros2 param` and rclpy clients
+    /// see and set the node's parameters; answered after every spin.
+    services: ParamServices,
     /// The stage's `validate`, for values set at run time.
     validate: Validator<C>,
-    /// Whether the node rebuilds its stage on a change ([`StageNode::accept_live_changes`]).
-    live: bool,
+    /// The `use_sim_time` given at start, served read-only.
+    use_sim_time: bool,
     /// A run-time change has been applied to `config` and not yet taken by the node.
     changed: bool,
     /// What the node counts for its statuses, published by [`StageNode::spin`].
@@ -70,12 +69,15 @@ where
     };
     let ctx = r2r::Context::create()?;
     let mut node = r2r::Node::create(ctx, name, "")?;
-    let config = params::declare(&node, &base).map_err(|e| NodeError::Param(e, name.into()))?;
-    validate(&config).map_err(|e| NodeError::Invalid {
+    let invalid = |reason: String| NodeError::Invalid {
         node: name.into(),
-        reason: e.to_string(),
-    })?;
-    let (services, events) = node.make_parameter_handler()?;
+        reason,
+    };
+    let docs = params::docs::section(section).map_err(invalid)?;
+    let (config, use_sim_time) =
+        params::declare(&node, &base, &docs).map_err(|e| NodeError::Param(e, name.into()))?;
+    validate(&config).map_err(|e| invalid(e.to_string()))?;
+    let services = ParamServices::new(&mut node, docs)?;
     // Absolute, as diagnostic_updater publishes it: one topic for the whole graph, whatever the
     // namespace; the status names carry the node name (after `__node` remapping).
     let diag_pub =
@@ -85,10 +87,9 @@ where
         node,
         config,
         shutdown: shutdown_flag(),
-        param_services: Box::pin(services),
-        param_events: Box::pin(events),
+        services,
         validate: Box::new(move |c| validate(c).map_err(|e| e.to_string())),
-        live: false,
+        use_sim_time,
         changed: false,
         diag,
         diag_pub,
@@ -117,10 +118,10 @@ impl<C> StageNode<C> {
     }
 
     /// The node rebuilds its stage when parameters change at run time (`ros2 param set`): it
-    /// calls [`StageNode::take_change`] in its loop. Without this, a change is logged as taking
-    /// effect on restart.
+    /// calls [`StageNode::take_change`] in its loop. Without this, every parameter is read-only
+    /// (described so, and a set request is refused saying it takes a restart).
     pub fn accept_live_changes(&mut self) {
-        self.live = true;
+        self.services.set_writable();
     }
 
     /// The new configuration after a valid run-time change, once.
@@ -136,20 +137,12 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
     pub fn spin(&mut self, timeout: Duration) {
         self.node.spin_once(timeout);
         self.publish_diagnostics();
-        let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
-        let _ = self.param_services.as_mut().poll(&mut cx);
-        while let std::task::Poll::Ready(Some((name, value))) =
-            self.param_events.as_mut().poll_next(&mut cx)
-        {
-            if self.live {
-                self.apply_change(name, value);
-            } else {
-                // The stage was built from the start-up values; say so instead of pretending.
-                tracing::warn!(
-                    "parameter {name} set to {value:?}: it takes effect when the node restarts"
-                );
-            }
-        }
+        let mut live = LiveParameters {
+            config: &mut self.config,
+            validate: &self.validate,
+            use_sim_time: self.use_sim_time,
+        };
+        self.changed |= self.services.serve(&mut live);
     }
 
     fn publish_diagnostics(&mut self) {
@@ -173,45 +166,38 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
         }
     }
 
-    /// Applies one set parameter to the configuration when the stage accepts the result; else
-    /// puts the parameter back to the value in force, so `ros2 param get` never shows a value
-    /// the node is not using, and says why.
-    fn apply_change(&mut self, name: String, value: r2r::ParameterValue) {
-        let change = [(name.clone(), value.clone())];
-        let result = params::apply(&self.config, &change)
-            .map_err(|e| e.to_string())
-            .and_then(|c| (self.validate)(&c).map(|()| c));
-        match result {
-            Ok(config) => {
-                tracing::info!("parameter {name} = {value:?} applied");
-                self.config = config;
-                self.changed = true;
-            }
-            Err(reason) => {
-                tracing::error!(
-                    "parameter {name} = {value:?} refused, keeping the value in force: {reason}"
-                );
-                let old = params::flatten(&self.config)
-                    .into_iter()
-                    .find(|(k, _)| *k == name);
-                let mut p = self.node.params.lock().unwrap_or_else(|e| e.into_inner());
-                match old {
-                    Some((_, v)) => {
-                        p.insert(name, r2r::Parameter::new(v));
-                    }
-                    None => {
-                        p.shift_remove(&name);
-                    }
-                }
-            }
-        }
-    }
-
     /// The node's fully qualified name, for logs.
     pub fn name(&self) -> String {
         self.node
             .fully_qualified_name()
             .unwrap_or_else(|_| "?".into())
+    }
+}
+
+/// A node's parameters as the services see them: the stage config in force (and
+/// `use_sim_time`), changed only to a config the stage's `validate` accepts.
+struct LiveParameters<'a, C> {
+    config: &'a mut C,
+    validate: &'a Validator<C>,
+    use_sim_time: bool,
+}
+
+impl<C: Serialize + DeserializeOwned> Parameters for LiveParameters<'_, C> {
+    fn values(&self) -> Vec<(String, ParameterValue)> {
+        let mut values = params::flatten(&*self.config);
+        values.push((
+            params::USE_SIM_TIME.to_owned(),
+            ParameterValue::Bool(self.use_sim_time),
+        ));
+        values
+    }
+
+    fn set(&mut self, changes: &[(String, ParameterValue)]) -> Result<bool, String> {
+        let config = params::apply(&*self.config, changes).map_err(|e| e.to_string())?;
+        (self.validate)(&config)?;
+        let changed = params::flatten(&config) != params::flatten(&*self.config);
+        *self.config = config;
+        Ok(changed)
     }
 }
 
