@@ -4,6 +4,7 @@
 mod common;
 
 use common::start_node;
+use serde_json::json;
 use std::process::Command;
 
 #[test]
@@ -87,6 +88,117 @@ fn run_time_changes_are_applied_or_refused_and_restored() {
         "impossible value refused, paper value restored: {v}"
     );
     assert_eq!(v["denoise.k"], 8, "wrong type refused: {v}");
+}
+
+/// `ros2 param describe` and `ros2 param set` on a running depth filter: each descriptor carries
+/// the parameter's row of docs/parameters.md (its meaning, its range as ROS's inclusive range),
+/// and a value outside the range, or one the stage's `validate` refuses, comes back
+/// `successful: false` with a reason naming the parameter, the node running on with the value
+/// in force; an in-range value is applied; an atomic request with one bad value applies none.
+#[test]
+fn descriptors_carry_the_docs_rows_and_bad_values_are_refused_with_the_reason() {
+    let ns = format!("param_describe_{}", std::process::id());
+    let mut filter = start_node(&ns, &["node", "depth_filter", "--ros-args"]);
+    let node = format!("/{ns}/depth_filter");
+    let got = rclpy(
+        "param_services.py",
+        &node,
+        &[
+            "60",
+            "merge.k,merge.lambda_d,min_weight,backend,use_sim_time",
+            "merge.k=500",
+            "denoise.subsample=20",
+            "merge.lambda_d=0.04",
+            "atomic:merge.k=10;merge.lambda_i=-1.0",
+        ],
+    );
+    let docs = arlight_ros::params::docs::section("depth_filter").unwrap();
+    let row = |key: &str| {
+        docs.iter()
+            .find(|r| r.key == key)
+            .unwrap()
+            .description
+            .clone()
+    };
+    let d = &got["descriptors"];
+    assert_eq!(d["merge.k"]["description"], row("merge.k"), "{d}");
+    assert!(row("merge.k").contains("window"), "{d}");
+    assert_eq!(d["merge.k"]["type"], 2, "integer: {d}");
+    assert_eq!(d["merge.k"]["integer_range"], json!([[1, 128, 1]]), "{d}");
+    assert_eq!(d["merge.k"]["read_only"], false, "{d}");
+    // (0, ∞): ROS ranges are inclusive, so the excluded 0 becomes the next double above it.
+    let lambda = &d["merge.lambda_d"];
+    assert_eq!(lambda["description"], row("merge.lambda_d"), "{d}");
+    let from = lambda["floating_point_range"][0][0].as_f64().unwrap();
+    assert!(from > 0.0 && from < 1e-300, "{d}");
+    assert_eq!(lambda["floating_point_range"][0][1], "inf", "{d}");
+    assert_eq!(lambda["additional_constraints"], "in (0, ∞)", "{d}");
+    assert_eq!(
+        d["min_weight"]["floating_point_range"],
+        json!([[0.0, "inf", 0.0]]),
+        "{d}"
+    );
+    assert_eq!(d["min_weight"]["additional_constraints"], "", "{d}");
+    assert_eq!(d["backend"]["type"], 4, "string: {d}");
+    assert_eq!(d["backend"]["integer_range"], json!([]), "{d}");
+    assert_eq!(d["use_sim_time"]["read_only"], true, "{d}");
+
+    let sets = &got["sets"];
+    let result = |i: usize| sets[i]["results"][0].clone();
+    assert_eq!(result(0)["successful"], false, "out of range: {sets}");
+    let reason = result(0)["reason"].as_str().unwrap().to_owned();
+    assert!(
+        reason.contains("merge.k") && reason.contains("[1, 128]"),
+        "{reason}"
+    );
+    assert_eq!(result(1)["successful"], false, "validate refuses: {sets}");
+    let reason = result(1)["reason"].as_str().unwrap().to_owned();
+    assert!(
+        reason.contains("denoise.subsample") && reason.contains("width"),
+        "{reason}"
+    );
+    assert_eq!(result(2)["successful"], true, "in range: {sets}");
+    assert_eq!(result(3)["successful"], false, "atomic: {sets}");
+    let reason = result(3)["reason"].as_str().unwrap().to_owned();
+    assert!(reason.contains("merge.lambda_i"), "{reason}");
+
+    let v = &got["values"];
+    assert_eq!(v["merge.k"], 20, "neither refused k applied: {v}");
+    assert_eq!(
+        v["merge.lambda_d"], 0.04,
+        "the in-range value is in force: {v}"
+    );
+    assert!(filter.running(), "the node serves on after refusing");
+}
+
+/// The sensor builds its source from its parameters at start: they are read-only, and a set
+/// request is refused saying a restart is needed.
+#[test]
+fn sensor_parameters_are_read_only() {
+    let ns = format!("param_sensor_{}", std::process::id());
+    let folder = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/mitsuba/desk_front_left"
+    );
+    // Holding the first frame for subscribers that never come: the node only serves.
+    let args = common::sensor_args(folder, 3.0, 100, &[]);
+    let _sensor = start_node(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let got = rclpy(
+        "param_services.py",
+        &format!("/{ns}/sensor"),
+        &["60", "speed,rate", "speed=2.0"],
+    );
+    let d = &got["descriptors"];
+    assert_eq!(d["speed"]["read_only"], true, "{d}");
+    assert_eq!(d["rate"]["read_only"], true, "{d}");
+    let r = &got["sets"][0]["results"][0];
+    assert_eq!(r["successful"], false, "{r}");
+    let reason = r["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("speed") && reason.contains("read-only"),
+        "{reason}"
+    );
+    assert_eq!(got["values"]["speed"], 1.0, "{got}");
 }
 
 /// Runs `tests/python/SCRIPT NODE ARGS…` with the prefix's Python (rclpy) and parses the JSON it

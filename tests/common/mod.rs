@@ -81,6 +81,11 @@ impl NodeProc {
     pub fn pid(&self) -> u32 {
         self.0.id()
     }
+
+    /// True while the process has not exited.
+    pub fn running(&mut self) -> bool {
+        matches!(self.0.try_wait(), Ok(None))
+    }
 }
 
 /// The sockets of process `pid` bound to an address other than loopback, as `proto addr:port`:
