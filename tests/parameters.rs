@@ -171,6 +171,29 @@ fn descriptors_carry_the_docs_rows_and_bad_values_are_refused_with_the_reason() 
     assert!(filter.running(), "the node serves on after refusing");
 }
 
+/// A value the stage config accepts but the stage cannot be built with (an OBJ mesh that does
+/// not exist) is refused with the stage's error, and the objects in force stay served.
+#[test]
+fn a_change_the_stage_cannot_be_built_with_is_refused() {
+    let ns = format!("param_build_{}", std::process::id());
+    let mut compositor = start_node(&ns, &["node", "compositor", "--ros-args"]);
+    let missing = "/nonexistent/arlight_test_mesh.obj";
+    let objects = format!(r#"objects=["{{name: m, shape: {{type: mesh, path: {missing}}}}}"]"#);
+    let got = rclpy(
+        "param_services.py",
+        &format!("/{ns}/compositor"),
+        &["60", "objects", &objects],
+    );
+    let r = &got["sets"][0]["results"][0];
+    assert_eq!(r["successful"], false, "{r}");
+    let reason = r["reason"].as_str().unwrap();
+    assert!(reason.contains(missing), "{reason}");
+    let served = got["values"]["objects"].as_array().unwrap();
+    assert_eq!(served.len(), 1, "{served:?}");
+    assert!(served[0].as_str().unwrap().contains("sphere"), "{served:?}");
+    assert!(compositor.running(), "the node serves on after refusing");
+}
+
 /// The sensor builds its source from its parameters at start: they are read-only, and a set
 /// request is refused saying a restart is needed.
 #[test]

@@ -22,13 +22,16 @@ def to_msg(name, v):
         p.type, p.integer_value = ParameterType.PARAMETER_INTEGER, v
     elif isinstance(v, float):
         p.type, p.double_value = ParameterType.PARAMETER_DOUBLE, v
+    elif isinstance(v, list):
+        p.type, p.string_array_value = ParameterType.PARAMETER_STRING_ARRAY, [str(x) for x in v]
     else:
         p.type, p.string_value = ParameterType.PARAMETER_STRING, str(v)
     return Parameter(name=name, value=p)
 
 
 def value(v):
-    return {1: v.bool_value, 2: v.integer_value, 3: v.double_value, 4: v.string_value}.get(v.type)
+    return {1: v.bool_value, 2: v.integer_value, 3: v.double_value, 4: v.string_value,
+            9: list(v.string_array_value)}.get(v.type)
 
 
 def number(x):

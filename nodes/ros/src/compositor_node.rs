@@ -36,20 +36,15 @@ pub struct CompositorStats {
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
-    let mut sn = runner::start::<CompositorConfig, _>(
+    // Parameters set at run time (another object, its pose, the tone mapper) apply from the next
+    // frame on; a mesh that does not load refuses the change.
+    let (mut sn, mut compositor) = runner::start::<CompositorConfig, _>(
         "compositor",
         "compositor",
         config_file,
         CompositorConfig::validate,
-    )?;
-    // Parameters set at run time (another object, its pose, the tone mapper) apply from the next
-    // frame on.
-    sn.accept_live_changes();
-    let invalid = |e: &dyn std::fmt::Display| NodeError::Invalid {
-        node: "compositor".into(),
-        reason: e.to_string(),
-    };
-    let mut compositor = Compositor::new(sn.config.clone()).map_err(|e| invalid(&e))?;
+    )?
+    .accept_live_changes(|c| Compositor::new(c.clone()))?;
     let n = &mut sn.node;
     let image_pub =
         n.create_publisher::<sensor_msgs::msg::Image>("compositor/image", qos::stage_output())?;
@@ -72,14 +67,9 @@ pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
-        if let Some(config) = sn.take_change() {
-            match Compositor::new(config.clone()) {
-                Ok(c) => {
-                    compositor = c;
-                    tracing::info!("compositor rebuilt with the new parameters");
-                }
-                Err(e) => tracing::error!("new parameters not applied: {e}"),
-            }
+        if let Some(c) = sn.take_rebuilt() {
+            compositor = c;
+            tracing::info!("compositor rebuilt with the new parameters");
         }
         let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);

@@ -39,18 +39,15 @@ pub struct FilterStats {
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
-    let mut sn = runner::start::<DepthFilterConfig, _>(
+    // Parameters set at run time are applied from now on, also while waiting for inputs: the
+    // passes keep no state between frames, so a change rebuilds them.
+    let (mut sn, mut filter) = runner::start::<DepthFilterConfig, _>(
         "depth_filter",
         "depth_filter",
         config_file,
         DepthFilterConfig::validate,
-    )?;
-    // Parameters set at run time are applied from now on, also while waiting for inputs.
-    sn.accept_live_changes();
-    let mut filter = DepthFilter::new(sn.config).map_err(|e| NodeError::Invalid {
-        node: "depth_filter".into(),
-        reason: e.to_string(),
-    })?;
+    )?
+    .accept_live_changes(|c| DepthFilter::new(*c))?;
     // Publisher first, so subscribers of Gr can match while we wait for the camera; then the
     // camera topics with the QoS the driver offers (reliable drivers lose nothing to us).
     let out = sn
@@ -75,12 +72,8 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
-        // `ros2 param set`: the passes keep no state between frames, so rebuild them.
-        if let Some(config) = sn.take_change() {
-            match DepthFilter::new(*config) {
-                Ok(f) => filter = f,
-                Err(e) => tracing::error!("new parameters not applied: {e}"),
-            }
+        if let Some(f) = sn.take_rebuilt() {
+            filter = f;
         }
         // Gv is awaited only while some fusion node publishes it.
         let fusion_up = sn.has_publisher("fusion/gbuffer");

@@ -93,18 +93,6 @@ impl FusionState {
         })
     }
 
-    /// `ros2 param set`: the volume and tracking are built from the parameters, so a change
-    /// starts them over (as `fusion/reset` does); parameters the stage rejects are not applied.
-    fn rebuild(&mut self, config: FusionConfig) {
-        match Self::new(config) {
-            Ok(state) => {
-                *self = state;
-                tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
-            }
-            Err(e) => tracing::error!("new parameters not applied: {e}"),
-        }
-    }
-
     /// `fusion/reset`: clears V, tracking and the light estimates; the next frame bootstraps
     /// again, from its ground-truth pose when the source has one.
     fn reset(&mut self, light_lag_frames: u32) {
@@ -129,14 +117,12 @@ fn tracking_level(s: TrackingStatus) -> (Level, &'static str) {
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
-    let mut sn =
-        runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?;
-    // Parameters set at run time are applied from now on, also while waiting for inputs.
-    sn.accept_live_changes();
-    let mut state = FusionState::new(sn.config).map_err(|e| NodeError::Invalid {
-        node: "fusion".into(),
-        reason: e.to_string(),
-    })?;
+    // Parameters set at run time are applied from now on, also while waiting for inputs: the
+    // volume and tracking are built from them, so a change starts them over (as `fusion/reset`
+    // does).
+    let (mut sn, mut state) =
+        runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?
+            .accept_live_changes(|c| FusionState::new(*c))?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
     let outputs = FusionOutputs::new(&mut sn.node)?;
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
@@ -171,8 +157,9 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
 
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
-        if let Some(config) = sn.take_change() {
-            state.rebuild(*config);
+        if let Some(rebuilt) = sn.take_rebuilt() {
+            state = rebuilt;
+            tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
         }
         if let Some(Some(_)) = reset.next().now_or_never() {
             while let Some(Some(_)) = reset.next().now_or_never() {}
@@ -220,7 +207,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
 /// Fuses `frame` into V and publishes what came of it; a frame the stage cannot fuse is logged
 /// and skipped (its outputs are not published, the node runs on).
 fn fuse_frame(
-    sn: &mut StageNode<FusionConfig>,
+    sn: &mut StageNode<FusionConfig, FusionState>,
     state: &mut FusionState,
     light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
     outputs: &FusionOutputs,
@@ -254,7 +241,7 @@ fn fuse_frame(
 /// the frame waits (at most `aux.light_wait_s`) for that estimate, so the view is the same
 /// however late the illumination stage runs.
 fn light_view_direction(
-    sn: &mut StageNode<FusionConfig>,
+    sn: &mut StageNode<FusionConfig, FusionState>,
     state: &mut FusionState,
     light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
     stamp: StampNs,

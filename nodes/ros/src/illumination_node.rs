@@ -23,18 +23,14 @@ pub const LOW_CONFIDENCE: f32 = 0.25;
 
 /// Runs the node until SIGINT.
 pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
-    let mut sn = runner::start::<IlluminationConfig, _>(
+    // Parameters set at run time are applied from now on, also while waiting for inputs.
+    let (mut sn, mut estimator) = runner::start::<IlluminationConfig, _>(
         "illumination",
         "illumination",
         config_file,
         IlluminationConfig::validate,
-    )?;
-    // Parameters set at run time are applied from now on, also while waiting for inputs.
-    sn.accept_live_changes();
-    let mut estimator = LightEstimator::new(sn.config).map_err(|e| NodeError::Invalid {
-        node: "illumination".into(),
-        reason: e.to_string(),
-    })?;
+    )?
+    .accept_live_changes(|c| LightEstimator::new(*c))?;
     let n = &mut sn.node;
     let mut gr_sub =
         n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
@@ -52,14 +48,9 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
     while !sn.shutting_down() {
         sn.spin(Duration::from_millis(50));
         // `ros2 param set`: a new estimator; its temporal filter starts again.
-        if let Some(config) = sn.take_change() {
-            match LightEstimator::new(*config) {
-                Ok(e) => {
-                    estimator = e;
-                    tracing::info!("light estimator rebuilt; temporal filter restarted");
-                }
-                Err(e) => tracing::error!("new parameters not applied: {e}"),
-            }
+        if let Some(e) = sn.take_rebuilt() {
+            estimator = e;
+            tracing::info!("light estimator rebuilt; temporal filter restarted");
         }
         let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);

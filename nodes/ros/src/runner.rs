@@ -31,8 +31,12 @@ pub enum NodeError {
 /// A stage's `validate`, its error as text.
 type Validator<C> = Box<dyn Fn(&C) -> Result<(), String>>;
 
-/// A started node with its effective configuration.
-pub struct StageNode<C> {
+/// Makes a node's stage from its configuration ([`StageNode::accept_live_changes`]).
+type Builder<C, S> = Box<dyn Fn(&C) -> Result<S, String>>;
+
+/// A started node with its effective configuration; `S` is the stage it rebuilds when a
+/// parameter changes at run time (none for a node whose parameters are read-only).
+pub struct StageNode<C, S = ()> {
     pub node: r2r::Node,
     pub config: C,
     shutdown: Arc<AtomicBool>,
@@ -43,8 +47,11 @@ pub struct StageNode<C> {
     validate: Validator<C>,
     /// The `use_sim_time` given at start, served read-only.
     use_sim_time: bool,
-    /// A run-time change has been applied to `config` and not yet taken by the node.
-    changed: bool,
+    /// Builds the stage from a configuration set at run time; `None` while the parameters are
+    /// read-only.
+    build: Option<Builder<C, S>>,
+    /// The stage built for the last run-time change, not yet taken by the node.
+    rebuilt: Option<S>,
     /// What the node counts for its statuses, published by [`StageNode::spin`].
     pub diag: Monitor,
     diag_pub: r2r::Publisher<DiagnosticArray>,
@@ -90,7 +97,8 @@ where
         services,
         validate: Box::new(move |c| validate(c).map_err(|e| e.to_string())),
         use_sim_time,
-        changed: false,
+        build: None,
+        rebuilt: None,
         diag,
         diag_pub,
         diag_sent: Instant::now(),
@@ -111,26 +119,54 @@ pub(crate) fn shutdown_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-impl<C> StageNode<C> {
+impl<C, S> StageNode<C, S> {
     /// True once the process was asked to stop.
     pub fn shutting_down(&self) -> bool {
         self.shutdown.load(Ordering::SeqCst)
     }
 
-    /// The node rebuilds its stage when parameters change at run time (`ros2 param set`): it
-    /// calls [`StageNode::take_change`] in its loop. Without this, every parameter is read-only
-    /// (described so, and a set request is refused saying it takes a restart).
-    pub fn accept_live_changes(&mut self) {
-        self.services.set_writable();
-    }
-
-    /// The new configuration after a valid run-time change, once.
-    pub fn take_change(&mut self) -> Option<&C> {
-        std::mem::take(&mut self.changed).then_some(&self.config)
+    /// The stage rebuilt for a change made at run time, once.
+    pub fn take_rebuilt(&mut self) -> Option<S> {
+        self.rebuilt.take()
     }
 }
 
-impl<C: Serialize + DeserializeOwned> StageNode<C> {
+impl<C> StageNode<C> {
+    /// The node rebuilds its stage when parameters change at run time (`ros2 param set`) and
+    /// takes each new one with [`StageNode::take_rebuilt`]; without this every parameter is
+    /// read-only (described so, and a set request is refused saying it takes a restart). `build`
+    /// makes the stage now and for each accepted change, before the set request is answered: a
+    /// configuration it cannot build from (a mesh that does not load, no GPU for `wgpu`) is
+    /// refused with its error as the reason, so the values served are always the stage's.
+    pub fn accept_live_changes<S, E: std::fmt::Display>(
+        self,
+        build: impl Fn(&C) -> Result<S, E> + 'static,
+    ) -> Result<(StageNode<C, S>, S), NodeError> {
+        let build: Builder<C, S> = Box::new(move |c| build(c).map_err(|e| e.to_string()));
+        let stage = build(&self.config).map_err(|reason| NodeError::Invalid {
+            node: self.node.name().unwrap_or_default(),
+            reason,
+        })?;
+        let mut services = self.services;
+        services.set_writable();
+        let node = StageNode {
+            node: self.node,
+            config: self.config,
+            shutdown: self.shutdown,
+            services,
+            validate: self.validate,
+            use_sim_time: self.use_sim_time,
+            build: Some(build),
+            rebuilt: None,
+            diag: self.diag,
+            diag_pub: self.diag_pub,
+            diag_sent: self.diag_sent,
+        };
+        Ok((node, stage))
+    }
+}
+
+impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// Processes ROS events for up to `timeout` (returns early when one arrives), including
     /// parameter service requests and the changes they make, and publishes the diagnostics when
     /// a [`diagnostics::PERIOD`] has passed.
@@ -140,9 +176,11 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
         let mut live = LiveParameters {
             config: &mut self.config,
             validate: &self.validate,
+            build: self.build.as_ref(),
+            rebuilt: &mut self.rebuilt,
             use_sim_time: self.use_sim_time,
         };
-        self.changed |= self.services.serve(&mut live);
+        self.services.serve(&mut live);
     }
 
     fn publish_diagnostics(&mut self) {
@@ -175,14 +213,17 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
 }
 
 /// A node's parameters as the services see them: the stage config in force (and
-/// `use_sim_time`), changed only to a config the stage's `validate` accepts.
-struct LiveParameters<'a, C> {
+/// `use_sim_time`), changed only to a config the stage's `validate` accepts and its stage can
+/// be built from.
+struct LiveParameters<'a, C, S> {
     config: &'a mut C,
     validate: &'a Validator<C>,
+    build: Option<&'a Builder<C, S>>,
+    rebuilt: &'a mut Option<S>,
     use_sim_time: bool,
 }
 
-impl<C: Serialize + DeserializeOwned> Parameters for LiveParameters<'_, C> {
+impl<C: Serialize + DeserializeOwned, S> Parameters for LiveParameters<'_, C, S> {
     fn values(&self) -> Vec<(String, ParameterValue)> {
         let mut values = params::flatten(&*self.config);
         values.push((
@@ -195,13 +236,20 @@ impl<C: Serialize + DeserializeOwned> Parameters for LiveParameters<'_, C> {
     fn set(&mut self, changes: &[(String, ParameterValue)]) -> Result<bool, String> {
         let config = params::apply(&*self.config, changes).map_err(|e| e.to_string())?;
         (self.validate)(&config)?;
-        let changed = params::flatten(&config) != params::flatten(&*self.config);
+        if params::flatten(&config) == params::flatten(&*self.config) {
+            return Ok(false);
+        }
+        if let Some(build) = self.build {
+            let stage = build(&config)
+                .map_err(|e| format!("the stage cannot be built with these values: {e}"))?;
+            *self.rebuilt = Some(stage);
+        }
         *self.config = config;
-        Ok(changed)
+        Ok(true)
     }
 }
 
-impl<C: Serialize + DeserializeOwned> StageNode<C> {
+impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// The absolute name of a relative topic in this node's namespace (remap rules given to
     /// rcl are not applied here: graph queries with remapped names need the remapped name).
     pub fn resolve(&self, topic: &str) -> String {
