@@ -1,6 +1,6 @@
 """rclpy side of the live-parameter test: sets parameters one request at a time through the
 standard rcl_interfaces/srv/SetParameters service (what `ros2 param set` does), then reads them
-back with GetParameters after the node has had time to apply or refuse them; prints JSON.
+back with GetParameters (the node has applied or refused each before answering); prints JSON.
 Usage: set_parameters.py NODE_FQN TIMEOUT_S NAME=JSON_VALUE..."""
 import json
 import sys
@@ -52,10 +52,6 @@ def main() -> int:
         if call(node, set_client, SetParameters.Request(parameters=[to_msg(name, json.loads(text))]), deadline) is None:
             print(json.dumps({"error": f"no answer to setting {name}"}))
             return 1
-        # The node applies (or refuses and restores) the change in its next spin.
-        settle = time.monotonic() + 1.0
-        while time.monotonic() < settle:
-            rclpy.spin_once(node, timeout_sec=0.05)
     names = sorted({name for name, _ in sets})
     got = call(node, get_client, GetParameters.Request(names=names), deadline)
     if got is None:
