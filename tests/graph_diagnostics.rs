@@ -178,6 +178,17 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
         }
         assert!(num(l, "samples") > 0.0, "{l}");
         assert!(num(l, "residual") >= 0.0, "{l}");
+        // Tracked throughout: the state follows the confidence (printed rounded, so a printed
+        // 0 may still be valid).
+        let validity = l["values"]["validity"].as_str().unwrap();
+        match validity {
+            "valid" => {}
+            "not yet" => assert_eq!(c, 0.0, "{l}"),
+            _ => panic!("the desk is tracked: {l}"),
+        }
+        if c > 0.0 {
+            assert_eq!(validity, "valid", "{l}");
+        }
     }
 
     // A light estimate with confidence 2: fusion and the compositor drop it, and say so.

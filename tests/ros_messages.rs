@@ -4,7 +4,7 @@
 mod common;
 
 use arlight_core::gbuffer::{GBuffer, PixelSource, Projection};
-use arlight_core::{Image, Intrinsics, LightEstimate, Se3};
+use arlight_core::{Image, Intrinsics, LightEstimate, LightValidity, Se3};
 use arlight_ros::{convert, qos, r2r};
 use common::{next_message, node, spin_until, unique_topic};
 use glam::{DQuat, DVec3, Vec2, Vec3};
@@ -137,6 +137,7 @@ fn light_estimate_crosses() {
         ambient_sh_world: std::array::from_fn(|i| 0.3 - i as f32 * 0.02),
         residual: 0.013,
         confidence: 0.87,
+        validity: LightValidity::Valid,
         sample_count: 4321,
     };
     let got = exchange(&convert::light_msg(

@@ -2,7 +2,7 @@
 //! Mitsuba 3 reference sequence in `../shared/data/mitsuba/` uses, which our own synthetic
 //! renderer writes too, so one reader serves both and evaluation compares like with like.
 //! SH coefficients follow [`crate::sh`] (checked against this file by a test there).
-use crate::light::LightEstimate;
+use crate::light::{LightEstimate, LightValidity};
 use crate::sh::{self, ShCoeffs, COEFFS};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -133,6 +133,7 @@ impl LightsFile {
             ambient_sh_world: ambient,
             residual: 0.0,
             confidence: 1.0,
+            validity: LightValidity::Valid,
             sample_count: 0,
         })
     }

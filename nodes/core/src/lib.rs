@@ -36,6 +36,6 @@ pub mod yaml_limits;
 pub use camera::Intrinsics;
 pub use gbuffer::{GBuffer, PixelSource, Projection};
 pub use image::{ColorImage, DepthImage, Image};
-pub use light::LightEstimate;
+pub use light::{LightEstimate, LightValidity};
 pub use pose::Se3;
 pub use stage::Stage;

@@ -30,8 +30,52 @@ pub struct LightEstimate {
     pub residual: f32,
     /// 0 = do not use, 1 = fully trusted.
     pub confidence: f32,
+    /// Whether the estimate may be used at all, beside how much ([`LightValidity`]).
+    pub validity: LightValidity,
     /// Rows of T used by the fit.
     pub sample_count: u32,
+}
+
+/// The state of a light estimate that a consumer gates on before it reads `confidence`: a robot
+/// that sets its exposure or rejects shadow edges from the estimate needs to tell "no estimate
+/// yet" and "the camera pose behind this estimate is lost" from a poor but real fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LightValidity {
+    /// No usable estimate for this frame: the fit has no solution, no dominant light, or fewer
+    /// usable samples than `min_samples` (the first frames, a view of too little lit surface).
+    /// Confidence is 0 and the light is the default or the filter's last state.
+    #[default]
+    NotYet,
+    /// The fit holds for this frame (confidence above 0) and the camera was tracked.
+    Valid,
+    /// Fusion lost the camera on this frame: Gr carries the last pose kept, so the world-frame
+    /// readouts may be turned by the motion fusion missed, and the temporal filter took the
+    /// frame into its world-frame history under that pose.
+    LostTracking,
+}
+
+impl LightValidity {
+    /// The state of an estimate of `confidence` made from a frame whose camera tracking was lost
+    /// (`tracking_lost`) or not. Lost tracking comes first: a confident fit under a wrong pose is
+    /// still in the wrong frame. Then confidence 0 means no usable estimate yet.
+    pub fn judge(confidence: f32, tracking_lost: bool) -> Self {
+        if tracking_lost {
+            Self::LostTracking
+        } else if confidence > 0.0 {
+            Self::Valid
+        } else {
+            Self::NotYet
+        }
+    }
+
+    /// The name a log or a diagnostic shows.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NotYet => "not yet",
+            Self::Valid => "valid",
+            Self::LostTracking => "lost tracking",
+        }
+    }
 }
 
 impl Default for LightEstimate {
@@ -47,6 +91,7 @@ impl Default for LightEstimate {
             ambient_sh_world: [0.0; COEFFS],
             residual: 0.0,
             confidence: 0.0,
+            validity: LightValidity::NotYet,
             sample_count: 0,
         }
     }
@@ -92,6 +137,20 @@ mod tests {
     use super::*;
     use crate::sh::{evaluate, fibonacci_sphere, project};
     use glam::DVec3;
+
+    #[test]
+    fn lost_tracking_outranks_confidence_and_confidence_zero_is_not_yet() {
+        use LightValidity::*;
+        assert_eq!(LightValidity::judge(0.8, false), Valid);
+        assert_eq!(LightValidity::judge(0.8, true), LostTracking);
+        assert_eq!(LightValidity::judge(0.0, true), LostTracking);
+        assert_eq!(LightValidity::judge(0.0, false), NotYet);
+        assert_eq!(
+            LightEstimate::default().validity,
+            NotYet,
+            "the default light"
+        );
+    }
 
     #[test]
     fn irradiance_toward_the_light_is_the_direct_strength_plus_the_ambient_irradiance() {

@@ -18,7 +18,7 @@ use crate::temporal::TemporalFilter;
 use crate::transfer::{RadianceTransfer, TransferImage, TransferMode};
 use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
 use arlight_core::shading_input::check_shading_inputs;
-use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3, Stage};
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3, Stage};
 use glam::Vec3;
 use std::sync::Arc;
 use tracing::info_span;
@@ -214,6 +214,11 @@ fn light_estimate(
         .mul_vec3(d.direction.as_dvec3())
         .as_vec3();
     let fresh = frame_rows >= config.min_samples as f64;
+    let trust = if fresh && d.intensity > 0.0 {
+        confidence(s, eq.rows, config.min_samples)
+    } else {
+        0.0
+    };
     LightEstimate {
         stamp,
         sh_world: s.l[0],
@@ -224,11 +229,9 @@ fn light_estimate(
         intensity_rgb: d.intensity_rgb,
         ambient_sh_world: d.ambient,
         residual: s.residual_rms[0],
-        confidence: if fresh && d.intensity > 0.0 {
-            confidence(s, eq.rows, config.min_samples)
-        } else {
-            0.0
-        },
+        confidence: trust,
+        // Tracking is the graph's to say (`LightValidity::LostTracking`); here the fit alone.
+        validity: LightValidity::judge(trust, false),
         sample_count: eq.rows.round() as u32,
     }
 }

@@ -13,9 +13,9 @@
 use crate::config::PipelineConfig;
 use crate::error::PipelineError;
 use arlight_compositor::{Composite, Compositor, CompositorInput};
-use arlight_core::{GBuffer, Intrinsics, LightEstimate, Se3};
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3};
 use arlight_depth_filter::{DepthFilter, FilterInput};
-use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback};
+use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback, TrackingStatus};
 use arlight_illumination::{IlluminationInput, LightEstimator};
 use arlight_sensor::RgbdFrame;
 use std::sync::Arc;
@@ -143,6 +143,11 @@ impl Pipeline {
                 aux: self.aux.to_vec(),
                 t_world_camera,
                 stamp: frame.stamp,
+            })
+            .map(|mut l| {
+                let lost = fusion.status == TrackingStatus::Lost;
+                l.validity = LightValidity::judge(l.confidence, lost);
+                l
             })
             .map_err(|e| e.to_string());
         let t3 = Instant::now();

@@ -9,7 +9,7 @@ use crate::sync::{stamp_ns, StampNs};
 use arlight_core::GBuffer;
 use futures::{FutureExt, Stream, StreamExt};
 use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::time::{Duration, Instant};
 
 /// How long a frame waits for its status and auxiliary set before it goes on with the newest
@@ -20,6 +20,8 @@ pub const AUX_PATIENCE: Duration = Duration::from_secs(5);
 pub struct AuxGate<T, A = GBuffer> {
     sets: BTreeMap<StampNs, Vec<A>>,
     due: BTreeMap<StampNs, bool>,
+    /// Frames whose status said fusion lost the camera.
+    lost: BTreeSet<StampNs>,
     waiting: VecDeque<(Instant, StampNs, T)>,
     in_use: Option<StampNs>,
     patience: Duration,
@@ -30,15 +32,27 @@ impl<T, A: Clone> AuxGate<T, A> {
         Self {
             sets: BTreeMap::new(),
             due: BTreeMap::new(),
+            lost: BTreeSet::new(),
             waiting: VecDeque::new(),
             in_use: None,
             patience,
         }
     }
 
-    /// Records that frame `stamp`'s status says a set is (`true`) or is not coming.
-    pub fn status(&mut self, stamp: StampNs, aux_updated: bool) {
+    /// Records that frame `stamp`'s status says a set is (`true`) or is not coming, and
+    /// whether fusion lost the camera on it.
+    pub fn status(&mut self, stamp: StampNs, aux_updated: bool, lost: bool) {
         self.due.insert(stamp, aux_updated);
+        if lost {
+            self.lost.insert(stamp);
+        }
+    }
+
+    /// Whether frame `stamp`'s status said fusion lost the camera (false with no status: a
+    /// graph without fusion tracks nothing to lose). Ask before [`AuxGate::next`] passes a
+    /// later frame, which forgets it.
+    pub fn tracking_lost(&self, stamp: StampNs) -> bool {
+        self.lost.contains(&stamp)
     }
 
     /// Stores the auxiliary set made at frame `stamp`.
@@ -73,6 +87,7 @@ impl<T, A: Clone> AuxGate<T, A> {
         }
         let (_, stamp, item) = self.waiting.pop_front()?;
         self.due = self.due.split_off(&stamp);
+        self.lost = self.lost.split_off(&stamp);
         let (key, set) = self.newest_at_or_before(stamp);
         if key != self.in_use {
             tracing::info!("frame {stamp} ns and later: auxiliary buffers of {key:?} ns");
@@ -111,7 +126,8 @@ impl<T> AuxGate<T> {
             }
         }
         while let Some(Some(m)) = statuses.next().now_or_never() {
-            self.status(stamp_ns(&m.header.stamp), m.aux_updated);
+            let lost = m.status == TrackingStatus::LOST as u8;
+            self.status(stamp_ns(&m.header.stamp), m.aux_updated, lost);
         }
         malformed
     }
@@ -148,12 +164,13 @@ mod tests {
         g.set(10, set(1));
         g.push(20, "gr@20");
         assert_eq!(g.next(true), None, "no status for frame 20 yet");
-        g.status(20, true);
+        g.status(20, true, false);
         assert_eq!(g.next(true), None, "its set is announced but not here");
         g.set(20, set(2));
         assert_eq!(g.next(true), Some((20, "gr@20", set(2))));
         g.push(30, "gr@30");
-        g.status(30, false);
+        g.status(30, false, true);
+        assert!(g.tracking_lost(30) && !g.tracking_lost(20));
         assert_eq!(
             g.next(true),
             Some((30, "gr@30", set(2))),
@@ -166,7 +183,7 @@ mod tests {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::ZERO);
         g.set(10, set(1));
         g.push(20, "gr@20");
-        g.status(20, true);
+        g.status(20, true, false);
         assert_eq!(g.next(true), Some((20, "gr@20", set(1))));
     }
 }

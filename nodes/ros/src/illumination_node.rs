@@ -10,6 +10,7 @@ use crate::light_outputs::LightOutputs;
 use crate::runner::{self, NodeError};
 use crate::sync::{stamp_ns, time_from_ns};
 use crate::{convert, qos};
+use arlight_core::LightValidity;
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::arlight_msgs;
@@ -60,7 +61,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
             gate.push(stamp_ns(&m.header.stamp), m);
         }
         let fusion_up = sn.has_publisher("fusion/status");
-        while let Some((_, m, aux)) = gate.next(fusion_up) {
+        while let Some((key, m, aux)) = gate.next(fusion_up) {
             let (gr, stamp) = match convert::gbuffer_from_msg(&m) {
                 Ok(g) => g,
                 Err(e) => {
@@ -77,19 +78,22 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 t_world_camera,
                 stamp,
             };
-            let estimate = match estimator.estimate(input) {
+            let mut estimate = match estimator.estimate(input) {
                 Ok(l) => l,
                 Err(e) => {
                     tracing::warn!("no light estimate for {stamp:.6}: {e}");
                     continue;
                 }
             };
+            estimate.validity = LightValidity::judge(estimate.confidence, gate.tracking_lost(key));
             let time = time_from_ns(stamp_ns(&m.header.stamp));
             outputs.publish(&estimate, &t_world_camera, &camera_frame, &time)?;
             sn.diag.output(stamp_ns(&m.header.stamp));
             sn.diag.hardware_id(&camera_frame);
             let c = estimate.confidence;
-            let (level, message) = if c < LOW_CONFIDENCE {
+            let (level, message) = if estimate.validity == LightValidity::LostTracking {
+                (Level::Warn, format!("confidence {c:.2}, but fusion lost the camera on this frame: the world-frame light may be turned"))
+            } else if c < LOW_CONFIDENCE {
                 (Level::Warn, format!("confidence {c:.2}, under {LOW_CONFIDENCE}: the light is barely constrained by this frame"))
             } else {
                 (Level::Ok, format!("confidence {c:.2}"))
@@ -99,6 +103,7 @@ pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
                 level,
                 message,
                 &[
+                    ("validity", estimate.validity.name().to_owned()),
                     ("confidence", format!("{c:.4}")),
                     ("residual", format!("{:.5}", estimate.residual)),
                     ("samples", estimate.sample_count.to_string()),

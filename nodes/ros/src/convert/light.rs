@@ -1,7 +1,7 @@
 //! arlight_msgs/LightEstimate ↔ core LightEstimate, and the Vector3Stamped dominant direction.
 use super::{header, stamp_from_time, ConvertError};
 use arlight_core::sh::{BANDS, COEFFS};
-use arlight_core::LightEstimate;
+use arlight_core::{LightEstimate, LightValidity};
 use glam::Vec3;
 use r2r::arlight_msgs::msg::LightEstimate as LightMsg;
 use r2r::geometry_msgs::msg::{Vector3, Vector3Stamped};
@@ -100,6 +100,8 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
         ambient_sh_world: std::array::from_fn(|i| m.ambient_sh_coefficients[i]),
         residual: m.residual,
         confidence: m.confidence,
+        // The message carries the fit's confidence, not the tracking behind it.
+        validity: LightValidity::judge(m.confidence, false),
         sample_count: m.sample_count,
     })
 }
@@ -128,6 +130,7 @@ mod tests {
             ambient_sh_world: std::array::from_fn(|i| 0.5 - i as f32 * 0.01),
             residual: 0.02,
             confidence: 0.9,
+            validity: LightValidity::Valid,
             sample_count: 1234,
         }
     }
