@@ -3,39 +3,9 @@
 //! composite (a Gr without color) is logged and skipped, and the node keeps serving.
 mod common;
 
-use arlight_core::Stage;
 use arlight_ros::{convert, qos, r2r};
-use common::{next_message, node, start_node};
+use common::{gr_and_light, next_message, node, start_node};
 use std::time::Duration;
-
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
-/// Frame 0 of the Mitsuba desk as the depth filter makes Gr of it (at the true pose, no volume),
-/// and that frame's true light.
-fn gr_and_light() -> (arlight_core::GBuffer, arlight_core::LightEstimate) {
-    let cfg = arlight_sensor::SensorConfig {
-        path: Some(MITSUBA.into()),
-        ..Default::default()
-    };
-    let mut source = arlight_sensor::open_source(&cfg).unwrap();
-    let k = source.intrinsics();
-    let frame = source.next_frame().unwrap().unwrap();
-    let truth = frame.ground_truth.unwrap();
-    let mut filter = arlight_depth_filter::DepthFilter::new(Default::default()).unwrap();
-    let gr = filter
-        .process(arlight_depth_filter::FilterInput {
-            depth: frame.depth,
-            color: frame.color,
-            intrinsics: k,
-            t_world_camera: truth.t_world_camera,
-            volume: None,
-        })
-        .unwrap();
-    (gr, truth.light.unwrap())
-}
 
 #[test]
 fn composites_paired_frames_and_skips_a_gr_without_color() {

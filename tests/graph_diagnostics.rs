@@ -10,14 +10,10 @@ mod common;
 use arlight_ros::illumination_node::LOW_CONFIDENCE;
 use arlight_ros::{convert, qos, r2r};
 use common::rclpy::{Echo, Seen};
-use common::{spin_until, start_node as start};
+use common::{spin_until, start_node as start, MITSUBA};
 use serde_json::Value;
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
 const OK: u64 = 0;
 const WARN: u64 = 1;
 
@@ -229,4 +225,103 @@ fn every_node_reports_rates_latency_and_stage_health_on_diagnostics() {
             })
         },
     );
+}
+
+/// The illumination node reads fusion's status of each Gr's stamp: the estimate of a frame
+/// fusion tracked is valid, the estimate of a frame fusion lost says lost tracking (WARN), however
+/// confident its fit.
+#[test]
+fn a_frame_fusion_lost_gives_a_light_estimate_of_lost_tracking() {
+    let pid = std::process::id();
+    let ns = format!("validity_test_{pid}");
+    let name = format!("illumination_validity_{pid}");
+    let topic = |t: &str| format!("/{ns}/{t}");
+    let mut n = common::node("validity_feeder");
+    let gr_pub = n
+        .create_publisher::<r2r::arlight_msgs::msg::GBuffer>(
+            &topic("filter/gbuffer"),
+            qos::lossless(),
+        )
+        .unwrap();
+    let status_pub = n
+        .create_publisher::<r2r::arlight_msgs::msg::TrackingStatus>(
+            &topic("fusion/status"),
+            qos::lossless(),
+        )
+        .unwrap();
+    let echo = common::rclpy::echo("echo_diagnostics.py", &["120".into(), name.clone()]);
+    let _illumination = start(
+        &ns,
+        &[
+            "node",
+            "illumination",
+            "--ros-args",
+            "-r",
+            &format!("__node:={name}"),
+        ],
+    );
+    spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "the illumination node",
+        || {
+            gr_pub.get_inter_process_subscription_count().unwrap_or(0) > 0
+                && status_pub
+                    .get_inter_process_subscription_count()
+                    .unwrap_or(0)
+                    > 0
+        },
+    );
+    let (gr, _) = common::gr_and_light();
+    let camera = arlight_core::frames::CAMERA_OPTICAL;
+    let send = |stamp: f64, status: arlight_fusion::TrackingStatus| {
+        let time = arlight_ros::sync::time_from_ns((stamp * 1e9) as i64);
+        status_pub
+            .publish(&convert::tracking_status_msg(
+                status,
+                None,
+                false,
+                time,
+                arlight_core::frames::WORLD,
+            ))
+            .unwrap();
+        gr_pub
+            .publish(&convert::gbuffer_msg(&gr, stamp, camera))
+            .unwrap();
+    };
+    let light = format!("{name}: light");
+    let mut seen = Seen::new();
+    let with = |validity: &'static str| {
+        let light = light.clone();
+        move |seen: &Seen| {
+            seen.get(&light)
+                .is_some_and(|v| v.iter().any(|s| s["values"]["validity"] == validity))
+        }
+    };
+    send(1.0, arlight_fusion::TrackingStatus::Tracking);
+    receive(
+        &echo,
+        &mut seen,
+        Duration::from_secs(90),
+        "a valid estimate",
+        &with("valid"),
+    );
+    send(2.0, arlight_fusion::TrackingStatus::Lost);
+    receive(
+        &echo,
+        &mut seen,
+        Duration::from_secs(90),
+        "an estimate of lost tracking",
+        &with("lost tracking"),
+    );
+    let lost = seen[&light]
+        .iter()
+        .find(|s| s["values"]["validity"] == "lost tracking")
+        .unwrap();
+    assert_eq!(lost["level"], WARN, "{lost}");
+    assert!(
+        num(lost, "confidence") > 0.0,
+        "the fit itself holds: {lost}"
+    );
+    assert!(lost["message"].as_str().unwrap().contains("lost"), "{lost}");
 }

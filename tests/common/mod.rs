@@ -187,3 +187,34 @@ pub fn start_sensor(ns: &str, folder: &str, rate_hz: f64, wait_for: usize) -> No
     let args = sensor_args(folder, rate_hz, wait_for, &[]);
     start_node(ns, &args.iter().map(String::as_str).collect::<Vec<_>>())
 }
+
+/// The Mitsuba desk folder of the shared data.
+pub const MITSUBA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/mitsuba/desk_front_left"
+);
+
+/// Frame 0 of the Mitsuba desk as the depth filter makes Gr of it (at the true pose, no volume),
+/// and that frame's true light.
+pub fn gr_and_light() -> (arlight_core::GBuffer, arlight_core::LightEstimate) {
+    use arlight_core::Stage;
+    let cfg = arlight_sensor::SensorConfig {
+        path: Some(MITSUBA.into()),
+        ..Default::default()
+    };
+    let mut source = arlight_sensor::open_source(&cfg).unwrap();
+    let k = source.intrinsics();
+    let frame = source.next_frame().unwrap().unwrap();
+    let truth = frame.ground_truth.unwrap();
+    let mut filter = arlight_depth_filter::DepthFilter::new(Default::default()).unwrap();
+    let gr = filter
+        .process(arlight_depth_filter::FilterInput {
+            depth: frame.depth,
+            color: frame.color,
+            intrinsics: k,
+            t_world_camera: truth.t_world_camera,
+            volume: None,
+        })
+        .unwrap();
+    (gr, truth.light.unwrap())
+}
