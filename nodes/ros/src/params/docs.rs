@@ -105,7 +105,7 @@ pub fn section(section: &str) -> Result<Vec<ParamDoc>, String> {
     parse_section(PARAMETERS_MD, section)
 }
 
-fn parse_section(text: &str, section: &str) -> Result<Vec<ParamDoc>, String> {
+pub(super) fn parse_section(text: &str, section: &str) -> Result<Vec<ParamDoc>, String> {
     let heading = format!("## {section}");
     let mut lines = text.lines().skip_while(|l| l.trim_end() != heading);
     if lines.next().is_none() {

@@ -6,7 +6,7 @@
 //! range and the stage's `validate` accepts the result, else refused with the reason in the
 //! response, as rclcpp's declared parameters are.
 use super::docs::{ParamDoc, Range};
-use super::USE_SIM_TIME as USE_SIM_TIME_KEY;
+use super::USE_SIM_TIME;
 use futures::{Stream, StreamExt};
 use r2r::rcl_interfaces::{msg, srv};
 use r2r::{ParameterValue, QosProfile, ServiceRequest, WrappedServiceTypeSupport};
@@ -218,7 +218,7 @@ impl ParamServices {
     /// Stage keys are read-only in a node that does not rebuild its stage; `use_sim_time`
     /// always is.
     fn is_read_only(&self, name: &str) -> bool {
-        self.read_only || name == USE_SIM_TIME_KEY
+        self.read_only || name == USE_SIM_TIME
     }
 
     fn descriptor(&self, name: &str, value: &ParameterValue) -> msg::ParameterDescriptor {
@@ -228,7 +228,7 @@ impl ParamServices {
             type_: type_of(value),
             description: match doc {
                 Some(d) => d.description.clone(),
-                None if name == USE_SIM_TIME_KEY => USE_SIM_TIME.to_owned(),
+                None if name == USE_SIM_TIME => USE_SIM_TIME_DESCRIPTION.to_owned(),
                 None => String::new(),
             },
             read_only: self.is_read_only(name),
@@ -254,7 +254,7 @@ impl ParamServices {
 }
 
 /// The description of `use_sim_time`, the one parameter every ROS 2 node has beside its own.
-pub const USE_SIM_TIME: &str = "ROS 2's simulated-time switch, read at start; arlight stamps its messages with their inputs' stamps or the system clock, so it changes nothing";
+pub const USE_SIM_TIME_DESCRIPTION: &str = "ROS 2's simulated-time switch, read at start; arlight stamps its messages with their inputs' stamps or the system clock, so it changes nothing";
 
 /// Why `value` is outside the range `doc` gives, if it is (each element of an array).
 pub fn out_of_range(doc: &ParamDoc, value: &ParameterValue) -> Option<String> {
@@ -422,3 +422,6 @@ fn from_msg(m: &msg::ParameterValue) -> ParameterValue {
         _ => ParameterValue::NotSet,
     }
 }
+
+#[cfg(test)]
+mod tests;
