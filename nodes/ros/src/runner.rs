@@ -4,13 +4,13 @@
 //! publish the node's [`crate::diagnostics`] on `/diagnostics`, and stop cleanly on
 //! SIGINT/SIGTERM. A stage node is then only its topics and its loop.
 use crate::diagnostics::{self, Monitor};
+use crate::params::services::{ParamServices, Parameters};
 use crate::params::{self, ParamError};
 use arlight_core::config::{ConfigError, ConfigFile};
-use futures::{Future, Stream};
 use r2r::diagnostic_msgs::msg::DiagnosticArray;
+use r2r::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::Path;
-use std::pin::Pin;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -31,21 +31,27 @@ pub enum NodeError {
 /// A stage's `validate`, its error as text.
 type Validator<C> = Box<dyn Fn(&C) -> Result<(), String>>;
 
-/// A started node with its effective configuration.
-pub struct StageNode<C> {
+/// Makes a node's stage from its configuration ([`StageNode::accept_live_changes`]).
+type Builder<C, S> = Box<dyn Fn(&C) -> Result<S, String>>;
+
+/// A started node with its effective configuration; `S` is the stage it rebuilds when a
+/// parameter changes at run time (none for a node whose parameters are read-only).
+pub struct StageNode<C, S = ()> {
     pub node: r2r::Node,
     pub config: C,
     shutdown: Arc<AtomicBool>,
-    /// The parameter services (list/get/set/describe), so `ros2 param` and rclpy clients see the
-    /// node's parameters; polled after every spin.
-    param_services: Pin<Box<dyn Future<Output = ()> + Send>>,
-    param_events: Pin<Box<dyn Stream<Item = (String, r2r::ParameterValue)> + Send>>,
+    /// The parameter services (list, get, describe, set …), so `ros2 param` and rclpy clients
+    /// see and set the node's parameters; answered after every spin.
+    services: ParamServices,
     /// The stage's `validate`, for values set at run time.
     validate: Validator<C>,
-    /// Whether the node rebuilds its stage on a change ([`StageNode::accept_live_changes`]).
-    live: bool,
-    /// A run-time change has been applied to `config` and not yet taken by the node.
-    changed: bool,
+    /// The `use_sim_time` given at start, served read-only.
+    use_sim_time: bool,
+    /// Builds the stage from a configuration set at run time; `None` while the parameters are
+    /// read-only.
+    build: Option<Builder<C, S>>,
+    /// The stage built for the last run-time change, not yet taken by the node.
+    rebuilt: Option<S>,
     /// What the node counts for its statuses, published by [`StageNode::spin`].
     pub diag: Monitor,
     diag_pub: r2r::Publisher<DiagnosticArray>,
@@ -70,12 +76,15 @@ where
     };
     let ctx = r2r::Context::create()?;
     let mut node = r2r::Node::create(ctx, name, "")?;
-    let config = params::declare(&node, &base).map_err(|e| NodeError::Param(e, name.into()))?;
-    validate(&config).map_err(|e| NodeError::Invalid {
+    let invalid = |reason: String| NodeError::Invalid {
         node: name.into(),
-        reason: e.to_string(),
-    })?;
-    let (services, events) = node.make_parameter_handler()?;
+        reason,
+    };
+    let docs = params::docs::section(section).map_err(invalid)?;
+    let (config, use_sim_time) =
+        params::declare(&node, &base, &docs).map_err(|e| NodeError::Param(e, name.into()))?;
+    validate(&config).map_err(|e| invalid(e.to_string()))?;
+    let services = ParamServices::new(&mut node, docs)?;
     // Absolute, as diagnostic_updater publishes it: one topic for the whole graph, whatever the
     // namespace; the status names carry the node name (after `__node` remapping).
     let diag_pub =
@@ -85,11 +94,11 @@ where
         node,
         config,
         shutdown: shutdown_flag(),
-        param_services: Box::pin(services),
-        param_events: Box::pin(events),
+        services,
         validate: Box::new(move |c| validate(c).map_err(|e| e.to_string())),
-        live: false,
-        changed: false,
+        use_sim_time,
+        build: None,
+        rebuilt: None,
         diag,
         diag_pub,
         diag_sent: Instant::now(),
@@ -110,46 +119,68 @@ pub(crate) fn shutdown_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-impl<C> StageNode<C> {
+impl<C, S> StageNode<C, S> {
     /// True once the process was asked to stop.
     pub fn shutting_down(&self) -> bool {
         self.shutdown.load(Ordering::SeqCst)
     }
 
-    /// The node rebuilds its stage when parameters change at run time (`ros2 param set`): it
-    /// calls [`StageNode::take_change`] in its loop. Without this, a change is logged as taking
-    /// effect on restart.
-    pub fn accept_live_changes(&mut self) {
-        self.live = true;
-    }
-
-    /// The new configuration after a valid run-time change, once.
-    pub fn take_change(&mut self) -> Option<&C> {
-        std::mem::take(&mut self.changed).then_some(&self.config)
+    /// The stage rebuilt for a change made at run time, once.
+    pub fn take_rebuilt(&mut self) -> Option<S> {
+        self.rebuilt.take()
     }
 }
 
-impl<C: Serialize + DeserializeOwned> StageNode<C> {
+impl<C> StageNode<C> {
+    /// The node rebuilds its stage when parameters change at run time (`ros2 param set`) and
+    /// takes each new one with [`StageNode::take_rebuilt`]; without this every parameter is
+    /// read-only (described so, and a set request is refused saying it takes a restart). `build`
+    /// makes the stage now and for each accepted change, before the set request is answered: a
+    /// configuration it cannot build from (a mesh that does not load, no GPU for `wgpu`) is
+    /// refused with its error as the reason, so the values served are always the stage's.
+    pub fn accept_live_changes<S, E: std::fmt::Display>(
+        self,
+        build: impl Fn(&C) -> Result<S, E> + 'static,
+    ) -> Result<(StageNode<C, S>, S), NodeError> {
+        let build: Builder<C, S> = Box::new(move |c| build(c).map_err(|e| e.to_string()));
+        let stage = build(&self.config).map_err(|reason| NodeError::Invalid {
+            node: self.node.name().unwrap_or_default(),
+            reason,
+        })?;
+        let mut services = self.services;
+        services.set_writable();
+        let node = StageNode {
+            node: self.node,
+            config: self.config,
+            shutdown: self.shutdown,
+            services,
+            validate: self.validate,
+            use_sim_time: self.use_sim_time,
+            build: Some(build),
+            rebuilt: None,
+            diag: self.diag,
+            diag_pub: self.diag_pub,
+            diag_sent: self.diag_sent,
+        };
+        Ok((node, stage))
+    }
+}
+
+impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// Processes ROS events for up to `timeout` (returns early when one arrives), including
     /// parameter service requests and the changes they make, and publishes the diagnostics when
     /// a [`diagnostics::PERIOD`] has passed.
     pub fn spin(&mut self, timeout: Duration) {
         self.node.spin_once(timeout);
         self.publish_diagnostics();
-        let mut cx = std::task::Context::from_waker(futures::task::noop_waker_ref());
-        let _ = self.param_services.as_mut().poll(&mut cx);
-        while let std::task::Poll::Ready(Some((name, value))) =
-            self.param_events.as_mut().poll_next(&mut cx)
-        {
-            if self.live {
-                self.apply_change(name, value);
-            } else {
-                // The stage was built from the start-up values; say so instead of pretending.
-                tracing::warn!(
-                    "parameter {name} set to {value:?}: it takes effect when the node restarts"
-                );
-            }
-        }
+        let mut live = LiveParameters {
+            config: &mut self.config,
+            validate: &self.validate,
+            build: self.build.as_ref(),
+            rebuilt: &mut self.rebuilt,
+            use_sim_time: self.use_sim_time,
+        };
+        self.services.serve(&mut live);
     }
 
     fn publish_diagnostics(&mut self) {
@@ -173,40 +204,6 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
         }
     }
 
-    /// Applies one set parameter to the configuration when the stage accepts the result; else
-    /// puts the parameter back to the value in force, so `ros2 param get` never shows a value
-    /// the node is not using, and says why.
-    fn apply_change(&mut self, name: String, value: r2r::ParameterValue) {
-        let change = [(name.clone(), value.clone())];
-        let result = params::apply(&self.config, &change)
-            .map_err(|e| e.to_string())
-            .and_then(|c| (self.validate)(&c).map(|()| c));
-        match result {
-            Ok(config) => {
-                tracing::info!("parameter {name} = {value:?} applied");
-                self.config = config;
-                self.changed = true;
-            }
-            Err(reason) => {
-                tracing::error!(
-                    "parameter {name} = {value:?} refused, keeping the value in force: {reason}"
-                );
-                let old = params::flatten(&self.config)
-                    .into_iter()
-                    .find(|(k, _)| *k == name);
-                let mut p = self.node.params.lock().unwrap_or_else(|e| e.into_inner());
-                match old {
-                    Some((_, v)) => {
-                        p.insert(name, r2r::Parameter::new(v));
-                    }
-                    None => {
-                        p.shift_remove(&name);
-                    }
-                }
-            }
-        }
-    }
-
     /// The node's fully qualified name, for logs.
     pub fn name(&self) -> String {
         self.node
@@ -215,7 +212,44 @@ impl<C: Serialize + DeserializeOwned> StageNode<C> {
     }
 }
 
-impl<C: Serialize + DeserializeOwned> StageNode<C> {
+/// A node's parameters as the services see them: the stage config in force (and
+/// `use_sim_time`), changed only to a config the stage's `validate` accepts and its stage can
+/// be built from.
+struct LiveParameters<'a, C, S> {
+    config: &'a mut C,
+    validate: &'a Validator<C>,
+    build: Option<&'a Builder<C, S>>,
+    rebuilt: &'a mut Option<S>,
+    use_sim_time: bool,
+}
+
+impl<C: Serialize + DeserializeOwned, S> Parameters for LiveParameters<'_, C, S> {
+    fn values(&self) -> Vec<(String, ParameterValue)> {
+        let mut values = params::flatten(&*self.config);
+        values.push((
+            params::USE_SIM_TIME.to_owned(),
+            ParameterValue::Bool(self.use_sim_time),
+        ));
+        values
+    }
+
+    fn set(&mut self, changes: &[(String, ParameterValue)]) -> Result<bool, String> {
+        let config = params::apply(&*self.config, changes).map_err(|e| e.to_string())?;
+        (self.validate)(&config)?;
+        if params::flatten(&config) == params::flatten(&*self.config) {
+            return Ok(false);
+        }
+        if let Some(build) = self.build {
+            let stage = build(&config)
+                .map_err(|e| format!("the stage cannot be built with these values: {e}"))?;
+            *self.rebuilt = Some(stage);
+        }
+        *self.config = config;
+        Ok(true)
+    }
+}
+
+impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// The absolute name of a relative topic in this node's namespace (remap rules given to
     /// rcl are not applied here: graph queries with remapped names need the remapped name).
     pub fn resolve(&self, topic: &str) -> String {
