@@ -9,8 +9,10 @@
 //! far more accuracy than the coverage it adds (a hole is better than a wrong depth for the
 //! shading).
 use crate::config::CleanupConfig;
-use crate::window::{fit, is_depth, par_rows, window_median, Scratch, Window};
+use crate::lanes::{lane_medians, par_lanes, Network, LANES};
+use crate::window::{is_depth, Scratch, Window};
 use arlight_core::DepthImage;
+use std::array::from_fn;
 
 /// The D‴ pass with its window size k (the paper's k = 2 is a 3×3 median, see [`crate::window`]).
 #[derive(Debug, Clone)]
@@ -32,12 +34,31 @@ impl MedianCleanup {
     /// the isolated speckles D″'s subsampling leaves. Where D″(p) is missing, NaN unless
     /// `fill_missing` (see the module docs). `out` is resized to D″'s size if needed.
     pub fn cleanup_d3(&self, d2: &DepthImage, out: &mut DepthImage, scratch: &mut Scratch) {
-        fit(out, d2.width(), d2.height(), f32::NAN);
-        par_rows(out, &self.window, scratch, |u, v, samples| {
-            if !self.fill_missing && !is_depth(*d2.get(u, v)) {
-                return f32::NAN;
+        let Scratch {
+            framed: [depths, _],
+            lanes,
+            ..
+        } = scratch;
+        depths.copy(d2, self.window.radius(), f32::NAN);
+        let depths = &*depths;
+        let offsets = depths.offsets(self.window.offsets());
+        let network = Network::new(offsets.len());
+        let size = (d2.width(), d2.height());
+        par_lanes(out, size, lanes, offsets.len(), |u, v, samples, spill| {
+            let centre = depths.index(u, v);
+            let skip: [bool; LANES] = {
+                let z = depths.lanes(centre);
+                from_fn(|l| !self.fill_missing && !is_depth(z[l]))
+            };
+            if skip.iter().all(|&s| s) {
+                return [f32::NAN; LANES];
             }
-            window_median(&self.window, d2, u, v, samples, |_| true)
+            for (sample, &offset) in samples.iter_mut().zip(&offsets) {
+                let z = depths.lanes(centre.wrapping_add_signed(offset));
+                *sample = from_fn(|l| if is_depth(z[l]) { z[l] } else { f32::INFINITY });
+            }
+            let medians = lane_medians(samples, network.as_ref(), spill);
+            from_fn(|l| if skip[l] { f32::NAN } else { medians[l] })
         });
     }
 }
@@ -88,6 +109,46 @@ mod tests {
         assert_eq!(*out.get(2, 2), 9.0);
         // The centre sees all nine: 1 2 4 8 [9] 9 9 9 9.
         assert_eq!(*out.get(1, 1), 9.0);
+    }
+
+    #[test]
+    fn lane_groups_compute_the_per_pixel_definition_bit_for_bit() {
+        // 13×7 (not a whole number of lane groups), noisy depths with holes, at 3×3, 5×5, 9×9.
+        let (w, h) = (13, 7);
+        let d2 = Image::from_fn(w, h, |u, v| match (u * 5 + v * 3) % 7 {
+            0 => f32::NAN,
+            n => 1.0 + n as f32 * 0.01 + ((u * v) % 3) as f32 * 0.001,
+        });
+        for k in [2, 4, 8] {
+            for fill_missing in [false, true] {
+                let config = CleanupConfig {
+                    k,
+                    fill_missing,
+                    ..CleanupConfig::default()
+                };
+                let pass = MedianCleanup::new(&config);
+                let mut out = Image::filled(1, 1, 0.0);
+                pass.cleanup_d3(&d2, &mut out, &mut Scratch::new());
+                for v in 0..h {
+                    for u in 0..w {
+                        let mut samples = Vec::new();
+                        pass.window.for_each(u, v, w, h, |q| {
+                            let z = d2.as_slice()[q];
+                            if is_depth(z) {
+                                samples.push(z);
+                            }
+                        });
+                        let want = if !fill_missing && !is_depth(*d2.get(u, v)) {
+                            f32::NAN
+                        } else {
+                            crate::median::median(&mut samples).unwrap_or(f32::NAN)
+                        };
+                        let got = *out.get(u, v);
+                        assert_eq!(got.to_bits(), want.to_bits(), "k {k} ({u}, {v})");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

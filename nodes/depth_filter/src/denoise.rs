@@ -37,9 +37,10 @@
 //! surface its median is that side's depth, a few pixels' slope away.
 use crate::config::DenoiseConfig;
 use crate::error::{same_size, FilterError};
-use crate::median::median;
-use crate::window::{fit, is_depth, par_rows, Scratch, Window};
+use crate::lanes::{lane_medians, par_lanes, Lanes, Network, LANES};
+use crate::window::{is_depth, Scratch, Window};
 use arlight_core::{DepthImage, Image};
+use std::array::from_fn;
 
 /// The D″ pass with its parameters (k, λI, subsampling and the depth guard's λD).
 #[derive(Debug, Clone)]
@@ -93,69 +94,132 @@ impl JointBilateralMedian {
     ) -> Result<(), FilterError> {
         same_size("Ic", intensity, "D′", d1)?;
         same_size("Dc", dc, "D′", d1)?;
-        fit(out, d1.width(), d1.height(), f32::NAN);
-        let (i, z) = (intensity.as_slice(), d1.as_slice());
-        par_rows(out, &self.window, scratch, |u, v, samples| {
-            let p = d1.index(u, v);
-            if self.keep_holes && !is_depth(z[p]) {
-                return f32::NAN;
+        let (width, lambda_i, guard) = (d1.width() as usize, self.lambda_i, self.guard);
+        let radius = self.window.radius();
+        let Scratch {
+            framed: [depths, luma],
+            lanes,
+            ..
+        } = scratch;
+        depths.copy(d1, radius, f32::NAN);
+        luma.copy(intensity, radius, 0.0);
+        let (depths, luma) = (&*depths, &*luma);
+        let offsets = depths.offsets(self.window.offsets());
+        let network = Network::new(offsets.len());
+        let dc = dc.as_slice();
+        let size = (d1.width(), d1.height());
+        par_lanes(out, size, lanes, offsets.len(), |u, v, samples, spill| {
+            let centre = depths.index(u, v);
+            let (z_centre, i_p) = (depths.lanes(centre), luma.lanes(centre));
+            let skip: [bool; LANES] = from_fn(|l| self.keep_holes && !is_depth(z_centre[l]));
+            if skip.iter().all(|&s| s) {
+                return [f32::NAN; LANES];
             }
-            let z_p = dc.as_slice()[p];
-            let guard = self.guard.filter(|_| is_depth(z_p));
-            // One pass gathers ΩI(p) and, for the guard, the surface counts.
-            let mut counts = SurfaceCounts::default();
-            self.window.for_each(u, v, d1.width(), d1.height(), |q| {
-                let z_q = z[q];
-                if !is_depth(z_q) {
-                    return;
-                }
-                let similar = (i[q] - i[p]).abs() < self.lambda_i;
-                if similar {
-                    samples.push(z_q);
-                }
-                if let Some(lambda_d) = guard {
-                    counts.add((z_q - z_p).abs() < lambda_d, similar);
+            // Dc(p), NaN for the lanes past the row's end.
+            let z_p: Lanes = from_fn(|l| {
+                if u + l < width {
+                    dc[v * width + u + l]
+                } else {
+                    f32::NAN
                 }
             });
-            if let Some(lambda_d) = guard.filter(|_| counts.keeps_own_surface()) {
-                samples.retain(|z_q| (z_q - z_p).abs() < lambda_d);
+            // One pass gathers ΩI(p) (+∞ for the samples not in it) and, for the guard, the
+            // surface counts.
+            let mut counts = SurfaceCounts::default();
+            for (sample, &offset) in samples.iter_mut().zip(&offsets) {
+                let q = centre.wrapping_add_signed(offset);
+                let (z, i) = (depths.lanes(q), luma.lanes(q));
+                let similar = |l: usize| (i[l] - i_p[l]).abs() < lambda_i;
+                *sample = from_fn(|l| {
+                    if is_depth(z[l]) && similar(l) {
+                        z[l]
+                    } else {
+                        f32::INFINITY
+                    }
+                });
+                if let Some(lambda_d) = guard {
+                    counts.add(z, |l| (z[l] - z_p[l]).abs() < lambda_d, similar);
+                }
             }
-            median(samples).unwrap_or(f32::NAN)
+            if let Some(lambda_d) = guard {
+                // ΩD(p) instead of ΩI(p) where p has a measured depth that the color does not
+                // call misregistered.
+                // As float selects: a lane keeps the samples within `reach` of `around`, which
+                // is every finite sample for a lane that keeps ΩI(p).
+                let (around, reach): (Lanes, Lanes) = {
+                    let own = |l| is_depth(z_p[l]) && counts.keeps_own_surface(l);
+                    let own: [bool; LANES] = from_fn(own);
+                    (
+                        from_fn(|l| if own[l] { z_p[l] } else { 0.0 }),
+                        from_fn(|l| if own[l] { lambda_d } else { f32::INFINITY }),
+                    )
+                };
+                for sample in samples.iter_mut() {
+                    *sample = from_fn(|l| {
+                        if (sample[l] - around[l]).abs() < reach[l] {
+                            sample[l]
+                        } else {
+                            f32::INFINITY
+                        }
+                    });
+                }
+            }
+            let medians = lane_medians(samples, network.as_ref(), spill);
+            from_fn(|l| if skip[l] { f32::NAN } else { medians[l] })
         });
         Ok(())
     }
 }
 
-/// The guard's census of p's window: its valid D′(q) split into p's surface C (within λD of the
-/// measured Dc(p)) and the others O, each counted in all and with p's intensity.
+/// The guard's census of p's window, per lane: its valid D′(q) split into p's surface C (within
+/// λD of the measured Dc(p)) and the others O, each counted in all and with p's intensity. The
+/// counts are f32 (exact up to 2²⁴), so that adding a lane group's samples is vector arithmetic.
 #[derive(Debug, Default)]
 struct SurfaceCounts {
-    own: u32,
-    own_similar: u32,
-    other: u32,
-    other_similar: u32,
+    own: Lanes,
+    own_similar: Lanes,
+    other: Lanes,
+    other_similar: Lanes,
 }
 
 impl SurfaceCounts {
-    fn add(&mut self, own_surface: bool, similar: bool) {
-        let (all, with_p_color) = if own_surface {
-            (&mut self.own, &mut self.own_similar)
-        } else {
-            (&mut self.other, &mut self.other_similar)
-        };
-        *all += 1;
-        *with_p_color += u32::from(similar);
+    /// Counts the lanes' samples `z` that are depths, by `own_surface(l)` and `similar(l)`.
+    #[inline]
+    fn add(
+        &mut self,
+        z: Lanes,
+        own_surface: impl Fn(usize) -> bool,
+        similar: impl Fn(usize) -> bool,
+    ) {
+        let one = |c: bool| if c { 1.0 } else { 0.0 };
+        let own: Lanes = from_fn(|l| one(is_depth(z[l]) && own_surface(l)));
+        let other: Lanes = from_fn(|l| one(is_depth(z[l]) && !own_surface(l)));
+        let similar: Lanes = from_fn(|l| one(similar(l)));
+        for l in 0..LANES {
+            self.own[l] += own[l];
+            self.own_similar[l] += own[l] * similar[l];
+            self.other[l] += other[l];
+            self.other_similar[l] += other[l] * similar[l];
+        }
     }
 
-    /// Whether the guard keeps p on the surface of its measured depth: false only when the color
-    /// says that depth belongs to another surface. With fC, fO the fractions of C and O that have
-    /// p's intensity, a misregistered depth edge shows as fC < fO/2: p's depth is mostly carried
-    /// by pixels of another color, while the pixels of p's color mostly have another depth —
-    /// there eq 4 votes p onto its color's surface. A similar-colored surface behind an edge has
-    /// fC ≈ fO: there is no color edge to align to, and p keeps its surface (ΩD).
-    fn keeps_own_surface(&self) -> bool {
+    /// Whether the guard keeps lane l's p on the surface of its measured depth: false only when
+    /// the color says that depth belongs to another surface. With fC, fO the fractions of C and
+    /// O that have p's intensity, a misregistered depth edge shows as fC < fO/2: p's depth is
+    /// mostly carried by pixels of another color, while the pixels of p's color mostly have
+    /// another depth — there eq 4 votes p onto its color's surface. A similar-colored surface
+    /// behind an edge has fC ≈ fO: there is no color edge to align to, and p keeps its surface
+    /// (ΩD).
+    fn keeps_own_surface(&self, l: usize) -> bool {
         // fC ≥ fO / 2, cross-multiplied; with no other surface nothing can pull p away.
-        self.other == 0 || 2 * self.own_similar * self.other >= self.other_similar * self.own
+        let [own, own_similar, other, other_similar] = [
+            self.own[l],
+            self.own_similar[l],
+            self.other[l],
+            self.other_similar[l],
+        ]
+        .map(|c| c as u32);
+        other == 0 || 2 * own_similar * other >= other_similar * own
     }
 }
 
@@ -201,6 +265,100 @@ mod tests {
         // A hole has no measured depth to guard: eq 4 as the paper has it.
         assert_eq!(paper[5], 2.0);
         assert_eq!(guarded[5], 2.0);
+    }
+
+    /// Eq 4 with the guard pixel by pixel, from the module docs' definition: ΩI(p) over the
+    /// window clipped to the image, the census, then ΩD(p) unless misregistered.
+    fn reference(
+        pass: &JointBilateralMedian,
+        d1: &DepthImage,
+        dc: &DepthImage,
+        i: &Image<f32>,
+    ) -> Vec<f32> {
+        let (w, h) = (d1.width(), d1.height());
+        let (z, i, dc) = (d1.as_slice(), i.as_slice(), dc.as_slice());
+        let mut out = Vec::new();
+        for v in 0..h {
+            for u in 0..w {
+                let p = d1.index(u, v);
+                if pass.keep_holes && !is_depth(z[p]) {
+                    out.push(f32::NAN);
+                    continue;
+                }
+                let guard = pass.guard.filter(|_| is_depth(dc[p]));
+                let (mut samples, mut census) = (Vec::new(), [0u32; 4]);
+                pass.window.for_each(u, v, w, h, |q| {
+                    if !is_depth(z[q]) {
+                        return;
+                    }
+                    let similar = (i[q] - i[p]).abs() < pass.lambda_i;
+                    if similar {
+                        samples.push(z[q]);
+                    }
+                    if let Some(lambda_d) = guard {
+                        let own = (z[q] - dc[p]).abs() < lambda_d;
+                        census[2 * usize::from(!own)] += 1;
+                        census[2 * usize::from(!own) + 1] += u32::from(similar);
+                    }
+                });
+                let [own, own_similar, other, other_similar] = census;
+                let keeps = other == 0 || 2 * own_similar * other >= other_similar * own;
+                if let Some(lambda_d) = guard.filter(|_| keeps) {
+                    samples.retain(|z_q| (z_q - dc[p]).abs() < lambda_d);
+                }
+                out.push(crate::median::median(&mut samples).unwrap_or(f32::NAN));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn lane_groups_compute_the_per_pixel_definition_bit_for_bit() {
+        // 37×23 (not a whole number of lane groups): two surfaces, misregistered against the
+        // color edge, noise, holes in D′ and Dc, and a border hole.
+        let (w, h) = (37, 23);
+        let noise = |u: u32, v: u32| ((u * 7919 + v * 104_729) % 97) as f32 * 4e-4;
+        let dc = Image::from_fn(w, h, |u, v| match (u, v) {
+            (0, _) | (5, 5) | (20..=22, 10..=12) => f32::NAN,
+            (u, _) if u < 14 => 1.0 + noise(u, v),
+            _ => 1.6 + noise(u, v),
+        });
+        let d1 = Image::from_fn(w, h, |u, v| match (u, v) {
+            (9..=10, 3..=8) => f32::NAN,
+            _ => *dc.get(u, v),
+        });
+        let i = Image::from_fn(
+            w,
+            h,
+            |u, v| if u < 12 { 40.0 } else { 90.0 } + (u * v % 5) as f32,
+        );
+        let default = DenoiseConfig::default();
+        // The unrolled 25-sample network, a runtime one (7×7), and the per-lane fallback (9×9).
+        let configs = [
+            default,
+            crate::DepthFilterConfig::paper_exact().denoise,
+            DenoiseConfig {
+                k: 6,
+                subsample: 0,
+                ..default
+            },
+            DenoiseConfig {
+                subsample: 0,
+                ..default
+            },
+        ];
+        for config in configs {
+            for keep_holes in [false, true] {
+                let pass = JointBilateralMedian::new(&config).keeping_holes(keep_holes);
+                let mut out = Image::filled(1, 1, 0.0);
+                pass.denoise_d2(&d1, &dc, &i, &mut out, &mut Scratch::new())
+                    .unwrap();
+                let want = reference(&pass, &d1, &dc, &i);
+                for (k, (a, b)) in out.as_slice().iter().zip(&want).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "pixel {k}: {a} vs {b}");
+                }
+            }
+        }
     }
 
     #[test]

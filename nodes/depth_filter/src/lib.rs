@@ -9,6 +9,7 @@
 //! - [`cleanup`]: D‴, [`MedianCleanup::cleanup_d3`] (eq 5).
 //! - [`normals`]: Gr's normals, Nv where static, central differences elsewhere.
 //! - [`window`]: the window Ωk(p) convention (radius ⌊k/2⌋), the row-parallel driver, scratch.
+//! - `lanes` (private): D″'s and D‴'s medians for four pixels at once (sorting networks).
 //! - [`median`]: the median (even counts take the mean of the two middle values).
 //! - `gpu` (private): the `backend: wgpu` twins of D′, D″, D‴ in `shaders/depth_filter/`, behind
 //!   [`DepthFilter`]; bit-identical to the CPU passes.
@@ -23,6 +24,7 @@ pub mod denoise;
 pub mod error;
 pub mod filter;
 mod gpu;
+mod lanes;
 pub mod median;
 pub mod merge;
 pub mod normals;

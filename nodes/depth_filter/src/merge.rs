@@ -127,10 +127,9 @@ impl DepthMerge {
         same_size("Ic", intensity, "Dc", dc)?;
         same_size("Dv", dv, "Dc", dc)?;
         fit(out, dc.width(), dc.height(), f32::NAN);
-        let measured = self.trusted_fill.then(|| {
-            let radius = self.window.offsets().last().map_or(0, |&r| r as usize);
-            MeasuredCounts::new(dc, radius)
-        });
+        let measured = self
+            .trusted_fill
+            .then(|| MeasuredCounts::new(dc, self.window.radius()));
         par_rows(out, &self.window, scratch, |u, v, support| {
             // The trusted fill leaves a hole with fewer than MIN_SUPPORT measured pixels in its
             // window unfilled: |ΩI(p)| cannot reach MIN_SUPPORT, so its window is not visited.

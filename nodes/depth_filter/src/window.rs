@@ -9,7 +9,7 @@
 //!
 //! **Borders.** Ωk(p) is clipped to the image: pixels outside are not in the window (neither valid
 //! nor missing), so border pixels have smaller windows and often an even count.
-use crate::median::median;
+use crate::lanes::{Framed, LaneRows};
 use arlight_core::Image;
 use rayon::prelude::*;
 
@@ -21,7 +21,8 @@ pub const MAX_K: u32 = 128;
 /// ±∞, zero and negative depths are all "missing" and never reach a median.
 #[inline]
 pub fn is_depth(z: f32) -> bool {
-    z.is_finite() && z > 0.0
+    // z.is_finite() && z > 0.0, as two float compares (NaN fails both), which vectorise.
+    z > 0.0 && z < f32::INFINITY
 }
 
 /// The sample offsets of Ωk(p) along one axis (the window is their square product).
@@ -65,6 +66,11 @@ impl Window {
         &self.offsets
     }
 
+    /// The largest offset, r: the window reaches r pixels from p on each side.
+    pub fn radius(&self) -> usize {
+        self.offsets.last().map_or(0, |&r| r as usize)
+    }
+
     /// The number of samples in an unclipped window (the scratch each pixel needs).
     pub fn len(&self) -> usize {
         self.offsets.len() * self.offsets.len()
@@ -96,11 +102,14 @@ impl Window {
     }
 }
 
-/// Per-row scratch for the window samples, held by the filter and reused across frames so the hot
-/// loop never allocates: one buffer per image row, as rayon hands out rows.
+/// Scratch held by the filter and reused across frames so the hot loops never allocate: per-row
+/// buffers for the window samples (one per image row, as rayon hands out rows), and the framed
+/// copies and lane buffers of the lane-parallel passes ([`crate::lanes`]).
 #[derive(Debug, Default)]
 pub struct Scratch {
     rows: Vec<Vec<f32>>,
+    pub(crate) framed: [Framed; 2],
+    pub(crate) lanes: LaneRows,
 }
 
 impl Scratch {
@@ -144,27 +153,6 @@ pub fn par_rows(
                 *z = pixel(u as u32, v as u32, samples);
             }
         });
-}
-
-/// The median of the valid depths `depth(q)` over the window around (u, v) whose q pass `accept`
-/// (every q for eq 5); NaN when none does. `samples` is scratch.
-#[inline]
-pub fn window_median(
-    window: &Window,
-    depth: &Image<f32>,
-    u: u32,
-    v: u32,
-    samples: &mut Vec<f32>,
-    accept: impl Fn(usize) -> bool,
-) -> f32 {
-    let values = depth.as_slice();
-    window.for_each(u, v, depth.width(), depth.height(), |q| {
-        let z = values[q];
-        if is_depth(z) && accept(q) {
-            samples.push(z);
-        }
-    });
-    median(samples).unwrap_or(f32::NAN)
 }
 
 /// Makes `out` a `width × height` image, reallocating only when the size changed.
