@@ -30,6 +30,7 @@
 use crate::config::TrackingConfig;
 use crate::photometric::{IntensityFrame, IntensityPyramid, MAX_RESIDUAL};
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
+use crate::round::round;
 use arlight_core::{GBuffer, Projection, Se3};
 use glam::{DQuat, DVec3, Vec3};
 use rayon::prelude::*;
@@ -306,7 +307,7 @@ impl IcpTracker {
                 };
                 let seen = level
                     .depth
-                    .get_checked(xy.x.round() as i64, xy.y.round() as i64)
+                    .get_checked(round(xy.x) as i64, round(xy.y) as i64)
                     .copied()
                     .unwrap_or(f32::NAN);
                 if seen.is_nan() || (seen - p.z).abs() > self.distance_gate {
@@ -358,7 +359,7 @@ impl IcpTracker {
                 let Some((uv, _)) = model.projection.project(p) else {
                     continue;
                 };
-                let (u, v) = (uv.x.round(), uv.y.round());
+                let (u, v) = (round(uv.x), round(uv.y));
                 if u < 0.0 || v < 0.0 || u >= mw as f32 || v >= mh as f32 {
                     continue;
                 }

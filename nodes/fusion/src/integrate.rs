@@ -11,6 +11,7 @@
 //! A marked block's voxels in front of the band (η > µ) are updated to F = 1, which carves free
 //! space near surfaces; far free space stays unobserved.
 use crate::config::{DepthRange, BLOCK};
+use crate::round::round;
 use crate::volume::{TsdfVolume, VolumeGeometry};
 use arlight_core::{DepthImage, Intrinsics, Se3};
 use glam::{Affine3A, Vec3, Vec3A};
@@ -98,7 +99,7 @@ impl ProjectiveIntegrator {
                             let Some(uv) = intrinsics.project(p) else {
                                 continue;
                             };
-                            let (u, v) = (uv.x.round(), uv.y.round());
+                            let (u, v) = (round(uv.x), round(uv.y));
                             if u < 0.0 || v < 0.0 || u >= width || v >= height {
                                 continue;
                             }

@@ -32,6 +32,7 @@ pub mod photometric;
 pub mod pyramid;
 pub mod ray_starts;
 pub mod raycast;
+mod round;
 pub mod tracking;
 mod traverse;
 pub mod views;

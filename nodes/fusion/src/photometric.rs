@@ -110,9 +110,9 @@ impl IntensityFrame {
         if !(x >= 1.0 && y >= 1.0 && x < w - 2.0 && y < h - 2.0) {
             return None;
         }
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (u, v) = (x0 as u32, y0 as u32);
+        // x, y ≥ 1 and finite: truncation is the floor (and no libm call, unlike f32::floor).
+        let (u, v) = (x as u32, y as u32);
+        let (fx, fy) = (x - u as f32, y - v as f32);
         let lerp = |a, b, c, d| {
             let top: f32 = a + (b - a) * fx;
             let bottom: f32 = c + (d - c) * fx;

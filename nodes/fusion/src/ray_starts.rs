@@ -7,6 +7,7 @@
 //! starts where its 8×8 tile does: at the nearest prediction over the tile and its neighbours,
 //! less the margin. Tiles on the image border (new content enters there) and tiles without a
 //! prediction start at the near plane.
+use crate::round::round;
 use arlight_core::{DepthImage, GBuffer, Intrinsics, Projection, Se3};
 use rayon::prelude::*;
 
@@ -63,7 +64,7 @@ impl RayStarts {
                 let (u, v) = ((i % w) as f32, (i / w) as f32);
                 let p = t_camera_previous.transform_point3(kp.unproject(u, v, z));
                 if let Some(uv) = k.project(p) {
-                    let (u, v) = (uv.x.round(), uv.y.round());
+                    let (u, v) = (round(uv.x), round(uv.y));
                     if p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32 {
                         let at = &mut nearest[v as usize * w + u as usize];
                         *at = at.min(p.z);
