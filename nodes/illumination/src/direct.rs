@@ -32,6 +32,11 @@ use rayon::prelude::*;
 /// Columns of the model: the shadowed directional light, then the sky and ground terms.
 pub const TERMS: usize = 3;
 
+/// Most rows of a frame the refit marches for: an even subset of the fit's M rows. Three
+/// strengths need far fewer rows than the 16 SH coefficients, and the march (up to a hundred
+/// steps through every buffer per row) is the refit's whole cost.
+pub const MAX_ROWS: usize = 500;
+
 /// One row of the light fit as this refit needs it: the sample, its surface and its T.
 #[derive(Debug, Clone, Copy)]
 pub struct Row {
@@ -51,10 +56,14 @@ pub struct DirectEquations {
 }
 
 impl DirectEquations {
-    /// The equations of `rows` with the dominant light toward `omega` (world, unit), shadowed
-    /// by `march`. The march is the cost (up to a hundred steps a row), so rows run in parallel.
+    /// The equations of an even subset of `rows` (at most [`MAX_ROWS`]) with the dominant
+    /// light toward `omega` (world, unit), shadowed by `march`; rows march in parallel.
     pub fn of_rows(rows: &[Row], omega: Vec3, march: &RealMarch) -> Self {
         let terms = ambient_terms();
+        let rows: Vec<&Row> = rows
+            .iter()
+            .step_by(rows.len().div_ceil(MAX_ROWS).max(1))
+            .collect();
         let columns: Vec<[f64; TERMS]> = rows
             .par_iter()
             .enumerate()
