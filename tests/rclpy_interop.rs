@@ -2,7 +2,7 @@
 //! LightEstimate and an Image from an r2r node, with correct field values.
 mod common;
 
-use arlight_core::{Image, LightEstimate};
+use arlight_core::{Image, LightEstimate, LightValidity};
 use arlight_ros::{convert, qos, r2r};
 use common::rclpy::python;
 use common::{node, spin_until, unique_topic};
@@ -61,6 +61,7 @@ fn rclpy_receives_light_and_image_from_r2r() {
         intensity_rgb: [0.75, 0.5, 0.25],
         ambient_sh_world: std::array::from_fn(|i| 0.05 * i as f32),
         confidence: 0.75,
+        validity: LightValidity::LostTracking,
         sample_count: 999,
         ..Default::default()
     };
@@ -126,6 +127,9 @@ fn rclpy_receives_light_and_image_from_r2r() {
     assert!((l["dir"][2].as_f64().unwrap() - 0.766044).abs() < 1e-6);
     assert_eq!(l["samples"], 999);
     assert!((l["confidence"].as_f64().unwrap() - 0.75).abs() < 1e-7);
+    // The state reaches Python as the message's own constant.
+    assert_eq!(l["validity"], l["lost_tracking_code"]);
+    assert_eq!(l["validity"], 2);
 
     let i = &got["image"];
     assert_eq!(

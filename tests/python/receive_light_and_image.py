@@ -35,6 +35,8 @@ def main() -> int:
             "intensity_rgb": [float(x) for x in m.intensity_rgb],
             "dir": [m.dominant_direction.x, m.dominant_direction.y, m.dominant_direction.z],
             "confidence": m.confidence,
+            "validity": m.validity,
+            "lost_tracking_code": type(m).LOST_TRACKING,
             "samples": m.sample_count,
         }
 

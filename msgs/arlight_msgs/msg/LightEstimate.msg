@@ -34,5 +34,10 @@ float32[] ambient_sh_coefficients
 float32 residual
 # 0 = do not use, 1 = fully trusted; from residual, sample count and conditioning.
 float32 confidence
+# Whether to use the estimate at all, read before confidence:
+uint8 NOT_YET = 0        # no usable estimate for this frame (no fit, or fewer than min_samples samples); confidence 0
+uint8 VALID = 1          # the fit holds (confidence > 0) and fusion tracked the camera
+uint8 LOST_TRACKING = 2  # fusion reported this frame LOST: the world-frame light sits under the last pose kept
+uint8 validity
 # Number of pixels (rows of T) the fit used.
 uint32 sample_count

@@ -44,6 +44,7 @@ pub fn light_msg(l: &LightEstimate, world_frame: &str, camera_frame: &str) -> Li
         ambient_sh_coefficients: l.ambient_sh_world.to_vec(),
         residual: l.residual,
         confidence: l.confidence,
+        validity: validity_code(l.validity),
         sample_count: l.sample_count,
     }
 }
@@ -100,9 +101,34 @@ pub fn light_from_msg(m: &LightMsg) -> Result<LightEstimate, ConvertError> {
         ambient_sh_world: std::array::from_fn(|i| m.ambient_sh_coefficients[i]),
         residual: m.residual,
         confidence: m.confidence,
-        // The message carries the fit's confidence, not the tracking behind it.
-        validity: LightValidity::judge(m.confidence, false),
+        validity: validity_of(m.validity)?,
         sample_count: m.sample_count,
+    })
+}
+
+/// The message's code of `v` (the constants of LightEstimate.msg).
+fn validity_code(v: LightValidity) -> u8 {
+    match v {
+        LightValidity::NotYet => LightMsg::NOT_YET as u8,
+        LightValidity::Valid => LightMsg::VALID as u8,
+        LightValidity::LostTracking => LightMsg::LOST_TRACKING as u8,
+    }
+}
+
+/// The validity of a message's code; an unknown code is refused.
+fn validity_of(code: u8) -> Result<LightValidity, ConvertError> {
+    [
+        LightValidity::NotYet,
+        LightValidity::Valid,
+        LightValidity::LostTracking,
+    ]
+    .into_iter()
+    .find(|&v| validity_code(v) == code)
+    .ok_or(ConvertError::Value {
+        topic_type: TYPE,
+        field: "validity",
+        value: code.to_string(),
+        fix: "validity is NOT_YET (0), VALID (1) or LOST_TRACKING (2)",
     })
 }
 
@@ -144,6 +170,28 @@ mod tests {
         assert_eq!(back.sh_world, l.sh_world);
         assert_eq!(back.ambient_sh_world, l.ambient_sh_world);
         assert_eq!(back.intensity_rgb, l.intensity_rgb);
+        for v in [
+            LightValidity::NotYet,
+            LightValidity::Valid,
+            LightValidity::LostTracking,
+        ] {
+            let m = light_msg(
+                &LightEstimate {
+                    validity: v,
+                    ..l.clone()
+                },
+                "world",
+                "cam",
+            );
+            assert_eq!(light_from_msg(&m).unwrap().validity, v);
+        }
+        assert_eq!(m.validity, 1, "VALID is 1 in LightEstimate.msg");
+        let mut bad = m.clone();
+        bad.validity = 3;
+        assert!(light_from_msg(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("LOST_TRACKING (2)"));
         assert!((back.stamp - l.stamp).abs() < 1e-6);
         assert!(
             back.dominant_direction_world
