@@ -22,7 +22,7 @@
 use crate::readout::{ambient_terms, nonnegative_fit, Dominant, ModelFit};
 use crate::selection::Sample;
 use crate::shadow::RealMarch;
-use crate::solve::CHANNELS;
+use crate::solve::{decay_and_add, CHANNELS};
 use crate::transfer::Surface;
 use arlight_core::sh::ShCoeffs;
 use glam::Vec3;
@@ -108,25 +108,17 @@ impl DirectEquations {
 
     /// `self = factor·self + other` (the forgetting of [`crate::temporal`]).
     pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
-        for (a, b) in self
-            .gram
-            .iter_mut()
-            .flatten()
-            .zip(other.gram.iter().flatten())
-        {
-            *a = factor * *a + b;
-        }
-        for (a, b) in self
-            .rhs
-            .iter_mut()
-            .flatten()
-            .zip(other.rhs.iter().flatten())
-        {
-            *a = factor * *a + b;
-        }
-        for (a, b) in self.sq.iter_mut().zip(&other.sq) {
-            *a = factor * *a + b;
-        }
+        decay_and_add(
+            factor,
+            self.gram.iter_mut().flatten(),
+            other.gram.iter().flatten(),
+        );
+        decay_and_add(
+            factor,
+            self.rhs.iter_mut().flatten(),
+            other.rhs.iter().flatten(),
+        );
+        decay_and_add(factor, &mut self.sq, &other.sq);
         self.rows = factor * self.rows + other.rows;
     }
 

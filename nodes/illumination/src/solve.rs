@@ -19,6 +19,18 @@
 use arlight_core::sh::{band_of, ShCoeffs, COEFFS};
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
+/// `a = factor·a + b` element by element: the exponential forgetting of every sum the fits keep
+/// over frames ([`crate::temporal`]).
+pub fn decay_and_add<'a>(
+    factor: f64,
+    a: impl IntoIterator<Item = &'a mut f64>,
+    b: impl IntoIterator<Item = &'a f64>,
+) {
+    for (a, b) in a.into_iter().zip(b) {
+        *a = factor * *a + b;
+    }
+}
+
 /// Right-hand sides fitted at once: luminance (the monochrome l), then linear r, g, b.
 pub const CHANNELS: usize = 4;
 /// Coefficients of bands 0–2 (the part a diffuse view can observe; ARCore's ambient SH).
@@ -88,25 +100,17 @@ impl NormalEquations {
 
     /// `self = factor·self + other` (exponential forgetting).
     pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
-        for (a, b) in self
-            .gram
-            .iter_mut()
-            .flatten()
-            .zip(other.gram.iter().flatten())
-        {
-            *a = factor * *a + b;
-        }
-        for (a, b) in self
-            .rhs
-            .iter_mut()
-            .flatten()
-            .zip(other.rhs.iter().flatten())
-        {
-            *a = factor * *a + b;
-        }
-        for (a, b) in self.sq.iter_mut().zip(&other.sq) {
-            *a = factor * *a + b;
-        }
+        decay_and_add(
+            factor,
+            self.gram.iter_mut().flatten(),
+            other.gram.iter().flatten(),
+        );
+        decay_and_add(
+            factor,
+            self.rhs.iter_mut().flatten(),
+            other.rhs.iter().flatten(),
+        );
+        decay_and_add(factor, &mut self.sq, &other.sq);
         self.rows = factor * self.rows + other.rows;
     }
 
