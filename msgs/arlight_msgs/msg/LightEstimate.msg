@@ -13,7 +13,11 @@ uint8 sh_bands
 float32[] sh_coefficients
 
 # The same light per color channel in ARCore's ambient spherical-harmonics layout: bands 0..2
-# (9 coefficients), interleaved r,g,b per coefficient, same basis and ordering as above.
+# (9 coefficients), interleaved r,g,b per coefficient, ordered as above, in ARCore's basis, which
+# has the Condon-Shortley phase: coefficients 1, 3, 5, 7 (m = -1, +1) are -1 times those of the
+# basis above. Shaded as ARCore's samples do (each coefficient times sphericalHarmonicFactors,
+# then the basis 1, y, z, x, xy, yz, 3z^2-1, xz, x^2-y^2) it gives E(n)/pi, the radiance of an
+# albedo-1 diffuse surface with normal n in header.frame_id (rotate n from your renderer's frame).
 float32[27] ambient_sh_rgb
 
 # Unit vector toward the dominant light, in header.frame_id (the world frame).

@@ -237,7 +237,8 @@ mod tests {
         // The true SH, evaluated toward the lamp, is larger than away from it.
         let toward = sh::evaluate(&truth.sh_world, truth.dominant_direction_world);
         assert!(toward > sh::evaluate(&truth.sh_world, -truth.dominant_direction_world) + 1.0);
-        assert_eq!(truth.ambient_sh_rgb[3..6], [-0.54389; 3]);
+        // Y₁,₋₁'s coefficient, in ARCore's basis (sh::to_arcore_rgb).
+        assert_eq!(truth.ambient_sh_rgb[3..6], [0.54389; 3]);
     }
 
     /// Shaded with the image light, an open surface of the albedo facing the lamp has the

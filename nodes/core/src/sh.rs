@@ -141,9 +141,45 @@ pub fn equirect_picture(c: &ShCoeffs, width: u32, height: u32) -> crate::ColorIm
     radiance.map(|&r| [crate::image::linear_to_srgb8((r / peak).clamp(0.0, 1.0)); 3])
 }
 
-/// The rgb SH in ARCore's ambient layout: bands 0..2 (9 coefficients), interleaved r, g, b.
+/// The rgb SH of radiance in ARCore's ambient layout (`getEnvironmentalHdrAmbientSphericalHarmonics`):
+/// bands 0..2, 9 coefficients interleaved r, g, b, in ARCore's basis, which carries the
+/// Condon–Shortley phase that ours leaves out: its Y₁,₋₁, Y₁,₁, Y₂,₋₁, Y₂,₁ are −1 times ours, so
+/// those coefficients change sign. An ARCore renderer multiplies coefficient k by its
+/// `sphericalHarmonicFactors` (Y normalisation × Âₗ/π) and evaluates the polynomial basis
+/// (1, y, z, x, xy, yz, 3z² − 1, xz, x² − y²): [`arcore_diffuse`], which gives E(n)/π, the
+/// radiance an albedo-1 Lambertian surface sends back, with E the irradiance of this light.
 pub fn to_arcore_rgb(r: &ShCoeffs, g: &ShCoeffs, b: &ShCoeffs) -> [f32; 27] {
-    std::array::from_fn(|i| [r, g, b][i % 3][i / 3])
+    std::array::from_fn(|i| ARCORE_PHASE[i / 3] * [r, g, b][i % 3][i / 3])
+}
+
+/// The sign of each of the 9 coefficients in ARCore's basis against ours (module docs).
+const ARCORE_PHASE: [f32; 9] = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0];
+
+/// ARCore's shading of its 27 ambient coefficients at unit normal `n`, as its samples do it
+/// (hello_ar: the coefficients times `sphericalHarmonicFactors`, then the polynomial basis of
+/// `environmental_hdr.frag`): the diffuse radiance of an albedo-1 surface, per channel.
+pub fn arcore_diffuse(coefficients: &[f32; 27], n: Vec3) -> [f32; 3] {
+    const FACTORS: [f32; 9] = [
+        0.282095, -0.325735, 0.325735, -0.325735, 0.273137, -0.273137, 0.078848, -0.273137,
+        0.136569,
+    ];
+    let (x, y, z) = (n.x, n.y, n.z);
+    let polynomial = [
+        1.0,
+        y,
+        z,
+        x,
+        y * x,
+        y * z,
+        3.0 * z * z - 1.0,
+        z * x,
+        x * x - y * y,
+    ];
+    std::array::from_fn(|c| {
+        (0..9)
+            .map(|k| coefficients[3 * k + c] * FACTORS[k] * polynomial[k])
+            .sum()
+    })
 }
 
 #[cfg(test)]
@@ -259,7 +295,35 @@ mod tests {
         let g = r.map(|v| v + 100.0);
         let b = r.map(|v| v + 200.0);
         let a = to_arcore_rgb(&r, &g, &b);
-        assert_eq!(&a[..6], &[0.0, 100.0, 200.0, 1.0, 101.0, 201.0]);
+        // Coefficient 1 (Y₁,₋₁) changes sign into ARCore's basis.
+        assert_eq!(&a[..6], &[0.0, 100.0, 200.0, -1.0, -101.0, -201.0]);
         assert_eq!(a[26], 208.0);
+    }
+
+    /// ARCore's own shading of our ambient coefficients gives what ours gives: E(n)/π of the
+    /// light's bands 0–2, for lights from several sides (a mirrored x or y shows here).
+    #[test]
+    fn arcore_shading_of_our_coefficients_is_our_irradiance_over_pi() {
+        for (i, toward) in [Vec3::X, Vec3::Y, Vec3::new(0.3, -0.5, 0.8).normalize()]
+            .into_iter()
+            .enumerate()
+        {
+            let mut l = basis(toward).map(|c| 2.0 * c);
+            l[0] += 0.4;
+            let (r, g, b) = (l, l.map(|c| 0.5 * c), l.map(|c| 0.25 * c));
+            let a = to_arcore_rgb(&r, &g, &b);
+            let mut bands_0_2 = irradiance_from_radiance(&l);
+            bands_0_2[9..].fill(0.0);
+            for n in fibonacci_sphere(50) {
+                let ours = evaluate(&bands_0_2, n) / std::f32::consts::PI;
+                let theirs = arcore_diffuse(&a, n);
+                for (c, scale) in [1.0, 0.5, 0.25].into_iter().enumerate() {
+                    assert!(
+                        (theirs[c] - scale * ours).abs() < 1e-4,
+                        "light {i}, n {n}: {theirs:?} vs {ours}"
+                    );
+                }
+            }
+        }
     }
 }
