@@ -22,7 +22,7 @@
 use crate::readout::{ambient_terms, nonnegative_fit, Dominant, ModelFit};
 use crate::selection::Sample;
 use crate::shadow::RealMarch;
-use crate::solve::{decay_and_add, CHANNELS};
+use crate::solve::LeastSquaresSums;
 use crate::transfer::Surface;
 use arlight_core::sh::ShCoeffs;
 use glam::Vec3;
@@ -45,15 +45,8 @@ pub struct Row {
     pub t: ShCoeffs,
 }
 
-/// Normal equations of the model's [`TERMS`] columns for the [`CHANNELS`] right-hand sides.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct DirectEquations {
-    gram: [[f64; TERMS]; TERMS],
-    rhs: [[f64; TERMS]; CHANNELS],
-    sq: [f64; CHANNELS],
-    /// Weighted rows, after forgetting.
-    pub rows: f64,
-}
+/// Normal equations of the model's [`TERMS`] columns for the [`crate::solve::CHANNELS`] right-hand sides.
+pub type DirectEquations = LeastSquaresSums<TERMS>;
 
 impl DirectEquations {
     /// The equations of an even subset of `rows` (at most [`MAX_ROWS`]) with the dominant
@@ -84,45 +77,12 @@ impl DirectEquations {
             .collect();
         let mut eq = Self::default();
         for (row, columns) in rows.iter().zip(columns) {
-            eq.add_row(columns, row.sample.ic, row.sample.weight);
+            eq.add_columns(&columns, row.sample.ic, row.sample.weight);
         }
         eq
     }
 
-    /// Adds one row with least-squares weight `w`.
-    pub fn add_row(&mut self, columns: [f64; TERMS], ic: [f32; CHANNELS], w: f32) {
-        let w = w as f64;
-        for (g, &ci) in self.gram.iter_mut().zip(&columns) {
-            for (gij, &cj) in g.iter_mut().zip(&columns) {
-                *gij += w * ci * cj;
-            }
-        }
-        for ((rhs, sq), &i) in self.rhs.iter_mut().zip(&mut self.sq).zip(&ic) {
-            for (r, &ci) in rhs.iter_mut().zip(&columns) {
-                *r += w * ci * i as f64;
-            }
-            *sq += w * i as f64 * i as f64;
-        }
-        self.rows += w;
-    }
-
-    /// `self = factor·self + other` (the forgetting of [`crate::temporal`]).
-    pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
-        decay_and_add(
-            factor,
-            self.gram.iter_mut().flatten(),
-            other.gram.iter().flatten(),
-        );
-        decay_and_add(
-            factor,
-            self.rhs.iter_mut().flatten(),
-            other.rhs.iter().flatten(),
-        );
-        decay_and_add(factor, &mut self.sq, &other.sq);
-        self.rows = factor * self.rows + other.rows;
-    }
-
-    /// The non-negative fit of channel `c` ([`CHANNELS`] order); `None` when no positive
+    /// The non-negative fit of channel `c` ([`crate::solve::CHANNELS`] order); `None` when no positive
     /// directional strength fits (no row lit, or no data).
     pub fn fit(&self, c: usize) -> Option<ModelFit> {
         let gram = DMatrix::from_fn(TERMS, TERMS, |i, j| self.gram[i][j]);
@@ -143,6 +103,7 @@ impl DirectEquations {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solve::CHANNELS;
     use arlight_core::sh::{basis, irradiance_from_radiance};
     use arlight_core::{GBuffer, Image, Intrinsics, Projection, Se3};
     use std::f32::consts::PI;

@@ -19,18 +19,6 @@
 use arlight_core::sh::{band_of, ShCoeffs, COEFFS};
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
-/// `a = factor·a + b` element by element: the exponential forgetting of every sum the fits keep
-/// over frames ([`crate::temporal`]).
-pub fn decay_and_add<'a>(
-    factor: f64,
-    a: impl IntoIterator<Item = &'a mut f64>,
-    b: impl IntoIterator<Item = &'a f64>,
-) {
-    for (a, b) in a.into_iter().zip(b) {
-        *a = factor * *a + b;
-    }
-}
-
 /// Right-hand sides fitted at once: luminance (the monochrome l), then linear r, g, b.
 pub const CHANNELS: usize = 4;
 /// Coefficients of bands 0–2 (the part a diffuse view can observe; ARCore's ambient SH).
@@ -38,27 +26,77 @@ pub const OBSERVABLE: usize = 9;
 
 type Mat16 = SMatrix<f64, COEFFS, COEFFS>;
 
-/// Normal equations of T·l = Ic for [`CHANNELS`] right-hand sides.
+/// The sums of a K-column least-squares fit A·x = Ic for [`CHANNELS`] right-hand sides: AᵀA,
+/// AᵀIc, IcᵀIc and the row count. They add across rows and frames, so the temporal filter is a
+/// forgetting factor on them; the SH fit ([`NormalEquations`]) and the shadow-traced refit of
+/// the dominant light (module [`crate::direct`]) are two sizes of it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct NormalEquations {
-    /// TᵀT, row-major.
-    pub gram: [[f64; COEFFS]; COEFFS],
-    /// TᵀIc per channel.
-    pub rhs: [[f64; COEFFS]; CHANNELS],
+pub struct LeastSquaresSums<const K: usize> {
+    /// AᵀA, row-major.
+    pub gram: [[f64; K]; K],
+    /// AᵀIc per channel.
+    pub rhs: [[f64; K]; CHANNELS],
     /// IcᵀIc per channel.
     pub sq: [f64; CHANNELS],
     /// Number of rows (weighted, after forgetting).
     pub rows: f64,
 }
 
-impl Default for NormalEquations {
+/// Normal equations of T·l = Ic: the 16 columns of the transfer vector T.
+pub type NormalEquations = LeastSquaresSums<COEFFS>;
+
+impl<const K: usize> Default for LeastSquaresSums<K> {
     fn default() -> Self {
         Self {
-            gram: [[0.0; COEFFS]; COEFFS],
-            rhs: [[0.0; COEFFS]; CHANNELS],
+            gram: [[0.0; K]; K],
+            rhs: [[0.0; K]; CHANNELS],
             sq: [0.0; CHANNELS],
             rows: 0.0,
         }
+    }
+}
+
+impl<const K: usize> LeastSquaresSums<K> {
+    /// Adds one row `columns` with intensities `ic` ([`CHANNELS`] order) and least-squares
+    /// weight `w` (it counts as `w` rows).
+    pub fn add_columns(&mut self, columns: &[f64; K], ic: [f32; CHANNELS], w: f32) {
+        let w = w as f64;
+        for (row, &ci) in self.gram.iter_mut().zip(columns) {
+            for (g, &cj) in row.iter_mut().zip(columns) {
+                *g += w * ci * cj;
+            }
+        }
+        for ((rhs, sq), &i) in self.rhs.iter_mut().zip(&mut self.sq).zip(&ic) {
+            for (r, &ci) in rhs.iter_mut().zip(columns) {
+                *r += w * ci * i as f64;
+            }
+            *sq += w * i as f64 * i as f64;
+        }
+        self.rows += w;
+    }
+
+    /// `self = factor·self + other` (exponential forgetting).
+    pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
+        for (a, b) in self
+            .gram
+            .iter_mut()
+            .flatten()
+            .zip(other.gram.iter().flatten())
+        {
+            *a = factor * *a + b;
+        }
+        for (a, b) in self
+            .rhs
+            .iter_mut()
+            .flatten()
+            .zip(other.rhs.iter().flatten())
+        {
+            *a = factor * *a + b;
+        }
+        for (a, b) in self.sq.iter_mut().zip(&other.sq) {
+            *a = factor * *a + b;
+        }
+        self.rows = factor * self.rows + other.rows;
     }
 }
 
@@ -83,35 +121,7 @@ impl NormalEquations {
 
     /// Adds one row with least-squares weight `w` (it counts as `w` rows).
     pub fn add_weighted_row(&mut self, t: &ShCoeffs, ic: [f32; CHANNELS], w: f32) {
-        let w = w as f64;
-        for (row, &ti) in self.gram.iter_mut().zip(t) {
-            for (g, &tj) in row.iter_mut().zip(t) {
-                *g += w * ti as f64 * tj as f64;
-            }
-        }
-        for ((rhs, sq), &i) in self.rhs.iter_mut().zip(&mut self.sq).zip(&ic) {
-            for (r, &ti) in rhs.iter_mut().zip(t) {
-                *r += w * ti as f64 * i as f64;
-            }
-            *sq += w * i as f64 * i as f64;
-        }
-        self.rows += w;
-    }
-
-    /// `self = factor·self + other` (exponential forgetting).
-    pub fn decay_and_add(&mut self, factor: f64, other: &Self) {
-        decay_and_add(
-            factor,
-            self.gram.iter_mut().flatten(),
-            other.gram.iter().flatten(),
-        );
-        decay_and_add(
-            factor,
-            self.rhs.iter_mut().flatten(),
-            other.rhs.iter().flatten(),
-        );
-        decay_and_add(factor, &mut self.sq, &other.sq);
-        self.rows = factor * self.rows + other.rows;
+        self.add_columns(&t.map(f64::from), ic, w);
     }
 
     /// Sum of squared residuals of channel `c` for coefficients `l`:
