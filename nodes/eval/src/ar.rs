@@ -97,6 +97,12 @@ pub struct ArScores {
     pub effect_pixels: usize,
     /// Mean error on the object against the truth.
     pub object: f32,
+    /// Mean signed error (composite − truth, levels over the channels) on the object: how much
+    /// of `object` is the object drawn too bright (> 0) or too dark (< 0) as a whole, which a
+    /// wrong light strength or ambient term gives, rather than wrongly shaded, which a wrong
+    /// light direction gives.
+    #[serde(default)]
+    pub object_bias: f32,
     /// Mean error over the effect region against the truth.
     pub effect: f32,
     /// The camera image's error over the effect region (no shadow drawn).
@@ -131,6 +137,7 @@ impl ArScores {
             ((sum / n.max(1) as f64) as f32, n, max)
         };
         let (object, object_pixels, _) = mean(&regions.object, composite, truth);
+        let object_bias = signed_mean(&regions.object, composite, truth);
         let (effect, effect_pixels, _) = mean(&regions.effect, composite, truth);
         let (no_shadow, _, _) = mean(&regions.effect, camera, truth);
         let (outside_mean, _, outside_max) = mean(&regions.outside, composite, camera);
@@ -138,12 +145,27 @@ impl ArScores {
             object_pixels,
             effect_pixels,
             object,
+            object_bias,
             effect,
             no_shadow,
             outside_mean,
             outside_max,
         }
     }
+}
+
+/// Mean of (a − b) over the channels and the pixels of `mask`; 0 when it is empty.
+fn signed_mean(mask: &Image<bool>, a: &ColorImage, b: &ColorImage) -> f32 {
+    let (sum, n) = mask
+        .as_slice()
+        .iter()
+        .zip(a.as_slice().iter().zip(b.as_slice()))
+        .filter(|(m, _)| **m)
+        .fold((0f64, 0usize), |(s, n), (_, (x, y))| {
+            let d: f32 = x.iter().zip(y).map(|(p, q)| *p as f32 - *q as f32).sum();
+            (s + d as f64 / 3.0, n + 1)
+        });
+    (sum / n.max(1) as f64) as f32
 }
 
 /// The pixel box around the object and its effect region, grown by `pad` and clipped to the

@@ -101,7 +101,7 @@ pub fn summary_table(results: &ResultsFile) -> String {
 /// `None` when no sequence has the truth of inserting its virtual objects.
 pub fn ar_table(results: &ResultsFile) -> Option<String> {
     let mut t = String::from(
-        "| sequence | AR frames | object | effect | no shadow | effect / no shadow | outside mean / max | true light: object | true light: effect / no shadow | paper: object | paper: effect / no shadow |\n\
+        "| sequence | AR frames | object (bias) | effect | no shadow | effect / no shadow | outside mean / max | true light: object (bias) | true light: effect / no shadow | paper: object | paper: effect / no shadow |\n\
          |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
@@ -111,16 +111,17 @@ pub fn ar_table(results: &ResultsFile) -> Option<String> {
         let (truth, paper) = (seq.summary.ar_true_light, seq.summary.ar_paper);
         let _ = writeln!(
             t,
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} | {} | {} |",
+            "| {} | {} | {:.1} ({:+.1}) | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} | {} | {} |",
             seq.name,
             a.frames,
             a.object,
+            a.object_bias,
             a.effect,
             a.no_shadow,
             a.effect_ratio,
             a.outside_mean,
             a.outside_max,
-            fmt(truth.map(|t| t.object), 1),
+            truth.map_or("—".into(), |t| format!("{:.1} ({:+.1})", t.object, t.object_bias)),
             fmt(truth.map(|t| t.effect_ratio), 2),
             fmt(paper.map(|p| p.object), 1),
             fmt(paper.map(|p| p.effect_ratio), 2),
@@ -185,7 +186,8 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
         let _ = writeln!(
             md,
             "## AR frames against the truth of inserting the objects\n\nMean absolute sRGB \
-             error (levels 0–255): object = where a virtual object is in front; effect = the \
+             error (levels 0–255): object = where a virtual object is in front, with its mean signed \
+             error in brackets (> 0: drawn too bright as a whole); effect = the \
              other pixels the objects change by more than {} levels (shadows, bounce light); no \
              shadow = the camera frame itself over the effect region; outside = the AR frame \
              against the camera frame everywhere else (differential rendering leaves it as it \

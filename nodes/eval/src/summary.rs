@@ -57,6 +57,9 @@ pub struct SequenceSummary {
 pub struct ArSummary {
     pub frames: usize,
     pub object: f64,
+    /// Mean signed object error ([`ArScores::object_bias`]).
+    #[serde(default)]
+    pub object_bias: f64,
     pub effect: f64,
     pub no_shadow: f64,
     /// effect / no_shadow: below 1 the AR frames reproduce part of the objects' shadows and
@@ -85,6 +88,7 @@ impl ArSummary {
             Self {
                 frames: n,
                 object: mean(|s| s.object),
+                object_bias: mean(|s| s.object_bias),
                 effect,
                 no_shadow,
                 effect_ratio: effect / no_shadow.max(1e-6),

@@ -67,6 +67,7 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     object_pixels: 900,
                     effect_pixels: 400,
                     object: 6.0 + i as f32,
+                    object_bias: -(i as f32),
                     effect: 10.0,
                     no_shadow: 40.0,
                     outside_mean: 0.01,
@@ -77,6 +78,7 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     object_pixels: 900,
                     effect_pixels: 400,
                     object: 4.0,
+                    object_bias: 1.0,
                     effect: 5.0,
                     no_shadow: 40.0,
                     outside_mean: 0.01,
@@ -88,6 +90,7 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     object_pixels: 900,
                     effect_pixels: 400,
                     object: 20.0 + i as f32,
+                    object_bias: 0.0,
                     effect: 36.0,
                     no_shadow: 40.0,
                     outside_mean: 0.01,
@@ -127,6 +130,8 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     let ar = s.ar.expect("AR summary");
     assert_eq!(ar.frames, 10);
     assert!((ar.object - 15.0).abs() < 1e-9 && (ar.effect_ratio - 0.25).abs() < 1e-9);
+    // Biases 0, −2, …, −18 average −9.
+    assert!((ar.object_bias + 9.0).abs() < 1e-9);
     assert_eq!(ar.outside_max, 19.0);
     assert!(results.sequences[1].summary.ar.is_none());
     let truth = s.ar_true_light.expect("AR summary under the true light");
@@ -167,7 +172,7 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
             .unwrap();
     assert_eq!(back.sequences[1].not_processed.count(), 3);
     let ar_row =
-        "| desk_switch | 10 | 15.0 | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 | 0.12 | 29.0 | 0.90 |";
+        "| desk_switch | 10 | 15.0 (-9.0) | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 (+1.0) | 0.12 | 29.0 | 0.90 |";
     assert!(md.contains(ar_row), "{md}");
     assert!(
         md.contains(
