@@ -34,8 +34,8 @@ use arlight_illumination::TransferMode;
 use glam::{Affine3A, Vec3};
 
 use crate::bvh::ObjectBvh;
-use crate::march::pixel_noise;
 use crate::mesh::PlacedObject;
+use arlight_illumination::bounce::pixel_noise;
 use arlight_illumination::shadow::{RealMarch, RAY_OFFSET};
 
 /// The virtual meshes as shadow casters.

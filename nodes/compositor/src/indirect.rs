@@ -26,9 +26,9 @@
 use crate::raster::REAL;
 use arlight_core::image::srgb_to_linear;
 use arlight_core::{GBuffer, Image};
+use arlight_illumination::bounce::source_weight;
 use arlight_illumination::{Occluder, SampleVisit};
 use glam::{Affine3A, Vec3};
-use std::f32::consts::PI;
 
 /// What the indirect light of one frame reads about the sources sj.
 #[derive(Clone, Copy)]
@@ -79,13 +79,15 @@ impl Sources<'_> {
         let Some(n_s) = n_s.try_normalize() else {
             return Vec3::ZERO;
         };
-        let Some(t) = (occ.s - x).try_normalize() else {
+        let Some(weight) = source_weight(
+            (x, n),
+            (occ.s, n_s),
+            blocked,
+            self.solid_angle,
+            self.reference_albedo,
+        ) else {
             return Vec3::ZERO;
         };
-        let (cos_x, cos_s) = (n.dot(t), -n_s.dot(t));
-        if cos_x <= 0.0 || cos_s <= 0.0 {
-            return Vec3::ZERO;
-        }
         let intensity = if label == REAL && occ.view == 0 {
             Vec3::from(self.color.get(u, v).map(srgb_to_linear))
         } else {
@@ -100,7 +102,7 @@ impl Sources<'_> {
             };
             albedo / self.reference_albedo * (self.intensity * lit)
         };
-        intensity * (self.reference_albedo / PI * blocked * cos_x * self.solid_angle)
+        intensity * weight
     }
 
     /// Whether `occ` is a virtual surface.

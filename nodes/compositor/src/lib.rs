@@ -13,7 +13,6 @@
 //! - [`shading`]: Rd = T·l, R′d = T′·l and R′i from the same SSDO samples; the light used.
 //! - [`indirect`]: the indirect light of one sample (eqs 10–12) and albedo estimates.
 //! - [`field`]: per-pixel evaluation, full or on the 4×4 grid with joint bicubic upsampling.
-//! - [`march`]: the march through the real buffers (the real scene's visual hull).
 //! - [`directional`]: `shadows: directional`, the dominant light's shading with shadow rays.
 //! - [`tonemap`]: eq 13's tone mapper (Reinhard's global operator), `off`, `ratio`.
 //! - [`differential`]: eqs 13–15 in linear light, sRGB in and out.
@@ -26,7 +25,6 @@ pub mod directional;
 pub mod error;
 pub mod field;
 pub mod indirect;
-pub mod march;
 pub mod mesh;
 pub mod raster;
 pub mod shading;

@@ -10,10 +10,10 @@
 use crate::directional::{real_visibility_at, Casters, Cone, Sun};
 use crate::field::{self, Smooth, NO_SURFACE};
 use crate::indirect::Sources;
-use crate::march::{pixel_noise, FarMarch};
 use crate::raster::REAL;
 use arlight_core::sh::{ShCoeffs, COEFFS, Y00};
 use arlight_core::{GBuffer, Image, LightEstimate};
+use arlight_illumination::bounce::{pixel_noise, FarMarch, GOLDEN};
 use arlight_illumination::selection::linear_intensity;
 use arlight_illumination::transfer::surface;
 use arlight_illumination::{Occluders, RadianceTransfer, SampleVisit, TransferMode};
@@ -290,10 +290,6 @@ pub fn virtual_pixels(
         Some([dot(&t, l), ri.x, ri.y, ri.z])
     })
 }
-
-/// The golden ratio's fractional part: successive directions' march jitters, offset by it from
-/// the pixel's noise, spread evenly over [0, 1).
-const GOLDEN: f32 = 0.618_034;
 
 /// Pixels between the tone mapper's samples along each axis.
 const TONE_STRIDE: u32 = 16;

@@ -23,6 +23,7 @@
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
 //!   shadow_distance: 1.5      # metres of the dominant light's shadow march in its strength fit
+//!   reference_albedo: 0.5     # A_r of the bounce light between real surfaces in that fit
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
@@ -88,6 +89,10 @@ pub struct IlluminationConfig {
     /// Metres the dominant light's shadow march reaches when its strength and the ambient light
     /// are fitted (module `direct`); the compositor's `real_shadow_distance` for the same march.
     pub shadow_distance: f32,
+    /// A_r, the real surfaces' mean albedo: the share of the light a real surface receives that
+    /// it sends on as bounce light to the others (eq 10) in the strength fit (module `direct`).
+    /// The compositor's `reference_albedo`, which adds the same bounce to virtual surfaces.
+    pub reference_albedo: f32,
     /// τ of the temporal filter in seconds (0 = none; module `temporal`). Long, because the
     /// world-space history widens the normals the fit sees beyond one view, and `restart_share`
     /// restarts it at a lamp switch, so a long memory does not slow the switch down.
@@ -130,6 +135,7 @@ impl Default for IlluminationConfig {
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
             shadow_distance: 1.5,
+            reference_albedo: 0.5,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,
@@ -267,6 +273,12 @@ impl IlluminationConfig {
             "metres, finite and positive",
         )?;
         check(
+            self.reference_albedo > 0.0 && self.reference_albedo <= 1.0,
+            "reference_albedo",
+            self.reference_albedo,
+            "an albedo in (0, 1]",
+        )?;
+        check(
             self.time_constant.is_finite() && self.time_constant >= 0.0,
             "time_constant",
             self.time_constant,
@@ -321,7 +333,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 17] = [
+        let cases: [(&str, Spoil); 18] = [
             ("n_directions", |c| c.n_directions = 3),
             ("sample_radius", |c| c.sample_radius = 0.0),
             ("bias", |c| c.bias = f32::NAN),
@@ -338,6 +350,7 @@ mod tests {
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("restart_share", |c| c.restart_share = 1.5),
             ("shadow_distance", |c| c.shadow_distance = 0.0),
+            ("reference_albedo", |c| c.reference_albedo = 1.5),
             ("regularization", |c| c.regularization = -1e-3),
         ];
         for (key, spoil) in cases {

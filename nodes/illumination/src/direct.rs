@@ -19,10 +19,23 @@
 //! [`crate::readout::ambient_terms`]) through T as in the search. Three columns: the rows' normal
 //! equations are 3×3 and fold over frames with the SH fit's forgetting factor
 //! ([`crate::temporal`]), so both fits see the same history.
+//!
+//! **With the bounce light** (`bounce`, [`crate::bounce::RealBounce`]): a real surface is lit
+//! by the other real surfaces too, and the compositor lights a virtual one with their bounce
+//! (eq 10, their observed Ic, as far as the far march reaches) instead of l in those
+//! directions. Fitted without it, the ambient terms take the real surfaces' bounce between
+//! each other on average — on the desk scene two to three times the ambient light there is —
+//! and the compositor adds it to a virtual object a second time. So each row's Ic is first
+//! reduced by the bounce from the sources the camera sees, its T keeps only the directions no
+//! real surface was found along (T_open), and the bounce of sources only an auxiliary view
+//! shows, eq 10's model max(0, n(sj)·ω), joins the dominant light's column:
+//!
+//! Ic(x) − Bobs(x) ≈ a·(max(0, n·ω)·V(x, ω) + Bω(x)) + Σk bk·T_open(x)·Hk.
+use crate::bounce::{pixel_noise, RealBounce};
 use crate::readout::{ambient_terms, nonnegative_fit, Dominant, ModelFit};
 use crate::selection::Sample;
 use crate::shadow::RealMarch;
-use crate::solve::LeastSquaresSums;
+use crate::solve::{LeastSquaresSums, CHANNELS};
 use crate::transfer::Surface;
 use arlight_core::sh::ShCoeffs;
 use glam::Vec3;
@@ -50,14 +63,20 @@ pub type DirectEquations = LeastSquaresSums<TERMS>;
 
 impl DirectEquations {
     /// The equations of an even subset of `rows` (at most [`MAX_ROWS`]) with the dominant
-    /// light toward `omega` (world, unit), shadowed by `march`; rows march in parallel.
-    pub fn of_rows(rows: &[Row], omega: Vec3, march: &RealMarch) -> Self {
+    /// light toward `omega` (world, unit), shadowed by `march`, with the real surfaces' bounce
+    /// light from `bounce` where given (module docs); rows march in parallel.
+    pub fn of_rows(
+        rows: &[Row],
+        omega: Vec3,
+        march: &RealMarch,
+        bounce: Option<&RealBounce>,
+    ) -> Self {
         let terms = ambient_terms();
         let rows: Vec<&Row> = rows
             .iter()
             .step_by(rows.len().div_ceil(MAX_ROWS).max(1))
             .collect();
-        let columns: Vec<[f64; TERMS]> = rows
+        let equations: Vec<([f64; TERMS], [f32; CHANNELS])> = rows
             .par_iter()
             .enumerate()
             .map(|(i, row)| {
@@ -69,15 +88,24 @@ impl DirectEquations {
                 } else {
                     0.0
                 };
-                let ambient = |h: &ShCoeffs| -> f64 {
-                    row.t.iter().zip(h).map(|(t, h)| (t * h) as f64).sum()
-                };
-                [(cosine * v) as f64, ambient(&terms[0]), ambient(&terms[1])]
+                let (mut ic, mut direct, mut t) = (row.sample.ic, cosine * v, row.t);
+                if let Some(bounce) = bounce {
+                    let (u, v) = row.sample.cell;
+                    let b = bounce.at(row.surface, row.sample.cell, omega, pixel_noise(u, v));
+                    for (c, o) in ic.iter_mut().zip(b.observed) {
+                        *c -= o;
+                    }
+                    direct += b.per_strength;
+                    t = b.t_open;
+                }
+                let ambient =
+                    |h: &ShCoeffs| -> f64 { t.iter().zip(h).map(|(t, h)| (t * h) as f64).sum() };
+                ([direct as f64, ambient(&terms[0]), ambient(&terms[1])], ic)
             })
             .collect();
         let mut eq = Self::default();
-        for (row, columns) in rows.iter().zip(columns) {
-            eq.add_columns(&columns, row.sample.ic, row.sample.weight);
+        for (row, (columns, ic)) in rows.iter().zip(equations) {
+            eq.add_columns(&columns, ic, row.sample.weight);
         }
         eq
     }
@@ -103,7 +131,6 @@ impl DirectEquations {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::CHANNELS;
     use arlight_core::sh::{basis, irradiance_from_radiance};
     use arlight_core::{GBuffer, Image, Intrinsics, Projection, Se3};
     use std::f32::consts::PI;
@@ -166,7 +193,7 @@ mod tests {
                 }
             })
             .collect();
-        let eq = DirectEquations::of_rows(&rows, omega, &march);
+        let eq = DirectEquations::of_rows(&rows, omega, &march, None);
         let fit = eq.fit(0).expect("a lit floor fits");
         assert!((fit.a - a as f64).abs() < 0.05, "{fit:?}");
         // The sky term's irradiance on an upward face is π·sky (the hemisphere's SH through T).
@@ -201,7 +228,7 @@ mod tests {
             t: irradiance_from_radiance(&basis(Vec3::Z)),
         }];
         // The light from below the floor: cos = 0 for every row, no directional strength.
-        let eq = DirectEquations::of_rows(&rows, Vec3::NEG_Z, &march);
+        let eq = DirectEquations::of_rows(&rows, Vec3::NEG_Z, &march, None);
         assert!(eq.fit(0).is_none());
         assert_eq!(eq.dominant(Vec3::NEG_Z).intensity, 0.0);
     }

@@ -6,6 +6,7 @@
 //! Unknown albedo: Ic = A·T·l, and one white light cannot be told from a lighter surface, so
 //! the fit returns A·l (per channel for the rgb SH). The dominant direction and the ratio of
 //! directional to ambient light survive unchanged; absolute intensities are albedo-scaled.
+use crate::bounce::RealBounce;
 use crate::config::{Backend, IlluminationConfig, SECTION};
 use crate::direct::{DirectEquations, Row};
 use crate::directions::SamplingPattern;
@@ -209,7 +210,9 @@ impl LightEstimator {
                 let aux = if self.config.use_aux { &aux[..] } else { &[] };
                 let march =
                     RealMarch::new(std::iter::once(&gr).chain(aux), self.config.shadow_distance);
-                DirectEquations::of_rows(&rows, d.direction, &march)
+                let bounce =
+                    RealBounce::new(&self.transfer, &gr, aux, self.config.reference_albedo);
+                DirectEquations::of_rows(&rows, d.direction, &march, Some(&bounce))
             }
             None => DirectEquations::default(),
         };

@@ -16,11 +16,13 @@
 //! - [`solve`]: the normal equations of T·l = Ic and their regularised solve.
 //! - [`readout`]: dominant-light readouts: `band1` (the paper's) and `directional_ambient`.
 //! - [`shadow`]: the dominant light's shadow march through the real buffers.
+//! - [`bounce`]: first-bounce light between surfaces (eq 10) and the far march to its sources.
 //! - [`direct`]: the dominant light's strength and the ambient light, with that shadow traced.
 //! - [`temporal`]: exponential forgetting of the fit across frames.
 //! - [`config`]: the `illumination` parameter section.
 //! - [`error`]: why a frame was rejected.
 //! - [`random`]: the deterministic jitter source.
+pub mod bounce;
 pub mod config;
 pub mod direct;
 pub mod directions;
