@@ -246,9 +246,7 @@ pub fn virtual_pixels(
                     j += 1;
                     if sample.k >= 1.0 {
                         let jitter = (noise + j as f32 * GOLDEN).fract();
-                        let from = (sample.y - s.x).length();
-                        let Some(occluder) =
-                            far.first_surface(s.x, s.n, sample.omega, from, jitter)
+                        let Some(occluder) = far.first_surface(s.x, s.n, sample.omega, jitter)
                         else {
                             return;
                         };

@@ -56,11 +56,14 @@ const FAR_DISTANCE: f32 = 1.5;
 const FAR_FIRST_STEP: f32 = 0.005;
 const FAR_GROWTH: f32 = 1.12;
 
-/// The real surface a direction from a virtual surface meets beyond its SSDO sample point: the
-/// source of the bounce light the samples within the sample radius do not see (eq 10's sj
-/// beyond the radius r of eq 7). A virtual sphere's lower half faces the table over a solid
-/// angle of nearly 2π, but its samples end within r of it, above the table, unblocked; without
-/// this march those directions get l(ω), the estimate's light from below, which is nearly dark.
+/// The real surface a direction the SSDO found unblocked meets: the source of the bounce light
+/// its sample did not see (eq 10's sj beyond the radius r of eq 7, or nearer than the depth
+/// bias of eq 8). A virtual sphere's lower half faces the table over a solid angle of nearly
+/// 2π, but its samples end within r of it, above the table or less than the bias below it,
+/// unblocked; without this march those directions get l(ω), the estimate's light from below,
+/// which is nearly dark. The march starts at the surface, not at the sample point: a sample
+/// point less than the bias behind the table passed the SSDO's test, and a march from there
+/// would start behind the table and give up.
 ///
 /// The march walks `o + t·ω` in growing steps and projects each point into Gr: the first step
 /// that lies behind Gr's surface at its pixel by no more than the step's length crossed that
@@ -85,19 +88,12 @@ impl<'a> FarMarch<'a> {
         }
     }
 
-    /// The first real surface along `omega` from surface (x, n) at least `from` metres away,
+    /// The first real surface along `omega` from surface (x, n),
     /// as an occluder of Gr (view 0); `jitter` in [0, 1) shifts the steps.
-    pub fn first_surface(
-        &self,
-        x: Vec3,
-        n: Vec3,
-        omega: Vec3,
-        from: f32,
-        jitter: f32,
-    ) -> Option<Occluder> {
+    pub fn first_surface(&self, x: Vec3, n: Vec3, omega: Vec3, jitter: f32) -> Option<Occluder> {
         let o = x + n * RAY_OFFSET;
         let mut step = FAR_FIRST_STEP;
-        let mut t = from.max(MARCH_START) + jitter * step;
+        let mut t = MARCH_START + jitter * step;
         while t <= FAR_DISTANCE {
             let p = self.view_from_world.transform_point3(o + omega * t);
             let (uv, depth_p) = self.gr.projection.project(p)?;
@@ -185,9 +181,7 @@ impl<'a> RealBounce<'a> {
                     Some(o) if sample.k < 1.0 => (o, 1.0 - sample.k),
                     _ if sample.k >= 1.0 => {
                         let jitter = (noise + j as f32 * GOLDEN).fract();
-                        let from = (sample.y - s.x).length();
-                        let Some(o) = self.far.first_surface(s.x, s.n, sample.omega, from, jitter)
-                        else {
+                        let Some(o) = self.far.first_surface(s.x, s.n, sample.omega, jitter) else {
                             return;
                         };
                         for (tz, yz) in t_far.iter_mut().zip(sample.weight) {
@@ -269,7 +263,7 @@ mod tests {
         let far = FarMarch::new(&gr);
         let x = Vec3::new(0.1, 0.0, 0.5);
         let hit = far
-            .first_surface(x, Vec3::Z, Vec3::Z, 0.1, 0.5)
+            .first_surface(x, Vec3::Z, Vec3::Z, 0.5)
             .expect("the wall is 0.5 m ahead");
         assert_eq!(hit.view, 0);
         assert!(
@@ -279,26 +273,27 @@ mod tests {
         );
         // Slanted toward +x, the wall is met 0.5 m farther along z, 0.1 m to the side.
         let slanted = Vec3::new(0.2, 0.0, 1.0).normalize();
-        let hit = far.first_surface(x, Vec3::Z, slanted, 0.1, 0.0).unwrap();
+        let hit = far.first_surface(x, Vec3::Z, slanted, 0.0).unwrap();
         assert!(
             hit.s.abs_diff_eq(Vec3::new(0.2, 0.0, 1.0), 0.02),
             "{}",
             hit.s
         );
-        // Not before `from`: a surface nearer than the sample point is the SSDO's.
-        assert!(far.first_surface(x, Vec3::Z, Vec3::Z, 0.6, 0.0).is_none());
+        // From 4 cm away the wall is found too, nearer than a sample point 5 cm out that the
+        // SSDO's 3 cm bias let pass.
+        let near = Vec3::new(0.1, 0.0, 0.96);
+        let hit = far.first_surface(near, Vec3::Z, Vec3::Z, 0.0);
+        assert!(hit.is_some_and(|h| (h.s.z - 1.0).abs() < 0.01), "{hit:?}");
         // Away from every surface, and out of the image: nothing.
         assert!(far
-            .first_surface(x, Vec3::NEG_Z, Vec3::NEG_Z, 0.0, 0.0)
+            .first_surface(x, Vec3::NEG_Z, Vec3::NEG_Z, 0.0)
             .is_none());
-        assert!(far.first_surface(x, Vec3::X, Vec3::X, 0.0, 0.0).is_none());
+        assert!(far.first_surface(x, Vec3::X, Vec3::X, 0.0).is_none());
         // Toward the slab's hidden back: the march steps behind the slab's front face by more
         // than a step (it passes under it from the side the camera cannot see) and gives up.
         let under = Vec3::new(-1.0, 0.0, 0.55).normalize();
         let x_behind = Vec3::new(0.05, 0.0, 0.85);
-        assert!(far
-            .first_surface(x_behind, under, under, 0.0, 0.0)
-            .is_none());
+        assert!(far.first_surface(x_behind, under, under, 0.0).is_none());
     }
 
     /// A point 10 cm in front of the wall of [`wall_with_slab`], facing it, with the wall's
