@@ -16,7 +16,7 @@
 //! irradiance on an upward face under the true light of the desk), which took a fifth of a
 //! virtual object's light.
 //!
-//! V is the product of
+//! V combines
 //! - virtual occluders: rays from x through a cone of angular radius `light_radius_deg` about LD
 //!   (the lamp's apparent size, `shadow_rays` rays on a Vogel spiral turned per pixel), cast
 //!   exactly against the virtual meshes in the world (a bounding sphere per object, then a BVH
@@ -26,6 +26,13 @@
 //!   buffer that has a surface there). It is evaluated on Gr for Rd and reused for R′d on real
 //!   pixels, so on a real pixel it only decides whether there was direct light for the virtual
 //!   object to take away.
+//!
+//! On a virtual pixel V = V_real·V_virtual. On a real one the object takes a·max(0, n·LD)·
+//! (1 − V_virtual)·s, s the share of the rays it blocks that the real march along those same
+//! rays finds lit ([`real_visibility`]): where its shadow falls into a real one it takes
+//! nothing, in a real penumbra only the lit part. With V_real·V_virtual there, the real
+//! penumbra beside a real shadow, which one hard ray calls lit, lost the lamp's whole light
+//! and turned black where a virtual shadow reached it.
 use crate::field;
 use crate::raster::REAL;
 use arlight_core::{GBuffer, Image};
@@ -35,7 +42,7 @@ use glam::{Affine3A, Vec3};
 
 use crate::bvh::ObjectBvh;
 use crate::mesh::PlacedObject;
-use arlight_illumination::bounce::pixel_noise;
+use arlight_illumination::bounce::{pixel_noise, GOLDEN};
 use arlight_illumination::shadow::{RealMarch, RAY_OFFSET};
 
 /// The virtual meshes as shadow casters.
@@ -80,17 +87,18 @@ impl Casters {
         self.candidates(x + n * RAY_OFFSET, cone, &mut [0; 32]) != Some(0)
     }
 
-    /// The fraction of `cone`'s rays from surface (x, n) that miss every virtual object, the
-    /// spiral turned by `turn` (radians).
-    pub fn visibility(&self, x: Vec3, n: Vec3, cone: &Cone, turn: f32) -> f32 {
+    /// The exact virtual-occluder test of a ray from surface (x, n) toward direction d, for
+    /// the rays of `cone`: `None` when no object's bounding sphere is within the cone (no ray
+    /// is blocked).
+    fn ray_test(&self, x: Vec3, n: Vec3, cone: &Cone) -> Option<impl Fn(Vec3) -> bool + '_> {
         let o = x + n * RAY_OFFSET;
         let mut near = [0usize; 32];
         let candidates: Vec<usize> = match self.candidates(o, cone, &mut near) {
-            Some(0) => return 1.0,
+            Some(0) => return None,
             Some(count) => near[..count].to_vec(),
             None => (0..self.objects.len()).collect(),
         };
-        let blocked = |d: Vec3| {
+        Some(move |d: Vec3| {
             let inv = d.recip();
             candidates.iter().any(|&i| {
                 let obj = &self.objects[i];
@@ -99,6 +107,14 @@ impl Casters {
                 let miss = t < -obj.radius || c.length_squared() - t * t > obj.radius.powi(2);
                 !miss && obj.hit(o, d, inv, f32::INFINITY)
             })
+        })
+    }
+
+    /// The fraction of `cone`'s rays from surface (x, n) that miss every virtual object, the
+    /// spiral turned by `turn` (radians).
+    pub fn visibility(&self, x: Vec3, n: Vec3, cone: &Cone, turn: f32) -> f32 {
+        let Some(blocked) = self.ray_test(x, n, cone) else {
+            return 1.0;
         };
         let rays = cone.rays();
         // A first look with every fourth ray (spread over the disc): when they all agree the
@@ -119,6 +135,39 @@ impl Casters {
             .filter(|&i| blocked(cone.direction(i, turn)))
             .count();
         1.0 - (first + rest) as f32 / rays as f32
+    }
+
+    /// The real visibility of surface (x, n) over `cone`'s rays and the share of the rays a
+    /// virtual object blocks that the real scene leaves lit, with `real_lit(i, d)` the real
+    /// test of ray i (direction d): `None` when no virtual object is within the cone. Where a
+    /// virtual shadow falls into a real one, the rays it blocks were already dark and it takes
+    /// nothing away; in a real penumbra it takes away the lit part only.
+    pub fn shared_visibility(
+        &self,
+        x: Vec3,
+        n: Vec3,
+        cone: &Cone,
+        turn: f32,
+        real_lit: impl Fn(usize, Vec3) -> bool,
+    ) -> Option<[f32; 2]> {
+        let blocked = self.ray_test(x, n, cone)?;
+        let rays = cone.rays();
+        let (mut lit, mut taken, mut covered) = (0u32, 0u32, 0u32);
+        for i in 0..rays {
+            let d = cone.direction(i, turn);
+            let real = real_lit(i, d);
+            let by_virtual = blocked(d);
+            lit += u32::from(real);
+            covered += u32::from(by_virtual);
+            taken += u32::from(real && by_virtual);
+        }
+        let v_real = lit as f32 / rays as f32;
+        let share = if covered == 0 {
+            v_real
+        } else {
+            taken as f32 / covered as f32
+        };
+        Some([v_real, share])
     }
 
     /// Whether a virtual object blocks direction ω from surface (x, n) within `distance`: the
@@ -216,21 +265,41 @@ pub struct Sun<'a> {
     pub march: Option<RealMarch<'a>>,
 }
 
-/// V_real per `mode` over the pixels of `class` that are not [`field::NO_SURFACE`] (in `fast`
-/// on the 4×4 grid, upsampled like the transfer), 1 without a march, NaN elsewhere.
+/// Per `mode` over the pixels of `class` that are not [`field::NO_SURFACE`] (in `fast` on the
+/// 4×4 grid, upsampled like the transfer), NaN elsewhere: V_real along LD, and the share of the
+/// light the virtual objects block that the real scene leaves lit. V_real decides whether
+/// there is direct light for a virtual object to take away (a march along the cone's other
+/// rays calls lit what the camera sees in the umbra of a real object, where our march's
+/// hull is rounder than the object); the share ([`Casters::shared_visibility`], where a
+/// virtual object is within the cone) how much of it — in a real penumbra, which one hard ray
+/// calls lit, only the lit part, so a virtual shadow reaching into it does not turn it black.
+/// 1 and 1 without a march.
 pub fn real_visibility(
     buffer: &GBuffer,
     class: &Image<u16>,
     sun: &Sun,
     mode: TransferMode,
-) -> Image<f32> {
+) -> Image<[f32; 2]> {
     let _span = tracing::info_span!("real_shadows").entered();
     let world_from_view: Affine3A = buffer.t_world_view.to_affine();
     field::evaluate(mode, class, |u, v, _| {
         let s = surface(buffer, &world_from_view, u, v)?;
-        Some([real_visibility_at(sun, s.x, s.n, u, v)])
+        let v_real = real_visibility_at(sun, s.x, s.n, u, v);
+        let share = match &sun.march {
+            Some(march) if v_real > 0.0 => {
+                let noise = pixel_noise(u, v);
+                let turn = noise * std::f32::consts::TAU;
+                sun.casters
+                    .shared_visibility(s.x, s.n, &sun.cone, turn, |i, d| {
+                        let jitter = (noise + i as f32 * GOLDEN).fract();
+                        s.n.dot(d) <= 0.0 || march.visibility(s.x, s.n, d, jitter) > 0.0
+                    })
+                    .map_or(v_real, |[_, share]| share)
+            }
+            _ => v_real,
+        };
+        Some([v_real, share])
     })
-    .map(|x| x[0])
 }
 
 /// V_real of one surface point (x, n) at pixel (u, v): 1 facing away from the light (the
@@ -253,7 +322,7 @@ pub fn direct_terms(
     buffer: &GBuffer,
     class: &Image<u16>,
     sun: &Sun,
-    v_real: &Image<f32>,
+    v_real: &Image<[f32; 2]>,
 ) -> Image<[f32; 2]> {
     let _span = tracing::info_span!("direct_term").entered();
     let (w, h) = (buffer.depth.width(), buffer.depth.height());
@@ -274,24 +343,28 @@ pub fn direct_terms(
             *px = [if real { 0.0 } else { f32::NAN }, 0.0];
             return;
         }
-        let vr = if real {
+        let [vr, share] = if real {
             *v_real.get(u, v)
         } else {
-            real_visibility_at(sun, s.x, s.n, u, v)
-        };
-        let vr = if vr.is_finite() {
-            vr.clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
-        let vv = if vr > 0.0 {
+            [real_visibility_at(sun, s.x, s.n, u, v); 2]
+        }
+        .map(|x| {
+            if x.is_finite() {
+                x.clamp(0.0, 1.0)
+            } else {
+                1.0
+            }
+        });
+        let vv = if share > 0.0 {
             let turn = pixel_noise(u, v) * std::f32::consts::TAU;
             sun.casters.visibility(s.x, s.n, &sun.cone, turn)
         } else {
             1.0
         };
+        // The virtual objects take the share of their rays the real scene leaves lit.
         let direct = sun.intensity * cos * vr;
-        *px = [if real { direct } else { f32::NAN }, direct * vv];
+        let direct_prime = sun.intensity * cos * (vr - (1.0 - vv) * share.min(vr)).max(0.0);
+        *px = [if real { direct } else { f32::NAN }, direct_prime];
     });
     out
 }
@@ -313,6 +386,29 @@ mod tests {
             scale: 1.0,
         })
         .unwrap()
+    }
+
+    /// A virtual ball fills the cone above x; the real scene lights only the cone's rays on
+    /// its +x side (a real penumbra): the ball takes the lit half, not the whole light.
+    #[test]
+    fn a_virtual_shadow_takes_only_the_light_the_real_scene_leaves() {
+        let casters = Casters::new(&[ball([0.0, 0.0, 0.5], 0.2)]);
+        let cone = Cone::new(Vec3::Z, 7.0, 16);
+        let (x, n) = (Vec3::ZERO, Vec3::Z);
+        let half = |_: usize, d: Vec3| d.x > 0.0;
+        let [v_real, share] = casters
+            .shared_visibility(x, n, &cone, 0.3, half)
+            .expect("the ball is in the cone");
+        assert!((v_real - 0.5).abs() <= 0.125, "{v_real}");
+        assert_eq!(share, v_real, "the ball covers every ray");
+        // In the real umbra it takes nothing; fully lit, all of it.
+        let dark = casters.shared_visibility(x, n, &cone, 0.3, |_, _| false);
+        assert_eq!(dark, Some([0.0, 0.0]));
+        let lit = casters.shared_visibility(x, n, &cone, 0.3, |_, _| true);
+        assert_eq!(lit, Some([1.0, 1.0]));
+        // Away from the ball no ray meets it and the caller keeps its own V_real.
+        let aside = casters.shared_visibility(Vec3::new(2.0, 0.0, 0.0), n, &cone, 0.3, half);
+        assert_eq!(aside, None);
     }
 
     /// The exact test of eq 8's virtual occluders: along the ray and within the distance only.
