@@ -367,10 +367,11 @@ fn refine(
 
 /// The hit at world point `p`, ray depth `t`: its normal and weight from V.
 fn hit_at(volume: &TsdfVolume, p: Vec3, t: f32) -> Option<Hit> {
+    let (normal_world, weight) = volume.normal_and_weight(p)?;
     Some(Hit {
         depth: t,
-        normal_world: volume.gradient(p)?,
-        weight: volume.sample(p)?.weight,
+        normal_world,
+        weight,
     })
 }
 

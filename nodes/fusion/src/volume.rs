@@ -21,19 +21,6 @@ const fn corner_offset(corner: usize) -> UVec3 {
     UVec3::new(c & 1, (c >> 1) & 1, c >> 2)
 }
 
-/// The storage offsets of the 8 trilinear corners from corner 0 when all lie in one block (the
-/// in-block order of [`VolumeGeometry::index`]: z fastest, then y, then x).
-const CORNER_OFFSETS: [usize; 8] = {
-    let mut offsets = [0; 8];
-    let mut corner = 0;
-    while corner < 8 {
-        let d = corner_offset(corner);
-        offsets[corner] = ((d.x * BLOCK + d.y) * BLOCK + d.z) as usize;
-        corner += 1;
-    }
-    offsets
-};
-
 /// A trilinearly interpolated voxel value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TsdfSample {
@@ -77,6 +64,31 @@ impl VolumeGeometry {
         let (b, l) = (v / BLOCK, v % BLOCK);
         let local = ((l.x * BLOCK + l.y) * BLOCK + l.z) as usize;
         self.block_index(b) * BLOCK_VOXELS + local
+    }
+
+    /// Per axis, the storage index's strides: of a whole block and of a voxel inside one.
+    /// [`Self::index`] is separable, the sum over the axes of `(i / BLOCK)·block + (i % BLOCK)·voxel`,
+    /// so the indices of a trilinear cell's corners are sums of two parts per axis.
+    #[inline]
+    fn axis_strides(&self) -> [(usize, usize); 3] {
+        let nb = self.blocks_per_axis() as usize;
+        let (b, l) = (BLOCK_VOXELS, BLOCK as usize);
+        [(nb * nb * b, l * l), (nb * b, l), (b, 1)]
+    }
+
+    /// Per axis, the parts of [`Self::index`] of the `N` voxels from `first` on along it
+    /// (`parts[a][n]` for voxel `first[a] + n`): the index of voxel `first + m` is
+    /// `parts[0][m.x] + parts[1][m.y] + parts[2][m.z]`.
+    #[inline]
+    fn axis_parts<const N: usize>(&self, first: UVec3) -> [[usize; N]; 3] {
+        let strides = self.axis_strides();
+        std::array::from_fn(|a| {
+            let (block, voxel) = strides[a];
+            std::array::from_fn(|n| {
+                let i = first[a] + n as u32;
+                (i / BLOCK) as usize * block + (i % BLOCK) as usize * voxel
+            })
+        })
     }
 
     /// Storage index of block (bi, bj, bk) in the grid of [`Self::blocks_per_axis`]³ blocks.
@@ -260,17 +272,15 @@ impl TsdfVolume {
     }
 
     /// The storage indices of the 8 corners of the cell whose corner 0 is voxel `base` (inside
-    /// the grid with its +1 neighbours): corners inside one block (7 in 8 per axis) are fixed
-    /// storage offsets from the first, and only the others go through [`VolumeGeometry::index`].
+    /// the grid with its +1 neighbours), from two [`VolumeGeometry::axis_parts`] per axis: no
+    /// branch on whether the cell straddles a block face.
     #[inline]
     fn corner_indices(&self, base: UVec3) -> [usize; 8] {
-        let g = &self.geometry;
-        let first = g.index(base);
-        if (base % BLOCK).cmplt(UVec3::splat(BLOCK - 1)).all() {
-            CORNER_OFFSETS.map(|offset| first + offset)
-        } else {
-            std::array::from_fn(|corner| g.index(base + corner_offset(corner)))
-        }
+        let [x, y, z] = self.geometry.axis_parts::<2>(base);
+        std::array::from_fn(|corner| {
+            let d = corner_offset(corner);
+            x[d.x as usize] + y[d.y as usize] + z[d.z as usize]
+        })
     }
 
     /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
@@ -295,16 +305,44 @@ impl TsdfVolume {
     /// observed it). Differentiates the stored F with unobserved voxels at their initial F = 1
     /// ("free"), so a surface at the edge of the observed band — seen only at a grazing angle —
     /// still has a normal. `None` outside the grid (less one voxel) or where the gradient vanishes.
-    ///
-    /// The six points p ± one voxel share p's trilinear coefficients, each on the cell moved by
-    /// one voxel: one cell lookup, six sets of corner indices.
     pub fn gradient(&self, p: Vec3) -> Option<Vec3> {
         let (base, weights) = self.cell(p, 1)?;
-        let f = |cell: UVec3| -> f32 {
-            let indices = self.corner_indices(cell);
-            (0..8).map(|c| weights[c] * self.tsdf[indices[c]]).sum()
+        self.cell_gradient(base, &weights)
+    }
+
+    /// [`Self::gradient`] and the weight of [`Self::sample`] at `p` from one cell lookup: a
+    /// raycast hit's normal and weight. `None` where either is.
+    pub(crate) fn normal_and_weight(&self, p: Vec3) -> Option<(Vec3, f32)> {
+        let (base, weights) = self.cell(p, 1)?;
+        let mut weight = 0.0;
+        for (i, k) in self.corner_indices(base).into_iter().zip(weights) {
+            let w = self.weight[i];
+            if w == 0.0 {
+                return None;
+            }
+            weight += k * w;
+        }
+        Some((self.cell_gradient(base, &weights)?, weight))
+    }
+
+    /// [`Self::gradient`] at the point with trilinear coefficients `weights` in the cell whose
+    /// corner 0 is `base` (one voxel inside the grid's faces). The six points p ± one voxel
+    /// share p's coefficients, each on the cell moved by one voxel, and the six cells' corners
+    /// lie in the 4³ voxels from `base − 1` on: four index parts per axis give them all.
+    fn cell_gradient(&self, base: UVec3, weights: &[f32; 8]) -> Option<Vec3> {
+        let parts = self.geometry.axis_parts::<4>(base - UVec3::ONE);
+        // F on the cell whose corner 0 is base − 1 + m.
+        let f = |m: UVec3| -> f32 {
+            (0..8)
+                .map(|c| {
+                    let d = m + corner_offset(c);
+                    let i =
+                        parts[0][d.x as usize] + parts[1][d.y as usize] + parts[2][d.z as usize];
+                    weights[c] * self.tsdf[i]
+                })
+                .sum()
         };
-        let diff = |axis: UVec3| f(base + axis) - f(base - axis);
+        let diff = |axis: UVec3| f(UVec3::ONE + axis) - f(UVec3::ONE - axis);
         Vec3::new(diff(UVec3::X), diff(UVec3::Y), diff(UVec3::Z)).try_normalize()
     }
 
@@ -358,14 +396,21 @@ mod tests {
     }
 
     #[test]
-    fn corner_offsets_follow_the_storage_order() {
-        let g = *small().geometry();
-        let base = UVec3::new(2, 9, 4);
-        for (corner, offset) in CORNER_OFFSETS.iter().enumerate() {
-            assert_eq!(
-                g.index(base + corner_offset(corner)),
-                g.index(base) + offset
-            );
+    fn corner_indices_are_the_storage_indices_across_block_faces() {
+        let v = small();
+        let g = *v.geometry();
+        // Inside a block, and straddling block faces on one, two and three axes.
+        for base in [
+            UVec3::new(2, 9, 4),
+            UVec3::new(7, 9, 4),
+            UVec3::new(2, 7, 7),
+            UVec3::new(7, 7, 7),
+            UVec3::new(0, 14, 8),
+        ] {
+            let indices = v.corner_indices(base);
+            for (corner, &i) in indices.iter().enumerate() {
+                assert_eq!(i, g.index(base + corner_offset(corner)), "{base} {corner}");
+            }
         }
     }
 
@@ -408,6 +453,41 @@ mod tests {
         }
         // The central differences need a voxel beyond the cell on every side.
         assert!(v.gradient(Vec3::new(0.0, 0.0, 0.68)).is_none());
+    }
+
+    #[test]
+    fn normal_and_weight_are_the_gradient_and_the_sampled_weight_bit_for_bit() {
+        let mut v = small();
+        let g = *v.geometry();
+        // A curved field with varying weights and an unobserved slab at 0.2 < x < 0.35.
+        for i in 0..v.tsdf.len() {
+            let p = g.voxel_centre(g.block_voxel(i / BLOCK_VOXELS, i % BLOCK_VOXELS));
+            v.tsdf[i] = (3.0 * p.x).sin() + p.y * p.z - 0.5 * p.z * p.z;
+            v.weight[i] = if (0.2..0.35).contains(&p.x) {
+                0.0
+            } else {
+                1.0 + p.y.abs()
+            };
+        }
+        let mut found = [0; 2];
+        for n in 0..2000 {
+            // A sweep of points across the grid, block faces and the slab included.
+            let t = n as f32 / 2000.0;
+            let p = Vec3::new(
+                1.55 * t - 0.78,
+                (40.0 * t).sin() * 0.7,
+                (23.0 * t).cos() * 0.7,
+            );
+            let reference = v.gradient(p).zip(v.sample(p).map(|s| s.weight));
+            let merged = v.normal_and_weight(p);
+            assert_eq!(
+                merged.map(|(n, w)| (n.to_array().map(f32::to_bits), w.to_bits())),
+                reference.map(|(n, w)| (n.to_array().map(f32::to_bits), w.to_bits())),
+                "{p}"
+            );
+            found[usize::from(merged.is_some())] += 1;
+        }
+        assert!(found[0] > 500 && found[1] > 500, "{found:?}");
     }
 
     #[test]
