@@ -286,7 +286,10 @@ impl TsdfVolume {
     /// Trilinear interpolation of (F, W) at world point `p`; `None` outside the grid or where any
     /// of the 8 surrounding voxels is unobserved (W = 0), so an unobserved voxel's F = 1 never
     /// blends into a surface.
-    #[inline]
+    ///
+    /// Always inlined: the raycaster's march reads only F (and whether there is a sample), so
+    /// inlined into it the weighted sum of W drops out, while W's loads stay for the test.
+    #[inline(always)]
     pub fn sample(&self, p: Vec3) -> Option<TsdfSample> {
         let (mut tsdf, mut weight) = (0.0, 0.0);
         for (i, k) in self.corners(p)? {
