@@ -111,41 +111,59 @@ impl Raycaster {
         let to_world = view.t_world_view.to_affine();
         let rotate_to_view = to_world.matrix3.transpose();
         let w = width as usize;
-        let mut hits: Vec<Option<Hit>> = vec![None; w * height as usize];
+        let nan = Vec3::splat(f32::NAN);
+        let mut depth = Image::filled(width, height, f32::NAN);
+        let mut normals = Image::filled(width, height, nan);
+        let mut weights = Image::filled(width, height, 0.0);
+        let band_len = w * TILE;
+        let bands = (depth.as_mut_slice().par_chunks_mut(band_len))
+            .zip(normals.as_mut_slice().par_chunks_mut(band_len))
+            .zip(weights.as_mut_slice().par_chunks_mut(band_len));
         // Bands of TILE rows, marched TILE × TILE pixels at a time: neighbouring rays sample
         // neighbouring voxels, so a tile's rays share cache lines of V that a whole image row's
-        // rays would have evicted between one row and the next.
-        hits.par_chunks_mut(w * TILE)
+        // rays would have evicted between one row and the next. Each ray's hit goes straight
+        // into the three images (NaN depth and normal, weight 0, stay where it has none).
+        bands
             .enumerate()
-            .for_each(|(band, rows)| {
+            .for_each(|(band, ((depth, normals), weights))| {
                 for u0 in (0..w).step_by(TILE) {
-                    for (dv, row) in rows.chunks_mut(w).enumerate() {
+                    let tile_end = (u0 + TILE).min(w);
+                    for dv in 0..depth.len() / w {
                         let v = band * TILE + dv;
-                        let tile_row = &mut row[u0..(u0 + TILE).min(w)];
-                        for (i, hits) in tile_row.chunks_mut(LOCKSTEP).enumerate() {
-                            let u = u0 + i * LOCKSTEP;
+                        let row = dv * w;
+                        for u in (u0..tile_end).step_by(LOCKSTEP) {
+                            let lanes = LOCKSTEP.min(tile_end - u);
                             let ray = |l: usize| {
                                 let start = starts.map_or(0.0, |s| s.at(u + l, v));
                                 ((u + l) as f32, v as f32, start)
                             };
-                            march_lockstep(volume, view, &to_world, empty_space, ray, hits);
+                            let mut hits = [None; LOCKSTEP];
+                            march_lockstep(
+                                volume,
+                                view,
+                                &to_world,
+                                empty_space,
+                                ray,
+                                &mut hits[..lanes],
+                            );
+                            for (l, hit) in hits[..lanes].iter().enumerate() {
+                                if let Some(h) = hit {
+                                    depth[row + u + l] = h.depth;
+                                    normals[row + u + l] = rotate_to_view * h.normal_world;
+                                    weights[row + u + l] = h.weight;
+                                }
+                            }
                         }
                     }
                 }
             });
-        let nan = Vec3::splat(f32::NAN);
-        let at = |u: u32, v: u32| hits[v as usize * width as usize + u as usize];
         GBuffer {
             view: view.view.clone(),
             projection: view.projection,
             t_world_view: view.t_world_view,
-            depth: Image::par_from_fn(width, height, |u, v| at(u, v).map_or(f32::NAN, |h| h.depth)),
-            normals: Image::par_from_fn(width, height, |u, v| {
-                at(u, v).map_or(nan, |h| rotate_to_view * h.normal_world)
-            }),
-            weights: Some(Image::par_from_fn(width, height, |u, v| {
-                at(u, v).map_or(0.0, |h| h.weight)
-            })),
+            depth,
+            normals,
+            weights: Some(weights),
             color: None,
             source: None,
         }
