@@ -52,6 +52,17 @@ fn steps(c: &mut Criterion) {
         volume.truncation(),
     )
     .expect("Gv is a perspective buffer of k");
+    c.bench_function("ray starts 640x480 from the last Gv", |b| {
+        b.iter(|| {
+            RayStarts::predict(
+                k,
+                &next.t_world_camera,
+                &model,
+                &next.depth,
+                volume.truncation(),
+            )
+        })
+    });
     c.bench_function("raycast Gv 640x480 from 256^3, predicted starts", |b| {
         b.iter(|| Raycaster.raycast_from(&volume, &next_view, &starts))
     });
