@@ -24,7 +24,7 @@ fn composite(c: &mut Criterion) {
             &floor,
             150,
         ),
-        aux: vec![],
+        aux: Default::default(),
         light: directional_light(Vec3::new(1.0, 0.0, 1.0), 0.5, 0.03),
     };
     let mut group = c.benchmark_group("compositor 640x480");

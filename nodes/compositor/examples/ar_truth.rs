@@ -57,7 +57,7 @@ fn main() -> anyhow::Result<()> {
                     };
                     let composite = Compositor::new(config)?.composite(&CompositorInput {
                         gr: case.gr.clone(),
-                        aux: vec![],
+                        aux: Default::default(),
                         light: light.clone(),
                     })?;
                     let regions = Regions::new(&case.camera, &case.truth, &composite.virtual_mask);

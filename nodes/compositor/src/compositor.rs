@@ -22,6 +22,7 @@ use arlight_illumination::shadow::RealMarch;
 use arlight_illumination::{RadianceTransfer, SamplingPattern};
 use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
+use std::sync::Arc;
 use tracing::info_span;
 
 /// Sample radii within which a real surface sj counts as blocking a sample (eq 8's depth test,
@@ -38,8 +39,9 @@ const OCCLUDER_REACH: f32 = 2.0;
 pub struct CompositorInput {
     /// Gr from the depth filter, with color Ic, at the frame's tracked pose.
     pub gr: GBuffer,
-    /// The auxiliary buffers of the volume (left, right, top, light view).
-    pub aux: Vec<GBuffer>,
+    /// The auxiliary buffers of the volume (left, right, top, light view), shared with the
+    /// illumination stage's input.
+    pub aux: Arc<Vec<GBuffer>>,
     /// The illumination stage's estimate for this frame.
     pub light: LightEstimate,
 }
@@ -132,7 +134,7 @@ impl Compositor {
         let (mut layers, mut layer_labels) = (Vec::new(), Vec::new());
         {
             let _span = info_span!("rasterize").entered();
-            for real in std::iter::once(&input.gr).chain(&input.aux) {
+            for real in std::iter::once(&input.gr).chain(input.aux.iter()) {
                 let layer = raster::rasterize(&self.objects, &real.projection, &real.t_world_view);
                 let (merged, label) = raster::merge(real, &layer);
                 let (alone, objects) = raster::layer_buffer(real, layer);
@@ -154,7 +156,7 @@ impl Compositor {
                 casters: &self.casters,
                 march: self.config.real_shadows.then(|| {
                     RealMarch::new(
-                        std::iter::once(&input.gr).chain(&input.aux),
+                        std::iter::once(&input.gr).chain(input.aux.iter()),
                         self.config.real_shadow_distance,
                     )
                 }),

@@ -23,7 +23,7 @@ fn score(case: &truth::TruthCase, config: CompositorConfig, true_light: bool) ->
         .unwrap()
         .composite(&CompositorInput {
             gr: case.gr.clone(),
-            aux: vec![],
+            aux: Default::default(),
             light: light.clone(),
         })
         .unwrap();

@@ -35,7 +35,7 @@ fn a_wall_across_the_room_in_a_side_view_leaves_the_virtual_object_as_it_was() {
         compositor
             .composite(&CompositorInput {
                 gr: gr.clone(),
-                aux,
+                aux: aux.into(),
                 light: light.clone(),
             })
             .unwrap()

@@ -80,7 +80,7 @@ fn case(lamp: &'static str) -> Case {
         .unwrap()
         .estimate(IlluminationInput {
             gr: gr.clone(),
-            aux: vec![],
+            aux: Default::default(),
             t_world_camera: camera.t_world_camera,
             stamp: camera.stamp,
         })
@@ -103,7 +103,7 @@ fn case(lamp: &'static str) -> Case {
     }
     let input = CompositorInput {
         gr,
-        aux: vec![],
+        aux: Default::default(),
         light,
     };
     let mask = Compositor::new(CompositorConfig::default())

@@ -31,7 +31,7 @@ fn a_red_box_reddens_the_white_wall_beside_it_and_nothing_far_away() {
     }];
     let input = CompositorInput {
         gr: gbuffer(k, look_at([1.0, -1.0, 0.6], [0.15, 0.5, 0.3]), &wall, 180),
-        aux: vec![],
+        aux: Default::default(),
         light: directional_light(Vec3::new(1.0, -1.0, 0.5), 0.6, 0.03),
     };
     let compositor = Compositor::new(config(vec![red_box()])).unwrap();
@@ -95,7 +95,7 @@ fn underside_bounce(gray: u8) -> f32 {
     }];
     let input = CompositorInput {
         gr: gbuffer(k, look_at([0.0, -1.2, 1.0], [0.0, 0.0, 0.0]), &floor, gray),
-        aux: vec![],
+        aux: Default::default(),
         light: directional_light(Vec3::new(1.0, -0.3, 0.8), 0.5, 0.03),
     };
     let c = Compositor::new(config(vec![sphere("ball", [0.0, 0.0, 0.1], 0.1, [0.8; 3])])).unwrap();

@@ -45,7 +45,7 @@ fn pixels_the_object_cannot_reach_are_the_camera_image() {
     let top = top_view([-0.2, 0.0], 2.0, 2.0, 160, &solids);
     let input = CompositorInput {
         gr: gr.clone(),
-        aux: vec![top],
+        aux: vec![top].into(),
         light: directional_light(toward_light(), 0.5, 0.03),
     };
     let camera = gr.color.clone().unwrap();
@@ -103,7 +103,7 @@ fn the_sampled_darkening_has_no_interleaving_pattern() {
     let gr = gbuffer(k, look_at([0.0, -0.9, 0.7], [0.0, 0.0, 0.0]), &floor, 150);
     let input = CompositorInput {
         gr: gr.clone(),
-        aux: vec![],
+        aux: Default::default(),
         light: directional_light(Vec3::new(0.3, 0.2, 1.0).normalize(), 0.4, 0.2),
     };
     let camera = gr.color.clone().unwrap();

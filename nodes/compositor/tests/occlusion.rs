@@ -34,7 +34,7 @@ fn a_real_box_in_front_hides_the_virtual_sphere_where_it_is_nearer() {
     let out = compositor
         .composite(&CompositorInput {
             gr,
-            aux: vec![],
+            aux: Default::default(),
             light: directional_light(Vec3::new(0.3, -1.0, -0.5), 0.6, 0.05),
         })
         .unwrap();
@@ -88,7 +88,7 @@ fn without_visible_virtual_geometry_the_composite_is_the_camera_image() {
     let light = directional_light(Vec3::new(1.0, 0.0, 1.0), 0.5, 0.05);
     let input = CompositorInput {
         gr: gr.clone(),
-        aux: vec![],
+        aux: Default::default(),
         light,
     };
     for objects in [
@@ -124,7 +124,7 @@ fn malformed_inputs_are_errors_naming_the_problem() {
     let c = Compositor::new(config(vec![])).unwrap();
     let input = CompositorInput {
         gr,
-        aux: vec![],
+        aux: Default::default(),
         light: LightEstimate::default(),
     };
     let err = c.composite(&input).unwrap_err().to_string();

@@ -105,7 +105,7 @@ fn case_1(shadows: Shadows) -> Case1 {
     let c = compositor(vec![sphere("ball", centre, radius, [0.8; 3])], shadows);
     let input = |aux: Vec<GBuffer>| CompositorInput {
         gr: gr.clone(),
-        aux,
+        aux: aux.into(),
         light: directional_light(light_1(), 0.5, 0.03),
     };
     let with = input(vec![top]);

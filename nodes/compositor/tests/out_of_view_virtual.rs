@@ -94,7 +94,7 @@ fn case_2(o: &Occluder, shadows: Shadows, aux: bool) -> Case2 {
     );
     let input = CompositorInput {
         gr,
-        aux: if aux { vec![top] } else { vec![] },
+        aux: if aux { vec![top] } else { vec![] }.into(),
         light: directional_light(o.light, 0.5, 0.03),
     };
     let out = c.composite(&input).unwrap();

@@ -57,7 +57,11 @@ fn sphere_luma(solids: &[Solid], real_shadows: bool) -> f32 {
     let light = directional_light(Vec3::new(0.0, -1.0, 1.0), 1.0, 0.1);
     let c = Compositor::new(config)
         .unwrap()
-        .composite(&CompositorInput { gr, aux, light })
+        .composite(&CompositorInput {
+            gr,
+            aux: aux.into(),
+            light,
+        })
         .unwrap();
     let (sum, n) = c
         .virtual_mask

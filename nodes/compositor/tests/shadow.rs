@@ -20,7 +20,7 @@ fn floor_input() -> CompositorInput {
     }];
     CompositorInput {
         gr: gbuffer(k, look_at([0.0, -1.2, 1.0], [0.0, 0.0, 0.0]), &floor, 150),
-        aux: vec![],
+        aux: Default::default(),
         light: directional_light(toward_light(), 0.5, 0.03),
     }
 }

@@ -59,7 +59,7 @@ fn the_half_facing_the_light_is_the_bright_one() {
         for aux in [vec![], vec![top.clone()]] {
             let input = CompositorInput {
                 gr: gr.clone(),
-                aux: aux.clone(),
+                aux: aux.clone().into(),
                 light: light.clone(),
             };
             for mode in [TransferMode::Full, TransferMode::Fast] {

@@ -35,8 +35,9 @@ const SEARCH_DIRECTIONS: usize = 2048;
 pub struct IlluminationInput {
     /// Gr from the depth filter: perspective, with color Ic and (ideally) the static mask.
     pub gr: GBuffer,
-    /// Auxiliary buffers of the volume (left, right, top, light view), any projection.
-    pub aux: Vec<GBuffer>,
+    /// Auxiliary buffers of the volume (left, right, top, light view), any projection; shared,
+    /// as fusion raycasts them only every few frames and the compositor reads the same set.
+    pub aux: Arc<Vec<GBuffer>>,
     /// The tracked pose of this frame; it replaces Gr's `t_world_view` (the node takes it from tf).
     pub t_world_camera: Se3,
     /// Seconds, the stamp of Gr.

@@ -15,7 +15,7 @@ fn run(stage: &mut LightEstimator, gr: GBuffer, stamp: f64) -> LightEstimate {
     let input = IlluminationInput {
         t_world_camera: gr.t_world_view,
         gr,
-        aux: vec![],
+        aux: Default::default(),
         stamp,
     };
     stage.process(input).unwrap()
@@ -89,7 +89,7 @@ fn broken_buffers_are_errors_naming_the_part() {
     let input = |gr: GBuffer, aux: Vec<GBuffer>| IlluminationInput {
         t_world_camera: Se3::IDENTITY,
         gr,
-        aux,
+        aux: aux.into(),
         stamp: 0.0,
     };
     let err = stage.process(input(no_color, vec![])).unwrap_err();

@@ -150,7 +150,7 @@ fn default_stage_meets_the_desk_goal() {
         let input = IlluminationInput {
             t_world_camera: pose,
             gr: f.gr,
-            aux: vec![],
+            aux: Default::default(),
             stamp: f.stamp,
         };
         let e = stage.process(input).unwrap();

@@ -140,7 +140,7 @@ impl Pipeline {
             .estimator
             .estimate(IlluminationInput {
                 gr: gr.clone(),
-                aux: self.aux.to_vec(),
+                aux: Arc::clone(&self.aux),
                 t_world_camera,
                 stamp: frame.stamp,
             })
@@ -160,7 +160,7 @@ impl Pipeline {
             (Some(c), Ok(l)) => Some(
                 c.composite(&CompositorInput {
                     gr: gr.clone(),
-                    aux: self.aux.to_vec(),
+                    aux: Arc::clone(&self.aux),
                     light: l.clone(),
                 })
                 .map_err(|e| e.to_string()),

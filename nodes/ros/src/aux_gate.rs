@@ -10,6 +10,7 @@ use arlight_core::GBuffer;
 use futures::{FutureExt, Stream, StreamExt};
 use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How long a frame waits for its status and auxiliary set before it goes on with the newest
@@ -18,7 +19,8 @@ pub const AUX_PATIENCE: Duration = Duration::from_secs(5);
 
 /// Frames waiting for their auxiliary set, in arrival order, and the sets and statuses seen.
 pub struct AuxGate<T, A = GBuffer> {
-    sets: BTreeMap<StampNs, Vec<A>>,
+    /// Shared: every frame until the next set is handed the same buffers.
+    sets: BTreeMap<StampNs, Arc<Vec<A>>>,
     due: BTreeMap<StampNs, bool>,
     /// Frames whose status said fusion lost the camera.
     lost: BTreeSet<StampNs>,
@@ -57,7 +59,7 @@ impl<T, A: Clone> AuxGate<T, A> {
 
     /// Stores the auxiliary set made at frame `stamp`.
     pub fn set(&mut self, stamp: StampNs, set: Vec<A>) {
-        self.sets.insert(stamp, set);
+        self.sets.insert(stamp, Arc::new(set));
     }
 
     /// Queues `item` of frame `stamp` until its set is here.
@@ -69,7 +71,7 @@ impl<T, A: Clone> AuxGate<T, A> {
     /// set at or before its stamp (empty before the first). While no fusion node runs
     /// (`fusion_up` false) nothing is awaited; a frame that waited longer than the patience goes
     /// on with what there is, with a warning. Frames leave in the order they came.
-    pub fn next(&mut self, fusion_up: bool) -> Option<(StampNs, T, Vec<A>)> {
+    pub fn next(&mut self, fusion_up: bool) -> Option<(StampNs, T, Arc<Vec<A>>)> {
         let &(since, stamp, _) = self.waiting.front()?;
         let ready = !fusion_up
             || match self.due.get(&stamp) {
@@ -98,12 +100,12 @@ impl<T, A: Clone> AuxGate<T, A> {
 
     /// The newest set made at or before `stamp`, forgetting the older ones no later frame can
     /// want.
-    fn newest_at_or_before(&mut self, stamp: StampNs) -> (Option<StampNs>, Vec<A>) {
+    fn newest_at_or_before(&mut self, stamp: StampNs) -> (Option<StampNs>, Arc<Vec<A>>) {
         let Some(&key) = self.sets.range(..=stamp).next_back().map(|(k, _)| k) else {
-            return (None, Vec::new());
+            return (None, Arc::default());
         };
         self.sets = self.sets.split_off(&key);
-        (Some(key), self.sets[&key].clone())
+        (Some(key), Arc::clone(&self.sets[&key]))
     }
 }
 
@@ -150,11 +152,11 @@ mod tests {
         for (stamp, item) in [(5, "a"), (25, "b"), (30, "c"), (31, "d")] {
             g.push(stamp, item);
         }
-        assert_eq!(g.next(false), Some((5, "a", vec![])));
-        assert_eq!(g.next(false), Some((25, "b", set(2))));
+        assert_eq!(g.next(false), Some((5, "a", Default::default())));
+        assert_eq!(g.next(false), Some((25, "b", set(2).into())));
         assert_eq!(g.sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
-        assert_eq!(g.next(false), Some((30, "c", set(3))));
-        assert_eq!(g.next(false), Some((31, "d", set(3))));
+        assert_eq!(g.next(false), Some((30, "c", set(3).into())));
+        assert_eq!(g.next(false), Some((31, "d", set(3).into())));
         assert_eq!(g.next(false), None);
     }
 
@@ -167,13 +169,13 @@ mod tests {
         g.status(20, true, false);
         assert_eq!(g.next(true), None, "its set is announced but not here");
         g.set(20, set(2));
-        assert_eq!(g.next(true), Some((20, "gr@20", set(2))));
+        assert_eq!(g.next(true), Some((20, "gr@20", set(2).into())));
         g.push(30, "gr@30");
         g.status(30, false, true);
         assert!(g.tracking_lost(30) && !g.tracking_lost(20));
         assert_eq!(
             g.next(true),
-            Some((30, "gr@30", set(2))),
+            Some((30, "gr@30", set(2).into())),
             "no set is coming"
         );
     }
@@ -184,6 +186,6 @@ mod tests {
         g.set(10, set(1));
         g.push(20, "gr@20");
         g.status(20, true, false);
-        assert_eq!(g.next(true), Some((20, "gr@20", set(1))));
+        assert_eq!(g.next(true), Some((20, "gr@20", set(1).into())));
     }
 }

@@ -107,7 +107,7 @@ impl ArFrames {
 fn input(r: &FrameResult, light: LightEstimate) -> CompositorInput {
     CompositorInput {
         gr: r.gr.clone(),
-        aux: r.aux.to_vec(),
+        aux: std::sync::Arc::clone(&r.aux),
         light,
     }
 }

@@ -82,7 +82,7 @@ pub fn case(lamp: &'static str, frame: usize, spp: u32) -> TruthCase {
         .expect("default config")
         .estimate(IlluminationInput {
             gr: gr.clone(),
-            aux: vec![],
+            aux: Default::default(),
             t_world_camera: camera.t_world_camera,
             stamp: camera.stamp,
         })

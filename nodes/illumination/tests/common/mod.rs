@@ -245,7 +245,7 @@ pub fn stage_errors(frames: &[Frame], config: IlluminationConfig) -> Vec<f32> {
         .map(|f| {
             let input = IlluminationInput {
                 gr: f.gr.clone(),
-                aux: vec![],
+                aux: Default::default(),
                 t_world_camera: f.gr.t_world_view,
                 stamp: f.stamp,
             };
