@@ -41,6 +41,7 @@ use crate::lanes::{lane_medians, par_lanes, Lanes, Network, LANES};
 use crate::window::{is_depth, Scratch, Window};
 use arlight_core::{DepthImage, Image};
 use std::array::from_fn;
+use wide::{f32x4, CmpGt, CmpLt};
 
 /// The D″ pass with its parameters (k, λI, subsampling and the depth guard's λD).
 #[derive(Debug, Clone)]
@@ -124,21 +125,19 @@ impl JointBilateralMedian {
                 }
             });
             // One pass gathers ΩI(p) (+∞ for the samples not in it) and, for the guard, the
-            // surface counts.
+            // surface counts: every test is a vector mask, so the loop has no branch.
+            let (i_p, z_p) = (f32x4::from(i_p), f32x4::from(z_p));
+            let (lambda_i, infinity) = (f32x4::splat(lambda_i), f32x4::splat(f32::INFINITY));
             let mut counts = SurfaceCounts::default();
             for (sample, &offset) in samples.iter_mut().zip(&offsets) {
                 let q = centre.wrapping_add_signed(offset);
-                let (z, i) = (depths.lanes(q), luma.lanes(q));
-                let similar = |l: usize| (i[l] - i_p[l]).abs() < lambda_i;
-                *sample = from_fn(|l| {
-                    if is_depth(z[l]) && similar(l) {
-                        z[l]
-                    } else {
-                        f32::INFINITY
-                    }
-                });
+                let (z, i) = (f32x4::from(depths.lanes(q)), f32x4::from(luma.lanes(q)));
+                let valid = z.cmp_gt(f32x4::ZERO) & z.cmp_lt(infinity);
+                let similar = (i - i_p).abs().cmp_lt(lambda_i);
+                *sample = (valid & similar).blend(z, infinity).to_array();
                 if let Some(lambda_d) = guard {
-                    counts.add(z, |l| (z[l] - z_p[l]).abs() < lambda_d, similar);
+                    let own = (z - z_p).abs().cmp_lt(f32x4::splat(lambda_d));
+                    counts.add(valid, own, similar);
                 }
             }
             if let Some(lambda_d) = guard {
@@ -146,22 +145,18 @@ impl JointBilateralMedian {
                 // call misregistered.
                 // As float selects: a lane keeps the samples within `reach` of `around`, which
                 // is every finite sample for a lane that keeps ΩI(p).
-                let (around, reach): (Lanes, Lanes) = {
-                    let own = |l| is_depth(z_p[l]) && counts.keeps_own_surface(l);
-                    let own: [bool; LANES] = from_fn(own);
-                    (
-                        from_fn(|l| if own[l] { z_p[l] } else { 0.0 }),
-                        from_fn(|l| if own[l] { lambda_d } else { f32::INFINITY }),
-                    )
-                };
+                let z_p = z_p.to_array();
+                let own: [bool; LANES] =
+                    from_fn(|l| is_depth(z_p[l]) && counts.keeps_own_surface(l));
+                let around = f32x4::from(from_fn(|l| if own[l] { z_p[l] } else { 0.0 }));
+                let reach = f32x4::from(from_fn(|l| if own[l] { lambda_d } else { f32::INFINITY }));
                 for sample in samples.iter_mut() {
-                    *sample = from_fn(|l| {
-                        if (sample[l] - around[l]).abs() < reach[l] {
-                            sample[l]
-                        } else {
-                            f32::INFINITY
-                        }
-                    });
+                    let z = f32x4::from(*sample);
+                    *sample = (z - around)
+                        .abs()
+                        .cmp_lt(reach)
+                        .blend(z, infinity)
+                        .to_array();
                 }
             }
             let medians = lane_medians(samples, network.as_ref(), spill);
@@ -176,31 +171,26 @@ impl JointBilateralMedian {
 /// counts are f32 (exact up to 2²⁴), so that adding a lane group's samples is vector arithmetic.
 #[derive(Debug, Default)]
 struct SurfaceCounts {
-    own: Lanes,
-    own_similar: Lanes,
-    other: Lanes,
-    other_similar: Lanes,
+    own: f32x4,
+    own_similar: f32x4,
+    other: f32x4,
+    other_similar: f32x4,
 }
 
 impl SurfaceCounts {
-    /// Counts the lanes' samples `z` that are depths, by `own_surface(l)` and `similar(l)`.
+    /// Counts the lanes' samples that are depths (`valid`, a lane mask), by the masks
+    /// `own_surface` and `similar`.
     #[inline]
-    fn add(
-        &mut self,
-        z: Lanes,
-        own_surface: impl Fn(usize) -> bool,
-        similar: impl Fn(usize) -> bool,
-    ) {
-        let one = |c: bool| if c { 1.0 } else { 0.0 };
-        let own: Lanes = from_fn(|l| one(is_depth(z[l]) && own_surface(l)));
-        let other: Lanes = from_fn(|l| one(is_depth(z[l]) && !own_surface(l)));
-        let similar: Lanes = from_fn(|l| one(similar(l)));
-        for l in 0..LANES {
-            self.own[l] += own[l];
-            self.own_similar[l] += own[l] * similar[l];
-            self.other[l] += other[l];
-            self.other_similar[l] += other[l] * similar[l];
-        }
+    fn add(&mut self, valid: f32x4, own_surface: f32x4, similar: f32x4) {
+        // A mask's bits and 1.0's: 1.0 where the mask is set, 0.0 elsewhere.
+        let one = f32x4::ONE;
+        let own = valid & own_surface & one;
+        let other = valid & !own_surface & one;
+        let similar = similar & one;
+        self.own += own;
+        self.own_similar += own * similar;
+        self.other += other;
+        self.other_similar += other * similar;
     }
 
     /// Whether the guard keeps lane l's p on the surface of its measured depth: false only when
@@ -212,13 +202,9 @@ impl SurfaceCounts {
     /// (ΩD).
     fn keeps_own_surface(&self, l: usize) -> bool {
         // fC ≥ fO / 2, cross-multiplied; with no other surface nothing can pull p away.
-        let [own, own_similar, other, other_similar] = [
-            self.own[l],
-            self.own_similar[l],
-            self.other[l],
-            self.other_similar[l],
-        ]
-        .map(|c| c as u32);
+        let [own, own_similar, other, other_similar] =
+            [self.own, self.own_similar, self.other, self.other_similar]
+                .map(|c| c.to_array()[l] as u32);
         other == 0 || 2 * own_similar * other >= other_similar * own
     }
 }

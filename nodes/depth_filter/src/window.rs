@@ -21,8 +21,9 @@ pub const MAX_K: u32 = 128;
 /// ±∞, zero and negative depths are all "missing" and never reach a median.
 #[inline]
 pub fn is_depth(z: f32) -> bool {
-    // z.is_finite() && z > 0.0, as two float compares (NaN fails both), which vectorise.
-    z > 0.0 && z < f32::INFINITY
+    // z.is_finite() && z > 0.0, as two float compares (NaN fails both) joined without a
+    // branch (`&`, not `&&`), so that the lane loops of D″ and D‴ vectorise.
+    (z > 0.0) & (z < f32::INFINITY)
 }
 
 /// The sample offsets of Ωk(p) along one axis (the window is their square product).
