@@ -30,6 +30,7 @@ use crate::error::{same_size, FilterError};
 use crate::median::median;
 use crate::window::{fit, is_depth, par_rows, Scratch, Window};
 use arlight_core::{DepthImage, GBuffer, Image};
+use std::cmp::Ordering;
 
 /// The trusted fill's least support |ΩI(p)| for a hole to be filled (of the 441 pixels of the
 /// paper's 21×21 window).
@@ -59,13 +60,16 @@ struct Spread {
 }
 
 impl Spread {
+    /// Adds one row of the window: `left` pixels left of p's column, `centre` in it and `right`
+    /// right of it, the row lying above p, through it or below it as `row` says (`Less`: above).
     #[inline]
-    fn add(&mut self, du: i32, dv: i32) {
-        self.n += 1;
-        self.sides[0] += i32::from(du < 0);
-        self.sides[1] += i32::from(du > 0);
-        self.sides[2] += i32::from(dv < 0);
-        self.sides[3] += i32::from(dv > 0);
+    fn add_row(&mut self, row: Ordering, [left, centre, right]: [i32; 3]) {
+        let n = left + centre + right;
+        self.n += n;
+        self.sides[0] += left;
+        self.sides[1] += right;
+        self.sides[2] += if row == Ordering::Less { n } else { 0 };
+        self.sides[3] += if row == Ordering::Greater { n } else { 0 };
     }
 }
 
@@ -200,7 +204,10 @@ impl DepthMerge {
         median(support).unwrap_or(f32::NAN)
     }
 
-    /// D′(p) of a hole p = (u, v) under the trusted fill (module docs).
+    /// D′(p) of a hole p = (u, v) under the trusted fill (module docs). The window is walked a
+    /// row segment at a time ([`RowCensus`]): left of p's column, in it, right of it; so the
+    /// side of every pixel is its segment's and its row's, and the counts are branch-free sums.
+    /// ΩI's depths are gathered, in the window's row-major order, only when the median needs them.
     #[inline]
     fn trusted_hole(
         &self,
@@ -212,30 +219,34 @@ impl DepthMerge {
     ) -> f32 {
         let (dc_s, dv_s, i_s) = (dc.as_slice(), dv.as_slice(), intensity.as_slice());
         let p = dc.index(u, v);
+        debug_assert!(!is_depth(dc_s[p]), "trusted_hole is for holes");
         let (dv_p, i_p) = (dv_s[p], i_s[p]);
         let dv_valid = is_depth(dv_p);
-        let width = dc.width() as usize;
+        let (width, height) = (dc.width() as usize, dc.height() as usize);
+        let (u, v, r) = (u as usize, v as usize, self.window.radius());
+        let (x0, x1) = (u.saturating_sub(r), (u + r + 1).min(width));
+        let rows = v.saturating_sub(r)..(v + r + 1).min(height);
+        let census = |from: usize, to: usize| {
+            RowCensus::of(
+                &dc_s[from..to],
+                &dv_s[from..to],
+                &i_s[from..to],
+                (dv_p, i_p),
+                (self.lambda_i, self.lambda_d),
+            )
+        };
         let (mut agreeing, mut all, mut on_dv) = (0u32, Spread::default(), Spread::default());
         let mut farther = false;
-        self.window.for_each(u, v, dc.width(), dc.height(), |q| {
-            let dc_q = dc_s[q];
-            if !is_depth(dc_q) {
-                return;
-            }
-            farther |= dv_valid && dc_q - dv_p >= self.lambda_d;
-            if (i_s[q] - i_p).abs() < self.lambda_i {
-                let (du, dv_) = ((q % width) as i32 - u as i32, (q / width) as i32 - v as i32);
-                support.push(dc_q);
-                all.add(du, dv_);
-                if dv_valid && (dc_q - dv_p).abs() < self.lambda_d {
-                    on_dv.add(du, dv_);
-                }
-                let dv_q = dv_s[q];
-                if is_depth(dv_q) && (dc_q - dv_q).abs() < self.lambda_d {
-                    agreeing += 1;
-                }
-            }
-        });
+        for y in rows.clone() {
+            let row = y * width;
+            let [left, centre, right] =
+                [(x0, u), (u, u + 1), (u + 1, x1)].map(|(from, to)| census(row + from, row + to));
+            let row = y.cmp(&v);
+            all.add_row(row, [left.similar, centre.similar, right.similar]);
+            on_dv.add_row(row, [left.on_dv, centre.on_dv, right.on_dv]);
+            agreeing += left.agreeing + centre.agreeing + right.agreeing;
+            farther |= left.farther | centre.farther | right.farther;
+        }
         if (all.n as u32) < MIN_SUPPORT {
             return f32::NAN;
         }
@@ -246,10 +257,66 @@ impl DepthMerge {
                 f32::NAN
             };
         }
-        if !balanced(all) || !one_surface(support, self.lambda_d) {
+        if !balanced(all) {
+            return f32::NAN;
+        }
+        for y in rows {
+            let row = y * width;
+            let (dc_row, i_row) = (&dc_s[row + x0..row + x1], &i_s[row + x0..row + x1]);
+            support.extend(
+                dc_row
+                    .iter()
+                    .zip(i_row)
+                    .filter(|&(&z, &i)| is_depth(z) && (i - i_p).abs() < self.lambda_i)
+                    .map(|(&z, _)| z),
+            );
+        }
+        if !one_surface(support, self.lambda_d) {
             return f32::NAN;
         }
         median(support).unwrap_or(f32::NAN)
+    }
+}
+
+/// The trusted fill's counts over one row segment of a hole p's window, with the tests of the
+/// module docs as masks summed without a branch (so the loop vectorises).
+#[derive(Debug, Clone, Copy)]
+struct RowCensus {
+    /// Pixels of ΩI(p): measured, and |Ic(q) − Ic(p)| < λI.
+    similar: i32,
+    /// Those on Dv(p)'s surface, |Dc(q) − Dv(p)| < λD (none when Dv(p) is missing).
+    on_dv: i32,
+    /// Those of ΩD(p) (eq 2): a valid Dv(q) with |Dc(q) − Dv(q)| < λD.
+    agreeing: u32,
+    /// Whether a measured pixel lies farther than Dv(p) by λD or more.
+    farther: bool,
+}
+
+impl RowCensus {
+    #[inline]
+    fn of(
+        dc: &[f32],
+        dv: &[f32],
+        intensity: &[f32],
+        (dv_p, i_p): (f32, f32),
+        (lambda_i, lambda_d): (f32, f32),
+    ) -> Self {
+        let dv_valid = is_depth(dv_p);
+        let (mut similar, mut on_dv, mut agreeing, mut farther) = (0i32, 0i32, 0u32, false);
+        for ((&dc_q, &dv_q), &i_q) in dc.iter().zip(dv).zip(intensity) {
+            let valid = is_depth(dc_q);
+            farther |= valid & dv_valid & (dc_q - dv_p >= lambda_d);
+            let in_support = valid & ((i_q - i_p).abs() < lambda_i);
+            similar += i32::from(in_support);
+            on_dv += i32::from(in_support & dv_valid & ((dc_q - dv_p).abs() < lambda_d));
+            agreeing += u32::from(in_support & is_depth(dv_q) & ((dc_q - dv_q).abs() < lambda_d));
+        }
+        Self {
+            similar,
+            on_dv,
+            agreeing,
+            farther,
+        }
     }
 }
 

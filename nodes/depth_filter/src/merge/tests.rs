@@ -24,6 +24,114 @@ fn measured_counts_match_the_window() {
 
 const NAN: f32 = f32::NAN;
 
+/// D′ with the trusted fill pixel by pixel, from the module docs' definition: one walk over the
+/// clipped window Ωk(p) per hole, each pixel's side taken from its own offset.
+fn trusted_reference(m: &DepthMerge, dc: &DepthImage, i: &Image<f32>, dv: &DepthImage) -> Vec<f32> {
+    let (w, h) = (dc.width(), dc.height());
+    let (dc_s, i_s, dv_s) = (dc.as_slice(), i.as_slice(), dv.as_slice());
+    let mut out = Vec::new();
+    for v in 0..h {
+        for u in 0..w {
+            let p = dc.index(u, v);
+            let (dc_p, dv_p, i_p) = (dc_s[p], dv_s[p], i_s[p]);
+            let dv_valid = is_depth(dv_p);
+            if is_depth(dc_p) {
+                let agrees = dv_valid && (dc_p - dv_p).abs() < m.lambda_d;
+                out.push(if agrees { dv_p } else { dc_p });
+                continue;
+            }
+            let (mut support, mut agreeing) = (Vec::new(), 0u32);
+            let (mut all, mut on_dv, mut farther) = (Spread::default(), Spread::default(), false);
+            let add = |s: &mut Spread, q: usize| {
+                let (du, dv) = (
+                    (q as u32 % w) as i32 - u as i32,
+                    (q as u32 / w) as i32 - v as i32,
+                );
+                s.n += 1;
+                s.sides[0] += i32::from(du < 0);
+                s.sides[1] += i32::from(du > 0);
+                s.sides[2] += i32::from(dv < 0);
+                s.sides[3] += i32::from(dv > 0);
+            };
+            m.window.for_each(u, v, w, h, |q| {
+                let dc_q = dc_s[q];
+                if !is_depth(dc_q) {
+                    return;
+                }
+                farther |= dv_valid && dc_q - dv_p >= m.lambda_d;
+                if (i_s[q] - i_p).abs() < m.lambda_i {
+                    support.push(dc_q);
+                    add(&mut all, q);
+                    if dv_valid && (dc_q - dv_p).abs() < m.lambda_d {
+                        add(&mut on_dv, q);
+                    }
+                    agreeing += u32::from(is_depth(dv_s[q]) && (dc_q - dv_s[q]).abs() < m.lambda_d);
+                }
+            });
+            out.push(if (all.n as u32) < MIN_SUPPORT {
+                NAN
+            } else if 2 * agreeing > all.n as u32 {
+                if dv_valid && (balanced(on_dv) || !farther) {
+                    dv_p
+                } else {
+                    NAN
+                }
+            } else if balanced(all) && one_surface(&support, m.lambda_d) {
+                median(&mut support).unwrap()
+            } else {
+                NAN
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn trusted_fill_computes_the_per_pixel_definition_bit_for_bit() {
+    // 47×31 (k = 20 windows clipped on every side): a nearer box over a wall, a color edge off
+    // the depth edge, noise, hole blobs and stripes, and a volume that agrees on the wall, lags
+    // on the box (shifted) and is missing on the left.
+    let (w, h) = (47, 31);
+    let noise = |u: u32, v: u32| ((u * 7919 + v * 104_729) % 97) as f32 * 3e-4;
+    let in_box = |u: u32, v: u32| (14..30).contains(&u) && (8..22).contains(&v);
+    let dc = Image::from_fn(w, h, |u, v| match (u, v) {
+        (u, v) if (u + 2 * v) % 11 == 0 || (20..24).contains(&u) && (12..15).contains(&v) => NAN,
+        (3..=6, _) | (40..=41, 5..=25) => NAN,
+        (u, v) if in_box(u, v) => 1.2 + noise(u, v),
+        _ => 2.0 + 0.01 * u as f32 + noise(u, v),
+    });
+    let i = Image::from_fn(w, h, |u, v| {
+        (if in_box(u + 1, v) { 60.0 } else { 120.0 }) + ((u * v) % 4) as f32
+    });
+    let dv = Image::from_fn(w, h, |u, v| match (u, v) {
+        (0..=12, _) => NAN,
+        (u, v) if in_box(u.wrapping_sub(3), v) => 1.2,
+        _ => 2.0 + 0.01 * u as f32,
+    });
+    let m = DepthMerge::new(&MergeConfig::default());
+    let mut out = Image::filled(1, 1, 0.0);
+    m.merge_d1(&dc, &i, &dv, &mut out, &mut Scratch::new())
+        .unwrap();
+    let want = trusted_reference(&m, &dc, &i, &dv);
+    for (k, (a, b)) in out.as_slice().iter().zip(&want).enumerate() {
+        assert_eq!(a.to_bits(), b.to_bits(), "pixel {k}: {a} vs {b}");
+    }
+    // The scene reaches every outcome of a hole: Dv(p), the support's median, and missing.
+    let holes: Vec<f32> = (0..want.len())
+        .filter(|&k| !is_depth(dc.as_slice()[k]))
+        .map(|k| want[k])
+        .collect();
+    let took_dv = (0..want.len())
+        .filter(|&k| !is_depth(dc.as_slice()[k]) && want[k] == dv.as_slice()[k])
+        .count();
+    let filled = holes.iter().filter(|z| z.is_finite()).count();
+    assert!(
+        took_dv > 0 && filled > took_dv && filled < holes.len(),
+        "{took_dv} {filled} {}",
+        holes.len()
+    );
+}
+
 /// Eqs 1–3 as the paper has them (`trusted_fill: false`).
 fn merge(dc: &[f32], i: &[f32], dv: &[f32], w: u32, k: u32) -> Vec<f32> {
     merge_with(dc, i, dv, w, k, false)
