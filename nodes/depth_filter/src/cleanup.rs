@@ -13,6 +13,7 @@ use crate::lanes::{lane_medians, par_lanes, Network, LANES};
 use crate::window::{is_depth, Scratch, Window};
 use arlight_core::DepthImage;
 use std::array::from_fn;
+use wide::{f32x4, CmpGt, CmpLt};
 
 /// The D‴ pass with its window size k (the paper's k = 2 is a 3×3 median, see [`crate::window`]).
 #[derive(Debug, Clone)]
@@ -53,9 +54,11 @@ impl MedianCleanup {
             if skip.iter().all(|&s| s) {
                 return [f32::NAN; LANES];
             }
+            let infinity = f32x4::splat(f32::INFINITY);
             for (sample, &offset) in samples.iter_mut().zip(&offsets) {
-                let z = depths.lanes(centre.wrapping_add_signed(offset));
-                *sample = from_fn(|l| if is_depth(z[l]) { z[l] } else { f32::INFINITY });
+                let z = f32x4::from(depths.lanes(centre.wrapping_add_signed(offset)));
+                let valid = z.cmp_gt(f32x4::ZERO) & z.cmp_lt(infinity);
+                *sample = valid.blend(z, infinity).to_array();
             }
             let medians = lane_medians(samples, network.as_ref(), spill);
             from_fn(|l| if skip[l] { f32::NAN } else { medians[l] })
