@@ -13,7 +13,7 @@ use crate::indirect::Sources;
 use crate::raster::REAL;
 use arlight_core::sh::{ShCoeffs, COEFFS, Y00};
 use arlight_core::{GBuffer, Image, LightEstimate};
-use arlight_illumination::bounce::{pixel_noise, FarMarch, GOLDEN};
+use arlight_illumination::bounce::{pixel_noise, FarMarch};
 use arlight_illumination::selection::linear_intensity;
 use arlight_illumination::transfer::surface;
 use arlight_illumination::{Occluders, RadianceTransfer, SampleVisit, TransferMode};
@@ -245,14 +245,9 @@ pub fn virtual_pixels(
                 let mut t = transfer.transfer_t_visiting(merged, s, block, |sample| {
                     j += 1;
                     if sample.k >= 1.0 {
-                        let jitter = (noise + j as f32 * GOLDEN).fract();
-                        let Some(occluder) = far.first_surface(s.x, s.n, sample.omega, jitter)
-                        else {
+                        let Some(occluder) = far.source(s, sample, (noise, j), &mut t_far) else {
                             return;
                         };
-                        for (tz, yz) in t_far.iter_mut().zip(sample.weight) {
-                            *tz += sample.cosine * yz;
-                        }
                         let by_real = SampleVisit {
                             k: 0.0,
                             occluder: Some(occluder),

@@ -11,7 +11,7 @@
 use crate::selection::linear_intensity;
 use crate::shadow::{MARCH_BIAS, MARCH_START, RAY_OFFSET};
 use crate::solve::CHANNELS;
-use crate::transfer::{surface, RadianceTransfer, Surface};
+use crate::transfer::{surface, RadianceTransfer, SampleVisit, Surface};
 use crate::visibility::{Occluder, Occluders};
 use arlight_core::sh::{ShCoeffs, COEFFS};
 use arlight_core::GBuffer;
@@ -116,6 +116,26 @@ impl<'a> FarMarch<'a> {
         }
         None
     }
+
+    /// The source of unblocked sample `j` (1-based, its jitter turned from `noise`) of surface
+    /// `s`: the real surface its direction meets ([`Self::first_surface`]), with the
+    /// direction's share of T (eq 6's Y(ω)·cos·ΔΩ) added to `t_far`, since the light x gets
+    /// from there is that surface's bounce, not l(ω).
+    #[inline]
+    pub fn source(
+        &self,
+        s: Surface,
+        sample: &SampleVisit,
+        (noise, j): (f32, u32),
+        t_far: &mut ShCoeffs,
+    ) -> Option<Occluder> {
+        let jitter = (noise + j as f32 * GOLDEN).fract();
+        let occluder = self.first_surface(s.x, s.n, sample.omega, jitter)?;
+        for (tz, yz) in t_far.iter_mut().zip(sample.weight) {
+            *tz += sample.cosine * yz;
+        }
+        Some(occluder)
+    }
 }
 
 /// A real surface's light split as the light fit needs it ([`RealBounce::at`]).
@@ -180,13 +200,9 @@ impl<'a> RealBounce<'a> {
                 let (occluder, blocked) = match sample.occluder {
                     Some(o) if sample.k < 1.0 => (o, 1.0 - sample.k),
                     _ if sample.k >= 1.0 => {
-                        let jitter = (noise + j as f32 * GOLDEN).fract();
-                        let Some(o) = self.far.first_surface(s.x, s.n, sample.omega, jitter) else {
+                        let Some(o) = self.far.source(s, sample, (noise, j), &mut t_far) else {
                             return;
                         };
-                        for (tz, yz) in t_far.iter_mut().zip(sample.weight) {
-                            *tz += sample.cosine * yz;
-                        }
                         (o, 1.0)
                     }
                     _ => return,
@@ -232,29 +248,12 @@ impl<'a> RealBounce<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use arlight_core::{Image, Intrinsics, Projection, Se3};
+    use arlight_core::{Image, Se3};
 
     /// A camera at the origin looking along +z at a wall 1 m away; the pixels left of the
     /// centre column see a slab 20 cm nearer (its front at 0.8 m), which hides the wall there.
     fn wall_with_slab() -> GBuffer {
-        let k = Intrinsics {
-            width: 64,
-            height: 64,
-            fx: 64.0,
-            fy: 64.0,
-            cx: 31.5,
-            cy: 31.5,
-        };
-        GBuffer {
-            view: "camera".into(),
-            projection: Projection::Perspective(k),
-            t_world_view: Se3::IDENTITY,
-            depth: Image::from_fn(64, 64, |u, _| if u < 24 { 0.8 } else { 1.0 }),
-            normals: Image::filled(64, 64, Vec3::NEG_Z),
-            weights: None,
-            color: None,
-            source: None,
-        }
+        crate::test_views::stepped_view(Se3::IDENTITY, 24)
     }
 
     #[test]
@@ -321,13 +320,7 @@ mod tests {
         assert!(lum > 0.8 * 0.5 * ic && lum <= 0.5 * ic * 1.05, "{lum}");
         // The open transfer keeps only the directions the wall leaves: a constant radiance of
         // 1 reaches x with π·(uncovered share), a tenth of π or less.
-        let open: f32 = b
-            .t_open
-            .iter()
-            .zip(&crate::readout::ambient_terms()[0])
-            .zip(&crate::readout::ambient_terms()[1])
-            .map(|((t, a), g)| t * (a + g))
-            .sum();
+        let open = open_irradiance(&b.t_open);
         assert!(open.abs() < 0.1 * PI, "{open}");
         // No auxiliary view: no source is lit by the model.
         assert_eq!(b.per_strength, 0.0);
@@ -342,13 +335,16 @@ mod tests {
             0.3,
         );
         assert_eq!(away.observed, [0.0; CHANNELS]);
-        let open: f32 = away
-            .t_open
-            .iter()
-            .zip(&crate::readout::ambient_terms()[0])
-            .zip(&crate::readout::ambient_terms()[1])
-            .map(|((t, a), g)| t * (a + g))
-            .sum();
+        let open = open_irradiance(&away.t_open);
         assert!((open - PI).abs() < 0.05 * PI, "{open}");
+    }
+
+    /// T·l for a constant radiance of 1 over the sphere (sky plus ground).
+    fn open_irradiance(t: &ShCoeffs) -> f32 {
+        let [sky, ground] = crate::readout::ambient_terms();
+        t.iter()
+            .zip(sky.iter().zip(&ground))
+            .map(|(t, (a, g))| t * (a + g))
+            .sum()
     }
 }

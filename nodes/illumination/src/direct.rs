@@ -132,35 +132,18 @@ impl DirectEquations {
 mod tests {
     use super::*;
     use arlight_core::sh::{basis, irradiance_from_radiance};
-    use arlight_core::{GBuffer, Image, Intrinsics, Projection, Se3};
+    use arlight_core::{GBuffer, Se3};
     use std::f32::consts::PI;
 
     /// A floor at z = 0 seen from 1 m above (camera looking down), with a box 20 cm tall
     /// standing on its left part (pixels u < 16), as the only buffer.
     fn floor_with_box() -> GBuffer {
-        let k = Intrinsics {
-            width: 64,
-            height: 64,
-            fx: 64.0,
-            fy: 64.0,
-            cx: 31.5,
-            cy: 31.5,
-        };
         // View looking down −z from (0, 0, 1): view +z is world −z (a half turn about x).
         let t_world_view = Se3::new(
             glam::DQuat::from_rotation_x(std::f64::consts::PI),
             glam::DVec3::new(0.0, 0.0, 1.0),
         );
-        GBuffer {
-            view: "camera".into(),
-            projection: Projection::Perspective(k),
-            t_world_view,
-            depth: Image::from_fn(64, 64, |u, _| if u < 16 { 0.8 } else { 1.0 }),
-            normals: Image::filled(64, 64, Vec3::NEG_Z),
-            weights: None,
-            color: None,
-            source: None,
-        }
+        crate::test_views::stepped_view(t_world_view, 16)
     }
 
     /// Floor points lit by a lamp toward `omega` of strength `a` plus a sky of radiance `sky`:

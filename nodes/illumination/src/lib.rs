@@ -38,6 +38,8 @@ pub mod selection;
 pub mod shadow;
 pub mod solve;
 pub mod temporal;
+#[cfg(test)]
+mod test_views;
 pub mod transfer;
 pub mod visibility;
 
