@@ -13,6 +13,7 @@ use crate::indirect::Sources;
 use crate::mesh::{self, PlacedObject};
 use crate::raster::{self, REAL};
 use crate::shading::{self, Light, LightUsed};
+use crate::silhouette;
 use crate::tonemap::ToneMapper;
 use arlight_core::sh::ShCoeffs;
 use arlight_core::shading_input::check_shading_inputs;
@@ -351,6 +352,8 @@ impl Compositor {
             },
             &layers.tone,
         );
+        let image =
+            silhouette::smooth_outlines(&image, &layers.labels[0], &input.gr, &self.casters);
         Ok(Composite {
             image,
             virtual_mask: layers.labels[0].map(|&l| u8::from(l != REAL)),

@@ -195,6 +195,20 @@ impl Casters {
         self.objects.is_empty()
     }
 
+    /// Whether the ray o + t·d, 0 < t < `t_max` (t in units of |d|), meets a virtual object:
+    /// the rasteriser's depth test at a point of a pixel other than its centre.
+    pub fn hits(&self, o: Vec3, d: Vec3, t_max: f32) -> bool {
+        let (len, inv) = (d.length(), d.recip());
+        self.objects.iter().any(|obj| {
+            let c = obj.centre - o;
+            let t = c.dot(d) / len;
+            let miss = t < -obj.radius
+                || t > t_max * len + obj.radius
+                || c.length_squared() - t * t > obj.radius.powi(2);
+            !miss && obj.hit(o, d, inv, t_max)
+        })
+    }
+
     /// Whether `x` is within `reach` metres of a virtual object's bounding sphere.
     pub fn near(&self, x: Vec3, reach: f32) -> bool {
         self.objects

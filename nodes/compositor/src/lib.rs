@@ -11,6 +11,7 @@
 //! - [`mesh`]: spheres and boxes tessellated, OBJ files loaded, placed in the world.
 //! - [`raster`]: the depth-tested rasteriser (pinhole and orthographic views) → G′ and labels.
 //! - [`shading`]: Rd = T·l, R′d = T′·l and R′i from the same SSDO samples; the light used.
+//! - [`silhouette`]: the objects' outlines mixed by the share of each pixel they cover.
 //! - [`indirect`]: the indirect light of one sample (eqs 10–12) and albedo estimates.
 //! - [`field`]: per-pixel evaluation, full or on the 4×4 grid with joint bicubic upsampling.
 //! - [`directional`]: `shadows: directional`, the dominant light's shading with shadow rays.
@@ -28,6 +29,7 @@ pub mod indirect;
 pub mod mesh;
 pub mod raster;
 pub mod shading;
+pub mod silhouette;
 pub mod tonemap;
 
 pub use compositor::{Composite, Compositor, CompositorInput, Layers};

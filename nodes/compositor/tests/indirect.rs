@@ -70,18 +70,22 @@ fn a_red_box_reddens_the_white_wall_beside_it_and_nothing_far_away() {
         near_ii > 0.0 && near_ii > 5.0 * near_ig,
         "{near_ii} vs {near_ig}"
     );
-    // Without the indirect term the wall beside the box stays gray.
+    // Without the indirect term the wall beside the box stays gray (but on the pixels the
+    // box's outline crosses, which show some of the box).
     let mut c = config(vec![red_box()]);
     c.indirect = false;
     let plain = Compositor::new(c).unwrap().composite(&input).unwrap();
-    for (a, m) in plain
-        .image
-        .as_slice()
-        .iter()
-        .zip(plain.virtual_mask.as_slice())
-    {
-        if *m == 0 {
-            assert!(a[0] == a[1] && a[1] == a[2], "{a:?}");
+    let mask = &plain.virtual_mask;
+    let beside_outline = |u: u32, v: u32| {
+        (-1..=1)
+            .any(|dv| (-1..=1).any(|du| mask.get_checked(u as i64 + du, v as i64 + dv) == Some(&1)))
+    };
+    for v in 0..mask.height() {
+        for u in 0..mask.width() {
+            let a = plain.image.get(u, v);
+            if !beside_outline(u, v) {
+                assert!(a[0] == a[1] && a[1] == a[2], "({u}, {v}): {a:?}");
+            }
         }
     }
 }

@@ -120,9 +120,16 @@ fn case_1(shadows: Shadows) -> Case1 {
     let (distance, bias) = (c.config().real_shadow_distance, c.config().bias);
     let (w, h) = g.projection.size();
     let (mut shadowed, mut clear) = (Vec::new(), Vec::new());
+    // The sphere's pixels off its outline (those beside it take some of the floor's colour,
+    // which the box's shadow changes).
+    let mask = &out.virtual_mask;
+    let inside = |u: u32, v: u32| {
+        (-1..=1)
+            .all(|dv| (-1..=1).all(|du| mask.get_checked(u as i64 + du, v as i64 + dv) == Some(&1)))
+    };
     for v in 0..h {
         for u in 0..w {
-            if *out.virtual_mask.get(u, v) == 0 {
+            if !inside(u, v) {
                 continue;
             }
             let p = g.world_point(u, v).unwrap();
@@ -185,18 +192,18 @@ fn scene_1_is_as_described() {
     assert!((z - (2.0 - BOX_MAX.z)).abs() < 1e-4, "{z}");
 }
 
-/// `shadows: directional` (measured): the box darkens the 133 lit sphere pixels in its shadow by
-/// 94.9 levels of luma on average (at least 55) against no auxiliary buffer, and by 92.8 (at
-/// least 48) against the same top view without the box; against the latter the 1442 sphere
-/// pixels out of its shadow stay within a level but one (2 levels: the ambient term's SSDO also
-/// sees the box) and all 691 of them beyond the SSDO's reach of the box are bit-identical.
-/// Against no auxiliary buffer at all the clear pixels move by up to 9 levels (mean 0.45): the
+/// `shadows: directional` (measured): the box darkens the 86 lit sphere pixels in its shadow (off
+/// the sphere's outline) by 92.4 levels of luma on average (at least 54) against no auxiliary
+/// buffer, and by 90.4 (at least 49) against the same top view without the box; against the
+/// latter the 1379 sphere pixels out of its shadow stay within a level (the ambient term's SSDO
+/// also sees the box) and all 631 of them beyond the SSDO's reach of the box are bit-identical.
+/// Against no auxiliary buffer at all the clear pixels move by up to 6 levels (mean 0.43): the
 /// top view also adds the sphere's own ambient occlusion (it is rasterised there too, and SSDO
 /// counts everything under its top as solid) — not the box's doing.
 #[test]
 fn a_real_box_outside_the_view_shadows_a_visible_virtual_object_through_the_top_buffer() {
     let d = case_1(Shadows::Directional);
-    assert!(d.shadowed >= 100 && d.far >= 300, "{d:?}");
+    assert!(d.shadowed >= 60 && d.far >= 300, "{d:?}");
     for change in [&d.from_none, &d.from_empty] {
         assert!(change.mean_darker > 80.0, "{d:?}");
         assert!(change.min_darker > 40.0, "{d:?}");
