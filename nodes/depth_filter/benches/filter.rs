@@ -54,7 +54,7 @@ fn passes(c: &mut Criterion) {
         color,
         intrinsics: camera(W, H),
         t_world_camera: Se3::IDENTITY,
-        volume: Some(gv),
+        volume: Some(gv.into()),
     };
     for backend in [Backend::Cpu, Backend::Wgpu] {
         let mut filter = DepthFilter::new(DepthFilterConfig { backend, ..config })

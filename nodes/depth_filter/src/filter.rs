@@ -12,6 +12,7 @@ use arlight_core::{
     ColorImage, DepthImage, GBuffer, Image, Intrinsics, PixelSource, Projection, Se3, Stage,
 };
 use rayon::prelude::*;
+use std::sync::Arc;
 use tracing::info_span;
 
 /// One frame for the depth filter: the sensor's registered depth and color and, when fusion
@@ -27,8 +28,9 @@ pub struct FilterInput {
     /// The tracked camera pose of this frame, copied into Gr.
     pub t_world_camera: Se3,
     /// Gv = (Dv, Nv, weights) raycast from the volume in this frame's pose; `None` when fusion has
-    /// not produced one (start-up, tracking lost, a dropped message).
-    pub volume: Option<GBuffer>,
+    /// not produced one (start-up, tracking lost, a dropped message). Shared with fusion, which
+    /// keeps it to predict the next frame's ray starts.
+    pub volume: Option<Arc<GBuffer>>,
 }
 
 /// The depth filter (Section 4): owns its passes and every intermediate buffer, reused from frame
@@ -107,7 +109,7 @@ impl DepthFilter {
             t_world_camera,
             volume,
         } = input;
-        check_inputs(&dc, &color, &intrinsics, volume.as_ref())?;
+        check_inputs(&dc, &color, &intrinsics, volume.as_deref())?;
 
         fit(&mut self.intensity, dc.width(), dc.height(), 0.0);
         self.intensity

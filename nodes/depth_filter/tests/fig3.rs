@@ -25,7 +25,7 @@ fn run(scene_now: &Scene, dc_seed: u64, volume: Option<GBuffer>) -> GBuffer {
         color,
         intrinsics: camera(W, H),
         t_world_camera: pose(),
-        volume,
+        volume: volume.map(std::sync::Arc::new),
     };
     filter().process(input).expect("consistent frame")
 }

@@ -145,7 +145,7 @@ fn fig3b_gr_has_lower_error_at_depth_edges_and_the_thin_pole_than_dc_and_dv() {
                 color: color.clone(),
                 intrinsics: k,
                 t_world_camera: out.t_world_camera,
-                volume: Some(out.gv.clone()),
+                volume: Some(std::sync::Arc::clone(&out.gv)),
             })
             .expect("consistent frame")
             .depth

@@ -88,7 +88,12 @@ fn fused(
             })
             .expect("fusion runs");
         if i % 3 == 0 && i > 0 {
-            frames.push((truth, dc, read_color(&dir.join(&row[1])), out.gv));
+            frames.push((
+                truth,
+                dc,
+                read_color(&dir.join(&row[1])),
+                std::sync::Arc::unwrap_or_clone(out.gv),
+            ));
         }
     }
     frames
@@ -104,7 +109,7 @@ fn errors(config: DepthFilterConfig, frames: &[Frame]) -> Errors {
                 color: color.clone(),
                 intrinsics: Intrinsics::kinect_vga(),
                 t_world_camera: Se3::IDENTITY,
-                volume: Some(gv.clone()),
+                volume: Some(gv.clone().into()),
             })
             .expect("consistent frame")
             .depth;

@@ -34,7 +34,7 @@ fn paddle_frame(with_volume: bool) -> FilterInput {
         color,
         intrinsics: camera(W, H),
         t_world_camera: Se3::IDENTITY,
-        volume: with_volume.then(|| volume(&before, Se3::IDENTITY)),
+        volume: with_volume.then(|| volume(&before, Se3::IDENTITY).into()),
     }
 }
 
@@ -134,7 +134,7 @@ fn frames_of_changing_size_reuse_the_gpu_buffers_correctly() {
             color,
             intrinsics: camera(w, h),
             t_world_camera: Se3::IDENTITY,
-            volume: volume.then(|| common::volume(&Scene::new(w, h), Se3::IDENTITY)),
+            volume: volume.then(|| common::volume(&Scene::new(w, h), Se3::IDENTITY).into()),
         };
         let a = gpu.process(input.clone()).expect("ok");
         let b = cpu.process(input).expect("ok");

@@ -20,7 +20,7 @@ fn frame(scene: &Scene, volume: Option<GBuffer>) -> FilterInput {
         color,
         intrinsics: camera(W, H),
         t_world_camera: Se3::IDENTITY,
-        volume,
+        volume: volume.map(std::sync::Arc::new),
     }
 }
 
@@ -127,7 +127,7 @@ fn garbage_depths_are_missing_never_numbers() {
             _ => *z,
         };
     }
-    if let Some(gv) = input.volume.as_mut() {
+    if let Some(gv) = input.volume.as_mut().map(std::sync::Arc::make_mut) {
         gv.depth.as_mut_slice()[..W as usize * 10].fill(f32::NEG_INFINITY);
     }
     let gr = filter().process(input).expect("ok");
@@ -215,7 +215,7 @@ fn one_filter_serves_frames_of_changing_size() {
                 color,
                 intrinsics: camera(w, h),
                 t_world_camera: Se3::IDENTITY,
-                volume: Some(volume(&scene, Se3::IDENTITY)),
+                volume: Some(volume(&scene, Se3::IDENTITY).into()),
             })
             .expect("ok");
         assert_eq!((gr.depth.width(), gr.depth.height()), (w, h));

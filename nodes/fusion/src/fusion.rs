@@ -15,6 +15,7 @@ use crate::views::aux_views;
 use crate::volume::TsdfVolume;
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use glam::DVec3;
+use std::sync::Arc;
 use tracing::info_span;
 
 /// One frame for fusion.
@@ -45,7 +46,7 @@ pub struct FusionOutput {
     /// The alignment behind `status` (`None` when bootstrapped).
     pub icp: Option<IcpResult>,
     /// Gv: V raycast at `t_world_camera` (view "camera", weights = integration weight).
-    pub gv: GBuffer,
+    pub gv: Arc<GBuffer>,
     /// The auxiliary orthographic buffers, on the frames they were updated; empty otherwise or
     /// when disabled.
     pub aux: Vec<GBuffer>,
@@ -61,7 +62,7 @@ pub struct Fusion {
     gpu: Option<GpuIntegrator>,
     tracker: Tracker,
     /// Gv of the previous frame: the model the next frame is tracked against.
-    previous_gv: Option<GBuffer>,
+    previous_gv: Option<Arc<GBuffer>>,
     /// The previous frame's intensity when it had colour and was integrated (so Gv was raycast
     /// at the pose it was seen from): the photometric term's reference.
     previous_intensity: Option<IntensityPyramid>,
@@ -159,7 +160,9 @@ impl Fusion {
                 .take()
                 .filter(|gv| gv.projection == arlight_core::Projection::Perspective(k))
                 .unwrap_or_else(|| {
-                    Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range))
+                    Arc::new(
+                        Raycaster.raycast(&self.volume, &RaycastView::camera(k, last_good, range)),
+                    )
                 })
         });
         let report = match &predicted {
@@ -209,10 +212,10 @@ impl Fusion {
                     self.volume.truncation(),
                 )
             });
-        let gv = match &starts {
+        let gv = Arc::new(match &starts {
             Some(starts) => Raycaster.raycast_from(&self.volume, &view, starts),
             None => Raycaster.raycast(&self.volume, &view),
-        };
+        });
         let aux_config = &self.config.aux;
         let aux = if self.updates_aux_next() {
             aux_views(
@@ -227,7 +230,7 @@ impl Fusion {
         } else {
             Vec::new()
         };
-        self.previous_gv = Some(gv.clone());
+        self.previous_gv = Some(Arc::clone(&gv));
         self.previous_intensity = intensity.filter(|_| report.status.integrates());
         self.frames += 1;
         Ok(FusionOutput {

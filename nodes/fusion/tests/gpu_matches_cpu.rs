@@ -41,7 +41,7 @@ fn run(backend: Backend) -> Vec<(Se3, arlight_core::GBuffer)> {
                     color: None,
                 })
                 .expect("a tracked frame");
-            (out.t_world_camera, out.gv)
+            (out.t_world_camera, std::sync::Arc::unwrap_or_clone(out.gv))
         })
         .collect()
 }

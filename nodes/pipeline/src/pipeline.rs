@@ -129,7 +129,7 @@ impl Pipeline {
             color: frame.color.clone(),
             intrinsics,
             t_world_camera: fusion.t_world_camera,
-            volume: Some(fusion.gv.clone()),
+            volume: Some(Arc::clone(&fusion.gv)),
         })?;
         let t2 = Instant::now();
         if !fusion.aux.is_empty() {

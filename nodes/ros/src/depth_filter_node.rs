@@ -9,6 +9,7 @@ use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
+use std::sync::Arc;
 
 use r2r::{arlight_msgs, sensor_msgs};
 use std::path::Path;
@@ -122,7 +123,7 @@ pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
                 color: c,
                 intrinsics: k,
                 t_world_camera,
-                volume,
+                volume: volume.map(Arc::new),
             }) {
                 Ok(gr) => {
                     let mut msg = convert::gbuffer_msg(&gr, 0.0, &frame_id);
