@@ -352,8 +352,7 @@ impl Compositor {
             },
             &layers.tone,
         );
-        let image =
-            silhouette::smooth_outlines(&image, &layers.labels[0], &input.gr, &self.casters);
+        let image = silhouette::smooth_outlines(image, &layers.labels[0], &input.gr, &self.casters);
         Ok(Composite {
             image,
             virtual_mask: layers.labels[0].map(|&l| u8::from(l != REAL)),

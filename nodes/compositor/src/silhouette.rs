@@ -41,46 +41,48 @@ pub fn coverage(casters: &Casters, gr: &GBuffer, u: u32, v: u32) -> f32 {
 /// `image` (the composite) with the pixels beside the objects' outline in `labels` mixed by
 /// their coverage (module docs); the others keep their values bit for bit.
 pub fn smooth_outlines(
-    image: &ColorImage,
+    mut image: ColorImage,
     labels: &Image<u16>,
     gr: &GBuffer,
     casters: &Casters,
 ) -> ColorImage {
-    let w = image.width();
+    let w = image.width() as usize;
     let is_virtual = |u: i64, v: i64| labels.get_checked(u, v).map(|&l| l != REAL);
-    let linear = |u: u32, v: u32| Vec3::from(image.get(u, v).map(srgb_to_linear));
-    let mut out = image.clone();
-    out.as_mut_slice()
-        .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each(|(v, row)| {
-            let v = v as u32;
-            for (u, px) in row.iter_mut().enumerate() {
-                let u = u as u32;
-                let own = is_virtual(u as i64, v as i64) == Some(true);
-                let (mut other, mut count) = (Vec3::ZERO, 0u32);
-                for (du, dv) in NEIGHBOURS {
-                    let (x, y) = (u as i64 + du, v as i64 + dv);
-                    if is_virtual(x, y) == Some(!own) {
-                        other += linear(x as u32, y as u32);
-                        count += 1;
-                    }
+    let source = &image;
+    let linear = |u: u32, v: u32| Vec3::from(source.get(u, v).map(srgb_to_linear));
+    // The mixed pixels first (they read their neighbours' unmixed values), then written back.
+    let mixed: Vec<(usize, [u8; 3])> = (0..labels.as_slice().len())
+        .into_par_iter()
+        .filter_map(|i| {
+            let (u, v) = ((i % w) as u32, (i / w) as u32);
+            let own = is_virtual(u as i64, v as i64) == Some(true);
+            let (mut other, mut count) = (Vec3::ZERO, 0u32);
+            for (du, dv) in NEIGHBOURS {
+                let (x, y) = (u as i64 + du, v as i64 + dv);
+                if is_virtual(x, y) == Some(!own) {
+                    other += linear(x as u32, y as u32);
+                    count += 1;
                 }
-                if count == 0 {
-                    continue;
-                }
-                let c = coverage(casters, gr, u, v);
-                let other = other / count as f32;
-                let mine = linear(u, v);
-                let mixed = if own {
-                    mine * c + other * (1.0 - c)
-                } else {
-                    other * c + mine * (1.0 - c)
-                };
-                *px = mixed.to_array().map(linear_to_srgb8);
             }
-        });
-    out
+            if count == 0 {
+                return None;
+            }
+            let c = coverage(casters, gr, u, v);
+            let other = other / count as f32;
+            let mine = linear(u, v);
+            let mix = if own {
+                mine * c + other * (1.0 - c)
+            } else {
+                other * c + mine * (1.0 - c)
+            };
+            Some((i, mix.to_array().map(linear_to_srgb8)))
+        })
+        .collect();
+    let pixels = image.as_mut_slice();
+    for (i, px) in mixed {
+        pixels[i] = px;
+    }
+    image
 }
 
 /// The 8-neighbourhood.
@@ -105,14 +107,7 @@ mod tests {
     /// 0.25 m at 1 m on the optical axis: its outline is a circle of radius 16.5 px about the
     /// image centre (f = 64 px: 64·0.25/√(1 − 0.25²) px).
     fn scene() -> (GBuffer, Casters) {
-        let k = Intrinsics {
-            width: 64,
-            height: 64,
-            fx: 64.0,
-            fy: 64.0,
-            cx: 31.5,
-            cy: 31.5,
-        };
+        let k = Intrinsics::square(64, 64.0);
         let gr = GBuffer {
             view: "camera".into(),
             projection: Projection::Perspective(k),
@@ -163,7 +158,7 @@ mod tests {
                 [255u8; 3]
             }
         });
-        let out = smooth_outlines(&image, &labels, &gr, &casters);
+        let out = smooth_outlines(image.clone(), &labels, &gr, &casters);
         let (mut changed, mut grey) = (0, 0);
         for v in 0..64 {
             for u in 0..64 {

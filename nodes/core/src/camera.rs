@@ -34,6 +34,20 @@ impl Default for Intrinsics {
 }
 
 impl Intrinsics {
+    /// A `size`×`size` pinhole with fx = fy = `f` pixels and the principal point at the image
+    /// centre (small synthetic views in tests and examples).
+    pub const fn square(size: u32, f: f32) -> Self {
+        let c = (size as f32 - 1.0) / 2.0;
+        Self {
+            width: size,
+            height: size,
+            fx: f,
+            fy: f,
+            cx: c,
+            cy: c,
+        }
+    }
+
     /// 640×480, fx = fy = 525, principal point at the image centre (319.5, 239.5).
     pub const fn kinect_vga() -> Self {
         Self {

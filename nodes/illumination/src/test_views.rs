@@ -5,14 +5,7 @@ use glam::Vec3;
 /// A 64×64 camera buffer (f = 64 px) at `t_world_view` that sees a plane 1 m ahead, facing it,
 /// and a step 20 cm nearer (its front at 0.8 m) on the pixels left of column `step_column`.
 pub(crate) fn stepped_view(t_world_view: Se3, step_column: u32) -> GBuffer {
-    let k = Intrinsics {
-        width: 64,
-        height: 64,
-        fx: 64.0,
-        fy: 64.0,
-        cx: 31.5,
-        cy: 31.5,
-    };
+    let k = Intrinsics::square(64, 64.0);
     GBuffer {
         view: "camera".into(),
         projection: Projection::Perspective(k),
