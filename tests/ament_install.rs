@@ -56,6 +56,7 @@ fn ros2_run_and_launch_find_the_installed_executables() {
         "depth_filter",
         "illumination",
         "compositor",
+        "container",
         "record",
         "replay",
     ] {

@@ -213,7 +213,8 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
 /// `arlight bench --graph` on a tiny run (4 frames, one warm-up, a 64³ volume): the same frames
 /// go through the five launched nodes, and bench.json says what a subscriber at the end saw —
 /// throughput beside the one-process FPS of the same run, the camera → AR frame latency, and
-/// every node's CPU time and memory.
+/// every process's CPU time and memory, with every node its own process and with the stages
+/// composed in one container.
 #[test]
 fn bench_graph_measures_the_launched_nodes() {
     let dir = tempfile::tempdir().unwrap();
@@ -239,34 +240,45 @@ fn bench_graph_measures_the_launched_nodes() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
             .unwrap();
-    let graph = &json["graph"];
-    assert_eq!(graph["frames"], 3, "{json}");
-    assert!(graph["fps"].as_f64().unwrap() > 0.0, "{json}");
-    assert!(
-        graph["one_process_fps"].as_f64() == json["fps"].as_f64(),
-        "{json}"
-    );
-    let latency = json["latency_ms_median"].as_f64().unwrap();
-    assert!(
-        latency > 0.0 && latency <= graph["latency_ms_p90"].as_f64().unwrap(),
-        "{json}"
-    );
-    let nodes = graph["nodes"].as_object().unwrap();
-    let cpu = |name: &str| nodes[name]["cpu_ms_per_frame"].as_f64().unwrap();
-    for name in [
-        "sensor",
-        "fusion",
-        "depth_filter",
-        "illumination",
-        "compositor",
+    for (layout, processes) in [
+        (
+            "processes",
+            &[
+                "sensor",
+                "fusion",
+                "depth_filter",
+                "illumination",
+                "compositor",
+            ][..],
+        ),
+        ("composed", &["sensor", "stages"][..]),
     ] {
-        // CPU time comes in clock ticks (10 ms): a node that does little may show none.
-        assert!(cpu(name).is_finite() && cpu(name) >= 0.0, "{name}: {json}");
+        let graph = &json["graph"][layout];
+        assert_eq!(graph["frames"], 3, "{layout}: {json}");
+        assert!(graph["fps"].as_f64().unwrap() > 0.0, "{layout}: {json}");
         assert!(
-            nodes[name]["peak_rss_mb"].as_f64().unwrap() > 1.0,
-            "{name}: {json}"
+            graph["one_process_fps"].as_f64() == json["fps"].as_f64(),
+            "{json}"
         );
+        let latency = graph["latency_ms_median"].as_f64().unwrap();
+        assert!(
+            latency > 0.0 && latency <= graph["latency_ms_p90"].as_f64().unwrap(),
+            "{layout}: {json}"
+        );
+        assert!(json["latency_ms_median"].as_f64().unwrap() <= latency);
+        let nodes = graph["nodes"].as_object().unwrap();
+        assert_eq!(nodes.len(), processes.len(), "{layout}: {json}");
+        let cpu = |name: &str| nodes[name]["cpu_ms_per_frame"].as_f64().unwrap();
+        for name in processes {
+            // CPU time comes in clock ticks (10 ms): a process that does little may show none.
+            assert!(cpu(name).is_finite() && cpu(name) >= 0.0, "{name}: {json}");
+            assert!(
+                nodes[*name]["peak_rss_mb"].as_f64().unwrap() > 1.0,
+                "{name}: {json}"
+            );
+        }
+        // Tracking, integration and the ray cast cost more than the sensor's reading and
+        // sending.
+        assert!(cpu(processes[1]) > cpu("sensor"), "{layout}: {json}");
     }
-    // Tracking, integration and the ray cast cost more than the sensor's reading and sending.
-    assert!(cpu("fusion") > cpu("sensor"), "{json}");
 }

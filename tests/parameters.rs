@@ -5,7 +5,6 @@ mod common;
 
 use common::start_node;
 use serde_json::json;
-use std::process::Command;
 
 #[test]
 fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
@@ -224,21 +223,9 @@ fn sensor_parameters_are_read_only() {
     assert_eq!(got["values"]["speed"], 1.0, "{got}");
 }
 
-/// Runs `tests/python/SCRIPT NODE ARGS…` with the prefix's Python (rclpy) and parses the JSON it
-/// prints.
+/// Runs `tests/python/SCRIPT NODE ARGS…` and parses the JSON it prints.
 fn rclpy(script: &str, node: &str, args: &[&str]) -> serde_json::Value {
-    let script = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new(common::rclpy::python())
-        .arg(script)
-        .arg(node)
-        .args(args)
-        .output()
-        .expect("run python");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{text} {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(text.trim()).unwrap()
+    let mut all = vec![node];
+    all.extend_from_slice(args);
+    common::rclpy::json(script, &all)
 }

@@ -78,6 +78,11 @@ impl Drop for NodeProc {
 }
 
 impl NodeProc {
+    /// Starts `cmd`, killed when the test ends however it ends.
+    pub fn spawn(cmd: &mut Command) -> Self {
+        NodeProc(cmd.spawn().expect("start arlight"))
+    }
+
     pub fn pid(&self) -> u32 {
         self.0.id()
     }

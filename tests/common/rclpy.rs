@@ -87,3 +87,21 @@ pub fn receive(
         }
     }
 }
+
+/// Runs tests/python/`script` with `args` to its end and parses the one JSON object it prints
+/// (the parameter clients).
+pub fn json(script: &str, args: &[&str]) -> Value {
+    let path = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new(python())
+        .arg(path)
+        .args(args)
+        .output()
+        .expect("run python");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(text.trim()).unwrap()
+}

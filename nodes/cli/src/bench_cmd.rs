@@ -46,8 +46,10 @@ pub struct BenchArgs {
     /// Output folder for bench.json.
     #[arg(long)]
     out: PathBuf,
-    /// Then play the same frames through the five-node graph (launch/bench.launch.yaml, one
-    /// process per node) and measure throughput and camera → AR frame latency at a subscriber.
+    /// Then play the same frames through the five-node graph, one process per node
+    /// (launch/bench.launch.yaml) and composed in one container
+    /// (launch/bench_composed.launch.yaml), and measure throughput and camera → AR frame latency
+    /// at a subscriber.
     #[arg(long)]
     graph: bool,
     /// Also write the table as this mode's section of DIR/results.md (e.g. `--report docs`).
@@ -176,20 +178,30 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut json = json(&measured);
     let graph = if args.graph {
-        let logs = args.out.join("graph-logs");
-        let g = crate::bench_graph::measure(&crate::bench_graph::GraphRun {
-            data: &data,
-            config: &config_path,
-            mode: args.mode.name(),
-            set: &args.set,
-            frames: args.frames,
-            warmup: args.warmup,
-            logs: &logs,
-        })?;
-        let graph_table = crate::bench_graph::table(&g, measured.fps);
+        let mut runs = Vec::new();
+        for layout in crate::bench_graph::Layout::ALL {
+            let logs = args.out.join(format!("graph-logs-{}", layout.key()));
+            let g = crate::bench_graph::measure(&crate::bench_graph::GraphRun {
+                layout,
+                data: &data,
+                config: &config_path,
+                mode: args.mode.name(),
+                set: &args.set,
+                frames: args.frames,
+                warmup: args.warmup,
+                logs: &logs,
+            })?;
+            json["graph"][layout.key()] = crate::bench_graph::json(&g, measured.fps);
+            runs.push((layout, g));
+        }
+        // The layout a user would launch for speed: the lower latency.
+        let best = runs
+            .iter()
+            .map(|(_, g)| g.latency.median_ms)
+            .fold(f64::INFINITY, f64::min);
+        json["latency_ms_median"] = best.into();
+        let graph_table = crate::bench_graph::table(&runs, measured.fps);
         say!("{graph_table}");
-        json["latency_ms_median"] = g.latency.median_ms.into();
-        json["graph"] = crate::bench_graph::json(&g, measured.fps);
         Some(graph_table)
     } else {
         None

@@ -1,6 +1,7 @@
-//! `arlight bench --graph`: the bench's sequence through the five stage nodes launched from
-//! `launch/bench.launch.yaml` (one process each), measured as any user's node at the end of the
-//! graph sees it: an observer subscribed to `camera/color/image_raw` and `compositor/image`
+//! `arlight bench --graph`: the bench's sequence through the five stage nodes, launched in each
+//! [`Layout`] in turn (one process each, `launch/bench.launch.yaml`; the four processing stages
+//! in one container, `launch/bench_composed.launch.yaml`), measured as any user's node at the
+//! end of the graph sees it: an observer subscribed to `camera/color/image_raw` and `compositor/image`
 //! takes the arrival time of both per stamp. Latency is camera frame → AR frame; throughput is
 //! AR frames per second between the first and the last timed arrival. Each node's CPU time over
 //! the timed frames and its peak resident set come from /proc, so the table says which process
@@ -35,8 +36,37 @@ pub struct GraphMeasured {
     pub nodes: Vec<NodeUse>,
 }
 
+/// How the graph's nodes are spread over processes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Layout {
+    /// Every node its own process.
+    Processes,
+    /// Fusion, depth filter, illumination and compositor hosted by one `arlight container`.
+    Composed,
+}
+
+impl Layout {
+    pub const ALL: [Layout; 2] = [Layout::Processes, Layout::Composed];
+
+    fn launch_file(self) -> &'static str {
+        match self {
+            Layout::Processes => "launch/bench.launch.yaml",
+            Layout::Composed => "launch/bench_composed.launch.yaml",
+        }
+    }
+
+    /// The layout's key in bench.json and its column in the table.
+    pub fn key(self) -> &'static str {
+        match self {
+            Layout::Processes => "processes",
+            Layout::Composed => "composed",
+        }
+    }
+}
+
 /// What to launch: the sequence, the parameter file, the mode and `--set` overrides.
 pub struct GraphRun<'a> {
+    pub layout: Layout,
     pub data: &'a Path,
     pub config: &'a Path,
     pub mode: &'a str,
@@ -50,7 +80,7 @@ pub struct GraphRun<'a> {
 
 /// Launches the graph, observes `run.frames` AR frames and stops it.
 pub fn measure(run: &GraphRun) -> Result<GraphMeasured> {
-    let launch_file = crate::demo::root().join("launch/bench.launch.yaml");
+    let launch_file = crate::demo::root().join(run.layout.launch_file());
     let mut launch = LaunchFile::load(
         &launch_file,
         &[
@@ -66,10 +96,19 @@ pub fn measure(run: &GraphRun) -> Result<GraphMeasured> {
         let (stage, key) = key
             .split_once('.')
             .with_context(|| format!("--set {s}: the key must start with its stage (fusion.…)"))?;
-        let Some(node) = launch.nodes.iter_mut().find(|n| n.exec == stage) else {
+        let param = (key.to_owned(), value.to_owned());
+        if let Some(node) = launch.nodes.iter_mut().find(|n| n.exec == stage) {
+            node.params.push(param);
+        } else if let Some(hosted) = launch
+            .nodes
+            .iter_mut()
+            .flat_map(|n| n.composed.iter_mut())
+            .find(|c| c.stage == stage)
+        {
+            hosted.params.push(param);
+        } else {
             bail!("--set {s}: the graph has no {stage} node");
-        };
-        node.params.push((key.into(), value.into()));
+        }
     }
     // The observer listens before the sensor starts, so it sees the first frame.
     let mut observer = Observer::new()?;
@@ -139,37 +178,56 @@ pub fn measure(run: &GraphRun) -> Result<GraphMeasured> {
     })
 }
 
-/// The graph's table: its throughput beside the one-process FPS of the same run, the latency,
-/// and each node's CPU and memory.
-pub fn table(m: &GraphMeasured, one_process_fps: f64) -> String {
-    let mut t = format!(
-        "The five-node graph (one process per node, launch/bench.launch.yaml), {} AR frames timed\n\n",
-        m.frames
+/// The graph's table, one column per layout: throughput beside the one-process FPS of the same
+/// run, the latency, and each process's CPU and memory.
+pub fn table(runs: &[(Layout, GraphMeasured)], one_process_fps: f64) -> String {
+    let mut t = String::from(
+        "The five-node graph: every node its own process (launch/bench.launch.yaml) and the \
+         four processing stages in one container (launch/bench_composed.launch.yaml)\n\n",
     );
-    t += "| | value |\n|---|---:|\n";
-    let _ = writeln!(t, "| FPS (AR frames at the observer) | {:.2} |", m.fps);
-    let _ = writeln!(t, "| one-process FPS, same run | {one_process_fps:.2} |");
-    let _ = writeln!(
-        t,
-        "| graph / one-process | {:.2} |",
-        m.fps / one_process_fps
-    );
-    let _ = writeln!(
-        t,
-        "| camera → AR frame latency, median ms | {:.0} |",
-        m.latency.median_ms
-    );
-    let _ = writeln!(t, "| latency p90 ms | {:.0} |", m.latency.p90_ms);
-    t += "\n| node | CPU ms per frame | peak RSS MB |\n|---|---:|---:|\n";
-    for n in &m.nodes {
-        let _ = writeln!(t, "| {} | {:.1} | {:.0} |", n.name, n.cpu_ms, n.peak_rss_mb);
+    let row = |t: &mut String, label: &str, f: &dyn Fn(&GraphMeasured) -> String| {
+        let cells: Vec<String> = runs.iter().map(|(_, m)| f(m)).collect();
+        let _ = writeln!(t, "| {label} | {} |", cells.join(" | "));
+    };
+    let keys: Vec<&str> = runs.iter().map(|(l, _)| l.key()).collect();
+    let _ = writeln!(t, "| | {} |", keys.join(" | "));
+    let _ = writeln!(t, "|---|{}", "---:|".repeat(runs.len()));
+    row(&mut t, "AR frames timed", &|m| m.frames.to_string());
+    row(&mut t, "FPS (AR frames at the observer)", &|m| {
+        format!("{:.2}", m.fps)
+    });
+    row(&mut t, "one-process FPS, same run", &|_| {
+        format!("{one_process_fps:.2}")
+    });
+    row(&mut t, "graph / one-process", &|m| {
+        format!("{:.2}", m.fps / one_process_fps)
+    });
+    row(&mut t, "camera → AR frame latency, median ms", &|m| {
+        format!("{:.0}", m.latency.median_ms)
+    });
+    row(&mut t, "latency p90 ms", &|m| {
+        format!("{:.0}", m.latency.p90_ms)
+    });
+    let total = |m: &GraphMeasured| m.nodes.iter().map(|n| n.cpu_ms).sum::<f64>();
+    row(&mut t, "CPU ms per frame, all processes", &|m| {
+        format!("{:.1}", total(m))
+    });
+    row(&mut t, "peak RSS MB, all processes", &|m| {
+        format!("{:.0}", m.nodes.iter().map(|n| n.peak_rss_mb).sum::<f64>())
+    });
+    t += "\n| layout | process | CPU ms per frame | peak RSS MB |\n|---|---|---:|---:|\n";
+    for (layout, m) in runs {
+        for n in &m.nodes {
+            let _ = writeln!(
+                t,
+                "| {} | {} | {:.1} | {:.0} |",
+                layout.key(),
+                n.name,
+                n.cpu_ms,
+                n.peak_rss_mb
+            );
+        }
     }
-    let total: f64 = m.nodes.iter().map(|n| n.cpu_ms).sum();
-    let _ = writeln!(
-        t,
-        "| all | {total:.1} | {:.0} |",
-        m.nodes.iter().map(|n| n.peak_rss_mb).sum::<f64>()
-    );
     t
 }
 

@@ -8,6 +8,7 @@ mod bag_cmd;
 mod bench_cmd;
 mod bench_graph;
 mod config_cmd;
+mod container_cmd;
 mod demo;
 mod eval_cmd;
 mod launch;
@@ -57,6 +58,8 @@ enum Command {
     Bag(bag_cmd::BagArgs),
     /// Time the demo's sequence through the one-process pipeline as the paper's Table 1.
     Bench(bench_cmd::BenchArgs),
+    /// Host several stage nodes in one process (a composable-node container).
+    Container(container_cmd::ContainerArgs),
     /// Check a parameter file: every section and key, with the paper's defaults filled in.
     Config(config_cmd::ConfigArgs),
     /// The demo: render the default synthetic sequence, run the graph, write pictures and a report.
@@ -111,6 +114,7 @@ fn main() -> std::process::ExitCode {
         Command::Bag(args) => bag_cmd::run(args),
         Command::Bench(args) => bench_cmd::run(args, clock.unwrap_or_default()),
         Command::Config(args) => config_cmd::run(args),
+        Command::Container(args) => container_cmd::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Eval(args) => eval_cmd::run(args),
         Command::Launch(args) => launch::run(args),

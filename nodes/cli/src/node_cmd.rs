@@ -2,6 +2,7 @@
 //! rcl as with any ROS node: `-r from:=to` remaps, `-r __ns:=/robot1` namespaces, `-p key:=value`
 //! overrides a parameter (every key of the stage's config section is one).
 use anyhow::Result;
+use arlight_ros::runner::NodeOptions;
 use arlight_ros::{
     compositor_node, depth_filter_node, fusion_node, illumination_node, sensor_node,
 };
@@ -9,9 +10,9 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 /// Stage names as in the config sections and node names.
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, ValueEnum)]
 #[value(rename_all = "snake_case")]
-enum StageName {
+pub enum StageName {
     /// RGB-D frames from OpenNI2, .oni files, TUM folders or the synthetic scenes.
     Sensor,
     /// TSDF volume V, ICP tracking, raycast Gv and auxiliary buffers; /tf and fusion/*.
@@ -39,13 +40,31 @@ pub fn run(args: NodeArgs) -> Result<()> {
     if let Some(first) = args.ros_args.first().filter(|a| *a != "--ros-args") {
         anyhow::bail!("unexpected argument `{first}`: ROS arguments start with --ros-args");
     }
-    let config = args.config.as_deref();
-    match args.stage {
-        StageName::Sensor => sensor_node::run(config).map(|_| ())?,
-        StageName::Fusion => fusion_node::run(config)?,
-        StageName::DepthFilter => depth_filter_node::run(config).map(|_| ())?,
-        StageName::Illumination => illumination_node::run(config)?,
-        StageName::Compositor => compositor_node::run(config).map(|_| ())?,
+    args.stage
+        .run(&NodeOptions::from_file(args.config.as_deref()))
+}
+
+impl StageName {
+    /// The stage's config section, also its node's default name.
+    pub fn section(self) -> &'static str {
+        match self {
+            StageName::Sensor => "sensor",
+            StageName::Fusion => "fusion",
+            StageName::DepthFilter => "depth_filter",
+            StageName::Illumination => "illumination",
+            StageName::Compositor => "compositor",
+        }
     }
-    Ok(())
+
+    /// Runs this stage's node until SIGINT.
+    pub fn run(self, options: &NodeOptions) -> Result<()> {
+        match self {
+            StageName::Sensor => sensor_node::run(options).map(|_| ())?,
+            StageName::Fusion => fusion_node::run(options)?,
+            StageName::DepthFilter => depth_filter_node::run(options).map(|_| ())?,
+            StageName::Illumination => illumination_node::run(options)?,
+            StageName::Compositor => compositor_node::run(options).map(|_| ())?,
+        }
+        Ok(())
+    }
 }

@@ -6,13 +6,12 @@
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::intake::Intake;
-use crate::runner::{self, NodeError};
+use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
 use r2r::{arlight_msgs, sensor_msgs};
-use std::path::Path;
 use std::time::Duration;
 
 /// One part of a frame set, by slot.
@@ -35,16 +34,12 @@ pub struct CompositorStats {
 }
 
 /// Runs the node until SIGINT.
-pub fn run(config_file: Option<&Path>) -> Result<CompositorStats, NodeError> {
+pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
     // Parameters set at run time (another object, its pose, the tone mapper) apply from the next
     // frame on; a mesh that does not load refuses the change.
-    let (mut sn, mut compositor) = runner::start::<CompositorConfig, _>(
-        "compositor",
-        "compositor",
-        config_file,
-        CompositorConfig::validate,
-    )?
-    .accept_live_changes(|c| Compositor::new(c.clone()))?;
+    let (mut sn, mut compositor) =
+        runner::start::<CompositorConfig, _>("compositor", options, CompositorConfig::validate)?
+            .accept_live_changes(|c| Compositor::new(c.clone()))?;
     let n = &mut sn.node;
     let image_pub =
         n.create_publisher::<sensor_msgs::msg::Image>("compositor/image", qos::stage_output())?;

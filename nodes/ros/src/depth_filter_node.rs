@@ -4,7 +4,7 @@
 //! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
 //! the camera frame as world (logged once).
 use crate::intake::Intake;
-use crate::runner::{self, NodeError};
+use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
@@ -12,7 +12,6 @@ use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
 use std::sync::Arc;
 
 use r2r::{arlight_msgs, sensor_msgs};
-use std::path::Path;
 use std::time::Duration;
 
 /// One part of a frame set, by slot.
@@ -39,13 +38,12 @@ pub struct FilterStats {
 }
 
 /// Runs the node until SIGINT.
-pub fn run(config_file: Option<&Path>) -> Result<FilterStats, NodeError> {
+pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     // Parameters set at run time are applied from now on, also while waiting for inputs: the
     // passes keep no state between frames, so a change rebuilds them.
     let (mut sn, mut filter) = runner::start::<DepthFilterConfig, _>(
         "depth_filter",
-        "depth_filter",
-        config_file,
+        options,
         DepthFilterConfig::validate,
     )?
     .accept_live_changes(|c| DepthFilter::new(*c))?;

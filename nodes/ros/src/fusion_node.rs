@@ -10,7 +10,7 @@
 use crate::diagnostics::{Level, Monitor};
 use crate::fusion_outputs::FusionOutputs;
 use crate::intake::{Intake, Set};
-use crate::runner::{self, NodeError, StageNode};
+use crate::runner::{self, NodeError, NodeOptions, StageNode};
 use crate::sync::{ExactSync, StampNs, Stamped};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, Intrinsics, Se3};
@@ -20,7 +20,6 @@ use arlight_fusion::{
 use futures::{FutureExt, Stream, StreamExt};
 use glam::DVec3;
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 enum Part {
@@ -116,12 +115,12 @@ fn tracking_level(s: TrackingStatus) -> (Level, &'static str) {
 }
 
 /// Runs the node until SIGINT.
-pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
+pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     // Parameters set at run time are applied from now on, also while waiting for inputs: the
     // volume and tracking are built from them, so a change starts them over (as `fusion/reset`
     // does).
     let (mut sn, mut state) =
-        runner::start::<FusionConfig, _>("fusion", "fusion", config_file, FusionConfig::validate)?
+        runner::start::<FusionConfig, _>("fusion", options, FusionConfig::validate)?
             .accept_live_changes(|c| FusionState::new(*c))?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
     let outputs = FusionOutputs::new(&mut sn.node)?;

@@ -7,14 +7,13 @@
 use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::diagnostics::Level;
 use crate::light_outputs::LightOutputs;
-use crate::runner::{self, NodeError};
+use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{stamp_ns, time_from_ns};
 use crate::{convert, qos};
 use arlight_core::LightValidity;
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::arlight_msgs;
-use std::path::Path;
 use std::time::Duration;
 
 /// Under this confidence `illumination: light` is a WARN: the fit terms of the confidence
@@ -23,12 +22,11 @@ use std::time::Duration;
 pub const LOW_CONFIDENCE: f32 = 0.25;
 
 /// Runs the node until SIGINT.
-pub fn run(config_file: Option<&Path>) -> Result<(), NodeError> {
+pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     // Parameters set at run time are applied from now on, also while waiting for inputs.
     let (mut sn, mut estimator) = runner::start::<IlluminationConfig, _>(
         "illumination",
-        "illumination",
-        config_file,
+        options,
         IlluminationConfig::validate,
     )?
     .accept_live_changes(|c| LightEstimator::new(*c))?;

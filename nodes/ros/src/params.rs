@@ -76,6 +76,15 @@ fn flatten_into(prefix: &str, v: &Value, out: &mut Vec<(String, ParameterValue)>
     }
 }
 
+/// A parameter value written as YAML, as rcl reads `-p key:=value`: `3` an integer, `3.0` a
+/// double, `[1, 2]` an integer array, `abc` a string.
+pub fn value_from_yaml(text: &str) -> ParameterValue {
+    match serde_yaml::from_str::<Value>(text) {
+        Ok(v) => to_param(&v),
+        Err(_) => ParameterValue::String(text.to_owned()),
+    }
+}
+
 fn to_param(v: &Value) -> ParameterValue {
     match v {
         Value::Bool(b) => ParameterValue::Bool(*b),
@@ -194,22 +203,25 @@ pub const USE_SIM_TIME: &str = "use_sim_time";
 /// The stage config `base` with the node's command-line overrides (`--ros-args -p key:=value`,
 /// already loaded by rcl) applied, and the `use_sim_time` it was given. Parameters the config
 /// does not know are reported, not ignored; a value outside the range `docs` gives is refused
-/// as a set request would be.
+/// as a set request would be. `hosted` are the values a container gives this node alone,
+/// applied last.
 pub fn declare<C: Serialize + DeserializeOwned>(
     node: &r2r::Node,
     base: &C,
     docs: &[ParamDoc],
+    hosted: &[(String, ParameterValue)],
 ) -> Result<(C, bool), ParamError> {
     let given = node.params.lock().unwrap_or_else(|e| e.into_inner());
-    let use_sim_time = matches!(
-        given.get(USE_SIM_TIME).map(|p| &p.value),
-        Some(ParameterValue::Bool(true))
-    );
-    let overrides: Vec<(String, ParameterValue)> = given
+    let mut overrides: Vec<(String, ParameterValue)> = given
         .iter()
-        .filter(|(k, _)| k.as_str() != USE_SIM_TIME)
         .map(|(k, p)| (k.clone(), p.value.clone()))
         .collect();
+    overrides.extend(hosted.iter().cloned());
+    let use_sim_time = matches!(
+        overrides.iter().rev().find(|(k, _)| k == USE_SIM_TIME),
+        Some((_, ParameterValue::Bool(true)))
+    );
+    overrides.retain(|(k, _)| k != USE_SIM_TIME);
     let config = apply(base, &overrides)?;
     check_ranges(&config, docs)?;
     Ok((config, use_sim_time))

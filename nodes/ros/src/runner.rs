@@ -10,7 +10,7 @@ use arlight_core::config::{ConfigError, ConfigFile};
 use r2r::diagnostic_msgs::msg::DiagnosticArray;
 use r2r::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -58,31 +58,57 @@ pub struct StageNode<C, S = ()> {
     diag_sent: Instant,
 }
 
-/// Starts node `name` with section `section` of `config_file` (or the defaults). `validate`
-/// rejects values that parse but cannot work, after command-line overrides are applied.
+/// How a stage node is started: its own process (`arlight node`, everything from the command
+/// line) or one of several nodes hosted by a container process, which names each node and
+/// hands it its parameters (rcl's `-p` would reach every node of the process).
+#[derive(Debug, Clone, Default)]
+pub struct NodeOptions {
+    /// Parameter file (config/*.yaml); the node reads its stage's section.
+    pub config_file: Option<PathBuf>,
+    /// The node name; the stage's name when `None` (rcl's `__node` remap still applies).
+    pub name: Option<String>,
+    /// The namespace; the root when `None` (rcl's `__ns` remap still applies).
+    pub namespace: Option<String>,
+    /// Parameter values given to this node only, applied after the command line's.
+    pub overrides: Vec<(String, ParameterValue)>,
+}
+
+impl NodeOptions {
+    /// A node of its own process reading `config_file`.
+    pub fn from_file(config_file: Option<&Path>) -> Self {
+        Self {
+            config_file: config_file.map(Path::to_owned),
+            ..Self::default()
+        }
+    }
+}
+
+/// Starts stage `section`'s node (named `section` unless `options` names it) with that section
+/// of the options' config file (or the defaults). `validate` rejects values that parse but
+/// cannot work, after command-line and the options' overrides are applied.
 pub fn start<C, E>(
-    name: &str,
     section: &str,
-    config_file: Option<&Path>,
+    options: &NodeOptions,
     validate: impl Fn(&C) -> Result<(), E> + 'static,
 ) -> Result<StageNode<C>, NodeError>
 where
     C: Serialize + DeserializeOwned + Default,
     E: std::fmt::Display,
 {
-    let base: C = match config_file {
+    let base: C = match &options.config_file {
         Some(path) => ConfigFile::load(path)?.section(section)?,
         None => C::default(),
     };
+    let name = options.name.as_deref().unwrap_or(section);
     let ctx = r2r::Context::create()?;
-    let mut node = r2r::Node::create(ctx, name, "")?;
+    let mut node = r2r::Node::create(ctx, name, options.namespace.as_deref().unwrap_or(""))?;
     let invalid = |reason: String| NodeError::Invalid {
         node: name.into(),
         reason,
     };
     let docs = params::docs::section(section).map_err(invalid)?;
-    let (config, use_sim_time) =
-        params::declare(&node, &base, &docs).map_err(|e| NodeError::Param(e, name.into()))?;
+    let (config, use_sim_time) = params::declare(&node, &base, &docs, &options.overrides)
+        .map_err(|e| NodeError::Param(e, name.into()))?;
     validate(&config).map_err(|e| invalid(e.to_string()))?;
     let services = ParamServices::new(&mut node, docs)?;
     // Absolute, as diagnostic_updater publishes it: one topic for the whole graph, whatever the
@@ -103,6 +129,12 @@ where
         diag_pub,
         diag_sent: Instant::now(),
     })
+}
+
+/// Asks every node of this process to stop, as SIGINT does (a container whose hosted node
+/// failed stops the others).
+pub fn request_shutdown() {
+    shutdown_flag().store(true, Ordering::SeqCst);
 }
 
 /// One process-wide flag set by SIGINT/SIGTERM (a launcher stops its nodes with SIGINT).

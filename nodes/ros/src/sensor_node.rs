@@ -4,7 +4,7 @@
 //! truth `ground_truth/pose` and `ground_truth/light`. All names are relative, so a namespace
 //! or remap works. Frames that fail to read are logged and skipped; the node keeps serving.
 use crate::diagnostics::Monitor;
-use crate::runner::{self, NodeError, StageNode};
+use crate::runner::{self, NodeError, NodeOptions, StageNode};
 use crate::sensor_gates::{ListenerGate, PaceGate};
 use crate::{convert, qos};
 use arlight_core::frames;
@@ -12,7 +12,6 @@ use arlight_sensor::playback::{Playback, PlaybackStats, Step};
 use arlight_sensor::{open_source, Pace, RgbdFrame, SensorConfig, StampSource};
 use futures::{FutureExt, StreamExt};
 use r2r::{geometry_msgs, sensor_msgs, std_msgs, Publisher};
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// The node's publishers, created once.
@@ -41,9 +40,8 @@ impl Outputs {
 }
 
 /// Runs the sensor node until SIGINT (at the end of a recording it keeps serving).
-pub fn run(config_file: Option<&Path>) -> Result<PlaybackStats, NodeError> {
-    let mut sn: StageNode<SensorConfig> =
-        runner::start("sensor", "sensor", config_file, SensorConfig::validate)?;
+pub fn run(options: &NodeOptions) -> Result<PlaybackStats, NodeError> {
+    let mut sn: StageNode<SensorConfig> = runner::start("sensor", options, SensorConfig::validate)?;
     let cfg = sn.config.clone();
     let source = open_source(&cfg).map_err(|e| NodeError::Invalid {
         node: "sensor".into(),

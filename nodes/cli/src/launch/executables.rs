@@ -10,6 +10,7 @@ pub const EXECUTABLES: &[(&str, &[&str])] = &[
     ("depth_filter", &["node", "depth_filter"]),
     ("illumination", &["node", "illumination"]),
     ("compositor", &["node", "compositor"]),
+    ("container", &["container"]),
     ("record", &["record"]),
     ("replay", &["replay"]),
 ];

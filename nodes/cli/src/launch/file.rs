@@ -1,9 +1,11 @@
 //! Launch files in the ROS 2 YAML launch format (launch_ros's `launch: [- arg: …, - node: …]`), so
-//! the files in `launch/` also run under `ros2 launch` where a full ROS is installed. Supported:
-//! `arg` (name, default, description), `let`, and `node` (pkg, exec, name, namespace, args,
-//! param, remap, respawn, respawn_delay, output); substitutions `$(var NAME)`, `$(env NAME)`,
-//! `$(env NAME DEFAULT)` and `$(dirname)` (the launch file's folder). Anything else is an error
-//! naming the entry, never silently ignored.
+//! the files in `launch/` with plain nodes also run under `ros2 launch` where a full ROS is
+//! installed. Supported: `arg` (name, default, description), `let`, `node` (pkg, exec, name,
+//! namespace, args, param, remap, respawn, respawn_delay, output) and `node_container`
+//! ([`super::container`]; `ros2 launch` would ask the container for rclcpp_components' load
+//! service, which `arlight container` does not serve); substitutions `$(var NAME)`,
+//! `$(env NAME)`, `$(env NAME DEFAULT)` and `$(dirname)` (the launch file's folder). Anything
+//! else is an error naming the entry, never silently ignored.
 use anyhow::{bail, Context, Result};
 use serde_yaml::{Mapping, Value};
 use std::collections::BTreeMap;
@@ -25,6 +27,8 @@ pub struct NodeSpec {
     pub remaps: Vec<(String, String)>,
     pub respawn: bool,
     pub respawn_delay_s: f64,
+    /// The nodes a `node_container` hosts (`exec: container`); empty for a plain node.
+    pub composed: Vec<super::container::Composed>,
 }
 
 /// A parsed launch file.
@@ -72,7 +76,7 @@ fn entries(path: &Path) -> Result<Vec<Mapping>> {
         .collect()
 }
 
-fn str_field(m: &Value, key: &str, path: &Path) -> Result<Option<String>> {
+pub(super) fn str_field(m: &Value, key: &str, path: &Path) -> Result<Option<String>> {
     match m.get(key) {
         None | Some(Value::Null) => Ok(None),
         Some(Value::String(s)) => Ok(Some(s.clone())),
@@ -149,8 +153,11 @@ impl LaunchFile {
                     vars.insert(name, value);
                 }
                 "node" => nodes.push(node_spec(body, &vars, here, path)?),
+                "node_container" => nodes.push(super::container::container_spec(
+                    body, &vars, here, path,
+                )?),
                 other => bail!(ctx(format!(
-                    "entry {i}: `{other}` is not supported here (arg, let, node are)"
+                    "entry {i}: `{other}` is not supported here (arg, let, node, node_container are)"
                 ))),
             }
         }
@@ -184,44 +191,10 @@ fn node_spec(
         "respawn_delay",
         "output",
     ];
-    if let Some(m) = body.as_mapping() {
-        for k in m.keys() {
-            let k = k.as_str().unwrap_or_default();
-            if !known.contains(&k) {
-                bail!(
-                    "launch file {}: node attribute `{k}` is not supported (known: {})",
-                    path.display(),
-                    known.join(", ")
-                );
-            }
-        }
-    }
+    known_keys(body, &known, "node", path)?;
     let exec = field("exec")?
         .with_context(|| format!("launch file {}: a node without `exec`", path.display()))?;
-    let pairs = |key: &str, a: &str, b: &str| -> Result<Vec<(String, String)>> {
-        let Some(list) = body.get(key) else {
-            return Ok(Vec::new());
-        };
-        let list = list.as_sequence().with_context(|| {
-            format!(
-                "launch file {}: node `{exec}`: `{key}` must be a list",
-                path.display()
-            )
-        })?;
-        list.iter()
-            .map(|item| {
-                let get = |k: &str| {
-                    item.get(k).map(scalar_text).with_context(|| {
-                        format!(
-                            "launch file {}: node `{exec}`: each `{key}` needs `{a}` and `{b}`",
-                            path.display()
-                        )
-                    })
-                };
-                Ok((sub(&get(a)?)?, sub(&get(b)?)?))
-            })
-            .collect()
-    };
+    let pairs = |key: &str, a: &str, b: &str| pairs(body, key, (a, b), &sub, &exec, path);
     let respawn = match field("respawn")?.as_deref() {
         None | Some("false") | Some("False") => false,
         Some("true") | Some("True") => true,
@@ -255,7 +228,59 @@ fn node_spec(
         respawn,
         respawn_delay_s,
         exec,
+        composed: Vec::new(),
     })
+}
+
+/// The list `key` of `owner`'s entry as (`a`, `b`) pairs, substitutions resolved: a node's
+/// `param` (name, value) and `remap` (from, to).
+pub(super) fn pairs(
+    body: &Value,
+    key: &str,
+    (a, b): (&str, &str),
+    sub: &dyn Fn(&str) -> Result<String>,
+    owner: &str,
+    path: &Path,
+) -> Result<Vec<(String, String)>> {
+    let Some(list) = body.get(key) else {
+        return Ok(Vec::new());
+    };
+    let list = list.as_sequence().with_context(|| {
+        format!(
+            "launch file {}: node `{owner}`: `{key}` must be a list",
+            path.display()
+        )
+    })?;
+    list.iter()
+        .map(|item| {
+            let get = |k: &str| {
+                item.get(k).map(scalar_text).with_context(|| {
+                    format!(
+                        "launch file {}: node `{owner}`: each `{key}` needs `{a}` and `{b}`",
+                        path.display()
+                    )
+                })
+            };
+            Ok((sub(&get(a)?)?, sub(&get(b)?)?))
+        })
+        .collect()
+}
+
+/// Refuses attributes of an entry outside `known`, naming the one that is not supported.
+pub(super) fn known_keys(body: &Value, known: &[&str], what: &str, path: &Path) -> Result<()> {
+    if let Some(m) = body.as_mapping() {
+        for k in m.keys() {
+            let k = k.as_str().unwrap_or_default();
+            if !known.contains(&k) {
+                bail!(
+                    "launch file {}: {what} attribute `{k}` is not supported (known: {})",
+                    path.display(),
+                    known.join(", ")
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Resolves `$(var X)`, `$(env X)`, `$(env X DEFAULT)` and `$(dirname)` in `s`.

@@ -4,6 +4,7 @@
 //! SIGTERM) stops every node with SIGINT; a node that fails stops the rest, and the exit code
 //! says which: 100 + its position in the file (0-based). Exit 0 after Ctrl-C or when every node
 //! finished on its own.
+pub mod container;
 pub mod executables;
 pub mod file;
 pub mod supervise;

@@ -36,6 +36,11 @@ pub fn command_line(spec: &NodeSpec) -> Result<Vec<String>> {
     };
     let mut cmd: Vec<String> = arguments.iter().map(|a| a.to_string()).collect();
     cmd.extend(spec.args.iter().cloned());
+    if !spec.composed.is_empty() {
+        // The container names each hosted node itself: a `__node` remap would rename them all.
+        cmd.extend(super::container::hosted_arguments(&spec.composed));
+        return Ok(cmd);
+    }
     cmd.push("--ros-args".into());
     let mut remap = |from: &str, to: &str| {
         cmd.push("-r".into());

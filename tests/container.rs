@@ -1,0 +1,63 @@
+//! `arlight container`: stage nodes hosted by one process are still ROS nodes of their own —
+//! each with the name and namespace it was given, its own parameters (a value given to one is
+//! not seen by another) and its own remaps — checked from rclpy's parameter clients and the
+//! graph's topic list.
+mod common;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[test]
+fn hosted_nodes_keep_their_own_names_parameters_and_remaps() {
+    let ns = format!("container_{}", std::process::id());
+    let filter = format!("/{ns}/filt");
+    let _container = common::NodeProc::spawn(
+        Command::new(env!("CARGO_BIN_EXE_arlight"))
+            .args(["container", "--param"])
+            .arg(format!("{filter}:merge.lambda_d:=0.03"))
+            .arg(format!("depth_filter={filter}"))
+            .arg(format!("illumination=/{ns}/illumination"))
+            .args(["--ros-args", "-r"])
+            .arg(format!("filt:filter/gbuffer:=/{ns}/gr_renamed"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit()),
+    );
+    let got = common::rclpy::json(
+        "get_parameters.py",
+        &[&filter, "40", "merge.lambda_d", "merge.k"],
+    );
+    assert!(
+        (got["values"]["merge.lambda_d"].as_f64().unwrap() - 0.03).abs() < 1e-9,
+        "{got}"
+    );
+    // The paper's k = 20 for D′ where nothing overrides it.
+    assert_eq!(got["values"]["merge.k"], 20, "{got}");
+    let light = common::rclpy::json(
+        "get_parameters.py",
+        &[&format!("/{ns}/illumination"), "40", "mode"],
+    );
+    let names = light["names"].as_array().unwrap();
+    assert!(names.iter().any(|n| n == "mode"), "{light}");
+    assert!(
+        !names.iter().any(|n| n == "merge.lambda_d"),
+        "the filter's parameter reached the illumination node: {light}"
+    );
+    // The remap given to `filt` applies to it alone.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let topics = loop {
+        let out = Command::new(env!("CARGO_BIN_EXE_arlight"))
+            .args(["topic", "list", "--wait", "2"])
+            .output()
+            .expect("run arlight topic list");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        if text.contains(&format!("/{ns}/gr_renamed")) || Instant::now() > deadline {
+            break text;
+        }
+    };
+    assert!(topics.contains(&format!("/{ns}/gr_renamed ")), "{topics}");
+    // The illumination node's subscription to Gr keeps its name: the remap was the filter's.
+    assert!(
+        topics.contains(&format!("/{ns}/filter/gbuffer ")),
+        "{topics}"
+    );
+}
