@@ -61,3 +61,52 @@ fn hosted_nodes_keep_their_own_names_parameters_and_remaps() {
         "{topics}"
     );
 }
+
+/// The G-buffers that hosted nodes hand each other in memory still reach a subscriber outside
+/// the process over DDS, whole: Gv from fusion and Gr from the depth filter, with the frame's
+/// stamp, the camera frame and every pixel's depth.
+#[test]
+fn hosted_g_buffers_reach_subscribers_outside_the_process() {
+    use arlight_ros::r2r::arlight_msgs::msg::GBuffer;
+    use futures::StreamExt;
+    let ns = format!("container_dds_{}", std::process::id());
+    let _container = common::NodeProc::spawn(
+        Command::new(env!("CARGO_BIN_EXE_arlight"))
+            .args(["container", "--param"])
+            .arg(format!("/{ns}/fusion:volume.resolution:=128"))
+            .arg(format!("fusion=/{ns}/fusion"))
+            .arg(format!("depth_filter=/{ns}/depth_filter"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit()),
+    );
+    let mut n = common::node("container_observer");
+    let qos = arlight_ros::qos::lossless();
+    let mut gv = n
+        .subscribe::<GBuffer>(&format!("/{ns}/fusion/gbuffer"), qos.clone())
+        .unwrap()
+        .boxed();
+    let mut gr = n
+        .subscribe::<GBuffer>(&format!("/{ns}/filter/gbuffer"), qos)
+        .unwrap()
+        .boxed();
+    let _sensor = common::start_sensor(&ns, common::MITSUBA, 5.0, 2);
+    let limit = Duration::from_secs(120);
+    let gv = common::next_message(&mut [&mut n], &mut gv, limit, "Gv over DDS");
+    let gr = common::next_message(&mut [&mut n], &mut gr, limit, "Gr over DDS");
+    for (what, m) in [("Gv", &gv), ("Gr", &gr)] {
+        assert!(m.header.stamp.sec > 0, "{what}: {:?}", m.header.stamp);
+        assert!(!m.header.frame_id.is_empty(), "{what}: no camera frame");
+        let pixels = (m.projection.width * m.projection.height) as usize;
+        assert_eq!(m.depth.len(), pixels, "{what}: one depth per pixel");
+        let seen = m
+            .depth
+            .iter()
+            .filter(|d| d.is_finite() && **d > 0.0)
+            .count();
+        // The desk fills most of the view; the first Gv sees what one frame integrated.
+        assert!(
+            seen > pixels / 4,
+            "{what}: {seen} of {pixels} pixels have depth"
+        );
+    }
+}

@@ -1,9 +1,10 @@
 //! `arlight eval --graph`: evaluating a running graph (sensor → fusion → depth_filter →
-//! illumination as processes) gives the same per-frame light errors and poses as evaluating the
-//! same folder in one process, since the pipeline pairs inputs exactly as the nodes do.
+//! illumination, as processes or hosted by one container that hands the G-buffers over in
+//! memory) gives the same per-frame light errors and poses as evaluating the same folder in one
+//! process, since the pipeline pairs inputs exactly as the nodes do.
 mod common;
 
-use common::{node, spin_until, start_node as start, start_sensor};
+use common::{node, spin_until, start_node as start, start_sensor, NodeProc};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -15,6 +16,28 @@ fn results(dir: &std::path::Path) -> serde_json::Value {
 
 #[test]
 fn graph_evaluation_matches_the_one_process_evaluation() {
+    matches_one_process("eval_graph_test", |ns| {
+        ["fusion", "depth_filter", "illumination"]
+            .map(|stage| start(ns, &["node", stage, "--ros-args"]))
+            .into()
+    });
+}
+
+#[test]
+fn composed_graph_evaluation_matches_the_one_process_evaluation() {
+    matches_one_process("eval_composed_test", |ns| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_arlight"));
+        cmd.arg("container")
+            .args(["fusion", "depth_filter", "illumination"].map(|s| format!("{s}=/{ns}/{s}")))
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit());
+        vec![NodeProc::spawn(&mut cmd)]
+    });
+}
+
+/// Evaluates the graph that `stages` starts in namespace `name`_PID and the same frames in one
+/// process, and compares them frame by frame.
+fn matches_one_process(name: &str, stages: impl FnOnce(&str) -> Vec<NodeProc>) {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("desk");
     let status = Command::new(env!("CARGO_BIN_EXE_arlight"))
@@ -40,10 +63,8 @@ fn graph_evaluation_matches_the_one_process_evaluation() {
         .unwrap();
     assert!(status.success());
 
-    let ns = format!("eval_graph_test_{}", std::process::id());
-    let _fusion = start(&ns, &["node", "fusion", "--ros-args"]);
-    let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
-    let _illumination = start(&ns, &["node", "illumination", "--ros-args"]);
+    let ns = format!("{name}_{}", std::process::id());
+    let _stages = stages(&ns);
     let graph_out = dir.path().join("graph");
     let mut eval = Command::new(env!("CARGO_BIN_EXE_arlight"))
         .args([

@@ -133,6 +133,8 @@ fn plan(args: &ContainerArgs) -> Result<Vec<(Hosted, NodeOptions)>> {
 
 pub fn run(args: ContainerArgs) -> Result<()> {
     let nodes = plan(&args)?;
+    // Topics between the hosted nodes travel in memory.
+    arlight_ros::local::host(nodes.len());
     let mut running: Vec<(String, JoinHandle<Result<()>>)> = Vec::new();
     for (hosted, options) in nodes {
         let name = hosted.qualified();

@@ -5,7 +5,8 @@
 //! node runs, then takes the newest set made at or before its stamp. The illumination and
 //! compositor nodes both use it, so the light estimate and the AR frame of a frame see the same
 //! auxiliary views.
-use crate::sync::{stamp_ns, StampNs};
+use crate::local::Inlet;
+use crate::sync::{stamp_ns, StampNs, Stamped};
 use arlight_core::GBuffer;
 use futures::{FutureExt, Stream, StreamExt};
 use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
@@ -58,8 +59,8 @@ impl<T, A: Clone> AuxGate<T, A> {
     }
 
     /// Stores the auxiliary set made at frame `stamp`.
-    pub fn set(&mut self, stamp: StampNs, set: Vec<A>) {
-        self.sets.insert(stamp, Arc::new(set));
+    pub fn set(&mut self, stamp: StampNs, set: Arc<Vec<A>>) {
+        self.sets.insert(stamp, set);
     }
 
     /// Queues `item` of frame `stamp` until its set is here.
@@ -114,13 +115,13 @@ impl<T> AuxGate<T> {
     /// logged and dropped. Returns how many sets were malformed.
     pub fn drain(
         &mut self,
-        sets: &mut (impl Stream<Item = GBufferArray> + Unpin),
+        sets: &mut Inlet<GBufferArray, Vec<GBuffer>>,
         statuses: &mut (impl Stream<Item = TrackingStatus> + Unpin),
     ) -> usize {
         let mut malformed = 0;
         while let Some(Some(m)) = sets.next().now_or_never() {
-            match crate::convert::gbuffer_array_from_msg(&m) {
-                Ok((buffers, _)) => self.set(stamp_ns(&m.header.stamp), buffers),
+            match m.value(|m| crate::convert::gbuffer_array_from_msg(m).map(|(b, _)| b)) {
+                Ok(buffers) => self.set(m.stamp(), buffers),
                 Err(e) => {
                     malformed += 1;
                     tracing::warn!("ignoring malformed auxiliary buffers: {e}");
@@ -147,7 +148,7 @@ mod tests {
     fn a_frame_takes_the_newest_set_at_or_before_its_stamp() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
         for (stamp, n) in [(10, 1), (20, 2), (30, 3)] {
-            g.set(stamp, set(n));
+            g.set(stamp, set(n).into());
         }
         for (stamp, item) in [(5, "a"), (25, "b"), (30, "c"), (31, "d")] {
             g.push(stamp, item);
@@ -163,12 +164,12 @@ mod tests {
     #[test]
     fn while_fusion_runs_a_frame_waits_for_its_own_set() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
-        g.set(10, set(1));
+        g.set(10, set(1).into());
         g.push(20, "gr@20");
         assert_eq!(g.next(true), None, "no status for frame 20 yet");
         g.status(20, true, false);
         assert_eq!(g.next(true), None, "its set is announced but not here");
-        g.set(20, set(2));
+        g.set(20, set(2).into());
         assert_eq!(g.next(true), Some((20, "gr@20", set(2).into())));
         g.push(30, "gr@30");
         g.status(30, false, true);
@@ -183,7 +184,7 @@ mod tests {
     #[test]
     fn a_frame_whose_set_is_lost_goes_on_after_the_patience() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::ZERO);
-        g.set(10, set(1));
+        g.set(10, set(1).into());
         g.push(20, "gr@20");
         g.status(20, true, false);
         assert_eq!(g.next(true), Some((20, "gr@20", set(1).into())));

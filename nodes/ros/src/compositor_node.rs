@@ -12,12 +12,13 @@ use crate::{convert, qos};
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
 use r2r::{arlight_msgs, sensor_msgs};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// One part of a frame set, by slot.
 enum Part {
     /// Gr and the frame id of the camera it was made in.
-    Gr(Box<GBuffer>, String),
+    Gr(Arc<GBuffer>, String),
     Light(Box<LightEstimate>),
 }
 const GR: usize = 0;
@@ -47,14 +48,15 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
         "compositor/virtual_mask",
         qos::stage_output(),
     )?;
-    let mut gr_sub =
-        n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
     let mut light_sub =
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?;
-    let mut aux_sub =
-        n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
-    let mut status_sub =
-        n.subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
+    sn.advertised();
+    let mut gr_sub =
+        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("filter/gbuffer", qos::lossless())?;
+    let mut aux_sub = sn.inlet("fusion/aux_gbuffers", qos::latched())?;
+    let mut status_sub = sn
+        .node
+        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
     let mut sync: ExactSync<Part, 2> = ExactSync::new([true, true], MAX_PENDING);
     let mut gate: AuxGate<[Option<Part>; 2]> = AuxGate::new(AUX_PATIENCE);
     let mut stats = CompositorStats::default();
@@ -71,8 +73,8 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
         sn.watch_input("filter/gbuffer");
         let mut intake = Intake::new(&mut sync, &mut sn.diag);
         stats.rejected += intake.take("filter/gbuffer", &mut gr_sub, GR, |m| {
-            convert::gbuffer_from_msg(m)
-                .map(|(g, _)| Part::Gr(Box::new(g), m.header.frame_id.clone()))
+            m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g))
+                .map(|g| Part::Gr(g, m.frame_id().to_owned()))
         });
         stats.rejected += intake.take("illumination/light", &mut light_sub, LIGHT, |m| {
             convert::light_from_msg(m).map(|l| Part::Light(Box::new(l)))
@@ -87,7 +89,7 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
                 continue;
             };
             let input = CompositorInput {
-                gr: *gr,
+                gr: Arc::unwrap_or_clone(gr),
                 aux,
                 light: *light,
             };

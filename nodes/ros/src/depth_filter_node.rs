@@ -4,6 +4,7 @@
 //! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
 //! the camera frame as world (logged once).
 use crate::intake::Intake;
+use crate::local::Local;
 use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{time_from_ns, ExactSync};
 use crate::{convert, qos};
@@ -20,7 +21,7 @@ enum Part {
     Color(ColorImage, String),
     Depth(DepthImage),
     Info(Intrinsics),
-    Gv(Box<GBuffer>),
+    Gv(Arc<GBuffer>),
 }
 const COLOR: usize = 0;
 const DEPTH: usize = 1;
@@ -49,9 +50,12 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     .accept_live_changes(|c| DepthFilter::new(*c))?;
     // Publisher first, so subscribers of Gr can match while we wait for the camera; then the
     // camera topics with the QoS the driver offers (reliable drivers lose nothing to us).
-    let out = sn
-        .node
-        .create_publisher::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::stage_output())?;
+    let out = sn.outlet::<GBuffer, arlight_msgs::msg::GBuffer>(
+        "filter/gbuffer",
+        qos::stage_output(),
+        false,
+    )?;
+    sn.advertised();
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/color/image_raw") else {
         return Ok(FilterStats::default());
     };
@@ -63,7 +67,7 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     let mut info =
         n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
     let mut gv =
-        n.subscribe::<arlight_msgs::msg::GBuffer>("fusion/gbuffer", qos::stage_output())?;
+        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("fusion/gbuffer", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
     let mut stats = FilterStats::default();
     let mut warned_no_pose = false;
@@ -89,7 +93,8 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
             convert::camera_info_from_msg(m).map(Part::Info)
         });
         stats.rejected += intake.take("fusion/gbuffer", &mut gv, GV, |m| {
-            convert::gbuffer_from_msg(m).map(|(g, _)| Part::Gv(Box::new(g)))
+            m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g))
+                .map(Part::Gv)
         });
         let mut ready = intake.finish();
         while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
@@ -102,7 +107,7 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
                 continue;
             };
             let volume = match g {
-                Some(Part::Gv(g)) => Some(*g),
+                Some(Part::Gv(g)) => Some(g),
                 _ => None,
             };
             if volume.is_none() {
@@ -121,12 +126,19 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
                 color: c,
                 intrinsics: k,
                 t_world_camera,
-                volume: volume.map(Arc::new),
+                volume,
             }) {
                 Ok(gr) => {
-                    let mut msg = convert::gbuffer_msg(&gr, 0.0, &frame_id);
-                    msg.header.stamp = time_from_ns(stamp);
-                    out.publish(&msg)?;
+                    let gr = Local {
+                        stamp,
+                        frame_id: frame_id.clone(),
+                        value: Arc::new(gr),
+                    };
+                    out.publish(gr, |g| {
+                        let mut msg = convert::gbuffer_msg(&g.value, 0.0, &g.frame_id);
+                        msg.header.stamp = time_from_ns(g.stamp);
+                        msg
+                    })?;
                     stats.published += 1;
                     sn.diag.output(stamp);
                     sn.diag.hardware_id(&frame_id);

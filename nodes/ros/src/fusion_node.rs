@@ -123,7 +123,8 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
         runner::start::<FusionConfig, _>("fusion", options, FusionConfig::validate)?
             .accept_live_changes(|c| FusionState::new(*c))?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
-    let outputs = FusionOutputs::new(&mut sn.node)?;
+    let outputs = FusionOutputs::new(&mut sn)?;
+    sn.advertised();
     let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
         return Ok(());
     };

@@ -8,34 +8,46 @@
 //! | `fusion/aux_gbuffers` | arlight_msgs/GBufferArray | the auxiliary buffers (latched), when made |
 //! | `fusion/gbuffer` | arlight_msgs/GBuffer | Gv, the volume seen from the camera |
 //!
-//! Every message carries the stamp of the depth frame it came from, bit for bit.
-use crate::convert;
-use crate::qos;
+//! Every message carries the stamp of the depth frame it came from, bit for bit. The G-buffers
+//! go to nodes hosted in the same process in memory ([`crate::local`]).
+use crate::local::{Local, Outlet};
+use crate::runner::StageNode;
 use crate::sync::{time_from_ns, StampNs};
-use arlight_core::frames;
+use crate::{convert, qos};
+use arlight_core::{frames, GBuffer};
 use arlight_fusion::FusionOutput;
 use r2r::{arlight_msgs, geometry_msgs, tf2_msgs, Publisher};
+use serde::{de::DeserializeOwned, Serialize};
+use std::sync::Arc;
 
 /// The node's output publishers.
 pub struct FusionOutputs {
     tf: Publisher<tf2_msgs::msg::TFMessage>,
     pose: Publisher<geometry_msgs::msg::PoseStamped>,
     status: Publisher<arlight_msgs::msg::TrackingStatus>,
-    gv: Publisher<arlight_msgs::msg::GBuffer>,
-    aux: Publisher<arlight_msgs::msg::GBufferArray>,
+    gv: Outlet<GBuffer, arlight_msgs::msg::GBuffer>,
+    aux: Outlet<Vec<GBuffer>, arlight_msgs::msg::GBufferArray>,
 }
 
 impl FusionOutputs {
     /// Creates every output topic on `n`: per-frame stage outputs, and the auxiliary buffers
     /// latched (made only every few frames: a subscriber that joins later gets the last ones).
-    pub fn new(n: &mut r2r::Node) -> Result<Self, r2r::Error> {
+    pub fn new<C: Serialize + DeserializeOwned, S>(
+        sn: &mut StageNode<C, S>,
+    ) -> Result<Self, r2r::Error> {
         let q = qos::stage_output;
+        let n = &mut sn.node;
+        let (tf, pose, status) = (
+            n.create_publisher("/tf", q())?,
+            n.create_publisher("fusion/pose", q())?,
+            n.create_publisher("fusion/status", q())?,
+        );
         Ok(Self {
-            tf: n.create_publisher("/tf", q())?,
-            pose: n.create_publisher("fusion/pose", q())?,
-            status: n.create_publisher("fusion/status", q())?,
-            gv: n.create_publisher("fusion/gbuffer", q())?,
-            aux: n.create_publisher("fusion/aux_gbuffers", qos::latched())?,
+            tf,
+            pose,
+            status,
+            gv: sn.outlet("fusion/gbuffer", q(), false)?,
+            aux: sn.outlet("fusion/aux_gbuffers", qos::latched(), true)?,
         })
     }
 
@@ -64,16 +76,30 @@ impl FusionOutputs {
         // The auxiliary buffers before Gv: they must reach the illumination node before the Gr
         // that the depth filter makes from this Gv.
         if !out.aux.is_empty() {
-            let mut aux = convert::gbuffer_array_msg(&out.aux, secs, frames::WORLD);
-            aux.header.stamp = time.clone();
-            for b in &mut aux.buffers {
-                b.header.stamp = time.clone();
-            }
-            self.aux.publish(&aux)?;
+            let aux = Local {
+                stamp,
+                frame_id: frames::WORLD.into(),
+                value: Arc::new(out.aux.clone()),
+            };
+            self.aux.publish(aux, |a| {
+                let mut msg = convert::gbuffer_array_msg(&a.value, secs, frames::WORLD);
+                msg.header.stamp = time.clone();
+                for b in &mut msg.buffers {
+                    b.header.stamp = time.clone();
+                }
+                msg
+            })?;
         }
-        let mut gv = convert::gbuffer_msg(&out.gv, secs, frame_id);
-        gv.header.stamp = time;
-        self.gv.publish(&gv)?;
+        let gv = Local {
+            stamp,
+            frame_id: frame_id.into(),
+            value: Arc::clone(&out.gv),
+        };
+        self.gv.publish(gv, |g| {
+            let mut msg = convert::gbuffer_msg(&g.value, secs, frame_id);
+            msg.header.stamp = time;
+            msg
+        })?;
         Ok(())
     }
 }

@@ -8,12 +8,13 @@ use crate::aux_gate::{AuxGate, AUX_PATIENCE};
 use crate::diagnostics::Level;
 use crate::light_outputs::LightOutputs;
 use crate::runner::{self, NodeError, NodeOptions};
-use crate::sync::{stamp_ns, time_from_ns};
+use crate::sync::{time_from_ns, Stamped};
 use crate::{convert, qos};
-use arlight_core::LightValidity;
+use arlight_core::{GBuffer, LightValidity};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
 use r2r::arlight_msgs;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Under this confidence `illumination: light` is a WARN: the fit terms of the confidence
@@ -31,17 +32,18 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     )?
     .accept_live_changes(|c| LightEstimator::new(*c))?;
     let n = &mut sn.node;
-    let mut gr_sub =
-        n.subscribe::<arlight_msgs::msg::GBuffer>("filter/gbuffer", qos::lossless())?;
-    let mut aux_sub =
-        n.subscribe::<arlight_msgs::msg::GBufferArray>("fusion/aux_gbuffers", qos::latched())?;
     let outputs = LightOutputs::new(n)?;
+    sn.advertised();
+    let mut gr_sub =
+        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("filter/gbuffer", qos::lossless())?;
+    let mut aux_sub = sn.inlet("fusion/aux_gbuffers", qos::latched())?;
     // Each Gr waits for the auxiliary set of its frame. Keep-all statuses, so none is pushed out
     // of a short reader history while this node is busy estimating.
     let mut status_sub = sn
         .node
         .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
-    let mut gate: AuxGate<arlight_msgs::msg::GBuffer> = AuxGate::new(AUX_PATIENCE);
+    // Gr with its camera frame, converted as it arrives.
+    let mut gate: AuxGate<(Arc<GBuffer>, String)> = AuxGate::new(AUX_PATIENCE);
     tracing::info!(node = %sn.name(), "illumination node started");
 
     while !sn.shutting_down() {
@@ -55,20 +57,21 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
         sn.watch_input("filter/gbuffer");
         while let Some(Some(m)) = gr_sub.next().now_or_never() {
-            sn.diag.input(stamp_ns(&m.header.stamp));
-            gate.push(stamp_ns(&m.header.stamp), m);
-        }
-        let fusion_up = sn.has_publisher("fusion/status");
-        while let Some((key, m, aux)) = gate.next(fusion_up) {
-            let (gr, stamp) = match convert::gbuffer_from_msg(&m) {
-                Ok(g) => g,
+            let stamp = m.stamp();
+            sn.diag.input(stamp);
+            match m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g)) {
+                Ok(gr) => gate.push(stamp, (gr, m.frame_id().to_owned())),
                 Err(e) => {
                     tracing::warn!("dropping a malformed Gr: {e}");
                     sn.diag.malformed("filter/gbuffer", 1);
-                    continue;
                 }
-            };
-            let camera_frame = m.header.frame_id.clone();
+            }
+        }
+        let fusion_up = sn.has_publisher("fusion/status");
+        while let Some((key, (gr, camera_frame), aux)) = gate.next(fusion_up) {
+            let gr = Arc::unwrap_or_clone(gr);
+            let time = time_from_ns(key);
+            let stamp = convert::stamp_from_time(&time);
             let t_world_camera = gr.t_world_view;
             let input = IlluminationInput {
                 gr,
@@ -84,9 +87,8 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
                 }
             };
             estimate.validity = LightValidity::judge(estimate.confidence, gate.tracking_lost(key));
-            let time = time_from_ns(stamp_ns(&m.header.stamp));
             outputs.publish(&estimate, &t_world_camera, &camera_frame, &time)?;
-            sn.diag.output(stamp_ns(&m.header.stamp));
+            sn.diag.output(key);
             sn.diag.hardware_id(&camera_frame);
             let c = estimate.confidence;
             let (level, message) = if estimate.validity == LightValidity::LostTracking {

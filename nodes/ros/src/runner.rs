@@ -4,6 +4,7 @@
 //! publish the node's [`crate::diagnostics`] on `/diagnostics`, and stop cleanly on
 //! SIGINT/SIGTERM. A stage node is then only its topics and its loop.
 use crate::diagnostics::{self, Monitor};
+use crate::local;
 use crate::params::services::{ParamServices, Parameters};
 use crate::params::{self, ParamError};
 use arlight_core::config::{ConfigError, ConfigFile};
@@ -14,6 +15,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// The longest a hosted node's spin waits for DDS, since messages handed over in memory
+/// do not end the wait.
+const HOSTED_SPIN: Duration = Duration::from_millis(2);
+
+/// How long a hosted node waits for the others to create their publishers.
+const ADVERTISE_PATIENCE: Duration = Duration::from_secs(30);
 
 /// Why a node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -203,6 +211,12 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// parameter service requests and the changes they make, and publishes the diagnostics when
     /// a [`diagnostics::PERIOD`] has passed.
     pub fn spin(&mut self, timeout: Duration) {
+        // A message handed over in memory does not wake rcl's wait: a hosted node looks often.
+        let timeout = if local::hosted() {
+            timeout.min(HOSTED_SPIN)
+        } else {
+            timeout
+        };
         self.node.spin_once(timeout);
         self.publish_diagnostics();
         let mut live = LiveParameters {
@@ -292,6 +306,53 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
             Ok(ns) if ns != "/" => format!("{ns}/{topic}"),
             _ => format!("/{topic}"),
         }
+    }
+
+    /// The name `topic` has on the graph: in this node's namespace, after the process's remap
+    /// rules ([`local::remap`]).
+    pub fn graph_name(&self, topic: &str) -> String {
+        let node = self.node.name().unwrap_or_default();
+        let ns = self.node.namespace().unwrap_or_default();
+        let rules = local::remap::rules(&std::env::args().collect::<Vec<_>>());
+        local::remap::resolve(&rules, &node, &ns, topic)
+    }
+
+    /// A publisher of `topic` that hands its values in memory to nodes hosted in this process
+    /// ([`local::Outlet`]) and publishes on DDS for the rest.
+    pub fn outlet<T, M>(
+        &mut self,
+        topic: &str,
+        qos: r2r::QosProfile,
+        latched: bool,
+    ) -> Result<local::Outlet<T, M>, r2r::Error>
+    where
+        T: Send + Sync + 'static,
+        M: r2r::WrappedTypesupport + 'static,
+    {
+        let dds = self.node.create_publisher::<M>(topic, qos)?;
+        Ok(local::Outlet::new(dds, self.graph_name(topic), latched))
+    }
+
+    /// Subscribes to `topic`: in memory from a hosted publisher, else on DDS with `qos`
+    /// ([`local::subscribe`]).
+    pub fn inlet<M, T>(
+        &mut self,
+        topic: &str,
+        qos: r2r::QosProfile,
+    ) -> Result<local::Inlet<M, T>, r2r::Error>
+    where
+        M: r2r::WrappedTypesupport + Send + 'static,
+        T: Send + Sync + 'static,
+    {
+        let name = self.graph_name(topic);
+        local::subscribe(&mut self.node, topic, &name, qos)
+    }
+
+    /// The node has created its publishers; in a container, waits for the other hosted nodes
+    /// to have too before it subscribes ([`local::advertised`]).
+    pub fn advertised(&self) {
+        let stop = self.shutdown.clone();
+        local::advertised(ADVERTISE_PATIENCE, move || stop.load(Ordering::SeqCst));
     }
 
     /// Updates whether the node's main input `topic` is live (has a publisher) for its

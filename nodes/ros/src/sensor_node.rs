@@ -64,6 +64,7 @@ pub fn run(options: &NodeOptions) -> Result<PlaybackStats, NodeError> {
     // every mode so the node's wait set is never empty.
     let mut step =
         n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
+    sn.advertised();
     let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
     let mut pace_gate = (!cfg.pace_on.is_empty()).then(|| {
         PaceGate::new(

@@ -45,6 +45,7 @@ stamped_by_header!(
     r2r::sensor_msgs::msg::CameraInfo,
     r2r::geometry_msgs::msg::PoseStamped,
     r2r::arlight_msgs::msg::GBuffer,
+    r2r::arlight_msgs::msg::GBufferArray,
     r2r::arlight_msgs::msg::LightEstimate,
 );
 
