@@ -2,6 +2,7 @@
 //! `*_from_msg` validates sizes, encodings and values and returns a [`ConvertError`] that names the
 //! field and the fix, so a node logs it and keeps serving instead of panicking.
 mod camera_info;
+mod compressed;
 mod gbuffer;
 mod image;
 mod light;
@@ -11,6 +12,7 @@ mod status;
 mod time;
 
 pub use camera_info::{camera_info_from_msg, camera_info_msg};
+pub use compressed::image_from_compressed;
 pub use gbuffer::{gbuffer_array_from_msg, gbuffer_array_msg, gbuffer_from_msg, gbuffer_msg};
 pub use image::{color_from_msg, color_msg, depth_from_msg, depth_m_msg, depth_mm_msg, mono_msg};
 pub use light::{dominant_direction_msg, light_from_msg, light_msg};
@@ -38,6 +40,12 @@ pub enum ConvertError {
         height: u32,
         expected: usize,
         got: usize,
+    },
+    #[error("{topic_type}: format `{format}`: {reason}")]
+    Decode {
+        topic_type: &'static str,
+        format: String,
+        reason: String,
     },
     #[error("{topic_type}: `{field}` = {value} is impossible: {fix}")]
     Value {

@@ -3,6 +3,7 @@
 //! `filter/gbuffer`. While no fusion node publishes `fusion/gbuffer` (or it misses a frame), the
 //! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
 //! the camera frame as world (logged once).
+use crate::camera_input::{self, ImageKind};
 use crate::intake::Intake;
 use crate::local::Local;
 use crate::runner::{self, NodeError, NodeOptions};
@@ -27,6 +28,9 @@ const COLOR: usize = 0;
 const DEPTH: usize = 1;
 const INFO: usize = 2;
 const GV: usize = 3;
+/// The camera inputs (raw, or image_transport's compressed twins: [`camera_input`]).
+const COLOR_TOPIC: &str = "camera/color/image_raw";
+const DEPTH_TOPIC: &str = "camera/depth/image";
 /// A frame whose Gv has not arrived after this many newer frames is filtered without it.
 const GV_PATIENCE: usize = 3;
 
@@ -56,16 +60,20 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
         false,
     )?;
     sn.advertised();
-    let Some(camera_qos) = sn.wait_for_publisher_qos("camera/color/image_raw") else {
+    let color_topics = [
+        COLOR_TOPIC.into(),
+        ImageKind::Color.compressed_topic(COLOR_TOPIC),
+    ];
+    let Some(camera_qos) = sn.wait_for_any_publisher_qos(&color_topics) else {
         return Ok(FilterStats::default());
     };
-    let n = &mut sn.node;
     let mut color =
-        n.subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos.clone())?;
+        camera_input::subscribe(&mut sn, COLOR_TOPIC, ImageKind::Color, camera_qos.clone())?;
     let mut depth =
-        n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
-    let mut info =
-        n.subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
+        camera_input::subscribe(&mut sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
+    let mut info = sn
+        .node
+        .subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
     let mut gv =
         sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("fusion/gbuffer", qos::stage_output())?;
     let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
@@ -81,13 +89,14 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
         // Gv is awaited only while some fusion node publishes it.
         let fusion_up = sn.has_publisher("fusion/gbuffer");
         sync.set_required(GV, fusion_up);
-        sn.watch_input("camera/color/image_raw");
+        camera_input::watch(&mut sn, COLOR_TOPIC, ImageKind::Color);
         let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        stats.rejected += intake.take("camera/color/image_raw", &mut color, COLOR, |m| {
-            convert::color_from_msg(m).map(|c| Part::Color(c, m.header.frame_id.clone()))
+        stats.rejected += intake.take(COLOR_TOPIC, &mut color, COLOR, |m| {
+            let image = m.image()?;
+            convert::color_from_msg(&image).map(|c| Part::Color(c, m.frame_id().to_owned()))
         });
-        stats.rejected += intake.take("camera/depth/image", &mut depth, DEPTH, |m| {
-            convert::depth_from_msg(m).map(Part::Depth)
+        stats.rejected += intake.take(DEPTH_TOPIC, &mut depth, DEPTH, |m| {
+            convert::depth_from_msg(&*m.image()?).map(Part::Depth)
         });
         stats.rejected += intake.take("camera/color/camera_info", &mut info, INFO, |m| {
             convert::camera_info_from_msg(m).map(Part::Info)

@@ -7,6 +7,7 @@
 //! estimate on `illumination/light` places the light-view buffer. With
 //! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
 //! stamp; optional while no color publisher runs) adds the photometric term to tracking.
+use crate::camera_input::{self, ImageKind};
 use crate::diagnostics::{Level, Monitor};
 use crate::fusion_outputs::FusionOutputs;
 use crate::intake::{Intake, Set};
@@ -28,6 +29,9 @@ enum Part {
     Pose(Se3),
     Color(ColorImage),
 }
+/// The camera inputs (raw, or image_transport's compressed twins: [`camera_input`]).
+const DEPTH_TOPIC: &str = "camera/depth/image";
+const COLOR_TOPIC: &str = "camera/color/image_raw";
 const DEPTH: usize = 0;
 const INFO: usize = 1;
 const POSE: usize = 2;
@@ -125,23 +129,28 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
     let outputs = FusionOutputs::new(&mut sn)?;
     sn.advertised();
-    let Some(camera_qos) = sn.wait_for_publisher_qos("camera/depth/image") else {
+    let depth_topics = [
+        DEPTH_TOPIC.into(),
+        ImageKind::Depth.compressed_topic(DEPTH_TOPIC),
+    ];
+    let Some(camera_qos) = sn.wait_for_any_publisher_qos(&depth_topics) else {
         return Ok(());
     };
-    let n = &mut sn.node;
     let mut depth =
-        n.subscribe::<sensor_msgs::msg::Image>("camera/depth/image", camera_qos.clone())?;
-    let mut info = n.subscribe::<sensor_msgs::msg::CameraInfo>(
+        camera_input::subscribe(&mut sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
+    let mut info = sn.node.subscribe::<sensor_msgs::msg::CameraInfo>(
         "camera/depth/camera_info",
         camera_qos.clone(),
     )?;
     // Color only for the photometric term (set at start: a live change of the weight to or from
     // 0 applies after a restart).
     let mut color = if sn.config.tracking.photometric_weight > 0.0 {
-        Some(
-            sn.node
-                .subscribe::<sensor_msgs::msg::Image>("camera/color/image_raw", camera_qos)?,
-        )
+        Some(camera_input::subscribe(
+            &mut sn,
+            COLOR_TOPIC,
+            ImageKind::Color,
+            camera_qos,
+        )?)
     } else {
         None
     };
@@ -173,13 +182,14 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
         );
         sync.set_required(
             COLOR,
-            color.is_some() && sn.has_publisher("camera/color/image_raw"),
+            color.is_some()
+                && camera_input::published(&sn, COLOR_TOPIC, ImageKind::Color).is_some(),
         );
         take_light(&mut sn.diag, &mut light, &mut state.feedback);
-        sn.watch_input("camera/depth/image");
+        camera_input::watch(&mut sn, DEPTH_TOPIC, ImageKind::Depth);
         let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        intake.take("camera/depth/image", &mut depth, DEPTH, |m| {
-            convert::depth_from_msg(m).map(|d| Part::Depth(d, m.header.frame_id.clone()))
+        intake.take(DEPTH_TOPIC, &mut depth, DEPTH, |m| {
+            convert::depth_from_msg(&*m.image()?).map(|d| Part::Depth(d, m.frame_id().to_owned()))
         });
         intake.take("camera/depth/camera_info", &mut info, INFO, |m| {
             convert::camera_info_from_msg(m).map(Part::Info)
@@ -188,8 +198,8 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
             convert::pose_from_msg(&m.pose).map(Part::Pose)
         });
         if let Some(color) = color.as_mut() {
-            intake.take("camera/color/image_raw", color, COLOR, |m| {
-                convert::color_from_msg(m).map(Part::Color)
+            intake.take(COLOR_TOPIC, color, COLOR, |m| {
+                convert::color_from_msg(&*m.image()?).map(Part::Color)
             });
         }
         let mut ready = intake.finish();

@@ -3,6 +3,7 @@
 //! a node (nvblox_ros's role for nvblox).
 pub mod aux_gate;
 pub mod bag;
+pub mod camera_input;
 pub mod compositor_node;
 pub mod convert;
 pub mod depth_filter_node;

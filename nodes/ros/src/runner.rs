@@ -373,18 +373,27 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
     /// ([`crate::qos::matching`]): reliable from a reliable driver, best effort from a
     /// sensor-data one. `None` when shutdown came first. The node keeps serving meanwhile.
     pub fn wait_for_publisher_qos(&mut self, topic: &str) -> Option<r2r::QosProfile> {
-        let name = self.resolve(topic);
+        self.wait_for_any_publisher_qos(&[topic.to_owned()])
+    }
+
+    /// [`StageNode::wait_for_publisher_qos`] for the first of `topics` (alternatives, such as
+    /// an image topic and its compressed twin) that has a publisher.
+    pub fn wait_for_any_publisher_qos(&mut self, topics: &[String]) -> Option<r2r::QosProfile> {
+        let names: Vec<String> = topics.iter().map(|t| self.resolve(t)).collect();
         let mut logged = false;
         while !self.shutting_down() {
-            if let Ok(p) = self.node.get_publishers_info_by_topic(&name, false) {
-                if !p.is_empty() {
-                    let offered: Vec<&r2r::QosProfile> = p.iter().map(|e| &e.qos_profile).collect();
-                    return Some(crate::qos::matching(&offered));
+            for name in &names {
+                if let Ok(p) = self.node.get_publishers_info_by_topic(name, false) {
+                    if !p.is_empty() {
+                        let offered: Vec<&r2r::QosProfile> =
+                            p.iter().map(|e| &e.qos_profile).collect();
+                        return Some(crate::qos::matching(&offered));
+                    }
                 }
             }
             if !logged {
-                tracing::info!("waiting for a publisher of {name}");
-                self.diag.expect(topic, false);
+                tracing::info!("waiting for a publisher of {}", names.join(" or "));
+                self.diag.expect(&topics[0], false);
                 logged = true;
             }
             // Keep serving (parameter services) while waiting.
