@@ -23,6 +23,9 @@ pub struct ContainerArgs {
     /// `NODE:KEY:=VALUE`: parameter KEY of hosted node NODE (its name), as YAML.
     #[arg(long = "param", value_name = "NODE:KEY:=VALUE")]
     params: Vec<String>,
+    /// Every hosted node is a managed node ([`arlight_ros::lifecycle`]).
+    #[arg(long)]
+    lifecycle: bool,
     /// The nodes: a stage (sensor, fusion, depth_filter, illumination, compositor), named after
     /// it or `STAGE=NAME` / `STAGE=/NAMESPACE/NAME`; then `--ros-args …` for rcl.
     #[arg(trailing_var_arg = true, allow_hyphen_values = true, required = true)]
@@ -108,6 +111,7 @@ fn plan(args: &ContainerArgs) -> Result<Vec<(Hosted, NodeOptions)>> {
             name: Some(hosted.name.clone()),
             namespace: hosted.namespace.clone(),
             overrides: Vec::new(),
+            lifecycle: args.lifecycle,
         };
         nodes.push((hosted, options));
     }
@@ -178,6 +182,7 @@ mod tests {
     fn args(params: &[&str], nodes: &[&str]) -> ContainerArgs {
         ContainerArgs {
             config: None,
+            lifecycle: false,
             params: params.iter().map(|s| s.to_string()).collect(),
             nodes: nodes.iter().map(|s| s.to_string()).collect(),
         }

@@ -31,6 +31,10 @@ pub struct NodeArgs {
     /// Parameter file (config/*.yaml); its section for this stage sets the parameters.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// A managed node: starts unconfigured and processes frames only while a lifecycle
+    /// manager (or `ros2 lifecycle set`) has it active.
+    #[arg(long)]
+    lifecycle: bool,
     /// `--ros-args …`: remaps, namespace, parameter overrides (read by rcl).
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
     ros_args: Vec<String>,
@@ -40,8 +44,10 @@ pub fn run(args: NodeArgs) -> Result<()> {
     if let Some(first) = args.ros_args.first().filter(|a| *a != "--ros-args") {
         anyhow::bail!("unexpected argument `{first}`: ROS arguments start with --ros-args");
     }
-    args.stage
-        .run(&NodeOptions::from_file(args.config.as_deref()))
+    args.stage.run(&NodeOptions {
+        lifecycle: args.lifecycle,
+        ..NodeOptions::from_file(args.config.as_deref())
+    })
 }
 
 impl StageName {

@@ -85,6 +85,10 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
         }
         let fusion_up = sn.has_publisher("fusion/status");
         while let Some((stamp, [gr, light], aux)) = gate.next(fusion_up) {
+            // A managed node that is not active takes its inputs in and drops them.
+            if !sn.active() {
+                continue;
+            }
             let (Some(Part::Gr(gr, frame_id)), Some(Part::Light(light))) = (gr, light) else {
                 continue;
             };

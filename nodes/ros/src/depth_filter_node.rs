@@ -110,6 +110,10 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
             ready.push(set);
         }
         for (stamp, [c, d, i, g]) in ready {
+            // A managed node that is not active takes its inputs in and drops them.
+            if !sn.active() {
+                continue;
+            }
             let (Some(Part::Color(c, frame_id)), Some(Part::Depth(d)), Some(Part::Info(k))) =
                 (c, d, i)
             else {

@@ -206,8 +206,12 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
         while let Some(set) = sync.take_stale(3) {
             ready.push(set);
         }
+        // A managed node that is not active takes its inputs in and drops them.
+        let active = sn.active();
         for frame in ready.into_iter().filter_map(Frame::from_set) {
-            fuse_frame(&mut sn, &mut state, &mut light, &outputs, frame)?;
+            if active {
+                fuse_frame(&mut sn, &mut state, &mut light, &outputs, frame)?;
+            }
         }
     }
     tracing::info!("fusion node stopped");

@@ -69,6 +69,10 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
         }
         let fusion_up = sn.has_publisher("fusion/status");
         while let Some((key, (gr, camera_frame), aux)) = gate.next(fusion_up) {
+            // A managed node that is not active takes its inputs in and drops them.
+            if !sn.active() {
+                continue;
+            }
             let gr = Arc::unwrap_or_clone(gr);
             let time = time_from_ns(key);
             let stamp = convert::stamp_from_time(&time);

@@ -12,6 +12,7 @@ pub mod fusion_node;
 pub mod fusion_outputs;
 pub mod illumination_node;
 pub mod intake;
+pub mod lifecycle;
 pub mod light_outputs;
 pub mod local;
 pub mod params;

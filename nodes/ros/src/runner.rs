@@ -4,6 +4,7 @@
 //! publish the node's [`crate::diagnostics`] on `/diagnostics`, and stop cleanly on
 //! SIGINT/SIGTERM. A stage node is then only its topics and its loop.
 use crate::diagnostics::{self, Monitor};
+use crate::lifecycle::{Lifecycle, State as LifecycleState};
 use crate::local;
 use crate::params::services::{ParamServices, Parameters};
 use crate::params::{self, ParamError};
@@ -64,6 +65,8 @@ pub struct StageNode<C, S = ()> {
     pub diag: Monitor,
     diag_pub: r2r::Publisher<DiagnosticArray>,
     diag_sent: Instant,
+    /// The managed-node state and services, for a node started with `lifecycle`.
+    lifecycle: Option<Lifecycle>,
 }
 
 /// How a stage node is started: its own process (`arlight node`, everything from the command
@@ -79,6 +82,8 @@ pub struct NodeOptions {
     pub namespace: Option<String>,
     /// Parameter values given to this node only, applied after the command line's.
     pub overrides: Vec<(String, ParameterValue)>,
+    /// A managed node ([`crate::lifecycle`]): starts unconfigured, processes while active.
+    pub lifecycle: bool,
 }
 
 impl NodeOptions {
@@ -124,6 +129,11 @@ where
     let diag_pub =
         node.create_publisher::<DiagnosticArray>("/diagnostics", crate::qos::reliable())?;
     let diag = Monitor::new(&node.name()?);
+    let lifecycle = if options.lifecycle {
+        Some(Lifecycle::new(&mut node)?)
+    } else {
+        None
+    };
     Ok(StageNode {
         node,
         config,
@@ -136,6 +146,7 @@ where
         diag,
         diag_pub,
         diag_sent: Instant::now(),
+        lifecycle,
     })
 }
 
@@ -160,9 +171,20 @@ pub(crate) fn shutdown_flag() -> Arc<AtomicBool> {
 }
 
 impl<C, S> StageNode<C, S> {
-    /// True once the process was asked to stop.
+    /// True once the process was asked to stop, or a managed node was shut down.
     pub fn shutting_down(&self) -> bool {
         self.shutdown.load(Ordering::SeqCst)
+            || self
+                .lifecycle
+                .as_ref()
+                .is_some_and(|l| l.state() == LifecycleState::Finalized)
+    }
+
+    /// True while the node processes frames: always, or while a managed node is active.
+    pub fn active(&self) -> bool {
+        self.lifecycle
+            .as_ref()
+            .is_none_or(|l| l.state() == LifecycleState::Active)
     }
 
     /// The stage rebuilt for a change made at run time, once.
@@ -201,6 +223,7 @@ impl<C> StageNode<C> {
             diag: self.diag,
             diag_pub: self.diag_pub,
             diag_sent: self.diag_sent,
+            lifecycle: self.lifecycle,
         };
         Ok((node, stage))
     }
@@ -227,6 +250,20 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
             use_sim_time: self.use_sim_time,
         };
         self.services.serve(&mut live);
+        let made = self.lifecycle.as_mut().map(Lifecycle::serve);
+        // `cleanup` starts the stage over, as a fresh configure would find it.
+        if made
+            .iter()
+            .flatten()
+            .any(|t| *t == (LifecycleState::Inactive, LifecycleState::Unconfigured))
+        {
+            if let Some(build) = &self.build {
+                match build(&self.config) {
+                    Ok(stage) => self.rebuilt = Some(stage),
+                    Err(e) => tracing::warn!("cleanup: the stage could not be rebuilt ({e})"),
+                }
+            }
+        }
     }
 
     fn publish_diagnostics(&mut self) {

@@ -80,6 +80,11 @@ pub fn run(options: &NodeOptions) -> Result<PlaybackStats, NodeError> {
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
 
     while !sn.shutting_down() {
+        // A managed sensor that is not active holds its frames back.
+        if !sn.active() {
+            sn.spin(Duration::from_millis(50));
+            continue;
+        }
         let (frame, pace) = match playback.next(Instant::now()) {
             Step::Frame { frame, pace } => (frame, pace),
             Step::Skipped(e) => {
