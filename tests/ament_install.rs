@@ -3,28 +3,11 @@
 //! executable with ament_index_python exactly as launch_ros does, starts it with the arguments
 //! launch_ros gives a node (`--ros-args -r __node:= -r __ns:= -p`), and asks the running node
 //! for its parameters over the standard services with rclpy.
+mod common;
+
 use std::process::{Child, Command, Stdio};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn python(script: &str, args: &[&str], env: &[(&str, String)]) -> serde_json::Value {
-    let python = std::env::var("ARLIGHT_PREFIX")
-        .map(|p| format!("{p}/bin/python"))
-        .expect("ARLIGHT_PREFIX (run through `make test`)");
-    let out = Command::new(python)
-        .arg(format!("{ROOT}/tests/python/{script}"))
-        .args(args)
-        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
-        .output()
-        .expect("run python");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{script}: {text} {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(text.trim()).unwrap()
-}
 
 struct Kill(Child);
 impl Drop for Kill {
@@ -60,10 +43,11 @@ fn ros2_run_and_launch_find_the_installed_executables() {
         "record",
         "replay",
     ] {
-        let found = python("ament_resolve.py", &["arlight", exec], &env);
+        let found = common::rclpy::json_with_env("ament_resolve.py", &["arlight", exec], &env);
         assert!(found.get("error").is_none(), "{found}");
     }
-    let found = python("ament_resolve.py", &["arlight", "illumination"], &env);
+    let found =
+        common::rclpy::json_with_env("ament_resolve.py", &["arlight", "illumination"], &env);
     let share = std::path::PathBuf::from(found["share"].as_str().unwrap());
     // The launch files find their parameter files beside them, as in the checkout.
     for (launch, config) in [("tum", "tum"), ("demo", "demo"), ("synthetic", "synthetic")] {
@@ -82,7 +66,7 @@ fn ros2_run_and_launch_find_the_installed_executables() {
             .spawn()
             .unwrap(),
     );
-    let got = python(
+    let got = common::rclpy::json(
         "get_parameters.py",
         &[
             &format!("{ns}/my_illumination"),
@@ -90,7 +74,6 @@ fn ros2_run_and_launch_find_the_installed_executables() {
             "readout",
             "n_directions",
         ],
-        &[],
     );
     assert_eq!(got["values"]["readout"], "band1", "{got}");
     assert_eq!(got["values"]["n_directions"], 64, "{got}");

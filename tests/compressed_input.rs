@@ -5,35 +5,17 @@
 mod common;
 
 use arlight_ros::r2r::arlight_msgs::msg::GBuffer;
-use common::{next_message, node, start_node};
-use futures::StreamExt;
+use common::{next_message, node, start_fusion, start_node};
 use std::process::Command;
 use std::time::Duration;
 
 #[test]
 fn stages_take_compressed_camera_topics() {
     let ns = format!("compressed_{}", std::process::id());
-    let _fusion = start_node(
-        &ns,
-        &[
-            "node",
-            "fusion",
-            "--ros-args",
-            "-p",
-            "volume.resolution:=128",
-        ],
-    );
+    let _fusion = start_fusion(&ns);
     let _filter = start_node(&ns, &["node", "depth_filter", "--ros-args"]);
     let mut n = node("compressed_observer");
-    let qos = arlight_ros::qos::lossless();
-    let mut gv = n
-        .subscribe::<GBuffer>(&format!("/{ns}/fusion/gbuffer"), qos.clone())
-        .unwrap()
-        .boxed();
-    let mut gr = n
-        .subscribe::<GBuffer>(&format!("/{ns}/filter/gbuffer"), qos)
-        .unwrap()
-        .boxed();
+    let [mut gv, mut gr] = common::g_buffer_streams(&mut n, &ns);
     let script = format!(
         "{}/../../tests/python/publish_compressed.py",
         env!("CARGO_MANIFEST_DIR")

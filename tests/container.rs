@@ -67,8 +67,6 @@ fn hosted_nodes_keep_their_own_names_parameters_and_remaps() {
 /// stamp, the camera frame and every pixel's depth.
 #[test]
 fn hosted_g_buffers_reach_subscribers_outside_the_process() {
-    use arlight_ros::r2r::arlight_msgs::msg::GBuffer;
-    use futures::StreamExt;
     let ns = format!("container_dds_{}", std::process::id());
     let _container = common::NodeProc::spawn(
         Command::new(env!("CARGO_BIN_EXE_arlight"))
@@ -80,15 +78,7 @@ fn hosted_g_buffers_reach_subscribers_outside_the_process() {
             .stderr(Stdio::inherit()),
     );
     let mut n = common::node("container_observer");
-    let qos = arlight_ros::qos::lossless();
-    let mut gv = n
-        .subscribe::<GBuffer>(&format!("/{ns}/fusion/gbuffer"), qos.clone())
-        .unwrap()
-        .boxed();
-    let mut gr = n
-        .subscribe::<GBuffer>(&format!("/{ns}/filter/gbuffer"), qos)
-        .unwrap()
-        .boxed();
+    let [mut gv, mut gr] = common::g_buffer_streams(&mut n, &ns);
     let _sensor = common::start_sensor(&ns, common::MITSUBA, 5.0, 2);
     let limit = Duration::from_secs(120);
     let gv = common::next_message(&mut [&mut n], &mut gv, limit, "Gv over DDS");

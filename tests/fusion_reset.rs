@@ -5,7 +5,7 @@
 mod common;
 
 use arlight_ros::{qos, r2r};
-use common::{node, spin_until, start_node, start_sensor};
+use common::{node, spin_until, start_sensor};
 use futures::{FutureExt, StreamExt};
 use std::time::Duration;
 
@@ -31,16 +31,7 @@ fn reset_clears_the_volume_and_bootstraps_again() {
     // The sensor holds its first frame until fusion listens; fusion subscribes to its reset
     // topic once the camera is up.
     let _sensor = start_sensor(&ns, MITSUBA, 5.0, 1);
-    let _fusion = start_node(
-        &ns,
-        &[
-            "node",
-            "fusion",
-            "--ros-args",
-            "-p",
-            "volume.resolution:=128",
-        ],
-    );
+    let _fusion = common::start_fusion(&ns);
     spin_until(
         &mut [&mut n],
         Duration::from_secs(60),

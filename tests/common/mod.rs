@@ -6,6 +6,7 @@ pub mod rclpy;
 
 use arlight_ros::r2r;
 use futures::{FutureExt, Stream, StreamExt};
+use std::pin::Pin;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -145,21 +146,38 @@ pub fn start_node(ns: &str, args: &[&str]) -> NodeProc {
     NodeProc(cmd.spawn().expect("start arlight node"))
 }
 
-/// Fusion, the depth filter and the illumination node in `/ns`: the stages between a sensor and
-/// the compositor. A 128³ volume keeps the release tests quick; the workspace still holds the
-/// desk.
+/// A fusion node in `/ns` with a 128³ volume, which keeps the release tests quick; the
+/// workspace still holds the desk.
+pub fn start_fusion(ns: &str) -> NodeProc {
+    start_node(
+        ns,
+        &[
+            "node",
+            "fusion",
+            "--ros-args",
+            "-p",
+            "volume.resolution:=128",
+        ],
+    )
+}
+
+/// Subscriptions of `n` to Gv and Gr (`/ns/fusion/gbuffer`, `/ns/filter/gbuffer`).
+pub fn g_buffer_streams(
+    n: &mut r2r::Node,
+    ns: &str,
+) -> [Pin<Box<dyn Stream<Item = r2r::arlight_msgs::msg::GBuffer>>>; 2] {
+    ["fusion/gbuffer", "filter/gbuffer"].map(|t| {
+        let topic = format!("/{ns}/{t}");
+        let s = n.subscribe(&topic, arlight_ros::qos::lossless()).unwrap();
+        Box::pin(s) as Pin<Box<dyn Stream<Item = _>>>
+    })
+}
+
+/// Fusion ([`start_fusion`]), the depth filter and the illumination node in `/ns`: the stages
+/// between a sensor and the compositor.
 pub fn start_estimation_stages(ns: &str) -> [NodeProc; 3] {
     [
-        start_node(
-            ns,
-            &[
-                "node",
-                "fusion",
-                "--ros-args",
-                "-p",
-                "volume.resolution:=128",
-            ],
-        ),
+        start_fusion(ns),
         start_node(ns, &["node", "depth_filter", "--ros-args"]),
         start_node(ns, &["node", "illumination", "--ros-args"]),
     ]

@@ -91,16 +91,22 @@ pub fn receive(
 /// Runs tests/python/`script` with `args` to its end and parses the one JSON object it prints
 /// (the parameter clients).
 pub fn json(script: &str, args: &[&str]) -> Value {
+    json_with_env(script, args, &[])
+}
+
+/// [`json`] with `env` set for the script.
+pub fn json_with_env(script: &str, args: &[&str], env: &[(&str, String)]) -> Value {
     let path = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
     let out = Command::new(python())
         .arg(path)
         .args(args)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
         .output()
         .expect("run python");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
-        "{text} {}",
+        "{script}: {text} {}",
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_str(text.trim()).unwrap()

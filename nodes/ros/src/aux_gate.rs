@@ -6,13 +6,39 @@
 //! compositor nodes both use it, so the light estimate and the AR frame of a frame see the same
 //! auxiliary views.
 use crate::local::Inlet;
+use crate::qos;
+use crate::runner::StageNode;
 use crate::sync::{stamp_ns, StampNs, Stamped};
 use arlight_core::GBuffer;
 use futures::{FutureExt, Stream, StreamExt};
+use r2r::arlight_msgs::msg::GBuffer as GBufferMsg;
 use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
+use serde::{de::DeserializeOwned, Serialize};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// What a node that pairs Gr with fusion's auxiliary sets subscribes to, after its publishers
+/// ([`StageNode::advertised`]): Gr and the sets (in memory from hosted nodes), and fusion's
+/// statuses, keep-all so none is pushed out of a short reader history while the node is busy.
+pub struct GrInputs {
+    pub gr: Inlet<GBufferMsg, GBuffer>,
+    pub aux: Inlet<GBufferArray, Vec<GBuffer>>,
+    pub status: Box<dyn Stream<Item = TrackingStatus> + Unpin>,
+}
+
+impl GrInputs {
+    pub fn subscribe<C: Serialize + DeserializeOwned, S>(
+        sn: &mut StageNode<C, S>,
+    ) -> Result<Self, r2r::Error> {
+        sn.advertised();
+        Ok(Self {
+            gr: sn.inlet("filter/gbuffer", qos::lossless())?,
+            aux: sn.inlet("fusion/aux_gbuffers", qos::latched())?,
+            status: Box::new(sn.node.subscribe("fusion/status", qos::lossless())?),
+        })
+    }
+}
 
 /// How long a frame waits for its status and auxiliary set before it goes on with the newest
 /// earlier set (a fusion node that stopped, a lost message).
@@ -113,11 +139,8 @@ impl<T, A: Clone> AuxGate<T, A> {
 impl<T> AuxGate<T> {
     /// Takes in every auxiliary set and status the subscriptions have ready; a malformed set is
     /// logged and dropped. Returns how many sets were malformed.
-    pub fn drain(
-        &mut self,
-        sets: &mut Inlet<GBufferArray, Vec<GBuffer>>,
-        statuses: &mut (impl Stream<Item = TrackingStatus> + Unpin),
-    ) -> usize {
+    pub fn drain(&mut self, inputs: &mut GrInputs) -> usize {
+        let (sets, statuses) = (&mut inputs.aux, &mut inputs.status);
         let mut malformed = 0;
         while let Some(Some(m)) = sets.next().now_or_never() {
             match m.value(|m| crate::convert::gbuffer_array_from_msg(m).map(|(b, _)| b)) {

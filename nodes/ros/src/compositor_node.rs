@@ -4,7 +4,7 @@
 //! virtual objects into them and publishes the AR frame Ifinal = Id + Ii (eq 15) on
 //! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
-use crate::aux_gate::{AuxGate, AUX_PATIENCE};
+use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
 use crate::intake::Intake;
 use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{time_from_ns, ExactSync};
@@ -50,13 +50,7 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
     )?;
     let mut light_sub =
         n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?;
-    sn.advertised();
-    let mut gr_sub =
-        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("filter/gbuffer", qos::lossless())?;
-    let mut aux_sub = sn.inlet("fusion/aux_gbuffers", qos::latched())?;
-    let mut status_sub = sn
-        .node
-        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
+    let mut inputs = GrInputs::subscribe(&mut sn)?;
     let mut sync: ExactSync<Part, 2> = ExactSync::new([true, true], MAX_PENDING);
     let mut gate: AuxGate<[Option<Part>; 2]> = AuxGate::new(AUX_PATIENCE);
     let mut stats = CompositorStats::default();
@@ -68,11 +62,11 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
             compositor = c;
             tracing::info!("compositor rebuilt with the new parameters");
         }
-        let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
+        let bad_aux = gate.drain(&mut inputs);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
         sn.watch_input("filter/gbuffer");
         let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        stats.rejected += intake.take("filter/gbuffer", &mut gr_sub, GR, |m| {
+        stats.rejected += intake.take("filter/gbuffer", &mut inputs.gr, GR, |m| {
             m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g))
                 .map(|g| Part::Gr(g, m.frame_id().to_owned()))
         });

@@ -4,16 +4,15 @@
 //! `light_dominant` tf frame and an illuminance reading ([`crate::light_outputs`]). The pose is
 //! Gr's `t_world_view`, which the depth filter takes from fusion's Gv; without fusion the world
 //! frame is the camera frame.
-use crate::aux_gate::{AuxGate, AUX_PATIENCE};
+use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
+use crate::convert;
 use crate::diagnostics::Level;
 use crate::light_outputs::LightOutputs;
 use crate::runner::{self, NodeError, NodeOptions};
 use crate::sync::{time_from_ns, Stamped};
-use crate::{convert, qos};
 use arlight_core::{GBuffer, LightValidity};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
-use r2r::arlight_msgs;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -33,15 +32,8 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     .accept_live_changes(|c| LightEstimator::new(*c))?;
     let n = &mut sn.node;
     let outputs = LightOutputs::new(n)?;
-    sn.advertised();
-    let mut gr_sub =
-        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("filter/gbuffer", qos::lossless())?;
-    let mut aux_sub = sn.inlet("fusion/aux_gbuffers", qos::latched())?;
-    // Each Gr waits for the auxiliary set of its frame. Keep-all statuses, so none is pushed out
-    // of a short reader history while this node is busy estimating.
-    let mut status_sub = sn
-        .node
-        .subscribe::<arlight_msgs::msg::TrackingStatus>("fusion/status", qos::lossless())?;
+    // Each Gr waits for the auxiliary set of its frame.
+    let mut inputs = GrInputs::subscribe(&mut sn)?;
     // Gr with its camera frame, converted as it arrives.
     let mut gate: AuxGate<(Arc<GBuffer>, String)> = AuxGate::new(AUX_PATIENCE);
     tracing::info!(node = %sn.name(), "illumination node started");
@@ -53,10 +45,10 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
             estimator = e;
             tracing::info!("light estimator rebuilt; temporal filter restarted");
         }
-        let bad_aux = gate.drain(&mut aux_sub, &mut status_sub);
+        let bad_aux = gate.drain(&mut inputs);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
         sn.watch_input("filter/gbuffer");
-        while let Some(Some(m)) = gr_sub.next().now_or_never() {
+        while let Some(Some(m)) = inputs.gr.next().now_or_never() {
             let stamp = m.stamp();
             sn.diag.input(stamp);
             match m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g)) {

@@ -8,10 +8,10 @@
 //! `get_transition_graph`, and each transition on `<node>/transition_event`. r2r has no
 //! lifecycle support; this is that piece. Transitions complete at once (no transition states
 //! are ever current).
-use futures::{Stream, StreamExt};
+use crate::params::services::{respond, service, Requests};
+use futures::StreamExt;
 use r2r::lifecycle_msgs::{msg, srv};
-use r2r::{QosProfile, ServiceRequest, WrappedServiceTypeSupport};
-use std::pin::Pin;
+use r2r::QosProfile;
 use std::task::{Context, Poll};
 
 /// A primary state (lifecycle_msgs/State ids).
@@ -80,8 +80,6 @@ fn find(from: State, id: u8, label: &str) -> Option<&'static (u8, &'static str, 
         .find(|t| t.2 == from && if id == 0 { t.1 == label } else { t.0 == id })
 }
 
-type Requests<S> = Pin<Box<dyn Stream<Item = ServiceRequest<S>> + Send>>;
-
 /// A node's lifecycle state and its services.
 pub struct Lifecycle {
     state: State,
@@ -97,15 +95,6 @@ impl Lifecycle {
     /// Creates the services on `node`, which starts unconfigured.
     pub fn new(node: &mut r2r::Node) -> r2r::Result<Self> {
         let name = node.name()?;
-        fn service<S: WrappedServiceTypeSupport + 'static>(
-            node: &mut r2r::Node,
-            name: &str,
-            suffix: &str,
-        ) -> r2r::Result<Requests<S>> {
-            let stream =
-                node.create_service::<S>(&format!("{name}/{suffix}"), QosProfile::default())?;
-            Ok(Box::pin(stream))
-        }
         Ok(Self {
             state: State::Unconfigured,
             change: service(node, &name, "change_state")?,
@@ -209,12 +198,6 @@ fn now_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
-}
-
-fn respond<S: WrappedServiceTypeSupport + 'static>(req: ServiceRequest<S>, response: S::Response) {
-    if let Err(e) = req.respond(response) {
-        tracing::warn!("cannot answer a lifecycle request ({e})");
-    }
 }
 
 #[cfg(test)]

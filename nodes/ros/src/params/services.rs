@@ -22,7 +22,18 @@ pub trait Parameters {
     fn set(&mut self, changes: &[(String, ParameterValue)]) -> Result<bool, String>;
 }
 
-type Requests<S> = Pin<Box<dyn Stream<Item = ServiceRequest<S>> + Send>>;
+/// A service's requests, polled by the node's loop.
+pub(crate) type Requests<S> = Pin<Box<dyn Stream<Item = ServiceRequest<S>> + Send>>;
+
+/// Service `<name>/<suffix>` of `node`, as rclcpp names a node's own services.
+pub(crate) fn service<S: WrappedServiceTypeSupport + 'static>(
+    node: &mut r2r::Node,
+    name: &str,
+    suffix: &str,
+) -> r2r::Result<Requests<S>> {
+    let stream = node.create_service::<S>(&format!("{name}/{suffix}"), QosProfile::default())?;
+    Ok(Box::pin(stream))
+}
 
 /// The six services of one node and what they describe its parameters by.
 pub struct ParamServices {
@@ -43,15 +54,6 @@ impl ParamServices {
     /// `docs`; every parameter is read-only until [`ParamServices::set_writable`].
     pub fn new(node: &mut r2r::Node, docs: Vec<ParamDoc>) -> r2r::Result<Self> {
         let name = node.name()?;
-        fn service<S: WrappedServiceTypeSupport + 'static>(
-            node: &mut r2r::Node,
-            name: &str,
-            suffix: &str,
-        ) -> r2r::Result<Requests<S>> {
-            let stream =
-                node.create_service::<S>(&format!("{name}/{suffix}"), QosProfile::default())?;
-            Ok(Box::pin(stream))
-        }
         Ok(Self {
             list: service(node, &name, "list_parameters")?,
             get: service(node, &name, "get_parameters")?,
@@ -366,9 +368,13 @@ fn list(
     result
 }
 
-fn respond<S: WrappedServiceTypeSupport + 'static>(req: ServiceRequest<S>, response: S::Response) {
+/// Answers `req`; a client that went away is logged.
+pub(crate) fn respond<S: WrappedServiceTypeSupport + 'static>(
+    req: ServiceRequest<S>,
+    response: S::Response,
+) {
     if let Err(e) = req.respond(response) {
-        tracing::warn!("cannot answer a parameter request ({e}); the client will time out");
+        tracing::warn!("cannot answer a service request ({e}); the client will time out");
     }
 }
 
