@@ -11,11 +11,6 @@ use std::io::Read;
 use std::process::{Child, Command, Stdio};
 use std::time::Instant;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 fn ip(args: &[&str]) -> Result<(), String> {
     let out = Command::new("ip")
         .args(args)
@@ -128,7 +123,7 @@ fn light_estimate_arrives_with_the_sensor_on_another_host() {
     let _fusion = stage("fusion", &["-p", "volume.resolution:=128"]);
     let _filter = stage("depth_filter", &[]);
     let _illumination = stage("illumination", &[]);
-    let sensor_args = common::sensor_args(MITSUBA, 5.0, 2, &[]);
+    let sensor_args = common::sensor_args(common::MITSUBA, 5.0, 2, &[]);
     let sensor_args: Vec<&str> = sensor_args.iter().map(String::as_str).collect();
     let _sensor = Remote::start(&hosts.a, gpu_box, &sensor_args, Stdio::null());
     let started = Instant::now();

@@ -9,11 +9,6 @@ use common::{node, spin_until, start_sensor};
 use futures::{FutureExt, StreamExt};
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 #[test]
 fn reset_clears_the_volume_and_bootstraps_again() {
     let ns = format!("reset_test_{}", std::process::id());
@@ -30,7 +25,7 @@ fn reset_clears_the_volume_and_bootstraps_again() {
         .unwrap();
     // The sensor holds its first frame until fusion listens; fusion subscribes to its reset
     // topic once the camera is up.
-    let _sensor = start_sensor(&ns, MITSUBA, 5.0, 1);
+    let _sensor = start_sensor(&ns, common::MITSUBA, 5.0, 1);
     let _fusion = common::start_fusion(&ns);
     spin_until(
         &mut [&mut n],

@@ -12,11 +12,6 @@ use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 fn angle_deg(a: glam::Vec3, b: glam::Vec3) -> f32 {
     a.normalize()
         .dot(b.normalize())
@@ -92,7 +87,7 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
     // Paced by the AR frames, as the demo is: the stages drop what arrives while they are busy
     // (sensor-data QoS), and on a loaded 2-core machine fusion fell behind a 5 Hz sensor and lost
     // frames, so the test waited for 30 that never came.
-    let sensor_args = common::sensor_args(MITSUBA, 5.0, 2, &["pace_on:=compositor/image"]);
+    let sensor_args = common::sensor_args(common::MITSUBA, 5.0, 2, &["pace_on:=compositor/image"]);
     let _sensor = start(
         &ns,
         &sensor_args.iter().map(String::as_str).collect::<Vec<_>>(),
@@ -250,7 +245,7 @@ fn one_process_mode_gives_the_graphs_estimates(
         std::path::Path::new("test.yaml"),
     )
     .unwrap();
-    file.set("sensor.path", MITSUBA).unwrap();
+    file.set("sensor.path", common::MITSUBA).unwrap();
     let config = PipelineConfig::from_file(&file).unwrap();
     let mut pipeline = Pipeline::new(&config).unwrap();
     let source = arlight_sensor::open_source(&config.sensor).unwrap();

@@ -10,13 +10,8 @@ use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 fn tum_stamps() -> Vec<i64> {
-    let text = std::fs::read_to_string(format!("{MITSUBA}/rgb.txt")).unwrap();
+    let text = std::fs::read_to_string(format!("{}/rgb.txt", common::MITSUBA)).unwrap();
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
@@ -59,7 +54,7 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
     let _filter = start(&ns, &["node", "depth_filter", "--ros-args"]);
     // 3 Hz leaves the filter (release build, as `make test` runs it) time for every frame; two subscribers of the color
     // topic (the filter and this test) must listen before the first frame goes out.
-    let _sensor = start_sensor(&ns, MITSUBA, 3.0, 2);
+    let _sensor = start_sensor(&ns, common::MITSUBA, 3.0, 2);
 
     let expected = tum_stamps();
     assert_eq!(expected.len(), 30);
@@ -156,7 +151,7 @@ fn sensor_stamps_now_by_parameter() {
     let mut depth = n
         .subscribe::<r2r::sensor_msgs::msg::Image>(&format!("/{ns}/camera/depth/image"), q)
         .unwrap();
-    let args = common::sensor_args(MITSUBA, 10.0, 1, &["stamps:=now"]);
+    let args = common::sensor_args(common::MITSUBA, 10.0, 1, &["stamps:=now"]);
     let _sensor = start(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
     let c = common::next_message(
         &mut [&mut n],

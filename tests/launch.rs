@@ -12,10 +12,6 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::{Duration, Instant};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
 
 /// A running launcher with its stdout lines.
 struct Launcher {
@@ -165,7 +161,7 @@ fn launched_graph_estimates_the_light_and_stops_on_sigint() {
     let file = format!("{ROOT}/launch/tum.launch.yaml");
     let mut launcher = Launcher::start(&[
         &file,
-        &format!("path:={MITSUBA}"),
+        &format!("path:={}", common::MITSUBA),
         "rate:=fixed",
         &format!("namespace:={ns}"),
     ]);

@@ -198,12 +198,8 @@ fn a_change_the_stage_cannot_be_built_with_is_refused() {
 #[test]
 fn sensor_parameters_are_read_only() {
     let ns = format!("param_sensor_{}", std::process::id());
-    let folder = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/mitsuba/desk_front_left"
-    );
     // Holding the first frame for subscribers that never come: the node only serves.
-    let args = common::sensor_args(folder, 3.0, 100, &[]);
+    let args = common::sensor_args(common::MITSUBA, 3.0, 100, &[]);
     let _sensor = start_node(&ns, &args.iter().map(String::as_str).collect::<Vec<_>>());
     let got = rclpy(
         "param_services.py",

@@ -12,11 +12,6 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 type Estimates = BTreeMap<i64, arlight_core::LightEstimate>;
 
 fn collect(
@@ -89,7 +84,7 @@ fn illumination_alone_on_a_recorded_bag_gives_the_live_estimates() {
     // The recorder subscribes as soon as the stages' publishers appear (they exist before the
     // sensor starts), and both topics are transient-local: a reader that joins a little late
     // still receives the history (Gr keeps 5, the auxiliary set the latest).
-    let sensor = start_sensor(&live, MITSUBA, 5.0, 2);
+    let sensor = start_sensor(&live, common::MITSUBA, 5.0, 2);
     let recorded = collect(&mut n, &mut live_light, 30, "30 live light estimates");
     drop(sensor);
     // Gr of the last frame was published before its estimate: the recorder has it. SIGINT

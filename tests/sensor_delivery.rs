@@ -9,11 +9,6 @@ use common::{node, start_node as start};
 use futures::FutureExt;
 use std::time::Duration;
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 /// The camera topics' offered QoS per `sensor.qos`: by default reliable keep-last-10 like
 /// openni2_camera, so a subscriber with ROS's default QoS (reliable) receives frames; best effort
 /// with `qos:=sensor_data`.
@@ -34,7 +29,7 @@ fn camera_qos_is_reliable_by_default_like_openni2_camera() {
             .subscribe::<r2r::sensor_msgs::msg::Image>(&topic, r2r::QosProfile::default())
             .unwrap();
         let mut args = vec!["node".to_string(), "sensor".into(), "--ros-args".into()];
-        let folder = format!("path:={MITSUBA}");
+        let folder = format!("path:={}", common::MITSUBA);
         let fixed = [
             "rate:=fixed",
             "fixed_rate_hz:=10.0",
@@ -89,7 +84,7 @@ fn pace_on_holds_frames_until_the_graph_answers() {
         )
         .unwrap();
     let args = common::sensor_args(
-        MITSUBA,
+        common::MITSUBA,
         1000.0,
         1,
         &[

@@ -160,11 +160,6 @@ fn node_publishes_an_oni_recording_with_openni2() {
     plays_through_the_node("openni2");
 }
 
-const MITSUBA: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/mitsuba/desk_front_left"
-);
-
 /// `arlight sensor record-oni` writes the 640×480 Mitsuba folder as 16zT .oni; both readers play
 /// it back equal to the folder (color exact, depth at the file's 1 mm steps, stamps to 1 µs).
 #[test]
@@ -173,7 +168,7 @@ fn record_oni_writes_a_tum_folder_both_readers_play_equal() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("desk.oni");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_arlight"))
-        .args(["sensor", "record-oni", MITSUBA, "--out"])
+        .args(["sensor", "record-oni", common::MITSUBA, "--out"])
         .arg(&out)
         .status()
         .unwrap();
@@ -188,7 +183,7 @@ fn record_oni_writes_a_tum_folder_both_readers_play_equal() {
     };
     let tum = SensorConfig {
         source: SourceKind::Tum,
-        path: Some(MITSUBA.into()),
+        path: Some(common::MITSUBA.into()),
         ..Default::default()
     };
     let (k, want) = all(&tum);

@@ -213,8 +213,7 @@ mod tests {
     use super::*;
 
     fn mitsuba() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/data/mitsuba/desk_front_left/lights.json")
+        crate::test_data::mitsuba_sequence().join("lights.json")
     }
 
     #[test]

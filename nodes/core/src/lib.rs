@@ -31,6 +31,7 @@ pub mod sh_rotation;
 pub mod shading_input;
 pub mod skip;
 pub mod stage;
+pub mod test_data;
 pub mod yaml_limits;
 
 pub use camera::Intrinsics;

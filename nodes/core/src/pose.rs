@@ -266,8 +266,7 @@ mod tests {
 
     #[test]
     fn reads_the_mitsuba_ground_truth() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/data/mitsuba/desk_front_left/groundtruth.txt");
+        let path = crate::test_data::mitsuba_sequence().join("groundtruth.txt");
         let poses = read_tum_trajectory(&path).unwrap();
         assert_eq!(poses.len(), 30);
         let first = poses[0].t_world_camera;

@@ -204,8 +204,7 @@ fn filled_holes_are_accurate_on_the_demo_kinect_sequence() {
 /// px at 25.3 mm, 6.21 mm.
 #[test]
 fn filled_holes_are_accurate_on_the_noisy_mitsuba_desk() {
-    let dir: PathBuf =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left");
+    let dir: PathBuf = arlight_core::test_data::mitsuba_sequence();
     let frames = fused(&dir, read_depth, |i, truth, _| {
         common::sensor_depth(truth, 100 + i as u64)
     });

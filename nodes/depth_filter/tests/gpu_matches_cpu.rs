@@ -14,7 +14,6 @@ mod common;
 use arlight_core::{ColorImage, GBuffer, Image, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{Backend, DepthFilter, DepthFilterConfig, FilterInput};
 use common::*;
-use std::path::Path;
 
 const W: u32 = 640;
 const H: u32 = 480;
@@ -145,8 +144,7 @@ fn frames_of_changing_size_reuse_the_gpu_buffers_correctly() {
 /// Frame 0 of the Mitsuba desk (shared data, as tests/noisy_desk.rs reads it) with
 /// Kinect-like noise: (Dc, Ic).
 fn mitsuba_frame() -> (arlight_core::DepthImage, ColorImage) {
-    let dir =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left");
+    let dir = arlight_core::test_data::mitsuba_sequence();
     let list = std::fs::read_to_string(dir.join("associations.txt"))
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let line = list.lines().find(|l| !l.starts_with('#')).expect("a frame");

@@ -188,7 +188,7 @@ fn compare(name: &str, frames: &[(DepthImage, DepthImage, ColorImage)]) -> Vec<[
 }
 
 fn mitsuba_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
+    arlight_core::test_data::mitsuba_sequence()
 }
 
 /// The Mitsuba desk with Kinect-like noise (axial σ(z), projector shadows, dropouts), frames 0,

@@ -5,11 +5,9 @@
 use arlight_sensor::{TumOptions, TumSource};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
-use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let folder =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left");
+    let folder = arlight_core::test_data::mitsuba_sequence();
     let src = TumSource::open(&folder, &TumOptions::default()).expect("Mitsuba reference folder");
     c.bench_function("tum_read_frame_640x480", |b| {
         b.iter(|| src.read_frame(black_box(0)).expect("frame 0"))

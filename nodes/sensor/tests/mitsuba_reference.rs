@@ -4,10 +4,10 @@ use arlight_core::{Intrinsics, Se3};
 use arlight_sensor::{FrameSource, RgbdFrame, TumOptions, TumSource};
 use glam::{DQuat, DVec3};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn folder() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
+    arlight_core::test_data::mitsuba_sequence()
 }
 
 fn open() -> TumSource {

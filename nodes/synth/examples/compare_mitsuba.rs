@@ -8,8 +8,7 @@ use arlight_synth::{RenderSettings, Renderer, Scene};
 use std::path::Path;
 
 fn main() -> Result<()> {
-    let dir =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left");
+    let dir = arlight_core::test_data::mitsuba_sequence();
     let args: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())

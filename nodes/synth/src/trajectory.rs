@@ -55,12 +55,10 @@ fn canonical(t: Se3) -> Se3 {
 mod tests {
     use super::*;
     use arlight_core::pose::read_tum_trajectory;
-    use std::path::Path;
 
     #[test]
     fn default_orbit_reproduces_the_mitsuba_path() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/data/mitsuba/desk_front_left/groundtruth.txt");
+        let path = arlight_core::test_data::mitsuba_sequence().join("groundtruth.txt");
         let truth = read_tum_trajectory(&path).unwrap();
         let scene = Scene::load("desk").unwrap();
         for (i, t) in truth.iter().enumerate() {

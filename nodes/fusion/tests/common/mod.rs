@@ -15,7 +15,7 @@ const TUM_DEPTH_SCALE: f32 = 5000.0;
 pub const FRAMES: usize = 30;
 
 pub fn sequence_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
+    arlight_core::test_data::mitsuba_sequence()
 }
 
 /// The sequence's camera (calibration.yaml: Kinect VGA).

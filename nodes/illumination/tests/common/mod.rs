@@ -11,7 +11,7 @@ use glam::Vec3;
 use std::path::{Path, PathBuf};
 
 pub fn mitsuba_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
+    arlight_core::test_data::mitsuba_sequence()
 }
 
 pub mod graph;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 /// `../shared/data/mitsuba/desk_front_left`, the Mitsuba 3 reference sequence.
 pub fn mitsuba_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/mitsuba/desk_front_left")
+    arlight_core::test_data::mitsuba_sequence()
 }
 
 /// The Kinect VGA camera at pyramid level `level` (each level halves the size, same field of view),
