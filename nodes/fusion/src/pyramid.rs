@@ -6,6 +6,7 @@ use arlight_core::{DepthImage, Image, Intrinsics};
 use glam::Vec3;
 use rayon::prelude::*;
 use tracing::info_span;
+use wide::{f32x8, CmpEq};
 
 /// Pyramid levels (level 0 is the full-size frame; each next level halves the size).
 pub const LEVELS: usize = 3;
@@ -88,10 +89,12 @@ impl DepthPyramid {
 /// of valid neighbours within `radius`, weighted by exp(−Δpx²/2σs² − Δz²/2σd²). Missing pixels
 /// stay missing (no hole filling: ICP must not match invented surface).
 ///
-/// Branch-free over the window: the image is copied into a frame `radius` pixels wide and its
-/// missing pixels are [`MISSING`], whose range weight is exactly 0, so every tap of every pixel
-/// runs the same arithmetic and the border needs no clipping. A missing tap adds +0 to both
-/// sums, so the result is bit for bit that of skipping it.
+/// Branch-free over the window and [`LANES`] pixels of a row at a time: the image is copied into
+/// a frame `radius` pixels wide (and right-padded to whole lanes) whose missing pixels are
+/// [`MISSING`], whose range weight is exactly 0, so every tap of every pixel runs the same
+/// arithmetic and the border needs no clipping. A missing tap adds +0 to both sums, so the result
+/// is bit for bit that of skipping it; each lane sums its taps in the window's row-major order,
+/// as one pixel alone would.
 pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthImage {
     let (w, h) = (depth.width() as usize, depth.height() as usize);
     if config.radius == 0 || w == 0 {
@@ -101,14 +104,14 @@ pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthIm
     let side = 2 * r + 1;
     let inv_s = 1.0 / (2.0 * config.sigma_space * config.sigma_space);
     // The window's spatial weights, row-major.
-    let spatial: Vec<f32> = (0..side * side)
+    let spatial: Vec<f32x8> = (0..side * side)
         .map(|i| {
             let (du, dv) = ((i % side).abs_diff(r), (i / side).abs_diff(r));
-            (-((du * du + dv * dv) as f32) * inv_s).exp()
+            f32x8::splat((-((du * du + dv * dv) as f32) * inv_s).exp())
         })
         .collect();
     let range = RangeKernel::new(config.sigma_depth);
-    let pw = w + 2 * r;
+    let pw = w.next_multiple_of(LANES) + 2 * r;
     let mut framed = vec![MISSING; pw * (h + 2 * r)];
     for (dst, src) in framed
         .chunks_exact_mut(pw)
@@ -121,47 +124,53 @@ pub fn bilateral_filter(depth: &DepthImage, config: &BilateralConfig) -> DepthIm
             }
         }
     }
+    let lanes = |i: usize| f32x8::from(<[f32; LANES]>::try_from(&framed[i..i + LANES]).unwrap());
     let mut out = Image::filled(w as u32, h as u32, f32::NAN);
     out.as_mut_slice()
         .par_chunks_mut(w)
         .enumerate()
         .for_each(|(v, row)| {
-            for (u, o) in row.iter_mut().enumerate() {
-                let z0 = framed[(v + r) * pw + u + r];
-                if z0 == MISSING {
-                    continue;
-                }
-                let (mut sum, mut norm) = (0.0, 0.0);
+            for (chunk, u) in row.chunks_mut(LANES).zip((0..).step_by(LANES)) {
+                let z0 = lanes((v + r) * pw + u + r);
+                let (mut sum, mut norm) = (f32x8::ZERO, f32x8::ZERO);
                 for (dv, ks) in spatial.chunks_exact(side).enumerate() {
-                    let taps = &framed[(v + dv) * pw + u..][..side];
-                    for (&z, &s) in taps.iter().zip(ks) {
+                    let tap = (v + dv) * pw + u;
+                    for (du, &s) in ks.iter().enumerate() {
+                        let z = lanes(tap + du);
                         let k = s * range.weight(z - z0);
                         sum += k * z;
                         norm += k;
                     }
                 }
-                *o = sum / norm;
+                let mean = z0
+                    .cmp_eq(f32x8::splat(MISSING))
+                    .blend(f32x8::splat(f32::NAN), sum / norm);
+                chunk.copy_from_slice(&mean.to_array()[..chunk.len()]);
             }
         });
     out
 }
 
+/// Pixels of a row [`bilateral_filter`] filters at once.
+const LANES: usize = 8;
+
 /// A missing depth inside [`bilateral_filter`]: finite, so that a tap's k·z is 0·MISSING = 0, and
 /// so far from any depth that its range weight is 0.
 const MISSING: f32 = f32::MAX;
 
-/// The bilateral filter's range weight exp(−Δz²/2σd²), tabulated every σd/64 out to 6σd and
-/// interpolated linearly (within 4·10⁻⁵ of the exact weight, 0 beyond 6σd where it is below
-/// 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time. Each entry holds its value
-/// and the step to the next; the last entry is 0 with no step, and |Δz| beyond it is clamped to
-/// it, so the lookup has no branch and an infinite |Δz| weighs 0.
+/// The bilateral filter's range weight exp(−Δz²/2σd²) of [`LANES`] taps, tabulated every σd/64
+/// out to 6σd and interpolated linearly (within 4·10⁻⁵ of the exact weight, 0 beyond 6σd where it
+/// is below 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time. Each entry holds
+/// its value and the step to the next; the last entry is 0 with no step, and |Δz| beyond it is
+/// clamped to it, so the lookup has no branch and an infinite |Δz| weighs 0. The table position
+/// and the interpolation run on the lanes, the eight lookups one by one.
 struct RangeKernel {
     /// Per entry: the weight and the step to the next entry's.
     table: Vec<[f32; 2]>,
     /// Table entries per metre of |Δz|.
-    per_metre: f32,
+    per_metre: f32x8,
     /// The index of the last entry, as the clamp of the table position.
-    last: f32,
+    last: f32x8,
 }
 
 impl RangeKernel {
@@ -178,18 +187,19 @@ impl RangeKernel {
         let steps = table.windows(2).map(|ab| [ab[0], ab[1] - ab[0]]);
         Self {
             table: steps.chain([[0.0; 2]]).collect(),
-            per_metre: Self::PER_SIGMA as f32 / sigma_depth,
-            last: (Self::PER_SIGMA * Self::SIGMAS) as f32,
+            per_metre: f32x8::splat(Self::PER_SIGMA as f32 / sigma_depth),
+            last: f32x8::splat((Self::PER_SIGMA * Self::SIGMAS) as f32),
         }
     }
 
     #[inline]
-    fn weight(&self, dz: f32) -> f32 {
+    fn weight(&self, dz: f32x8) -> f32x8 {
         let x = (dz.abs() * self.per_metre).min(self.last);
-        // x is in [0, last]: the i32 conversion is exact and cheaper than one to usize.
-        let i = x as i32;
-        let [base, slope] = self.table[i as usize];
-        base + slope * (x - i as f32)
+        // x is in [0, last]: truncation is the floor, and exact as an index.
+        let i = x.fast_trunc_int();
+        let entries = i.to_array().map(|i| self.table[i as usize]);
+        let (base, slope) = (entries.map(|e| e[0]), entries.map(|e| e[1]));
+        f32x8::from(base) + f32x8::from(slope) * (x - i.round_float())
     }
 }
 
@@ -222,38 +232,63 @@ pub fn half_size(depth: &DepthImage, max_step: f32) -> DepthImage {
 /// Camera-frame points of `depth` and their normals by central differences,
 /// n = normalize((X(v+1) − X(v−1)) × (X(u+1) − X(u−1))), which faces the camera. A normal needs
 /// all four neighbours, each within `max_step` in depth of the centre: no normals across edges.
+///
+/// Row by row on slices: the points reuse each column's (u − cx)/fx and the row's (v − cy)/fy
+/// ([`Intrinsics::unproject`]'s arithmetic, so the same bits), and the normals read their
+/// neighbours from the rows above and below; the border rows and columns lack one and have none.
 pub fn points_and_normals(
     depth: &DepthImage,
     intrinsics: &Intrinsics,
     max_step: f32,
 ) -> (Image<Vec3>, Image<Vec3>) {
+    let (w, h) = (depth.width(), depth.height());
     let nan = Vec3::splat(f32::NAN);
-    let points = Image::par_from_fn(depth.width(), depth.height(), |u, v| {
-        let z = *depth.get(u, v);
-        if z.is_finite() {
-            intrinsics.unproject(u as f32, v as f32, z)
-        } else {
-            nan
-        }
-    });
-    let normals = Image::par_from_fn(depth.width(), depth.height(), |u, v| {
-        let c = *points.get(u, v);
-        let at = |du: i64, dv: i64| {
-            points
-                .get_checked(u as i64 + du, v as i64 + dv)
-                .copied()
-                .filter(|p| p.is_finite() && (p.z - c.z).abs() <= max_step)
-        };
-        if !c.is_finite() {
-            return nan;
-        }
-        match (at(1, 0), at(-1, 0), at(0, 1), at(0, -1)) {
-            (Some(r), Some(l), Some(d), Some(t)) => {
-                (d - t).cross(r - l).try_normalize().unwrap_or(nan)
+    let mut points = Image::filled(w, h, nan);
+    let mut normals = Image::filled(w, h, nan);
+    if w == 0 {
+        return (points, normals);
+    }
+    let k = intrinsics;
+    let columns: Vec<f32> = (0..w).map(|u| (u as f32 - k.cx) / k.fx).collect();
+    points
+        .as_mut_slice()
+        .par_chunks_mut(w as usize)
+        .zip(depth.as_slice().par_chunks(w as usize))
+        .enumerate()
+        .for_each(|(v, (row, zs))| {
+            let y = (v as f32 - k.cy) / k.fy;
+            for ((p, &z), &x) in row.iter_mut().zip(zs).zip(&columns) {
+                if z.is_finite() {
+                    *p = Vec3::new(x * z, y * z, z);
+                }
             }
-            _ => nan,
-        }
-    });
+        });
+    let w = w as usize;
+    let all = points.as_slice();
+    normals
+        .as_mut_slice()
+        .par_chunks_mut(w)
+        .enumerate()
+        .skip(1)
+        .take((h as usize).saturating_sub(2))
+        .for_each(|(v, row)| {
+            let (above, here, below) = (
+                &all[(v - 1) * w..v * w],
+                &all[v * w..(v + 1) * w],
+                &all[(v + 1) * w..(v + 2) * w],
+            );
+            for u in 1..w.saturating_sub(1) {
+                let c = here[u];
+                if !c.is_finite() {
+                    continue;
+                }
+                let near = |p: Vec3| p.is_finite() && (p.z - c.z).abs() <= max_step;
+                let (r, l, d, t) = (here[u + 1], here[u - 1], below[u], above[u]);
+                if near(r) && near(l) && near(d) && near(t) {
+                    row[u] = (d - t).cross(r - l).try_normalize().unwrap_or(nan);
+                }
+            }
+        });
     (points, normals)
 }
 
@@ -291,11 +326,15 @@ mod tests {
     fn tabulated_range_weight_is_the_gaussian() {
         let sigma = 0.03;
         let kernel = RangeKernel::new(sigma);
+        let weight = |dz: f32| kernel.weight(f32x8::splat(dz)).to_array()[0];
         for i in 0..=10_000 {
             let dz = 0.2 * i as f32 / 10_000.0 - 0.1;
             let exact = (-dz * dz / (2.0 * sigma * sigma)).exp();
-            assert!((kernel.weight(dz) - exact).abs() < 4e-5, "{dz}");
+            assert!((weight(dz) - exact).abs() < 4e-5, "{dz}");
         }
+        assert_eq!(weight(0.19), 0.0);
+        assert_eq!(weight(MISSING - 1.0), 0.0);
+        assert_eq!(weight(f32::INFINITY), 0.0);
     }
 
     /// The filter's definition, pixel by pixel: valid taps of the window clipped to the image.
@@ -315,8 +354,8 @@ mod tests {
                         continue;
                     };
                     if z.is_finite() {
-                        let k =
-                            (-((du * du + dv * dv) as f32) * inv_s).exp() * range.weight(z - z0);
+                        let k = (-((du * du + dv * dv) as f32) * inv_s).exp()
+                            * range.weight(f32x8::splat(z - z0)).to_array()[0];
                         sum += k * z;
                         norm += k;
                     }
@@ -344,6 +383,61 @@ mod tests {
         for (a, b) in fast.as_slice().iter().zip(reference.as_slice()) {
             assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
         }
+    }
+
+    /// Points and normals by their definition, pixel by pixel.
+    fn pixelwise_points_and_normals(
+        depth: &DepthImage,
+        k: &Intrinsics,
+        max_step: f32,
+    ) -> (Image<Vec3>, Image<Vec3>) {
+        let nan = Vec3::splat(f32::NAN);
+        let points = Image::from_fn(depth.width(), depth.height(), |u, v| {
+            let z = *depth.get(u, v);
+            if z.is_finite() {
+                k.unproject(u as f32, v as f32, z)
+            } else {
+                nan
+            }
+        });
+        let normals = Image::from_fn(depth.width(), depth.height(), |u, v| {
+            let c = *points.get(u, v);
+            let at = |du: i64, dv: i64| {
+                points
+                    .get_checked(u as i64 + du, v as i64 + dv)
+                    .copied()
+                    .filter(|p| p.is_finite() && (p.z - c.z).abs() <= max_step)
+            };
+            match (c.is_finite(), at(1, 0), at(-1, 0), at(0, 1), at(0, -1)) {
+                (true, Some(r), Some(l), Some(d), Some(t)) => {
+                    (d - t).cross(r - l).try_normalize().unwrap_or(nan)
+                }
+                _ => nan,
+            }
+        });
+        (points, normals)
+    }
+
+    #[test]
+    fn row_points_and_normals_are_the_pixelwise_ones_bit_for_bit() {
+        // A slanted, bumpy floor with a step, holes and a hole at the border.
+        let depth = Image::from_fn(41, 29, |u, v| match (u, v) {
+            (0, 3) | (7, 7) | (20..=22, 10..=12) => f32::NAN,
+            (u, v) if u > 30 => 1.6 + 0.01 * v as f32,
+            (u, v) => 1.0 + 0.003 * u as f32 + 0.002 * v as f32 + ((u * v) % 7) as f32 * 1e-4,
+        });
+        let k = Intrinsics::kinect_vga().downsampled(4);
+        let (points, normals) = points_and_normals(&depth, &k, 0.09);
+        let (p_ref, n_ref) = pixelwise_points_and_normals(&depth, &k, 0.09);
+        let bits = |img: &Image<Vec3>| -> Vec<[u32; 3]> {
+            img.as_slice()
+                .iter()
+                .map(|p| p.to_array().map(f32::to_bits))
+                .collect()
+        };
+        assert_eq!(bits(&points), bits(&p_ref));
+        assert_eq!(bits(&normals), bits(&n_ref));
+        assert!(normals.as_slice().iter().filter(|n| n.is_finite()).count() > 700);
     }
 
     #[test]
