@@ -29,6 +29,7 @@
 //! constrains well tracks as with depth alone; what both leave degenerate follows the prior.
 use crate::config::TrackingConfig;
 use crate::photometric::{IntensityFrame, IntensityPyramid, MAX_RESIDUAL};
+use crate::pixel_rays::PixelRays;
 use crate::pyramid::{DepthPyramid, PyramidLevel, LEVELS};
 use crate::round::round;
 use arlight_core::{GBuffer, Projection, Se3};
@@ -123,6 +124,8 @@ fn ordered_sum(parts: impl IndexedParallelIterator<Item = NormalEquations>) -> N
 pub struct IcpTracker {
     iterations: [u32; LEVELS],
     distance_gate: f32,
+    /// The largest ‖p − q‖² whose square root passes `distance_gate` ([`largest_square_within`]).
+    max_distance2: f32,
     cos_normal_gate: f32,
     max_condition: f64,
     photometric_condition: f64,
@@ -134,6 +137,7 @@ impl IcpTracker {
         Self {
             iterations: config.iterations,
             distance_gate: config.distance_gate,
+            max_distance2: largest_square_within(config.distance_gate),
             cos_normal_gate: config.normal_gate_deg.to_radians().cos(),
             max_condition: config.max_condition,
             photometric_condition: config.photometric_condition,
@@ -340,6 +344,7 @@ impl IcpTracker {
     ) -> NormalEquations {
         let a = t_model_camera.to_affine();
         let (mw, mh) = model.projection.size();
+        let rays = PixelRays::new(&model.projection);
         let width = level.points.width() as usize;
         if width == 0 {
             return NormalEquations::zero();
@@ -368,8 +373,8 @@ impl IcpTracker {
                 if !(d.is_finite() && nm.is_finite()) {
                     continue;
                 }
-                let q = model.projection.unproject(u as f32, v as f32, d);
-                if p.distance(q) > self.distance_gate
+                let q = rays.point(u as usize, v as usize, d);
+                if p.distance_squared(q) > self.max_distance2
                     || (a.matrix3 * nc).dot(nm) < self.cos_normal_gate
                 {
                     continue;
@@ -379,6 +384,22 @@ impl IcpTracker {
             eq
         }))
     }
+}
+
+/// The largest x ≥ 0 with √x ≤ `gate` (`gate` ≥ 0): x > it exactly when √x > `gate`, as f32
+/// arithmetic rounds (the square root is correctly rounded, so monotonic), which takes the square
+/// root out of the per-pixel distance gate without changing a single decision.
+fn largest_square_within(gate: f32) -> f32 {
+    let step =
+        |x: f32, up: bool| f32::from_bits(if up { x.to_bits() + 1 } else { x.to_bits() - 1 });
+    let mut x = gate * gate;
+    while x > 0.0 && x.sqrt() > gate {
+        x = step(x, false);
+    }
+    while x < f32::INFINITY && step(x, true).sqrt() <= gate {
+        x = step(x, true);
+    }
+    x
 }
 
 #[cfg(test)]

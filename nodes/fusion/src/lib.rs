@@ -29,6 +29,7 @@ pub mod icp;
 pub mod integrate;
 pub mod light_feedback;
 pub mod photometric;
+mod pixel_rays;
 pub mod pyramid;
 pub mod ray_starts;
 pub mod raycast;

@@ -7,6 +7,7 @@
 //! starts where its 8×8 tile does: at the nearest prediction over the tile and its neighbours,
 //! less the margin. Tiles on the image border (new content enters there) and tiles without a
 //! prediction start at the near plane.
+use crate::pixel_rays::PixelRays;
 use crate::round::round;
 use arlight_core::{DepthImage, GBuffer, Intrinsics, Projection, Se3};
 use rayon::prelude::*;
@@ -59,18 +60,30 @@ impl RayStarts {
             .map(|&z| if z.is_finite() { z } else { f32::INFINITY })
             .collect();
         let t_camera_previous = (t_world_camera.inverse() * previous.t_world_view).to_affine();
-        for (i, &z) in previous.depth.as_slice().iter().enumerate() {
-            if z.is_finite() {
-                let (u, v) = ((i % w) as f32, (i / w) as f32);
-                let p = t_camera_previous.transform_point3(kp.unproject(u, v, z));
-                if let Some(uv) = k.project(p) {
-                    let (u, v) = (round(uv.x), round(uv.y));
-                    if p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32 {
-                        let at = &mut nearest[v as usize * w + u as usize];
-                        *at = at.min(p.z);
+        let rays = PixelRays::perspective(kp);
+        // Moved in parallel, rows in order; then each lands on its pixel (the minimum does not
+        // depend on the order).
+        let landed: Vec<(usize, f32)> = previous
+            .depth
+            .as_slice()
+            .par_chunks(w)
+            .enumerate()
+            .flat_map_iter(|(v, row)| {
+                let rays = &rays;
+                row.iter().enumerate().filter_map(move |(u, &z)| {
+                    if !z.is_finite() {
+                        return None;
                     }
-                }
-            }
+                    let p = t_camera_previous.transform_point3(rays.point(u, v, z));
+                    let uv = k.project(p)?;
+                    let (u, v) = (round(uv.x), round(uv.y));
+                    (p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32)
+                        .then(|| (v as usize * w + u as usize, p.z))
+                })
+            })
+            .collect();
+        for (i, z) in landed {
+            nearest[i] = nearest[i].min(z);
         }
         let margin = Self::MARGIN_MU * truncation;
         let tiles = tile_starts(&nearest, w, h, margin);

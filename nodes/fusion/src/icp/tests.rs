@@ -80,3 +80,18 @@ fn colour_pins_a_free_direction_and_leaves_the_constrained_ones_to_depth() {
         with.0
     );
 }
+
+#[test]
+fn squared_distance_gate_decides_as_the_distance_one() {
+    for gate in [0.1f32, 0.05, 0.3, 1.0, 7.77, 1e-3, 0.0] {
+        let limit = largest_square_within(gate);
+        assert!(limit.sqrt() <= gate, "{gate}");
+        // Every f32 within 4096 ulps of the limit, and a sweep from 0 to 100 gates².
+        let near = (0..8192u32).map(|i| f32::from_bits((limit.to_bits() + i).saturating_sub(4096)));
+        let sweep = (0..100_000).map(|i| i as f32 * 1e-3 * gate * gate);
+        for x in near.chain(sweep) {
+            assert_eq!(x > limit, x.sqrt() > gate, "gate {gate}, d² {x}");
+        }
+    }
+    assert_eq!(largest_square_within(f32::INFINITY), f32::INFINITY);
+}
