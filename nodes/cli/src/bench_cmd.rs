@@ -52,9 +52,18 @@ pub struct BenchArgs {
     /// at a subscriber.
     #[arg(long)]
     graph: bool,
+    /// Also run a peer library on the same frames: `open3d` integrates and ray casts them with
+    /// Open3D's VoxelBlockGrid at our voxel size ([`crate::bench_peer`]).
+    #[arg(long, value_enum)]
+    peer: Option<Peer>,
     /// Also write the table as this mode's section of DIR/results.md (e.g. `--report docs`).
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Peer {
+    Open3d,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -172,11 +181,26 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         config.fusion.volume.resolution,
         no_estimate,
     );
-    let table = table(&measured);
+    let mut table = table(&measured);
+    let mut json = json(&measured);
+    if let Some(Peer::Open3d) = args.peer {
+        let peer =
+            crate::bench_peer::open3d(&root, &data, &config.fusion, args.frames, args.warmup)?;
+        let span = |name: &str| {
+            measured
+                .spans
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(0.0, |s| s.1)
+        };
+        let (integrate, raycast) = (span("integrate"), span("raycast"));
+        table += "\n";
+        table += &crate::bench_peer::table(&peer, integrate, raycast);
+        json["peer"] = crate::bench_peer::json(&peer, integrate, raycast);
+    }
     say!("{table}");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let mut json = json(&measured);
     let graph = if args.graph {
         let mut runs = Vec::new();
         for layout in crate::bench_graph::Layout::ALL {

@@ -7,6 +7,7 @@ mod ar_objects;
 mod bag_cmd;
 mod bench_cmd;
 mod bench_graph;
+mod bench_peer;
 mod config_cmd;
 mod container_cmd;
 mod demo;
