@@ -12,7 +12,7 @@ use crate::selection::linear_intensity;
 use crate::shadow::{MARCH_BIAS, MARCH_START, RAY_OFFSET};
 use crate::solve::CHANNELS;
 use crate::transfer::{surface, RadianceTransfer, SampleVisit, Surface};
-use crate::visibility::{Occluder, Occluders};
+use crate::visibility::{nearest_pixel, Occluder, Occluders};
 use arlight_core::sh::{ShCoeffs, COEFFS};
 use arlight_core::GBuffer;
 use glam::{Affine3A, Vec3};
@@ -97,7 +97,7 @@ impl<'a> FarMarch<'a> {
         while t <= FAR_DISTANCE {
             let p = self.view_from_world.transform_point3(o + omega * t);
             let (uv, depth_p) = self.gr.projection.project(p)?;
-            let (u, v) = (uv.x.round() as i64, uv.y.round() as i64);
+            let (u, v) = (nearest_pixel(uv.x), nearest_pixel(uv.y));
             let depth_s = *self.gr.depth.get_checked(u, v)?;
             if depth_s.is_finite() && depth_p >= depth_s - MARCH_BIAS {
                 if depth_p - depth_s > step + MARCH_BIAS {

@@ -30,6 +30,18 @@ pub fn k_eq8(x: Vec3, s: Vec3, omega: Vec3, chi: f32) -> f32 {
     }
 }
 
+/// `x.round() as i64` (the pixel nearest to image coordinate x, halves away from zero) for every
+/// f32, NaN and infinities included, without the libm call `round` compiles to, and without a
+/// branch on the fraction (which a march mispredicts at every other step). For |x| < 2²³ the
+/// truncation and x − trunc(x) are exact; above, x is an integer and the fraction is 0.
+#[inline]
+pub fn nearest_pixel(x: f32) -> i64 {
+    let t = x as i64;
+    let f = x - t as f32;
+    t.saturating_add(i64::from(f >= 0.5))
+        .saturating_sub(i64::from(f <= -0.5))
+}
+
 /// One G-buffer prepared for depth tests of world points.
 #[derive(Debug, Clone)]
 pub struct OcclusionView<'a> {
@@ -66,12 +78,12 @@ impl<'a> OcclusionView<'a> {
     pub fn occluder_pixel(&self, y: Vec3, bias: f32) -> Option<(Vec3, (u32, u32))> {
         let projection: &Projection = &self.buffer.projection;
         let (uv, depth_y) = projection.project(self.view_from_world.transform_point3(y))?;
-        let (u, v) = (uv.x.round(), uv.y.round());
-        let depth_s = *self.buffer.depth.get_checked(u as i64, v as i64)?;
+        let (u, v) = (nearest_pixel(uv.x), nearest_pixel(uv.y));
+        let depth_s = *self.buffer.depth.get_checked(u, v)?;
         (depth_s < depth_y - bias).then(|| {
             let s = self
                 .world_from_view
-                .transform_point3(projection.unproject(u, v, depth_s));
+                .transform_point3(projection.unproject(u as f32, v as f32, depth_s));
             (s, (u as u32, v as u32))
         })
     }
@@ -163,6 +175,42 @@ impl<'a> Occluders<'a> {
 mod tests {
     use super::*;
     use arlight_core::{Image, Intrinsics, Se3};
+
+    /// The depth tests must read the pixels `round` picks, or the shading would move.
+    #[test]
+    fn nearest_pixel_is_round_for_every_float() {
+        let mut xs = vec![
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            0.499_999_97,
+            -0.499_999_97,
+            2.5,
+            8_388_607.5,
+            8_388_608.0,
+            1e19,
+            -1e19,
+            1e30,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+            -0.0,
+        ];
+        // Every float between −2 and 2 at a stride, and a sweep over an image's range.
+        xs.extend(
+            (-(1 << 30)..(1 << 30))
+                .step_by(9973)
+                .map(|i| i as f32 / (1 << 28) as f32),
+        );
+        xs.extend((0..200_000).map(|i| i as f32 * 0.003_7 - 20.0));
+        for x in xs {
+            assert_eq!(nearest_pixel(x), x.round() as i64, "{x}");
+        }
+    }
 
     #[test]
     fn k_is_zero_along_the_occluder_and_one_far_from_it() {
