@@ -93,20 +93,23 @@ impl Casters {
     fn ray_test(&self, x: Vec3, n: Vec3, cone: &Cone) -> Option<impl Fn(Vec3) -> bool + '_> {
         let o = x + n * RAY_OFFSET;
         let mut near = [0usize; 32];
-        let candidates: Vec<usize> = match self.candidates(o, cone, &mut near) {
-            Some(0) => return None,
-            Some(count) => near[..count].to_vec(),
-            None => (0..self.objects.len()).collect(),
-        };
+        // `None`: more candidates than `near` holds, every object is one.
+        let count = self.candidates(o, cone, &mut near);
+        if count == Some(0) {
+            return None;
+        }
         Some(move |d: Vec3| {
             let inv = d.recip();
-            candidates.iter().any(|&i| {
-                let obj = &self.objects[i];
+            let hits = |obj: &ObjectBvh| {
                 let c = obj.centre - o;
                 let t = c.dot(d);
                 let miss = t < -obj.radius || c.length_squared() - t * t > obj.radius.powi(2);
                 !miss && obj.hit(o, d, inv, f32::INFINITY)
-            })
+            };
+            match count {
+                Some(count) => near[..count].iter().any(|&i| hits(&self.objects[i])),
+                None => self.objects.iter().any(hits),
+            }
         })
     }
 
@@ -137,11 +140,12 @@ impl Casters {
         1.0 - (first + rest) as f32 / rays as f32
     }
 
-    /// The real visibility of surface (x, n) over `cone`'s rays and the share of the rays a
-    /// virtual object blocks that the real scene leaves lit, with `real_lit(i, d)` the real
-    /// test of ray i (direction d): `None` when no virtual object is within the cone. Where a
-    /// virtual shadow falls into a real one, the rays it blocks were already dark and it takes
-    /// nothing away; in a real penumbra it takes away the lit part only.
+    /// The share of the rays of `cone` from surface (x, n) that a virtual object blocks which
+    /// the real scene leaves lit, with `real_lit(i, d)` the real test of ray i (direction d),
+    /// asked of the blocked rays only: `None` when no ray meets a virtual object (the object
+    /// takes nothing there, whatever the share). Where a virtual shadow falls into a real one,
+    /// the rays it blocks were already dark and it takes nothing away; in a real penumbra it
+    /// takes away the lit part only.
     pub fn shared_visibility(
         &self,
         x: Vec3,
@@ -149,25 +153,17 @@ impl Casters {
         cone: &Cone,
         turn: f32,
         real_lit: impl Fn(usize, Vec3) -> bool,
-    ) -> Option<[f32; 2]> {
+    ) -> Option<f32> {
         let blocked = self.ray_test(x, n, cone)?;
-        let rays = cone.rays();
-        let (mut lit, mut taken, mut covered) = (0u32, 0u32, 0u32);
-        for i in 0..rays {
+        let (mut taken, mut covered) = (0u32, 0u32);
+        for i in 0..cone.rays() {
             let d = cone.direction(i, turn);
-            let real = real_lit(i, d);
-            let by_virtual = blocked(d);
-            lit += u32::from(real);
-            covered += u32::from(by_virtual);
-            taken += u32::from(real && by_virtual);
+            if blocked(d) {
+                covered += 1;
+                taken += u32::from(real_lit(i, d));
+            }
         }
-        let v_real = lit as f32 / rays as f32;
-        let share = if covered == 0 {
-            v_real
-        } else {
-            taken as f32 / covered as f32
-        };
-        Some([v_real, share])
+        (covered > 0).then(|| taken as f32 / covered as f32)
     }
 
     /// Whether a virtual object blocks direction ω from surface (x, n) within `distance`: the
@@ -308,7 +304,7 @@ pub fn real_visibility(
                         let jitter = (noise + i as f32 * GOLDEN).fract();
                         s.n.dot(d) <= 0.0 || march.visibility(s.x, s.n, d, jitter) > 0.0
                     })
-                    .map_or(v_real, |[_, share]| share)
+                    .unwrap_or(v_real)
             }
             _ => v_real,
         };
@@ -410,16 +406,26 @@ mod tests {
         let cone = Cone::new(Vec3::Z, 7.0, 16);
         let (x, n) = (Vec3::ZERO, Vec3::Z);
         let half = |_: usize, d: Vec3| d.x > 0.0;
-        let [v_real, share] = casters
+        let share = casters
             .shared_visibility(x, n, &cone, 0.3, half)
             .expect("the ball is in the cone");
-        assert!((v_real - 0.5).abs() <= 0.125, "{v_real}");
-        assert_eq!(share, v_real, "the ball covers every ray");
+        assert!((share - 0.5).abs() <= 0.125, "{share}");
         // In the real umbra it takes nothing; fully lit, all of it.
         let dark = casters.shared_visibility(x, n, &cone, 0.3, |_, _| false);
-        assert_eq!(dark, Some([0.0, 0.0]));
+        assert_eq!(dark, Some(0.0));
         let lit = casters.shared_visibility(x, n, &cone, 0.3, |_, _| true);
-        assert_eq!(lit, Some([1.0, 1.0]));
+        assert_eq!(lit, Some(1.0));
+        // Only the rays the ball blocks are asked about: at its shadow's edge the share is that
+        // of the blocked rays, and a ray it misses may be dark without changing it.
+        let edge = Vec3::new(0.2, 0.0, 0.0);
+        let blocked = casters
+            .ray_test(edge, n, &cone)
+            .expect("the ball is in the cone");
+        let missed = |i: usize| !blocked(cone.direction(i, 0.3));
+        let count = (0..cone.rays()).filter(|&i| missed(i)).count();
+        assert!((1..cone.rays()).contains(&count), "{count} rays miss");
+        let share = casters.shared_visibility(edge, n, &cone, 0.3, |i, _| !missed(i));
+        assert_eq!(share, Some(1.0));
         // Away from the ball no ray meets it and the caller keeps its own V_real.
         let aside = casters.shared_visibility(Vec3::new(2.0, 0.0, 0.0), n, &cone, 0.3, half);
         assert_eq!(aside, None);
