@@ -20,7 +20,7 @@ use arlight_core::shading_input::check_shading_inputs;
 use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Stage};
 use arlight_illumination::bounce::FarMarch;
 use arlight_illumination::shadow::RealMarch;
-use arlight_illumination::{RadianceTransfer, SamplingPattern};
+use arlight_illumination::{RadianceTransfer, SamplingPattern, TransferMode};
 use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -170,12 +170,14 @@ impl Compositor {
         let g_prime = &views[0];
         let (zone, real_zone, virtual_zone) = {
             let _span = info_span!("zone").entered();
+            let exact = mode == TransferMode::Full && self.config.shadows == Shadows::Directional;
             let zone = shading::zone(
                 g_prime,
                 &labels[0],
                 &self.casters,
                 reach,
                 sun.as_ref().map(|s| &s.cone),
+                exact.then(|| self.transfer.pattern().omega()),
             );
             let (real, virt) = (shading::only(&zone, true), shading::only(&zone, false));
             (zone, real, virt)

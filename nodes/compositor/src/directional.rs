@@ -174,17 +174,25 @@ impl Casters {
     /// its rays never meet.
     pub fn blocks(&self, x: Vec3, n: Vec3, omega: Vec3, distance: f32) -> bool {
         let o = x + n * RAY_OFFSET;
-        let inv = omega.recip();
-        self.objects.iter().any(|obj| {
-            let c = obj.centre - o;
-            let t = c.dot(omega);
-            let reach = obj.radius + distance;
-            let miss = t < -obj.radius
-                || t > reach
-                || c.length_squared() - t * t > obj.radius.powi(2)
-                || c.length_squared() > reach * reach;
-            !miss && obj.hit(o, omega, inv, distance)
-        })
+        self.objects
+            .iter()
+            .filter_map(|obj| Within::new(obj, o, distance))
+            .any(|near| near.blocks(omega))
+    }
+
+    /// Whether a ray from surface (x, n) toward one of `directions` above it (ω·n > 0) meets a
+    /// virtual object's bounding sphere within `distance`: where none does, [`Self::blocks`]
+    /// is false for all of them and no object changes the pixel's SSDO samples.
+    pub fn may_block(&self, x: Vec3, n: Vec3, directions: &[Vec3], distance: f32) -> bool {
+        let o = x + n * RAY_OFFSET;
+        self.objects
+            .iter()
+            .filter_map(|obj| Within::new(obj, o, distance))
+            .any(|near| {
+                directions
+                    .iter()
+                    .any(|&omega| omega.dot(n) > 0.0 && near.meets_sphere(omega))
+            })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -210,6 +218,46 @@ impl Casters {
         self.objects
             .iter()
             .any(|o| (o.centre - x).length_squared() <= (o.radius + reach).powi(2))
+    }
+}
+
+/// An object whose bounding sphere a ray from `o` of at most `distance` can reach.
+struct Within<'a> {
+    obj: &'a ObjectBvh,
+    o: Vec3,
+    distance: f32,
+    /// Centre − o, its squared length, and radius + distance.
+    c: Vec3,
+    cc: f32,
+    reach: f32,
+}
+
+impl<'a> Within<'a> {
+    fn new(obj: &'a ObjectBvh, o: Vec3, distance: f32) -> Option<Self> {
+        let c = obj.centre - o;
+        let (cc, reach) = (c.length_squared(), obj.radius + distance);
+        (cc <= reach * reach).then_some(Self {
+            obj,
+            o,
+            distance,
+            c,
+            cc,
+            reach,
+        })
+    }
+
+    /// Whether the ray toward unit `omega` can meet the object's bounding sphere.
+    #[inline]
+    fn meets_sphere(&self, omega: Vec3) -> bool {
+        let (r, t) = (self.obj.radius, self.c.dot(omega));
+        !(t < -r || t > self.reach || self.cc - t * t > r.powi(2))
+    }
+
+    /// Whether the ray toward unit `omega` meets the object within the distance: its bounding
+    /// sphere first, then its triangles.
+    #[inline]
+    fn blocks(&self, omega: Vec3) -> bool {
+        self.meets_sphere(omega) && self.obj.hit(self.o, omega, omega.recip(), self.distance)
     }
 }
 

@@ -106,27 +106,64 @@ pub fn classes(buffer: &GBuffer, labels: Option<&Image<u16>>) -> Image<u16> {
 /// occlusion and bounce light, whose samples reach no farther) or, with `cone`, whose rays
 /// toward the light can meet one (its shadow). Every other real pixel is [`NO_SURFACE`]: there
 /// R′d = Rd and eq 13 leaves the camera image as it is, so neither is computed.
+///
+/// With `directions` (the SSDO's ωj, in `full` with `shadows: directional`, where a sample is
+/// blocked by a virtual object exactly when [`Casters::blocks`] says so), a pixel within reach
+/// counts only if one of its samples above the surface can meet an object's bounding sphere
+/// ([`Casters::may_block`]), or one of a pixel within two pixels' can: [`real_pixels`]' tent
+/// mixes (T′ − T)·l and R′i over 3×3 neighbours, so a pixel next to an affected one may
+/// change, and its own neighbours must keep their (zero) share of the tent. A pixel farther
+/// from every affected one has R′d = Rd whatever its neighbours. In `fast` the grid's bicubic
+/// taps reach two cells, and every pixel within reach stays.
 pub fn zone(
     g_prime: &GBuffer,
     labels: &Image<u16>,
     casters: &Casters,
     reach: f32,
     cone: Option<&Cone>,
+    directions: Option<&[Vec3]>,
 ) -> Image<u16> {
+    const OUT: u8 = 0;
+    const KEEP: u8 = 1;
+    const UNAFFECTED: u8 = 2;
+    const AFFECTED: u8 = 3;
     let world_from_view = g_prime.t_world_view.to_affine();
     let mut class = classes(g_prime, Some(labels));
-    class.par_update(|u, v, c| {
-        if *c != REAL {
-            return;
+    let state = Image::par_from_fn(class.width(), class.height(), |u, v| {
+        if *class.get(u, v) != REAL {
+            return KEEP;
         }
         let Some(s) = surface(g_prime, &world_from_view, u, v) else {
-            return;
+            return KEEP;
         };
         let shadowed = cone
             .is_some_and(|cone| s.n.dot(cone.toward) > 0.0 && casters.may_shadow(s.x, s.n, cone));
-        if !(shadowed || casters.near(s.x, reach)) {
-            *c = NO_SURFACE;
+        let near = casters.near(s.x, reach);
+        if !(shadowed || near) {
+            return OUT;
         }
+        let affected = match directions {
+            None => near,
+            Some(dirs) => casters.may_block(s.x, s.n, dirs, reach),
+        };
+        match (affected, shadowed) {
+            (true, _) => AFFECTED,
+            (false, true) => KEEP,
+            (false, false) => UNAFFECTED,
+        }
+    });
+    class.par_update(|u, v, c| match *state.get(u, v) {
+        OUT => *c = NO_SURFACE,
+        UNAFFECTED => {
+            let near_affected = (-2..=2i64).any(|dv| {
+                (-2..=2i64)
+                    .any(|du| state.get_checked(u as i64 + du, v as i64 + dv) == Some(&AFFECTED))
+            });
+            if !near_affected {
+                *c = NO_SURFACE;
+            }
+        }
+        _ => {}
     });
     class
 }
