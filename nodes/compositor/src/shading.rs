@@ -129,8 +129,8 @@ pub fn zone(
     const AFFECTED: u8 = 3;
     let world_from_view = g_prime.t_world_view.to_affine();
     let mut class = classes(g_prime, Some(labels));
-    let state = Image::par_from_fn(class.width(), class.height(), |u, v| {
-        if *class.get(u, v) != REAL {
+    let state_of = |u: u32, v: u32, c: u16| {
+        if c != REAL {
             return KEEP;
         }
         let Some(s) = surface(g_prime, &world_from_view, u, v) else {
@@ -151,6 +151,18 @@ pub fn zone(
             (false, true) => KEEP,
             (false, false) => UNAFFECTED,
         }
+    };
+    if directions.is_none() {
+        // No pixel is UNAFFECTED: one pass.
+        class.par_update(|u, v, c| {
+            if state_of(u, v, *c) == OUT {
+                *c = NO_SURFACE;
+            }
+        });
+        return class;
+    }
+    let state = Image::par_from_fn(class.width(), class.height(), |u, v| {
+        state_of(u, v, *class.get(u, v))
     });
     class.par_update(|u, v, c| match *state.get(u, v) {
         OUT => *c = NO_SURFACE,
