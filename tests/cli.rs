@@ -282,3 +282,43 @@ fn bench_graph_measures_the_launched_nodes() {
         assert!(cpu(processes[1]) > cpu("sensor"), "{layout}: {json}");
     }
 }
+
+/// `arlight bench --peer open3d`: Open3D's TSDF fusion runs on the same frames in the same run,
+/// its ray cast finds the desk (not an empty cast from a wrong pose), and bench.json holds both
+/// sides' times and their ratio.
+#[test]
+fn bench_times_open3d_beside_our_fusion() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .env("ARLIGHT_ROOT", root)
+        .args(["bench", "--mode", "fast", "--frames", "3", "--spp", "1"])
+        .args(["--peer", "open3d", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("run arlight");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("| arlight / Open3D |"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
+            .unwrap();
+    let peer = &json["peer"];
+    for key in [
+        "integrate_ms_mean",
+        "ray_cast_ms_mean",
+        "ours_integrate_ms_mean",
+        "ratio",
+    ] {
+        let v = peer[key].as_f64().unwrap_or(f64::NAN);
+        assert!(v.is_finite() && v > 0.0, "{key}: {json}");
+    }
+    assert!(
+        peer["hit_share_last_frame"].as_f64().unwrap() > 0.5,
+        "Open3D's cast misses the desk: {json}"
+    );
+}

@@ -60,15 +60,17 @@ def main() -> int:
         blocks = grid.compute_unique_block_coordinates(depth, k, ext, cal["depth_scale"], max_depth)
         grid.integrate(blocks, depth, k, ext, cal["depth_scale"], max_depth, trunc)
         t1 = time.perf_counter()
-        grid.ray_cast(blocks, k, ext, int(cal["width"]), int(cal["height"]),
+        cast = grid.ray_cast(blocks, k, ext, int(cal["width"]), int(cal["height"]),
                       render_attributes=["depth", "normal"], depth_scale=cal["depth_scale"],
                       depth_min=0.1, depth_max=max_depth, weight_threshold=1,
                       trunc_voxel_multiplier=trunc, range_map_down_factor=8)
         t2 = time.perf_counter()
         integrate.append((t1 - t0) * 1e3)
         ray_cast.append((t2 - t1) * 1e3)
-    print(json.dumps({"open3d": o3d.__version__, "threads": o3d.core.Device("CPU:0").__str__(),
-                      "integrate_ms": integrate, "ray_cast_ms": ray_cast}))
+        # The share of pixels the cast found a surface for: a wrong pose would cast nothing, fast.
+        hits = float((cast["depth"].numpy() > 0).mean())
+    print(json.dumps({"open3d": o3d.__version__, "integrate_ms": integrate,
+                      "ray_cast_ms": ray_cast, "hit_share_last_frame": hits}))
     return 0
 
 

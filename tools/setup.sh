@@ -56,6 +56,16 @@ if ! fresh eval "$eval_hash" || [ ! -d "$root/.ros/evo-data" ]; then
   echo "$eval_hash" >"$stamps/eval"
 fi
 
+# 2c. The bench's peer library (Open3D, tools/peer-requirements.txt) in its own venv.
+peer_req="$root/tools/peer-requirements.txt"
+peer_hash="$(hash_of "$peer_req")"
+if ! fresh peer "$peer_hash" || [ ! -x "$root/.ros/peer/bin/python" ]; then
+  say "installing the bench's peer ($(grep -v '^#' "$peer_req" | tr '\n' ' ')) into .ros/peer"
+  [ -x "$root/.ros/peer/bin/python" ] || python3 -m venv "$root/.ros/peer"
+  "$root/.ros/peer/bin/python" -m pip install -q --disable-pip-version-check -r "$peer_req"
+  echo "$peer_hash" >"$stamps/peer"
+fi
+
 # 3. Fixes.
 fix_hash="$(hash_of "$0" "$stamps/venv")"
 if ! fresh fixes "$fix_hash"; then

@@ -14,6 +14,8 @@ use std::time::Duration;
 /// What the peer measured.
 pub struct PeerMeasured {
     pub version: String,
+    /// Pixels of the last frame's ray cast that found a surface (a wrong pose finds none).
+    pub hit_share: f64,
     pub integrate: RowStats,
     pub ray_cast: RowStats,
 }
@@ -64,6 +66,7 @@ pub fn open3d(
     };
     Ok(PeerMeasured {
         version: v["open3d"].as_str().unwrap_or("?").to_owned(),
+        hit_share: v["hit_share_last_frame"].as_f64().unwrap_or(0.0),
         integrate: times("integrate_ms")?,
         ray_cast: times("ray_cast_ms")?,
     })
@@ -88,6 +91,11 @@ pub fn table(p: &PeerMeasured, ours_integrate_ms: f64, ours_raycast_ms: f64) -> 
         p.integrate.mean_ms, p.ray_cast.mean_ms
     );
     let _ = writeln!(t, "| arlight / Open3D | | | {:.2} |", ours / peer);
+    let _ = writeln!(
+        t,
+        "\nOpen3D's last ray cast found a surface for {:.0}% of the pixels.",
+        p.hit_share * 100.0
+    );
     t
 }
 
@@ -95,6 +103,7 @@ pub fn json(p: &PeerMeasured, ours_integrate_ms: f64, ours_raycast_ms: f64) -> s
     let peer = p.integrate.mean_ms + p.ray_cast.mean_ms;
     serde_json::json!({
         "open3d": p.version,
+        "hit_share_last_frame": p.hit_share,
         "integrate_ms_mean": p.integrate.mean_ms,
         "ray_cast_ms_mean": p.ray_cast.mean_ms,
         "ours_integrate_ms_mean": ours_integrate_ms,
