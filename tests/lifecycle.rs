@@ -71,3 +71,22 @@ fn a_managed_fusion_node_fuses_only_while_active() {
         std::thread::sleep(Duration::from_millis(100));
     }
 }
+
+/// `--autostart` (launch_ros's `autostart` on a `lifecycle_node`): the node configures and
+/// activates itself as it starts.
+#[test]
+fn an_autostarted_node_is_active_at_once() {
+    let ns = format!("lifecycle_auto_{}", std::process::id());
+    let _filter = common::NodeProc::spawn(
+        Command::new(env!("CARGO_BIN_EXE_arlight"))
+            .args(["node", "depth_filter", "--lifecycle", "--autostart"])
+            .args(["--ros-args", "-r"])
+            .arg(format!("__ns:=/{ns}"))
+            .stdout(Stdio::null()),
+    );
+    let target = format!("/{ns}/depth_filter");
+    assert_eq!(
+        common::rclpy::json("lifecycle.py", &[&target, "60", "get", "transitions"]),
+        json!(["active", ["deactivate", "shutdown"]])
+    );
+}

@@ -112,6 +112,7 @@ fn plan(args: &ContainerArgs) -> Result<Vec<(Hosted, NodeOptions)>> {
             namespace: hosted.namespace.clone(),
             overrides: Vec::new(),
             lifecycle: args.lifecycle,
+            autostart: false,
         };
         nodes.push((hosted, options));
     }

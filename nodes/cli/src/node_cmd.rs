@@ -35,6 +35,9 @@ pub struct NodeArgs {
     /// manager (or `ros2 lifecycle set`) has it active.
     #[arg(long)]
     lifecycle: bool,
+    /// With `--lifecycle`: configure and activate at start, as launch_ros's `autostart` does.
+    #[arg(long, requires = "lifecycle")]
+    autostart: bool,
     /// `--ros-args …`: remaps, namespace, parameter overrides (read by rcl).
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
     ros_args: Vec<String>,
@@ -46,6 +49,7 @@ pub fn run(args: NodeArgs) -> Result<()> {
     }
     args.stage.run(&NodeOptions {
         lifecycle: args.lifecycle,
+        autostart: args.autostart,
         ..NodeOptions::from_file(args.config.as_deref())
     })
 }

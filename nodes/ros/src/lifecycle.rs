@@ -113,6 +113,30 @@ impl Lifecycle {
         self.state
     }
 
+    /// `configure` then `activate`, as launch_ros's `autostart` asks a node just started.
+    pub fn autostart(&mut self) {
+        for label in ["configure", "activate"] {
+            if let Some(t) = find(self.state, 0, label) {
+                self.make(t);
+            }
+        }
+    }
+
+    /// Takes transition `t` and publishes its event.
+    fn make(&mut self, t: &(u8, &str, State, State)) {
+        self.state = t.3;
+        let event = msg::TransitionEvent {
+            timestamp: now_ns(),
+            transition: description(t).transition,
+            start_state: t.2.msg(),
+            goal_state: t.3.msg(),
+        };
+        if let Err(e) = self.events.publish(&event) {
+            tracing::warn!("cannot publish the transition event ({e})");
+        }
+        tracing::info!("lifecycle: {} → {}", t.2.label(), t.3.label());
+    }
+
     /// Answers every request that has arrived; returns the transitions made, in order.
     pub fn serve(&mut self) -> Vec<(State, State)> {
         let mut cx = Context::from_waker(futures::task::noop_waker_ref());
@@ -122,17 +146,7 @@ impl Lifecycle {
             let success = match find(self.state, t.id, &t.label) {
                 Some(t) => {
                     made.push((t.2, t.3));
-                    self.state = t.3;
-                    let event = msg::TransitionEvent {
-                        timestamp: now_ns(),
-                        transition: description(t).transition,
-                        start_state: t.2.msg(),
-                        goal_state: t.3.msg(),
-                    };
-                    if let Err(e) = self.events.publish(&event) {
-                        tracing::warn!("cannot publish the transition event ({e})");
-                    }
-                    tracing::info!("lifecycle: {} → {}", t.2.label(), t.3.label());
+                    self.make(t);
                     true
                 }
                 None => {

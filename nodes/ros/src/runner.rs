@@ -84,6 +84,8 @@ pub struct NodeOptions {
     pub overrides: Vec<(String, ParameterValue)>,
     /// A managed node ([`crate::lifecycle`]): starts unconfigured, processes while active.
     pub lifecycle: bool,
+    /// A managed node configures and activates itself at start (launch_ros's `autostart`).
+    pub autostart: bool,
 }
 
 impl NodeOptions {
@@ -130,7 +132,11 @@ where
         node.create_publisher::<DiagnosticArray>("/diagnostics", crate::qos::reliable())?;
     let diag = Monitor::new(&node.name()?);
     let lifecycle = if options.lifecycle {
-        Some(Lifecycle::new(&mut node)?)
+        let mut l = Lifecycle::new(&mut node)?;
+        if options.autostart {
+            l.autostart();
+        }
+        Some(l)
     } else {
         None
     };

@@ -109,6 +109,7 @@ pub fn container_spec(
         remaps: Vec::new(),
         respawn: false,
         respawn_delay_s: 1.0,
+        lifecycle: None,
         composed,
     })
 }

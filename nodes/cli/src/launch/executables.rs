@@ -23,6 +23,11 @@ pub fn arguments(exec: &str) -> Option<&'static [&'static str]> {
         .map(|(_, args)| *args)
 }
 
+/// True for the five stage nodes (`arlight node <exec>`), the ones that can be managed nodes.
+pub fn is_stage(exec: &str) -> bool {
+    arguments(exec).is_some_and(|a| a.first() == Some(&"node"))
+}
+
 /// The executables' names, for error messages.
 pub fn names() -> String {
     EXECUTABLES

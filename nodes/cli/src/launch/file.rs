@@ -27,6 +27,8 @@ pub struct NodeSpec {
     pub remaps: Vec<(String, String)>,
     pub respawn: bool,
     pub respawn_delay_s: f64,
+    /// A `lifecycle_node`: `Some(autostart)`.
+    pub lifecycle: Option<bool>,
     /// The nodes a `node_container` hosts (`exec: container`); empty for a plain node.
     pub composed: Vec<super::container::Composed>,
 }
@@ -152,12 +154,13 @@ impl LaunchFile {
                     let value = sub(&value, &vars)?;
                     vars.insert(name, value);
                 }
-                "node" => nodes.push(node_spec(body, &vars, here, path)?),
+                "node" => nodes.push(node_spec(body, &vars, here, path, false)?),
+                "lifecycle_node" => nodes.push(node_spec(body, &vars, here, path, true)?),
                 "node_container" => nodes.push(super::container::container_spec(
                     body, &vars, here, path,
                 )?),
                 other => bail!(ctx(format!(
-                    "entry {i}: `{other}` is not supported here (arg, let, node, node_container are)"
+                    "entry {i}: `{other}` is not supported here (arg, let, node, lifecycle_node, node_container are)"
                 ))),
             }
         }
@@ -169,11 +172,14 @@ impl LaunchFile {
     }
 }
 
+/// A `node`, or a `lifecycle_node` (launch_ros's managed node: `--lifecycle`, and with
+/// `autostart: true` configured and activated as it starts).
 fn node_spec(
     body: &Value,
     vars: &BTreeMap<String, String>,
     here: &Path,
     path: &Path,
+    managed: bool,
 ) -> Result<NodeSpec> {
     let sub = |s: &str| substitute(s, vars, here);
     let field = |k: &str| -> Result<Option<String>> {
@@ -190,11 +196,32 @@ fn node_spec(
         "respawn",
         "respawn_delay",
         "output",
+        "autostart",
     ];
-    known_keys(body, &known, "node", path)?;
+    let kind = if managed { "lifecycle_node" } else { "node" };
+    known_keys(
+        body,
+        &known[..known.len() - usize::from(!managed)],
+        kind,
+        path,
+    )?;
     let exec = field("exec")?
         .with_context(|| format!("launch file {}: a node without `exec`", path.display()))?;
     let pairs = |key: &str, a: &str, b: &str| pairs(body, key, (a, b), &sub, &exec, path);
+    let autostart = match field("autostart")?.as_deref() {
+        None | Some("false") | Some("False") => false,
+        Some("true") | Some("True") => true,
+        Some(other) => bail!(
+            "launch file {}: node `{exec}`: autostart must be true or false, not `{other}`",
+            path.display()
+        ),
+    };
+    if managed && !super::executables::is_stage(&exec) {
+        bail!(
+            "launch file {}: lifecycle_node `{exec}`: only the stage nodes are managed nodes",
+            path.display()
+        );
+    }
     let respawn = match field("respawn")?.as_deref() {
         None | Some("false") | Some("False") => false,
         Some("true") | Some("True") => true,
@@ -227,6 +254,7 @@ fn node_spec(
         remaps: pairs("remap", "from", "to")?,
         respawn,
         respawn_delay_s,
+        lifecycle: managed.then_some(autostart),
         exec,
         composed: Vec::new(),
     })
@@ -394,6 +422,33 @@ launch:
         );
         let (_d, path) = write("nodes: []\n");
         assert!(format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err()).contains("`launch:`"));
+    }
+
+    #[test]
+    fn lifecycle_nodes_start_managed_and_autostart_when_asked() {
+        let (_d, path) = write(
+            "launch:\n  - lifecycle_node: {exec: fusion, autostart: true}\n  - lifecycle_node: {exec: compositor}\n",
+        );
+        let f = LaunchFile::load(&path, &[]).unwrap();
+        assert_eq!(f.nodes[0].lifecycle, Some(true));
+        assert_eq!(f.nodes[1].lifecycle, Some(false));
+        let cmd = super::super::supervise::command_line(&f.nodes[0]).unwrap();
+        let ros = cmd.iter().position(|a| a == "--ros-args").unwrap();
+        assert_eq!(
+            &cmd[..ros],
+            ["node", "fusion", "--lifecycle", "--autostart"]
+        );
+        let cmd = super::super::supervise::command_line(&f.nodes[1]).unwrap();
+        assert!(cmd.contains(&"--lifecycle".into()) && !cmd.contains(&"--autostart".into()));
+        let err = |text: &str| {
+            let (_d, path) = write(text);
+            format!("{:#}", LaunchFile::load(&path, &[]).unwrap_err())
+        };
+        assert!(
+            err("launch:\n  - lifecycle_node: {exec: record}\n").contains("only the stage nodes")
+        );
+        assert!(err("launch:\n  - node: {exec: fusion, autostart: true}\n")
+            .contains("attribute `autostart` is not supported"));
     }
 
     #[test]

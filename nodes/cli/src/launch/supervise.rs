@@ -36,6 +36,12 @@ pub fn command_line(spec: &NodeSpec) -> Result<Vec<String>> {
     };
     let mut cmd: Vec<String> = arguments.iter().map(|a| a.to_string()).collect();
     cmd.extend(spec.args.iter().cloned());
+    if let Some(autostart) = spec.lifecycle {
+        cmd.push("--lifecycle".into());
+        if autostart {
+            cmd.push("--autostart".into());
+        }
+    }
     if !spec.composed.is_empty() {
         // The container names each hosted node itself: a `__node` remap would rename them all.
         cmd.extend(super::container::hosted_arguments(&spec.composed));
