@@ -208,28 +208,25 @@ fn node_spec(
     let exec = field("exec")?
         .with_context(|| format!("launch file {}: a node without `exec`", path.display()))?;
     let pairs = |key: &str, a: &str, b: &str| pairs(body, key, (a, b), &sub, &exec, path);
-    let autostart = match field("autostart")?.as_deref() {
-        None | Some("false") | Some("False") => false,
-        Some("true") | Some("True") => true,
-        Some(other) => bail!(
-            "launch file {}: node `{exec}`: autostart must be true or false, not `{other}`",
-            path.display()
-        ),
+    // A flag attribute: absent is false.
+    let flag = |key: &str| -> Result<bool> {
+        match field(key)?.as_deref() {
+            None | Some("false") | Some("False") => Ok(false),
+            Some("true") | Some("True") => Ok(true),
+            Some(other) => bail!(
+                "launch file {}: node `{exec}`: {key} must be true or false, not `{other}`",
+                path.display()
+            ),
+        }
     };
+    let autostart = flag("autostart")?;
     if managed && !super::executables::is_stage(&exec) {
         bail!(
             "launch file {}: lifecycle_node `{exec}`: only the stage nodes are managed nodes",
             path.display()
         );
     }
-    let respawn = match field("respawn")?.as_deref() {
-        None | Some("false") | Some("False") => false,
-        Some("true") | Some("True") => true,
-        Some(other) => bail!(
-            "launch file {}: node `{exec}`: respawn must be true or false, not `{other}`",
-            path.display()
-        ),
-    };
+    let respawn = flag("respawn")?;
     let respawn_delay_s = match field("respawn_delay")? {
         None => 1.0,
         Some(s) => s
