@@ -15,6 +15,34 @@ fn arlight(args: &[&str]) -> (bool, String, String) {
 }
 
 /// Subcommand names from clap's help text ("Commands:" section).
+/// `arlight bench ARGS --out TMP` in DDS domain `domain`: its stdout and bench.json; a failed
+/// run fails the test with its output.
+fn bench(args: &[&str], domain: &str) -> (String, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
+        .env(
+            "ARLIGHT_ROOT",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../.."),
+        )
+        .env("ROS_DOMAIN_ID", domain)
+        .arg("bench")
+        .args(args)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("run arlight");
+    let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
+            .unwrap();
+    (stdout, json)
+}
+
 fn subcommands(help: &str) -> Vec<String> {
     help.lines()
         .skip_while(|l| !l.starts_with("Commands:"))
@@ -217,29 +245,23 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
 /// composed in one container.
 #[test]
 fn bench_graph_measures_the_launched_nodes() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
     // Its own DDS domain: the graph's topics are not namespaced.
     let domain = (48 + std::process::id() % 40 + 1).to_string();
-    let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
-        .env("ARLIGHT_ROOT", root)
-        .env("ROS_DOMAIN_ID", &domain)
-        .args(["bench", "--graph", "--mode", "fast", "--frames", "4"])
-        .args(["--spp", "1", "--set", "fusion.volume.resolution=64"])
-        .arg("--out")
-        .arg(dir.path())
-        .output()
-        .expect("run arlight");
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&run.stderr)
+    let (stdout, json) = bench(
+        &[
+            "--graph",
+            "--mode",
+            "fast",
+            "--frames",
+            "4",
+            "--spp",
+            "1",
+            "--set",
+            "fusion.volume.resolution=64",
+        ],
+        &domain,
     );
     assert!(stdout.contains("| graph / one-process |"), "{stdout}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
-            .unwrap();
     for (layout, processes) in [
         (
             "processes",
@@ -288,25 +310,14 @@ fn bench_graph_measures_the_launched_nodes() {
 /// sides' times and their ratio.
 #[test]
 fn bench_times_open3d_beside_our_fusion() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-    let run = Command::new(env!("CARGO_BIN_EXE_arlight"))
-        .env("ARLIGHT_ROOT", root)
-        .args(["bench", "--mode", "fast", "--frames", "3", "--spp", "1"])
-        .args(["--peer", "open3d", "--out"])
-        .arg(dir.path())
-        .output()
-        .expect("run arlight");
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&run.stderr)
+    let domain = (48 + std::process::id() % 40 + 2).to_string();
+    let (stdout, json) = bench(
+        &[
+            "--mode", "fast", "--frames", "3", "--spp", "1", "--peer", "open3d",
+        ],
+        &domain,
     );
     assert!(stdout.contains("| arlight / Open3D |"), "{stdout}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap())
-            .unwrap();
     let peer = &json["peer"];
     for key in [
         "integrate_ms_mean",

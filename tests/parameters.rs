@@ -59,9 +59,9 @@ fn depth_filter_parameters_are_served_with_paper_defaults_and_overrides() {
     }
 }
 
-/// `ros2 param set` at run time: a valid value is applied (and served), an impossible one
-/// (`merge.k = 0`, a window of no pixels) or one of the wrong type is refused and the value in
-/// force is served again.
+/// `ros2 param set` at run time: a valid value is applied (and served, and announced on
+/// `/parameter_events`), an impossible one (`merge.k = 0`, a window of no pixels) or one of the
+/// wrong type is refused (no event) and the value in force is served again.
 #[test]
 fn run_time_changes_are_applied_or_refused_and_restored() {
     let ns = format!("param_live_{}", std::process::id());
@@ -87,6 +87,11 @@ fn run_time_changes_are_applied_or_refused_and_restored() {
         "impossible value refused, paper value restored: {v}"
     );
     assert_eq!(v["denoise.k"], 8, "wrong type refused: {v}");
+    assert_eq!(
+        got["events"],
+        json!([{"merge.lambda_d": 0.04}]),
+        "one event, for the accepted change: {got}"
+    );
 }
 
 /// `ros2 param describe` and `ros2 param set` on a running depth filter: each descriptor carries

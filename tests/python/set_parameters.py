@@ -1,13 +1,16 @@
 """rclpy side of the live-parameter test: sets parameters one request at a time through the
 standard rcl_interfaces/srv/SetParameters service (what `ros2 param set` does), then reads them
-back with GetParameters (the node has applied or refused each before answering); prints JSON.
+back with GetParameters (the node has applied or refused each before answering), listening to
+/parameter_events meanwhile (what rqt_reconfigure watches); prints JSON: the values, and the
+changed parameters of each event the node published.
 Usage: set_parameters.py NODE_FQN TIMEOUT_S NAME=JSON_VALUE..."""
 import json
 import sys
 import time
 
 import rclpy
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterEvent, ParameterType, ParameterValue
+from rclpy.qos import qos_profile_parameter_events
 from rcl_interfaces.srv import GetParameters, SetParameters
 
 
@@ -42,7 +45,16 @@ def main() -> int:
     node = rclpy.create_node("arlight_param_writer")
     set_client = node.create_client(SetParameters, f"{node_name}/set_parameters")
     get_client = node.create_client(GetParameters, f"{node_name}/get_parameters")
+    events = []
+
+    def on_event(e: ParameterEvent) -> None:
+        if e.node == node_name:
+            events.append({p.name: value(p.value) for p in e.changed_parameters})
+
+    node.create_subscription(ParameterEvent, "/parameter_events", on_event, qos_profile_parameter_events)
     deadline = time.monotonic() + timeout
+    # The events subscription is made first: by the time the services are discovered, the
+    # node's event publisher is matched too.
     while not (set_client.service_is_ready() and get_client.service_is_ready()):
         rclpy.spin_once(node, timeout_sec=0.05)
         if time.monotonic() > deadline:
@@ -57,7 +69,11 @@ def main() -> int:
     if got is None:
         print(json.dumps({"error": "no answer to get"}))
         return 1
-    print(json.dumps({"values": dict(zip(names, (value(v) for v in got.values)))}))
+    # The events of the accepted changes, published before the set was answered.
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({"values": dict(zip(names, (value(v) for v in got.values))), "events": events}))
     node.destroy_node()
     rclpy.shutdown()
     return 0

@@ -126,6 +126,12 @@ where
         .map_err(|e| NodeError::Param(e, name.into()))?;
     validate(&config).map_err(|e| invalid(e.to_string()))?;
     let services = ParamServices::new(&mut node, docs)?;
+    let mut declared = params::flatten(&config);
+    declared.push((
+        params::USE_SIM_TIME.to_owned(),
+        ParameterValue::Bool(use_sim_time),
+    ));
+    services.announce(&declared);
     // Absolute, as diagnostic_updater publishes it: one topic for the whole graph, whatever the
     // namespace; the status names carry the node name (after `__node` remapping).
     let diag_pub =

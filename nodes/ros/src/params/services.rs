@@ -47,6 +47,10 @@ pub struct ParamServices {
     /// Keys that only take effect at start (every key of a node that does not rebuild its stage).
     read_only: bool,
     node: String,
+    /// `/parameter_events`, where rqt_reconfigure and rclcpp's ParameterEventHandler watch
+    /// every node's parameters: declared at start, changed by a set request.
+    events: r2r::Publisher<msg::ParameterEvent>,
+    fully_qualified: String,
 }
 
 impl ParamServices {
@@ -64,7 +68,43 @@ impl ParamServices {
             docs,
             read_only: true,
             node: name,
+            events: node.create_publisher("/parameter_events", QosProfile::parameter_events())?,
+            fully_qualified: node.fully_qualified_name()?,
         })
+    }
+
+    /// Publishes the parameters the node declared at start as its first parameter event.
+    pub fn announce(&self, values: &[(String, ParameterValue)]) {
+        self.publish_event(values, &[]);
+    }
+
+    /// A `/parameter_events` message of `new` and `changed` parameters.
+    fn publish_event(
+        &self,
+        new: &[(String, ParameterValue)],
+        changed: &[(String, ParameterValue)],
+    ) {
+        let list = |ps: &[(String, ParameterValue)]| -> Vec<msg::Parameter> {
+            ps.iter()
+                .map(|(name, value)| msg::Parameter {
+                    name: name.clone(),
+                    value: to_msg(value),
+                })
+                .collect()
+        };
+        let since_epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        let event = msg::ParameterEvent {
+            stamp: crate::sync::time_from_ns(since_epoch.as_nanos() as i64),
+            node: self.fully_qualified.clone(),
+            new_parameters: list(new),
+            changed_parameters: list(changed),
+            deleted_parameters: Vec::new(),
+        };
+        if let Err(e) = self.events.publish(&event) {
+            tracing::warn!("cannot publish /parameter_events ({e})");
+        }
     }
 
     /// The node applies changes while it runs: its stage parameters are no longer read-only.
@@ -148,6 +188,7 @@ impl ParamServices {
         changes: &[(String, ParameterValue)],
     ) -> (msg::SetParametersResult, bool) {
         let values = params.values();
+        let before = values.clone();
         let refusal = changes
             .iter()
             .find_map(|(name, value)| self.refusal(&values, name, value));
@@ -160,6 +201,14 @@ impl ParamServices {
             Ok(changed) => {
                 let values: Vec<&ParameterValue> = changes.iter().map(|(_, v)| v).collect();
                 tracing::info!("parameters {names:?} set to {values:?}");
+                if changed {
+                    let now: Vec<(String, ParameterValue)> = params
+                        .values()
+                        .into_iter()
+                        .filter(|p| !before.contains(p))
+                        .collect();
+                    self.publish_event(&[], &now);
+                }
                 let ok = msg::SetParametersResult {
                     successful: true,
                     reason: String::new(),
