@@ -229,7 +229,7 @@ fn fuse_frame(
 ) -> Result<(), NodeError> {
     let stamp = frame.stamp;
     let light_direction = light_view_direction(sn, state, light, stamp);
-    let out = match state.fusion.fuse(FusionInput {
+    let mut out = match state.fusion.fuse(FusionInput {
         depth: frame.depth,
         intrinsics: frame.intrinsics,
         first_pose: frame.first_pose,
@@ -243,7 +243,7 @@ fn fuse_frame(
         }
     };
     state.bootstrapped = true;
-    outputs.publish(&out, stamp, &frame.frame_id)?;
+    outputs.publish(&mut out, stamp, &frame.frame_id)?;
     sn.diag.output(stamp);
     sn.diag.hardware_id(&frame.frame_id);
     record_tracking(&mut sn.diag, &out, stamp);

@@ -51,10 +51,11 @@ impl FusionOutputs {
         })
     }
 
-    /// Publishes `out`, the fusion of the depth frame at `stamp` from camera `frame_id`.
+    /// Publishes `out`, the fusion of the depth frame at `stamp` from camera `frame_id`; its
+    /// auxiliary buffers move into the message (left empty in `out`).
     pub fn publish(
         &self,
-        out: &FusionOutput,
+        out: &mut FusionOutput,
         stamp: StampNs,
         frame_id: &str,
     ) -> Result<(), r2r::Error> {
@@ -79,7 +80,7 @@ impl FusionOutputs {
             let aux = Local {
                 stamp,
                 frame_id: frames::WORLD.into(),
-                value: Arc::new(out.aux.clone()),
+                value: Arc::new(std::mem::take(&mut out.aux)),
             };
             self.aux.publish(aux, |a| {
                 let mut msg = convert::gbuffer_array_msg(&a.value, secs, frames::WORLD);

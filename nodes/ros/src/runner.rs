@@ -12,6 +12,8 @@ use arlight_core::config::{ConfigError, ConfigFile};
 use r2r::diagnostic_msgs::msg::DiagnosticArray;
 use r2r::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -20,6 +22,9 @@ use std::time::{Duration, Instant};
 /// The longest a hosted node's spin waits for DDS, since messages handed over in memory
 /// do not end the wait.
 const HOSTED_SPIN: Duration = Duration::from_millis(2);
+
+/// How old an answer of [`StageNode::has_publisher`] may be: discovery itself takes longer.
+const GRAPH_MAX_AGE: Duration = Duration::from_millis(100);
 
 /// How long a hosted node waits for the others to create their publishers.
 const ADVERTISE_PATIENCE: Duration = Duration::from_secs(30);
@@ -67,6 +72,8 @@ pub struct StageNode<C, S = ()> {
     diag_sent: Instant,
     /// The managed-node state and services, for a node started with `lifecycle`.
     lifecycle: Option<Lifecycle>,
+    /// [`StageNode::has_publisher`]'s recent answers: graph name → (when, publisher seen).
+    publishers_seen: RefCell<HashMap<String, (Instant, bool)>>,
 }
 
 /// How a stage node is started: its own process (`arlight node`, everything from the command
@@ -159,6 +166,7 @@ where
         diag_pub,
         diag_sent: Instant::now(),
         lifecycle,
+        publishers_seen: RefCell::default(),
     })
 }
 
@@ -236,6 +244,7 @@ impl<C> StageNode<C> {
             diag_pub: self.diag_pub,
             diag_sent: self.diag_sent,
             lifecycle: self.lifecycle,
+            publishers_seen: self.publishers_seen,
         };
         Ok((node, stage))
     }
@@ -411,11 +420,22 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
         self.diag.expect(topic, live);
     }
 
-    /// True while some node publishes `topic`.
+    /// True while some node publishes `topic`. The answer is kept for [`GRAPH_MAX_AGE`]: the
+    /// nodes ask every loop, which a hosted node runs every few milliseconds.
     pub fn has_publisher(&self, topic: &str) -> bool {
-        self.node
-            .get_publishers_info_by_topic(&self.resolve(topic), false)
-            .is_ok_and(|p| !p.is_empty())
+        let name = self.resolve(topic);
+        let mut seen = self.publishers_seen.borrow_mut();
+        match seen.get(&name) {
+            Some(&(at, live)) if at.elapsed() < GRAPH_MAX_AGE => live,
+            _ => {
+                let live = self
+                    .node
+                    .get_publishers_info_by_topic(&name, false)
+                    .is_ok_and(|p| !p.is_empty());
+                seen.insert(name, (Instant::now(), live));
+                live
+            }
+        }
     }
 
     /// Waits until `topic` has a publisher, then returns the QoS that matches all of them
