@@ -228,10 +228,10 @@ impl Compositor {
         let v_real = sun
             .as_ref()
             .map(|sun| directional::real_visibility(&input.gr, &real_zone, sun, mode));
-        let direct = sun
-            .as_ref()
-            .zip(v_real.as_ref())
-            .map(|(sun, vr)| directional::direct_terms(g_prime, &zone, sun, vr));
+        let direct = sun.as_ref().zip(v_real.as_ref()).map(|(sun, vr)| {
+            let vv = directional::virtual_real_visibility(g_prime, &virtual_zone, sun);
+            directional::direct_terms(g_prime, &zone, sun, vr, &vv)
+        });
         let direct_rd = direct.as_ref().map(|d| d.par_map(|x| x[0]));
         let direct_prime = direct.as_ref().map(|d| d.par_map(|x| x[1]));
         let rd = shading::finish(&real_px.par_map(|x| x[0]), direct_rd.as_ref());

@@ -119,25 +119,7 @@ impl Casters {
         let Some(blocked) = self.ray_test(x, n, cone) else {
             return 1.0;
         };
-        let rays = cone.rays();
-        // A first look with every fourth ray (spread over the disc): when they all agree the
-        // pixel is in the umbra or fully lit and the rest are not cast; the penumbra pays all.
-        let probe = if rays >= 8 { rays / 4 } else { rays };
-        let step = rays / probe;
-        let first = (0..probe)
-            .filter(|k| blocked(cone.direction(k * step, turn)))
-            .count();
-        if probe == rays {
-            return 1.0 - first as f32 / rays as f32;
-        }
-        if first == 0 || first == probe {
-            return if first == 0 { 1.0 } else { 0.0 };
-        }
-        let rest = (0..rays)
-            .filter(|i| i % step != 0 || i / step >= probe)
-            .filter(|&i| blocked(cone.direction(i, turn)))
-            .count();
-        1.0 - (first + rest) as f32 / rays as f32
+        cone.lit_share(turn, |_, d| blocked(d))
     }
 
     /// The share of the rays of `cone` from surface (x, n) that a virtual object blocks which
@@ -305,6 +287,30 @@ impl Cone {
         self.disk.len()
     }
 
+    /// The fraction of the rays, the spiral turned by `turn`, that `blocked(i, direction)`
+    /// does not block. A first look with every fourth ray (spread over the disc): when they
+    /// all agree the point is in the umbra or fully lit and the rest are not cast; the
+    /// penumbra pays all.
+    pub fn lit_share(&self, turn: f32, blocked: impl Fn(usize, Vec3) -> bool) -> f32 {
+        let rays = self.rays();
+        let probe = if rays >= 8 { rays / 4 } else { rays };
+        let step = rays / probe;
+        let first = (0..probe)
+            .filter(|k| blocked(k * step, self.direction(k * step, turn)))
+            .count();
+        if probe == rays {
+            return 1.0 - first as f32 / rays as f32;
+        }
+        if first == 0 || first == probe {
+            return if first == 0 { 1.0 } else { 0.0 };
+        }
+        let rest = (0..rays)
+            .filter(|i| i % step != 0 || i / step >= probe)
+            .filter(|&i| blocked(i, self.direction(i, turn)))
+            .count();
+        1.0 - (first + rest) as f32 / rays as f32
+    }
+
     /// Ray `i` of the spiral turned by `turn`.
     #[inline]
     pub fn direction(&self, i: usize, turn: f32) -> Vec3 {
@@ -360,6 +366,45 @@ pub fn real_visibility(
     })
 }
 
+/// V_real of a virtual surface point (x, n) at pixel (u, v): the share of the cone's rays the
+/// real march leaves lit, so a real object's shadow on a virtual one has the penumbra of a
+/// light `light_radius_deg` wide, as the real shadows the camera sees have (one ray toward LD
+/// draws its edge as a hard, pixel-ragged line across the virtual surface). A ray below the
+/// surface's horizon counts as lit: the cosine takes the light away there. 1 facing away from
+/// the light or without a march.
+pub fn soft_real_visibility(sun: &Sun, x: Vec3, n: Vec3, u: u32, v: u32) -> f32 {
+    match &sun.march {
+        Some(march) if n.dot(sun.cone.toward) > 0.0 => {
+            let noise = pixel_noise(u, v);
+            let turn = noise * std::f32::consts::TAU;
+            let rays = sun.cone.rays();
+            let lit = (0..rays)
+                .filter(|&i| {
+                    let d = sun.cone.direction(i, turn);
+                    n.dot(d) <= 0.0
+                        || march.visibility(x, n, d, (noise + i as f32 * GOLDEN).fract()) > 0.0
+                })
+                .count();
+            lit as f32 / rays as f32
+        }
+        _ => 1.0,
+    }
+}
+
+/// [`soft_real_visibility`] over the virtual pixels of `class` (G′'s, with the objects'
+/// labels), on the fast mode's 4×4 grid and upsampled within each object whatever the mode:
+/// every ray of the cone marched at a sixteenth of the pixels costs what one ray at every
+/// pixel does, and a penumbra a few centimetres wide is smooth on that grid (per-pixel
+/// subsets of the rays would speckle it). NaN where the upsampling has no sample.
+pub fn virtual_real_visibility(buffer: &GBuffer, class: &Image<u16>, sun: &Sun) -> Image<[f32; 1]> {
+    let _span = tracing::info_span!("virtual_real_shadows").entered();
+    let world_from_view: Affine3A = buffer.t_world_view.to_affine();
+    field::evaluate(TransferMode::Fast, class, |u, v, _| {
+        let s = surface(buffer, &world_from_view, u, v)?;
+        Some([soft_real_visibility(sun, s.x, s.n, u, v)])
+    })
+}
+
 /// V_real of one surface point (x, n) at pixel (u, v): 1 facing away from the light (the
 /// cosine is 0 there anyway) or without a march.
 #[inline]
@@ -374,13 +419,15 @@ pub fn real_visibility_at(sun: &Sun, x: Vec3, n: Vec3, u: u32, v: u32) -> f32 {
 
 /// The direct term a·max(0, n·LD)·V at full resolution over the pixels of `class` (G′'s, with
 /// the objects' labels), as a pair: without the virtual casters (on real pixels: Rd's) and with
-/// them (R′d's). `v_real`: V_real of the real pixels ([`real_visibility`]); virtual pixels march
-/// for their own and have no first value (NaN).
+/// them (R′d's). `v_real`: V_real of the real pixels ([`real_visibility`]); `v_virtual`: that
+/// of the virtual pixels ([`virtual_real_visibility`]; where it has no value, one ray toward
+/// LD), which have no first value (NaN).
 pub fn direct_terms(
     buffer: &GBuffer,
     class: &Image<u16>,
     sun: &Sun,
     v_real: &Image<[f32; 2]>,
+    v_virtual: &Image<[f32; 1]>,
 ) -> Image<[f32; 2]> {
     let _span = tracing::info_span!("direct_term").entered();
     let (w, h) = (buffer.depth.width(), buffer.depth.height());
@@ -404,7 +451,13 @@ pub fn direct_terms(
         let [vr, share] = if real {
             *v_real.get(u, v)
         } else {
-            [real_visibility_at(sun, s.x, s.n, u, v); 2]
+            let [soft] = *v_virtual.get(u, v);
+            let v = if soft.is_finite() {
+                soft
+            } else {
+                real_visibility_at(sun, s.x, s.n, u, v)
+            };
+            [v; 2]
         }
         .map(|x| {
             if x.is_finite() {

@@ -55,9 +55,27 @@ fn scene_1() -> Scene1 {
 /// view hides under the box — its footprint, below its top less `bias` — grown by `grow` metres
 /// on every side (negative: shrunk).
 fn ray_meets_column(p: Vec3, grow: f32, distance: f32, bias: f32) -> bool {
+    ray_along_meets_column(p, light_1(), grow, distance, bias)
+}
+
+/// Whether any ray of the light's disc (`radius_deg` around [`light_1`]: its centre and rim)
+/// meets the column: outside the shadow's penumbra when none does.
+fn disc_meets_column(p: Vec3, radius_deg: f32, grow: f32, distance: f32, bias: f32) -> bool {
+    let (e1, e2) = light_1().any_orthonormal_pair();
+    let tan = radius_deg.to_radians().tan();
+    (0..8)
+        .map(|k| {
+            let (s, c) = (k as f32 * std::f32::consts::FRAC_PI_4).sin_cos();
+            (light_1() + (e1 * c + e2 * s) * tan).normalize()
+        })
+        .chain(std::iter::once(light_1()))
+        .any(|d| ray_along_meets_column(p, d, grow, distance, bias))
+}
+
+fn ray_along_meets_column(p: Vec3, d: Vec3, grow: f32, distance: f32, bias: f32) -> bool {
     let (lo, hi) = (BOX_MIN - grow, BOX_MAX + grow);
     (0..=200).any(|i| {
-        let q = p + light_1() * distance * i as f32 / 200.0;
+        let q = p + d * distance * i as f32 / 200.0;
         q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y && q.z < hi.z - bias
     })
 }
@@ -136,7 +154,7 @@ fn case_1(shadows: Shadows) -> Case1 {
             let n = world_from_view.transform_vector3(*g.normals.get(u, v));
             if n.dot(light_1()) > 0.2 && ray_meets_column(p, -0.02, distance, bias) {
                 shadowed.push((u, v));
-            } else if !ray_meets_column(p, 0.03, distance, bias) {
+            } else if !disc_meets_column(p, c.config().light_radius_deg, 0.03, distance, bias) {
                 clear.push((u, v));
             }
         }
@@ -195,15 +213,16 @@ fn scene_1_is_as_described() {
 /// `shadows: directional` (measured): the box darkens the 86 lit sphere pixels in its shadow (off
 /// the sphere's outline) by 92.4 levels of luma on average (at least 54) against no auxiliary
 /// buffer, and by 90.4 (at least 49) against the same top view without the box; against the
-/// latter the 1379 sphere pixels out of its shadow stay within a level (the ambient term's SSDO
-/// also sees the box) and all 631 of them beyond the SSDO's reach of the box are bit-identical.
-/// Against no auxiliary buffer at all the clear pixels move by up to 6 levels (mean 0.43): the
-/// top view also adds the sphere's own ambient occlusion (it is rasterised there too, and SSDO
-/// counts everything under its top as solid) — not the box's doing.
+/// latter the 274 sphere pixels out of its shadow and penumbra (no ray of the light's 7° disc
+/// meets the box) stay within a level (the ambient term's SSDO also sees the box) and the 205
+/// of them beyond the SSDO's reach of the box are bit-identical. Against no auxiliary buffer
+/// at all the clear pixels move by a level at most: the top view also adds the sphere's own
+/// ambient occlusion (it is rasterised there too, and SSDO counts everything under its top as
+/// solid) — not the box's doing.
 #[test]
 fn a_real_box_outside_the_view_shadows_a_visible_virtual_object_through_the_top_buffer() {
     let d = case_1(Shadows::Directional);
-    assert!(d.shadowed >= 60 && d.far >= 300, "{d:?}");
+    assert!(d.shadowed >= 60 && d.far >= 150, "{d:?}");
     for change in [&d.from_none, &d.from_empty] {
         assert!(change.mean_darker > 80.0, "{d:?}");
         assert!(change.min_darker > 40.0, "{d:?}");

@@ -93,3 +93,58 @@ fn rays_through_a_sphere_are_blocked_and_beside_it_pass() {
     assert!(edge > centre && edge < 1.0, "{edge}");
     assert_eq!(far, 1.0);
 }
+
+/// A camera 1 m above a floor (z = 0) looking down, 64×64 at f = 64 px, that sees a slab
+/// 20 cm tall over the floor's part x < −0.2 m (pixels u < 16).
+fn floor_with_slab() -> GBuffer {
+    use arlight_core::{Intrinsics, Projection, Se3};
+    GBuffer {
+        view: "camera".into(),
+        projection: Projection::Perspective(Intrinsics::square(64, 64.0)),
+        t_world_view: Se3::new(
+            glam::DQuat::from_rotation_x(std::f64::consts::PI),
+            glam::DVec3::new(0.0, 0.0, 1.0),
+        ),
+        depth: Image::from_fn(64, 64, |u, _| if u < 16 { 0.8 } else { 1.0 }),
+        normals: Image::filled(64, 64, Vec3::NEG_Z),
+        weights: None,
+        color: None,
+        source: None,
+    }
+}
+
+/// The slab's shadow on a virtual surface lying on the floor, lit from −x at 45° by a light 7°
+/// in radius: dark under the slab's edge, lit beyond, and across the geometric edge (x = 0)
+/// the share of the light's disc that passes the edge — the penumbra a real lamp casts, where
+/// one ray toward the light's centre can only say 0 or 1.
+#[test]
+fn a_real_shadow_on_a_virtual_surface_has_the_lights_penumbra() {
+    let gr = floor_with_slab();
+    let casters = Casters::new(&[]);
+    let sun = Sun {
+        cone: Cone::new(Vec3::new(-1.0, 0.0, 1.0).normalize(), 7.0, 16),
+        intensity: 1.0,
+        casters: &casters,
+        march: Some(RealMarch::new([&gr], 1.5)),
+    };
+    let at = |x: f32| soft_real_visibility(&sun, Vec3::new(x, 0.05, 0.0), Vec3::Z, 40, 30);
+    assert_eq!(at(-0.1), 0.0, "umbra");
+    assert_eq!(at(0.1), 1.0, "lit");
+    let edge = at(0.0);
+    assert!((0.25..=0.75).contains(&edge), "at the edge {edge}");
+    // Across the penumbra the light grows: a few centimetres wide, not a step.
+    let across: Vec<f32> = (-4..=4).map(|i| at(0.01 * i as f32)).collect();
+    let between = across.iter().filter(|v| **v > 0.0 && **v < 1.0).count();
+    assert!(between >= 3, "{across:?}");
+    assert!(across.first() < across.last(), "{across:?}");
+    // One ray toward LD: only dark or lit.
+    for i in -4..=4 {
+        let hard = real_visibility_at(&sun, Vec3::new(0.01 * i as f32, 0.05, 0.0), Vec3::Z, 40, 30);
+        assert!(hard == 0.0 || hard == 1.0, "{hard}");
+    }
+    // Facing away from the light: 1 (the cosine is 0 there).
+    assert_eq!(
+        soft_real_visibility(&sun, Vec3::new(-0.1, 0.05, 0.0), Vec3::NEG_Z, 40, 30),
+        1.0
+    );
+}
