@@ -1,10 +1,13 @@
 //! The compositor node from outside: it pairs `filter/gbuffer` with `illumination/light` by exact
 //! stamp and publishes the AR frame with that stamp and the camera's frame id; a frame it cannot
-//! composite (a Gr without color) is logged and skipped, and the node keeps serving.
+//! composite (a Gr without color) is logged and skipped, and the node keeps serving. A viewer
+//! subscribed to `compositor/image/compressed` gets the same frame as image_transport's
+//! `compressed` plugin sends it: a JPEG with its stamp and frame id.
 mod common;
 
 use arlight_ros::{convert, qos, r2r};
 use common::{gr_and_light, next_message, node, start_node};
+use futures::{FutureExt, StreamExt};
 use std::time::Duration;
 
 #[test]
@@ -26,6 +29,12 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
         .unwrap();
     let mut ar = n
         .subscribe::<r2r::sensor_msgs::msg::Image>(&topic("compositor/image"), qos::lossless())
+        .unwrap();
+    let mut jpeg = n
+        .subscribe::<r2r::sensor_msgs::msg::CompressedImage>(
+            &topic("compositor/image/compressed"),
+            qos::lossless(),
+        )
         .unwrap();
     let mut mask = n
         .subscribe::<r2r::sensor_msgs::msg::Image>(
@@ -89,6 +98,40 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
         (frame.width, frame.height, frame.encoding.as_str()),
         (640, 480, "rgb8")
     );
+    // The compressed frame is encoded only for a subscriber the node has matched: until one
+    // comes, the same good frame goes again under the next stamp.
+    let (mut got, mut resent, mut last) = (None, 2, std::time::Instant::now());
+    common::spin_until(
+        &mut [&mut n],
+        Duration::from_secs(60),
+        "a compressed AR frame",
+        || {
+            got = got.take().or_else(|| jpeg.next().now_or_never().flatten());
+            if got.is_none() && last.elapsed() > Duration::from_secs(2) {
+                resent += 1;
+                send(&gr, resent as f64);
+                last = std::time::Instant::now();
+            }
+            got.is_some()
+        },
+    );
+    let c = got.unwrap();
+    assert_eq!(c.format, "rgb8; jpeg compressed bgr8");
+    assert!((2..=resent).contains(&c.header.stamp.sec), "{:?}", c.header);
+    assert_eq!((c.header.stamp.nanosec, c.header.frame_id.as_str()), (0, camera));
+    let decoded = image::load_from_memory_with_format(&c.data, image::ImageFormat::Jpeg)
+        .expect("a JPEG")
+        .into_rgb8();
+    assert_eq!(decoded.dimensions(), (640, 480));
+    assert!(c.data.len() * 4 < frame.data.len(), "{} bytes", c.data.len());
+    let mean_error = decoded
+        .as_raw()
+        .iter()
+        .zip(&frame.data)
+        .map(|(a, b)| (*a as f64 - *b as f64).abs())
+        .sum::<f64>()
+        / frame.data.len() as f64;
+    assert!(mean_error < 2.0, "JPEG mean error {mean_error} levels");
     let m = next_message(&mut [&mut n], &mut mask, Duration::from_secs(10), "a mask");
     assert_eq!(m.encoding, "mono8");
     let virtual_pixels = m.data.iter().filter(|&&v| v == 255).count();

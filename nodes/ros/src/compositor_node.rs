@@ -2,7 +2,9 @@
 //! depth filter with the light estimate of the same frame by exact stamp, waits for fusion's
 //! auxiliary buffers of that frame (as the illumination node does), rasterises the
 //! virtual objects into them and publishes the AR frame Ifinal = Id + Ii (eq 15) on
-//! `compositor/image` (rgb8, the camera's frame and stamp) and the visible virtual pixels on
+//! `compositor/image` (rgb8, the camera's frame and stamp) — and as image_transport's
+//! `compressed` plugin would on `compositor/image/compressed` (JPEG), encoded only while someone
+//! subscribes, for a viewer over Wi-Fi — and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
 use crate::intake::Intake;
@@ -44,6 +46,10 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
     let n = &mut sn.node;
     let image_pub =
         n.create_publisher::<sensor_msgs::msg::Image>("compositor/image", qos::stage_output())?;
+    let compressed_pub = n.create_publisher::<sensor_msgs::msg::CompressedImage>(
+        "compositor/image/compressed",
+        qos::stage_output(),
+    )?;
     let mask_pub = n.create_publisher::<sensor_msgs::msg::Image>(
         "compositor/virtual_mask",
         qos::stage_output(),
@@ -103,6 +109,11 @@ pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
             let mut image = convert::color_msg(&composite.image, 0.0, &frame_id);
             image.header.stamp = time.clone();
             image_pub.publish(&image)?;
+            if compressed_pub.get_inter_process_subscription_count()? > 0 {
+                let mut jpeg = convert::compressed_from_color(&composite.image, &frame_id);
+                jpeg.header.stamp = time.clone();
+                compressed_pub.publish(&jpeg)?;
+            }
             let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
             let mut mask_msg = convert::mono_msg(&mask, 0.0, &frame_id);
             mask_msg.header.stamp = time;

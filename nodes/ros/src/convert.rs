@@ -12,7 +12,7 @@ mod status;
 mod time;
 
 pub use camera_info::{camera_info_from_msg, camera_info_msg};
-pub use compressed::image_from_compressed;
+pub use compressed::{compressed_from_color, image_from_compressed, JPEG_QUALITY};
 pub use gbuffer::{gbuffer_array_from_msg, gbuffer_array_msg, gbuffer_from_msg, gbuffer_msg};
 pub use image::{color_from_msg, color_msg, depth_from_msg, depth_m_msg, depth_mm_msg, mono_msg};
 pub use light::{dominant_direction_msg, light_from_msg, light_msg};

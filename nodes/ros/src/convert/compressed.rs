@@ -1,5 +1,6 @@
-//! sensor_msgs/CompressedImage → sensor_msgs/Image, as image_transport's subscriber plugins
-//! decode what robots record: `compressed` (JPEG or PNG; format `"<encoding>; jpeg compressed
+//! sensor_msgs/CompressedImage ↔ colour pictures. Out: an rgb8 picture as image_transport's
+//! `compressed` publisher plugin sends it ([`compressed_from_color`]). In, as image_transport's
+//! subscriber plugins decode what robots record: `compressed` (JPEG or PNG; format `"<encoding>; jpeg compressed
 //! <encoding>"`, or just `"jpeg"` / `"png"` from older publishers) and `compressedDepth`
 //! (format `"<encoding>; compressedDepth png|rvl"`): a 12-byte header (the quantisation
 //! format, then A and B as f32), and a 16-bit PNG or an RVL stream (cols, rows as u32, then
@@ -7,6 +8,7 @@
 //! were; `32FC1` carries quantised inverse depth q, depth = A / (q − B) and q = 0 for no
 //! measurement. The result goes through the same checks as a raw image ([`super::image`]).
 use super::ConvertError;
+use arlight_core::ColorImage;
 use r2r::sensor_msgs::msg::{CompressedImage, Image as ImageMsg};
 
 const TYPE: &str = "sensor_msgs/CompressedImage";
@@ -16,6 +18,29 @@ const DEPTH_HEADER: usize = 12;
 
 /// The largest side an RVL image may claim.
 const MAX_SIDE: u32 = 16384;
+
+/// JPEG quality of published pictures: compressed_image_transport's `jpeg_quality` default.
+pub const JPEG_QUALITY: u8 = 95;
+
+/// `image` as image_transport's `compressed` plugin publishes an rgb8 frame: a JPEG at
+/// [`JPEG_QUALITY`] with format `"rgb8; jpeg compressed bgr8"` (the plugin's name for a colour
+/// JPEG; the bytes are a standard JPEG any decoder reads), in `frame_id`, stamp left 0.
+pub fn compressed_from_color(image: &ColorImage, frame_id: &str) -> CompressedImage {
+    let (w, h) = (image.width(), image.height());
+    let raw: Vec<u8> = image.as_slice().iter().flatten().copied().collect();
+    let mut data = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut data, JPEG_QUALITY)
+        .encode(&raw, w, h, image::ExtendedColorType::Rgb8)
+        .expect("an rgb8 buffer of its own size encodes");
+    CompressedImage {
+        header: r2r::std_msgs::msg::Header {
+            frame_id: frame_id.to_owned(),
+            ..Default::default()
+        },
+        format: "rgb8; jpeg compressed bgr8".into(),
+        data,
+    }
+}
 
 /// The raw image a compressed message stands for.
 pub fn image_from_compressed(m: &CompressedImage) -> Result<ImageMsg, ConvertError> {
