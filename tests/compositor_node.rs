@@ -118,12 +118,19 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
     let c = got.unwrap();
     assert_eq!(c.format, "rgb8; jpeg compressed bgr8");
     assert!((2..=resent).contains(&c.header.stamp.sec), "{:?}", c.header);
-    assert_eq!((c.header.stamp.nanosec, c.header.frame_id.as_str()), (0, camera));
+    assert_eq!(
+        (c.header.stamp.nanosec, c.header.frame_id.as_str()),
+        (0, camera)
+    );
     let decoded = image::load_from_memory_with_format(&c.data, image::ImageFormat::Jpeg)
         .expect("a JPEG")
         .into_rgb8();
     assert_eq!(decoded.dimensions(), (640, 480));
-    assert!(c.data.len() * 4 < frame.data.len(), "{} bytes", c.data.len());
+    assert!(
+        c.data.len() * 4 < frame.data.len(),
+        "{} bytes",
+        c.data.len()
+    );
     let mean_error = decoded
         .as_raw()
         .iter()

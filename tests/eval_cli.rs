@@ -237,6 +237,20 @@ fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
             .join("desk_right_ar/ar_paper")
             .join(format!("{index:04}.png"));
         assert!(p.is_file(), "{}", p.display());
+        // The pasted objects: the same regions, the real pixels left as the camera saw them
+        // (outside and effect as the camera frame: the effect error is the no-shadow one).
+        let pasted = &f["ar_pasted"];
+        assert_eq!(pasted["object_pixels"], ar["object_pixels"], "{pasted}");
+        assert_eq!(pasted["outside_mean"].as_f64(), Some(0.0), "{pasted}");
+        assert_eq!(pasted["effect"], pasted["no_shadow"], "{pasted}");
+        assert!(
+            pasted["object"].as_f64().is_some_and(f64::is_finite),
+            "{pasted}"
+        );
+        let p = out
+            .join("desk_right_ar/ar_pasted")
+            .join(format!("{index:04}.png"));
+        assert!(p.is_file(), "{}", p.display());
     }
     // Under the true light, a side lamp's virtual shadow is nearer the truth than no shadow.
     let truth = &seq["summary"]["ar_true_light"];
@@ -269,12 +283,12 @@ fn eval_ar_scores_the_ar_frames_against_the_truth_of_inserting_the_objects() {
         .skip_while(|l| !l.starts_with("| sequence | AR frames |"));
     let header = table.next().unwrap_or_else(|| panic!("no AR table: {md}"));
     assert!(
-        header.ends_with("| paper: object | paper: effect / no shadow |"),
+        header.ends_with("| paper: object | paper: effect / no shadow | pasted: object |"),
         "{header}"
     );
     let row = table.nth(1).unwrap();
     let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
-    assert_eq!(cells.len(), 11, "{row}");
+    assert_eq!(cells.len(), 12, "{row}");
     assert_eq!(
         cells[9],
         format!("{:.1}", paper["object"].as_f64().unwrap()),

@@ -119,6 +119,11 @@ pub struct FrameRecord {
     /// exactly) with the estimate: the baseline the default compositor is compared with.
     #[serde(default)]
     pub ar_paper: Option<ArScores>,
+    /// The pasted-object baseline: the virtual objects shaded by a constant light as bright as
+    /// the camera frame's mean (what an AR app without light estimation draws) and pasted over
+    /// the camera frame with no shadow or bounce; its effect error is the no-shadow baseline.
+    #[serde(default)]
+    pub ar_pasted: Option<ArScores>,
 }
 
 /// One sequence: what was run and every frame's record.
@@ -242,6 +247,7 @@ mod tests {
             ar: None,
             ar_true_light: None,
             ar_paper: None,
+            ar_pasted: None,
         };
         let mut json = serde_json::to_value(&rec).unwrap();
         assert!(json["angle_error_deg"].is_null());

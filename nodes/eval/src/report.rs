@@ -11,6 +11,7 @@
 //! DIR/<sequence>/ar/NNNN.png        AR check: truth | ours | camera | error (written by the runner)
 //! DIR/<sequence>/ar_true_light/     the same under the true light
 //! DIR/<sequence>/ar_paper/          the same through the paper's path (eq 13 exactly)
+//! DIR/<sequence>/ar_pasted/         the same with the objects pasted under a constant light
 //! ```
 //!
 //! A value that was not measured is printed as "—", never NaN.
@@ -101,17 +102,18 @@ pub fn summary_table(results: &ResultsFile) -> String {
 /// `None` when no sequence has the truth of inserting its virtual objects.
 pub fn ar_table(results: &ResultsFile) -> Option<String> {
     let mut t = String::from(
-        "| sequence | AR frames | object (bias) | effect | no shadow | effect / no shadow | outside mean / max | true light: object (bias) | true light: effect / no shadow | paper: object | paper: effect / no shadow |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| sequence | AR frames | object (bias) | effect | no shadow | effect / no shadow | outside mean / max | true light: object (bias) | true light: effect / no shadow | paper: object | paper: effect / no shadow | pasted: object |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
     for seq in &results.sequences {
         let Some(a) = seq.summary.ar else { continue };
         any = true;
         let (truth, paper) = (seq.summary.ar_true_light, seq.summary.ar_paper);
+        let pasted = seq.summary.ar_pasted;
         let _ = writeln!(
             t,
-            "| {} | {} | {:.1} ({:+.1}) | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} | {} | {} |",
+            "| {} | {} | {:.1} ({:+.1}) | {:.1} | {:.1} | {:.2} | {:.3} / {:.0} | {} | {} | {} | {} | {} |",
             seq.name,
             a.frames,
             a.object,
@@ -125,6 +127,7 @@ pub fn ar_table(results: &ResultsFile) -> Option<String> {
             fmt(truth.map(|t| t.effect_ratio), 2),
             fmt(paper.map(|p| p.object), 1),
             fmt(paper.map(|p| p.effect_ratio), 2),
+            pasted.map_or("—".into(), |p| format!("{:.1} ({:+.1})", p.object, p.object_bias)),
         );
     }
     any.then_some(t)
@@ -194,8 +197,10 @@ pub fn write_all(dir: &Path, results: &ResultsFile) -> Result<Vec<PathBuf>, Repo
              was). True light: the same frames shaded with the true light instead of the \
              estimate, the compositor's own share of the error. Paper: the same frames through \
              the paper's path (SSDO shadows and Reinhard's operator, eq 13) with the estimate, \
-             the baseline. Pictures: `<sequence>/ar/` (and `<sequence>/ar_true_light/`, \
-             `<sequence>/ar_paper/`).\n\n{table}",
+             the baseline. Pasted: the objects shaded by a constant light as bright as the \
+             camera frame's mean (an AR app without light estimation) and pasted over it with no \
+             shadow (its effect error is the no-shadow column). Pictures: `<sequence>/ar/` (and \
+             `<sequence>/ar_true_light/`, `<sequence>/ar_paper/`, `<sequence>/ar_pasted/`).\n\n{table}",
             crate::ar::EFFECT_THRESHOLD
         );
     }

@@ -49,6 +49,9 @@ pub struct SequenceSummary {
     /// The same through the paper's path with the estimate (the baseline).
     #[serde(default)]
     pub ar_paper: Option<ArSummary>,
+    /// The same for the pasted-object baseline.
+    #[serde(default)]
+    pub ar_pasted: Option<ArSummary>,
 }
 
 /// A sequence's AR scores ([`ArScores`]): means over the frames that have them, and the
@@ -228,6 +231,7 @@ pub fn summarise(frames: &mut [FrameRecord]) -> SequenceSummary {
         ar: ArSummary::of_frames(frames, |f| f.ar),
         ar_true_light: ArSummary::of_frames(frames, |f| f.ar_true_light),
         ar_paper: ArSummary::of_frames(frames, |f| f.ar_paper),
+        ar_pasted: ArSummary::of_frames(frames, |f| f.ar_pasted),
     }
 }
 
@@ -273,6 +277,7 @@ mod tests {
                     ar: None,
                     ar_true_light: None,
                     ar_paper: None,
+                    ar_pasted: None,
                 }
             })
             .collect()

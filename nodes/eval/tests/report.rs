@@ -96,6 +96,17 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
                     outside_mean: 0.01,
                     outside_max: 2.0,
                 }),
+                // Pasted: every AR frame, a brighter object and the effect left undone.
+                ar_pasted: (with_truth && i % 2 == 0).then_some(ArScores {
+                    object_pixels: 900,
+                    effect_pixels: 400,
+                    object: 30.0,
+                    object_bias: 25.0,
+                    effect: 40.0,
+                    no_shadow: 40.0,
+                    outside_mean: 0.0,
+                    outside_max: 0.0,
+                }),
             }
         })
         .collect();
@@ -142,6 +153,8 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     assert_eq!(paper.frames, 10);
     assert!((paper.object - 29.0).abs() < 1e-9 && (paper.effect_ratio - 0.9).abs() < 1e-9);
     assert!(results.sequences[1].summary.ar_paper.is_none());
+    let pasted = s.ar_pasted.expect("AR summary of the pasted objects");
+    assert_eq!((pasted.frames, pasted.effect_ratio), (10, 1.0));
 
     let mut results = results;
     results.sequences[1].not_processed = arlight_eval::NotProcessed {
@@ -172,11 +185,11 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
             .unwrap();
     assert_eq!(back.sequences[1].not_processed.count(), 3);
     let ar_row =
-        "| desk_switch | 10 | 15.0 (-9.0) | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 (+1.0) | 0.12 | 29.0 | 0.90 |";
+        "| desk_switch | 10 | 15.0 (-9.0) | 10.0 | 40.0 | 0.25 | 0.010 / 19 | 4.0 (+1.0) | 0.12 | 29.0 | 0.90 | 30.0 (+25.0) |";
     assert!(md.contains(ar_row), "{md}");
     assert!(
         md.contains(
-            "| true light: effect / no shadow | paper: object | paper: effect / no shadow |\n"
+            "| true light: effect / no shadow | paper: object | paper: effect / no shadow | pasted: object |\n"
         ),
         "{md}"
     );
@@ -188,6 +201,7 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     assert_eq!(back.sequences.len(), 2);
     assert_eq!(back.sequences[0].frames.len(), 20);
     assert_eq!(back.sequences[0].summary.ar_paper, Some(paper));
+    assert_eq!(back.sequences[0].summary.ar_pasted, Some(pasted));
     assert_eq!(back.sequences[0].frames[2].ar_paper.unwrap().object, 22.0);
     assert!(back.sequences[0].frames[5].position_error_m.is_some());
 

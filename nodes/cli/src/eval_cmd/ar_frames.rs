@@ -1,12 +1,13 @@
 //! The AR check of `arlight eval --ar`: each AR frame scored per region against the dataset's
-//! `rgb_ar/` (the scene rendered with the virtual objects made real), three composites of the
+//! `rgb_ar/` (the scene rendered with the virtual objects made real), four composites of the
 //! frame's own Gr and auxiliary buffers per frame:
 //!
 //! - `ar`: the pipeline's, the config's compositor with the estimate;
 //! - `ar_true_light`: the same compositor with the dataset's true light ([`TrueLight`]), which
 //!   separates what the compositor gets wrong from what the light estimate does;
 //! - `ar_paper`: the paper's path exactly (`shadows: sh`, `tone_map: reinhard`, eq 13) with the
-//!   estimate, the baseline the config's compositor is compared with ([`paper_path`]).
+//!   estimate, the baseline the config's compositor is compared with ([`paper_path`]);
+//! - `ar_pasted`: the objects as an AR app without light estimation draws them ([`pasted`]).
 //!
 //! Every compositor is built once per sequence; pictures go to `DIR/<sequence>/<record>/`.
 use anyhow::{bail, Context, Result};
@@ -14,7 +15,7 @@ use arlight_compositor::{
     Composite, Compositor, CompositorConfig, CompositorInput, Shadows, ToneMap,
 };
 use arlight_core::ground_truth::LightsFile;
-use arlight_core::{ColorImage, LightEstimate};
+use arlight_core::{ColorImage, Image, LightEstimate};
 use arlight_eval::ar::{focus, picture, ArScores, Regions};
 use arlight_eval::FrameRecord;
 use arlight_pipeline::{FrameResult, PipelineConfig};
@@ -35,6 +36,26 @@ pub fn paper_path(config: &CompositorConfig) -> CompositorConfig {
     }
 }
 
+/// The pasted-object baseline of `r`'s frame: the objects of `composite` (the config's
+/// compositor under a light estimate of confidence 0, which shades them with a constant light
+/// as bright as the camera frame's mean and no indirect light) over the camera frame as it
+/// was — no shadow, no bounce, no occlusion of their own on the real surfaces.
+fn pasted(camera: &ColorImage, composite: Composite) -> Composite {
+    let (w, h) = (camera.width(), camera.height());
+    let pixels = camera
+        .as_slice()
+        .iter()
+        .zip(composite.image.as_slice())
+        .zip(composite.virtual_mask.as_slice())
+        .map(|((c, o), &m)| if m == 1 { *o } else { *c })
+        .collect();
+    Composite {
+        image: ColorImage::from_vec(w, h, pixels).expect("sized from the camera frame"),
+        shadow: Image::filled(w, h, 0.0),
+        ..composite
+    }
+}
+
 /// The AR check of one sequence.
 pub struct ArFrames {
     /// The dataset folder (its `rgb_ar/` holds the truth).
@@ -43,6 +64,8 @@ pub struct ArFrames {
     pictures: PathBuf,
     true_light: Option<TrueLight>,
     paper: Compositor,
+    /// The config's compositor, for the pasted-object baseline.
+    config: Compositor,
 }
 
 impl ArFrames {
@@ -57,6 +80,7 @@ impl ArFrames {
             pictures,
             true_light: TrueLight::open(folder, config)?,
             paper,
+            config: Compositor::new(config.compositor.clone())?,
         })
     }
 
@@ -98,6 +122,15 @@ impl ArFrames {
                 .composite(&input(r, estimate.clone()))
                 .context("the paper's path")?;
             rec.ar_paper = Some(check(&paper, "ar_paper")?);
+            let unlit = LightEstimate {
+                confidence: 0.0,
+                ..estimate.clone()
+            };
+            let ambient = self
+                .config
+                .composite(&input(r, unlit))
+                .context("the pasted-object baseline")?;
+            rec.ar_pasted = Some(check(&pasted(camera, ambient), "ar_pasted")?);
         }
         Ok(())
     }

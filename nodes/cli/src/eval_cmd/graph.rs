@@ -171,6 +171,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             ar: None,
             ar_true_light: None,
             ar_paper: None,
+            ar_pasted: None,
         });
     }
     let summary = summarise(&mut frames);

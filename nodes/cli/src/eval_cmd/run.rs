@@ -114,6 +114,7 @@ fn record(index: usize, r: &FrameResult, truth_depth: Option<&DepthImage>) -> Fr
         ar: None,
         ar_true_light: None,
         ar_paper: None,
+        ar_pasted: None,
     }
 }
 
