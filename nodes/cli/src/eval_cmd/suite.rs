@@ -17,9 +17,10 @@ use arlight_synth::scene::Object;
 use arlight_synth::{DatasetOptions, DepthNoise, RenderSettings};
 use std::path::{Path, PathBuf};
 
-/// The four static scenes × four lamp placements of Fig. 8's kind.
+/// The four static scenes × Fig. 8's four lamp placements on the camera's side, and one behind
+/// the scene facing the camera (`back`: the camera sees the shadows and few of the lit faces).
 pub const SCENES: [&str; 4] = ["desk", "sphere", "clutter", "plant_leaves_view"];
-pub const LAMPS: [&str; 4] = ["left", "front_left", "front_right", "right"];
+pub const LAMPS: [&str; 5] = ["left", "front_left", "front_right", "right", "back"];
 
 /// Frames and samples per pixel of each kind of sequence in a mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,7 +164,7 @@ fn sequence(name: String, path: PathBuf, scene: &str, lamp: &str) -> Sequence {
 }
 
 /// Renders (or finds in the cache) every dataset of the default suite and lists its sequences:
-/// 4 scenes × 4 lamps, each noiseless and with Kinect noise; the paddle sequence (desk_dynamic,
+/// 4 scenes × 5 lamps, each noiseless and with Kinect noise; the paddle sequence (desk_dynamic,
 /// front_left, Kinect noise); the lamp switch on the desk (Kinect noise).
 pub fn prepare(mode: Mode) -> Result<Vec<Sequence>> {
     let s = sizes(mode);
