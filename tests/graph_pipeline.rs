@@ -188,6 +188,39 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
         );
     }
 
+    // The RViz view shipped for the graph (config/arlight.rviz) shows topics this graph
+    // publishes, with the types its displays read, in the frame fusion poses the camera in.
+    let rviz_file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/arlight.rviz");
+    let rviz: serde_yaml::Value =
+        serde_yaml::from_str(&std::fs::read_to_string(rviz_file).unwrap()).unwrap();
+    let view = &rviz["Visualization Manager"];
+    assert_eq!(
+        view["Global Options"]["Fixed Frame"].as_str(),
+        Some(arlight_core::frames::WORLD)
+    );
+    let graph = n.get_topic_names_and_types().unwrap();
+    let mut shown = Vec::new();
+    for display in view["Displays"].as_sequence().unwrap() {
+        let Some(t) = display["Topic"]["Value"].as_str() else {
+            continue;
+        };
+        let wanted = match display["Class"].as_str().unwrap() {
+            "rviz_default_plugins/Image" => "sensor_msgs/msg/Image",
+            "rviz_default_plugins/Marker" => "visualization_msgs/msg/Marker",
+            other => panic!("{rviz_file}: a display of class {other}"),
+        };
+        let name = format!("/{ns}{t}");
+        assert!(
+            graph
+                .get(&name)
+                .is_some_and(|types| types.iter().any(|x| x == wanted)),
+            "{rviz_file} shows {name} as {wanted}, which the graph does not publish: {graph:?}"
+        );
+        shown.push(name);
+    }
+    assert_eq!(shown.len(), 4, "{shown:?}");
+    assert!(graph.contains_key("/tf"), "the TF display's /tf: {graph:?}");
+
     // Tracking: every frame tracked (or the bootstrapped first), positions within 1 cm of truth.
     assert_eq!(statuses.len(), 30);
     assert_eq!(
