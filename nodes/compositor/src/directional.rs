@@ -119,7 +119,7 @@ impl Casters {
         let Some(blocked) = self.ray_test(x, n, cone) else {
             return 1.0;
         };
-        cone.lit_share(turn, |_, d| blocked(d))
+        cone.lit_share(turn, blocked)
     }
 
     /// The share of the rays of `cone` from surface (x, n) that a virtual object blocks which
@@ -287,16 +287,16 @@ impl Cone {
         self.disk.len()
     }
 
-    /// The fraction of the rays, the spiral turned by `turn`, that `blocked(i, direction)`
-    /// does not block. A first look with every fourth ray (spread over the disc): when they
+    /// The fraction of the rays, the spiral turned by `turn`, that `blocked(direction)` does
+    /// not block. A first look with every fourth ray (spread over the disc): when they
     /// all agree the point is in the umbra or fully lit and the rest are not cast; the
     /// penumbra pays all.
-    pub fn lit_share(&self, turn: f32, blocked: impl Fn(usize, Vec3) -> bool) -> f32 {
+    pub fn lit_share(&self, turn: f32, blocked: impl Fn(Vec3) -> bool) -> f32 {
         let rays = self.rays();
         let probe = if rays >= 8 { rays / 4 } else { rays };
         let step = rays / probe;
         let first = (0..probe)
-            .filter(|k| blocked(k * step, self.direction(k * step, turn)))
+            .filter(|k| blocked(self.direction(k * step, turn)))
             .count();
         if probe == rays {
             return 1.0 - first as f32 / rays as f32;
@@ -306,7 +306,7 @@ impl Cone {
         }
         let rest = (0..rays)
             .filter(|i| i % step != 0 || i / step >= probe)
-            .filter(|&i| blocked(i, self.direction(i, turn)))
+            .filter(|&i| blocked(self.direction(i, turn)))
             .count();
         1.0 - (first + rest) as f32 / rays as f32
     }
