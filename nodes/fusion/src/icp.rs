@@ -183,14 +183,15 @@ impl IcpTracker {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 }
-                let photo = reference.as_ref().map(|reference| match reference {
-                    Some(reference) => self.photometric(reference, &t_model_camera),
-                    None => NormalEquations::zero(),
+                let photo = reference.as_ref().map(|reference| {
+                    let system = || match reference {
+                        Some(reference) => self.photometric(reference, &t_model_camera),
+                        None => NormalEquations::zero(),
+                    };
+                    (system, self.photometric_condition)
                 });
-                let Some((xi, free, condition)) = eq.remapped_step(
-                    self.max_condition,
-                    photo.as_ref().map(|p| (p, self.photometric_condition)),
-                ) else {
+                let Some((xi, free, condition)) = eq.remapped_step(self.max_condition, photo)
+                else {
                     outcome = IcpOutcome::TooFewPairs;
                     break 'levels;
                 };

@@ -65,7 +65,9 @@ impl NormalEquations {
     /// of degenerate directions it left at zero and λmax/λmin of this (depth) system; `None` when
     /// JᵀJ has no positive eigenvalue.
     ///
-    /// With `photometric`, depth directions weaker than λmax/`colour_condition` are solved from
+    /// With `photometric` (a system built only when depth has a weak direction: a full pass over
+    /// the level's reference points that a well-constrained frame does not need), depth
+    /// directions weaker than λmax/`colour_condition` are solved from
     /// depth and colour together (the photometric system added in their span only; the step in
     /// the others is depth's alone), judged on the sum's own scale (its largest eigenvalue over
     /// `max_condition`): intensity residuals are in other units than depth's, and measured
@@ -77,7 +79,7 @@ impl NormalEquations {
     pub(super) fn remapped_step(
         &self,
         max_condition: f64,
-        photometric: Option<(&NormalEquations, f64)>,
+        photometric: Option<(impl FnOnce() -> NormalEquations, f64)>,
     ) -> Option<(Vector6<f64>, usize, f64)> {
         let h = self.symmetric();
         let eig = SymmetricEigen::new(h);
@@ -95,6 +97,7 @@ impl NormalEquations {
         if weak == 0 {
             return Some((xi, 0, condition));
         }
+        let photo = photo();
         let weak_space = projector(
             eig.eigenvalues
                 .iter()

@@ -1,5 +1,8 @@
 use super::*;
 
+/// Depth alone: no photometric system.
+const NO_COLOUR: Option<(fn() -> NormalEquations, f64)> = None;
+
 #[test]
 fn three_orthogonal_planes_are_well_conditioned_and_one_is_not() {
     let mut corner = NormalEquations::zero();
@@ -15,9 +18,9 @@ fn three_orthogonal_planes_are_well_conditioned_and_one_is_not() {
     }
     assert!(corner.condition() < 1e3, "{}", corner.condition());
     assert!(wall.condition() > 1e12, "{}", wall.condition());
-    let (_, free, _) = corner.remapped_step(1e5, None).unwrap();
+    let (_, free, _) = corner.remapped_step(1e5, NO_COLOUR).unwrap();
     assert_eq!(free, 0);
-    let (_, free, _) = wall.remapped_step(1e5, None).unwrap();
+    let (_, free, _) = wall.remapped_step(1e5, NO_COLOUR).unwrap();
     assert_eq!(free, 3, "x, y and the rotation about z are free");
 }
 
@@ -36,7 +39,7 @@ fn wall_2cm_ahead() -> NormalEquations {
 #[test]
 fn a_wall_step_moves_only_along_its_normal() {
     // The frame is 2 cm in front of the model wall: the step is −2 cm along z, nothing else.
-    let (xi, free, _) = wall_2cm_ahead().remapped_step(1e5, None).unwrap();
+    let (xi, free, _) = wall_2cm_ahead().remapped_step(1e5, NO_COLOUR).unwrap();
     assert_eq!(free, 3);
     for (i, x) in xi.iter().enumerate() {
         let want = if i == 5 { 0.02 } else { 0.0 };
@@ -54,7 +57,7 @@ fn colour_pins_a_free_direction_and_leaves_the_constrained_ones_to_depth() {
         photo.add_row(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], -0.01, 1.0);
         photo.add_row(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], -0.05, 1.0);
     }
-    let (xi, free, _) = wall.remapped_step(1e5, Some((&photo, 300.0))).unwrap();
+    let (xi, free, _) = wall.remapped_step(1e5, Some((|| photo, 300.0))).unwrap();
     assert_eq!(free, 2, "y and the roll stay free");
     let want = [0.0, 0.0, 0.0, 0.01, 0.0, 0.02];
     for (x, w) in xi.iter().zip(want) {
@@ -70,8 +73,8 @@ fn colour_pins_a_free_direction_and_leaves_the_constrained_ones_to_depth() {
             corner.add_pair(Vec3::new(a, 1.0, b), Vec3::new(a, 1.0, b), Vec3::Y);
         }
     }
-    let alone = corner.remapped_step(1e5, None).unwrap();
-    let with = corner.remapped_step(1e5, Some((&photo, 300.0))).unwrap();
+    let alone = corner.remapped_step(1e5, NO_COLOUR).unwrap();
+    let with = corner.remapped_step(1e5, Some((|| photo, 300.0))).unwrap();
     assert_eq!(with.1, 0);
     assert!(
         (alone.0 - with.0).norm() < 1e-12,
