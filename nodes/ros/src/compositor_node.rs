@@ -7,15 +7,15 @@
 //! subscribes, for a viewer over Wi-Fi — and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
+use crate::driver::{self, StageLoop, Subscription};
 use crate::intake::Intake;
-use crate::runner::{self, NodeError, NodeOptions};
-use crate::sync::{time_from_ns, ExactSync};
+use crate::runner::{self, NodeError, NodeOptions, StageNode};
+use crate::sync::{time_from_ns, ExactSync, StampNs};
 use crate::{convert, qos};
-use arlight_compositor::{Compositor, CompositorConfig, CompositorInput};
+use arlight_compositor::{Composite, Compositor, CompositorConfig, CompositorInput};
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
-use r2r::{arlight_msgs, sensor_msgs};
+use r2r::{arlight_msgs, sensor_msgs, Publisher};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// One part of a frame set, by slot.
 enum Part {
@@ -40,103 +40,183 @@ pub struct CompositorStats {
 pub fn run(options: &NodeOptions) -> Result<CompositorStats, NodeError> {
     // Parameters set at run time (another object, its pose, the tone mapper) apply from the next
     // frame on; a mesh that does not load refuses the change.
-    let (mut sn, mut compositor) =
+    let (mut sn, compositor) =
         runner::start::<CompositorConfig, _>("compositor", options, CompositorConfig::validate)?
             .accept_live_changes(|c| Compositor::new(c.clone()))?;
     let n = &mut sn.node;
-    let image_pub =
-        n.create_publisher::<sensor_msgs::msg::Image>("compositor/image", qos::stage_output())?;
-    let compressed_pub = n.create_publisher::<sensor_msgs::msg::CompressedImage>(
-        "compositor/image/compressed",
-        qos::stage_output(),
-    )?;
-    let mask_pub = n.create_publisher::<sensor_msgs::msg::Image>(
-        "compositor/virtual_mask",
-        qos::stage_output(),
-    )?;
-    let mut light_sub =
-        n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?;
-    let mut inputs = GrInputs::subscribe(&mut sn)?;
-    let mut sync: ExactSync<Part, 2> = ExactSync::new([true, true], MAX_PENDING);
-    let mut gate: AuxGate<[Option<Part>; 2]> = AuxGate::new(AUX_PATIENCE);
-    let mut stats = CompositorStats::default();
+    let outputs = Outputs {
+        image: n.create_publisher("compositor/image", qos::stage_output())?,
+        compressed: n.create_publisher("compositor/image/compressed", qos::stage_output())?,
+        mask: n.create_publisher("compositor/virtual_mask", qos::stage_output())?,
+    };
+    let light = Box::new(
+        n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::lossless())?,
+    );
+    let inputs = GrInputs::subscribe(&mut sn)?;
     tracing::info!(node = %sn.name(), objects = compositor.objects().len(), "compositor node started");
+    let node = Compositing {
+        outputs,
+        light,
+        inputs,
+        sync: ExactSync::new([true, true], MAX_PENDING),
+        gate: AuxGate::new(AUX_PATIENCE),
+        fusion_up: false,
+        stats: CompositorStats::default(),
+    };
+    driver::drive(sn, compositor, node)
+}
 
-    while !sn.shutting_down() {
-        sn.spin(Duration::from_millis(50));
-        if let Some(c) = sn.take_rebuilt() {
-            compositor = c;
-            tracing::info!("compositor rebuilt with the new parameters");
-        }
-        let bad_aux = gate.drain(&mut inputs);
+/// The node's publishers.
+struct Outputs {
+    image: Publisher<sensor_msgs::msg::Image>,
+    compressed: Publisher<sensor_msgs::msg::CompressedImage>,
+    mask: Publisher<sensor_msgs::msg::Image>,
+}
+
+/// The node beside its compositor.
+struct Compositing {
+    outputs: Outputs,
+    light: Subscription<arlight_msgs::msg::LightEstimate>,
+    inputs: GrInputs,
+    sync: ExactSync<Part, 2>,
+    gate: AuxGate<[Option<Part>; 2]>,
+    /// Whether a fusion node ran when this tick's inputs were taken in.
+    fusion_up: bool,
+    stats: CompositorStats,
+}
+
+/// A Gr with the light estimate and auxiliary set of its frame.
+struct Frame {
+    stamp: StampNs,
+    gr: Arc<GBuffer>,
+    frame_id: String,
+    light: Box<LightEstimate>,
+    aux: Arc<Vec<GBuffer>>,
+}
+
+impl StageLoop for Compositing {
+    type Config = CompositorConfig;
+    type Stage = Compositor;
+    type Frame = Frame;
+    type Output = CompositorStats;
+
+    fn take_inputs(
+        &mut self,
+        sn: &mut StageNode<CompositorConfig, Compositor>,
+        _: &mut Compositor,
+    ) -> Result<(), NodeError> {
+        let bad_aux = self.gate.drain(&mut self.inputs);
         sn.diag.malformed("fusion/aux_gbuffers", bad_aux);
         sn.watch_input("filter/gbuffer");
-        let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        stats.rejected += intake.take("filter/gbuffer", &mut inputs.gr, GR, |m| {
+        let mut intake = Intake::new(&mut self.sync, &mut sn.diag);
+        self.stats.rejected += intake.take("filter/gbuffer", &mut self.inputs.gr, GR, |m| {
             m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g))
                 .map(|g| Part::Gr(g, m.frame_id().to_owned()))
         });
-        stats.rejected += intake.take("illumination/light", &mut light_sub, LIGHT, |m| {
+        self.stats.rejected += intake.take("illumination/light", &mut self.light, LIGHT, |m| {
             convert::light_from_msg(m).map(|l| Part::Light(Box::new(l)))
         });
-        let ready = intake.finish();
-        for (stamp, parts) in ready {
-            gate.push(stamp, parts);
+        for (stamp, parts) in intake.finish() {
+            self.gate.push(stamp, parts);
         }
-        let fusion_up = sn.has_publisher("fusion/status");
-        while let Some((stamp, [gr, light], aux)) = gate.next(fusion_up) {
-            // A managed node that is not active takes its inputs in and drops them.
-            if !sn.active() {
-                continue;
+        self.fusion_up = sn.has_publisher("fusion/status");
+        Ok(())
+    }
+
+    fn next_frame(
+        &mut self,
+        _: &mut StageNode<CompositorConfig, Compositor>,
+    ) -> Result<Option<Frame>, NodeError> {
+        while let Some((stamp, [gr, light], aux)) = self.gate.next(self.fusion_up) {
+            if let (Some(Part::Gr(gr, frame_id)), Some(Part::Light(light))) = (gr, light) {
+                return Ok(Some(Frame {
+                    stamp,
+                    gr,
+                    frame_id,
+                    light,
+                    aux,
+                }));
             }
-            let (Some(Part::Gr(gr, frame_id)), Some(Part::Light(light))) = (gr, light) else {
-                continue;
-            };
-            let input = CompositorInput {
-                gr: Arc::unwrap_or_clone(gr),
-                aux,
-                light: *light,
-            };
-            let composite = match compositor.process(input) {
-                Ok(c) => c,
-                Err(e) => {
-                    stats.rejected += 1;
-                    tracing::warn!("no AR frame for {stamp} ns: {e}");
-                    continue;
-                }
-            };
-            let time = time_from_ns(stamp);
-            let mut image = convert::color_msg(&composite.image, 0.0, &frame_id);
-            image.header.stamp = time.clone();
-            image_pub.publish(&image)?;
-            if compressed_pub.get_inter_process_subscription_count()? > 0 {
-                let mut jpeg = convert::compressed_from_color(&composite.image, &frame_id);
-                jpeg.header.stamp = time.clone();
-                compressed_pub.publish(&jpeg)?;
-            }
-            let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
-            let mut mask_msg = convert::mono_msg(&mask, 0.0, &frame_id);
-            mask_msg.header.stamp = time;
-            mask_pub.publish(&mask_msg)?;
-            stats.published += 1;
-            sn.diag.output(stamp);
-            sn.diag.hardware_id(&frame_id);
         }
+        Ok(None)
+    }
+
+    fn process(
+        &mut self,
+        sn: &mut StageNode<CompositorConfig, Compositor>,
+        compositor: &mut Compositor,
+        frame: Frame,
+    ) -> Result<(), NodeError> {
+        let stamp = frame.stamp;
+        let input = CompositorInput {
+            gr: Arc::unwrap_or_clone(frame.gr),
+            aux: frame.aux,
+            light: *frame.light,
+        };
+        let composite = match compositor.process(input) {
+            Ok(c) => c,
+            Err(e) => {
+                self.stats.rejected += 1;
+                tracing::warn!("no AR frame for {stamp} ns: {e}");
+                return Ok(());
+            }
+        };
+        self.outputs.publish(&composite, stamp, &frame.frame_id)?;
+        self.stats.published += 1;
+        sn.diag.output(stamp);
+        sn.diag.hardware_id(&frame.frame_id);
+        Ok(())
+    }
+
+    fn tally(&mut self, sn: &mut StageNode<CompositorConfig, Compositor>) {
         sn.diag.tally(
             "composite",
             "rejected",
             &[
-                ("published", stats.published as u64),
-                ("rejected", stats.rejected as u64),
-                ("unpaired", sync.dropped() as u64),
+                ("published", self.stats.published as u64),
+                ("rejected", self.stats.rejected as u64),
+                ("unpaired", self.sync.dropped() as u64),
             ],
         );
     }
-    tracing::info!(
-        published = stats.published,
-        rejected = stats.rejected,
-        unpaired = sync.dropped(),
-        "compositor node stopped"
-    );
-    Ok(stats)
+
+    fn rebuilt(&mut self) {
+        tracing::info!("compositor rebuilt with the new parameters");
+    }
+
+    fn stopped(self, _: &StageNode<CompositorConfig, Compositor>) -> CompositorStats {
+        tracing::info!(
+            published = self.stats.published,
+            rejected = self.stats.rejected,
+            unpaired = self.sync.dropped(),
+            "compositor node stopped"
+        );
+        self.stats
+    }
+}
+
+impl Outputs {
+    /// Publishes the AR frame of frame `stamp` from camera `frame_id`: the image, its JPEG while
+    /// someone subscribes to that, and the virtual mask.
+    fn publish(
+        &self,
+        composite: &Composite,
+        stamp: StampNs,
+        frame_id: &str,
+    ) -> Result<(), r2r::Error> {
+        let time = time_from_ns(stamp);
+        let mut image = convert::color_msg(&composite.image, 0.0, frame_id);
+        image.header.stamp = time.clone();
+        self.image.publish(&image)?;
+        if self.compressed.get_inter_process_subscription_count()? > 0 {
+            let mut jpeg = convert::compressed_from_color(&composite.image, frame_id);
+            jpeg.header.stamp = time.clone();
+            self.compressed.publish(&jpeg)?;
+        }
+        let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
+        let mut mask_msg = convert::mono_msg(&mask, 0.0, frame_id);
+        mask_msg.header.stamp = time;
+        self.mask.publish(&mask_msg)?;
+        Ok(())
+    }
 }

@@ -8,6 +8,7 @@ pub mod compositor_node;
 pub mod convert;
 pub mod depth_filter_node;
 pub mod diagnostics;
+pub mod driver;
 pub mod fusion_node;
 pub mod fusion_outputs;
 pub mod illumination_node;
