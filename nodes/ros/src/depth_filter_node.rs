@@ -3,18 +3,18 @@
 //! `filter/gbuffer`. While no fusion node publishes `fusion/gbuffer` (or it misses a frame), the
 //! missing-Gv policy of the library applies: Dc through D″/D‴, every pixel marked dynamic, and
 //! the camera frame as world (logged once).
-use crate::camera_input::{self, ImageKind};
-use crate::intake::Intake;
-use crate::local::Local;
-use crate::runner::{self, NodeError, NodeOptions};
-use crate::sync::{time_from_ns, ExactSync};
+use crate::camera_input::{self, CameraInlet, ImageKind};
+use crate::driver::{self, StageLoop, Subscription};
+use crate::intake::{Intake, Set};
+use crate::local::{Inlet, Local, Outlet};
+use crate::runner::{self, NodeError, NodeOptions, StageNode};
+use crate::sync::{time_from_ns, ExactSync, StampNs};
 use crate::{convert, qos};
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
-use std::sync::Arc;
-
 use r2r::{arlight_msgs, sensor_msgs};
-use std::time::Duration;
+use std::collections::VecDeque;
+use std::sync::Arc;
 
 /// One part of a frame set, by slot.
 enum Part {
@@ -46,7 +46,7 @@ pub struct FilterStats {
 pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     // Parameters set at run time are applied from now on, also while waiting for inputs: the
     // passes keep no state between frames, so a change rebuilds them.
-    let (mut sn, mut filter) = runner::start::<DepthFilterConfig, _>(
+    let (mut sn, filter) = runner::start::<DepthFilterConfig, _>(
         "depth_filter",
         options,
         DepthFilterConfig::validate,
@@ -54,11 +54,7 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     .accept_live_changes(|c| DepthFilter::new(*c))?;
     // Publisher first, so subscribers of Gr can match while we wait for the camera; then the
     // camera topics with the QoS the driver offers (reliable drivers lose nothing to us).
-    let out = sn.outlet::<GBuffer, arlight_msgs::msg::GBuffer>(
-        "filter/gbuffer",
-        qos::stage_output(),
-        false,
-    )?;
+    let out = sn.outlet("filter/gbuffer", qos::stage_output(), false)?;
     sn.advertised();
     let color_topics = [
         COLOR_TOPIC.into(),
@@ -67,117 +63,193 @@ pub fn run(options: &NodeOptions) -> Result<FilterStats, NodeError> {
     let Some(camera_qos) = sn.wait_for_any_publisher_qos(&color_topics) else {
         return Ok(FilterStats::default());
     };
-    let mut color =
+    let color =
         camera_input::subscribe(&mut sn, COLOR_TOPIC, ImageKind::Color, camera_qos.clone())?;
-    let mut depth =
+    let depth =
         camera_input::subscribe(&mut sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
-    let mut info = sn
+    let info = sn
         .node
         .subscribe::<sensor_msgs::msg::CameraInfo>("camera/color/camera_info", camera_qos)?;
-    let mut gv =
-        sn.inlet::<arlight_msgs::msg::GBuffer, GBuffer>("fusion/gbuffer", qos::stage_output())?;
-    let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, true, false], 30);
-    let mut stats = FilterStats::default();
-    let mut warned_no_pose = false;
+    let gv = sn.inlet("fusion/gbuffer", qos::stage_output())?;
     tracing::info!(node = %sn.name(), "depth filter node started");
+    let node = Filtering {
+        out,
+        color,
+        depth,
+        info: Box::new(info),
+        gv,
+        sync: ExactSync::new([true, true, true, false], 30),
+        ready: VecDeque::new(),
+        stats: FilterStats::default(),
+        warned_no_pose: false,
+    };
+    driver::drive(sn, filter, node)
+}
 
-    while !sn.shutting_down() {
-        sn.spin(Duration::from_millis(50));
-        if let Some(f) = sn.take_rebuilt() {
-            filter = f;
-        }
+/// The node beside its passes.
+struct Filtering {
+    out: Outlet<GBuffer, arlight_msgs::msg::GBuffer>,
+    color: CameraInlet,
+    depth: CameraInlet,
+    info: Subscription<sensor_msgs::msg::CameraInfo>,
+    gv: Inlet<arlight_msgs::msg::GBuffer, GBuffer>,
+    sync: ExactSync<Part, 4>,
+    /// The sets this tick completed, not yet filtered.
+    ready: VecDeque<Set<Part, 4>>,
+    stats: FilterStats,
+    /// The missing-Gv policy was logged.
+    warned_no_pose: bool,
+}
+
+/// One complete input set: Gv is missing while no fusion node runs or it missed the frame.
+struct Frame {
+    stamp: StampNs,
+    color: ColorImage,
+    frame_id: String,
+    depth: DepthImage,
+    intrinsics: Intrinsics,
+    volume: Option<Arc<GBuffer>>,
+}
+
+impl StageLoop for Filtering {
+    type Config = DepthFilterConfig;
+    type Stage = DepthFilter;
+    type Frame = Frame;
+    type Output = FilterStats;
+
+    fn take_inputs(
+        &mut self,
+        sn: &mut StageNode<DepthFilterConfig, DepthFilter>,
+        _: &mut DepthFilter,
+    ) -> Result<(), NodeError> {
         // Gv is awaited only while some fusion node publishes it.
         let fusion_up = sn.has_publisher("fusion/gbuffer");
-        sync.set_required(GV, fusion_up);
-        camera_input::watch(&mut sn, COLOR_TOPIC, ImageKind::Color);
-        let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        stats.rejected += intake.take(COLOR_TOPIC, &mut color, COLOR, |m| {
+        self.sync.set_required(GV, fusion_up);
+        camera_input::watch(sn, COLOR_TOPIC, ImageKind::Color);
+        let mut intake = Intake::new(&mut self.sync, &mut sn.diag);
+        let rejected = &mut self.stats.rejected;
+        *rejected += intake.take(COLOR_TOPIC, &mut self.color, COLOR, |m| {
             let image = m.image()?;
             convert::color_from_msg(&image).map(|c| Part::Color(c, m.frame_id().to_owned()))
         });
-        stats.rejected += intake.take(DEPTH_TOPIC, &mut depth, DEPTH, |m| {
+        *rejected += intake.take(DEPTH_TOPIC, &mut self.depth, DEPTH, |m| {
             convert::depth_from_msg(&*m.image()?).map(Part::Depth)
         });
-        stats.rejected += intake.take("camera/color/camera_info", &mut info, INFO, |m| {
+        *rejected += intake.take("camera/color/camera_info", &mut self.info, INFO, |m| {
             convert::camera_info_from_msg(m).map(Part::Info)
         });
-        stats.rejected += intake.take("fusion/gbuffer", &mut gv, GV, |m| {
+        *rejected += intake.take("fusion/gbuffer", &mut self.gv, GV, |m| {
             m.value(|m| convert::gbuffer_from_msg(m).map(|(g, _)| g))
                 .map(Part::Gv)
         });
-        let mut ready = intake.finish();
-        while let Some(set) = sync.take_stale(if fusion_up { GV_PATIENCE } else { 0 }) {
-            ready.push(set);
+        self.ready.extend(intake.finish());
+        let patience = if fusion_up { GV_PATIENCE } else { 0 };
+        while let Some(set) = self.sync.take_stale(patience) {
+            self.ready.push_back(set);
         }
-        for (stamp, [c, d, i, g]) in ready {
-            // A managed node that is not active takes its inputs in and drops them.
-            if !sn.active() {
-                continue;
-            }
-            let (Some(Part::Color(c, frame_id)), Some(Part::Depth(d)), Some(Part::Info(k))) =
+        Ok(())
+    }
+
+    fn next_frame(
+        &mut self,
+        _: &mut StageNode<DepthFilterConfig, DepthFilter>,
+    ) -> Result<Option<Frame>, NodeError> {
+        while let Some((stamp, [c, d, i, g])) = self.ready.pop_front() {
+            let (Some(Part::Color(color, frame_id)), Some(Part::Depth(depth)), Some(Part::Info(k))) =
                 (c, d, i)
             else {
                 continue;
             };
-            let volume = match g {
-                Some(Part::Gv(g)) => Some(g),
-                _ => None,
-            };
-            if volume.is_none() {
-                stats.without_gv += 1;
-                if !warned_no_pose {
-                    tracing::warn!("no Gv for this frame: filtering Dc alone, Gr in the camera frame (start fusion for poses)");
-                    warned_no_pose = true;
-                }
-            }
-            let t_world_camera = volume
-                .as_ref()
-                .map(|g| g.t_world_view)
-                .unwrap_or(Se3::IDENTITY);
-            match filter.process(FilterInput {
-                depth: d,
-                color: c,
+            return Ok(Some(Frame {
+                stamp,
+                color,
+                frame_id,
+                depth,
                 intrinsics: k,
-                t_world_camera,
-                volume,
-            }) {
-                Ok(gr) => {
-                    let gr = Local {
-                        stamp,
-                        frame_id: frame_id.clone(),
-                        value: Arc::new(gr),
-                    };
-                    out.publish(gr, |g| {
-                        let mut msg = convert::gbuffer_msg(&g.value, 0.0, &g.frame_id);
-                        msg.header.stamp = time_from_ns(g.stamp);
-                        msg
-                    })?;
-                    stats.published += 1;
-                    sn.diag.output(stamp);
-                    sn.diag.hardware_id(&frame_id);
-                }
-                Err(e) => {
-                    stats.rejected += 1;
-                    tracing::warn!("frame {stamp} ns not filtered: {e}");
-                }
+                volume: match g {
+                    Some(Part::Gv(g)) => Some(g),
+                    _ => None,
+                },
+            }));
+        }
+        Ok(None)
+    }
+
+    fn process(
+        &mut self,
+        sn: &mut StageNode<DepthFilterConfig, DepthFilter>,
+        filter: &mut DepthFilter,
+        frame: Frame,
+    ) -> Result<(), NodeError> {
+        let Frame {
+            stamp,
+            frame_id,
+            volume,
+            ..
+        } = frame;
+        if volume.is_none() {
+            self.stats.without_gv += 1;
+            if !self.warned_no_pose {
+                tracing::warn!("no Gv for this frame: filtering Dc alone, Gr in the camera frame (start fusion for poses)");
+                self.warned_no_pose = true;
             }
         }
+        let t_world_camera = volume
+            .as_ref()
+            .map(|g| g.t_world_view)
+            .unwrap_or(Se3::IDENTITY);
+        let gr = match filter.process(FilterInput {
+            depth: frame.depth,
+            color: frame.color,
+            intrinsics: frame.intrinsics,
+            t_world_camera,
+            volume,
+        }) {
+            Ok(gr) => gr,
+            Err(e) => {
+                self.stats.rejected += 1;
+                tracing::warn!("frame {stamp} ns not filtered: {e}");
+                return Ok(());
+            }
+        };
+        let gr = Local {
+            stamp,
+            frame_id: frame_id.clone(),
+            value: Arc::new(gr),
+        };
+        self.out.publish(gr, |g| {
+            let mut msg = convert::gbuffer_msg(&g.value, 0.0, &g.frame_id);
+            msg.header.stamp = time_from_ns(g.stamp);
+            msg
+        })?;
+        self.stats.published += 1;
+        sn.diag.output(stamp);
+        sn.diag.hardware_id(&frame_id);
+        Ok(())
+    }
+
+    fn tally(&mut self, sn: &mut StageNode<DepthFilterConfig, DepthFilter>) {
+        let s = &self.stats;
         sn.diag.tally(
             "filter",
             "rejected",
             &[
-                ("published", stats.published as u64),
-                ("rejected", stats.rejected as u64),
-                ("without_gv", stats.without_gv as u64),
+                ("published", s.published as u64),
+                ("rejected", s.rejected as u64),
+                ("without_gv", s.without_gv as u64),
             ],
         );
     }
-    tracing::info!(
-        published = stats.published,
-        without_gv = stats.without_gv,
-        rejected = stats.rejected,
-        dropped = sync.dropped(),
-        "depth filter node stopped"
-    );
-    Ok(stats)
+
+    fn stopped(self, _: &StageNode<DepthFilterConfig, DepthFilter>) -> FilterStats {
+        let s = self.stats;
+        tracing::info!(
+            published = s.published,
+            without_gv = s.without_gv,
+            rejected = s.rejected,
+            dropped = self.sync.dropped(),
+            "depth filter node stopped"
+        );
+        s
+    }
 }

@@ -7,8 +7,9 @@
 //! estimate on `illumination/light` places the light-view buffer. With
 //! `tracking.photometric_weight` > 0 the color of each frame (`camera/color/image_raw`, paired by
 //! stamp; optional while no color publisher runs) adds the photometric term to tracking.
-use crate::camera_input::{self, ImageKind};
+use crate::camera_input::{self, CameraInlet, ImageKind};
 use crate::diagnostics::{Level, Monitor};
+use crate::driver::{self, StageLoop, Subscription};
 use crate::fusion_outputs::FusionOutputs;
 use crate::intake::{Intake, Set};
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
@@ -21,6 +22,7 @@ use arlight_fusion::{
 use futures::{FutureExt, Stream, StreamExt};
 use glam::DVec3;
 use r2r::{arlight_msgs, geometry_msgs, sensor_msgs};
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 enum Part {
@@ -123,7 +125,7 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     // Parameters set at run time are applied from now on, also while waiting for inputs: the
     // volume and tracking are built from them, so a change starts them over (as `fusion/reset`
     // does).
-    let (mut sn, mut state) =
+    let (mut sn, state) =
         runner::start::<FusionConfig, _>("fusion", options, FusionConfig::validate)?
             .accept_live_changes(|c| FusionState::new(*c))?;
     // Publishers first, so subscribers of our outputs can match while we wait for the camera.
@@ -136,118 +138,179 @@ pub fn run(options: &NodeOptions) -> Result<(), NodeError> {
     let Some(camera_qos) = sn.wait_for_any_publisher_qos(&depth_topics) else {
         return Ok(());
     };
-    let mut depth =
-        camera_input::subscribe(&mut sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
-    let mut info = sn.node.subscribe::<sensor_msgs::msg::CameraInfo>(
-        "camera/depth/camera_info",
-        camera_qos.clone(),
-    )?;
-    // Color only for the photometric term (set at start: a live change of the weight to or from
-    // 0 applies after a restart).
-    let mut color = if sn.config.tracking.photometric_weight > 0.0 {
-        Some(camera_input::subscribe(
-            &mut sn,
-            COLOR_TOPIC,
-            ImageKind::Color,
-            camera_qos,
-        )?)
-    } else {
-        None
-    };
-    let n = &mut sn.node;
-    let mut gt_pose =
-        n.subscribe::<geometry_msgs::msg::PoseStamped>("ground_truth/pose", qos::lossless())?;
-    let mut light =
-        n.subscribe::<arlight_msgs::msg::LightEstimate>("illumination/light", qos::stage_output())?;
-    let mut sync: ExactSync<Part, 4> = ExactSync::new([true, true, false, false], 30);
-    // `fusion/reset` (std_msgs/Empty): see `FusionState::reset`.
-    let mut reset = n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?;
+    let inputs = Inputs::subscribe(&mut sn, camera_qos)?;
     tracing::info!(node = %sn.name(), "fusion node started");
+    let node = Fusing {
+        outputs,
+        inputs,
+        sync: ExactSync::new([true, true, false, false], 30),
+        ready: VecDeque::new(),
+    };
+    driver::drive(sn, state, node)
+}
 
-    while !sn.shutting_down() {
-        sn.spin(Duration::from_millis(50));
-        if let Some(rebuilt) = sn.take_rebuilt() {
-            state = rebuilt;
-            tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
-        }
-        if let Some(Some(_)) = reset.next().now_or_never() {
-            while let Some(Some(_)) = reset.next().now_or_never() {}
+/// The node's subscriptions.
+struct Inputs {
+    depth: CameraInlet,
+    info: Subscription<sensor_msgs::msg::CameraInfo>,
+    /// Only for the photometric term.
+    color: Option<CameraInlet>,
+    gt_pose: Subscription<geometry_msgs::msg::PoseStamped>,
+    light: Subscription<arlight_msgs::msg::LightEstimate>,
+    /// `fusion/reset` (std_msgs/Empty): see `FusionState::reset`.
+    reset: Subscription<r2r::std_msgs::msg::Empty>,
+}
+
+impl Inputs {
+    /// Subscribes to the camera with `camera_qos`, the one its driver offers.
+    fn subscribe(
+        sn: &mut StageNode<FusionConfig, FusionState>,
+        camera_qos: r2r::QosProfile,
+    ) -> Result<Self, NodeError> {
+        let depth = camera_input::subscribe(sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
+        let info = sn.node.subscribe::<sensor_msgs::msg::CameraInfo>(
+            "camera/depth/camera_info",
+            camera_qos.clone(),
+        )?;
+        // Color only for the photometric term (set at start: a live change of the weight to or
+        // from 0 applies after a restart).
+        let color = if sn.config.tracking.photometric_weight > 0.0 {
+            Some(camera_input::subscribe(
+                sn,
+                COLOR_TOPIC,
+                ImageKind::Color,
+                camera_qos,
+            )?)
+        } else {
+            None
+        };
+        let n = &mut sn.node;
+        Ok(Self {
+            depth,
+            info: Box::new(info),
+            color,
+            gt_pose: Box::new(n.subscribe::<geometry_msgs::msg::PoseStamped>(
+                "ground_truth/pose",
+                qos::lossless(),
+            )?),
+            light: Box::new(n.subscribe::<arlight_msgs::msg::LightEstimate>(
+                "illumination/light",
+                qos::stage_output(),
+            )?),
+            reset: Box::new(
+                n.subscribe::<r2r::std_msgs::msg::Empty>("fusion/reset", qos::lossless())?,
+            ),
+        })
+    }
+}
+
+/// The node beside its stage.
+struct Fusing {
+    outputs: FusionOutputs,
+    inputs: Inputs,
+    sync: ExactSync<Part, 4>,
+    /// The frames this tick completed, not yet fused.
+    ready: VecDeque<Frame>,
+}
+
+impl StageLoop for Fusing {
+    type Config = FusionConfig;
+    type Stage = FusionState;
+    type Frame = Frame;
+    type Output = ();
+
+    fn take_inputs(
+        &mut self,
+        sn: &mut StageNode<FusionConfig, FusionState>,
+        state: &mut FusionState,
+    ) -> Result<(), NodeError> {
+        let inputs = &mut self.inputs;
+        if let Some(Some(_)) = inputs.reset.next().now_or_never() {
+            while let Some(Some(_)) = inputs.reset.next().now_or_never() {}
             state.reset(sn.config.aux.light_lag_frames);
         }
         // Until the first frame is bootstrapped, wait for the source's ground-truth pose of the
         // same stamp when the source publishes one.
-        sync.set_required(
+        self.sync.set_required(
             POSE,
             !state.bootstrapped && sn.has_publisher("ground_truth/pose"),
         );
-        sync.set_required(
+        self.sync.set_required(
             COLOR,
-            color.is_some()
-                && camera_input::published(&sn, COLOR_TOPIC, ImageKind::Color).is_some(),
+            inputs.color.is_some()
+                && camera_input::published(sn, COLOR_TOPIC, ImageKind::Color).is_some(),
         );
-        take_light(&mut sn.diag, &mut light, &mut state.feedback);
-        camera_input::watch(&mut sn, DEPTH_TOPIC, ImageKind::Depth);
-        let mut intake = Intake::new(&mut sync, &mut sn.diag);
-        intake.take(DEPTH_TOPIC, &mut depth, DEPTH, |m| {
+        take_light(&mut sn.diag, &mut inputs.light, &mut state.feedback);
+        camera_input::watch(sn, DEPTH_TOPIC, ImageKind::Depth);
+        let mut intake = Intake::new(&mut self.sync, &mut sn.diag);
+        intake.take(DEPTH_TOPIC, &mut inputs.depth, DEPTH, |m| {
             convert::depth_from_msg(&*m.image()?).map(|d| Part::Depth(d, m.frame_id().to_owned()))
         });
-        intake.take("camera/depth/camera_info", &mut info, INFO, |m| {
+        intake.take("camera/depth/camera_info", &mut inputs.info, INFO, |m| {
             convert::camera_info_from_msg(m).map(Part::Info)
         });
-        intake.take("ground_truth/pose", &mut gt_pose, POSE, |m| {
+        intake.take("ground_truth/pose", &mut inputs.gt_pose, POSE, |m| {
             convert::pose_from_msg(&m.pose).map(Part::Pose)
         });
-        if let Some(color) = color.as_mut() {
+        if let Some(color) = inputs.color.as_mut() {
             intake.take(COLOR_TOPIC, color, COLOR, |m| {
                 convert::color_from_msg(&*m.image()?).map(Part::Color)
             });
         }
         let mut ready = intake.finish();
-        while let Some(set) = sync.take_stale(3) {
+        while let Some(set) = self.sync.take_stale(3) {
             ready.push(set);
         }
-        // A managed node that is not active takes its inputs in and drops them.
-        let active = sn.active();
-        for frame in ready.into_iter().filter_map(Frame::from_set) {
-            if active {
-                fuse_frame(&mut sn, &mut state, &mut light, &outputs, frame)?;
-            }
-        }
+        self.ready
+            .extend(ready.into_iter().filter_map(Frame::from_set));
+        Ok(())
     }
-    tracing::info!("fusion node stopped");
-    Ok(())
-}
 
-/// Fuses `frame` into V and publishes what came of it; a frame the stage cannot fuse is logged
-/// and skipped (its outputs are not published, the node runs on).
-fn fuse_frame(
-    sn: &mut StageNode<FusionConfig, FusionState>,
-    state: &mut FusionState,
-    light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
-    outputs: &FusionOutputs,
-    frame: Frame,
-) -> Result<(), NodeError> {
-    let stamp = frame.stamp;
-    let light_direction = light_view_direction(sn, state, light, stamp);
-    let mut out = match state.fusion.fuse(FusionInput {
-        depth: frame.depth,
-        intrinsics: frame.intrinsics,
-        first_pose: frame.first_pose,
-        light_direction,
-        color: frame.color,
-    }) {
-        Ok(out) => out,
-        Err(e) => {
-            tracing::warn!("frame {stamp} ns not fused: {e}");
-            return Ok(());
-        }
-    };
-    state.bootstrapped = true;
-    outputs.publish(&mut out, stamp, &frame.frame_id)?;
-    sn.diag.output(stamp);
-    sn.diag.hardware_id(&frame.frame_id);
-    record_tracking(&mut sn.diag, &out, stamp);
-    Ok(())
+    fn next_frame(
+        &mut self,
+        _: &mut StageNode<FusionConfig, FusionState>,
+    ) -> Result<Option<Frame>, NodeError> {
+        Ok(self.ready.pop_front())
+    }
+
+    /// Fuses `frame` into V and publishes what came of it; a frame the stage cannot fuse is
+    /// logged and skipped (its outputs are not published, the node runs on).
+    fn process(
+        &mut self,
+        sn: &mut StageNode<FusionConfig, FusionState>,
+        state: &mut FusionState,
+        frame: Frame,
+    ) -> Result<(), NodeError> {
+        let stamp = frame.stamp;
+        let light_direction = light_view_direction(sn, state, &mut self.inputs.light, stamp);
+        let mut out = match state.fusion.fuse(FusionInput {
+            depth: frame.depth,
+            intrinsics: frame.intrinsics,
+            first_pose: frame.first_pose,
+            light_direction,
+            color: frame.color,
+        }) {
+            Ok(out) => out,
+            Err(e) => {
+                tracing::warn!("frame {stamp} ns not fused: {e}");
+                return Ok(());
+            }
+        };
+        state.bootstrapped = true;
+        self.outputs.publish(&mut out, stamp, &frame.frame_id)?;
+        sn.diag.output(stamp);
+        sn.diag.hardware_id(&frame.frame_id);
+        record_tracking(&mut sn.diag, &out, stamp);
+        Ok(())
+    }
+
+    fn rebuilt(&mut self) {
+        tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
+    }
+
+    fn stopped(self, _: &StageNode<FusionConfig, FusionState>) {
+        tracing::info!("fusion node stopped");
+    }
 }
 
 /// The light direction that places the light view of frame `stamp`, when one is due. It follows
