@@ -4,6 +4,7 @@
 //! truth `ground_truth/pose` and `ground_truth/light`. All names are relative, so a namespace
 //! or remap works. Frames that fail to read are logged and skipped; the node keeps serving.
 use crate::diagnostics::Monitor;
+use crate::driver::{self, StageLoop, Subscription};
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
 use crate::sensor_gates::{ListenerGate, PaceGate};
 use crate::{convert, qos};
@@ -26,6 +27,20 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// Creates every output topic on `n`: the camera topics with `camera_qos`, the ground truth
+    /// as stage outputs.
+    fn new(n: &mut r2r::Node, camera_qos: r2r::QosProfile) -> Result<Self, r2r::Error> {
+        Ok(Self {
+            color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,
+            color_info: n.create_publisher("camera/color/camera_info", camera_qos.clone())?,
+            depth_raw: n.create_publisher("camera/depth/image_raw", camera_qos.clone())?,
+            depth: n.create_publisher("camera/depth/image", camera_qos.clone())?,
+            depth_info: n.create_publisher("camera/depth/camera_info", camera_qos)?,
+            gt_pose: n.create_publisher("ground_truth/pose", qos::stage_output())?,
+            gt_light: n.create_publisher("ground_truth/light", qos::stage_output())?,
+        })
+    }
+
     /// Subscriber counts of the camera topics, in a fixed order.
     fn subscriber_counts(&self) -> [usize; 5] {
         [
@@ -48,99 +63,181 @@ pub fn run(options: &NodeOptions) -> Result<PlaybackStats, NodeError> {
         reason: e.to_string(),
     })?;
     let frames = source.len_hint();
-    let mut playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
-    let camera_qos = qos::camera(cfg.qos);
-    let n = &mut sn.node;
-    let out = Outputs {
-        color: n.create_publisher("camera/color/image_raw", camera_qos.clone())?,
-        color_info: n.create_publisher("camera/color/camera_info", camera_qos.clone())?,
-        depth_raw: n.create_publisher("camera/depth/image_raw", camera_qos.clone())?,
-        depth: n.create_publisher("camera/depth/image", camera_qos.clone())?,
-        depth_info: n.create_publisher("camera/depth/camera_info", camera_qos)?,
-        gt_pose: n.create_publisher("ground_truth/pose", qos::stage_output())?,
-        gt_light: n.create_publisher("ground_truth/light", qos::stage_output())?,
-    };
+    let playback = Playback::new(source, cfg.pacing(), cfg.loop_playback);
+    let out = Outputs::new(&mut sn.node, qos::camera(cfg.qos))?;
     // Single-step mode: each std_msgs/Empty on `sensor/step` releases one frame. Subscribed in
     // every mode so the node's wait set is never empty.
-    let mut step =
-        n.subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
+    let step = sn
+        .node
+        .subscribe::<std_msgs::msg::Empty>("sensor/step", r2r::QosProfile::default())?;
     sn.advertised();
-    let mut gate = ListenerGate::new(cfg.wait_for_subscribers);
-    let mut pace_gate = (!cfg.pace_on.is_empty()).then(|| {
+    let gate = ListenerGate::new(cfg.wait_for_subscribers);
+    let pace_gate = (!cfg.pace_on.is_empty()).then(|| {
         PaceGate::new(
             cfg.max_in_flight,
             Duration::from_secs_f64(cfg.pace_timeout_s),
         )
     });
-    let mut pace_sub = None;
     // The sensor's input is its source: frames read, from reading to publishing as latency.
     let input = format!("the {} source", cfg.source.name());
     sn.diag.hardware_id(&cfg.color_frame_id);
-    let mut published = 0u64;
     tracing::info!(node = %sn.name(), source = cfg.source.name(), ?frames, "sensor node started");
+    let node = Sensor {
+        cfg,
+        playback,
+        out,
+        step: Box::new(step),
+        gate,
+        pace_gate,
+        pace_sub: None,
+        input,
+        published: 0,
+    };
+    driver::drive(sn, (), node)
+}
 
-    while !sn.shutting_down() {
-        // A managed sensor that is not active holds its frames back.
-        if !sn.active() {
-            sn.spin(Duration::from_millis(50));
-            continue;
-        }
-        let (frame, pace) = match playback.next(Instant::now()) {
-            Step::Frame { frame, pace } => (frame, pace),
-            Step::Skipped(e) => {
-                tracing::warn!("skipping a frame: {e}");
-                tally(
-                    &mut sn.diag,
-                    playback.stats(),
-                    published,
-                    pace_gate.as_ref(),
-                );
-                continue;
-            }
-            Step::End => {
-                sn.diag.expect(&input, false);
-                // Stay up: reliable subscribers may still be receiving the last frames, which a
-                // publisher that exits takes with it. A launcher or Ctrl-C stops the node.
-                tracing::info!(
-                    "end of the recording ({}); serving until stopped",
-                    playback.stats()
-                );
-                while !sn.shutting_down() {
-                    sn.spin(Duration::from_millis(100));
-                }
-                break;
-            }
+/// The node: its source played at its pace, and what holds frames back besides.
+struct Sensor {
+    cfg: SensorConfig,
+    playback: Playback,
+    out: Outputs,
+    step: Subscription<std_msgs::msg::Empty>,
+    gate: ListenerGate,
+    pace_gate: Option<PaceGate>,
+    /// The `pace_on` topic, once it exists.
+    pace_sub: Option<Subscription<Vec<u8>>>,
+    /// The name of the node's input in its diagnostics.
+    input: String,
+    published: u64,
+}
+
+/// A frame that is due.
+struct Frame {
+    frame: Box<RgbdFrame>,
+    /// The source's stamp, before `stamps: now` replaces it: the frame's key for its latency.
+    key: i64,
+    /// It was held back for subscribers.
+    held: bool,
+}
+
+impl StageLoop for Sensor {
+    type Config = SensorConfig;
+    type Stage = ();
+    type Frame = Frame;
+    type Output = PlaybackStats;
+
+    /// The node serves while it waits for each frame's time, in `next_frame`.
+    const SPIN: Duration = Duration::ZERO;
+
+    /// Plays the whole recording in one tick: frames come until the node is stopped or, managed,
+    /// deactivated, or the recording ends.
+    fn next_frame(&mut self, sn: &mut StageNode<SensorConfig>) -> Result<Option<Frame>, NodeError> {
+        let Some((frame, pace)) = self.next_read(sn) else {
+            return Ok(None);
         };
-        // The source's stamp, before `stamps: now` replaces it: the frame's key for its latency.
         let key = (frame.stamp * 1e9).round() as i64;
         sn.diag.input(key);
-        // Serve ROS events until the frame is due (or a step request came) and enough
-        // subscribers listen (`wait_for_subscribers`: no frame is published into the void).
-        let (mut requested, mut held) = (false, false);
-        loop {
-            if sn.shutting_down() {
-                break;
+        let held = self.wait_until_due(sn, pace)?;
+        if sn.shutting_down() {
+            return Ok(None);
+        }
+        Ok(Some(Frame { frame, key, held }))
+    }
+
+    fn process(
+        &mut self,
+        sn: &mut StageNode<SensorConfig>,
+        _: &mut (),
+        due: Frame,
+    ) -> Result<(), NodeError> {
+        let mut frame = due.frame;
+        if self.cfg.stamps == StampSource::Now {
+            frame.stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(frame.stamp, |d| d.as_secs_f64());
+        }
+        publish(
+            &self.out,
+            &self.playback.source().intrinsics(),
+            &frame,
+            &self.cfg,
+        )?;
+        sn.diag.output(due.key);
+        self.published += 1;
+        if let Some(g) = self.pace_gate.as_mut() {
+            g.published(Instant::now());
+        }
+        self.record(&mut sn.diag);
+        if due.held {
+            // Held back for subscribers: the schedule restarts here instead of bursting.
+            self.playback.restart_pacing();
+        }
+        Ok(())
+    }
+
+    fn stopped(self, _: &StageNode<SensorConfig>) -> PlaybackStats {
+        if let Some(g) = &self.pace_gate {
+            tracing::info!(
+                "pace topic {}: {} frames given up on after {} s",
+                self.cfg.pace_on,
+                g.timed_out,
+                self.cfg.pace_timeout_s
+            );
+        }
+        tracing::info!("sensor node stopped: {}", self.playback.stats());
+        self.playback.stats().clone()
+    }
+}
+
+impl Sensor {
+    /// The next frame the source reads, with its pace; frames that fail to read are logged and
+    /// skipped. `None` once the node is stopped, while a managed sensor is not active (it holds
+    /// its frames back), and at the end of the recording, after serving until stopped.
+    fn next_read(&mut self, sn: &mut StageNode<SensorConfig>) -> Option<(Box<RgbdFrame>, Pace)> {
+        while !sn.shutting_down() {
+            if !sn.active() {
+                sn.spin(Duration::from_millis(50));
+                return None;
             }
-            let listening = gate.open(out.subscriber_counts());
-            // Frames are due while the expected subscribers listen and the source plays at its
-            // own pace (not frame by frame on request).
-            sn.diag
-                .expect(&input, listening && !matches!(pace, Pace::OnRequest));
-            // `pace_on`: subscribe once the topic (and so its type) exists; hold frames until then.
-            if pace_sub.is_none() && !cfg.pace_on.is_empty() {
-                pace_sub = subscribe_pace(&mut sn, &cfg.pace_on)?;
-            }
-            if let Some(sub) = pace_sub.as_mut() {
-                while let Some(Some(_)) = sub.next().now_or_never() {
-                    if let Some(g) = pace_gate.as_mut() {
-                        g.answered(Instant::now());
+            match self.playback.next(Instant::now()) {
+                Step::Frame { frame, pace } => return Some((frame, pace)),
+                Step::Skipped(e) => {
+                    tracing::warn!("skipping a frame: {e}");
+                    self.record(&mut sn.diag);
+                }
+                Step::End => {
+                    sn.diag.expect(&self.input, false);
+                    // Stay up: reliable subscribers may still be receiving the last frames, which
+                    // a publisher that exits takes with it. A launcher or Ctrl-C stops the node.
+                    tracing::info!(
+                        "end of the recording ({}); serving until stopped",
+                        self.playback.stats()
+                    );
+                    while !sn.shutting_down() {
+                        sn.spin(Duration::from_millis(100));
                     }
                 }
             }
-            let keeping_up = match pace_gate.as_mut() {
-                None => true,
-                Some(g) => pace_sub.is_some() && g.open(Instant::now()),
-            };
+        }
+        None
+    }
+
+    /// Serves ROS events until a frame of `pace` is due (or a step request came) and enough
+    /// subscribers listen (`wait_for_subscribers`: no frame is published into the void), or the
+    /// node is stopped. True when the frame was held back for subscribers or the graph.
+    fn wait_until_due(
+        &mut self,
+        sn: &mut StageNode<SensorConfig>,
+        pace: Pace,
+    ) -> Result<bool, NodeError> {
+        let (mut requested, mut held) = (false, false);
+        while !sn.shutting_down() {
+            let listening = self.gate.open(self.out.subscriber_counts());
+            // Frames are due while the expected subscribers listen and the source plays at its
+            // own pace (not frame by frame on request).
+            sn.diag
+                .expect(&self.input, listening && !matches!(pace, Pace::OnRequest));
+            let keeping_up = self.keeping_up(sn)?;
             let listening = listening && keeping_up;
             let wait = match pace {
                 Pace::At(t) => t.saturating_duration_since(Instant::now()),
@@ -152,61 +249,50 @@ pub fn run(options: &NodeOptions) -> Result<PlaybackStats, NodeError> {
             }
             held |= wait.is_zero();
             sn.spin(wait.clamp(Duration::from_millis(1), Duration::from_millis(100)));
-            while let Some(Some(_)) = step.next().now_or_never() {
+            while let Some(Some(_)) = self.step.next().now_or_never() {
                 requested = true;
             }
         }
-        if sn.shutting_down() {
-            break;
-        }
-        let mut frame = frame;
-        if cfg.stamps == StampSource::Now {
-            frame.stamp = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(frame.stamp, |d| d.as_secs_f64());
-        }
-        publish(&out, &playback.source().intrinsics(), &frame, &cfg)?;
-        sn.diag.output(key);
-        published += 1;
-        if let Some(g) = pace_gate.as_mut() {
-            g.published(Instant::now());
-        }
-        tally(
-            &mut sn.diag,
-            playback.stats(),
-            published,
-            pace_gate.as_ref(),
-        );
-        if held {
-            // Held back for subscribers: the schedule restarts here instead of bursting.
-            playback.restart_pacing();
-        }
+        Ok(held)
     }
-    if let Some(g) = &pace_gate {
-        tracing::info!(
-            "pace topic {}: {} frames given up on after {} s",
-            cfg.pace_on,
-            g.timed_out,
-            cfg.pace_timeout_s
-        );
-    }
-    tracing::info!("sensor node stopped: {}", playback.stats());
-    Ok(playback.stats().clone())
-}
 
-/// `sensor: playback`: frames published and skipped (a WARN while frames fail to read), and
-/// frames the pace gate gave up on.
-fn tally(diag: &mut Monitor, stats: &PlaybackStats, published: u64, pace: Option<&PaceGate>) {
-    diag.tally(
-        "playback",
-        "skipped",
-        &[
-            ("published", published),
-            ("skipped", stats.skipped.values().sum()),
-            ("given_up", pace.map_or(0, |g| g.timed_out)),
-            ("loops", stats.loops),
-        ],
-    );
+    /// Whether the graph keeps up with the frames published (`pace_on`; always without it).
+    /// Subscribes once the topic (and so its type) exists, and holds frames until then.
+    fn keeping_up(&mut self, sn: &mut StageNode<SensorConfig>) -> Result<bool, NodeError> {
+        if self.pace_sub.is_none() && !self.cfg.pace_on.is_empty() {
+            self.pace_sub = subscribe_pace(sn, &self.cfg.pace_on)?;
+        }
+        if let Some(sub) = self.pace_sub.as_mut() {
+            while let Some(Some(_)) = sub.next().now_or_never() {
+                if let Some(g) = self.pace_gate.as_mut() {
+                    g.answered(Instant::now());
+                }
+            }
+        }
+        Ok(match self.pace_gate.as_mut() {
+            None => true,
+            Some(g) => self.pace_sub.is_some() && g.open(Instant::now()),
+        })
+    }
+
+    /// `sensor: playback`: frames published and skipped (a WARN while frames fail to read), and
+    /// frames the pace gate gave up on.
+    fn record(&self, diag: &mut Monitor) {
+        let stats = self.playback.stats();
+        diag.tally(
+            "playback",
+            "skipped",
+            &[
+                ("published", self.published),
+                ("skipped", stats.skipped.values().sum()),
+                (
+                    "given_up",
+                    self.pace_gate.as_ref().map_or(0, |g| g.timed_out),
+                ),
+                ("loops", stats.loops),
+            ],
+        );
+    }
 }
 
 /// A raw subscription to `topic` once some node publishes it (its type from the graph), with the
@@ -215,7 +301,7 @@ fn tally(diag: &mut Monitor, stats: &PlaybackStats, published: u64, pace: Option
 fn subscribe_pace(
     sn: &mut StageNode<SensorConfig>,
     topic: &str,
-) -> Result<Option<impl futures::Stream<Item = Vec<u8>> + Unpin>, NodeError> {
+) -> Result<Option<Subscription<Vec<u8>>>, NodeError> {
     let name = sn.resolve(topic);
     let types = sn.node.get_topic_names_and_types()?;
     let Some(ty) = types.get(&name).and_then(|t| t.first()) else {
@@ -227,11 +313,8 @@ fn subscribe_pace(
         return Ok(None);
     }
     tracing::info!("pacing on {name} ({ty})");
-    Ok(Some(sn.node.subscribe_raw(
-        &name,
-        ty,
-        qos::matching(&profiles),
-    )?))
+    let sub = sn.node.subscribe_raw(&name, ty, qos::matching(&profiles))?;
+    Ok(Some(Box::new(sub)))
 }
 
 fn publish(
