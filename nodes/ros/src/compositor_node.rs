@@ -184,7 +184,7 @@ impl StageLoop for Compositing {
         tracing::info!("compositor rebuilt with the new parameters");
     }
 
-    fn stopped(self, _: &StageNode<CompositorConfig, Compositor>) -> CompositorStats {
+    fn stopped(self) -> CompositorStats {
         tracing::info!(
             published = self.stats.published,
             rejected = self.stats.rejected,

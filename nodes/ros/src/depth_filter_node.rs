@@ -241,7 +241,7 @@ impl StageLoop for Filtering {
         );
     }
 
-    fn stopped(self, _: &StageNode<DepthFilterConfig, DepthFilter>) -> FilterStats {
+    fn stopped(self) -> FilterStats {
         let s = self.stats;
         tracing::info!(
             published = s.published,

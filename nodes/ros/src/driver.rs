@@ -61,12 +61,14 @@ pub trait StageLoop: Sized {
     fn tally(&mut self, _sn: &mut StageNode<Self::Config, Self::Stage>) {}
 
     /// Logs what the node did; its result is `run`'s.
-    fn stopped(self, sn: &StageNode<Self::Config, Self::Stage>) -> Self::Output;
+    fn stopped(self) -> Self::Output;
 }
 
 /// Runs `node` with its started `sn` and `stage` until shutdown. Whether a managed node is
-/// active is read once a tick, after its inputs are in: frames completed while it is not are
-/// dropped, so it holds no backlog for when it is activated again.
+/// active is read once a tick, after its inputs are in, so the frames of a tick are all
+/// processed or all dropped, also where processing serves events that change the state (fusion
+/// waiting for a light estimate). A node that is not active takes its inputs in and drops them,
+/// so it holds no backlog for when it is activated again.
 pub fn drive<L: StageLoop>(
     mut sn: StageNode<L::Config, L::Stage>,
     mut stage: L::Stage,
@@ -87,5 +89,5 @@ pub fn drive<L: StageLoop>(
         }
         node.tally(&mut sn);
     }
-    Ok(node.stopped(&sn))
+    Ok(node.stopped())
 }

@@ -166,7 +166,7 @@ impl Inputs {
     fn subscribe(
         sn: &mut StageNode<FusionConfig, FusionState>,
         camera_qos: r2r::QosProfile,
-    ) -> Result<Self, NodeError> {
+    ) -> Result<Self, r2r::Error> {
         let depth = camera_input::subscribe(sn, DEPTH_TOPIC, ImageKind::Depth, camera_qos.clone())?;
         let info = sn.node.subscribe::<sensor_msgs::msg::CameraInfo>(
             "camera/depth/camera_info",
@@ -308,7 +308,7 @@ impl StageLoop for Fusing {
         tracing::info!("fusion rebuilt with the new parameters; the next frame bootstraps");
     }
 
-    fn stopped(self, _: &StageNode<FusionConfig, FusionState>) {
+    fn stopped(self) {
         tracing::info!("fusion node stopped");
     }
 }

@@ -146,7 +146,7 @@ impl StageLoop for Illumination {
         tracing::info!("light estimator rebuilt; temporal filter restarted");
     }
 
-    fn stopped(self, _: &StageNode<IlluminationConfig, LightEstimator>) {
+    fn stopped(self) {
         tracing::info!("illumination node stopped");
     }
 }

@@ -116,7 +116,7 @@ struct Frame {
     frame: Box<RgbdFrame>,
     /// The source's stamp, before `stamps: now` replaces it: the frame's key for its latency.
     key: i64,
-    /// It was held back for subscribers.
+    /// It was due but held back (for subscribers or the graph).
     held: bool,
 }
 
@@ -129,8 +129,8 @@ impl StageLoop for Sensor {
     /// The node serves while it waits for each frame's time, in `next_frame`.
     const SPIN: Duration = Duration::ZERO;
 
-    /// Plays the whole recording in one tick: frames come until the node is stopped or, managed,
-    /// deactivated, or the recording ends.
+    /// The next frame, once it is due. The driver asks again within the tick, so a tick plays
+    /// frames until the node is stopped, or deactivated while managed, or the recording ends.
     fn next_frame(&mut self, sn: &mut StageNode<SensorConfig>) -> Result<Option<Frame>, NodeError> {
         let Some((frame, pace)) = self.next_read(sn) else {
             return Ok(None);
@@ -175,7 +175,7 @@ impl StageLoop for Sensor {
         Ok(())
     }
 
-    fn stopped(self, _: &StageNode<SensorConfig>) -> PlaybackStats {
+    fn stopped(self) -> PlaybackStats {
         if let Some(g) = &self.pace_gate {
             tracing::info!(
                 "pace topic {}: {} frames given up on after {} s",
