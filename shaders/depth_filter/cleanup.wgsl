@@ -2,8 +2,8 @@
 // (MedianCleanup::cleanup_d3: D″ → D‴), a plain median over the unsubsampled window. Runs after
 // window.wgsl's helpers.
 
-// Up to 9×9 window samples (cleanup.k ≤ 8 on this backend; the paper's k = 2 is 3×3).
-const MAX_SAMPLES: u32 = 81u;
+// MAX_SAMPLES (declared in front of this text from depth_filter/src/gpu/mod.rs): up to 9×9
+// window samples (cleanup.k ≤ 8 on this backend; the paper's k = 2 is 3×3).
 
 struct CleanupParams {
     width: u32,

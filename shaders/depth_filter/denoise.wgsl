@@ -2,8 +2,8 @@
 // (JointBilateralMedian::denoise_d2: D′, Dc, Ic → D″), the joint bilateral median over the
 // subsampled window with the depth guard. Runs after window.wgsl's helpers.
 
-// Up to 9×9 window samples (the paper's 5×5 subsampling uses 25).
-const MAX_SAMPLES: u32 = 81u;
+// MAX_SAMPLES (declared in front of this text from depth_filter/src/gpu/mod.rs): up to 9×9
+// window samples (the paper's 5×5 subsampling uses 25).
 
 struct DenoiseParams {
     width: u32,

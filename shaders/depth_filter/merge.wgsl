@@ -6,8 +6,9 @@
 // for a measured pixel, and holes are scattered (dropouts), so one dispatch over all pixels would
 // keep nearly every SIMD group busy for its slowest lane.
 
-// Up to 31×31 window samples (merge.k ≤ 30 on this backend; the paper's k = 20 is 21×21).
-const MAX_SAMPLES: u32 = 961u;
+// Declared in front of this text from their Rust definitions (depth_filter/src/gpu/mod.rs):
+// MAX_SAMPLES, up to 31×31 window samples (merge.k ≤ 30 on this backend; the paper's k = 20 is
+// 21×21), and merge.rs's MIN_SUPPORT and SIDE_SHARE.
 
 struct MergeParams {
     width: u32,
@@ -19,10 +20,6 @@ struct MergeParams {
     // 1: merge.trusted_fill (trusted_hole below); 0: eqs 1–3 as the paper has them.
     trusted_fill: u32,
 }
-
-// merge.rs's MIN_SUPPORT and SIDE_SHARE.
-const MIN_SUPPORT: u32 = 10u;
-const SIDE_SHARE: u32 = 16u;
 
 @group(0) @binding(0) var<uniform> params: MergeParams;
 @group(0) @binding(1) var<storage, read> offsets: array<i32>;

@@ -5,9 +5,8 @@
 // skipping η < −µ. Between them the host lists the marked blocks and uploads only their voxels:
 // `tsdf` and `weight` hold listed block i's 512 voxels at [512·i, 512·i + 512), in V's in-block
 // order. V is block-major (volume.rs): block (bx, by, bz) at (bx·nb + by)·nb + bz, voxel
-// (lx, ly, lz) inside it at (lx·8 + ly)·8 + lz.
-
-const BLOCK: u32 = 8u;
+// (lx, ly, lz) inside it at (lx·8 + ly)·8 + lz. BLOCK, the block edge, is declared in front of
+// this text from its Rust definition (fusion's config::BLOCK).
 
 struct IntegrateParams {
     // camera_from_world (for `integrate`) and world_from_camera (for marking), as glam's

@@ -13,15 +13,12 @@
 // `transfer_image` covers the whole grid (missing surfaces get `params.missing`, NaN);
 // `transfer_at` the `params.listed` cells of `cells` (missing: 0), for the light fit's samples.
 
-// View.projection.
-const PERSPECTIVE: u32 = 0u;
-// Views one dispatch can test (Gr and up to 7 auxiliary buffers): a uniform array, read alike
-// by every invocation (as ωj and the fractions, below).
-const MAX_VIEWS: u32 = 8u;
-// Largest N (illumination.n_directions ≤ 4096): omega and offsets fill 64 KiB uniforms.
-const MAX_DIRECTIONS: u32 = 4096u;
-// TransferParams.visibility: VisibilityMode::Continuous (eq 8) = 0, Binary = 1.
-const BINARY: u32 = 1u;
+// Declared in front of this text from their Rust definitions (illumination/src/gpu/mod.rs):
+// PERSPECTIVE, View.projection of a perspective buffer; MAX_VIEWS, the views one dispatch can
+// test (Gr and up to 7 auxiliary buffers): a uniform array, read alike by every invocation (as
+// ωj and the fractions, below); MAX_DIRECTIONS, the largest N (illumination.n_directions ≤
+// 4096): omega and offsets fill 64 KiB uniforms; BINARY, TransferParams.visibility of
+// VisibilityMode::Binary (Continuous, eq 8, is 0).
 
 struct TransferParams {
     // Gr's depth image (view 0).

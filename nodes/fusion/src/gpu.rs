@@ -18,7 +18,9 @@ use crate::integrate::{IntegrationStats, FRAME_WEIGHT};
 use crate::volume::TsdfVolume;
 use arlight_core::{DepthImage, Intrinsics, Se3};
 use arlight_gpu::wgpu;
-use arlight_gpu::{read_into, storage_buffer, upload, GpuContext, GpuError, Kernel};
+use arlight_gpu::{
+    read_into, storage_buffer, upload, with_constants, GpuContext, GpuError, Kernel,
+};
 use bytemuck::{Pod, Zeroable};
 use glam::Affine3A;
 
@@ -88,15 +90,22 @@ struct Buffers {
     integrate: wgpu::BindGroup,
 }
 
+/// integrate.wgsl as compiled: [`BLOCK`] declared in front of it.
+fn integrate_wgsl() -> String {
+    with_constants(&[("BLOCK", BLOCK)], INTEGRATE_WGSL)
+}
+
 impl GpuIntegrator {
     /// The kernels on the process's shared device; errors without a Vulkan adapter.
     pub fn new(depth_range: DepthRange) -> Result<Self, GpuError> {
         let gpu = GpuContext::shared()?;
-        let name = "shaders/fusion/integrate.wgsl";
+        // Error lines count the constant's line first.
+        let name = "1 constant + shaders/fusion/integrate.wgsl";
+        let source = integrate_wgsl();
         Ok(Self {
             gpu,
-            mark: Kernel::new(gpu, name, INTEGRATE_WGSL, "mark_band_blocks")?,
-            integrate: Kernel::new(gpu, name, INTEGRATE_WGSL, "integrate")?,
+            mark: Kernel::new(gpu, name, &source, "mark_band_blocks")?,
+            integrate: Kernel::new(gpu, name, &source, "integrate")?,
             depth_range,
             buffers: None,
         })

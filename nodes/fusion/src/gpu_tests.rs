@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 #[test]
 fn param_struct_matches_its_wgsl_struct() {
     let check = check_wgsl_layout!(
-        INTEGRATE_WGSL,
+        &integrate_wgsl(),
         IntegrateParams {
             camera_from_world,
             world_from_camera,

@@ -8,6 +8,8 @@
 //!   environment (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`), created once.
 //! - [`buffer`]: storage buffers, upload and readback.
 //! - [`kernel`]: [`Kernel`], a compute pipeline built from WGSL source, and its dispatch.
+//! - [`constants`]: [`with_constants`], the constants a kernel shares with its CPU twin, declared
+//!   in front of its source from their Rust definitions.
 //! - [`layout`]: [`wgsl_struct_layout`], a WGSL struct's size and member offsets, so a test can
 //!   hold a `#[repr(C)]` bytemuck struct to the struct the shader declares.
 //! - [`error`]: [`GpuError`], what can go wrong, each naming the fix.
@@ -16,6 +18,7 @@
 //! `/work/shared/wgpu-on-cpu.md` and docs/gpu.md.
 pub mod backend;
 pub mod buffer;
+pub mod constants;
 pub mod context;
 pub mod error;
 pub mod kernel;
@@ -25,6 +28,7 @@ pub use backend::Backend;
 pub use buffer::{read_f32, read_into, storage_buffer, uniform_buffer, upload};
 /// bytemuck, for the `#[repr(C)]` param structs uploaded as uniforms.
 pub use bytemuck;
+pub use constants::with_constants;
 pub use context::GpuContext;
 pub use error::GpuError;
 pub use kernel::Kernel;

@@ -64,6 +64,36 @@ fn a_kernel_runs_over_uploaded_data_and_reads_back_exactly() {
 }
 
 #[test]
+fn constants_declared_from_rust_are_the_ones_the_kernel_uses() {
+    let gpu = gpu();
+    // SCALE with its factor taken from a constant the shader does not declare itself.
+    let shared = SCALE.replace("params.factor", "f32(FACTOR)");
+    let missing = Kernel::new(gpu, "scale.wgsl", &shared, "scale").unwrap_err();
+    assert!(missing.to_string().contains("FACTOR"), "{missing}");
+    let source = arlight_gpu::with_constants(&[("LEN", 4), ("FACTOR", 5)], &shared);
+    assert!(source.starts_with("const LEN: u32 = 4u;\nconst FACTOR: u32 = 5u;\n"));
+    let kernel = Kernel::new(gpu, "scale.wgsl", &source, "scale").expect("valid WGSL");
+    let data = [1.0f32, -2.0, 0.5, 8.0];
+    let params = uniform_buffer(
+        gpu,
+        "params",
+        &ScaleParams {
+            len: 4,
+            factor: 0.0,
+        },
+    );
+    let input = storage_buffer(gpu, "input", data.len()).unwrap();
+    let output = storage_buffer(gpu, "output", data.len()).unwrap();
+    upload(gpu, &input, &data);
+    let bind = kernel.bind(gpu, &[&params, &input, &output]);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    kernel.dispatch(&mut encoder, &bind, 4, 1);
+    let mut out = [0.0; 4];
+    read_f32(gpu, encoder, &output, "output", &mut out).unwrap();
+    assert_eq!(out, [5.0, -10.0, 2.5, 40.0]);
+}
+
+#[test]
 fn wgsl_errors_name_the_kernel_and_the_line() {
     let broken = SCALE.replace("params.factor", "params.facter");
     let err = Kernel::new(gpu(), "scale.wgsl", &broken, "scale").unwrap_err();

@@ -18,10 +18,13 @@
 //! Buffers and bind groups are created for the first frame of a size and reused; a frame uploads
 //! Dc, Ic (and Dv), runs the passes in one submission and reads back the final depth.
 use crate::config::DepthFilterConfig;
+use crate::merge::{MIN_SUPPORT, SIDE_SHARE};
 use crate::window::Window;
 use arlight_core::{DepthImage, Image};
 use arlight_gpu::wgpu;
-use arlight_gpu::{read_f32, storage_buffer, uniform_buffer, upload, GpuContext, GpuError, Kernel};
+use arlight_gpu::{
+    read_f32, storage_buffer, uniform_buffer, upload, with_constants, GpuContext, GpuError, Kernel,
+};
 use bytemuck::{Pod, Zeroable};
 
 /// `shaders/depth_filter/window.wgsl`: the window and median every pass shares.
@@ -40,9 +43,52 @@ pub const MAX_DENOISE_SAMPLES: usize = 81;
 /// The window samples one D‴ invocation can hold (`MAX_SAMPLES` of cleanup.wgsl): cleanup.k ≤ 8.
 pub const MAX_CLEANUP_SAMPLES: usize = 81;
 
-/// A pass's full WGSL: window.wgsl's helpers, then the pass.
-pub fn pass_source(pass: &str) -> String {
-    format!("{WINDOW_WGSL}\n{pass}")
+/// One pass's WGSL file and the constants it shares with its CPU twin and this module, which
+/// are declared in front of it from their Rust definitions ([`with_constants`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Pass {
+    pub file: &'static str,
+    pub source: &'static str,
+    pub constants: &'static [(&'static str, u32)],
+}
+
+/// D′: merge.wgsl with its window capacity and [`crate::merge`]'s support rules.
+pub const MERGE: Pass = Pass {
+    file: "merge.wgsl",
+    source: MERGE_WGSL,
+    constants: &[
+        ("MAX_SAMPLES", MAX_MERGE_SAMPLES as u32),
+        ("MIN_SUPPORT", MIN_SUPPORT),
+        ("SIDE_SHARE", SIDE_SHARE as u32),
+    ],
+};
+/// D″: denoise.wgsl with its window capacity.
+pub const DENOISE: Pass = Pass {
+    file: "denoise.wgsl",
+    source: DENOISE_WGSL,
+    constants: &[("MAX_SAMPLES", MAX_DENOISE_SAMPLES as u32)],
+};
+/// D‴: cleanup.wgsl with its window capacity.
+pub const CLEANUP: Pass = Pass {
+    file: "cleanup.wgsl",
+    source: CLEANUP_WGSL,
+    constants: &[("MAX_SAMPLES", MAX_CLEANUP_SAMPLES as u32)],
+};
+
+impl Pass {
+    /// The pass's full WGSL: its constants, window.wgsl's helpers, then the pass.
+    pub fn wgsl(&self) -> String {
+        with_constants(self.constants, &format!("{WINDOW_WGSL}\n{}", self.source))
+    }
+
+    /// Its name in errors, whose line numbers count the constants' lines and window.wgsl's first.
+    fn name(&self) -> String {
+        let n = self.constants.len();
+        format!(
+            "{n} constants + shaders/depth_filter/window.wgsl + {}",
+            self.file
+        )
+    }
 }
 
 /// `MergeParams` of merge.wgsl.
@@ -137,18 +183,14 @@ impl GpuPasses {
             upload(gpu, &buffer, window.offsets());
             Ok(buffer)
         };
-        // Named as compiled: window.wgsl, then the pass (error lines count from window.wgsl's).
-        let kernel = |file: &str, pass: &str, entry: &str| {
-            let name = format!("shaders/depth_filter/window.wgsl + {file}");
-            Kernel::new(gpu, &name, &pass_source(pass), entry)
-        };
+        let kernel = |pass: Pass, entry: &str| Kernel::new(gpu, &pass.name(), &pass.wgsl(), entry);
         Ok(Self {
             gpu,
-            merge: kernel("merge.wgsl", MERGE_WGSL, "merge_d1")?,
-            merge_holes: kernel("merge.wgsl", MERGE_WGSL, "merge_d1_holes")?,
-            denoise: kernel("denoise.wgsl", DENOISE_WGSL, "denoise_d2")?,
+            merge: kernel(MERGE, "merge_d1")?,
+            merge_holes: kernel(MERGE, "merge_d1_holes")?,
+            denoise: kernel(DENOISE, "denoise_d2")?,
             cleanup: match config.cleanup.enabled {
-                true => Some(kernel("cleanup.wgsl", CLEANUP_WGSL, "cleanup_d3")?),
+                true => Some(kernel(CLEANUP, "cleanup_d3")?),
                 false => None,
             },
             offsets: [

@@ -13,9 +13,7 @@ use common::*;
 
 #[test]
 fn param_structs_match_their_wgsl_structs() {
-    let merge = pass_source(MERGE_WGSL);
-    let denoise = pass_source(DENOISE_WGSL);
-    let cleanup = pass_source(CLEANUP_WGSL);
+    let (merge, denoise, cleanup) = (MERGE.wgsl(), DENOISE.wgsl(), CLEANUP.wgsl());
     let checks = [
         check_wgsl_layout!(
             &merge,
@@ -52,18 +50,6 @@ fn param_structs_match_their_wgsl_structs() {
     ];
     for check in checks {
         assert_eq!(check, Ok(()));
-    }
-}
-
-#[test]
-fn sample_capacities_are_the_wgsl_array_sizes() {
-    for (source, max) in [
-        (MERGE_WGSL, MAX_MERGE_SAMPLES),
-        (DENOISE_WGSL, MAX_DENOISE_SAMPLES),
-        (CLEANUP_WGSL, MAX_CLEANUP_SAMPLES),
-    ] {
-        let declared = format!("const MAX_SAMPLES: u32 = {max}u;");
-        assert!(source.contains(&declared), "expected `{declared}`");
     }
 }
 

@@ -36,7 +36,9 @@ use crate::visibility::VisibilityMode;
 use arlight_core::sh::{ShCoeffs, COEFFS};
 use arlight_core::{GBuffer, Image, Projection};
 use arlight_gpu::wgpu;
-use arlight_gpu::{read_into, storage_buffer, upload, GpuContext, GpuError, Kernel};
+use arlight_gpu::{
+    read_into, storage_buffer, upload, with_constants, GpuContext, GpuError, Kernel,
+};
 use bytemuck::{Pod, Zeroable};
 use glam::Affine3A;
 use std::sync::Mutex;
@@ -44,8 +46,8 @@ use tracing::info_span;
 
 /// `shaders/illumination/transfer.wgsl`.
 pub const TRANSFER_WGSL: &str = include_str!("../../../../shaders/illumination/transfer.wgsl");
-/// Its name in errors.
-const NAME: &str = "shaders/illumination/transfer.wgsl";
+/// Its name in errors, whose line numbers count the constants' lines first.
+const NAME: &str = "4 constants + shaders/illumination/transfer.wgsl";
 
 /// `TransferParams` of transfer.wgsl.
 #[repr(C)]
@@ -87,6 +89,24 @@ pub struct View {
 pub const MAX_VIEWS: usize = 8;
 /// Directions the uniforms hold (`MAX_DIRECTIONS` of transfer.wgsl): `n_directions` ≤ 4096.
 pub const MAX_DIRECTIONS: usize = 4096;
+
+/// `TransferParams.visibility` of [`VisibilityMode::Continuous`] (eq 8) and of
+/// [`VisibilityMode::Binary`].
+const CONTINUOUS: u32 = 0;
+const BINARY: u32 = 1;
+
+/// The constants transfer.wgsl shares with this module, declared in front of it.
+const SHARED: [(&str, u32); 4] = [
+    ("PERSPECTIVE", PERSPECTIVE),
+    ("MAX_VIEWS", MAX_VIEWS as u32),
+    ("MAX_DIRECTIONS", MAX_DIRECTIONS as u32),
+    ("BINARY", BINARY),
+];
+
+/// transfer.wgsl as compiled: [`SHARED`] declared in front of it.
+fn transfer_wgsl() -> String {
+    with_constants(&SHARED, TRANSFER_WGSL)
+}
 
 /// `View.projection` of a perspective buffer (0) and an orthographic one (1).
 const PERSPECTIVE: u32 = 0;
@@ -236,8 +256,8 @@ impl GpuTransfer {
             directions: n as u32,
             views: 0,
             visibility: match visibility {
-                VisibilityMode::Continuous => 0,
-                VisibilityMode::Binary => 1,
+                VisibilityMode::Continuous => CONTINUOUS,
+                VisibilityMode::Binary => BINARY,
             },
             sample_radius,
             bias,
@@ -248,10 +268,11 @@ impl GpuTransfer {
             _pad1: 0,
             _pad2: 0,
         };
+        let source = transfer_wgsl();
         Ok(Self {
             gpu,
-            image: Kernel::new(gpu, NAME, TRANSFER_WGSL, "transfer_image")?,
-            at: Kernel::new(gpu, NAME, TRANSFER_WGSL, "transfer_at")?,
+            image: Kernel::new(gpu, NAME, &source, "transfer_image")?,
+            at: Kernel::new(gpu, NAME, &source, "transfer_at")?,
             base,
             params: arlight_gpu::uniform_buffer(gpu, "TransferParams", &base),
             omega: uniform("omega", &omega),
@@ -431,8 +452,9 @@ mod tests {
 
     #[test]
     fn param_structs_match_their_wgsl_structs() {
+        let source = transfer_wgsl();
         let params = check_wgsl_layout!(
-            TRANSFER_WGSL,
+            &source,
             TransferParams {
                 width,
                 height,
@@ -454,7 +476,7 @@ mod tests {
         );
         assert_eq!(params, Ok(()));
         let view = check_wgsl_layout!(
-            TRANSFER_WGSL,
+            &source,
             View {
                 view_from_world,
                 world_from_view,
@@ -472,7 +494,6 @@ mod tests {
     #[test]
     fn shader_constants_are_the_rust_ones() {
         assert_eq!(COEFFS, 16, "transfer.wgsl holds T as four vec4 (struct Sh)");
-        assert!(TRANSFER_WGSL.contains(&format!("const PERSPECTIVE: u32 = {PERSPECTIVE}u;")));
         assert_eq!(ORTHOGRAPHIC, 1);
         assert_eq!(
             crate::directions::BLOCK,
