@@ -24,6 +24,22 @@ fn gpu() -> &'static GpuContext {
     GpuContext::shared().expect("a Vulkan adapter (tools/env.sh sets WGPU_BACKEND=vulkan)")
 }
 
+/// `kernel` (SCALE's bindings) over `data` with `factor` in its params, read back.
+fn run_scale(kernel: &Kernel, data: &[f32], factor: f32) -> Vec<f32> {
+    let gpu = gpu();
+    let len = data.len() as u32;
+    let params = uniform_buffer(gpu, "params", &ScaleParams { len, factor });
+    let input = storage_buffer(gpu, "input", data.len()).unwrap();
+    let output = storage_buffer(gpu, "output", data.len()).unwrap();
+    upload(gpu, &input, data);
+    let bind = kernel.bind(gpu, &[&params, &input, &output]);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    kernel.dispatch(&mut encoder, &bind, len, 1);
+    let mut out = vec![0.0; data.len()];
+    read_f32(gpu, encoder, &output, "output", &mut out).unwrap();
+    out
+}
+
 #[test]
 fn the_shared_context_is_created_once_on_vulkan() {
     let a = gpu();
@@ -43,22 +59,7 @@ fn a_kernel_runs_over_uploaded_data_and_reads_back_exactly() {
     );
     let kernel = Kernel::new(gpu, "scale.wgsl", SCALE, "scale").expect("valid WGSL");
     let data: Vec<f32> = (0..1000).map(|i| i as f32 * 0.25 - 7.0).collect();
-    let params = uniform_buffer(
-        gpu,
-        "params",
-        &ScaleParams {
-            len: 1000,
-            factor: 3.0,
-        },
-    );
-    let input = storage_buffer(gpu, "input", data.len()).unwrap();
-    let output = storage_buffer(gpu, "output", data.len()).unwrap();
-    upload(gpu, &input, &data);
-    let bind = kernel.bind(gpu, &[&params, &input, &output]);
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    kernel.dispatch(&mut encoder, &bind, 1000, 1);
-    let mut out = vec![0.0; data.len()];
-    read_f32(gpu, encoder, &output, "output", &mut out).unwrap();
+    let out = run_scale(&kernel, &data, 3.0);
     let want: Vec<f32> = data.iter().map(|x| x * 3.0).collect();
     assert_eq!(out, want);
 }
@@ -73,23 +74,7 @@ fn constants_declared_from_rust_are_the_ones_the_kernel_uses() {
     let source = arlight_gpu::with_constants(&[("LEN", 4), ("FACTOR", 5)], &shared);
     assert!(source.starts_with("const LEN: u32 = 4u;\nconst FACTOR: u32 = 5u;\n"));
     let kernel = Kernel::new(gpu, "scale.wgsl", &source, "scale").expect("valid WGSL");
-    let data = [1.0f32, -2.0, 0.5, 8.0];
-    let params = uniform_buffer(
-        gpu,
-        "params",
-        &ScaleParams {
-            len: 4,
-            factor: 0.0,
-        },
-    );
-    let input = storage_buffer(gpu, "input", data.len()).unwrap();
-    let output = storage_buffer(gpu, "output", data.len()).unwrap();
-    upload(gpu, &input, &data);
-    let bind = kernel.bind(gpu, &[&params, &input, &output]);
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    kernel.dispatch(&mut encoder, &bind, 4, 1);
-    let mut out = [0.0; 4];
-    read_f32(gpu, encoder, &output, "output", &mut out).unwrap();
+    let out = run_scale(&kernel, &[1.0, -2.0, 0.5, 8.0], 0.0);
     assert_eq!(out, [5.0, -10.0, 2.5, 40.0]);
 }
 
