@@ -94,20 +94,54 @@ pub fn json(script: &str, args: &[&str]) -> Value {
     json_with_env(script, args, &[])
 }
 
+/// The longest a one-shot script may run: each has its own, shorter deadline, but an rclpy
+/// client whose server vanished mid-request can spin past it, and a hung script must fail the
+/// test with its output rather than hang it.
+const SCRIPT_LIMIT: Duration = Duration::from_secs(180);
+
 /// [`json`] with `env` set for the script.
 pub fn json_with_env(script: &str, args: &[&str], env: &[(&str, String)]) -> Value {
     let path = format!("{}/../../tests/python/{script}", env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new(python())
+    let mut child = Command::new(python())
         .arg(path)
         .args(args)
         .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .expect("run python");
-    let text = String::from_utf8_lossy(&out.stdout);
+    // Read both pipes while the script runs, so a full pipe cannot stall it.
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_string(&mut text);
+            }
+            text
+        })
+    };
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for python") {
+            break Some(status);
+        }
+        if start.elapsed() > SCRIPT_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let (text, errors) = (stdout.join().unwrap(), stderr.join().unwrap());
     assert!(
-        out.status.success(),
-        "{script}: {text} {}",
-        String::from_utf8_lossy(&out.stderr)
+        status.is_some_and(|s| s.success()),
+        "{script} {args:?}: {} {text} {errors}",
+        match status {
+            None => format!("still running after {} s, killed;", SCRIPT_LIMIT.as_secs()),
+            Some(s) => format!("{s};"),
+        }
     );
     serde_json::from_str(text.trim()).unwrap()
 }

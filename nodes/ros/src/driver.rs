@@ -89,5 +89,6 @@ pub fn drive<L: StageLoop>(
         }
         node.tally(&mut sn);
     }
+    sn.linger_if_finalized();
     Ok(node.stopped())
 }

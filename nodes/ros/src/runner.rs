@@ -26,6 +26,11 @@ const HOSTED_SPIN: Duration = Duration::from_millis(2);
 /// How old an answer of [`StageNode::has_publisher`] may be: discovery itself takes longer.
 const GRAPH_MAX_AGE: Duration = Duration::from_millis(100);
 
+/// How long a node finalized by a lifecycle `shutdown` keeps serving before it exits: the answer
+/// to that request is on its way, and a process that exits at once takes samples DDS has not
+/// delivered (or must resend) with it, so the manager would wait for an answer that never comes.
+const FINALIZED_LINGER: Duration = Duration::from_millis(500);
+
 /// How long a hosted node waits for the others to create their publishers.
 const ADVERTISE_PATIENCE: Duration = Duration::from_secs(30);
 
@@ -251,6 +256,21 @@ impl<C> StageNode<C> {
 }
 
 impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
+    /// Serves a little longer ([`FINALIZED_LINGER`]) when a lifecycle `shutdown` ended the node,
+    /// so its answer reaches the manager (and `get_state` says `finalized`) before the process
+    /// exits; returns at once otherwise.
+    pub fn linger_if_finalized(&mut self) {
+        let finalized =
+            (self.lifecycle.as_ref()).is_some_and(|l| l.state() == LifecycleState::Finalized);
+        if !finalized {
+            return;
+        }
+        let until = Instant::now() + FINALIZED_LINGER;
+        while Instant::now() < until {
+            self.spin(Duration::from_millis(20));
+        }
+    }
+
     /// Processes ROS events for up to `timeout` (returns early when one arrives), including
     /// parameter service requests and the changes they make, and publishes the diagnostics when
     /// a [`diagnostics::PERIOD`] has passed.
