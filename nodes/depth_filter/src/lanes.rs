@@ -12,6 +12,7 @@ use crate::median::median;
 use crate::window::fit;
 use arlight_core::Image;
 use rayon::prelude::*;
+use wide::f32x4;
 
 /// Pixels computed at once: one 128-bit vector of f32, the width every x86-64 and AArch64 CPU has.
 pub const LANES: usize = 4;
@@ -82,11 +83,12 @@ impl Network {
 /// Puts the lanes' minima of wires a and b on a, their maxima on b.
 #[inline(always)]
 fn exchange(values: &mut [Lanes], a: usize, b: usize) {
-    let (x, y) = (values[a], values[b]);
-    // `if x < y` rather than f32::min: the CPU's vector min/max, which for the finite and +∞
-    // values here are the same.
-    values[a] = std::array::from_fn(|l| if x[l] < y[l] { x[l] } else { y[l] });
-    values[b] = std::array::from_fn(|l| if x[l] < y[l] { y[l] } else { x[l] });
+    let (x, y) = (f32x4::from(values[a]), f32x4::from(values[b]));
+    // The CPU's vector min/max, without f32::min's NaN handling (the values here are finite or
+    // +∞), written out rather than left to the auto-vectoriser, whose code for the 25-wire
+    // network depends on the target CPU and was up to 3× slower.
+    values[a] = x.fast_min(y).to_array();
+    values[b] = x.fast_max(y).to_array();
 }
 
 /// `fn $sort(&mut [Lanes; $n])`: the network of `$pairs` as straight-line code, and `$pairs` as
