@@ -86,7 +86,7 @@ fn commit() -> String {
     }
 }
 
-/// The CPU model and how many threads this process may run.
+/// The CPU model, how many threads this process may run, and the vector instructions it uses.
 fn machine() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -97,7 +97,21 @@ fn machine() -> String {
         })
         .unwrap_or_else(|| "unknown CPU".into());
     let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!("{model}, {threads} threads")
+    format!("{model}, {threads} threads, {}", vector_isa())
+}
+
+/// The widest vector instructions this binary was built to use (`.cargo/config.toml` builds for
+/// the building CPU): the kernels' speed depends on it as much as on the CPU.
+fn vector_isa() -> &'static str {
+    if cfg!(target_feature = "avx512f") {
+        "AVX-512"
+    } else if cfg!(target_feature = "avx2") {
+        "AVX2"
+    } else if cfg!(target_feature = "sse4.1") {
+        "SSE4.1"
+    } else {
+        "SSE2"
+    }
 }
 
 #[cfg(test)]
