@@ -94,19 +94,28 @@ pub fn rasterize(
     if w == 0 || tris.is_empty() {
         return layer;
     }
+    let bins = bin_rows(&tris, h);
     let (depth, normals, object) = (
         layer.depth.as_mut_slice(),
         layer.normals.as_mut_slice(),
         layer.object.as_mut_slice(),
     );
+    let band = w as usize * BAND;
     depth
-        .par_chunks_mut(w as usize)
-        .zip(normals.par_chunks_mut(w as usize))
-        .zip(object.par_chunks_mut(w as usize))
+        .par_chunks_mut(band)
+        .zip(normals.par_chunks_mut(band))
+        .zip(object.par_chunks_mut(band))
+        .zip(&bins)
         .enumerate()
-        .for_each(|(v, ((drow, nrow), orow))| {
+        .flat_map_iter(|(b, (((d, n), o), bin))| {
+            let rows = d.chunks_mut(w as usize).zip(n.chunks_mut(w as usize));
+            let rows = rows.zip(o.chunks_mut(w as usize)).enumerate();
+            rows.map(move |(r, row)| (b * BAND + r, row, bin))
+        })
+        .for_each(|(v, ((drow, nrow), orow), bin)| {
             let y = v as f32;
-            for t in tris.iter().filter(|t| t.min.y <= y && t.max.y >= y) {
+            let band_tris = bin.iter().map(|&i| &tris[i as usize]);
+            for t in band_tris.filter(|t| t.min.y <= y && t.max.y >= y) {
                 let u0 = t.min.x.ceil().max(0.0) as u32;
                 let u1 = (t.max.x.floor().min(w as f32 - 1.0)).max(-1.0);
                 if u1 < 0.0 {
@@ -126,6 +135,29 @@ pub fn rasterize(
             }
         });
     layer
+}
+
+/// Rows per band of [`bin_rows`].
+const BAND: usize = 8;
+
+/// Per band of [`BAND`] image rows (of `height`), the triangles whose rows overlap it, in their
+/// order: a row then tests only its band's triangles, and ties between equally deep triangles go
+/// to the first one, as over the whole list. A triangle with a NaN bound covers no row.
+fn bin_rows(tris: &[ScreenTri], height: u32) -> Vec<Vec<u32>> {
+    let mut bins = vec![Vec::new(); (height as usize).div_ceil(BAND)];
+    let last = height as f32 - 1.0;
+    for (i, t) in tris.iter().enumerate() {
+        if t.min.y.is_nan() || t.max.y.is_nan() {
+            continue;
+        }
+        let (lo, hi) = (t.min.y.ceil().max(0.0), t.max.y.floor().min(last));
+        if lo <= hi {
+            for bin in &mut bins[lo as usize / BAND..=hi as usize / BAND] {
+                bin.push(i as u32);
+            }
+        }
+    }
+    bins
 }
 
 /// Depth and normal of `t` at image point `q`, `None` outside it.
@@ -311,6 +343,30 @@ mod tests {
             (area / (std::f32::consts::PI * 0.25) - 1.0).abs() < 0.05,
             "{area}"
         );
+    }
+
+    #[test]
+    fn each_band_lists_the_triangles_over_its_rows_in_order() {
+        let tri = |y0: f32, y1: f32| ScreenTri {
+            uv: [Vec2::new(0.0, y0), Vec2::new(5.0, y0), Vec2::new(0.0, y1)],
+            z: [1.0; 3],
+            n: [Vec3::Z; 3],
+            object: 0,
+            min: Vec2::new(0.0, y0),
+            max: Vec2::new(5.0, y1),
+        };
+        // Rows 5..=20, rows 7.2..7.8 (none: no row centre), rows 30..=45 (clipped to 39),
+        // above the image, NaN, and rows 0..=8.
+        let tris = [
+            tri(5.0, 20.0),
+            tri(7.2, 7.8),
+            tri(29.5, 45.0),
+            tri(-9.0, -1.0),
+            tri(f32::NAN, 3.0),
+            tri(-0.5, 8.0),
+        ];
+        let bins = bin_rows(&tris, 40);
+        assert_eq!(bins, [vec![0, 5], vec![0, 5], vec![0], vec![2], vec![2]]);
     }
 
     #[test]
