@@ -158,48 +158,26 @@ const LANES: usize = 8;
 /// so far from any depth that its range weight is 0.
 const MISSING: f32 = f32::MAX;
 
-/// The bilateral filter's range weight exp(−Δz²/2σd²) of [`LANES`] taps, tabulated every σd/64
-/// out to 6σd and interpolated linearly (within 4·10⁻⁵ of the exact weight, 0 beyond 6σd where it
-/// is below 2·10⁻⁸): one exp per pixel and tap was most of the pyramid's time. Each entry holds
-/// its value and the step to the next; the last entry is 0 with no step, and |Δz| beyond it is
-/// clamped to it, so the lookup has no branch and an infinite |Δz| weighs 0. The table position
-/// and the interpolation run on the lanes, the eight lookups one by one.
+/// The bilateral filter's range weight exp(−Δz²/2σd²) of [`LANES`] taps, on the lanes: wide's
+/// polynomial exp (within 2·10⁻⁷ of the exact weight) costs a few vector operations per tap,
+/// where a scalar exp per pixel and tap, or a table looked up lane by lane, was most of the
+/// pyramid's time. Beyond 13σd the exponent's argument is below −87 and the weight is exactly 0,
+/// as it is for an infinite |Δz|.
 struct RangeKernel {
-    /// Per entry: the weight and the step to the next entry's.
-    table: Vec<[f32; 2]>,
-    /// Table entries per metre of |Δz|.
-    per_metre: f32x8,
-    /// The index of the last entry, as the clamp of the table position.
-    last: f32x8,
+    /// −1/2σd², per metre².
+    scale: f32x8,
 }
 
 impl RangeKernel {
-    const PER_SIGMA: usize = 64;
-    const SIGMAS: usize = 6;
-
     fn new(sigma_depth: f32) -> Self {
-        let table: Vec<f32> = (0..=Self::PER_SIGMA * Self::SIGMAS)
-            .map(|i| {
-                let x = i as f32 / Self::PER_SIGMA as f32;
-                (-0.5 * x * x).exp()
-            })
-            .collect();
-        let steps = table.windows(2).map(|ab| [ab[0], ab[1] - ab[0]]);
         Self {
-            table: steps.chain([[0.0; 2]]).collect(),
-            per_metre: f32x8::splat(Self::PER_SIGMA as f32 / sigma_depth),
-            last: f32x8::splat((Self::PER_SIGMA * Self::SIGMAS) as f32),
+            scale: f32x8::splat(-0.5 / (sigma_depth * sigma_depth)),
         }
     }
 
     #[inline]
     fn weight(&self, dz: f32x8) -> f32x8 {
-        let x = (dz.abs() * self.per_metre).min(self.last);
-        // x is in [0, last]: truncation is the floor, and exact as an index.
-        let i = x.fast_trunc_int();
-        let entries = i.to_array().map(|i| self.table[i as usize]);
-        let (base, slope) = (entries.map(|e| e[0]), entries.map(|e| e[1]));
-        f32x8::from(base) + f32x8::from(slope) * (x - i.round_float())
+        (dz * dz * self.scale).exp()
     }
 }
 
@@ -323,16 +301,16 @@ mod tests {
     }
 
     #[test]
-    fn tabulated_range_weight_is_the_gaussian() {
+    fn lane_range_weight_is_the_gaussian() {
         let sigma = 0.03;
         let kernel = RangeKernel::new(sigma);
         let weight = |dz: f32| kernel.weight(f32x8::splat(dz)).to_array()[0];
         for i in 0..=10_000 {
             let dz = 0.2 * i as f32 / 10_000.0 - 0.1;
             let exact = (-dz * dz / (2.0 * sigma * sigma)).exp();
-            assert!((weight(dz) - exact).abs() < 4e-5, "{dz}");
+            assert!((weight(dz) - exact).abs() < 2e-7, "{dz}");
         }
-        assert_eq!(weight(0.19), 0.0);
+        assert_eq!(weight(0.4), 0.0);
         assert_eq!(weight(MISSING - 1.0), 0.0);
         assert_eq!(weight(f32::INFINITY), 0.0);
     }
