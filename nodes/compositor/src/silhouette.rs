@@ -50,9 +50,19 @@ pub fn smooth_outlines(
     let is_virtual = |u: i64, v: i64| labels.get_checked(u, v).map(|&l| l != REAL);
     let source = &image;
     let linear = |u: u32, v: u32| Vec3::from(source.get(u, v).map(srgb_to_linear));
+    // Only pixels within one of a virtual one can be beside the outline.
+    let Some((u0, v0, u1, v1)) = virtual_bounds(labels) else {
+        return image;
+    };
+    let (u0, v0) = (u0.saturating_sub(1), v0.saturating_sub(1));
+    let (u1, v1) = (
+        (u1 + 1).min(w - 1),
+        (v1 + 1).min(labels.height() as usize - 1),
+    );
     // The mixed pixels first (they read their neighbours' unmixed values), then written back.
-    let mixed: Vec<(usize, [u8; 3])> = (0..labels.as_slice().len())
+    let mixed: Vec<(usize, [u8; 3])> = (v0..=v1)
         .into_par_iter()
+        .flat_map_iter(|v| (u0..=u1).map(move |u| v * w + u))
         .filter_map(|i| {
             let (u, v) = ((i % w) as u32, (i / w) as u32);
             let own = is_virtual(u as i64, v as i64) == Some(true);
@@ -83,6 +93,19 @@ pub fn smooth_outlines(
         pixels[i] = px;
     }
     image
+}
+
+/// The columns and rows (u₀, v₀, u₁, v₁, inclusive) that hold the virtual pixels of `labels`,
+/// `None` when there are none.
+fn virtual_bounds(labels: &Image<u16>) -> Option<(usize, usize, usize, usize)> {
+    let w = labels.width() as usize;
+    let rows = labels.as_slice().par_chunks(w.max(1)).enumerate();
+    rows.filter_map(|(v, row)| {
+        let first = row.iter().position(|&l| l != REAL)?;
+        let last = row.iter().rposition(|&l| l != REAL)?;
+        Some((first, v, last, v))
+    })
+    .reduce_with(|a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3)))
 }
 
 /// The 8-neighbourhood.
