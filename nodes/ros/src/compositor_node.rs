@@ -209,9 +209,13 @@ impl Outputs {
         image.header.stamp = time.clone();
         self.image.publish(&image)?;
         if self.compressed.get_inter_process_subscription_count()? > 0 {
-            let mut jpeg = convert::compressed_from_color(&composite.image, frame_id);
-            jpeg.header.stamp = time.clone();
-            self.compressed.publish(&jpeg)?;
+            match convert::compressed_from_color(&composite.image, frame_id) {
+                Ok(mut jpeg) => {
+                    jpeg.header.stamp = time.clone();
+                    self.compressed.publish(&jpeg)?;
+                }
+                Err(e) => tracing::warn!("no compressed AR frame for {stamp} ns: {e}"),
+            }
         }
         let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
         let mut mask_msg = convert::mono_msg(&mask, 0.0, frame_id);

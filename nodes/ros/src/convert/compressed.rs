@@ -24,22 +24,31 @@ pub const JPEG_QUALITY: u8 = 95;
 
 /// `image` as image_transport's `compressed` plugin publishes an rgb8 frame: a JPEG at
 /// [`JPEG_QUALITY`] with format `"rgb8; jpeg compressed bgr8"` (the plugin's name for a colour
-/// JPEG; the bytes are a standard JPEG any decoder reads), in `frame_id`, stamp left 0.
-pub fn compressed_from_color(image: &ColorImage, frame_id: &str) -> CompressedImage {
+/// JPEG; the bytes are a standard JPEG any decoder reads), in `frame_id`, stamp left 0. A
+/// picture JPEG cannot hold (a side of 0 or over 65535 pixels) is an error naming its size.
+pub fn compressed_from_color(
+    image: &ColorImage,
+    frame_id: &str,
+) -> Result<CompressedImage, ConvertError> {
     let (w, h) = (image.width(), image.height());
     let raw: Vec<u8> = image.as_slice().iter().flatten().copied().collect();
     let mut data = Vec::new();
     image::codecs::jpeg::JpegEncoder::new_with_quality(&mut data, JPEG_QUALITY)
         .encode(&raw, w, h, image::ExtendedColorType::Rgb8)
-        .expect("an rgb8 buffer of its own size encodes");
-    CompressedImage {
+        .map_err(|e| ConvertError::Value {
+            topic_type: TYPE,
+            field: "width x height",
+            value: format!("{w}x{h} ({e})"),
+            fix: "a JPEG holds 1 to 65535 pixels a side: subscribe to the raw image instead",
+        })?;
+    Ok(CompressedImage {
         header: r2r::std_msgs::msg::Header {
             frame_id: frame_id.to_owned(),
             ..Default::default()
         },
         format: "rgb8; jpeg compressed bgr8".into(),
         data,
-    }
+    })
 }
 
 /// The raw image a compressed message stands for.
@@ -226,6 +235,17 @@ mod tests {
         h.extend(a.to_le_bytes());
         h.extend(b.to_le_bytes());
         h
+    }
+
+    #[test]
+    fn a_frame_jpeg_cannot_hold_is_an_error_naming_its_size() {
+        let empty = ColorImage::filled(0, 480, [0; 3]);
+        let err = compressed_from_color(&empty, "camera").unwrap_err();
+        assert!(err.to_string().contains("0x480"), "{err}");
+        let frame = ColorImage::filled(4, 2, [200, 10, 10]);
+        let jpeg = compressed_from_color(&frame, "camera").unwrap();
+        let back = image_from_compressed(&jpeg).unwrap();
+        assert_eq!((back.width, back.height), (4, 2));
     }
 
     #[test]
