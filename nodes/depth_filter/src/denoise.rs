@@ -10,20 +10,11 @@
 //! says Dc(p) is misregistered — see `SurfaceCounts::keeps_own_surface`. Pixels without
 //! a measurement (holes, and D′'s guesses there) get eq 4 unchanged, so D″ still votes them.
 //!
-//! Measured on the Kinect-noise desk sequence without Gv (10 of the 30 frames, median per frame;
-//! like-for-like = pixels valid in both Dc and Gr; edge band = within 4 px of a depth edge):
-//!
-//! | D″ support                   | like-for-like | edge band | made > 2 cm worse |
-//! |------------------------------|---------------|-----------|-------------------|
-//! | Dc itself                    | 7.22 mm       | 6.70 mm   | —                 |
-//! | ΩI (paper)                   | 5.53 mm       | 13.76 mm  | 2191 px           |
-//! | ΩD guard unless misregistered| 5.33 mm       | 11.16 mm  | 1206 px           |
-//! | ΩD always (no registration fix) | 5.28 mm    | 8.62 mm   | 1181 px           |
-//!
-//! The guard needs D‴ after it: D″ alone with the guard is 7.23 mm like for like (paper 6.39),
-//! because at 4–5 m the Kinect's noise and disparity steps exceed λD = 5 cm, so ΩD keeps only
-//! samples near the noisy Dc(p); D‴'s plain median then does the smoothing. With
-//! `cleanup.enabled: false` (the paper's mobile configuration) set `depth_guard: false` too.
+//! The guard keeps depth edges where ΩI alone erodes them, and needs D‴ after it: at 4–5 m the
+//! Kinect's noise and disparity steps exceed λD = 5 cm, so ΩD keeps only samples near the noisy
+//! Dc(p), and D‴'s plain median then does the smoothing. With `cleanup.enabled: false` (the
+//! paper's mobile configuration) set `depth_guard: false` too. The depth errors of
+//! docs/results.md (`arlight eval --suite default`) are measured with it on.
 //!
 //! **D′'s holes (with `merge.trusted_fill`).** When D′ ran with the trusted fill, a pixel it left
 //! missing had no trustworthy depth, and eq 4 would fill it from the same one-sided or mixed
@@ -31,10 +22,10 @@
 //! then leaves them missing ([`JointBilateralMedian::keeping_holes`]). Without a Gv, D′ does
 //! not run and D″ still fills Dc's holes by eq 4.
 //!
-//! The last row wins on data registered exactly but removes D″'s purpose (moving a misregistered
-//! depth edge onto its color edge), so it is not offered. What remains in the edge band is the
-//! bias any median has beside an edge: the support lies on one side only, and on a slanted
-//! surface its median is that side's depth, a few pixels' slope away.
+//! Applying ΩD everywhere, misregistered pixels included, would remove D″'s purpose (moving a
+//! misregistered depth edge onto its colour edge), so it is not offered. What remains in the
+//! edge band is the bias any median has beside an edge: the support lies on one side only, and
+//! on a slanted surface its median is that side's depth, a few pixels' slope away.
 use crate::config::DenoiseConfig;
 use crate::error::{same_size, FilterError};
 use crate::lanes::{lane_medians, par_lanes, Lanes, Network, LANES};
@@ -59,9 +50,7 @@ impl JointBilateralMedian {
     /// cost of this pass is gathering and selecting the median of every window sample at every
     /// pixel: 25 samples instead of the 81 of k = 8 is about 3× less work, and (for the WGSL twin)
     /// a 25-float array fits one invocation's registers. The noise the coarser sampling adds is
-    /// what D‴'s small, unsubsampled median cleans up afterwards: on the desk sequence the full
-    /// 9×9 window would give 5.20 instead of 5.33 mm like-for-like after D‴ (5.51 vs 6.39 mm for
-    /// D″ alone) at about 3× this pass's cost.
+    /// what D‴'s small, unsubsampled median cleans up afterwards.
     pub fn new(config: &DenoiseConfig) -> Self {
         Self {
             window: Window::subsampled(config.k, config.subsample),
