@@ -62,7 +62,7 @@ pub fn select_samples(
     let (w, h) = (gr.depth.width(), gr.depth.height());
     let (gw, gh) = mode.grid_size(w, h);
     let min_cos = config.max_view_angle_deg.to_radians().cos();
-    let bins = fibonacci_sphere(NORMAL_BINS);
+    let bins = NormalBins::new();
     let mut by_normal: Vec<Vec<Sample>> = vec![Vec::new(); NORMAL_BINS];
     // Rows in parallel (collected in row order, so the selection does not depend on the
     // schedule): at full size the candidates are every pixel, and each is binned by normal.
@@ -94,7 +94,7 @@ pub fn select_samples(
                         1.0
                     },
                 };
-                (nearest(&bins, *gr.normals.get(u, v)), sample)
+                (bins.nearest(*gr.normals.get(u, v)), sample)
             })
         })
         .collect();
@@ -104,11 +104,38 @@ pub fn select_samples(
     balance(by_normal, config.max_samples as usize)
 }
 
-/// The index of the direction in `bins` closest to `n`.
-fn nearest(bins: &[Vec3], n: Vec3) -> usize {
-    (0..bins.len())
-        .max_by(|&a, &b| bins[a].dot(n).total_cmp(&bins[b].dot(n)))
-        .unwrap_or(0)
+/// The [`NORMAL_BINS`] bin directions by coordinate, so that a normal's dot products with all
+/// of them form one loop the compiler vectorises: at full size every pixel is binned, and 64
+/// scalar dot products each were most of the selection's time.
+struct NormalBins {
+    x: [f32; NORMAL_BINS],
+    y: [f32; NORMAL_BINS],
+    z: [f32; NORMAL_BINS],
+}
+
+impl NormalBins {
+    fn new() -> Self {
+        let bins = fibonacci_sphere(NORMAL_BINS);
+        Self {
+            x: std::array::from_fn(|k| bins[k].x),
+            y: std::array::from_fn(|k| bins[k].y),
+            z: std::array::from_fn(|k| bins[k].z),
+        }
+    }
+
+    /// The index of the bin direction closest to `n` (the largest n·b, `Vec3::dot`'s
+    /// arithmetic; of equal ones, in `f32::total_cmp`'s order, the last).
+    fn nearest(&self, n: Vec3) -> usize {
+        let dots: [f32; NORMAL_BINS] =
+            std::array::from_fn(|k| n.x * self.x[k] + n.y * self.y[k] + n.z * self.z[k]);
+        (1..NORMAL_BINS).fold(0, |best, k| {
+            if dots[k].total_cmp(&dots[best]).is_ge() {
+                k
+            } else {
+                best
+            }
+        })
+    }
 }
 
 /// At most `max` samples, an equal quota per bin (bins smaller than the quota keep all and pass
@@ -206,6 +233,22 @@ mod tests {
     use super::*;
     use arlight_core::{Image, Projection, Se3};
     use glam::Vec3;
+
+    #[test]
+    fn nearest_bin_is_the_largest_dot_product() {
+        let bins = NormalBins::new();
+        let directions = fibonacci_sphere(NORMAL_BINS);
+        // Normals all over the sphere, and the bin directions themselves (exact ties with
+        // nothing else, the largest dot product there being the bin's own).
+        let normals = fibonacci_sphere(5000).into_iter().chain(directions.clone());
+        for n in normals {
+            let reference = (0..NORMAL_BINS)
+                .max_by(|&a, &b| directions[a].dot(n).total_cmp(&directions[b].dot(n)))
+                .unwrap();
+            assert_eq!(bins.nearest(n), reference, "{n}");
+        }
+        assert_eq!(bins.nearest(directions[17]), 17);
+    }
 
     fn plane(w: u32, h: u32) -> (GBuffer, Intrinsics) {
         let k = Intrinsics {
