@@ -63,11 +63,13 @@ fn a_managed_fusion_node_fuses_only_while_active() {
     next_message(&mut [&mut n], &mut poses, limit, "a pose once active");
 
     assert_eq!(lifecycle(&["deactivate", "shutdown"]), json!([true, true]));
+    // The process exits once its DDS participant is torn down, which on a loaded machine was
+    // seen to take over 15 s after the node had stopped; a node that never exits still fails.
     let start = Instant::now();
     while fusion.running() {
         assert!(
-            start.elapsed() < Duration::from_secs(15),
-            "the node still runs after shutdown"
+            start.elapsed() < Duration::from_secs(60),
+            "the node still runs 60 s after shutdown"
         );
         std::thread::sleep(Duration::from_millis(100));
     }
