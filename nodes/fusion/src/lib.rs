@@ -12,7 +12,8 @@
 //!   with `backend: wgpu` its WGSL twin (`shaders/fusion/integrate.wgsl`, private `gpu`) runs it.
 //! - [`pyramid`]: [`DepthPyramid`], the bilateral-filtered 3-level tracking input.
 //! - [`raycast`]: [`Raycaster`], V into a G-buffer for a perspective or orthographic view;
-//!   `traverse`, its empty-space skipping over the block grid.
+//!   `tile_ranges` and `traverse`, its empty-space skipping over the image's tiles and the
+//!   block grid.
 //! - [`ray_starts`]: [`RayStarts`], where Gv's rays start: just before the predicted surface.
 //! - [`light_feedback`]: [`LightFeedback`], which light estimate places the light view.
 //! - [`views`]: the camera's view and the auxiliary left/right/top/light views.
@@ -34,6 +35,7 @@ pub mod pyramid;
 pub mod ray_starts;
 pub mod raycast;
 mod round;
+mod tile_ranges;
 pub mod tracking;
 mod traverse;
 pub mod views;

@@ -24,6 +24,7 @@
 //! need not march from the near plane; module [`crate::ray_starts`] says where they start.
 pub use crate::ray_starts::RayStarts;
 use crate::ray_starts::TILE;
+use crate::tile_ranges::TileRanges;
 use crate::traverse::next_observed_block;
 use crate::volume::TsdfVolume;
 use arlight_core::{GBuffer, Image, Projection, Se3};
@@ -123,10 +124,20 @@ impl Raycaster {
         // neighbouring voxels, so a tile's rays share cache lines of V that a whole image row's
         // rays would have evicted between one row and the next. Each ray's hit goes straight
         // into the three images (NaN depth and normal, weight 0, stay where it has none).
+        // Where block skipping, each tile's rays march only where observed blocks project.
+        let ranges = (empty_space == EmptySpace::SkipBlocks)
+            .then(|| TileRanges::new(volume, view, &to_world.inverse()));
         bands
             .enumerate()
             .for_each(|(band, ((depth, normals), weights))| {
                 for u0 in (0..w).step_by(TILE) {
+                    let range = match &ranges {
+                        Some(ranges) => match ranges.at(u0, band * TILE) {
+                            Some(range) => range,
+                            None => continue,
+                        },
+                        None => (f32::NEG_INFINITY, f32::INFINITY),
+                    };
                     let tile_end = (u0 + TILE).min(w);
                     for dv in 0..depth.len() / w {
                         let v = band * TILE + dv;
@@ -144,6 +155,7 @@ impl Raycaster {
                                 &to_world,
                                 empty_space,
                                 ray,
+                                range,
                                 &mut hits[..lanes],
                             );
                             for (l, hit) in hits[..lanes].iter().enumerate() {
@@ -181,8 +193,8 @@ fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
 /// Rays marched side by side by one thread, a step of each in turn.
 const LOCKSTEP: usize = 4;
 
-/// Marches the rays `ray(0..hits.len())` ((u, v, start) each) into `hits`, a step of each in
-/// turn. A ray's steps form a chain — each step's length is the sample it just read — whose
+/// Marches the rays `ray(0..hits.len())` ((u, v, start) each) within depths `range` into
+/// `hits`, a step of each in turn. A ray's steps form a chain — each step's length is the sample it just read — whose
 /// latency, not the core's throughput, sets its time; the chains of different rays are
 /// independent, so the core overlaps them.
 fn march_lockstep(
@@ -191,11 +203,12 @@ fn march_lockstep(
     to_world: &Affine3A,
     empty_space: EmptySpace,
     ray: impl Fn(usize) -> (f32, f32, f32),
+    range: (f32, f32),
     hits: &mut [Option<Hit>],
 ) {
     let mut rays: [Option<Ray>; LOCKSTEP] = std::array::from_fn(|l| {
         (l < hits.len())
-            .then(|| Ray::new(volume, view, to_world, ray(l)))
+            .then(|| Ray::new(volume, view, to_world, ray(l), range))
             .flatten()
     });
     for hit in hits.iter_mut() {
@@ -236,12 +249,14 @@ struct Ray {
 }
 
 impl Ray {
-    /// Pixel (u, v)'s ray from depth `start` on; `None` when it misses the workspace.
+    /// Pixel (u, v)'s ray from depth `start` on, within the depths `range` of its tile's
+    /// observed blocks ([`TileRanges`]); `None` when it misses the workspace.
     fn new(
         volume: &TsdfVolume,
         view: &RaycastView,
         to_world: &Affine3A,
         (u, v, start): (f32, f32, f32),
+        (range_start, range_end): (f32, f32),
     ) -> Option<Self> {
         let o_view = view.projection.unproject(u, v, 0.0);
         let d_view = view.projection.unproject(u, v, 1.0) - o_view;
@@ -253,15 +268,29 @@ impl Ray {
         let (t0, t1) = clip_to_box(o, d, lo, hi)?;
         // World distance per unit of t.
         let scale = d.length();
+        let (mu, min_step) = (
+            volume.truncation() / scale,
+            0.5 * volume.voxel_size() / scale,
+        );
+        let mut t = t0.max(view.near).max(start);
+        // No observed block lies before the range, so no sample: the ray resumes at the last of
+        // its µ steps before it (the samples of `EmptySpace::StepTruncation` follow) as a ray
+        // that marched there through unobserved space. The truncating conversion of the
+        // non-negative step count is its floor.
+        let mut last_unobserved = None;
+        if range_start > t {
+            t += ((range_start - t) / mu) as u32 as f32 * mu;
+            last_unobserved = Some(t - min_step);
+        }
         Some(Self {
             o,
             d,
-            t: t0.max(view.near).max(start),
-            t_end: t1.min(view.far),
-            mu: volume.truncation() / scale,
-            min_step: 0.5 * volume.voxel_size() / scale,
+            t,
+            t_end: t1.min(view.far).min(range_end),
+            mu,
+            min_step,
             previous: None,
-            last_unobserved: None,
+            last_unobserved,
         })
     }
 
