@@ -246,6 +246,8 @@ struct Ray {
     previous: Option<(f32, f32)>,
     /// The last t at which the ray was in unobserved space.
     last_unobserved: Option<f32>,
+    /// The zero crossing being refined, once the ray has found one.
+    secant: Option<Secant>,
 }
 
 impl Ray {
@@ -291,13 +293,19 @@ impl Ray {
             min_step,
             previous: None,
             last_unobserved,
+            secant: None,
         })
     }
 
-    /// One step of the march; `Some` with the ray's result when it has ended.
+    /// One step of the march — one sample of V: a marching step, a secant step, or the hit's
+    /// normal and weight — so that the rays marched in lockstep overlap every one of their
+    /// memory reads; `Some` with the ray's result when it has ended.
     #[inline]
     fn step(&mut self, volume: &TsdfVolume, empty_space: EmptySpace) -> Option<Option<Hit>> {
         let (o, d, min_step) = (self.o, self.d, self.min_step);
+        if let Some(secant) = &mut self.secant {
+            return secant.step(volume, o, d);
+        }
         if self.t > self.t_end {
             return Some(None);
         }
@@ -306,7 +314,10 @@ impl Ray {
                 if let Some(last) = self.previous.take() {
                     // The F·µ step left the observed band: the surface may lie in between.
                     match fine_search(volume, o, d, last, self.t, min_step) {
-                        Ok(hit) => return Some(hit),
+                        Ok(secant) => {
+                            self.secant = Some(secant);
+                            return None;
+                        }
                         Err(resume) => self.t = resume,
                     }
                 }
@@ -329,11 +340,14 @@ impl Ray {
                 }
                 None
             }
-            Some(s) if s.tsdf < 0.0 => Some(match (self.previous, self.last_unobserved) {
-                (Some(last), _) => refine(volume, o, d, last, (self.t, s.tsdf)),
-                (None, Some(tu)) => observed_boundary(volume, o, d, tu, self.t, min_step),
-                (None, None) => None,
-            }),
+            Some(s) if s.tsdf < 0.0 => match (self.previous, self.last_unobserved) {
+                (Some(last), _) => {
+                    self.secant = Some(Secant::new(last, (self.t, s.tsdf)));
+                    None
+                }
+                (None, Some(tu)) => Some(observed_boundary(volume, o, d, tu, self.t, min_step)),
+                (None, None) => Some(None),
+            },
             Some(s) => {
                 self.previous = Some((self.t, s.tsdf));
                 self.t += (s.tsdf * self.mu).max(min_step);
@@ -368,8 +382,8 @@ fn observed_boundary(
 /// Re-marches `(t₊, F₊)..t_stop` in `step`s after a step from a positive sample landed outside
 /// the observed band. F is a projective distance, measured along the rays of the cameras that
 /// observed the surface, so along another ray it can exceed the distance to the surface — at
-/// grazing angles by more than the thin negative band behind it. `Ok` with the surface (or `None`
-/// at a back face) when a zero crossing is found; `Err(t)` with where coarse marching resumes.
+/// grazing angles by more than the thin negative band behind it. `Ok` with the zero crossing
+/// to refine when one is found; `Err(t)` with where coarse marching resumes.
 fn fine_search(
     volume: &TsdfVolume,
     o: Vec3,
@@ -377,12 +391,12 @@ fn fine_search(
     (mut tp, mut fp): (f32, f32),
     t_stop: f32,
     step: f32,
-) -> Result<Option<Hit>, f32> {
+) -> Result<Secant, f32> {
     let mut t = tp + step;
     while t < t_stop {
         match volume.sample(o + d * t) {
             None => return Err(t),
-            Some(s) if s.tsdf < 0.0 => return Ok(refine(volume, o, d, (tp, fp), (t, s.tsdf))),
+            Some(s) if s.tsdf < 0.0 => return Ok(Secant::new((tp, fp), (t, s.tsdf))),
             Some(s) => (tp, fp) = (t, s.tsdf),
         }
         t += step;
@@ -390,26 +404,51 @@ fn fine_search(
     Err(t_stop)
 }
 
-/// The zero crossing between a positive sample `(t₊, F₊)` and a negative one `(t₋, F₋)`: two
-/// secant (regula falsi) steps on the trilinear F, then the hit's normal and weight.
-fn refine(
-    volume: &TsdfVolume,
-    o: Vec3,
-    d: Vec3,
-    (mut tp, mut fp): (f32, f32),
-    (mut tn, mut f_n): (f32, f32),
-) -> Option<Hit> {
-    let secant = |tp: f32, fp: f32, tn: f32, f_n: f32| tp + (tn - tp) * fp / (fp - f_n);
-    for _ in 0..2 {
-        let t = secant(tp, fp, tn, f_n);
-        match volume.sample(o + d * t) {
-            Some(s) if s.tsdf >= 0.0 => (tp, fp) = (t, s.tsdf),
-            Some(s) => (tn, f_n) = (t, s.tsdf),
-            None => break,
+/// The zero crossing between a positive sample (t₊, F₊) and a negative one (t₋, F₋), refined
+/// by [`Secant::STEPS`] secant (regula falsi) steps on the trilinear F — KinectFusion's
+/// t* = t₊ + (t₋ − t₊)·F₊/(F₊ − F₋) — one per [`Ray::step`], then the hit's normal and weight.
+#[derive(Debug, Clone, Copy)]
+struct Secant {
+    positive: (f32, f32),
+    negative: (f32, f32),
+    /// Secant steps still to take.
+    left: u8,
+}
+
+impl Secant {
+    const STEPS: u8 = 2;
+
+    fn new(positive: (f32, f32), negative: (f32, f32)) -> Self {
+        Self {
+            positive,
+            negative,
+            left: Self::STEPS,
         }
     }
-    let t = secant(tp, fp, tn, f_n);
-    hit_at(volume, o + d * t, t)
+
+    /// The secant's zero between the two samples.
+    #[inline]
+    fn t(&self) -> f32 {
+        let ((tp, fp), (tn, f_n)) = (self.positive, self.negative);
+        tp + (tn - tp) * fp / (fp - f_n)
+    }
+
+    /// One secant step (a sample outside the observed band ends them), or, after the last, the
+    /// hit at the secant's zero.
+    #[inline]
+    fn step(&mut self, volume: &TsdfVolume, o: Vec3, d: Vec3) -> Option<Option<Hit>> {
+        let t = self.t();
+        if self.left == 0 {
+            return Some(hit_at(volume, o + d * t, t));
+        }
+        self.left -= 1;
+        match volume.sample(o + d * t) {
+            Some(s) if s.tsdf >= 0.0 => self.positive = (t, s.tsdf),
+            Some(s) => self.negative = (t, s.tsdf),
+            None => self.left = 0,
+        }
+        None
+    }
 }
 
 /// The hit at world point `p`, ray depth `t`: its normal and weight from V.
