@@ -193,7 +193,8 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
                 .find(|(n, _)| *n == name)
                 .map_or(0.0, |s| s.1)
         };
-        let (integrate, raycast) = (span("integrate"), span("raycast"));
+        // Our ray cast is the march and the ray starts it begins from.
+        let (integrate, raycast) = (span("integrate"), span("raycast") + span("ray_starts"));
         table += "\n";
         table += &crate::bench_peer::table(&peer, integrate, raycast);
         json["peer"] = crate::bench_peer::json(&peer, integrate, raycast);

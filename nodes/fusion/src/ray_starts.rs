@@ -11,6 +11,8 @@ use crate::pixel_rays::PixelRays;
 use crate::round::round;
 use arlight_core::{DepthImage, GBuffer, Intrinsics, Projection, Se3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use tracing::info_span;
 
 /// Edge of the pixel tiles rays are marched in (and fall back to the start of).
 pub(crate) const TILE: usize = 8;
@@ -43,6 +45,7 @@ impl RayStarts {
         depth: &DepthImage,
         truncation: f32,
     ) -> Option<Self> {
+        let _span = info_span!("ray_starts").entered();
         let Projection::Perspective(kp) = previous.projection else {
             return None;
         };
@@ -53,38 +56,41 @@ impl RayStarts {
             return None;
         }
         // The nearest predicted depth per pixel: Dc's, and the previous Gv's points moved into
-        // this camera, each on the pixel it lands on.
-        let mut nearest: Vec<f32> = depth
-            .as_slice()
-            .iter()
-            .map(|&z| if z.is_finite() { z } else { f32::INFINITY })
-            .collect();
+        // this camera, each on the pixel it lands on. The points land in parallel by an atomic
+        // minimum of their depths' bit patterns — the order of positive floats — so the result
+        // does not depend on which lands first.
         let t_camera_previous = (t_world_camera.inverse() * previous.t_world_view).to_affine();
         let rays = PixelRays::perspective(kp);
-        // Moved in parallel, rows in order; then each lands on its pixel (the minimum does not
-        // depend on the order).
-        let landed: Vec<(usize, f32)> = previous
+        let landed: Vec<AtomicU32> = (0..w * h)
+            .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
+            .collect();
+        previous
             .depth
             .as_slice()
             .par_chunks(w)
             .enumerate()
-            .flat_map_iter(|(v, row)| {
-                let rays = &rays;
-                row.iter().enumerate().filter_map(move |(u, &z)| {
+            .for_each(|(v, row)| {
+                for (u, &z) in row.iter().enumerate() {
                     if !z.is_finite() {
-                        return None;
+                        continue;
                     }
                     let p = t_camera_previous.transform_point3(rays.point(u, v, z));
-                    let uv = k.project(p)?;
+                    let Some(uv) = k.project(p) else {
+                        continue;
+                    };
                     let (u, v) = (round(uv.x), round(uv.y));
-                    (p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32)
-                        .then(|| (v as usize * w + u as usize, p.z))
-                })
+                    if p.z > 0.0 && u >= 0.0 && v >= 0.0 && u < w as f32 && v < h as f32 {
+                        landed[v as usize * w + u as usize].fetch_min(p.z.to_bits(), Relaxed);
+                    }
+                }
+            });
+        let nearest: Vec<f32> = (depth.as_slice().par_iter())
+            .zip(landed.par_iter())
+            .map(|(&z, landed)| {
+                let measured = if z.is_finite() { z } else { f32::INFINITY };
+                measured.min(f32::from_bits(landed.load(Relaxed)))
             })
             .collect();
-        for (i, z) in landed {
-            nearest[i] = nearest[i].min(z);
-        }
         let margin = Self::MARGIN_MU * truncation;
         let tiles = tile_starts(&nearest, w, h, margin);
         let tiles_x = w.div_ceil(TILE);
@@ -162,14 +168,21 @@ fn tile_starts(nearest: &[f32], w: usize, h: usize, margin: f32) -> Vec<f32> {
 fn min_filter(values: &[f32], w: usize, h: usize, reach: usize) -> Vec<f32> {
     let window = |len: usize, i: usize| i.saturating_sub(reach)..(i + reach + 1).min(len);
     let mut rows = vec![f32::INFINITY; w * h];
+    // The row pass as the column pass: the row shifted by each offset of the window, folded
+    // into the output slice by slice, so the loops vectorise.
     rows.par_chunks_mut(w)
         .zip(values.par_chunks(w))
         .for_each(|(out, row)| {
-            for (u, m) in out.iter_mut().enumerate() {
-                *m = row[window(w, u)]
-                    .iter()
-                    .copied()
-                    .fold(f32::INFINITY, f32::min);
+            for shift in 0..=2 * reach {
+                // Output u takes row[u + shift − reach] where that is in the row.
+                let (from, to) = (shift.saturating_sub(reach), reach.saturating_sub(shift));
+                let n = w.saturating_sub(from.max(to));
+                if n == 0 {
+                    continue;
+                }
+                for (m, &r) in out[to..to + n].iter_mut().zip(&row[from..from + n]) {
+                    *m = m.min(r);
+                }
             }
         });
     let mut out = vec![f32::INFINITY; w * h];
@@ -181,4 +194,36 @@ fn min_filter(values: &[f32], w: usize, h: usize, reach: usize) -> Vec<f32> {
         }
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The separable filter is the minimum over each pixel's clipped window, also for images
+    /// narrower than the window.
+    #[test]
+    fn min_filter_is_the_window_minimum() {
+        for (w, h, reach) in [(11, 7, 2), (3, 4, 2), (1, 5, 2), (9, 9, 3), (6, 2, 0)] {
+            // Distinct values in a scrambled order, and one pixel with no prediction.
+            let mut values: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32).collect();
+            values[w * h / 2] = f32::INFINITY;
+            let filtered = min_filter(&values, w, h, reach);
+            for v in 0..h {
+                for u in 0..w {
+                    let mut expected = f32::INFINITY;
+                    for y in v.saturating_sub(reach)..(v + reach + 1).min(h) {
+                        for x in u.saturating_sub(reach)..(u + reach + 1).min(w) {
+                            expected = expected.min(values[y * w + x]);
+                        }
+                    }
+                    assert_eq!(
+                        filtered[v * w + u],
+                        expected,
+                        "{w}×{h} r {reach} ({u}, {v})"
+                    );
+                }
+            }
+        }
+    }
 }

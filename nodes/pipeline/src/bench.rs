@@ -78,7 +78,7 @@ impl Row {
             "input" => Row::Input,
             "frame" => Row::Other,
             "fusion" => Row::Reconstruct,
-            "raycast" => Row::Surface,
+            "raycast" | "ray_starts" => Row::Surface,
             "depth_filter" => Row::DynGeo,
             "illumination" => Row::LightEst,
             "radiance_transfer"
