@@ -5,7 +5,8 @@
 //! Each pixel's ray is `o + t·d` with o = unproject(u, v, 0) and d = unproject(u, v, 1) − o in the
 //! view frame, so t is the depth along the view axis for either projection (for a pinhole o is
 //! the optical centre; for a parallel projection d is the view axis). The ray is clipped to the
-//! workspace cube, then marched:
+//! workspace cube and to the depths where its tile's observed blocks lie (module `tile_ranges`;
+//! a tile with none is not marched), then marched:
 //! - through blocks no truncation band reached, by the truncation distance µ (every observed
 //!   surface lies in an observed block) — without sampling them: a block traversal (`traverse`)
 //!   finds the next observed block and the march resumes at its first µ step there, so the
@@ -16,6 +17,9 @@
 //!   ([`fine_search`]: F is projective, so it can overestimate the distance along other rays);
 //! - at the first + → − sign change, the zero crossing is refined by two secant steps on the
 //!   trilinear F (KinectFusion's t* = t − Δt·F₊/(F₊ − F₋)).
+//!
+//! Four rays of a tile are marched in lockstep, one sample of V each in turn ([`LOCKSTEP`]), so
+//! that the core overlaps their chains of dependent reads.
 //!
 //! A ray that starts behind a surface has none; one that enters negative F straight from
 //! unobserved space meets a surface whose free side no camera saw ([`observed_boundary`]).
