@@ -198,9 +198,9 @@ fn clip_to_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<(f32, f32)> {
 const LOCKSTEP: usize = 4;
 
 /// Marches the rays `ray(0..hits.len())` ((u, v, start) each) within depths `range` into
-/// `hits`, a step of each in turn. A ray's steps form a chain — each step's length is the sample it just read — whose
-/// latency, not the core's throughput, sets its time; the chains of different rays are
-/// independent, so the core overlaps them.
+/// `hits`, a step of each in turn. A ray's steps form a chain — each step's length is the
+/// sample it just read — whose latency, not the core's throughput, sets its time; the chains
+/// of different rays are independent, so the core overlaps them.
 fn march_lockstep(
     volume: &TsdfVolume,
     view: &RaycastView,
