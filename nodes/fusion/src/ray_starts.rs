@@ -17,6 +17,11 @@ use tracing::info_span;
 /// Edge of the pixel tiles rays are marched in (and fall back to the start of).
 pub(crate) const TILE: usize = 8;
 
+/// Tiles per row and per column of a `w × h` image (the last ones may be partial).
+pub(crate) fn tile_grid(w: usize, h: usize) -> (usize, usize) {
+    (w.div_ceil(TILE), h.div_ceil(TILE))
+}
+
 /// Per pixel of a perspective view (row-major), the depth along the view axis where its ray
 /// starts marching; 0 (the near plane) where nothing is predicted (module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -93,7 +98,7 @@ impl RayStarts {
             .collect();
         let margin = Self::MARGIN_MU * truncation;
         let tiles = tile_starts(&nearest, w, h, margin);
-        let tiles_x = w.div_ceil(TILE);
+        let (tiles_x, _) = tile_grid(w, h);
         let mut depth = min_filter(&nearest, w, h, Self::REACH);
         depth.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             let tiles = &tiles[v / TILE * tiles_x..];
@@ -135,7 +140,7 @@ impl RayStarts {
 /// less `margin` (at least 0), where the tile has a prediction and is not on the image border;
 /// 0 elsewhere.
 fn tile_starts(nearest: &[f32], w: usize, h: usize, margin: f32) -> Vec<f32> {
-    let (tiles_x, tiles_y) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    let (tiles_x, tiles_y) = tile_grid(w, h);
     let mut tile_nearest = vec![f32::INFINITY; tiles_x * tiles_y];
     for (v, row) in nearest.chunks(w).enumerate() {
         let tiles = &mut tile_nearest[v / TILE * tiles_x..];

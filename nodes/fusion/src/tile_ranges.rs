@@ -9,7 +9,7 @@
 //! empty without marching it: the rays through the free space around and beyond the
 //! reconstruction, which would otherwise cross the grid block by block to its far side.
 use crate::config::BLOCK;
-use crate::ray_starts::TILE;
+use crate::ray_starts::{tile_grid, TILE};
 use crate::raycast::RaycastView;
 use crate::volume::TsdfVolume;
 use arlight_core::Projection;
@@ -37,10 +37,7 @@ impl TileRanges {
     /// view frame.
     pub(crate) fn new(volume: &TsdfVolume, view: &RaycastView, to_view: &Affine3A) -> Self {
         let (width, height) = view.projection.size();
-        let (tiles_x, tiles_y) = (
-            (width as usize).div_ceil(TILE),
-            (height as usize).div_ceil(TILE),
-        );
+        let (tiles_x, tiles_y) = tile_grid(width as usize, height as usize);
         let footprints: Vec<Footprint> = volume
             .observed_blocks()
             .par_iter()
@@ -99,10 +96,7 @@ fn footprint(
         return None;
     }
     let (width, height) = view.projection.size();
-    let (tiles_x, tiles_y) = (
-        (width as usize).div_ceil(TILE),
-        (height as usize).div_ceil(TILE),
-    );
+    let (tiles_x, tiles_y) = tile_grid(width as usize, height as usize);
     let whole = Footprint {
         tiles: [0, tiles_x - 1, 0, tiles_y - 1],
         depth: (z_min, z_max),
