@@ -193,12 +193,14 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
         "Surface",
         "RadTransfer",
         "FPS",
+        "FPS, frames overlapped",
     ] {
         assert!(stdout.contains(&format!("| {row} |")), "{stdout}");
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert!(json["fps"].as_f64().unwrap() > 0.0, "{json}");
+    assert!(json["fps_overlapped"].as_f64().unwrap() > 0.0, "{json}");
     assert!(json["peak_rss_mb"].as_f64().unwrap() > 0.0, "{json}");
     assert_eq!(json["frames"], 1);
     let mean = |row: &str| {

@@ -112,6 +112,8 @@ struct Measured {
     /// Mean self time per frame of each span name, largest first.
     spans: Vec<(&'static str, f64)>,
     fps: f64,
+    /// Frames per second with consecutive frames overlapped ([`overlapped_fps`]).
+    fps_overlapped: f64,
     peak_rss_mb: f64,
     no_estimate: usize,
 }
@@ -140,8 +142,8 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     let config = PipelineConfig::from_file(&file)?;
     let source = arlight_sensor::open_source(&config.sensor)?;
     let k = source.intrinsics();
-    let mut pipeline = Pipeline::new(&config)?;
-    let bar = ProgressBar::new(args.frames as u64);
+    let mut pipeline = Pipeline::new(&config)?.one_frame_at_a_time();
+    let bar = ProgressBar::new(2 * args.frames as u64);
     bar.set_style(
         ProgressStyle::with_template("bench {msg} {bar:30} {pos}/{len} frames [{elapsed}]")
             .context("progress bar template")?,
@@ -158,6 +160,8 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
             Ok(())
         },
     )?;
+    let frames: Vec<FrameTimes> = clock.frames().into_iter().skip(args.warmup).collect();
+    let overlapped = overlapped_fps(&config, args.frames, args.warmup, &bar)?;
     bar.finish_and_clear();
     if !summary.failed.is_empty() {
         say_err!(
@@ -167,7 +171,6 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
             summary.failed[0].1
         );
     }
-    let frames: Vec<FrameTimes> = clock.frames().into_iter().skip(args.warmup).collect();
     anyhow::ensure!(
         !frames.is_empty(),
         "no frame after the {} warm-up frames was timed ({} processed)",
@@ -180,6 +183,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
         (k.width, k.height),
         config.fusion.volume.resolution,
         no_estimate,
+        overlapped,
     );
     let mut table = table(&measured);
     let mut json = json(&measured);
@@ -257,12 +261,42 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     Ok(())
 }
 
+/// Frames per second of a second run of the sequence with consecutive frames overlapped
+/// ([`Pipeline::push`]): the frames after the `warmup` ones over the time from the last warm-up
+/// frame's finish (the start, without warm-up) to the last frame's. The
+/// spans of overlapped frames interleave across threads, so this run has a throughput, not
+/// Table 1's rows.
+fn overlapped_fps(
+    config: &PipelineConfig,
+    frames: usize,
+    warmup: usize,
+    bar: &ProgressBar,
+) -> Result<f64> {
+    let source = arlight_sensor::open_source(&config.sensor)?;
+    let mut pipeline = Pipeline::new(config)?;
+    // The run's start, then each frame's finish: frame i is timed from finish i − 1.
+    let mut instants = vec![std::time::Instant::now()];
+    run_source(source, &mut pipeline, Some(frames), |_| -> Result<()> {
+        instants.push(std::time::Instant::now());
+        bar.inc(1);
+        Ok(())
+    })?;
+    let finished = instants.len() - 1;
+    anyhow::ensure!(
+        finished > warmup,
+        "{finished} frames finished in the overlapped run: none after {warmup} warm-up frames"
+    );
+    let span = instants[finished] - instants[warmup];
+    Ok((finished - warmup) as f64 / span.as_secs_f64().max(f64::MIN_POSITIVE))
+}
+
 fn measure(
     frames: &[FrameTimes],
     mode: Mode,
     (width, height): (u32, u32),
     voxels: u32,
     no_estimate: usize,
+    fps_overlapped: f64,
 ) -> Measured {
     let update = RowStats::of(frames.iter().map(|f| f.update));
     let rows = Row::ALL
@@ -292,6 +326,7 @@ fn measure(
         voxels,
         frames: frames.len(),
         fps: 1e3 / update.mean_ms.max(f64::MIN_POSITIVE),
+        fps_overlapped,
         update,
         rows,
         update_cpu_ms: rows_cpu_ms.iter().sum(),
@@ -341,6 +376,16 @@ fn table(m: &Measured) -> String {
         line(&mut t, row.name(), s, *cpu, paper.get(i + 2).copied());
     }
     let _ = writeln!(t, "| FPS | | | {:.2} | | {:.2} |", m.fps, paper[0]);
+    let _ = writeln!(
+        t,
+        "| FPS, frames overlapped | | | {:.2} ({:.2}×) | | – |",
+        m.fps_overlapped,
+        m.fps_overlapped / m.fps
+    );
+    t += "\nFPS is 1 / the mean Update, one frame after the other. Frames overlapped: the same \
+          frames again, the light and the AR frame of each computed while the next is fused \
+          (`Pipeline::push`, what `arlight run` and `eval` do), frames finished per second after \
+          the warm-up.\n";
     t += "\nCPU ms: process CPU time (all threads) while the frame was in the row; on a machine \
           shared with other work it changes less than the wall times.\n";
     let _ = writeln!(t, "\nPeak RSS {:.0} MB.", m.peak_rss_mb);
@@ -377,6 +422,7 @@ fn json(m: &Measured) -> serde_json::Value {
         .collect();
     serde_json::json!({
         "fps": m.fps,
+        "fps_overlapped": m.fps_overlapped,
         "peak_rss_mb": m.peak_rss_mb,
         "mode": m.mode.name(),
         "width": m.width,

@@ -7,7 +7,8 @@
 //! the two together).
 //!
 //! - [`config`]: [`PipelineConfig`], every stage's section of one parameter file.
-//! - [`pipeline`]: [`Pipeline`], one frame in, every stage's output ([`FrameResult`]) out.
+//! - [`pipeline`]: [`Pipeline`], one frame in, every stage's output ([`FrameResult`]) out, or
+//!   frames pushed with consecutive ones overlapped.
 //! - [`run`]: [`run_source`], a whole source through the pipeline as fast as it computes.
 //! - [`bench`]: [`SpanClock`], the paper's Table 1 rows from the stages' `tracing` spans.
 //! - [`error`]: [`PipelineError`], which stage failed and why.
@@ -20,5 +21,5 @@ pub mod run;
 pub use bench::{FrameTimes, Row, RowStats, SpanClock};
 pub use config::PipelineConfig;
 pub use error::PipelineError;
-pub use pipeline::{FrameResult, Pipeline, StageTimes};
+pub use pipeline::{FrameResult, Pipeline, Rejected, StageTimes};
 pub use run::{run_source, RunSummary};

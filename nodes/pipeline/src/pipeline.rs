@@ -10,6 +10,14 @@
 //! - the compositor gets this frame's Gr, the same auxiliary buffers and this frame's estimate
 //!   (the node pairs `filter/gbuffer` with `illumination/light` by exact stamp); a frame without
 //!   an estimate gets no AR frame, as the node publishes none.
+//!
+//! [`Pipeline::push`] overlaps consecutive frames as the graph's processes do: the light
+//! estimate and the compositor of frame k run beside fusion and the depth filter of frame k + 1
+//! (`rayon::join`). No input changes: fusion's light view of frame k + 1 follows the estimate
+//! of frame k + 1 − `light_lag_frames`, already in when the lag is at least 2, and each stage
+//! still sees its frames in order, so the results equal [`Pipeline::process`]'s frame for frame.
+//! With a lag of 1 fusion needs frame k's estimate, and `push` runs the frames one after the
+//! other.
 use crate::config::PipelineConfig;
 use crate::error::PipelineError;
 use arlight_compositor::{Composite, Compositor, CompositorInput};
@@ -56,62 +64,33 @@ pub struct FrameResult {
     pub times: StageTimes,
 }
 
-/// The stages and the state the graph keeps between frames.
-pub struct Pipeline {
+/// Fusion's and the depth filter's share of one frame: what the light estimate and the
+/// compositor take from it.
+struct Reconstructed {
+    frame: RgbdFrame,
+    fusion: FusionOutput,
+    gr: GBuffer,
+    /// Fusion's latest auxiliary buffers as of this frame.
+    aux: Arc<Vec<GBuffer>>,
+    times: StageTimes,
+}
+
+/// The stages that track, fuse and filter a frame, and the state they keep between frames.
+struct Reconstruction {
     fusion: Fusion,
     filter: DepthFilter,
-    estimator: LightEstimator,
-    compositor: Option<Compositor>,
     /// The auxiliary buffers of fusion's latest update.
     aux: Arc<Vec<GBuffer>>,
     /// The estimates that place fusion's light view.
     feedback: LightFeedback,
-    frames: usize,
 }
 
-impl Pipeline {
-    /// Builds every stage from its section; an impossible parameter names its stage.
-    pub fn new(config: &PipelineConfig) -> Result<Self, PipelineError> {
-        let invalid = |stage| {
-            move |e: &dyn std::fmt::Display| PipelineError::Invalid {
-                stage,
-                reason: e.to_string(),
-            }
-        };
-        Ok(Self {
-            fusion: Fusion::new(config.fusion).map_err(|e| invalid("fusion")(&e))?,
-            filter: DepthFilter::new(config.depth_filter)
-                .map_err(|e| invalid("depth_filter")(&e))?,
-            estimator: LightEstimator::new(config.illumination)?,
-            compositor: Some(Compositor::new(config.compositor.clone())?),
-            aux: Arc::default(),
-            feedback: LightFeedback::new(config.fusion.aux.light_lag_frames),
-            frames: 0,
-        })
-    }
-
-    /// The pipeline without its last stage, for runs that only need the light and the poses
-    /// (the evaluation harness): compositing a full frame costs more than estimating the light.
-    pub fn without_compositor(mut self) -> Self {
-        self.compositor = None;
-        self
-    }
-
-    /// Frames processed so far.
-    pub fn frames(&self) -> usize {
-        self.frames
-    }
-
-    /// Runs one frame of camera `intrinsics` through fusion, the depth filter, the light
-    /// estimate and the compositor. A fusion or filter error ends this frame only (the next one
-    /// is processed).
-    pub fn process(
+impl Reconstruction {
+    fn run(
         &mut self,
         frame: RgbdFrame,
         intrinsics: Intrinsics,
-    ) -> Result<FrameResult, PipelineError> {
-        // The benchmark's frame ([`crate::bench`]): what no stage span covers is hand-over.
-        let _span = tracing::info_span!("frame", n = self.frames).entered();
+    ) -> Result<Reconstructed, PipelineError> {
         let t0 = Instant::now();
         let fusion = self.fusion.fuse(FusionInput {
             depth: frame.depth.clone(),
@@ -135,32 +114,50 @@ impl Pipeline {
         if !fusion.aux.is_empty() {
             self.aux = Arc::new(fusion.aux.clone());
         }
-        let t_world_camera: Se3 = gr.t_world_view;
+        Ok(Reconstructed {
+            frame,
+            fusion,
+            gr,
+            aux: Arc::clone(&self.aux),
+            times: StageTimes {
+                fusion: t1 - t0,
+                depth_filter: t2 - t1,
+                ..StageTimes::default()
+            },
+        })
+    }
+}
+
+/// The stages that light and composite a frame.
+struct Shading {
+    estimator: LightEstimator,
+    compositor: Option<Compositor>,
+}
+
+impl Shading {
+    fn run(&mut self, r: Reconstructed) -> FrameResult {
+        let t2 = Instant::now();
+        let t_world_camera: Se3 = r.gr.t_world_view;
         let light = self
             .estimator
             .estimate(IlluminationInput {
-                gr: gr.clone(),
-                aux: Arc::clone(&self.aux),
+                gr: r.gr.clone(),
+                aux: Arc::clone(&r.aux),
                 t_world_camera,
-                stamp: frame.stamp,
+                stamp: r.frame.stamp,
             })
             .map(|mut l| {
-                let lost = fusion.status == TrackingStatus::Lost;
+                let lost = r.fusion.status == TrackingStatus::Lost;
                 l.validity = LightValidity::judge(l.confidence, lost);
                 l
             })
             .map_err(|e| e.to_string());
         let t3 = Instant::now();
-        // The node receives nothing for a frame without an estimate: offer nothing either.
-        if let Ok(l) = &light {
-            self.feedback
-                .offer(frame.stamp, l.trusted_direction_world());
-        }
         let composite = match (&self.compositor, &light) {
             (Some(c), Ok(l)) => Some(
                 c.composite(&CompositorInput {
-                    gr: gr.clone(),
-                    aux: Arc::clone(&self.aux),
+                    gr: r.gr.clone(),
+                    aux: Arc::clone(&r.aux),
                     light: l.clone(),
                 })
                 .map_err(|e| e.to_string()),
@@ -168,20 +165,153 @@ impl Pipeline {
             _ => None,
         };
         let t4 = Instant::now();
-        self.frames += 1;
-        Ok(FrameResult {
-            frame,
-            fusion,
-            gr,
-            aux: Arc::clone(&self.aux),
+        FrameResult {
+            frame: r.frame,
+            fusion: r.fusion,
+            gr: r.gr,
+            aux: r.aux,
             light,
             composite,
             times: StageTimes {
-                fusion: t1 - t0,
-                depth_filter: t2 - t1,
                 illumination: t3 - t2,
                 compositor: t4 - t3,
+                ..r.times
             },
+        }
+    }
+}
+
+/// A frame fusion or the depth filter rejected (the next one is processed).
+#[derive(Debug)]
+pub struct Rejected {
+    pub stamp: f64,
+    pub error: PipelineError,
+}
+
+/// The stages and the state the graph keeps between frames.
+pub struct Pipeline {
+    reconstruction: Reconstruction,
+    shading: Shading,
+    /// A frame [`Pipeline::push`] reconstructed whose light and AR frame are still to come.
+    pending: Option<Reconstructed>,
+    /// Whether `push` may overlap frames (module docs: a light lag of at least 2).
+    overlap: bool,
+    frames: usize,
+}
+
+impl Pipeline {
+    /// Builds every stage from its section; an impossible parameter names its stage.
+    pub fn new(config: &PipelineConfig) -> Result<Self, PipelineError> {
+        let invalid = |stage| {
+            move |e: &dyn std::fmt::Display| PipelineError::Invalid {
+                stage,
+                reason: e.to_string(),
+            }
+        };
+        let lag = config.fusion.aux.light_lag_frames;
+        Ok(Self {
+            reconstruction: Reconstruction {
+                fusion: Fusion::new(config.fusion).map_err(|e| invalid("fusion")(&e))?,
+                filter: DepthFilter::new(config.depth_filter)
+                    .map_err(|e| invalid("depth_filter")(&e))?,
+                aux: Arc::default(),
+                feedback: LightFeedback::new(lag),
+            },
+            shading: Shading {
+                estimator: LightEstimator::new(config.illumination)?,
+                compositor: Some(Compositor::new(config.compositor.clone())?),
+            },
+            pending: None,
+            overlap: lag >= 2,
+            frames: 0,
         })
+    }
+
+    /// The pipeline without its last stage, for runs that only need the light and the poses
+    /// (the evaluation harness): compositing a full frame costs more than estimating the light.
+    pub fn without_compositor(mut self) -> Self {
+        self.shading.compositor = None;
+        self
+    }
+
+    /// The pipeline with [`Pipeline::push`] running one frame after the other, so that every
+    /// stage's span lies inside its frame's (the benchmark's Table 1, [`crate::bench`]).
+    pub fn one_frame_at_a_time(mut self) -> Self {
+        self.overlap = false;
+        self
+    }
+
+    /// Frames processed so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Runs one frame of camera `intrinsics` through fusion, the depth filter, the light
+    /// estimate and the compositor. A fusion or filter error ends this frame only (the next one
+    /// is processed). Call [`Pipeline::finish`] first if frames were pushed.
+    pub fn process(
+        &mut self,
+        frame: RgbdFrame,
+        intrinsics: Intrinsics,
+    ) -> Result<FrameResult, PipelineError> {
+        // The benchmark's frame ([`crate::bench`]): what no stage span covers is hand-over.
+        let _span = tracing::info_span!("frame", n = self.frames).entered();
+        let reconstructed = self.reconstruction.run(frame, intrinsics)?;
+        Ok(self.shade(reconstructed))
+    }
+
+    /// Takes the next frame and returns the frames finished meanwhile, in order: the previous
+    /// frame's result and, if fusion or the filter rejected it, this one's. The last frame's
+    /// result comes from [`Pipeline::finish`].
+    pub fn push(
+        &mut self,
+        frame: RgbdFrame,
+        intrinsics: Intrinsics,
+    ) -> Vec<Result<FrameResult, Rejected>> {
+        let stamp = frame.stamp;
+        let reject = |error| Rejected { stamp, error };
+        if !self.overlap {
+            return vec![self.process(frame, intrinsics).map_err(reject)];
+        }
+        let mut done = Vec::with_capacity(2);
+        let next = match self.pending.take() {
+            Some(previous) => {
+                let (result, next) = rayon::join(
+                    || self.shading.run(previous),
+                    || self.reconstruction.run(frame, intrinsics),
+                );
+                done.push(Ok(self.finished(result)));
+                next
+            }
+            None => self.reconstruction.run(frame, intrinsics),
+        };
+        match next {
+            Ok(next) => self.pending = Some(next),
+            Err(error) => done.push(Err(reject(error))),
+        }
+        done
+    }
+
+    /// The result of the frame [`Pipeline::push`] still holds.
+    pub fn finish(&mut self) -> Option<FrameResult> {
+        let pending = self.pending.take()?;
+        Some(self.shade(pending))
+    }
+
+    fn shade(&mut self, reconstructed: Reconstructed) -> FrameResult {
+        let result = self.shading.run(reconstructed);
+        self.finished(result)
+    }
+
+    /// Hands a frame's estimate back to fusion's light view and counts the frame. The node
+    /// receives nothing for a frame without an estimate: nothing is offered then either.
+    fn finished(&mut self, result: FrameResult) -> FrameResult {
+        if let Ok(l) = &result.light {
+            self.reconstruction
+                .feedback
+                .offer(result.frame.stamp, l.trusted_direction_world());
+        }
+        self.frames += 1;
+        result
     }
 }

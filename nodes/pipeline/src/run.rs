@@ -1,7 +1,7 @@
 //! A whole source through the pipeline, as fast as the stages compute (one-process mode has no
 //! subscribers to pace for). Bad frames are skipped and counted as the sensor node does; a frame a
 //! stage rejects is counted and logged, and the run goes on.
-use crate::pipeline::{FrameResult, Pipeline, StageTimes};
+use crate::pipeline::{FrameResult, Pipeline, Rejected, StageTimes};
 use arlight_sensor::{FrameSource, Pacing, Playback, PlaybackStats, Step};
 use std::time::Instant;
 
@@ -19,7 +19,8 @@ pub struct RunSummary {
 }
 
 /// Plays `source` (at most `max_frames` frames) through `pipeline`, handing each frame's result
-/// to `on_frame`; returns early with the callback's error.
+/// to `on_frame` in order ([`Pipeline::push`]: a frame's light and AR frame are computed while
+/// the next frame is fused); returns early with the callback's error.
 pub fn run_source<E>(
     source: Box<dyn FrameSource>,
     pipeline: &mut Pipeline,
@@ -42,26 +43,40 @@ pub fn run_source<E>(
             Step::End => break,
         };
         seen += 1;
-        let stamp = frame.stamp;
-        match pipeline.process(frame, intrinsics) {
-            Ok(result) => {
-                summary.processed += 1;
-                let t = &mut summary.times;
-                t.fusion += result.times.fusion;
-                t.depth_filter += result.times.depth_filter;
-                t.illumination += result.times.illumination;
-                t.compositor += result.times.compositor;
-                if let Err(e) = &result.light {
-                    tracing::warn!("no light estimate for {stamp:.6}: {e}");
-                }
-                on_frame(result)?;
-            }
-            Err(e) => {
-                tracing::warn!("frame {stamp:.6} not processed: {e}");
-                summary.failed.push((stamp, e.to_string()));
-            }
+        for done in pipeline.push(frame, intrinsics) {
+            finished(done, &mut summary, &mut on_frame)?;
         }
+    }
+    if let Some(last) = pipeline.finish() {
+        finished(Ok(last), &mut summary, &mut on_frame)?;
     }
     summary.playback = playback.stats().clone();
     Ok(summary)
+}
+
+/// Counts a frame the pipeline finished or rejected and hands a result to `on_frame`.
+fn finished<E>(
+    done: Result<FrameResult, Rejected>,
+    summary: &mut RunSummary,
+    on_frame: &mut impl FnMut(FrameResult) -> Result<(), E>,
+) -> Result<(), E> {
+    match done {
+        Ok(result) => {
+            summary.processed += 1;
+            let t = &mut summary.times;
+            t.fusion += result.times.fusion;
+            t.depth_filter += result.times.depth_filter;
+            t.illumination += result.times.illumination;
+            t.compositor += result.times.compositor;
+            if let Err(e) = &result.light {
+                tracing::warn!("no light estimate for {:.6}: {e}", result.frame.stamp);
+            }
+            on_frame(result)
+        }
+        Err(Rejected { stamp, error }) => {
+            tracing::warn!("frame {stamp:.6} not processed: {error}");
+            summary.failed.push((stamp, error.to_string()));
+            Ok(())
+        }
+    }
 }
