@@ -5,6 +5,7 @@
 //! `compressed` plugin sends it: a JPEG with its stamp and frame id.
 mod common;
 
+use arlight_core::Stamp;
 use arlight_ros::{convert, qos, r2r};
 use common::{gr_and_light, next_message, node, start_node};
 use futures::{FutureExt, StreamExt};
@@ -54,7 +55,7 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
         ..gr.clone()
     };
     // Stamp 2: a good frame.
-    let send = |g: &arlight_core::GBuffer, stamp: f64| {
+    let send = |g: &arlight_core::GBuffer, stamp: Stamp| {
         let l = arlight_core::LightEstimate {
             stamp,
             ..light.clone()
@@ -80,8 +81,8 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
                     > 0
         },
     );
-    send(&no_color, 1.0);
-    send(&gr, 2.0);
+    send(&no_color, Stamp::from_sec_nanosec(1, 0));
+    send(&gr, Stamp::from_sec_nanosec(2, 0));
     let frame = next_message(
         &mut [&mut n],
         &mut ar,
@@ -109,7 +110,7 @@ fn composites_paired_frames_and_skips_a_gr_without_color() {
             got = got.take().or_else(|| jpeg.next().now_or_never().flatten());
             if got.is_none() && last.elapsed() > Duration::from_secs(2) {
                 resent += 1;
-                send(&gr, resent as f64);
+                send(&gr, Stamp::from_sec_nanosec(resent, 0));
                 last = std::time::Instant::now();
             }
             got.is_some()

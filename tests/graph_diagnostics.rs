@@ -7,6 +7,7 @@
 //! both its subscribers to ERROR, naming the topic.
 mod common;
 
+use arlight_core::Stamp;
 use arlight_ros::illumination_node::LOW_CONFIDENCE;
 use arlight_ros::{convert, qos, r2r};
 use common::rclpy::{Echo, Seen};
@@ -274,8 +275,8 @@ fn a_frame_fusion_lost_gives_a_light_estimate_of_lost_tracking() {
     );
     let (gr, _) = common::gr_and_light();
     let camera = arlight_core::frames::CAMERA_OPTICAL;
-    let send = |stamp: f64, status: arlight_fusion::TrackingStatus| {
-        let time = arlight_ros::sync::time_from_ns((stamp * 1e9) as i64);
+    let send = |stamp: Stamp, status: arlight_fusion::TrackingStatus| {
+        let time = arlight_ros::convert::time_from_stamp(stamp);
         status_pub
             .publish(&convert::tracking_status_msg(
                 status,
@@ -298,7 +299,10 @@ fn a_frame_fusion_lost_gives_a_light_estimate_of_lost_tracking() {
                 .is_some_and(|v| v.iter().any(|s| s["values"]["validity"] == validity))
         }
     };
-    send(1.0, arlight_fusion::TrackingStatus::Tracking);
+    send(
+        Stamp::from_sec_nanosec(1, 0),
+        arlight_fusion::TrackingStatus::Tracking,
+    );
     receive(
         &echo,
         &mut seen,
@@ -306,7 +310,10 @@ fn a_frame_fusion_lost_gives_a_light_estimate_of_lost_tracking() {
         "a valid estimate",
         &with("valid"),
     );
-    send(2.0, arlight_fusion::TrackingStatus::Lost);
+    send(
+        Stamp::from_sec_nanosec(2, 0),
+        arlight_fusion::TrackingStatus::Lost,
+    );
     receive(
         &echo,
         &mut seen,

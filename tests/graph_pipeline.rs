@@ -6,6 +6,7 @@
 //! (`arlight-pipeline`, no DDS) must give the same light estimates and AR frames frame for frame.
 mod common;
 
+use arlight_core::Stamp;
 use arlight_ros::{convert, qos, r2r};
 use common::{node, spin_until, start_estimation_stages, start_node as start};
 use futures::{FutureExt, StreamExt};
@@ -93,8 +94,7 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
         &sensor_args.iter().map(String::as_str).collect::<Vec<_>>(),
     );
 
-    type Stamp = i64;
-    let s = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
+    let s = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::convert::stamp_from_time(t);
     let (mut truth_t, mut est_t) = (
         BTreeMap::<Stamp, glam::DVec3>::new(),
         BTreeMap::<Stamp, glam::DVec3>::new(),
@@ -269,8 +269,8 @@ fn five_stage_graph_tracks_filters_estimates_the_light_and_composites() {
 /// and estimates; the estimates agree to float rounding (1e-4 of an SH coefficient), which may
 /// move a pixel by one 8-bit level.
 fn one_process_mode_gives_the_graphs_estimates(
-    graph: &BTreeMap<i64, arlight_core::LightEstimate>,
-    graph_ar: &BTreeMap<i64, arlight_core::ColorImage>,
+    graph: &BTreeMap<Stamp, arlight_core::LightEstimate>,
+    graph_ar: &BTreeMap<Stamp, arlight_core::ColorImage>,
 ) {
     use arlight_pipeline::{run_source, Pipeline, PipelineConfig};
     let mut file = arlight_core::config::ConfigFile::parse(
@@ -301,9 +301,8 @@ fn one_process_mode_gives_the_graphs_estimates(
     let mut worst = 0.0f32;
     let mut worst_level = 0u8;
     for (i, (stamp, l, ar)) in local.iter().enumerate() {
-        let ns = (stamp * 1e9).round() as i64;
-        let g = &graph[&ns];
-        let g_ar = &graph_ar[&ns];
+        let g = &graph[stamp];
+        let g_ar = &graph_ar[stamp];
         assert_eq!((ar.width(), ar.height()), (g_ar.width(), g_ar.height()));
         let levels: Vec<u8> = ar
             .as_slice()

@@ -4,20 +4,18 @@
 //! camera_info of the folder's calibration, ground truth, and Gr for every frame.
 mod common;
 
+use arlight_core::Stamp;
 use arlight_ros::{convert, qos, r2r};
 use common::{node, spin_until, start_node as start, start_sensor};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-fn tum_stamps() -> Vec<i64> {
+fn tum_stamps() -> Vec<Stamp> {
     let text = std::fs::read_to_string(format!("{}/rgb.txt", common::MITSUBA)).unwrap();
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let s: f64 = l.split_whitespace().next().unwrap().parse().unwrap();
-            (s * 1e9).round() as i64
-        })
+        .map(|l| Stamp::parse_seconds(l.split_whitespace().next().unwrap()).unwrap())
         .collect()
 }
 
@@ -58,10 +56,10 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
 
     let expected = tum_stamps();
     assert_eq!(expected.len(), 30);
-    let mut seen: BTreeMap<&str, Vec<i64>> = BTreeMap::new();
+    let mut seen: BTreeMap<&str, Vec<Stamp>> = BTreeMap::new();
     let mut checked_pixels = false;
     let mut last_counts = Vec::new();
-    let done = |seen: &BTreeMap<&str, Vec<i64>>| {
+    let done = |seen: &BTreeMap<&str, Vec<Stamp>>| {
         ["color", "raw", "depth", "info", "pose", "gr"]
             .iter()
             .all(|k| seen.get(k).is_some_and(|v| v.len() >= 30))
@@ -71,7 +69,8 @@ fn sensor_and_filter_nodes_deliver_every_frame_with_source_stamps() {
         Duration::from_secs(240),
         "30 frames on every topic",
         || {
-            let stamp = |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::sync::stamp_ns(t);
+            let stamp =
+                |t: &r2r::builtin_interfaces::msg::Time| arlight_ros::convert::stamp_from_time(t);
             while let Some(Some(m)) = color.next().now_or_never() {
                 assert_eq!((m.encoding.as_str(), m.width, m.height), ("rgb8", 640, 480));
                 assert_eq!(m.header.frame_id, "camera_color_optical_frame");
@@ -181,9 +180,5 @@ fn sensor_stamps_now_by_parameter() {
     );
     assert!(tum_stamps()
         .iter()
-        .all(|&t| t != convert_ns(&c.header.stamp)));
-}
-
-fn convert_ns(t: &r2r::builtin_interfaces::msg::Time) -> i64 {
-    arlight_ros::sync::stamp_ns(t)
+        .all(|&t| t != arlight_ros::convert::stamp_from_time(&c.header.stamp)));
 }

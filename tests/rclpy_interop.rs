@@ -2,7 +2,7 @@
 //! LightEstimate and an Image from an r2r node, with correct field values.
 mod common;
 
-use arlight_core::{Image, LightEstimate, LightValidity};
+use arlight_core::{Image, LightEstimate, LightValidity, Stamp};
 use arlight_ros::{convert, qos, r2r};
 use common::rclpy::python;
 use common::{node, spin_until, unique_topic};
@@ -54,7 +54,7 @@ fn rclpy_receives_light_and_image_from_r2r() {
     );
 
     let light = LightEstimate {
-        stamp: 1700000000.5,
+        stamp: Stamp::from_sec_nanosec(1_700_000_000, 500_000_000),
         sh_world: std::array::from_fn(|i| 0.1 * i as f32 - 0.5),
         ambient_sh_rgb: std::array::from_fn(|i| i as f32),
         dominant_direction_world: Vec3::new(-0.454519, -0.454519, 0.766044),
@@ -70,7 +70,11 @@ fn rclpy_receives_light_and_image_from_r2r() {
     });
     let image_bytes: Vec<u8> = image.as_slice().iter().flatten().copied().collect();
     let light_msg = convert::light_msg(&light, "world", "camera_color_optical_frame");
-    let image_msg = convert::color_msg(&image, 1700000000.5, "camera_color_optical_frame");
+    let image_msg = convert::color_msg(
+        &image,
+        Stamp::from_sec_nanosec(1_700_000_000, 500_000_000),
+        "camera_color_optical_frame",
+    );
     // Reliable QoS: one publication each is delivered once matched; repeat at a slow pace in case
     // the Python side's reader was not yet ready when the match was reported.
     let start = Instant::now();

@@ -5,6 +5,7 @@
 //! A user's node (or their own illumination) drops in the same way.
 mod common;
 
+use arlight_core::Stamp;
 use arlight_ros::{convert, qos, r2r};
 use common::{node, spin_until, start_node, start_sensor};
 use futures::{FutureExt, StreamExt};
@@ -12,7 +13,7 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-type Estimates = BTreeMap<i64, arlight_core::LightEstimate>;
+type Estimates = BTreeMap<Stamp, arlight_core::LightEstimate>;
 
 fn collect(
     n: &mut r2r::Node,
@@ -23,7 +24,7 @@ fn collect(
     let mut got = Estimates::new();
     spin_until(&mut [n], Duration::from_secs(300), what, || {
         while let Some(Some(m)) = sub.next().now_or_never() {
-            let stamp = arlight_ros::sync::stamp_ns(&m.header.stamp);
+            let stamp = arlight_ros::convert::stamp_from_time(&m.header.stamp);
             got.insert(
                 stamp,
                 convert::light_from_msg(&m).expect("a valid estimate"),

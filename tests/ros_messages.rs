@@ -4,7 +4,7 @@
 mod common;
 
 use arlight_core::gbuffer::{GBuffer, PixelSource, Projection};
-use arlight_core::{Image, Intrinsics, LightEstimate, LightValidity, Se3};
+use arlight_core::{Image, Intrinsics, LightEstimate, LightValidity, Se3, Stamp};
 use arlight_ros::{convert, qos, r2r};
 use common::{next_message, node, spin_until, unique_topic};
 use glam::{DQuat, DVec3, Vec2, Vec3};
@@ -82,11 +82,11 @@ fn gbuffer_crosses_with_every_attribute() {
     let g = gbuffer("camera", Projection::Perspective(k));
     let got = exchange(&convert::gbuffer_msg(
         &g,
-        1700000000.25,
+        Stamp::from_secs_f64(1700000000.25),
         "camera_color_optical_frame",
     ));
     let (back, stamp) = convert::gbuffer_from_msg(&got).unwrap();
-    assert!((stamp - 1700000000.25).abs() < 1e-6);
+    assert_eq!(stamp, Stamp::from_secs_f64(1700000000.25));
     assert_eq!(got.header.frame_id, "camera_color_optical_frame");
     assert_eq!(back.normals, g.normals);
     assert_eq!(back.color, g.color);
@@ -116,7 +116,11 @@ fn gbuffer_array_crosses_with_orthographic_projections() {
         )
     };
     let buffers = vec![ortho("left"), ortho("right"), ortho("top"), ortho("light")];
-    let got = exchange(&convert::gbuffer_array_msg(&buffers, 3.0, "world"));
+    let got = exchange(&convert::gbuffer_array_msg(
+        &buffers,
+        Stamp::from_secs_f64(3.0),
+        "world",
+    ));
     let (back, _) = convert::gbuffer_array_from_msg(&got).unwrap();
     let views: Vec<&str> = back.iter().map(|b| b.view.as_str()).collect();
     assert_eq!(views, ["left", "right", "top", "light"]);
@@ -127,7 +131,7 @@ fn gbuffer_array_crosses_with_orthographic_projections() {
 #[test]
 fn light_estimate_crosses() {
     let l = LightEstimate {
-        stamp: 12.5,
+        stamp: Stamp::from_secs_f64(12.5),
         sh_world: std::array::from_fn(|i| (i as f32 - 7.0) * 0.25),
         ambient_sh_rgb: std::array::from_fn(|i| i as f32 * 0.5),
         dominant_direction_world: Vec3::new(-0.454519, -0.454519, 0.766044),
@@ -165,7 +169,7 @@ fn tf_pose_and_direction_cross() {
     let t = Se3::new(DQuat::from_rotation_x(-2.0), DVec3::new(-0.58, -1.46, 1.13));
     let tf = exchange(&convert::tf_message(
         &t,
-        1.5,
+        Stamp::from_secs_f64(1.5),
         "world",
         "camera_color_optical_frame",
     ));
@@ -175,7 +179,11 @@ fn tf_pose_and_direction_cross() {
         tf.transforms[0].child_frame_id,
         "camera_color_optical_frame"
     );
-    let pose = exchange(&convert::pose_stamped_msg(&t, 1.5, "world"));
+    let pose = exchange(&convert::pose_stamped_msg(
+        &t,
+        Stamp::from_secs_f64(1.5),
+        "world",
+    ));
     assert!(
         convert::pose_from_msg(&pose.pose)
             .unwrap()
@@ -204,17 +212,35 @@ fn camera_topics_cross() {
     let color = Image::from_fn(k.width, k.height, |u, v| {
         [(u % 256) as u8, (v % 256) as u8, 42]
     });
-    let mm =
-        convert::depth_from_msg(&exchange(&convert::depth_mm_msg(&depth, 2.0, "cam"))).unwrap();
-    let m = convert::depth_from_msg(&exchange(&convert::depth_m_msg(&depth, 2.0, "cam"))).unwrap();
+    let mm = convert::depth_from_msg(&exchange(&convert::depth_mm_msg(
+        &depth,
+        Stamp::from_secs_f64(2.0),
+        "cam",
+    )))
+    .unwrap();
+    let m = convert::depth_from_msg(&exchange(&convert::depth_m_msg(
+        &depth,
+        Stamp::from_secs_f64(2.0),
+        "cam",
+    )))
+    .unwrap();
     assert!(mm.get(5, 5).is_nan() && m.get(5, 5).is_nan());
     assert!((mm.get(300, 200) - depth.get(300, 200)).abs() <= 5e-4);
     assert_eq!(m.get(300, 200), depth.get(300, 200));
     assert_eq!(
-        convert::color_from_msg(&exchange(&convert::color_msg(&color, 2.0, "cam"))).unwrap(),
+        convert::color_from_msg(&exchange(&convert::color_msg(
+            &color,
+            Stamp::from_secs_f64(2.0),
+            "cam"
+        )))
+        .unwrap(),
         color
     );
-    let info = exchange(&convert::camera_info_msg(&k, 2.0, "cam"));
+    let info = exchange(&convert::camera_info_msg(
+        &k,
+        Stamp::from_secs_f64(2.0),
+        "cam",
+    ));
     assert_eq!(convert::camera_info_from_msg(&info).unwrap(), k);
 }
 

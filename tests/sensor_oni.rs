@@ -2,7 +2,7 @@
 //! every frame, its stamp, its exact pixels and the recorded camera, with either reader.
 mod common;
 
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
 use arlight_ros::{convert, qos, r2r};
 use arlight_sensor::{OniWriter, OniWriterOptions, RgbdFrame};
 use common::{node, spin_until, start_node};
@@ -40,7 +40,7 @@ fn frame(i: usize) -> RgbdFrame {
         })
         .collect();
     RgbdFrame {
-        stamp: stamp_us(i) as f64 / 1e6,
+        stamp: Stamp::from_nanos(stamp_us(i) as i64 * 1000),
         color: ColorImage::from_fn(W, H, |u, v| [(u * 6) as u8, (v * 8) as u8, (i * 30) as u8]),
         depth: DepthImage::from_u16(W, H, &mm, 1000.0).unwrap(),
         ground_truth: None,
@@ -105,14 +105,14 @@ fn plays_through_the_node(reader: &str) {
         || {
             while let Some(Some(m)) = color.next().now_or_never() {
                 colors.push((
-                    arlight_ros::sync::stamp_ns(&m.header.stamp),
+                    arlight_ros::convert::stamp_from_time(&m.header.stamp),
                     convert::color_from_msg(&m).unwrap(),
                 ));
             }
             while let Some(Some(m)) = depth.next().now_or_never() {
                 assert_eq!(m.encoding, "16UC1");
                 depths.push((
-                    arlight_ros::sync::stamp_ns(&m.header.stamp),
+                    arlight_ros::convert::stamp_from_time(&m.header.stamp),
                     convert::depth_from_msg(&m).unwrap(),
                 ));
             }
@@ -126,12 +126,9 @@ fn plays_through_the_node(reader: &str) {
     assert_eq!(camera_seen, Some(camera()), "{reader}: the recorded camera");
     for i in 0..FRAMES {
         let want = frame(i);
-        let ns_stamp = stamp_us(i) as i64 * 1000;
-        // The frame stamp is f64 seconds (about 0.2 µs apart at Unix times); the file's is µs.
-        assert!(
-            (colors[i].0 - ns_stamp).abs() < 1000,
-            "{reader}: color stamp {i}: {} vs {ns_stamp}",
-            colors[i].0
+        assert_eq!(
+            colors[i].0, want.stamp,
+            "{reader}: color stamp {i}, the file's to the microsecond"
         );
         assert_eq!(
             depths[i].0, colors[i].0,
@@ -199,12 +196,7 @@ fn record_oni_writes_a_tum_folder_both_readers_play_equal() {
         assert_eq!(got_k, k, "{reader:?}: camera");
         assert_eq!(got.len(), 30, "{reader:?}");
         for (i, (a, b)) in got.iter().zip(&want).enumerate() {
-            assert!(
-                (a.stamp - b.stamp).abs() < 1e-6,
-                "{reader:?} {i}: {} vs {}",
-                a.stamp,
-                b.stamp
-            );
+            assert_eq!(a.stamp, b.stamp, "{reader:?} {i}");
             assert_eq!(
                 a.color.as_slice(),
                 b.color.as_slice(),

@@ -48,7 +48,10 @@ fn evo_reads_the_written_trajectory_to_the_same_poses() {
     assert_eq!(ours.len(), 4);
     let num = |v: &serde_json::Value| v.as_f64().unwrap();
     for (i, p) in ours.iter().enumerate() {
-        assert!((num(&evo["stamps"][i]) - p.stamp).abs() < 1e-9, "stamp {i}");
+        assert!(
+            (num(&evo["stamps"][i]) - p.stamp.secs_f64()).abs() < 1e-9,
+            "stamp {i}"
+        );
         let t = p.t_world_camera.translation;
         for (k, c) in [t.x, t.y, t.z].into_iter().enumerate() {
             assert!(

@@ -9,8 +9,9 @@
 use crate::launch::file::LaunchFile;
 use crate::launch::supervise::{Graph, Logs};
 use anyhow::{bail, Context, Result};
+use arlight_core::Stamp;
 use arlight_pipeline::RowStats;
-use arlight_ros::sync::{stamp_ns, StampNs};
+use arlight_ros::convert::stamp_from_time;
 use arlight_ros::{qos, r2r};
 use futures::{FutureExt, Stream, StreamExt};
 use std::collections::HashMap;
@@ -293,9 +294,9 @@ struct Observer {
     node: r2r::Node,
     color: Images,
     ar: Images,
-    color_at: HashMap<StampNs, Instant>,
+    color_at: HashMap<Stamp, Instant>,
     /// Per AR frame: stamp, arrival, latency from its camera frame (when that was seen).
-    arrivals: Vec<(StampNs, Instant, Option<Duration>)>,
+    arrivals: Vec<(Stamp, Instant, Option<Duration>)>,
 }
 
 impl Observer {
@@ -315,10 +316,10 @@ impl Observer {
         self.node.spin_once(timeout);
         let now = Instant::now();
         while let Some(Some(m)) = self.color.next().now_or_never() {
-            self.color_at.insert(stamp_ns(&m.header.stamp), now);
+            self.color_at.insert(stamp_from_time(&m.header.stamp), now);
         }
         while let Some(Some(m)) = self.ar.next().now_or_never() {
-            let stamp = stamp_ns(&m.header.stamp);
+            let stamp = stamp_from_time(&m.header.stamp);
             let latency = self.color_at.remove(&stamp).map(|t| now.duration_since(t));
             self.arrivals.push((stamp, now, latency));
         }

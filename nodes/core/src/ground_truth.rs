@@ -4,6 +4,7 @@
 //! SH coefficients follow [`crate::sh`] (checked against this file by a test there).
 use crate::light::{LightEstimate, LightValidity};
 use crate::sh::{self, ShCoeffs, COEFFS};
+use crate::Stamp;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -63,6 +64,7 @@ pub struct AreaLamp {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameLight {
     pub index: usize,
+    /// Seconds, as the file writes them (the frame's stamp, to the f64).
     pub timestamp: f64,
     pub active_light: String,
     pub dominant_light_dir_world: [f64; 3],
@@ -123,7 +125,7 @@ impl LightsFile {
         let mut ambient = [0.0; COEFFS];
         ambient[0] = self.environment_radiance() * (4.0 * std::f32::consts::PI).sqrt();
         Some(LightEstimate {
-            stamp: frame.timestamp,
+            stamp: Stamp::from_secs_f64(frame.timestamp),
             sh_world: std::array::from_fn(|i| (r[i] + g[i] + b[i]) / 3.0),
             ambient_sh_rgb: sh::to_arcore_rgb(&r, &g, &b),
             dominant_direction_world: v(frame.dominant_light_dir_world).normalize_or_zero(),
@@ -196,15 +198,12 @@ impl LightsFile {
     }
 
     /// The ground truth of the frame with this stamp (within half a frame at 30 Hz).
-    pub fn frame_at(&self, stamp: f64) -> Option<&FrameLight> {
+    pub fn frame_at(&self, stamp: Stamp) -> Option<&FrameLight> {
+        let apart = |f: &FrameLight| (f.timestamp - stamp.secs_f64()).abs();
         self.frames
             .iter()
-            .min_by(|a, b| {
-                (a.timestamp - stamp)
-                    .abs()
-                    .total_cmp(&(b.timestamp - stamp).abs())
-            })
-            .filter(|f| (f.timestamp - stamp).abs() < 1.0 / 60.0)
+            .min_by(|a, b| apart(a).total_cmp(&apart(b)))
+            .filter(|f| apart(f) < 1.0 / 60.0)
     }
 }
 
@@ -227,9 +226,9 @@ mod tests {
         assert!(f.lights[1].area.is_none());
         assert_eq!(f.lights[1].radiance_rgb, [0.08; 3]);
         assert_eq!(f.reference_point_world, [0.0, 0.0, 0.45]);
-        let fr = f.frame_at(1700000000.0333).unwrap();
+        let fr = f.frame_at(Stamp::from_secs_f64(1700000000.0333)).unwrap();
         assert_eq!(fr.index, 1);
-        assert!(f.frame_at(1800000000.0).is_none());
+        assert!(f.frame_at(Stamp::from_secs_f64(1800000000.0)).is_none());
         let truth = f.true_light(fr).unwrap();
         assert_eq!(truth.sh_world[0], 0.978018);
         assert_eq!(truth.intensity, 40.0);
@@ -245,7 +244,7 @@ mod tests {
     #[test]
     fn the_image_light_shades_a_surface_as_the_camera_records_it() {
         let f = LightsFile::load(&mitsuba()).unwrap();
-        let fr = f.frame_at(1700000000.0333).unwrap();
+        let fr = f.frame_at(Stamp::from_secs_f64(1700000000.0333)).unwrap();
         let (truth, light) = (f.true_light(fr).unwrap(), f.image_light(fr, 0.5).unwrap());
         let k = f.exposure as f32 * 0.5 / std::f32::consts::PI;
         // A constant environment of radiance 0.08 gives E = π·0.08 on an open surface; the
@@ -275,7 +274,7 @@ mod tests {
     #[test]
     fn the_image_light_at_a_point_is_the_lamp_seen_from_there() {
         let f = LightsFile::load(&mitsuba()).unwrap();
-        let fr = f.frame_at(1700000000.0333).unwrap();
+        let fr = f.frame_at(Stamp::from_secs_f64(1700000000.0333)).unwrap();
         let at_reference = Vec3::new(0.0, 0.0, 0.45);
         let (far, near) = (
             f.image_light(fr, 0.5).unwrap(),

@@ -31,6 +31,7 @@ pub mod sh_rotation;
 pub mod shading_input;
 pub mod skip;
 pub mod stage;
+pub mod stamp;
 pub mod test_data;
 pub mod yaml_limits;
 
@@ -40,3 +41,4 @@ pub use image::{ColorImage, DepthImage, Image};
 pub use light::{LightEstimate, LightValidity};
 pub use pose::Se3;
 pub use stage::Stage;
+pub use stamp::Stamp;

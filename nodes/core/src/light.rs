@@ -1,12 +1,13 @@
 //! The lighting estimate (paper Section 5.2): distant white light l(z) as SH, and the readouts our
 //! users consume. The ROS message arlight_msgs/LightEstimate carries exactly these fields.
 use crate::sh::{ShCoeffs, COEFFS};
+use crate::Stamp;
 use glam::Vec3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightEstimate {
-    /// Seconds; the stamp of the camera frame the estimate was made from.
-    pub stamp: f64,
+    /// The stamp of the camera frame the estimate was made from.
+    pub stamp: Stamp,
     /// Monochrome incident-radiance SH in the world frame ([`crate::sh`] convention).
     pub sh_world: ShCoeffs,
     /// Per-channel SH, bands 0..2, in ARCore's interleaved 27-float layout.
@@ -81,7 +82,7 @@ impl LightValidity {
 impl Default for LightEstimate {
     fn default() -> Self {
         Self {
-            stamp: 0.0,
+            stamp: Stamp::default(),
             sh_world: [0.0; COEFFS],
             ambient_sh_rgb: [0.0; 27],
             dominant_direction_world: Vec3::Z,

@@ -4,6 +4,7 @@
 //! frame, so `t_world_camera * t_camera_point` reads right and a wrong order reads wrong. Stored in
 //! f64: TUM timestamps and world translations lose millimetres in f32 after long trajectories;
 //! kernels take [`Se3::to_affine`] in f32.
+use crate::Stamp;
 use glam::{Affine3A, DMat3, DQuat, DVec3, Mat3A, Vec3A};
 use std::ops::Mul;
 use std::path::Path;
@@ -93,8 +94,8 @@ impl Mul for Se3 {
 /// One line of a TUM trajectory: `t tx ty tz qx qy qz qw`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StampedPose {
-    /// Seconds (TUM files use Unix time with microseconds).
-    pub stamp: f64,
+    /// TUM files use Unix time in seconds with microseconds.
+    pub stamp: Stamp,
     /// T_world_camera: the camera's optical centre and orientation in the world.
     pub t_world_camera: Se3,
 }
@@ -133,8 +134,9 @@ pub fn parse_tum_trajectory(text: &str, origin: &str) -> Result<Vec<StampedPose>
         if fields.len() != 8 {
             return Err(err(format!("expected 8 numbers, found {}", fields.len())));
         }
+        let stamp = Stamp::parse_seconds(fields[0]).map_err(|e| err(e.to_string()))?;
         let mut v = [0f64; 8];
-        for (slot, f) in v.iter_mut().zip(&fields) {
+        for (slot, f) in v.iter_mut().zip(&fields).skip(1) {
             *slot = f
                 .parse()
                 .map_err(|_| err(format!("`{f}` is not a number")))?;
@@ -148,7 +150,7 @@ pub fn parse_tum_trajectory(text: &str, origin: &str) -> Result<Vec<StampedPose>
         }
         let t_world_camera = Se3::new(q, DVec3::new(v[1], v[2], v[3]));
         out.push(StampedPose {
-            stamp: v[0],
+            stamp,
             t_world_camera,
         });
     }
@@ -233,18 +235,18 @@ mod tests {
     fn tum_text_round_trips() {
         let poses = vec![
             StampedPose {
-                stamp: 1700000000.0,
+                stamp: Stamp::from_sec_nanosec(1_700_000_000, 0),
                 t_world_camera: sample(),
             },
             StampedPose {
-                stamp: 1700000000.033333,
+                stamp: Stamp::parse_seconds("1700000000.033333").unwrap(),
                 t_world_camera: Se3::IDENTITY,
             },
         ];
         let back = parse_tum_trajectory(&format_tum_trajectory(&poses), "mem").unwrap();
         assert_eq!(back.len(), 2);
         for (a, b) in poses.iter().zip(&back) {
-            assert_abs_diff_eq!(a.stamp, b.stamp, epsilon = 1e-6);
+            assert_eq!(a.stamp, b.stamp);
             let d = a
                 .t_world_camera
                 .translation

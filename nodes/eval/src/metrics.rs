@@ -3,7 +3,7 @@
 //! association, Umeyama/Horn rigid alignment, absolute trajectory error (ATE) and relative pose
 //! error (RPE) — so our numbers can be compared with published ones and checked against evo.
 use arlight_core::pose::StampedPose;
-use arlight_core::Se3;
+use arlight_core::{Se3, Stamp};
 use glam::{DMat3, DQuat, DVec3, Vec3};
 use nalgebra::{Matrix3, Vector3};
 
@@ -44,12 +44,14 @@ pub fn associate(
         let nearest = long
             .iter()
             .min_by(|a, b| {
-                (a.stamp - s.stamp)
+                a.stamp
+                    .seconds_since(s.stamp)
                     .abs()
-                    .total_cmp(&(b.stamp - s.stamp).abs())
+                    .total_cmp(&b.stamp.seconds_since(s.stamp).abs())
             })
             .copied();
-        if let Some(l) = nearest.filter(|l| (l.stamp - s.stamp).abs() <= max_difference) {
+        if let Some(l) = nearest.filter(|l| l.stamp.seconds_since(s.stamp).abs() <= max_difference)
+        {
             pairs.push(if est_longer { (l, *s) } else { (*s, l) });
         }
     }
@@ -157,7 +159,7 @@ pub struct Ate {
     /// T_reference_estimate: maps the estimate's world into the reference's.
     pub alignment: Se3,
     /// Per associated pair: (stamp of the estimate, ‖p_ref − T p_est‖ in metres).
-    pub errors: Vec<(f64, f64)>,
+    pub errors: Vec<(Stamp, f64)>,
     pub stats: ErrorStats,
 }
 
@@ -203,7 +205,7 @@ pub fn ate(
         let shift = (y.iter().copied().sum::<DVec3>() - x.iter().copied().sum::<DVec3>()) / n;
         Se3::new(DQuat::IDENTITY, shift)
     });
-    let errors: Vec<(f64, f64)> = pairs
+    let errors: Vec<(Stamp, f64)> = pairs
         .iter()
         .map(|(e, r)| {
             let p = alignment.transform_point(e.t_world_camera.translation);
@@ -274,9 +276,9 @@ mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
 
-    fn pose(stamp: f64, t: Se3) -> StampedPose {
+    fn pose(seconds: f64, t: Se3) -> StampedPose {
         StampedPose {
-            stamp,
+            stamp: Stamp::from_secs_f64(seconds),
             t_world_camera: t,
         }
     }
@@ -314,13 +316,13 @@ mod tests {
         // Estimate offset by 5 ms, one stamp far from any reference.
         let mut est: Vec<StampedPose> = gt
             .iter()
-            .map(|p| pose(p.stamp + 0.005, p.t_world_camera))
+            .map(|p| pose(p.stamp.secs_f64() + 0.005, p.t_world_camera))
             .collect();
-        est[2].stamp += 0.5;
+        est[2].stamp = est[2].stamp.plus_seconds(0.5);
         let pairs = associate(&est, &gt, MAX_STAMP_DIFFERENCE);
         assert_eq!(pairs.len(), 4);
         for (e, r) in &pairs {
-            assert_abs_diff_eq!(e.stamp - r.stamp, 0.005, epsilon = 1e-9);
+            assert_abs_diff_eq!(e.stamp.seconds_since(r.stamp), 0.005, epsilon = 1e-9);
         }
         assert!(associate(&est, &gt, 0.001).is_empty());
     }
@@ -334,7 +336,7 @@ mod tests {
         );
         let est: Vec<StampedPose> = gt
             .iter()
-            .map(|p| pose(p.stamp, t * p.t_world_camera))
+            .map(|p| pose(p.stamp.secs_f64(), t * p.t_world_camera))
             .collect();
         let a = ate(&est, &gt, MAX_STAMP_DIFFERENCE).unwrap();
         assert_eq!(a.stats.count, 40);
@@ -361,7 +363,7 @@ mod tests {
             .map(|(i, p)| {
                 let dz = if i % 2 == 0 { 0.01 } else { -0.01 };
                 pose(
-                    p.stamp,
+                    p.stamp.secs_f64(),
                     Se3::new(
                         DQuat::IDENTITY,
                         p.t_world_camera.translation + DVec3::Z * dz,
@@ -386,7 +388,7 @@ mod tests {
         for i in 1..gt.len() {
             let rel = gt[i - 1].t_world_camera.inverse() * gt[i].t_world_camera;
             let prev = est[i - 1].t_world_camera;
-            est.push(pose(gt[i].stamp, prev * rel * step));
+            est.push(pose(gt[i].stamp.secs_f64(), prev * rel * step));
         }
         let r = rpe(&est, &gt, MAX_STAMP_DIFFERENCE, 1).unwrap();
         assert_eq!(r.translation.count, 20);
@@ -407,7 +409,7 @@ mod tests {
             .enumerate()
             .map(|(i, p)| {
                 let t = p.t_world_camera.translation + DVec3::X * 0.001 * i as f64;
-                pose(p.stamp, Se3::new(DQuat::IDENTITY, t))
+                pose(p.stamp.secs_f64(), Se3::new(DQuat::IDENTITY, t))
             })
             .collect();
         let r2 = rpe(&drifted, &straight, MAX_STAMP_DIFFERENCE, 2).unwrap();
@@ -446,7 +448,7 @@ mod tests {
             .map(|(i, p)| {
                 let jitter = if i % 2 == 0 { 0.001 } else { -0.001 };
                 let t = p.t_world_camera.translation + DVec3::new(0.03 + jitter, 0.0, 0.0);
-                pose(p.stamp, Se3::new(p.t_world_camera.rotation, t))
+                pose(p.stamp.secs_f64(), Se3::new(p.t_world_camera.rotation, t))
             })
             .collect();
         let a = ate(&est, &gt, MAX_STAMP_DIFFERENCE).unwrap();
@@ -460,7 +462,7 @@ mod tests {
         let gt = path(5);
         let est: Vec<StampedPose> = gt
             .iter()
-            .map(|p| pose(p.stamp + 10.0, p.t_world_camera))
+            .map(|p| pose(p.stamp.secs_f64() + 10.0, p.t_world_camera))
             .collect();
         let err = ate(&est, &gt, MAX_STAMP_DIFFERENCE).unwrap_err();
         assert!(err.to_string().contains("same clock"), "{err}");

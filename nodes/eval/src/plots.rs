@@ -135,16 +135,16 @@ pub fn boxplot(path: &Path, title: &str, groups: &[BoxGroup]) -> Result<(), Plot
 /// Angular error over time (seconds from the first frame) of one sequence, with the lamp switch
 /// marked when there is one.
 pub fn error_over_time(path: &Path, seq: &SequenceResult) -> Result<(), PlotError> {
-    let t0 = seq.frames.first().map(|f| f.stamp).unwrap_or(0.0);
+    let t0 = seq.frames.first().map(|f| f.stamp).unwrap_or_default();
     let points: Vec<(f64, f64)> = seq
         .frames
         .iter()
-        .filter_map(|f| Some((f.stamp - t0, f.angle_error_deg?)))
+        .filter_map(|f| Some((f.stamp.seconds_since(t0), f.angle_error_deg?)))
         .collect();
     let t_end = seq
         .frames
         .last()
-        .map(|f| f.stamp - t0)
+        .map(|f| f.stamp.seconds_since(t0))
         .unwrap_or(0.0)
         .max(0.1);
     let top = points.iter().map(|p| p.1).fold(10.0, f64::max) * 1.1;
@@ -164,7 +164,7 @@ pub fn error_over_time(path: &Path, seq: &SequenceResult) -> Result<(), PlotErro
             .draw()
             .map_err(s)?;
         if let Some(sw) = seq.summary.switch_stamp {
-            let x = sw - t0;
+            let x = sw.seconds_since(t0);
             chart
                 .draw_series(LineSeries::new([(x, 0.0), (x, top)], RED.stroke_width(1)))
                 .map_err(s)?

@@ -5,7 +5,7 @@ use crate::ar::ArScores;
 use crate::summary::SequenceSummary;
 use arlight_core::pose::StampedPose;
 use arlight_core::sh::COEFFS;
-use arlight_core::{LightEstimate, Se3};
+use arlight_core::{LightEstimate, Se3, Stamp};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -91,8 +91,8 @@ pub struct DepthErrors {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameRecord {
     pub index: usize,
-    /// Seconds, the stamp of the depth frame.
-    pub stamp: f64,
+    /// The stamp of the depth frame (seconds in results.json).
+    pub stamp: Stamp,
     /// The tracked pose.
     pub t_world_camera: PoseRecord,
     /// Fusion's tracking status (bootstrapped, tracking, degenerate, lost, relocalised).
@@ -151,7 +151,7 @@ pub struct NotProcessed {
     /// each was logged with its file).
     pub unreadable: std::collections::BTreeMap<String, u64>,
     /// Frames a stage rejected: stamp and reason.
-    pub rejected: Vec<(f64, String)>,
+    pub rejected: Vec<(Stamp, String)>,
 }
 
 impl NotProcessed {
@@ -234,7 +234,7 @@ mod tests {
     fn missing_values_are_null_in_json() {
         let rec = FrameRecord {
             index: 0,
-            stamp: 1.5,
+            stamp: Stamp::from_secs_f64(1.5),
             t_world_camera: Se3::IDENTITY.into(),
             tracking: "tracking".into(),
             estimate: Some(LightRecord::from(&LightEstimate::default())),

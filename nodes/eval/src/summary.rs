@@ -6,6 +6,7 @@ use crate::ar::ArScores;
 use crate::metrics::{self, ErrorStats, MetricError, MAX_STAMP_DIFFERENCE};
 use crate::records::FrameRecord;
 use arlight_core::pose::StampedPose;
+use arlight_core::Stamp;
 use serde::{Deserialize, Serialize};
 
 /// A true dominant direction turning by more than this between consecutive frames is a lamp
@@ -23,7 +24,7 @@ pub struct SequenceSummary {
     pub angle_median_deg: Option<f64>,
     pub angle_p90_deg: Option<f64>,
     /// Stamp of the first frame lit by the new lamp.
-    pub switch_stamp: Option<f64>,
+    pub switch_stamp: Option<Stamp>,
     /// Seconds from the switch to the first frame after which the error stays re-converged;
     /// `None` without a switch or when it never re-converges (`reconverged: false`).
     pub reconvergence_s: Option<f64>,
@@ -167,7 +168,10 @@ pub fn reconvergence(frames: &[FrameRecord], switch: usize) -> (Option<f64>, boo
     if settled >= frames.len() {
         return (None, false);
     }
-    (Some(frames[settled].stamp - frames[switch].stamp), true)
+    (
+        Some(frames[settled].stamp.seconds_since(frames[switch].stamp)),
+        true,
+    )
 }
 
 /// The summary of one sequence's records; the records' `position_error_m` are filled from the
@@ -264,7 +268,7 @@ mod tests {
                 );
                 FrameRecord {
                     index: i,
-                    stamp: i as f64 * 0.1,
+                    stamp: Stamp::from_secs_f64(i as f64 * 0.1),
                     t_world_camera: p.into(),
                     tracking: "tracking".into(),
                     estimate: Some(light(Vec3::X)),
@@ -299,7 +303,7 @@ mod tests {
         assert_eq!(switch_index(&f), Some(4));
         // The relapse at frame 8 (25° > 20°) means it settles at frame 9: 0.5 s after frame 4.
         let s = summarise(&mut f);
-        assert_eq!(s.switch_stamp, Some(0.4));
+        assert_eq!(s.switch_stamp, Some(Stamp::from_secs_f64(0.4)));
         approx::assert_abs_diff_eq!(s.reconvergence_s.unwrap(), 0.5, epsilon = 1e-9);
         assert_eq!(s.reconverged, Some(true));
         assert_eq!(s.angle_median_deg, Some(9.0));

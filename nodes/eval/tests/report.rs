@@ -2,7 +2,7 @@
 //! produce a report naming both with no NaN, a results.json that reads back, TUM trajectories that
 //! parse, and valid, non-blank PNGs.
 use arlight_core::pose::read_tum_trajectory;
-use arlight_core::{LightEstimate, Se3};
+use arlight_core::{LightEstimate, Se3, Stamp};
 use arlight_eval::ar::ArScores;
 use arlight_eval::records::{DepthErrors, SCHEMA_VERSION};
 use arlight_eval::{
@@ -46,7 +46,7 @@ fn sequence(name: &str, with_truth: bool, n: usize) -> SequenceResult {
             let est_dir = Vec3::new(1.0, 0.1 + 0.02 * i as f32, 0.9);
             FrameRecord {
                 index: i,
-                stamp: 1000.0 + i as f64 / 30.0,
+                stamp: Stamp::from_secs_f64(1000.0 + i as f64 / 30.0),
                 t_world_camera: est.into(),
                 tracking: "tracking".into(),
                 estimate: Some(light(est_dir)),
@@ -159,7 +159,10 @@ fn report_names_every_sequence_and_writes_valid_pictures() {
     let mut results = results;
     results.sequences[1].not_processed = arlight_eval::NotProcessed {
         unreadable: [("corrupt_image".to_string(), 2)].into(),
-        rejected: vec![(1.5, "fusion: depth has no valid pixel".into())],
+        rejected: vec![(
+            Stamp::from_secs_f64(1.5),
+            "fusion: depth has no valid pixel".into(),
+        )],
     };
     let written = report::write_all(dir.path(), &results).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();

@@ -5,22 +5,17 @@
 //! whatever the timing, the view of frame k uses the trusted estimate of frame k − `lag` (or the
 //! newest trusted one before it), never "whatever has arrived". The fusion node waits for that
 //! estimate when it is late; the one-process pipeline always has it.
+use arlight_core::Stamp;
 use glam::DVec3;
 use std::collections::{BTreeMap, VecDeque};
-
-/// Stamps are compared in whole microseconds: TUM stamps carry six decimals, and seconds →
-/// nanoseconds → seconds (ROS headers) moves them by far less than half a microsecond.
-fn key(stamp: f64) -> i64 {
-    (stamp * 1e6).round() as i64
-}
 
 #[derive(Debug, Clone)]
 pub struct LightFeedback {
     lag: usize,
     /// Stamps of the last `lag` frames fused, oldest first.
-    fused: VecDeque<i64>,
+    fused: VecDeque<Stamp>,
     /// Estimates that came back, by frame: `Some` toward the light (world), `None` untrusted.
-    estimates: BTreeMap<i64, Option<DVec3>>,
+    estimates: BTreeMap<Stamp, Option<DVec3>>,
 }
 
 impl LightFeedback {
@@ -34,14 +29,14 @@ impl LightFeedback {
     }
 
     /// The frame whose estimate the next fused frame wants, once `lag` frames have been fused.
-    fn wanted(&self) -> Option<i64> {
+    fn wanted(&self) -> Option<Stamp> {
         (self.fused.len() == self.lag).then(|| self.fused[0])
     }
 
     /// The estimate of frame `stamp` came back; `direction` is `None` when it is not to be
     /// trusted (confidence 0).
-    pub fn offer(&mut self, stamp: f64, direction: Option<DVec3>) {
-        self.estimates.insert(key(stamp), direction);
+    pub fn offer(&mut self, stamp: Stamp, direction: Option<DVec3>) {
+        self.estimates.insert(stamp, direction);
     }
 
     /// Whether the next frame's wanted estimate is in (or none is wanted yet): a node that is
@@ -53,12 +48,12 @@ impl LightFeedback {
 
     /// The direction for the light view of frame `stamp`, which is fused now: the newest
     /// trusted estimate at or before the wanted frame, with the stamp of its frame.
-    pub fn next_frame(&mut self, stamp: f64) -> Option<(f64, DVec3)> {
+    pub fn next_frame(&mut self, stamp: Stamp) -> Option<(Stamp, DVec3)> {
         let direction = self.wanted().and_then(|w| {
             self.estimates
                 .range(..=w)
                 .rev()
-                .find_map(|(k, d)| d.map(|d| (*k as f64 * 1e-6, d)))
+                .find_map(|(k, d)| d.map(|d| (*k, d)))
         });
         // Forget what no later frame can want: estimates before the newest trusted one at or
         // before the wanted frame.
@@ -67,7 +62,7 @@ impl LightFeedback {
                 self.estimates = self.estimates.split_off(&k);
             }
         }
-        self.fused.push_back(key(stamp));
+        self.fused.push_back(stamp);
         if self.fused.len() > self.lag {
             self.fused.pop_front();
         }
@@ -83,14 +78,15 @@ mod tests {
     fn the_view_of_frame_k_uses_the_estimate_of_frame_k_minus_lag() {
         let mut f = LightFeedback::new(2);
         let d = |i: u32| Some(DVec3::new(i as f64, 0.0, 1.0));
-        let next = |f: &mut LightFeedback, t: f64| f.next_frame(t).map(|(_, d)| d);
+        let t = Stamp::from_secs_f64;
+        let next = |f: &mut LightFeedback, s: f64| f.next_frame(t(s)).map(|(_, d)| d);
         // Frames 0 and 1: nothing wanted yet.
         assert!(f.has_wanted());
         assert_eq!(next(&mut f, 0.0), None);
-        f.offer(0.0, d(0));
+        f.offer(t(0.0), d(0));
         assert_eq!(next(&mut f, 1.0), None);
         // Frame 2 wants frame 0's estimate, even though frame 1's has come back as well.
-        f.offer(1.0, d(1));
+        f.offer(t(1.0), d(1));
         assert!(f.has_wanted());
         assert_eq!(next(&mut f, 2.0), d(0));
         // Frame 3 wants frame 1's: there.
@@ -100,8 +96,8 @@ mod tests {
         assert!(!f.has_wanted());
         assert_eq!(next(&mut f, 4.0), d(1));
         // Frame 3's estimate was untrusted: frame 5 falls back to frame 1's.
-        f.offer(2.0000001, None);
-        f.offer(3.0, None);
+        f.offer(t(2.0), None);
+        f.offer(t(3.0), None);
         assert!(
             f.has_wanted(),
             "an untrusted estimate still counts as arrived"

@@ -22,7 +22,7 @@ use crate::temporal::TemporalFilter;
 use crate::transfer::{surface, RadianceTransfer, TransferImage, TransferMode};
 use arlight_core::sh::{fibonacci_sphere, to_arcore_rgb};
 use arlight_core::shading_input::check_shading_inputs;
-use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3, Stage};
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3, Stage, Stamp};
 use glam::Vec3;
 use std::sync::Arc;
 use tracing::info_span;
@@ -40,8 +40,8 @@ pub struct IlluminationInput {
     pub aux: Arc<Vec<GBuffer>>,
     /// The tracked pose of this frame; it replaces Gr's `t_world_view` (the node takes it from tf).
     pub t_world_camera: Se3,
-    /// Seconds, the stamp of Gr.
-    pub stamp: f64,
+    /// The stamp of Gr.
+    pub stamp: Stamp,
 }
 
 /// The light estimator (Section 5.2) with its temporal state.
@@ -248,7 +248,7 @@ fn light_estimate(
     dominant: Option<Dominant>,
     config: &IlluminationConfig,
     t_world_camera: Se3,
-    stamp: f64,
+    stamp: Stamp,
     frame_rows: f64,
 ) -> LightEstimate {
     let empty = LightEstimate {

@@ -17,6 +17,7 @@
 //! followed from its first frame on and τ can be long. Everything is keyed by the frame stamps
 //! and the frames' own content, so the graph and the one-process pipeline agree frame for frame.
 use crate::solve::NormalEquations;
+use arlight_core::Stamp;
 
 /// The filter's state: the decayed sum of past frames' normal equations.
 #[derive(Debug, Clone, Default)]
@@ -24,7 +25,7 @@ pub struct TemporalFilter {
     time_constant: f64,
     restart_share: f64,
     regularization: f64,
-    state: Option<(f64, NormalEquations)>,
+    state: Option<(Stamp, NormalEquations)>,
     /// The forgetting factor the last update applied to the history (0: it restarted).
     last_factor: f64,
 }
@@ -73,10 +74,10 @@ impl TemporalFilter {
     }
 
     /// Folds in the frame at `stamp` and returns the filtered equations.
-    pub fn update(&mut self, stamp: f64, frame: &NormalEquations) -> &NormalEquations {
+    pub fn update(&mut self, stamp: Stamp, frame: &NormalEquations) -> &NormalEquations {
         let factor = match &self.state {
             Some((last, history)) => {
-                let factor = self.factor(stamp - last);
+                let factor = self.factor(stamp.seconds_since(*last));
                 let changed = factor > 0.0
                     && self.restart_share > 0.0
                     && self.contradiction(history, frame) > self.restart_share;
@@ -124,10 +125,12 @@ mod tests {
     #[test]
     fn old_evidence_fades_with_the_time_constant() {
         let mut f = TemporalFilter::new(0.1, 0.0, 1e-3);
-        f.update(0.0, &frame(1.0));
+        f.update(Stamp::from_secs_f64(0.0), &frame(1.0));
         let mut rows = 0.0;
         for i in 1..=10 {
-            rows = f.update(i as f64 / 30.0, &frame(0.0)).rows;
+            rows = f
+                .update(Stamp::from_secs_f64(i as f64 / 30.0), &frame(0.0))
+                .rows;
         }
         // Steady state 1/(1 − e^(−1/3)) ≈ 3.53 rows; the first frame's weight is e^(−10/3).
         assert!((rows - 3.53).abs() < 0.15, "{rows}");
@@ -138,13 +141,16 @@ mod tests {
     #[test]
     fn backwards_time_and_zero_tau_restart() {
         let mut f = TemporalFilter::new(0.1, 0.0, 1e-3);
-        f.update(5.0, &frame(1.0));
-        assert_eq!(f.update(4.0, &frame(1.0)).rows, 1.0);
+        f.update(Stamp::from_secs_f64(5.0), &frame(1.0));
+        assert_eq!(f.update(Stamp::from_secs_f64(4.0), &frame(1.0)).rows, 1.0);
         let mut none = TemporalFilter::new(0.0, 0.0, 1e-3);
-        none.update(0.0, &frame(1.0));
-        assert_eq!(none.update(1.0, &frame(1.0)).rows, 1.0);
+        none.update(Stamp::from_secs_f64(0.0), &frame(1.0));
+        assert_eq!(
+            none.update(Stamp::from_secs_f64(1.0), &frame(1.0)).rows,
+            1.0
+        );
         f.reset();
-        assert_eq!(f.update(9.0, &frame(1.0)).rows, 1.0);
+        assert_eq!(f.update(Stamp::from_secs_f64(9.0), &frame(1.0)).rows, 1.0);
     }
 
     /// Unoccluded rows of the normals around `view` (a hemisphere) lit by a lamp toward `lamp`
@@ -170,14 +176,23 @@ mod tests {
         let lamp_b = Vec3::new(0.6, 0.2, 0.77).normalize();
         let views = [Vec3::new(0.0, -1.0, 0.5), Vec3::new(0.5, -1.0, 0.5)];
         let mut f = TemporalFilter::new(10.0, 0.2, 1e-3);
-        let history = f.update(0.0, &view(views[0], lamp_a)).clone();
+        let history = f
+            .update(Stamp::from_secs_f64(0.0), &view(views[0], lamp_a))
+            .clone();
         let same = f.contradiction(&history, &view(views[1], lamp_a));
         let switched = f.contradiction(&history, &view(views[1], lamp_b));
         assert!(same < 0.02 && switched > 0.2, "{same} {switched}");
         let rows = history.rows;
-        assert!(f.update(1.0 / 30.0, &view(views[1], lamp_a)).rows > 1.9 * rows * 0.99);
-        assert!((f.last_factor() - (-1.0f64 / 300.0).exp()).abs() < 1e-12);
-        let after = f.update(2.0 / 30.0, &view(views[1], lamp_b)).rows;
+        assert!(
+            f.update(Stamp::from_secs_f64(1.0 / 30.0), &view(views[1], lamp_a))
+                .rows
+                > 1.9 * rows * 0.99
+        );
+        let dt = Stamp::from_secs_f64(1.0 / 30.0).secs_f64();
+        assert!((f.last_factor() - (-dt / 10.0).exp()).abs() < 1e-12);
+        let after = f
+            .update(Stamp::from_secs_f64(2.0 / 30.0), &view(views[1], lamp_b))
+            .rows;
         assert_eq!(after, view(views[1], lamp_b).rows, "history dropped");
         assert_eq!(f.last_factor(), 0.0);
     }

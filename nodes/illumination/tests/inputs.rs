@@ -4,19 +4,19 @@ mod common;
 
 use arlight_core::sh::basis;
 use arlight_core::shading_input::ShadingInputError;
-use arlight_core::{GBuffer, Image, LightEstimate, PixelSource, Projection, Se3, Stage};
+use arlight_core::{GBuffer, Image, LightEstimate, PixelSource, Projection, Se3, Stage, Stamp};
 use arlight_illumination::{
     IlluminationConfig, IlluminationError, IlluminationInput, LightEstimator, TransferMode,
 };
 use common::{angle_deg, mitsuba_frames};
 use glam::{Vec2, Vec3};
 
-fn run(stage: &mut LightEstimator, gr: GBuffer, stamp: f64) -> LightEstimate {
+fn run(stage: &mut LightEstimator, gr: GBuffer, seconds: f64) -> LightEstimate {
     let input = IlluminationInput {
         t_world_camera: gr.t_world_view,
         gr,
         aux: Default::default(),
-        stamp,
+        stamp: Stamp::from_secs_f64(seconds),
     };
     stage.process(input).unwrap()
 }
@@ -90,7 +90,7 @@ fn broken_buffers_are_errors_naming_the_part() {
         t_world_camera: Se3::IDENTITY,
         gr,
         aux: aux.into(),
-        stamp: 0.0,
+        stamp: Stamp::default(),
     };
     let err = stage.process(input(no_color, vec![])).unwrap_err();
     assert!(
@@ -159,7 +159,7 @@ fn a_switched_lamp_is_followed_within_ten_frames() {
             let v: f32 = t.iter().zip(&l).map(|(a, b)| a * b).sum::<f32>() * 0.6;
             [common::linear_to_srgb(if v.is_finite() { v } else { 0.0 }); 3]
         }));
-        let e = run(&mut stage, gr, f.stamp);
+        let e = run(&mut stage, gr, f.stamp.secs_f64());
         last.push(angle_deg(e.dominant_direction_world, lamp));
     }
     eprintln!("error to the active lamp per frame: {last:.1?}");

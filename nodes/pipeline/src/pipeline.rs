@@ -21,7 +21,7 @@
 use crate::config::PipelineConfig;
 use crate::error::PipelineError;
 use arlight_compositor::{Composite, Compositor, CompositorInput};
-use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3};
+use arlight_core::{GBuffer, Intrinsics, LightEstimate, LightValidity, Se3, Stamp};
 use arlight_depth_filter::{DepthFilter, FilterInput};
 use arlight_fusion::{Fusion, FusionInput, FusionOutput, LightFeedback, TrackingStatus};
 use arlight_illumination::{IlluminationInput, LightEstimator};
@@ -184,7 +184,7 @@ impl Shading {
 /// A frame fusion or the depth filter rejected (the next one is processed).
 #[derive(Debug)]
 pub struct Rejected {
-    pub stamp: f64,
+    pub stamp: Stamp,
     pub error: PipelineError,
 }
 

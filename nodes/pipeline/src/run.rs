@@ -11,7 +11,7 @@ pub struct RunSummary {
     /// Frames every stage processed (with or without a light estimate).
     pub processed: usize,
     /// Frames a stage rejected, with the reason (fusion or the depth filter).
-    pub failed: Vec<(f64, String)>,
+    pub failed: Vec<(arlight_core::Stamp, String)>,
     /// Frames the source could not read.
     pub playback: PlaybackStats,
     /// Summed per-stage wall time of the processed frames.

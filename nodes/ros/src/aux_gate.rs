@@ -5,11 +5,13 @@
 //! node runs, then takes the newest set made at or before its stamp. The illumination and
 //! compositor nodes both use it, so the light estimate and the AR frame of a frame see the same
 //! auxiliary views.
+use crate::convert::stamp_from_time;
 use crate::local::Inlet;
 use crate::qos;
 use crate::runner::StageNode;
-use crate::sync::{stamp_ns, StampNs, Stamped};
+use crate::sync::Stamped;
 use arlight_core::GBuffer;
+use arlight_core::Stamp;
 use futures::{FutureExt, Stream, StreamExt};
 use r2r::arlight_msgs::msg::GBuffer as GBufferMsg;
 use r2r::arlight_msgs::msg::{GBufferArray, TrackingStatus};
@@ -47,12 +49,12 @@ pub const AUX_PATIENCE: Duration = Duration::from_secs(5);
 /// Frames waiting for their auxiliary set, in arrival order, and the sets and statuses seen.
 pub struct AuxGate<T, A = GBuffer> {
     /// Shared: every frame until the next set is handed the same buffers.
-    sets: BTreeMap<StampNs, Arc<Vec<A>>>,
-    due: BTreeMap<StampNs, bool>,
+    sets: BTreeMap<Stamp, Arc<Vec<A>>>,
+    due: BTreeMap<Stamp, bool>,
     /// Frames whose status said fusion lost the camera.
-    lost: BTreeSet<StampNs>,
-    waiting: VecDeque<(Instant, StampNs, T)>,
-    in_use: Option<StampNs>,
+    lost: BTreeSet<Stamp>,
+    waiting: VecDeque<(Instant, Stamp, T)>,
+    in_use: Option<Stamp>,
     patience: Duration,
 }
 
@@ -70,7 +72,7 @@ impl<T, A: Clone> AuxGate<T, A> {
 
     /// Records that frame `stamp`'s status says a set is (`true`) or is not coming, and
     /// whether fusion lost the camera on it.
-    pub fn status(&mut self, stamp: StampNs, aux_updated: bool, lost: bool) {
+    pub fn status(&mut self, stamp: Stamp, aux_updated: bool, lost: bool) {
         self.due.insert(stamp, aux_updated);
         if lost {
             self.lost.insert(stamp);
@@ -80,17 +82,17 @@ impl<T, A: Clone> AuxGate<T, A> {
     /// Whether frame `stamp`'s status said fusion lost the camera (false with no status: a
     /// graph without fusion tracks nothing to lose). Ask before [`AuxGate::next`] passes a
     /// later frame, which forgets it.
-    pub fn tracking_lost(&self, stamp: StampNs) -> bool {
+    pub fn tracking_lost(&self, stamp: Stamp) -> bool {
         self.lost.contains(&stamp)
     }
 
     /// Stores the auxiliary set made at frame `stamp`.
-    pub fn set(&mut self, stamp: StampNs, set: Arc<Vec<A>>) {
+    pub fn set(&mut self, stamp: Stamp, set: Arc<Vec<A>>) {
         self.sets.insert(stamp, set);
     }
 
     /// Queues `item` of frame `stamp` until its set is here.
-    pub fn push(&mut self, stamp: StampNs, item: T) {
+    pub fn push(&mut self, stamp: Stamp, item: T) {
         self.waiting.push_back((Instant::now(), stamp, item));
     }
 
@@ -98,7 +100,7 @@ impl<T, A: Clone> AuxGate<T, A> {
     /// set at or before its stamp (empty before the first). While no fusion node runs
     /// (`fusion_up` false) nothing is awaited; a frame that waited longer than the patience goes
     /// on with what there is, with a warning. Frames leave in the order they came.
-    pub fn next(&mut self, fusion_up: bool) -> Option<(StampNs, T, Arc<Vec<A>>)> {
+    pub fn next(&mut self, fusion_up: bool) -> Option<(Stamp, T, Arc<Vec<A>>)> {
         let &(since, stamp, _) = self.waiting.front()?;
         let ready = !fusion_up
             || match self.due.get(&stamp) {
@@ -110,7 +112,7 @@ impl<T, A: Clone> AuxGate<T, A> {
                 return None;
             }
             tracing::warn!(
-                "frame {stamp} ns: its auxiliary buffers did not arrive within {:?}; using the newest earlier set",
+                "frame {stamp}: its auxiliary buffers did not arrive within {:?}; using the newest earlier set",
                 self.patience
             );
         }
@@ -119,7 +121,8 @@ impl<T, A: Clone> AuxGate<T, A> {
         self.lost = self.lost.split_off(&stamp);
         let (key, set) = self.newest_at_or_before(stamp);
         if key != self.in_use {
-            tracing::info!("frame {stamp} ns and later: auxiliary buffers of {key:?} ns");
+            let from = key.map_or_else(|| "none".to_owned(), |k| k.to_string());
+            tracing::info!("frame {stamp} and later: auxiliary buffers of {from}");
             self.in_use = key;
         }
         Some((stamp, item, set))
@@ -127,7 +130,7 @@ impl<T, A: Clone> AuxGate<T, A> {
 
     /// The newest set made at or before `stamp`, forgetting the older ones no later frame can
     /// want.
-    fn newest_at_or_before(&mut self, stamp: StampNs) -> (Option<StampNs>, Arc<Vec<A>>) {
+    fn newest_at_or_before(&mut self, stamp: Stamp) -> (Option<Stamp>, Arc<Vec<A>>) {
         let Some(&key) = self.sets.range(..=stamp).next_back().map(|(k, _)| k) else {
             return (None, Arc::default());
         };
@@ -153,7 +156,7 @@ impl<T> AuxGate<T> {
         }
         while let Some(Some(m)) = statuses.next().now_or_never() {
             let lost = m.status == TrackingStatus::LOST as u8;
-            self.status(stamp_ns(&m.header.stamp), m.aux_updated, lost);
+            self.status(stamp_from_time(&m.header.stamp), m.aux_updated, lost);
         }
         malformed
     }
@@ -163,6 +166,10 @@ impl<T> AuxGate<T> {
 mod tests {
     use super::*;
 
+    fn t(nanos: i64) -> Stamp {
+        Stamp::from_nanos(nanos)
+    }
+
     fn set(n: usize) -> Vec<usize> {
         vec![n; n]
     }
@@ -171,35 +178,35 @@ mod tests {
     fn a_frame_takes_the_newest_set_at_or_before_its_stamp() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
         for (stamp, n) in [(10, 1), (20, 2), (30, 3)] {
-            g.set(stamp, set(n).into());
+            g.set(t(stamp), set(n).into());
         }
         for (stamp, item) in [(5, "a"), (25, "b"), (30, "c"), (31, "d")] {
-            g.push(stamp, item);
+            g.push(t(stamp), item);
         }
-        assert_eq!(g.next(false), Some((5, "a", Default::default())));
-        assert_eq!(g.next(false), Some((25, "b", set(2).into())));
-        assert_eq!(g.sets.keys().copied().collect::<Vec<_>>(), [20, 30]);
-        assert_eq!(g.next(false), Some((30, "c", set(3).into())));
-        assert_eq!(g.next(false), Some((31, "d", set(3).into())));
+        assert_eq!(g.next(false), Some((t(5), "a", Default::default())));
+        assert_eq!(g.next(false), Some((t(25), "b", set(2).into())));
+        assert_eq!(g.sets.keys().copied().collect::<Vec<_>>(), [t(20), t(30)]);
+        assert_eq!(g.next(false), Some((t(30), "c", set(3).into())));
+        assert_eq!(g.next(false), Some((t(31), "d", set(3).into())));
         assert_eq!(g.next(false), None);
     }
 
     #[test]
     fn while_fusion_runs_a_frame_waits_for_its_own_set() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::from_secs(60));
-        g.set(10, set(1).into());
-        g.push(20, "gr@20");
+        g.set(t(10), set(1).into());
+        g.push(t(20), "gr@20");
         assert_eq!(g.next(true), None, "no status for frame 20 yet");
-        g.status(20, true, false);
+        g.status(t(20), true, false);
         assert_eq!(g.next(true), None, "its set is announced but not here");
-        g.set(20, set(2).into());
-        assert_eq!(g.next(true), Some((20, "gr@20", set(2).into())));
-        g.push(30, "gr@30");
-        g.status(30, false, true);
-        assert!(g.tracking_lost(30) && !g.tracking_lost(20));
+        g.set(t(20), set(2).into());
+        assert_eq!(g.next(true), Some((t(20), "gr@20", set(2).into())));
+        g.push(t(30), "gr@30");
+        g.status(t(30), false, true);
+        assert!(g.tracking_lost(t(30)) && !g.tracking_lost(t(20)));
         assert_eq!(
             g.next(true),
-            Some((30, "gr@30", set(2).into())),
+            Some((t(30), "gr@30", set(2).into())),
             "no set is coming"
         );
     }
@@ -207,9 +214,9 @@ mod tests {
     #[test]
     fn a_frame_whose_set_is_lost_goes_on_after_the_patience() {
         let mut g: AuxGate<&str, usize> = AuxGate::new(Duration::ZERO);
-        g.set(10, set(1).into());
-        g.push(20, "gr@20");
-        g.status(20, true, false);
-        assert_eq!(g.next(true), Some((20, "gr@20", set(1).into())));
+        g.set(t(10), set(1).into());
+        g.push(t(20), "gr@20");
+        g.status(t(20), true, false);
+        assert_eq!(g.next(true), Some((t(20), "gr@20", set(1).into())));
     }
 }

@@ -4,9 +4,11 @@
 //! publishes, raw first, and decodes it as image_transport's subscriber plugins do
 //! ([`convert::image_from_compressed`]). A bag from a robot then plays into the stages with
 //! remaps only, no republisher.
+use crate::convert::stamp_from_time;
 use crate::convert::{self, ConvertError};
 use crate::runner::StageNode;
-use crate::sync::{stamp_ns, StampNs, Stamped};
+use crate::sync::Stamped;
+use arlight_core::Stamp;
 use futures::{Stream, StreamExt};
 use r2r::sensor_msgs::msg::{CompressedImage, Image};
 use serde::{de::DeserializeOwned, Serialize};
@@ -56,10 +58,10 @@ impl CameraMsg {
 }
 
 impl Stamped for CameraMsg {
-    fn stamp(&self) -> StampNs {
+    fn stamp(&self) -> Stamp {
         match self {
-            CameraMsg::Raw(m) => stamp_ns(&m.header.stamp),
-            CameraMsg::Compressed(m) => stamp_ns(&m.header.stamp),
+            CameraMsg::Raw(m) => stamp_from_time(&m.header.stamp),
+            CameraMsg::Compressed(m) => stamp_from_time(&m.header.stamp),
         }
     }
 }

@@ -7,12 +7,14 @@
 //! subscribes, for a viewer over Wi-Fi — and the visible virtual pixels on
 //! `compositor/virtual_mask` (mono8, 255 = virtual).
 use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
+use crate::convert::time_from_stamp;
 use crate::driver::{self, StageLoop, Subscription};
 use crate::intake::Intake;
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
-use crate::sync::{time_from_ns, ExactSync, StampNs};
+use crate::sync::ExactSync;
 use crate::{convert, qos};
 use arlight_compositor::{Composite, Compositor, CompositorConfig, CompositorInput};
+use arlight_core::Stamp;
 use arlight_core::{GBuffer, Image, LightEstimate, Stage};
 use r2r::{arlight_msgs, sensor_msgs, Publisher};
 use std::sync::Arc;
@@ -87,7 +89,7 @@ struct Compositing {
 
 /// A Gr with the light estimate and auxiliary set of its frame.
 struct Frame {
-    stamp: StampNs,
+    stamp: Stamp,
     gr: Arc<GBuffer>,
     frame_id: String,
     light: Box<LightEstimate>,
@@ -157,7 +159,7 @@ impl StageLoop for Compositing {
             Ok(c) => c,
             Err(e) => {
                 self.stats.rejected += 1;
-                tracing::warn!("no AR frame for {stamp} ns: {e}");
+                tracing::warn!("no AR frame for {stamp}: {e}");
                 return Ok(());
             }
         };
@@ -201,26 +203,23 @@ impl Outputs {
     fn publish(
         &self,
         composite: &Composite,
-        stamp: StampNs,
+        stamp: Stamp,
         frame_id: &str,
     ) -> Result<(), r2r::Error> {
-        let time = time_from_ns(stamp);
-        let mut image = convert::color_msg(&composite.image, 0.0, frame_id);
-        image.header.stamp = time.clone();
-        self.image.publish(&image)?;
+        self.image
+            .publish(&convert::color_msg(&composite.image, stamp, frame_id))?;
         if self.compressed.get_inter_process_subscription_count()? > 0 {
             match convert::compressed_from_color(&composite.image, frame_id) {
                 Ok(mut jpeg) => {
-                    jpeg.header.stamp = time.clone();
+                    jpeg.header.stamp = time_from_stamp(stamp);
                     self.compressed.publish(&jpeg)?;
                 }
-                Err(e) => tracing::warn!("no compressed AR frame for {stamp} ns: {e}"),
+                Err(e) => tracing::warn!("no compressed AR frame for {stamp}: {e}"),
             }
         }
         let mask: Image<u8> = composite.virtual_mask.map(|&v| v * 255);
-        let mut mask_msg = convert::mono_msg(&mask, 0.0, frame_id);
-        mask_msg.header.stamp = time;
-        self.mask.publish(&mask_msg)?;
+        self.mask
+            .publish(&convert::mono_msg(&mask, stamp, frame_id))?;
         Ok(())
     }
 }

@@ -8,8 +8,9 @@ use crate::driver::{self, StageLoop, Subscription};
 use crate::intake::{Intake, Set};
 use crate::local::{Inlet, Local, Outlet};
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
-use crate::sync::{time_from_ns, ExactSync, StampNs};
+use crate::sync::ExactSync;
 use crate::{convert, qos};
+use arlight_core::Stamp;
 use arlight_core::{ColorImage, DepthImage, GBuffer, Intrinsics, Se3, Stage};
 use arlight_depth_filter::{DepthFilter, DepthFilterConfig, FilterInput};
 use r2r::{arlight_msgs, sensor_msgs};
@@ -103,7 +104,7 @@ struct Filtering {
 
 /// One complete input set: Gv is missing while no fusion node runs or it missed the frame.
 struct Frame {
-    stamp: StampNs,
+    stamp: Stamp,
     color: ColorImage,
     frame_id: String,
     depth: DepthImage,
@@ -208,7 +209,7 @@ impl StageLoop for Filtering {
             Ok(gr) => gr,
             Err(e) => {
                 self.stats.rejected += 1;
-                tracing::warn!("frame {stamp} ns not filtered: {e}");
+                tracing::warn!("frame {stamp} not filtered: {e}");
                 return Ok(());
             }
         };
@@ -217,11 +218,8 @@ impl StageLoop for Filtering {
             frame_id: frame_id.clone(),
             value: Arc::new(gr),
         };
-        self.out.publish(gr, |g| {
-            let mut msg = convert::gbuffer_msg(&g.value, 0.0, &g.frame_id);
-            msg.header.stamp = time_from_ns(g.stamp);
-            msg
-        })?;
+        self.out
+            .publish(gr, |g| convert::gbuffer_msg(&g.value, g.stamp, &g.frame_id))?;
         self.stats.published += 1;
         sn.diag.output(stamp);
         sn.diag.hardware_id(&frame_id);

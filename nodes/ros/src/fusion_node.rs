@@ -13,8 +13,9 @@ use crate::driver::{self, StageLoop, Subscription};
 use crate::fusion_outputs::FusionOutputs;
 use crate::intake::{Intake, Set};
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
-use crate::sync::{ExactSync, StampNs, Stamped};
+use crate::sync::{ExactSync, Stamped};
 use crate::{convert, qos};
+use arlight_core::Stamp;
 use arlight_core::{ColorImage, DepthImage, Intrinsics, Se3};
 use arlight_fusion::{
     Fusion, FusionConfig, FusionInput, FusionOutput, LightFeedback, TrackingStatus,
@@ -41,7 +42,7 @@ const COLOR: usize = 3;
 
 /// One complete input set.
 struct Frame {
-    stamp: StampNs,
+    stamp: Stamp,
     depth: DepthImage,
     /// The depth camera's frame id: the child frame of the published pose, the frame of Gv.
     frame_id: String,
@@ -292,7 +293,7 @@ impl StageLoop for Fusing {
         }) {
             Ok(out) => out,
             Err(e) => {
-                tracing::warn!("frame {stamp} ns not fused: {e}");
+                tracing::warn!("frame {stamp} not fused: {e}");
                 return Ok(());
             }
         };
@@ -321,7 +322,7 @@ fn light_view_direction(
     sn: &mut StageNode<FusionConfig, FusionState>,
     state: &mut FusionState,
     light: &mut (impl Stream<Item = arlight_msgs::msg::LightEstimate> + Unpin),
-    stamp: StampNs,
+    stamp: Stamp,
 ) -> Option<DVec3> {
     let due = state.fusion.updates_aux_next();
     if due && sn.has_publisher("illumination/light") {
@@ -332,25 +333,24 @@ fn light_view_direction(
             take_light(&mut sn.diag, light, &mut state.feedback);
         }
         if !state.feedback.has_wanted() {
-            tracing::warn!("light estimate not in after {wait:?}: frame {stamp} ns places its light view with an older one");
+            tracing::warn!("light estimate not in after {wait:?}: frame {stamp} places its light view with an older one");
         }
     }
-    let light = state.feedback.next_frame(stamp as f64 * 1e-9);
+    let light = state.feedback.next_frame(stamp);
     if let (true, Some((from, _))) = (due, light) {
-        tracing::info!("light view of frame {stamp} ns follows the estimate of {from:.6}");
+        tracing::info!("light view of frame {stamp} follows the estimate of {from}");
     }
     light.map(|(_, d)| d)
 }
 
 /// The `fusion: tracking` status of the frame fused at `stamp`, and a warning in the log when it
 /// was not tracked cleanly.
-fn record_tracking(diag: &mut Monitor, out: &FusionOutput, stamp: StampNs) {
-    let secs = stamp as f64 * 1e-9;
+fn record_tracking(diag: &mut Monitor, out: &FusionOutput, stamp: Stamp) {
     if !matches!(
         out.status,
         TrackingStatus::Tracking | TrackingStatus::Bootstrapped
     ) {
-        tracing::warn!(status = ?out.status, "tracking at {secs:.6}");
+        tracing::warn!(status = ?out.status, "tracking at {stamp}");
     }
     let (level, state) = tracking_level(out.status);
     // No alignment on a bootstrapped frame.
@@ -358,7 +358,7 @@ fn record_tracking(diag: &mut Monitor, out: &FusionOutput, stamp: StampNs) {
     diag.state(
         "tracking",
         level,
-        format!("{state} (frame {secs:.6})"),
+        format!("{state} (frame {stamp})"),
         &[
             ("state", state.to_owned()),
             ("rmse_m", icp.map_or_else(na, |r| format!("{:.5}", r.rmse))),
@@ -385,7 +385,7 @@ fn take_light(
     let mut malformed = 0;
     while let Some(Some(m)) = light.next().now_or_never() {
         match convert::light_from_msg(&m) {
-            Ok(l) => feedback.offer(m.stamp() as f64 * 1e-9, l.trusted_direction_world()),
+            Ok(l) => feedback.offer(m.stamp(), l.trusted_direction_world()),
             Err(e) => {
                 malformed += 1;
                 tracing::warn!("ignoring a malformed light estimate: {e}");

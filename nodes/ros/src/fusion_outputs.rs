@@ -10,10 +10,11 @@
 //!
 //! Every message carries the stamp of the depth frame it came from, bit for bit. The G-buffers
 //! go to nodes hosted in the same process in memory ([`crate::local`]).
+use crate::convert::time_from_stamp;
 use crate::local::{Local, Outlet};
 use crate::runner::StageNode;
-use crate::sync::{time_from_ns, StampNs};
 use crate::{convert, qos};
+use arlight_core::Stamp;
 use arlight_core::{frames, GBuffer};
 use arlight_fusion::FusionOutput;
 use r2r::{arlight_msgs, geometry_msgs, tf2_msgs, Publisher};
@@ -56,22 +57,25 @@ impl FusionOutputs {
     pub fn publish(
         &self,
         out: &mut FusionOutput,
-        stamp: StampNs,
+        stamp: Stamp,
         frame_id: &str,
     ) -> Result<(), r2r::Error> {
-        let time = time_from_ns(stamp);
-        let secs = stamp as f64 * 1e-9;
-        let mut tf = convert::tf_message(&out.t_world_camera, secs, frames::WORLD, frame_id);
-        tf.transforms[0].header.stamp = time.clone();
-        self.tf.publish(&tf)?;
-        let mut pose = convert::pose_stamped_msg(&out.t_world_camera, secs, frames::WORLD);
-        pose.header.stamp = time.clone();
-        self.pose.publish(&pose)?;
+        self.tf.publish(&convert::tf_message(
+            &out.t_world_camera,
+            stamp,
+            frames::WORLD,
+            frame_id,
+        ))?;
+        self.pose.publish(&convert::pose_stamped_msg(
+            &out.t_world_camera,
+            stamp,
+            frames::WORLD,
+        ))?;
         self.status.publish(&convert::tracking_status_msg(
             out.status,
             out.icp.as_ref(),
             !out.aux.is_empty(),
-            time.clone(),
+            time_from_stamp(stamp),
             frames::WORLD,
         ))?;
         // The auxiliary buffers before Gv: they must reach the illumination node before the Gr
@@ -83,12 +87,7 @@ impl FusionOutputs {
                 value: Arc::new(std::mem::take(&mut out.aux)),
             };
             self.aux.publish(aux, |a| {
-                let mut msg = convert::gbuffer_array_msg(&a.value, secs, frames::WORLD);
-                msg.header.stamp = time.clone();
-                for b in &mut msg.buffers {
-                    b.header.stamp = time.clone();
-                }
-                msg
+                convert::gbuffer_array_msg(&a.value, a.stamp, frames::WORLD)
             })?;
         }
         let gv = Local {
@@ -96,11 +95,8 @@ impl FusionOutputs {
             frame_id: frame_id.into(),
             value: Arc::clone(&out.gv),
         };
-        self.gv.publish(gv, |g| {
-            let mut msg = convert::gbuffer_msg(&g.value, secs, frame_id);
-            msg.header.stamp = time;
-            msg
-        })?;
+        self.gv
+            .publish(gv, |g| convert::gbuffer_msg(&g.value, g.stamp, frame_id))?;
         Ok(())
     }
 }

@@ -6,11 +6,13 @@
 //! frame is the camera frame.
 use crate::aux_gate::{AuxGate, GrInputs, AUX_PATIENCE};
 use crate::convert;
+use crate::convert::time_from_stamp;
 use crate::diagnostics::{Level, Monitor};
 use crate::driver::{self, StageLoop};
 use crate::light_outputs::LightOutputs;
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
-use crate::sync::{time_from_ns, StampNs, Stamped};
+use crate::sync::Stamped;
+use arlight_core::Stamp;
 use arlight_core::{GBuffer, LightEstimate, LightValidity};
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use futures::{FutureExt, StreamExt};
@@ -55,7 +57,7 @@ struct Illumination {
 
 /// A Gr with its auxiliary set.
 struct Frame {
-    key: StampNs,
+    key: Stamp,
     gr: Arc<GBuffer>,
     camera_frame: String,
     aux: Arc<Vec<GBuffer>>,
@@ -115,7 +117,7 @@ impl StageLoop for Illumination {
         frame: Frame,
     ) -> Result<(), NodeError> {
         let gr = Arc::unwrap_or_clone(frame.gr);
-        let time = time_from_ns(frame.key);
+        let time = time_from_stamp(frame.key);
         let stamp = convert::stamp_from_time(&time);
         let t_world_camera = gr.t_world_view;
         let input = IlluminationInput {

@@ -3,10 +3,11 @@
 //! call, so every input of every synchronised node counts its frames and its malformed messages
 //! by one rule.
 use crate::diagnostics::Monitor;
-use crate::sync::{ExactSync, StampNs, Stamped};
+use crate::sync::{ExactSync, Stamped};
+use arlight_core::Stamp;
 
 /// A set of parts that completed, at its stamp.
-pub type Set<T, const N: usize> = (StampNs, [Option<T>; N]);
+pub type Set<T, const N: usize> = (Stamp, [Option<T>; N]);
 
 /// The sets completed while draining a node's subscriptions once.
 pub struct Intake<'a, T, const N: usize> {
@@ -51,20 +52,17 @@ impl<'a, T, const N: usize> Intake<'a, T, N> {
 mod tests {
     use super::*;
     use crate::convert;
-    use crate::sync::time_from_ns;
     use arlight_core::DepthImage;
     use std::time::Instant;
 
-    fn depth_msg(stamp: StampNs, metres: f32) -> r2r::sensor_msgs::msg::Image {
-        let mut m = convert::depth_mm_msg(&DepthImage::filled(4, 3, metres), 0.0, "cam");
-        m.header.stamp = time_from_ns(stamp);
-        m
+    fn depth_msg(stamp: Stamp, metres: f32) -> r2r::sensor_msgs::msg::Image {
+        convert::depth_mm_msg(&DepthImage::filled(4, 3, metres), stamp, "cam")
     }
 
     #[test]
     fn a_malformed_message_is_counted_and_the_good_one_reaches_the_sync() {
-        let good = depth_msg(1_000_000_000, 1.5);
-        let mut bad = depth_msg(2_000_000_000, 2.0);
+        let good = depth_msg(Stamp::from_nanos(1_000_000_000), 1.5);
+        let mut bad = depth_msg(Stamp::from_nanos(2_000_000_000), 2.0);
         bad.data.truncate(5); // fewer bytes than height × step
         let mut stream = futures::stream::iter(vec![good, bad]);
         // Depth required, a second part optional: the good frame completes its set alone.
@@ -87,7 +85,7 @@ mod tests {
         );
         assert_eq!(ready.len(), 1, "only the good message completes a set");
         let (stamp, [depth, other]) = &ready[0];
-        assert_eq!(*stamp, 1_000_000_000);
+        assert_eq!(*stamp, Stamp::from_nanos(1_000_000_000));
         assert!(other.is_none());
         let depth = depth.as_ref().expect("the good depth frame");
         assert_eq!((depth.width(), depth.height()), (4, 3));

@@ -313,14 +313,8 @@ impl<C: Serialize + DeserializeOwned, S> StageNode<C, S> {
             return;
         }
         self.diag_sent = now;
-        let since_epoch = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap_or_default();
         let msg = DiagnosticArray {
-            header: r2r::std_msgs::msg::Header {
-                stamp: crate::sync::time_from_ns(since_epoch.as_nanos() as i64),
-                frame_id: String::new(),
-            },
+            header: crate::convert::header(arlight_core::Stamp::now(), ""),
             status: self.diag.report(now),
         };
         if let Err(e) = self.diag_pub.publish(&msg) {

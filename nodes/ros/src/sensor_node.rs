@@ -8,7 +8,7 @@ use crate::driver::{self, StageLoop, Subscription};
 use crate::runner::{self, NodeError, NodeOptions, StageNode};
 use crate::sensor_gates::{ListenerGate, PaceGate};
 use crate::{convert, qos};
-use arlight_core::frames;
+use arlight_core::{frames, Stamp};
 use arlight_sensor::playback::{Playback, PlaybackStats, Step};
 use arlight_sensor::{open_source, Pace, RgbdFrame, SensorConfig, StampSource};
 use futures::{FutureExt, StreamExt};
@@ -115,7 +115,7 @@ struct Sensor {
 struct Frame {
     frame: Box<RgbdFrame>,
     /// The source's stamp, before `stamps: now` replaces it: the frame's key for its latency.
-    key: i64,
+    key: Stamp,
     /// It was due but held back (for subscribers or the graph).
     held: bool,
 }
@@ -135,7 +135,7 @@ impl StageLoop for Sensor {
         let Some((frame, pace)) = self.next_read(sn) else {
             return Ok(None);
         };
-        let key = (frame.stamp * 1e9).round() as i64;
+        let key = frame.stamp;
         sn.diag.input(key);
         let held = self.wait_until_due(sn, pace)?;
         if sn.shutting_down() {
@@ -152,9 +152,7 @@ impl StageLoop for Sensor {
     ) -> Result<(), NodeError> {
         let mut frame = due.frame;
         if self.cfg.stamps == StampSource::Now {
-            frame.stamp = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(frame.stamp, |d| d.as_secs_f64());
+            frame.stamp = Stamp::now();
         }
         publish(
             &self.out,

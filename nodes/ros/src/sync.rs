@@ -3,38 +3,23 @@
 //! its output with the stamp of the depth frame it came from. Incomplete sets older than
 //! `max_pending` newer stamps are dropped and counted, so a lost message costs one frame, not
 //! memory.
+use crate::convert::stamp_from_time;
+use arlight_core::Stamp;
 use std::collections::BTreeMap;
-
-/// A stamp as integer nanoseconds: exact comparison, no float keys.
-pub type StampNs = i64;
-
-/// Nanoseconds of a ROS time.
-pub fn stamp_ns(t: &r2r::builtin_interfaces::msg::Time) -> StampNs {
-    t.sec as i64 * 1_000_000_000 + t.nanosec as i64
-}
-
-/// The ROS time of a stamp, exactly (the inverse of [`stamp_ns`]), so outputs carry their
-/// input's stamp bit for bit.
-pub fn time_from_ns(ns: StampNs) -> r2r::builtin_interfaces::msg::Time {
-    r2r::builtin_interfaces::msg::Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
-}
 
 /// A message that belongs to one frame: the stamp in its header is the stamp of the depth frame
 /// it came from, the key [`ExactSync`] pairs parts by.
 pub trait Stamped {
-    /// The header stamp, as [`stamp_ns`] reads it.
-    fn stamp(&self) -> StampNs;
+    /// The header stamp, exactly ([`stamp_from_time`]).
+    fn stamp(&self) -> Stamp;
 }
 
 /// [`Stamped`] for message types whose `header` is a `std_msgs/Header`.
 macro_rules! stamped_by_header {
     ($($t:ty),+ $(,)?) => {
         $(impl Stamped for $t {
-            fn stamp(&self) -> StampNs {
-                stamp_ns(&self.header.stamp)
+            fn stamp(&self) -> Stamp {
+                stamp_from_time(&self.header.stamp)
             }
         })+
     };
@@ -53,14 +38,14 @@ stamped_by_header!(
 #[derive(Debug, Default)]
 pub struct Drained {
     /// The stamps of the messages taken, in arrival order.
-    pub stamps: Vec<StampNs>,
+    pub stamps: Vec<Stamp>,
     /// Messages dropped as malformed.
     pub malformed: usize,
 }
 
 /// Collects up to `N` parts per stamp; a set is complete when every required part is present.
 pub struct ExactSync<T, const N: usize> {
-    pending: BTreeMap<StampNs, [Option<T>; N]>,
+    pending: BTreeMap<Stamp, [Option<T>; N]>,
     required: [bool; N],
     max_pending: usize,
     dropped: usize,
@@ -79,12 +64,7 @@ impl<T, const N: usize> ExactSync<T, N> {
 
     /// Adds part `slot` of the set at `stamp`; returns the complete set when this completed it.
     /// A duplicate part replaces the earlier one (a republished message).
-    pub fn add(
-        &mut self,
-        stamp: StampNs,
-        slot: usize,
-        part: T,
-    ) -> Option<(StampNs, [Option<T>; N])> {
+    pub fn add(&mut self, stamp: Stamp, slot: usize, part: T) -> Option<(Stamp, [Option<T>; N])> {
         let entry = self
             .pending
             .entry(stamp)
@@ -108,7 +88,7 @@ impl<T, const N: usize> ExactSync<T, N> {
 
     /// Takes the oldest set that has every required part but lacks optional ones, once `newer`
     /// complete-or-not sets exist after it (the optional producer did not answer in time).
-    pub fn take_stale(&mut self, newer: usize) -> Option<(StampNs, [Option<T>; N])> {
+    pub fn take_stale(&mut self, newer: usize) -> Option<(Stamp, [Option<T>; N])> {
         if self.pending.len() <= newer {
             return None;
         }
@@ -129,7 +109,7 @@ impl<T, const N: usize> ExactSync<T, N> {
         stream: &mut (impl futures::Stream<Item = M> + Unpin),
         slot: usize,
         conv: impl Fn(&M) -> Result<T, E>,
-        ready: &mut Vec<(StampNs, [Option<T>; N])>,
+        ready: &mut Vec<(Stamp, [Option<T>; N])>,
     ) -> Drained {
         use futures::{FutureExt, StreamExt};
         let mut drained = Drained::default();
@@ -164,28 +144,32 @@ impl<T, const N: usize> ExactSync<T, N> {
 mod tests {
     use super::*;
 
+    fn t(nanos: i64) -> Stamp {
+        Stamp::from_nanos(nanos)
+    }
+
     #[test]
     fn pairs_only_identical_stamps() {
         let mut s: ExactSync<&str, 2> = ExactSync::new([true, true], 10);
-        assert!(s.add(100, 0, "color@100").is_none());
-        assert!(s.add(101, 1, "depth@101").is_none());
-        let (stamp, set) = s.add(100, 1, "depth@100").unwrap();
-        assert_eq!(stamp, 100);
+        assert!(s.add(t(100), 0, "color@100").is_none());
+        assert!(s.add(t(101), 1, "depth@101").is_none());
+        let (stamp, set) = s.add(t(100), 1, "depth@100").unwrap();
+        assert_eq!(stamp, t(100));
         assert_eq!(set, [Some("color@100"), Some("depth@100")]);
     }
 
     #[test]
     fn old_incomplete_sets_are_dropped_and_counted() {
         let mut s: ExactSync<u32, 2> = ExactSync::new([true, true], 3);
-        for t in 0..5 {
-            s.add(t, 0, t as u32);
+        for n in 0..5 {
+            s.add(t(n), 0, n as u32);
         }
         assert_eq!(s.dropped(), 2);
         assert!(
-            s.add(0, 1, 0).is_none(),
+            s.add(t(0), 1, 0).is_none(),
             "stamp 0 was evicted; a late part starts a new set"
         );
-        assert!(s.add(4, 1, 4).is_some());
+        assert!(s.add(t(4), 1, 4).is_some());
     }
 
     #[test]
@@ -193,16 +177,15 @@ mod tests {
         // color, depth required; Gv optional.
         let mut s: ExactSync<u8, 3> = ExactSync::new([true, true, false], 10);
         s.set_required(2, true);
-        assert!(s.add(1, 0, 0).is_none());
-        assert!(s.add(1, 1, 1).is_none(), "Gv required while fusion runs");
+        assert!(s.add(t(1), 0, 0).is_none());
+        assert!(s.add(t(1), 1, 1).is_none(), "Gv required while fusion runs");
         assert!(s.take_stale(2).is_none());
-        s.add(2, 0, 0);
-        s.add(3, 0, 0);
+        s.add(t(2), 0, 0);
+        s.add(t(3), 0, 0);
         s.set_required(2, false);
         let (stamp, set) = s.take_stale(2).unwrap();
-        assert_eq!((stamp, set), (1, [Some(0), Some(1), None]));
-        let t = r2r::builtin_interfaces::msg::Time { sec: 2, nanosec: 5 };
-        assert_eq!(stamp_ns(&t), 2_000_000_005);
-        assert_eq!(time_from_ns(stamp_ns(&t)), t);
+        assert_eq!((stamp, set), (t(1), [Some(0), Some(1), None]));
+        let time = r2r::builtin_interfaces::msg::Time { sec: 2, nanosec: 5 };
+        assert_eq!(stamp_from_time(&time), t(2_000_000_005));
     }
 }

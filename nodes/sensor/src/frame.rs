@@ -1,13 +1,13 @@
 //! One RGB-D frame and the interface every source (TUM folder, OpenNI2 device, .oni file,
 //! synthetic scene) implements, so the sensor node has one loop whatever the source.
 use crate::error::SourceError;
-use arlight_core::{ColorImage, DepthImage, Intrinsics, LightEstimate, Se3};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, LightEstimate, Se3, Stamp};
 
 /// A color image and the depth image registered to it (same camera, same pixel grid).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RgbdFrame {
-    /// Seconds on the source's clock (the color image's stamp; TUM: Unix time).
-    pub stamp: f64,
+    /// The source's clock (the color image's stamp; TUM: Unix time).
+    pub stamp: Stamp,
     /// 8-bit sRGB, rgb order.
     pub color: ColorImage,
     /// z-depth in metres along the optical axis, NaN = no measurement (REP 118).

@@ -1,6 +1,7 @@
 //! When each frame is due. The pacer only computes deadlines from the frame's stamp and the
 //! caller's `now`; it never reads a clock or sleeps, so the node decides how to wait (a tokio
 //! timer, a blocking sleep, a service call for single step) and tests run on made-up instants.
+use arlight_core::Stamp;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -50,7 +51,7 @@ pub const MAX_LAG: Duration = Duration::from_millis(500);
 #[derive(Debug, Clone, Copy)]
 struct Anchor {
     wall: Instant,
-    stamp: f64,
+    stamp: Stamp,
     /// Frames scheduled since the anchor (fixed rate counts periods).
     frames: u32,
 }
@@ -61,7 +62,7 @@ pub struct Pacer {
     pacing: Pacing,
     anchor: Option<Anchor>,
     /// The previous frame's stamp, deadline and its gap to the one before (real time only).
-    last: Option<(f64, Instant, Duration)>,
+    last: Option<(Stamp, Instant, Duration)>,
 }
 
 impl Pacer {
@@ -83,9 +84,9 @@ impl Pacer {
         self.last = None;
     }
 
-    /// The deadline of the frame with `stamp` (seconds, the source's clock), given the time
+    /// The deadline of the frame with `stamp` (the source's clock), given the time
     /// `now`. Call once per frame, in playback order.
-    pub fn deadline(&mut self, stamp: f64, now: Instant) -> Pace {
+    pub fn deadline(&mut self, stamp: Stamp, now: Instant) -> Pace {
         let due = match self.pacing {
             Pacing::AsFastAsPossible => now,
             Pacing::SingleStep => return Pace::OnRequest,
@@ -95,7 +96,7 @@ impl Pacer {
         Pace::At(due)
     }
 
-    fn anchor_at(&mut self, wall: Instant, stamp: f64) -> Instant {
+    fn anchor_at(&mut self, wall: Instant, stamp: Stamp) -> Instant {
         self.anchor = Some(Anchor {
             wall,
             stamp,
@@ -104,7 +105,7 @@ impl Pacer {
         wall
     }
 
-    fn fixed(&mut self, stamp: f64, period: Duration, now: Instant) -> Instant {
+    fn fixed(&mut self, stamp: Stamp, period: Duration, now: Instant) -> Instant {
         let Some(a) = self.anchor.as_mut() else {
             return self.anchor_at(now, stamp);
         };
@@ -116,11 +117,11 @@ impl Pacer {
         due
     }
 
-    fn real_time(&mut self, stamp: f64, speed: f64, now: Instant) -> Instant {
+    fn real_time(&mut self, stamp: Stamp, speed: f64, now: Instant) -> Instant {
         let scaled = |dt: f64| Duration::from_secs_f64((dt / speed).max(0.0));
         let due = match (self.anchor, self.last) {
             (Some(a), Some((last_stamp, _, _))) if stamp > last_stamp => {
-                let due = a.wall + scaled(stamp - a.stamp);
+                let due = a.wall + scaled(stamp.seconds_since(a.stamp));
                 if now > due + MAX_LAG {
                     self.anchor_at(now, stamp)
                 } else {
@@ -133,7 +134,7 @@ impl Pacer {
             _ => self.anchor_at(now, stamp),
         };
         let gap = match self.last {
-            Some((s, _, _)) if stamp > s => scaled(stamp - s),
+            Some((s, _, _)) if stamp > s => scaled(stamp.seconds_since(s)),
             Some((_, _, gap)) => gap,
             None => Duration::ZERO,
         };
@@ -150,16 +151,18 @@ mod tests {
         Duration::from_millis(n)
     }
 
-    /// Deadlines as offsets from `t0` in whole milliseconds (stamps are f64 seconds, so
-    /// nanoseconds are off by rounding), asking at the `asked` offsets.
+    /// Deadlines as offsets from `t0` in whole milliseconds, for stamps in seconds, asking at
+    /// the `asked` offsets.
     fn offsets(p: &mut Pacer, stamps: &[f64], asked: &[u64], t0: Instant) -> Vec<Duration> {
         stamps
             .iter()
             .zip(asked)
-            .map(|(&s, &a)| match p.deadline(s, t0 + ms(a)) {
-                Pace::At(t) => ms(((t - t0).as_secs_f64() * 1e3).round() as u64),
-                Pace::OnRequest => panic!("not single step"),
-            })
+            .map(
+                |(&s, &a)| match p.deadline(Stamp::from_secs_f64(s), t0 + ms(a)) {
+                    Pace::At(t) => ms(((t - t0).as_secs_f64() * 1e3).round() as u64),
+                    Pace::OnRequest => panic!("not single step"),
+                },
+            )
             .collect()
     }
 
@@ -217,7 +220,7 @@ mod tests {
             vec![ms(3), ms(4)]
         );
         let mut p = Pacer::new(Pacing::SingleStep);
-        assert_eq!(p.deadline(0.0, t0), Pace::OnRequest);
+        assert_eq!(p.deadline(Stamp::from_secs_f64(0.0), t0), Pace::OnRequest);
     }
 
     #[test]

@@ -115,7 +115,7 @@ impl Playback {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use arlight_core::{ColorImage, DepthImage, Intrinsics};
+    use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
     use std::path::PathBuf;
 
     /// Frames at 10 Hz from t = 0; the indices in `bad` fail with a decode error.
@@ -142,7 +142,7 @@ mod tests {
                 });
             }
             Ok(Some(RgbdFrame {
-                stamp: i as f64 / 10.0,
+                stamp: Stamp::from_nanos(i as i64 * 100_000_000),
                 color: ColorImage::filled(1, 1, [0; 3]),
                 depth: DepthImage::filled(1, 1, 1.0),
                 ground_truth: None,
@@ -166,7 +166,7 @@ mod tests {
                 Step::Frame {
                     frame,
                     pace: Pace::At(t),
-                } => format!("{}@{}", frame.stamp, (t - t0).as_millis()),
+                } => format!("{}@{}", frame.stamp.secs_f64(), (t - t0).as_millis()),
                 Step::Frame { .. } => "step".into(),
                 Step::Skipped(e) => e.reason().into(),
                 Step::End => "end".into(),

@@ -1,6 +1,6 @@
 //! The `tum` source on the Mitsuba reference sequence `desk_front_left` (30 frames rendered in
 //! TUM layout with calibration.yaml, groundtruth.txt and lights.json).
-use arlight_core::{Intrinsics, Se3};
+use arlight_core::{Intrinsics, Se3, Stamp};
 use arlight_sensor::{FrameSource, RgbdFrame, TumOptions, TumSource};
 use glam::{DQuat, DVec3};
 use std::collections::HashMap;
@@ -32,7 +32,7 @@ fn reads_thirty_vga_frames_with_the_folder_calibration() {
     assert_eq!(src.camera().depth_scale, 5000.0);
     assert!(src.camera().origin.ends_with("calibration.yaml"));
     let mut n = 0;
-    let mut last = f64::NEG_INFINITY;
+    let mut last = Stamp::from_nanos(i64::MIN);
     while let Some(f) = src.next_frame().unwrap() {
         assert_eq!((f.color.width(), f.color.height()), (640, 480));
         assert_eq!((f.depth.width(), f.depth.height()), (640, 480));
@@ -43,7 +43,10 @@ fn reads_thirty_vga_frames_with_the_folder_calibration() {
     assert_eq!(n, 30);
     assert!(src.next_frame().unwrap().is_none());
     src.rewind().unwrap();
-    assert_eq!(src.next_frame().unwrap().unwrap().stamp, 1700000000.0);
+    assert_eq!(
+        src.next_frame().unwrap().unwrap().stamp,
+        Stamp::from_sec_nanosec(1_700_000_000, 0)
+    );
 }
 
 #[test]
@@ -80,15 +83,14 @@ fn pixels_are_the_files_pixels() {
 }
 
 /// The first pose line of groundtruth.txt, parsed here independently of arlight-core.
-fn first_groundtruth_line() -> (f64, Se3) {
+fn first_groundtruth_line() -> (Stamp, Se3) {
     let text = std::fs::read_to_string(folder().join("groundtruth.txt")).unwrap();
     let line = text.lines().find(|l| !l.starts_with('#')).unwrap();
-    let v: Vec<f64> = line
-        .split_whitespace()
-        .map(|x| x.parse().unwrap())
-        .collect();
+    let fields: Vec<&str> = line.split_whitespace().collect();
+    let v: Vec<f64> = fields.iter().map(|x| x.parse().unwrap()).collect();
     let q = DQuat::from_xyzw(v[4], v[5], v[6], v[7]);
-    (v[0], Se3::new(q, DVec3::new(v[1], v[2], v[3])))
+    let stamp = Stamp::parse_seconds(fields[0]).unwrap();
+    (stamp, Se3::new(q, DVec3::new(v[1], v[2], v[3])))
 }
 
 #[test]

@@ -6,7 +6,7 @@
 //! libOniFile before `OpenNi2Source` tore players down only once their thread was parked
 //! (`OpenNi2Source::open_recording`). The `Dummy` device's smoke test is in
 //! `oni_dummy.rs`, a process of its own.
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
 use arlight_sensor::oni::record;
 #[cfg(feature = "openni2")]
 use arlight_sensor::OpenNi2Source;
@@ -51,7 +51,7 @@ fn frame(i: usize) -> RgbdFrame {
         .collect();
     let color = ColorImage::from_fn(W, H, |u, v| [(u * 8) as u8, (v * 10) as u8, (i * 40) as u8]);
     RgbdFrame {
-        stamp: (1_305_031_102_175_304u64 + 33_333 * i as u64) as f64 / 1e6,
+        stamp: Stamp::from_nanos((1_305_031_102_175_304 + 33_333 * i as i64) * 1000),
         color,
         depth: DepthImage::from_u16(W, H, &mm, 1000.0).unwrap(),
         ground_truth: None,

@@ -1,5 +1,5 @@
 //! The side-car SHA-256 of .oni recordings: the writer leaves it, opening verifies it.
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
 use arlight_sensor::{
     open_source, OniReaderKind, OniWriter, OniWriterOptions, RgbdFrame, SensorConfig, SourceKind,
 };
@@ -19,7 +19,7 @@ fn write_small(path: &Path) {
     for i in 0..3u16 {
         let mm: Vec<u16> = (0..48).map(|p| 800 + p + i).collect();
         w.write_frame(&RgbdFrame {
-            stamp: 1.0 + f64::from(i) / 30.0,
+            stamp: Stamp::from_nanos(1_000_000_000 + i64::from(i) * 33_333_000),
             color: ColorImage::from_fn(8, 6, |u, v| [(u * 30) as u8, (v * 40) as u8, i as u8]),
             depth: DepthImage::from_u16(8, 6, &mm, 1000.0).unwrap(),
             ground_truth: None,

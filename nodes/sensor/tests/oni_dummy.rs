@@ -47,7 +47,7 @@ fn dummy_device_smoke() {
             .unwrap()
             .as_secs_f64();
         assert!(
-            (now - f.stamp).abs() < 5.0,
+            (now - f.stamp.secs_f64()).abs() < 5.0,
             "live frames carry the host clock: {} vs {now}",
             f.stamp
         );

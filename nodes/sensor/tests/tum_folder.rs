@@ -125,7 +125,7 @@ fn jittered_stamps_and_a_missing_depth_frame() {
     let want = [(1.0, 0), (1.0333, 1), (1.1, 2), (1.1333, 3)];
     for (stamp, depth_index) in want {
         let frame = src.next_frame().unwrap().unwrap();
-        assert_eq!(frame.stamp, stamp);
+        assert_eq!(frame.stamp.secs_f64(), stamp);
         let expected = (1000 + 100 * depth_index + 1) as f32 / 1000.0;
         assert_eq!(*frame.depth.get(1, 0), expected, "frame at {stamp}");
     }
@@ -135,7 +135,7 @@ fn jittered_stamps_and_a_missing_depth_frame() {
         ..TumOptions::default()
     };
     let src = TumSource::open(f.path(), &tight).unwrap();
-    let stamps: Vec<f64> = src.pairs().iter().map(|p| p.rgb.stamp).collect();
+    let stamps: Vec<f64> = src.pairs().iter().map(|p| p.rgb.stamp.secs_f64()).collect();
     assert_eq!(stamps, vec![1.0, 1.0333]);
 }
 
@@ -152,7 +152,7 @@ fn associations_txt_wins_over_the_lists() {
     let src = f.open().unwrap();
     assert_eq!(src.pairs().len(), 1);
     let frame = src.read_frame(0).unwrap().unwrap();
-    assert_eq!(frame.stamp, 10.0);
+    assert_eq!(frame.stamp.secs_f64(), 10.0);
     assert_eq!(*frame.depth.get(1, 0), (1000 + 200 + 1) as f32 / 1000.0);
 }
 
@@ -215,7 +215,10 @@ fn a_corrupt_png_skips_one_frame() {
         "{msg}"
     );
     // The source moved past the bad frame.
-    assert_eq!(src.next_frame().unwrap().unwrap().stamp, STAMPS[2]);
+    assert_eq!(
+        src.next_frame().unwrap().unwrap().stamp.secs_f64(),
+        STAMPS[2]
+    );
 }
 
 #[test]
@@ -337,7 +340,11 @@ fn played(src: &mut TumSource) -> Vec<(f64, u8, u16)> {
     let mut out = Vec::new();
     while let Some(frame) = src.next_frame().unwrap() {
         let depth = (*frame.depth.get(1, 0) * 1000.0).round() as u16;
-        out.push((frame.stamp, frame.color.get(0, 0)[2], (depth - 1001) / 100));
+        out.push((
+            frame.stamp.secs_f64(),
+            frame.color.get(0, 0)[2],
+            (depth - 1001) / 100,
+        ));
     }
     out
 }
@@ -377,7 +384,7 @@ fn a_repeated_stamp_is_refused_naming_both_lines() {
     let name = rgb.display();
     assert!(
         msg.starts_with(&format!(
-            "{name}:6: stamp 10 repeats the stamp of {name}:3; "
+            "{name}:6: stamp 10.000000 repeats the stamp of {name}:3; "
         )),
         "{msg}"
     );
@@ -465,7 +472,7 @@ fn open_source_plays_a_folder_and_loops() {
     let mut stamps = Vec::new();
     for _ in 0..2 {
         while let Some(frame) = src.next_frame().unwrap() {
-            stamps.push(frame.stamp);
+            stamps.push(frame.stamp.secs_f64());
         }
         src.rewind().unwrap();
     }

@@ -9,7 +9,7 @@ use crate::render::{RenderSettings, RenderedFrame, Renderer};
 use crate::scene::{Object, Scene};
 use crate::truth;
 use arlight_core::pose::{format_tum_trajectory, StampedPose};
-use arlight_core::{ColorImage, DepthImage};
+use arlight_core::{ColorImage, DepthImage, Stamp};
 use std::path::{Path, PathBuf};
 
 /// The folder of the renderings with the AR objects made real.
@@ -144,7 +144,7 @@ fn prepare_out_dir(out: &Path, force: bool) -> Result<(), SynthError> {
 }
 
 /// The file name of a frame: its stamp with microseconds, as TUM names them.
-pub fn frame_file(stamp: f64) -> String {
+pub fn frame_file(stamp: Stamp) -> String {
     format!("{stamp:.6}.png")
 }
 

@@ -11,7 +11,7 @@ use crate::tracer::{FrameGeometry, Surface};
 use crate::trajectory;
 use crate::truth;
 use arlight_core::ground_truth::FrameLight;
-use arlight_core::{ColorImage, DepthImage, Image, Intrinsics, Se3};
+use arlight_core::{ColorImage, DepthImage, Image, Intrinsics, Se3, Stamp};
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
@@ -47,7 +47,7 @@ impl Default for RenderSettings {
 #[derive(Debug, Clone)]
 pub struct RenderedFrame {
     pub index: usize,
-    pub stamp: f64,
+    pub stamp: Stamp,
     pub color: ColorImage,
     /// The depth a sensor would give: noisy when the settings ask for noise, else exact.
     pub depth: DepthImage,
@@ -216,7 +216,7 @@ impl Renderer {
         t_world_camera: &Se3,
     ) -> (FrameGeometry, Vec3, Mat3) {
         let lamp = self.schedule.active(index).1;
-        let time = (trajectory::stamp(index) - trajectory::FIRST_STAMP) as f32;
+        let time = trajectory::seconds(index);
         let cam = t_world_camera.to_affine();
         (
             FrameGeometry::new(&self.scene, lamp, time),

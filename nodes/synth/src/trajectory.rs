@@ -1,17 +1,23 @@
 //! Camera paths: the orbit-and-bob around the reference point (small steps, 30 Hz stamps, as the
 //! issue asks; its defaults reproduce the Mitsuba reference path) and a static camera.
 use crate::scene::{CameraPath, Scene};
-use arlight_core::Se3;
+use arlight_core::{Se3, Stamp};
 use glam::{DQuat, DVec3};
 
 /// Stamp of frame 0 (the Mitsuba reference's first stamp).
-pub const FIRST_STAMP: f64 = 1_700_000_000.0;
+pub const FIRST_STAMP: Stamp = Stamp::from_sec_nanosec(1_700_000_000, 0);
 /// Frame rate of the stamps (Kinect v1).
 pub const FPS: f64 = 30.0;
 
 /// The TUM stamp of frame `i`, rounded to the microsecond as the TUM files print it.
-pub fn stamp(i: usize) -> f64 {
-    FIRST_STAMP + (i as f64 / FPS * 1e6).round() / 1e6
+pub fn stamp(i: usize) -> Stamp {
+    let micros = (i as f64 / FPS * 1e6).round() as i64;
+    Stamp::from_nanos(FIRST_STAMP.nanos() + micros * 1000)
+}
+
+/// Seconds from frame 0 to frame `i` (the scene's clock for moving objects).
+pub fn seconds(i: usize) -> f32 {
+    stamp(i).seconds_since(FIRST_STAMP) as f32
 }
 
 /// T_world_camera of frame `i` (optical frame: x right, y down, z forward).
@@ -62,12 +68,7 @@ mod tests {
         let truth = read_tum_trajectory(&path).unwrap();
         let scene = Scene::load("desk").unwrap();
         for (i, t) in truth.iter().enumerate() {
-            assert!(
-                (stamp(i) - t.stamp).abs() < 1e-6,
-                "stamp {i}: {} vs {}",
-                stamp(i),
-                t.stamp
-            );
+            assert_eq!(stamp(i), t.stamp, "stamp {i}");
             let ours = pose(&scene, i);
             let dt = ours.translation.distance(t.t_world_camera.translation);
             let dr = ours.rotation_angle_to(&t.t_world_camera).to_degrees();

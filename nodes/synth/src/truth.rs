@@ -11,7 +11,7 @@ use crate::scene::Scene;
 use crate::trajectory;
 use arlight_core::ground_truth::{AreaLamp, FrameLight, Lamp, LightsFile};
 use arlight_core::sh::{self, COEFFS};
-use arlight_core::Se3;
+use arlight_core::{Se3, Stamp};
 use glam::{DMat3, DQuat, Vec3};
 use serde_json::{json, Value};
 
@@ -66,7 +66,7 @@ pub fn frame_light(
     scene: &Scene,
     schedule: &LightSchedule,
     index: usize,
-    stamp: f64,
+    stamp: Stamp,
     t_world_camera: &Se3,
 ) -> FrameLight {
     let (name, lamp) = schedule.active(index);
@@ -75,7 +75,7 @@ pub fn frame_light(
     let to_cam = |v: Vec3| (r_cw * v.as_dvec3()).as_vec3();
     FrameLight {
         index,
-        timestamp: stamp,
+        timestamp: stamp.secs_f64(),
         active_light: name.clone(),
         dominant_light_dir_world: v3(dir),
         dominant_light_dir_camera: v3(to_cam(dir)),
@@ -203,7 +203,7 @@ pub fn objects_json(scene: &Scene, frames: usize) -> Value {
             v["velocity"] = json!(o.velocity);
             v["offsets"] = (0..frames)
                 .map(|i| {
-                    let t = (trajectory::stamp(i) - trajectory::FIRST_STAMP) as f32;
+                    let t = trajectory::seconds(i);
                     json!({"index": i, "timestamp": trajectory::stamp(i), "offset": v3(o.offset_at(t))})
                 })
                 .collect();

@@ -3,14 +3,15 @@
 //! pairs messages by exact stamp and hands each complete frame to the report. It is an ordinary
 //! subscriber, so what it sees is what any user's node would see.
 use arlight_core::{ColorImage, DepthImage, GBuffer, LightEstimate, Se3};
-use arlight_ros::sync::{stamp_ns, ExactSync};
+use arlight_ros::convert::stamp_from_time;
+use arlight_ros::sync::ExactSync;
 use arlight_ros::{convert, qos, r2r};
 use futures::{FutureExt, Stream, StreamExt};
 use std::time::{Duration, Instant};
 
 /// One frame as the graph delivered it.
 pub struct Observed {
-    pub stamp_ns: i64,
+    pub stamp: arlight_core::Stamp,
     pub color: ColorImage,
     pub depth: DepthImage,
     pub gr: GBuffer,
@@ -102,7 +103,7 @@ impl Collector {
         while let Some(Some(m)) = self.truth.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 TRUTH,
                 convert::light_from_msg(&m).map(Part::Truth),
             );
@@ -110,7 +111,7 @@ impl Collector {
         while let Some(Some(m)) = self.pose.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 POSE,
                 convert::pose_from_msg(&m.pose).map(Part::Pose),
             );
@@ -118,7 +119,7 @@ impl Collector {
         while let Some(Some(m)) = self.color.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 COLOR,
                 convert::color_from_msg(&m).map(|c| Part::Color(c, now)),
             );
@@ -126,7 +127,7 @@ impl Collector {
         while let Some(Some(m)) = self.depth.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 DEPTH,
                 convert::depth_from_msg(&m).map(Part::Depth),
             );
@@ -134,7 +135,7 @@ impl Collector {
         while let Some(Some(m)) = self.gr.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 GR,
                 convert::gbuffer_from_msg(&m).map(|(g, _)| Part::Gr(g, now)),
             );
@@ -142,7 +143,7 @@ impl Collector {
         while let Some(Some(m)) = self.estimate.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 ESTIMATE,
                 convert::light_from_msg(&m).map(Part::Estimate),
             );
@@ -150,14 +151,14 @@ impl Collector {
         while let Some(Some(m)) = self.composite.next().now_or_never() {
             add(
                 &mut self.sync,
-                stamp_ns(&m.header.stamp),
+                stamp_from_time(&m.header.stamp),
                 COMPOSITE,
                 convert::color_from_msg(&m).map(|c| Part::Composite(c, now)),
             );
         }
         self.malformed += bad;
         done.into_iter()
-            .filter_map(|(stamp_ns, [c, d, g, t, e, p, a])| match (c, d, g, e, a) {
+            .filter_map(|(stamp, [c, d, g, t, e, p, a])| match (c, d, g, e, a) {
                 (
                     Some(Part::Color(color, t_color)),
                     Some(Part::Depth(depth)),
@@ -165,7 +166,7 @@ impl Collector {
                     Some(Part::Estimate(estimate)),
                     Some(Part::Composite(composite, t_composite)),
                 ) => Some(Observed {
-                    stamp_ns,
+                    stamp,
                     color,
                     depth,
                     gr,

@@ -12,6 +12,7 @@ use crate::launch::file::LaunchFile;
 use crate::launch::supervise::{Graph, Logs};
 use anyhow::{bail, Context, Result};
 use arlight_core::image::Image;
+use arlight_core::Stamp;
 use arlight_synth::cache::Sequence;
 use clap::Args;
 use collect::{Collector, Observed};
@@ -173,7 +174,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
 
 /// What the report says about one frame.
 struct FrameSummary {
-    stamp: f64,
+    stamp: Stamp,
     dc: stats::DepthQuality,
     gr: stats::DepthQuality,
     /// Gr on the pixels Dc measured: what the filter did to measured depth, hole filling aside.
@@ -192,10 +193,9 @@ struct FrameSummary {
 }
 
 fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
-    let stamp = f.stamp_ns as f64 * 1e-9;
     let truth_path = data
         .join("depth_gt")
-        .join(arlight_synth::dataset::frame_file(stamp));
+        .join(arlight_synth::dataset::frame_file(f.stamp));
     let truth =
         arlight_sensor::tum::decode::read_depth(&truth_path, arlight_synth::dataset::DEPTH_SCALE)?;
     let mask = f.gr.source.as_ref().context("Gr without a mask")?;
@@ -210,7 +210,7 @@ fn summarise(f: &Observed, data: &Path) -> Result<FrameSummary> {
         .filter(|s| **s == arlight_core::PixelSource::Static)
         .count();
     Ok(FrameSummary {
-        stamp,
+        stamp: f.stamp,
         dc: stats::depth_quality(&f.depth, &truth, None),
         gr: stats::depth_quality(&f.gr.depth, &truth, None),
         gr_on_dc: stats::depth_quality(&f.gr.depth, &truth, Some(&f.depth)),

@@ -5,9 +5,10 @@
 //! through the pipeline like a folder's frames.
 use anyhow::{bail, Result};
 use arlight_bag::BagReader;
+use arlight_core::Stamp;
 use arlight_core::{ColorImage, DepthImage, Intrinsics, LightEstimate, Se3};
+use arlight_ros::convert::{self, stamp_from_time};
 use arlight_ros::r2r::{self, WrappedTypesupport};
-use arlight_ros::{convert, sync::stamp_ns};
 use arlight_sensor::{GroundTruth, RgbdFrame};
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
@@ -63,7 +64,7 @@ pub fn read_frames(dir: &Path) -> Result<(Intrinsics, Vec<RgbdFrame>)> {
         .filter(|t| wanted.iter().any(|w| matches(t, w)))
         .collect();
     let mut intrinsics = None;
-    let mut by_stamp: BTreeMap<i64, Parts> = BTreeMap::new();
+    let mut by_stamp: BTreeMap<Stamp, Parts> = BTreeMap::new();
     for message in reader.messages(Some(topics)) {
         let m = message?;
         let topic = m.topic.as_str();
@@ -73,7 +74,9 @@ pub fn read_frames(dir: &Path) -> Result<(Intrinsics, Vec<RgbdFrame>)> {
             intrinsics.get_or_insert(convert::camera_info_from_msg(&msg).map_err(bad)?);
         } else if matches(topic, COLOR) || matches(topic, DEPTH_M) || matches(topic, DEPTH_MM) {
             let msg: r2r::sensor_msgs::msg::Image = decode(&m.data, dir, topic)?;
-            let parts = by_stamp.entry(stamp_ns(&msg.header.stamp)).or_default();
+            let parts = by_stamp
+                .entry(stamp_from_time(&msg.header.stamp))
+                .or_default();
             if matches(topic, COLOR) {
                 parts.color = Some(convert::color_from_msg(&msg).map_err(bad)?);
             } else if matches(topic, DEPTH_M) {
@@ -85,14 +88,14 @@ pub fn read_frames(dir: &Path) -> Result<(Intrinsics, Vec<RgbdFrame>)> {
             let msg: r2r::geometry_msgs::msg::PoseStamped = decode(&m.data, dir, topic)?;
             let pose = convert::pose_from_msg(&msg.pose).map_err(bad)?;
             by_stamp
-                .entry(stamp_ns(&msg.header.stamp))
+                .entry(stamp_from_time(&msg.header.stamp))
                 .or_default()
                 .pose = Some(pose);
         } else if matches(topic, TRUE_LIGHT) {
             let msg: r2r::arlight_msgs::msg::LightEstimate = decode(&m.data, dir, topic)?;
             let light = convert::light_from_msg(&msg).map_err(bad)?;
             by_stamp
-                .entry(stamp_ns(&msg.header.stamp))
+                .entry(stamp_from_time(&msg.header.stamp))
                 .or_default()
                 .light = Some(light);
         }
@@ -105,10 +108,10 @@ pub fn read_frames(dir: &Path) -> Result<(Intrinsics, Vec<RgbdFrame>)> {
     };
     let frames: Vec<RgbdFrame> = by_stamp
         .into_iter()
-        .filter_map(|(ns, p)| {
+        .filter_map(|(stamp, p)| {
             let depth = p.depth_m.or(p.depth_mm)?;
             Some(RgbdFrame {
-                stamp: ns as f64 * 1e-9,
+                stamp,
                 color: p.color?,
                 depth,
                 ground_truth: p.pose.map(|t_world_camera| GroundTruth {

@@ -5,10 +5,10 @@
 //! it measures is what the graph delivered, DDS included. The noiseless depth is not on the graph,
 //! so depth errors are left out here.
 use anyhow::{bail, Result};
-use arlight_core::{LightEstimate, Se3};
+use arlight_core::{LightEstimate, Se3, Stamp};
 use arlight_eval::metrics::angle_deg;
 use arlight_eval::{summarise, FrameRecord, LightRecord, SequenceResult};
-use arlight_ros::sync::stamp_ns;
+use arlight_ros::convert::stamp_from_time;
 use arlight_ros::{convert, qos, r2r};
 use futures::{FutureExt, StreamExt};
 use std::collections::BTreeMap;
@@ -77,7 +77,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
     let _depth: Sub<r2r::sensor_msgs::msg::Image> =
         Box::pin(node.subscribe(&t("camera/depth/image"), qos::lossless())?);
 
-    let mut by_stamp: BTreeMap<i64, Parts> = BTreeMap::new();
+    let mut by_stamp: BTreeMap<Stamp, Parts> = BTreeMap::new();
     let started = Instant::now();
     let mut last = Instant::now();
     let mut estimates = 0usize;
@@ -85,24 +85,30 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
         node.spin_once(Duration::from_millis(20));
         let mut got = false;
         while let Some(Some(m)) = pose.next().now_or_never() {
-            let p = by_stamp.entry(stamp_ns(&m.header.stamp)).or_default();
+            let p = by_stamp
+                .entry(stamp_from_time(&m.header.stamp))
+                .or_default();
             p.pose = convert::pose_from_msg(&m.pose).ok();
             got = true;
         }
         while let Some(Some(m)) = status.next().now_or_never() {
             by_stamp
-                .entry(stamp_ns(&m.header.stamp))
+                .entry(stamp_from_time(&m.header.stamp))
                 .or_default()
                 .status = Some(status_name(m.status));
             got = true;
         }
         while let Some(Some(m)) = true_pose.next().now_or_never() {
-            let p = by_stamp.entry(stamp_ns(&m.header.stamp)).or_default();
+            let p = by_stamp
+                .entry(stamp_from_time(&m.header.stamp))
+                .or_default();
             p.true_pose = convert::pose_from_msg(&m.pose).ok();
             got = true;
         }
         while let Some(Some(m)) = true_light.next().now_or_never() {
-            let p = by_stamp.entry(stamp_ns(&m.header.stamp)).or_default();
+            let p = by_stamp
+                .entry(stamp_from_time(&m.header.stamp))
+                .or_default();
             p.true_light = convert::light_from_msg(&m).ok();
             got = true;
         }
@@ -110,7 +116,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             match convert::light_from_msg(&m) {
                 Ok(l) => {
                     by_stamp
-                        .entry(stamp_ns(&m.header.stamp))
+                        .entry(stamp_from_time(&m.header.stamp))
                         .or_default()
                         .estimate = Some(l);
                     estimates += 1;
@@ -139,7 +145,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
         }
     }
     let mut frames: Vec<FrameRecord> = Vec::new();
-    for (ns, p) in by_stamp {
+    for (stamp, p) in by_stamp {
         let (Some(estimate), Some(pose)) = (p.estimate.as_ref(), p.pose) else {
             continue;
         };
@@ -158,7 +164,7 @@ pub fn observe(namespace: &str, name: &str, listen: &Listen) -> Result<SequenceR
             .filter(|a| a.is_finite());
         frames.push(FrameRecord {
             index: frames.len(),
-            stamp: ns as f64 * 1e-9,
+            stamp,
             t_world_camera: pose.into(),
             tracking: p.status.unwrap_or_else(|| "unknown".into()),
             estimate: Some(LightRecord::from(estimate)),

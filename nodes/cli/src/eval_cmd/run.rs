@@ -6,7 +6,7 @@
 use super::ar_frames::ArFrames;
 use anyhow::{bail, Context, Result};
 use arlight_core::config::ConfigFile;
-use arlight_core::DepthImage;
+use arlight_core::{DepthImage, Stamp};
 use arlight_eval::depth::depth_errors;
 use arlight_eval::metrics::angle_deg;
 use arlight_eval::records::SCHEMA_VERSION;
@@ -60,7 +60,7 @@ pub fn load_config(path: Option<&Path>) -> Result<PipelineConfig> {
 
 /// Where the noiseless depth of each depth stamp is: depth_gt/<same file name> when the folder has
 /// that directory, depth/ itself when calibration.yaml declares `depth_noise: none`, else nothing.
-fn noiseless_depth_files(source: &TumSource) -> HashMap<u64, PathBuf> {
+fn noiseless_depth_files(source: &TumSource) -> HashMap<Stamp, PathBuf> {
     let folder = source.folder();
     let has_gt = folder.join("depth_gt").is_dir();
     let noiseless = std::fs::read_to_string(folder.join("calibration.yaml"))
@@ -81,14 +81,9 @@ fn noiseless_depth_files(source: &TumSource) -> HashMap<u64, PathBuf> {
             } else {
                 return None;
             };
-            path.is_file().then_some((stamp_key(p.depth.stamp), path))
+            path.is_file().then_some((p.depth.stamp, path))
         })
         .collect()
-}
-
-/// A stamp as a map key (microseconds, TUM's resolution).
-fn stamp_key(stamp: f64) -> u64 {
-    (stamp * 1e6).round() as u64
 }
 
 /// One frame's record from everything the pipeline made of it.
@@ -161,7 +156,7 @@ pub fn evaluate_sequence(
         &mut pipeline,
         max_frames,
         |r| -> Result<()> {
-            let truth = match gt_depth.get(&stamp_key(r.frame.stamp)) {
+            let truth = match gt_depth.get(&r.frame.stamp) {
                 Some(p) => Some(read_depth(p, depth_scale)?),
                 None => None,
             };

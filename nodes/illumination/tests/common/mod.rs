@@ -4,7 +4,7 @@
 
 use arlight_core::ground_truth::LightsFile;
 use arlight_core::pose::read_tum_trajectory;
-use arlight_core::{GBuffer, Image, Intrinsics, PixelSource, Projection, Se3};
+use arlight_core::{GBuffer, Image, Intrinsics, PixelSource, Projection, Se3, Stamp};
 use arlight_illumination::selection::srgb_to_linear;
 use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
 use glam::Vec3;
@@ -19,7 +19,7 @@ pub mod graph;
 /// One frame of the reference: Gr (pose in `t_world_view`), its stamp, the true light direction.
 pub struct Frame {
     pub gr: GBuffer,
-    pub stamp: f64,
+    pub stamp: Stamp,
     pub light_world: Vec3,
 }
 
@@ -31,7 +31,7 @@ pub struct RawFrame {
     pub depth: Image<f32>,
     pub color: Image<[u8; 3]>,
     pub t_world_camera: Se3,
-    pub stamp: f64,
+    pub stamp: Stamp,
     pub light_world: Vec3,
 }
 
@@ -72,7 +72,7 @@ pub fn tum_frames(dir: &Path, depth_dir: &str, level: u32) -> Vec<RawFrame> {
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|line| {
             let f: Vec<&str> = line.split_whitespace().collect();
-            let stamp: f64 = f[0].parse().expect("stamp");
+            let stamp = Stamp::parse_seconds(f[0]).expect("stamp");
             let rgb = image::open(dir.join(f[1])).expect("rgb png").to_rgb8();
             let depth_file = f[3].replacen("depth", depth_dir, 1);
             let depth = image::open(dir.join(depth_file))
@@ -80,7 +80,7 @@ pub fn tum_frames(dir: &Path, depth_dir: &str, level: u32) -> Vec<RawFrame> {
                 .to_luma16();
             let pose = poses
                 .iter()
-                .find(|p| (p.stamp - stamp).abs() < 1e-4)
+                .find(|p| p.stamp == stamp)
                 .expect("pose for stamp")
                 .t_world_camera;
             let truth = lights.frame_at(stamp).expect("light for stamp");

@@ -2,12 +2,13 @@
 //! to color and the sources we support deliver rectified images).
 use super::{header, ConvertError};
 use arlight_core::Intrinsics;
+use arlight_core::Stamp;
 use r2r::sensor_msgs::msg::CameraInfo;
 
 const TYPE: &str = "sensor_msgs/CameraInfo";
 
 /// CameraInfo with K, R = I, P = [K | 0], plumb_bob with zero D (REP 104's monocular case).
-pub fn camera_info_msg(k: &Intrinsics, stamp: f64, frame_id: &str) -> CameraInfo {
+pub fn camera_info_msg(k: &Intrinsics, stamp: Stamp, frame_id: &str) -> CameraInfo {
     let km = k.k_matrix();
     CameraInfo {
         header: header(stamp, frame_id),
@@ -58,7 +59,7 @@ mod tests {
     #[test]
     fn round_trip_and_rejects_distortion() {
         let k = Intrinsics::kinect_vga();
-        let m = camera_info_msg(&k, 3.5, "cam");
+        let m = camera_info_msg(&k, Stamp::from_secs_f64(3.5), "cam");
         assert_eq!(m.p[0], 525.0);
         assert_eq!(m.p[6], 239.5);
         assert_eq!(camera_info_from_msg(&m).unwrap(), k);

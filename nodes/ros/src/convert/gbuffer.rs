@@ -2,6 +2,7 @@
 //! conversion is one copy per attribute; every length is checked against the projection's size.
 use super::{check_len, header, pose_from_msg, pose_msg, stamp_from_time, ConvertError};
 use arlight_core::gbuffer::{GBuffer, PixelSource, Projection};
+use arlight_core::Stamp;
 use arlight_core::{Image, Intrinsics};
 use glam::{Vec2, Vec3};
 use r2r::arlight_msgs::msg::{
@@ -36,7 +37,7 @@ fn projection_msg(g: &GBuffer) -> ProjectionMsg {
 }
 
 /// The message of a G-buffer with this stamp and frame id.
-pub fn gbuffer_msg(g: &GBuffer, stamp: f64, frame_id: &str) -> GBufferMsg {
+pub fn gbuffer_msg(g: &GBuffer, stamp: Stamp, frame_id: &str) -> GBufferMsg {
     GBufferMsg {
         header: header(stamp, frame_id),
         view: g.view.clone(),
@@ -125,7 +126,7 @@ fn projection_from_msg(p: &ProjectionMsg) -> Result<Projection, ConvertError> {
 }
 
 /// The G-buffer and its stamp; refuses arrays whose lengths disagree with the projection.
-pub fn gbuffer_from_msg(m: &GBufferMsg) -> Result<(GBuffer, f64), ConvertError> {
+pub fn gbuffer_from_msg(m: &GBufferMsg) -> Result<(GBuffer, Stamp), ConvertError> {
     let projection = projection_from_msg(&m.projection)?;
     let (w, h) = projection.size();
     check_len(TYPE, "depth", w, h, 1, m.depth.len())?;
@@ -196,7 +197,7 @@ fn sized_vec3(w: u32, h: u32, flat: &[f32]) -> Image<Vec3> {
 }
 
 /// The auxiliary buffers of one instant (`fusion/aux_gbuffers`).
-pub fn gbuffer_array_msg(buffers: &[GBuffer], stamp: f64, world_frame: &str) -> GBufferArrayMsg {
+pub fn gbuffer_array_msg(buffers: &[GBuffer], stamp: Stamp, world_frame: &str) -> GBufferArrayMsg {
     GBufferArrayMsg {
         header: header(stamp, world_frame),
         buffers: buffers
@@ -206,7 +207,7 @@ pub fn gbuffer_array_msg(buffers: &[GBuffer], stamp: f64, world_frame: &str) -> 
     }
 }
 
-pub fn gbuffer_array_from_msg(m: &GBufferArrayMsg) -> Result<(Vec<GBuffer>, f64), ConvertError> {
+pub fn gbuffer_array_from_msg(m: &GBufferArrayMsg) -> Result<(Vec<GBuffer>, Stamp), ConvertError> {
     let buffers = m
         .buffers
         .iter()
@@ -256,8 +257,9 @@ pub(crate) mod tests {
     #[test]
     fn round_trip_keeps_every_attribute() {
         let g = sample();
-        let (back, stamp) = gbuffer_from_msg(&gbuffer_msg(&g, 5.5, "cam")).unwrap();
-        assert_eq!(stamp, 5.5);
+        let (back, stamp) =
+            gbuffer_from_msg(&gbuffer_msg(&g, Stamp::from_secs_f64(5.5), "cam")).unwrap();
+        assert_eq!(stamp, Stamp::from_secs_f64(5.5));
         assert_eq!(back.normals, g.normals);
         assert_eq!(back.weights, g.weights);
         assert_eq!(back.color, g.color);
@@ -282,19 +284,20 @@ pub(crate) mod tests {
             cx: 1.5,
             cy: 1.0,
         };
-        let (back, _) = gbuffer_from_msg(&gbuffer_msg(&g, 0.0, "world")).unwrap();
+        let (back, _) =
+            gbuffer_from_msg(&gbuffer_msg(&g, Stamp::from_secs_f64(0.0), "world")).unwrap();
         assert_eq!(back.projection, g.projection);
-        let mut m = gbuffer_msg(&g, 0.0, "world");
+        let mut m = gbuffer_msg(&g, Stamp::from_secs_f64(0.0), "world");
         m.normals.pop();
         let e = gbuffer_from_msg(&m).unwrap_err().to_string();
         assert!(e.contains("normals") && e.contains("36"), "{e}");
-        let mut m = gbuffer_msg(&g, 0.0, "world");
+        let mut m = gbuffer_msg(&g, Stamp::from_secs_f64(0.0), "world");
         m.mask[1] = 9;
         assert!(gbuffer_from_msg(&m)
             .unwrap_err()
             .to_string()
             .contains("mask"));
-        let mut m = gbuffer_msg(&g, 0.0, "world");
+        let mut m = gbuffer_msg(&g, Stamp::from_secs_f64(0.0), "world");
         m.projection.model = 5;
         assert!(gbuffer_from_msg(&m).is_err());
     }

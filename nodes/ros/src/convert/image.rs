@@ -2,13 +2,14 @@
 //! no measurement, `32FC1` is metres with NaN = no measurement. In memory depth is always f32
 //! metres with NaN. Color goes out as `rgb8`; several common encodings are accepted coming in.
 use super::{check_len, header, ConvertError};
+use arlight_core::Stamp;
 use arlight_core::{ColorImage, DepthImage, Image};
 use r2r::sensor_msgs::msg::Image as ImageMsg;
 
 const TYPE: &str = "sensor_msgs/Image";
 
 /// An `rgb8` image message (the color topic, the AR composite, the environment picture).
-pub fn color_msg(img: &ColorImage, stamp: f64, frame_id: &str) -> ImageMsg {
+pub fn color_msg(img: &ColorImage, stamp: Stamp, frame_id: &str) -> ImageMsg {
     ImageMsg {
         header: header(stamp, frame_id),
         height: img.height(),
@@ -21,7 +22,7 @@ pub fn color_msg(img: &ColorImage, stamp: f64, frame_id: &str) -> ImageMsg {
 }
 
 /// A `mono8` image message (the compositor's virtual-object mask).
-pub fn mono_msg(img: &Image<u8>, stamp: f64, frame_id: &str) -> ImageMsg {
+pub fn mono_msg(img: &Image<u8>, stamp: Stamp, frame_id: &str) -> ImageMsg {
     ImageMsg {
         header: header(stamp, frame_id),
         height: img.height(),
@@ -34,7 +35,7 @@ pub fn mono_msg(img: &Image<u8>, stamp: f64, frame_id: &str) -> ImageMsg {
 }
 
 /// Depth as `16UC1` millimetres (the `camera/depth/image_raw` topic).
-pub fn depth_mm_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg {
+pub fn depth_mm_msg(depth: &DepthImage, stamp: Stamp, frame_id: &str) -> ImageMsg {
     ImageMsg {
         header: header(stamp, frame_id),
         height: depth.height(),
@@ -51,7 +52,7 @@ pub fn depth_mm_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg 
 }
 
 /// Depth as `32FC1` metres (the `camera/depth/image` topic).
-pub fn depth_m_msg(depth: &DepthImage, stamp: f64, frame_id: &str) -> ImageMsg {
+pub fn depth_m_msg(depth: &DepthImage, stamp: Stamp, frame_id: &str) -> ImageMsg {
     ImageMsg {
         header: header(stamp, frame_id),
         height: depth.height(),
@@ -181,8 +182,8 @@ mod tests {
     #[test]
     fn depth_round_trips_in_both_encodings() {
         let d = depth();
-        let mm = depth_from_msg(&depth_mm_msg(&d, 0.0, "c")).unwrap();
-        let m = depth_from_msg(&depth_m_msg(&d, 0.0, "c")).unwrap();
+        let mm = depth_from_msg(&depth_mm_msg(&d, Stamp::from_secs_f64(0.0), "c")).unwrap();
+        let m = depth_from_msg(&depth_m_msg(&d, Stamp::from_secs_f64(0.0), "c")).unwrap();
         for (i, &z) in d.as_slice().iter().enumerate() {
             if z.is_nan() || z > 65.535 {
                 assert!(mm.as_slice()[i].is_nan(), "pixel {i}");
@@ -192,7 +193,7 @@ mod tests {
             assert!(m.as_slice()[i] == z || (z.is_nan() && m.as_slice()[i].is_nan()));
         }
         assert_eq!(
-            depth_mm_msg(&d, 0.0, "c").data[2..4],
+            depth_mm_msg(&d, Stamp::from_secs_f64(0.0), "c").data[2..4],
             [0, 0],
             "NaN is 0 in 16UC1"
         );
@@ -201,7 +202,7 @@ mod tests {
     #[test]
     fn color_encodings_and_padding() {
         let img: ColorImage = Image::from_fn(2, 2, |u, v| [u as u8, v as u8, 9]);
-        let m = color_msg(&img, 1.0, "c");
+        let m = color_msg(&img, Stamp::from_secs_f64(1.0), "c");
         assert_eq!(color_from_msg(&m).unwrap(), img);
         // bgra8 with 4 bytes of row padding.
         let mut bgra = ImageMsg {
@@ -219,20 +220,20 @@ mod tests {
 
     #[test]
     fn malformed_images_are_errors_not_panics() {
-        let mut m = depth_mm_msg(&depth(), 0.0, "c");
+        let mut m = depth_mm_msg(&depth(), Stamp::from_secs_f64(0.0), "c");
         m.data.truncate(7);
         assert!(matches!(depth_from_msg(&m), Err(ConvertError::Size { .. })));
-        let mut m = depth_mm_msg(&depth(), 0.0, "c");
+        let mut m = depth_mm_msg(&depth(), Stamp::from_secs_f64(0.0), "c");
         m.encoding = "8UC1".into();
         let e = depth_from_msg(&m).unwrap_err().to_string();
         assert!(e.contains("8UC1") && e.contains("REP 118"), "{e}");
-        let mut m = color_msg(&Image::filled(4, 4, [0; 3]), 0.0, "c");
+        let mut m = color_msg(&Image::filled(4, 4, [0; 3]), Stamp::default(), "c");
         m.step = 2;
         assert!(matches!(
             color_from_msg(&m),
             Err(ConvertError::Value { field: "step", .. })
         ));
-        let mut m = depth_m_msg(&depth(), 0.0, "c");
+        let mut m = depth_m_msg(&depth(), Stamp::from_secs_f64(0.0), "c");
         m.data[0..4].copy_from_slice(&(-1.0f32).to_le_bytes());
         assert!(depth_from_msg(&m).unwrap().as_slice()[0].is_nan());
     }

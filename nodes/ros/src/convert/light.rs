@@ -143,10 +143,11 @@ pub fn dominant_direction_msg(l: &LightEstimate, world_frame: &str) -> Vector3St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arlight_core::Stamp;
 
     pub(crate) fn sample() -> LightEstimate {
         LightEstimate {
-            stamp: 1700000000.5,
+            stamp: Stamp::from_secs_f64(1700000000.5),
             sh_world: std::array::from_fn(|i| i as f32 * 0.1),
             ambient_sh_rgb: std::array::from_fn(|i| i as f32),
             dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
@@ -192,7 +193,7 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("LOST_TRACKING (2)"));
-        assert!((back.stamp - l.stamp).abs() < 1e-6);
+        assert_eq!(back.stamp, l.stamp);
         assert!(
             back.dominant_direction_world
                 .distance(l.dominant_direction_world)

@@ -97,11 +97,12 @@ pub fn illuminance_msg(l: &LightEstimate) -> Option<Illuminance> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arlight_core::Stamp;
     use glam::{DQuat, Vec3};
 
     fn estimate(confidence: f32) -> LightEstimate {
         LightEstimate {
-            stamp: 1700000000.5,
+            stamp: Stamp::from_secs_f64(1700000000.5),
             dominant_direction_world: Vec3::new(0.0, 0.6, 0.8),
             dominant_direction_camera: Vec3::new(0.36, -0.48, 0.8),
             intensity: 1.5,

@@ -3,6 +3,7 @@
 //! parent, the same meaning as our `t_parent_child`).
 use super::{header, ConvertError};
 use arlight_core::Se3;
+use arlight_core::Stamp;
 use glam::{DQuat, DVec3};
 use r2r::geometry_msgs::msg::{
     Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
@@ -73,7 +74,7 @@ pub fn se3_from_transform(m: &Transform) -> Result<Se3, ConvertError> {
 }
 
 /// `t_world_camera` as a PoseStamped in the world frame (the `fusion/pose` topic).
-pub fn pose_stamped_msg(t_world_camera: &Se3, stamp: f64, world_frame: &str) -> PoseStamped {
+pub fn pose_stamped_msg(t_world_camera: &Se3, stamp: Stamp, world_frame: &str) -> PoseStamped {
     PoseStamped {
         header: header(stamp, world_frame),
         pose: pose_msg(t_world_camera),
@@ -81,7 +82,7 @@ pub fn pose_stamped_msg(t_world_camera: &Se3, stamp: f64, world_frame: &str) -> 
 }
 
 /// The /tf message world → camera optical frame.
-pub fn tf_message(t_parent_child: &Se3, stamp: f64, parent: &str, child: &str) -> TFMessage {
+pub fn tf_message(t_parent_child: &Se3, stamp: Stamp, parent: &str, child: &str) -> TFMessage {
     TFMessage {
         transforms: vec![TransformStamped {
             header: header(stamp, parent),
@@ -113,7 +114,7 @@ mod tests {
         assert!(pose_from_msg(&bad).is_err());
         bad.orientation.w = f64::NAN;
         assert!(pose_from_msg(&bad).is_err());
-        let tf = tf_message(&t, 2.0, "world", "cam");
+        let tf = tf_message(&t, Stamp::from_secs_f64(2.0), "world", "cam");
         assert_eq!(tf.transforms[0].child_frame_id, "cam");
         assert_eq!(tf.transforms[0].header.frame_id, "world");
     }

@@ -16,7 +16,7 @@
 //! Each node adds its stage's health ([`Monitor::state`], [`Monitor::tally`]).
 mod events;
 
-use crate::sync::StampNs;
+use arlight_core::Stamp;
 use events::Events;
 use r2r::diagnostic_msgs::msg::{DiagnosticStatus, KeyValue};
 use std::collections::BTreeMap;
@@ -82,7 +82,7 @@ pub struct Monitor {
     outputs: Events,
     malformed: BTreeMap<String, Events>,
     dropped: u64,
-    first_input: BTreeMap<StampNs, Instant>,
+    first_input: BTreeMap<Stamp, Instant>,
     latencies: Vec<(Instant, Duration)>,
     stages: Vec<(String, Stage)>,
 }
@@ -126,11 +126,11 @@ impl Monitor {
 
     /// An input of frame `stamp` arrived; the first one of each frame counts toward the input
     /// rate and starts its latency.
-    pub fn input(&mut self, stamp: StampNs) {
+    pub fn input(&mut self, stamp: Stamp) {
         self.input_at(stamp, Instant::now());
     }
 
-    fn input_at(&mut self, stamp: StampNs, now: Instant) {
+    fn input_at(&mut self, stamp: Stamp, now: Instant) {
         if self.first_input.contains_key(&stamp) {
             return;
         }
@@ -142,11 +142,11 @@ impl Monitor {
     }
 
     /// The output of frame `stamp` was published.
-    pub fn output(&mut self, stamp: StampNs) {
+    pub fn output(&mut self, stamp: Stamp) {
         self.output_at(stamp, Instant::now());
     }
 
-    fn output_at(&mut self, stamp: StampNs, now: Instant) {
+    fn output_at(&mut self, stamp: Stamp, now: Instant) {
         self.outputs.record(now, 1);
         if let Some(t) = self.first_input.remove(&stamp) {
             self.latencies.push((now, now.saturating_duration_since(t)));

@@ -24,7 +24,7 @@ fn flow(m: &mut Monitor, t0: Instant, from: f64, secs: f64, hz: f64, latency: Du
     for i in 0..n {
         let at = from + i as f64 / hz;
         t = t0 + Duration::from_secs_f64(at);
-        let stamp = (at * 1e9) as StampNs;
+        let stamp = Stamp::from_secs_f64(at);
         m.input_at(stamp, t);
         m.input_at(stamp, t + ms(1)); // a second part of the same frame
         m.output_at(stamp, t + latency);

@@ -13,7 +13,8 @@
 //! its own process never waits there.
 pub mod remap;
 
-use crate::sync::{StampNs, Stamped};
+use crate::sync::Stamped;
+use arlight_core::Stamp;
 use futures::channel::mpsc::{unbounded, UnboundedSender};
 use futures::{Stream, StreamExt};
 use std::any::Any;
@@ -24,7 +25,7 @@ use std::time::{Duration, Instant};
 
 /// One message handed over in memory: the stage's value with its header's stamp and frame.
 pub struct Local<T> {
-    pub stamp: StampNs,
+    pub stamp: Stamp,
     pub frame_id: String,
     pub value: Arc<T>,
 }
@@ -40,7 +41,7 @@ impl<T> Clone for Local<T> {
 }
 
 impl<T> Stamped for Local<T> {
-    fn stamp(&self) -> StampNs {
+    fn stamp(&self) -> Stamp {
         self.stamp
     }
 }
@@ -72,7 +73,7 @@ impl<T> Inbound<r2r::arlight_msgs::msg::GBuffer, T> {
 }
 
 impl<M: Stamped, T> Stamped for Inbound<M, T> {
-    fn stamp(&self) -> StampNs {
+    fn stamp(&self) -> Stamp {
         match self {
             Inbound::Dds(m) => m.stamp(),
             Inbound::Local(l) => l.stamp,

@@ -92,11 +92,8 @@ impl ParamServices {
                 })
                 .collect()
         };
-        let since_epoch = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap_or_default();
         let event = msg::ParameterEvent {
-            stamp: crate::sync::time_from_ns(since_epoch.as_nanos() as i64),
+            stamp: crate::convert::time_from_stamp(arlight_core::Stamp::now()),
             node: self.fully_qualified.clone(),
             new_parameters: list(new),
             changed_parameters: list(changed),

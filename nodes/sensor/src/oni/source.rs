@@ -3,7 +3,7 @@
 use crate::frame::{FrameSource, RgbdFrame};
 use crate::oni::{OniError, OniReader};
 use crate::SourceError;
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
 use std::path::{Path, PathBuf};
 
 /// An .oni recording played by [`OniReader`], as a [`FrameSource`].
@@ -84,7 +84,7 @@ pub(crate) fn to_frame(
         reason: e.to_string(),
     };
     Ok(RgbdFrame {
-        stamp: ts_us as f64 / 1e6,
+        stamp: Stamp::from_nanos(ts_us as i64 * 1000),
         color: ColorImage::from_vec(w, h, color).map_err(bad)?,
         depth: DepthImage::from_u16(w, h, depth, 1000.0).map_err(bad)?,
         ground_truth: None,
@@ -198,7 +198,7 @@ mod tests {
             "auto plays it with the Rust reader, from frame 3"
         );
         assert!(
-            (got[0].stamp - written[3].stamp).abs() < 1e-6,
+            got[0].stamp.seconds_since(written[3].stamp).abs() < 1e-6,
             "{}",
             got[0].stamp
         );

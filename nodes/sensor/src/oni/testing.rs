@@ -1,7 +1,7 @@
 //! Small recordings for the unit tests, written by our own writer.
 use crate::frame::RgbdFrame;
 use crate::oni::{ColorCodec, DepthCodec, OniWriter, OniWriterOptions};
-use arlight_core::{ColorImage, DepthImage, Intrinsics};
+use arlight_core::{ColorImage, DepthImage, Intrinsics, Stamp};
 use std::path::Path;
 
 /// Writes `frames` frames of 16×12 to `path` and returns them: depth a ramp that moves by 1 mm
@@ -31,7 +31,8 @@ pub fn write_small(
         .map(|i| {
             let mm: Vec<u16> = (0..w * h).map(|p| 700 + (p % w) as u16 + i).collect();
             RgbdFrame {
-                stamp: 1.0 + i as f64 / 30.0,
+                // Whole microseconds, as .oni stores them.
+                stamp: Stamp::from_nanos(1_000_000_000 + i as i64 * 1_000_000 / 30 * 1000),
                 color: ColorImage::from_fn(w, h, |u, v| [(u * 9) as u8, (v * 9) as u8, i as u8]),
                 depth: DepthImage::from_u16(w, h, &mm, 1000.0).unwrap(),
                 ground_truth: None,

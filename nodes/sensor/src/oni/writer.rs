@@ -122,8 +122,8 @@ impl OniWriter {
                 )));
             }
         }
-        let stamp_us = (frame.stamp * 1e6).round();
-        if !(stamp_us.is_finite() && stamp_us >= 0.0 && stamp_us < u64::MAX as f64) {
+        let stamp_us = (frame.stamp.nanos() + 500).div_euclid(1000);
+        if stamp_us < 0 {
             return Err(self.refuse(format!(
                 "stamp {} s cannot be an .oni timestamp (microseconds ≥ 0)",
                 frame.stamp

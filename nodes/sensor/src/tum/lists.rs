@@ -2,12 +2,13 @@
 //! comments) paired by nearest stamp, or a ready-made `associations.txt`
 //! (`rgb_stamp rgb_file depth_stamp depth_file`, the output of TUM's `associate.py rgb.txt depth.txt`).
 use crate::error::SourceError;
+use arlight_core::Stamp;
 use std::path::{Component, Path, PathBuf};
 
 /// One line of `rgb.txt` or `depth.txt`; `file` is relative to the dataset folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ListEntry {
-    pub stamp: f64,
+    pub stamp: Stamp,
     pub file: PathBuf,
 }
 
@@ -84,17 +85,8 @@ impl ListFile<'_> {
         line: usize,
         fix: &'static str,
     ) -> Result<ListEntry, SourceError> {
-        let stamp = stamp
-            .parse::<f64>()
-            .ok()
-            .filter(|t| t.is_finite())
-            .ok_or_else(|| {
-                self.line_error(
-                    line,
-                    format!("timestamp `{stamp}` is not a finite number"),
-                    fix,
-                )
-            })?;
+        let stamp =
+            Stamp::parse_seconds(stamp).map_err(|e| self.line_error(line, e.to_string(), fix))?;
         let file = PathBuf::from(file);
         if !self.allow_outside_paths && !stays_inside(&file) {
             return Err(self.line_error(
@@ -115,10 +107,10 @@ impl ListFile<'_> {
     fn in_stamp_order<T>(
         &self,
         mut numbered: Vec<(usize, T)>,
-        stamp: impl Fn(&T) -> f64,
+        stamp: impl Fn(&T) -> Stamp,
     ) -> Result<Vec<T>, SourceError> {
         // Stable: of two equal stamps, the earlier line stays first.
-        numbered.sort_by(|(_, a), (_, b)| stamp(a).total_cmp(&stamp(b)));
+        numbered.sort_by_key(|(_, a)| stamp(a));
         if let Some(w) = numbered
             .windows(2)
             .find(|w| stamp(&w[0].1) == stamp(&w[1].1))
@@ -197,16 +189,17 @@ pub fn stays_inside(file: &Path) -> bool {
 pub fn associate(rgb: &[ListEntry], depth: &[ListEntry], tolerance: f64) -> Association {
     let mut out = Association::default();
     let mut by_stamp: Vec<&ListEntry> = depth.iter().collect();
-    by_stamp.sort_by(|a, b| a.stamp.total_cmp(&b.stamp));
+    by_stamp.sort_by_key(|d| d.stamp);
 
     let mut candidates = Vec::new();
     for (i, c) in rgb.iter().enumerate() {
-        let first = by_stamp.partition_point(|d| d.stamp < c.stamp - tolerance);
+        let first = by_stamp.partition_point(|d| c.stamp.seconds_since(d.stamp) > tolerance);
         for (j, d) in by_stamp.iter().enumerate().skip(first) {
-            if d.stamp > c.stamp + tolerance {
+            let apart = d.stamp.seconds_since(c.stamp);
+            if apart > tolerance {
                 break;
             }
-            candidates.push(((c.stamp - d.stamp).abs(), i, j));
+            candidates.push((apart.abs(), i, j));
         }
     }
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -239,7 +232,7 @@ mod tests {
         stamps
             .iter()
             .map(|&stamp| ListEntry {
-                stamp,
+                stamp: Stamp::from_secs_f64(stamp),
                 file: PathBuf::from(format!("{dir}/{stamp:.6}.png")),
             })
             .collect()
@@ -276,7 +269,9 @@ mod tests {
         );
         assert!(msg.contains("timestamp filename"), "{msg}");
         let err = list("depth.txt").parse_list("nan a.png\n").unwrap_err();
-        assert!(err.to_string().contains("`nan` is not a finite number"));
+        assert!(err
+            .to_string()
+            .contains("`nan` is not a time stamp in seconds"));
     }
 
     #[test]
@@ -284,7 +279,7 @@ mod tests {
         let got = list("rgb.txt")
             .parse_list("2.0 rgb/2.png\n1.0 rgb/1.png\n3.0 rgb/3.png\n")
             .unwrap();
-        let stamps: Vec<f64> = got.iter().map(|e| e.stamp).collect();
+        let stamps: Vec<f64> = got.iter().map(|e| e.stamp.secs_f64()).collect();
         assert_eq!(stamps, vec![1.0, 2.0, 3.0]);
         assert_eq!(got[0].file, PathBuf::from("rgb/1.png"));
         let a = list("associations.txt")
@@ -293,7 +288,7 @@ mod tests {
         let got: Vec<(f64, f64)> = a
             .pairs
             .iter()
-            .map(|p| (p.rgb.stamp, p.depth.stamp))
+            .map(|p| (p.rgb.stamp.secs_f64(), p.depth.stamp.secs_f64()))
             .collect();
         assert_eq!(got, vec![(1.0, 1.01), (2.0, 2.01)]);
     }
@@ -303,7 +298,7 @@ mod tests {
         let text = "# rgb\n1.0 rgb/a.png\n2.0 rgb/b.png\n1.000 rgb/c.png\n";
         let msg = list("/d/rgb.txt").parse_list(text).unwrap_err().to_string();
         assert!(
-            msg.starts_with("/d/rgb.txt:4: stamp 1 repeats the stamp of /d/rgb.txt:2; a list holds one image per stamp"),
+            msg.starts_with("/d/rgb.txt:4: stamp 1.000000 repeats the stamp of /d/rgb.txt:2; a list holds one image per stamp"),
             "{msg}"
         );
         let text = "1.0 rgb/a.png 1.0 depth/a.png\n1.0 rgb/b.png 1.1 depth/b.png\n";
@@ -313,7 +308,7 @@ mod tests {
             .to_string();
         assert!(
             msg.starts_with(
-                "/d/associations.txt:2: stamp 1 repeats the stamp of /d/associations.txt:1"
+                "/d/associations.txt:2: stamp 1.000000 repeats the stamp of /d/associations.txt:1"
             ),
             "{msg}"
         );
@@ -362,7 +357,7 @@ mod tests {
         let got: Vec<(f64, f64)> = a
             .pairs
             .iter()
-            .map(|p| (p.rgb.stamp, p.depth.stamp))
+            .map(|p| (p.rgb.stamp.secs_f64(), p.depth.stamp.secs_f64()))
             .collect();
         assert_eq!(
             got,
@@ -385,7 +380,7 @@ mod tests {
         let got: Vec<(f64, f64)> = a
             .pairs
             .iter()
-            .map(|p| (p.rgb.stamp, p.depth.stamp))
+            .map(|p| (p.rgb.stamp.secs_f64(), p.depth.stamp.secs_f64()))
             .collect();
         assert_eq!(got, vec![(0.0, 0.001), (0.0333, 0.0342), (0.1, 0.1012)]);
         assert_eq!(a.unmatched, entries(&[0.0667], "rgb"));
@@ -400,7 +395,7 @@ mod tests {
             0.02,
         );
         assert_eq!(a.pairs.len(), 1);
-        assert_eq!(a.pairs[0].rgb.stamp, 1.015);
+        assert_eq!(a.pairs[0].rgb.stamp.secs_f64(), 1.015);
         assert_eq!(a.unmatched, entries(&[1.0], "rgb"));
     }
 
@@ -417,7 +412,7 @@ mod tests {
         let text = "# assoc\n1.0 rgb/1.png 1.01 depth/1.png\n2.0 rgb/2.png 1.99 depth/2.png\n";
         let a = list("associations.txt").parse_associations(text).unwrap();
         assert_eq!(a.pairs.len(), 2);
-        assert_eq!(a.pairs[1].depth.stamp, 1.99);
+        assert_eq!(a.pairs[1].depth.stamp.secs_f64(), 1.99);
         assert_eq!(a.pairs[1].depth.file, PathBuf::from("depth/2.png"));
         let err = list("associations.txt").parse_associations("1.0 rgb/1.png\n");
         assert!(err.unwrap_err().to_string().contains("expected 4 fields"));

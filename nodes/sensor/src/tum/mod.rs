@@ -13,7 +13,7 @@ pub mod trajectory;
 use crate::error::{InvalidOption, SourceError};
 use crate::frame::{FrameSource, GroundTruth, RgbdFrame};
 use arlight_core::ground_truth::LightsFile;
-use arlight_core::{Image, Intrinsics};
+use arlight_core::{Image, Intrinsics, LightEstimate};
 use calibration::{resolve_camera, Camera, IntrinsicsPreset, TUM_DEPTH_SCALE};
 use lists::{associate, Association, FramePair, ListFile};
 use std::path::{Path, PathBuf};
@@ -228,7 +228,9 @@ impl TumSource {
                 light: self
                     .lights
                     .as_ref()
-                    .and_then(|l| l.frame_at(stamp).and_then(|f| l.true_light(f))),
+                    .and_then(|l| l.frame_at(stamp).and_then(|f| l.true_light(f)))
+                    // The lights file's seconds name the frame; the frame's stamp is exact.
+                    .map(|light| LightEstimate { stamp, ..light }),
             });
         Ok(Some(RgbdFrame {
             stamp,
