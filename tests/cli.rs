@@ -201,6 +201,7 @@ fn bench_writes_table_1_whose_rows_sum_to_the_update() {
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert!(json["fps"].as_f64().unwrap() > 0.0, "{json}");
     assert!(json["fps_overlapped"].as_f64().unwrap() > 0.0, "{json}");
+    assert!(json["overlap_gain"].as_f64().unwrap() > 0.0, "{json}");
     assert!(json["peak_rss_mb"].as_f64().unwrap() > 0.0, "{json}");
     assert_eq!(json["frames"], 1);
     let mean = |row: &str| {

@@ -112,8 +112,10 @@ struct Measured {
     /// Mean self time per frame of each span name, largest first.
     spans: Vec<(&'static str, f64)>,
     fps: f64,
-    /// Frames per second with consecutive frames overlapped ([`overlapped_fps`]).
+    /// Frames per second with consecutive frames overlapped, and that over one frame at a time
+    /// ([`overlapped_fps`]).
     fps_overlapped: f64,
+    overlap_gain: f64,
     peak_rss_mb: f64,
     no_estimate: usize,
 }
@@ -143,7 +145,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     let source = arlight_sensor::open_source(&config.sensor)?;
     let k = source.intrinsics();
     let mut pipeline = Pipeline::new(&config)?.one_frame_at_a_time();
-    let bar = ProgressBar::new(2 * args.frames as u64);
+    let bar = ProgressBar::new(args.frames as u64);
     bar.set_style(
         ProgressStyle::with_template("bench {msg} {bar:30} {pos}/{len} frames [{elapsed}]")
             .context("progress bar template")?,
@@ -261,30 +263,64 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     Ok(())
 }
 
-/// Frames per second of a second run of the sequence with consecutive frames overlapped
-/// ([`Pipeline::push`]): the frames after the `warmup` ones over the time from the last warm-up
-/// frame's finish (the start, without warm-up) to the last frame's. The
-/// spans of overlapped frames interleave across threads, so this run has a throughput, not
-/// Table 1's rows.
+/// Rounds of [`throughput`] one frame at a time and overlapped, alternated so that both see
+/// the machine in the same state (a shared machine's speed drifts within a minute).
+const THROUGHPUT_ROUNDS: usize = 2;
+
+/// Frames per second with consecutive frames overlapped ([`Pipeline::push`]) and its ratio to
+/// one frame at a time, both the median of [`THROUGHPUT_ROUNDS`] alternated runs. The spans of
+/// overlapped frames interleave across threads, so these runs have a throughput, not Table 1's
+/// rows.
 fn overlapped_fps(
+    config: &PipelineConfig,
+    frames: usize,
+    warmup: usize,
+    bar: &ProgressBar,
+) -> Result<(f64, f64)> {
+    let (mut fps, mut ratios) = (Vec::new(), Vec::new());
+    for _ in 0..THROUGHPUT_ROUNDS {
+        let one = throughput(
+            Pipeline::new(config)?.one_frame_at_a_time(),
+            config,
+            frames,
+            warmup,
+            bar,
+        )?;
+        let overlapped = throughput(Pipeline::new(config)?, config, frames, warmup, bar)?;
+        fps.push(overlapped);
+        ratios.push(overlapped / one);
+    }
+    Ok((median(&mut fps), median(&mut ratios)))
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    (values[(n - 1) / 2] + values[n / 2]) / 2.0
+}
+
+/// Frames finished per second by `pipeline` on the sequence: the frames after the `warmup`
+/// ones over the time from the last warm-up frame's finish (the start, without warm-up) to the
+/// last frame's.
+fn throughput(
+    mut pipeline: Pipeline,
     config: &PipelineConfig,
     frames: usize,
     warmup: usize,
     bar: &ProgressBar,
 ) -> Result<f64> {
     let source = arlight_sensor::open_source(&config.sensor)?;
-    let mut pipeline = Pipeline::new(config)?;
     // The run's start, then each frame's finish: frame i is timed from finish i − 1.
     let mut instants = vec![std::time::Instant::now()];
     run_source(source, &mut pipeline, Some(frames), |_| -> Result<()> {
         instants.push(std::time::Instant::now());
-        bar.inc(1);
+        bar.tick();
         Ok(())
     })?;
     let finished = instants.len() - 1;
     anyhow::ensure!(
         finished > warmup,
-        "{finished} frames finished in the overlapped run: none after {warmup} warm-up frames"
+        "{finished} frames finished in a throughput run: none after {warmup} warm-up frames"
     );
     let span = instants[finished] - instants[warmup];
     Ok((finished - warmup) as f64 / span.as_secs_f64().max(f64::MIN_POSITIVE))
@@ -296,7 +332,7 @@ fn measure(
     (width, height): (u32, u32),
     voxels: u32,
     no_estimate: usize,
-    fps_overlapped: f64,
+    (fps_overlapped, overlap_gain): (f64, f64),
 ) -> Measured {
     let update = RowStats::of(frames.iter().map(|f| f.update));
     let rows = Row::ALL
@@ -327,6 +363,7 @@ fn measure(
         frames: frames.len(),
         fps: 1e3 / update.mean_ms.max(f64::MIN_POSITIVE),
         fps_overlapped,
+        overlap_gain,
         update,
         rows,
         update_cpu_ms: rows_cpu_ms.iter().sum(),
@@ -379,13 +416,13 @@ fn table(m: &Measured) -> String {
     let _ = writeln!(
         t,
         "| FPS, frames overlapped | | | {:.2} ({:.2}×) | | – |",
-        m.fps_overlapped,
-        m.fps_overlapped / m.fps
+        m.fps_overlapped, m.overlap_gain
     );
     t += "\nFPS is 1 / the mean Update, one frame after the other. Frames overlapped: the same \
           frames again, the light and the AR frame of each computed while the next is fused \
           (`Pipeline::push`, what `arlight run` and `eval` do), frames finished per second after \
-          the warm-up.\n";
+          the warm-up, and (×) over the same count one frame at a time; medians of alternated \
+          runs.\n";
     t += "\nCPU ms: process CPU time (all threads) while the frame was in the row; on a machine \
           shared with other work it changes less than the wall times.\n";
     let _ = writeln!(t, "\nPeak RSS {:.0} MB.", m.peak_rss_mb);
@@ -423,6 +460,7 @@ fn json(m: &Measured) -> serde_json::Value {
     serde_json::json!({
         "fps": m.fps,
         "fps_overlapped": m.fps_overlapped,
+        "overlap_gain": m.overlap_gain,
         "peak_rss_mb": m.peak_rss_mb,
         "mode": m.mode.name(),
         "width": m.width,
