@@ -265,6 +265,10 @@ fn bench_graph_measures_the_launched_nodes() {
         &domain,
     );
     assert!(stdout.contains("| graph / one-process |"), "{stdout}");
+    assert!(
+        stdout.contains("| graph / one-process overlapped |"),
+        "{stdout}"
+    );
     for (layout, processes) in [
         (
             "processes",
@@ -283,6 +287,10 @@ fn bench_graph_measures_the_launched_nodes() {
         assert!(graph["fps"].as_f64().unwrap() > 0.0, "{layout}: {json}");
         assert!(
             graph["one_process_fps"].as_f64() == json["fps"].as_f64(),
+            "{json}"
+        );
+        assert!(
+            graph["one_process_fps_overlapped"].as_f64() == json["fps_overlapped"].as_f64(),
             "{json}"
         );
         let latency = graph["latency_ms_median"].as_f64().unwrap();

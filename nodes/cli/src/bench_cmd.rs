@@ -208,6 +208,10 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
     say!("{table}");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let one = crate::bench_graph::OneProcess {
+        fps: measured.fps,
+        fps_overlapped: measured.fps_overlapped,
+    };
     let graph = if args.graph {
         let mut runs = Vec::new();
         for layout in crate::bench_graph::Layout::ALL {
@@ -222,7 +226,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
                 warmup: args.warmup,
                 logs: &logs,
             })?;
-            json["graph"][layout.key()] = crate::bench_graph::json(&g, measured.fps);
+            json["graph"][layout.key()] = crate::bench_graph::json(&g, one);
             runs.push((layout, g));
         }
         // The layout a user would launch for speed: the lower latency.
@@ -231,7 +235,7 @@ pub fn run(args: BenchArgs, clock: SpanClock) -> Result<()> {
             .map(|(_, g)| g.latency.median_ms)
             .fold(f64::INFINITY, f64::min);
         json["latency_ms_median"] = best.into();
-        let graph_table = crate::bench_graph::table(&runs, measured.fps);
+        let graph_table = crate::bench_graph::table(&runs, one);
         say!("{graph_table}");
         Some(graph_table)
     } else {

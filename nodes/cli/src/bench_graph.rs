@@ -179,9 +179,17 @@ pub fn measure(run: &GraphRun) -> Result<GraphMeasured> {
     })
 }
 
+/// The one-process FPS of the same run: one frame at a time (Table 1's) and with consecutive
+/// frames overlapped, as the graph's processes overlap them.
+#[derive(Debug, Clone, Copy)]
+pub struct OneProcess {
+    pub fps: f64,
+    pub fps_overlapped: f64,
+}
+
 /// The graph's table, one column per layout: throughput beside the one-process FPS of the same
 /// run, the latency, and each process's CPU and memory.
-pub fn table(runs: &[(Layout, GraphMeasured)], one_process_fps: f64) -> String {
+pub fn table(runs: &[(Layout, GraphMeasured)], one: OneProcess) -> String {
     let mut t = String::from(
         "The five-node graph: every node its own process (launch/bench.launch.yaml) and the \
          four processing stages in one container (launch/bench_composed.launch.yaml)\n\n",
@@ -198,10 +206,16 @@ pub fn table(runs: &[(Layout, GraphMeasured)], one_process_fps: f64) -> String {
         format!("{:.2}", m.fps)
     });
     row(&mut t, "one-process FPS, same run", &|_| {
-        format!("{one_process_fps:.2}")
+        format!("{:.2}", one.fps)
     });
     row(&mut t, "graph / one-process", &|m| {
-        format!("{:.2}", m.fps / one_process_fps)
+        format!("{:.2}", m.fps / one.fps)
+    });
+    row(&mut t, "one-process FPS, frames overlapped", &|_| {
+        format!("{:.2}", one.fps_overlapped)
+    });
+    row(&mut t, "graph / one-process overlapped", &|m| {
+        format!("{:.2}", m.fps / one.fps_overlapped)
     });
     row(&mut t, "camera → AR frame latency, median ms", &|m| {
         format!("{:.0}", m.latency.median_ms)
@@ -232,7 +246,7 @@ pub fn table(runs: &[(Layout, GraphMeasured)], one_process_fps: f64) -> String {
     t
 }
 
-pub fn json(m: &GraphMeasured, one_process_fps: f64) -> serde_json::Value {
+pub fn json(m: &GraphMeasured, one: OneProcess) -> serde_json::Value {
     let nodes: serde_json::Map<String, serde_json::Value> = m
         .nodes
         .iter()
@@ -246,7 +260,8 @@ pub fn json(m: &GraphMeasured, one_process_fps: f64) -> serde_json::Value {
     serde_json::json!({
         "frames": m.frames,
         "fps": m.fps,
-        "one_process_fps": one_process_fps,
+        "one_process_fps": one.fps,
+        "one_process_fps_overlapped": one.fps_overlapped,
         "latency_ms_median": m.latency.median_ms,
         "latency_ms_p90": m.latency.p90_ms,
         "peak_rss_mb": m.nodes.iter().map(|n| n.peak_rss_mb).sum::<f64>(),
