@@ -7,6 +7,7 @@
 //! Table 1's Update is the whole frame (its FPS is 1000 / Update), so Update is the total here
 //! and the other rows partition it; FPS is 1000 / mean Update. The first `--warmup` frames (the
 //! bootstrap frame tracks nothing and integrates into an empty volume) are left out.
+use crate::demo::stats::median;
 use crate::demo::{cached_sequence, root};
 use crate::run_cmd::load_with_overrides;
 use anyhow::{Context, Result};
@@ -294,13 +295,7 @@ fn overlapped_fps(
         fps.push(overlapped);
         ratios.push(overlapped / one);
     }
-    Ok((median(&mut fps), median(&mut ratios)))
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    (values[(n - 1) / 2] + values[n / 2]) / 2.0
+    Ok((median(&fps), median(&ratios)))
 }
 
 /// Frames finished per second by `pipeline` on the sequence: the frames after the `warmup`

@@ -52,13 +52,19 @@ impl Stamp {
     }
 
     /// Seconds rounded to the nearest nanosecond of the f64 (whole seconds and fraction apart,
-    /// so the product does not round at 2⁵³); not finite → 0.
+    /// so the product does not round at 2⁵³); not finite → 0, beyond ±292 years saturated (a
+    /// file's number must not overflow).
     pub fn from_secs_f64(seconds: f64) -> Self {
         if !seconds.is_finite() {
             return Self(0);
         }
         let whole = seconds.floor();
-        Self(whole as i64 * NANOS_PER_SECOND + ((seconds - whole) * 1e9).round() as i64)
+        let fraction = ((seconds - whole) * 1e9).round() as i64;
+        Self(
+            (whole as i64)
+                .saturating_mul(NANOS_PER_SECOND)
+                .saturating_add(fraction),
+        )
     }
 
     /// Seconds, for people and for the maths of durations: the f64 nearest the stamp below
@@ -76,16 +82,17 @@ impl Stamp {
     /// Seconds from `earlier` to this stamp (negative when it is later), exact to the
     /// nanosecond before the conversion.
     pub fn seconds_since(self, earlier: Stamp) -> f64 {
-        (self.0 - earlier.0) as f64 * 1e-9
+        (self.0 as i128 - earlier.0 as i128) as f64 * 1e-9
     }
 
-    /// This stamp moved by `seconds` (rounded to the nanosecond).
+    /// This stamp moved by `seconds` (rounded to the nanosecond, saturated).
     pub fn plus_seconds(self, seconds: f64) -> Self {
-        Self(self.0 + (seconds * 1e9).round() as i64)
+        Self(self.0.saturating_add((seconds * 1e9).round() as i64))
     }
 
     /// A decimal number of seconds as TUM lists write it (`1305031102.175304`), read digit by
-    /// digit, so no decimal is lost through f64.
+    /// digit, so no decimal is lost through f64; refused beyond what a ROS header's i32
+    /// seconds carry (the year 2038), where the stamp could not come back from the graph.
     pub fn parse_seconds(text: &str) -> Result<Self, StampParseError> {
         let bad = || StampParseError(text.to_owned());
         let (negative, digits) = match text.strip_prefix('-') {
@@ -97,7 +104,11 @@ impl Stamp {
         if whole.is_empty() || !is_digits(whole) || !is_digits(fraction) || fraction.len() > 9 {
             return Err(bad());
         }
-        let sec: i64 = whole.parse().map_err(|_| bad())?;
+        let sec: i64 = whole
+            .parse()
+            .ok()
+            .filter(|s| *s <= i32::MAX as i64)
+            .ok_or_else(bad)?;
         let nanos: i64 = format!("{fraction:0<9}").parse().map_err(|_| bad())?;
         let total = sec
             .checked_mul(NANOS_PER_SECOND)
@@ -178,7 +189,16 @@ mod tests {
         let fine = Stamp::from_nanos(1_999_999_999);
         assert_eq!(format!("{fine:.6}"), "2.000000");
         assert_eq!(format!("{fine:.3} {fine:.0}"), "2.000 2");
-        for bad in ["", "x", "1.2.3", "1e9", "1.0000000001", ".5", "1,5"] {
+        for bad in [
+            "",
+            "x",
+            "1.2.3",
+            "1e9",
+            "1.0000000001",
+            ".5",
+            "1,5",
+            "2147483648",
+        ] {
             assert!(Stamp::parse_seconds(bad).is_err(), "{bad}");
         }
         // An f64 near 1.7e9 s is within 120 ns of the decimal it was read from.
@@ -186,6 +206,10 @@ mod tests {
         assert!((f.nanos() - 1_700_000_000_033_333_000).abs() < 120, "{f}");
         assert_eq!(Stamp::from_secs_f64(-0.25).nanos(), -250_000_000);
         assert_eq!(Stamp::from_secs_f64(f64::NAN), Stamp::default());
+        // Numbers no clock gives saturate instead of overflowing.
+        assert_eq!(Stamp::from_secs_f64(1e300).nanos(), i64::MAX);
+        let (lo, hi) = (Stamp::from_nanos(i64::MIN), Stamp::from_nanos(i64::MAX));
+        assert!(hi.seconds_since(lo) > 1.8e10 && hi.plus_seconds(1.0) == hi);
     }
 
     #[test]

@@ -254,6 +254,10 @@ impl Pipeline {
         frame: RgbdFrame,
         intrinsics: Intrinsics,
     ) -> Result<FrameResult, PipelineError> {
+        debug_assert!(
+            self.pending.is_none(),
+            "process after push: call finish first, or a frame is shaded out of order"
+        );
         // The benchmark's frame ([`crate::bench`]): what no stage span covers is hand-over.
         let _span = tracing::info_span!("frame", n = self.frames).entered();
         let reconstructed = self.reconstruction.run(frame, intrinsics)?;

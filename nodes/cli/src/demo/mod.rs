@@ -6,7 +6,7 @@
 mod collect;
 mod pictures;
 pub(crate) use pictures::save_png;
-mod stats;
+pub(crate) mod stats;
 
 use crate::launch::file::LaunchFile;
 use crate::launch::supervise::{Graph, Logs};
