@@ -9,6 +9,7 @@ sensor:
   wait_for_subscribers: 3   # fusion, the depth filter and the demo's observer (on camera/depth/image)
 depth_filter: {}            # the paper's values (merge k=20 λI=7 λD=5 cm, denoise k=8, clean-up k=2) + merge.trusted_fill
 fusion: {}                  # 256³ voxels over the 2×2×2 m workspace, ICP from the true first pose
-illumination: {}            # N = 64 directions, directional + sky/ground ambient readout
-compositor:                 # the default virtual sphere on the desk, full resolution, shadow rays, indirect light
+transfer:                   # N = 64 directions, r = 0.25 m, continuous K (eq 8): for the fit and the AR frame
   reference_albedo: 0.6     # the desk scene's real surfaces (floor 0.5, table 0.6, spheres 0.65–0.75)
+illumination: {}            # directional + sky/ground ambient readout
+compositor: {}              # the default virtual sphere on the desk, full resolution, shadow rays, indirect light

@@ -13,6 +13,7 @@ sensor:
     noise: kinect
 fusion: {}
 depth_filter: {}
-illumination: {}
-compositor:
+transfer:
   reference_albedo: 0.6     # the desk scene's real surfaces (floor 0.5, table 0.6)
+illumination: {}
+compositor: {}

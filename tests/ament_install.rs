@@ -72,9 +72,9 @@ fn ros2_run_and_launch_find_the_installed_executables() {
             &format!("{ns}/my_illumination"),
             "60",
             "readout",
-            "n_directions",
+            "transfer.n_directions",
         ],
     );
     assert_eq!(got["values"]["readout"], "band1", "{got}");
-    assert_eq!(got["values"]["n_directions"], 64, "{got}");
+    assert_eq!(got["values"]["transfer.n_directions"], 64, "{got}");
 }

@@ -16,7 +16,7 @@
 // Declared in front of this text from their Rust definitions (illumination/src/gpu/mod.rs):
 // PERSPECTIVE, View.projection of a perspective buffer; MAX_VIEWS, the views one dispatch can
 // test (Gr and up to 7 auxiliary buffers): a uniform array, read alike by every invocation (as
-// ωj and the fractions, below); MAX_DIRECTIONS, the largest N (illumination.n_directions ≤
+// ωj and the fractions, below); MAX_DIRECTIONS, the largest N (transfer.n_directions ≤
 // 4096): omega and offsets fill 64 KiB uniforms; BINARY, TransferParams.visibility of
 // VisibilityMode::Binary (Continuous, eq 8, is 0).
 

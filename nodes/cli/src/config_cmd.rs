@@ -5,7 +5,7 @@ use arlight_compositor::CompositorConfig;
 use arlight_core::config::{ConfigError, ConfigFile, SECTIONS};
 use arlight_depth_filter::DepthFilterConfig;
 use arlight_fusion::FusionConfig;
-use arlight_illumination::IlluminationConfig;
+use arlight_illumination::{IlluminationConfig, TransferConfig};
 use arlight_ros::params::config_yaml;
 use arlight_sensor::SensorConfig;
 use clap::{Args, Subcommand};
@@ -29,6 +29,7 @@ fn effective(file: &ConfigFile, section: &str) -> Result<serde_yaml::Value, Conf
         "sensor" => config_yaml(&SensorConfig::load(file)?),
         "fusion" => config_yaml(&FusionConfig::from_file(file)?),
         "depth_filter" => config_yaml(&DepthFilterConfig::from_file(file)?),
+        "transfer" => config_yaml(&TransferConfig::from_file(file)?),
         "illumination" => config_yaml(&IlluminationConfig::from_file(file)?),
         _ => config_yaml(&CompositorConfig::from_file(file)?),
     })

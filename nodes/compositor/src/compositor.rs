@@ -20,7 +20,7 @@ use arlight_core::shading_input::check_shading_inputs;
 use arlight_core::{ColorImage, GBuffer, Image, LightEstimate, Stage};
 use arlight_illumination::bounce::FarMarch;
 use arlight_illumination::shadow::RealMarch;
-use arlight_illumination::{RadianceTransfer, SamplingPattern, TransferMode};
+use arlight_illumination::{RadianceTransfer, TransferMode};
 use glam::{Affine3A, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -101,13 +101,7 @@ impl Compositor {
             .iter()
             .map(mesh::place)
             .collect::<Result<Vec<_>, _>>()?;
-        let pattern = SamplingPattern::new(config.n_directions as usize, config.seed)?;
-        let transfer = RadianceTransfer::new(
-            pattern,
-            config.sample_radius,
-            config.bias,
-            config.visibility,
-        );
+        let transfer = config.transfer.radiance_transfer()?;
         let casters = Casters::new(&objects);
         Ok(Self {
             config,
@@ -166,7 +160,7 @@ impl Compositor {
             Some(_) => light.ambient,
             None => light.sh,
         };
-        let reach = self.config.sample_radius;
+        let reach = self.config.transfer.sample_radius;
         let g_prime = &views[0];
         let (zone, real_zone, virtual_zone) = {
             let _span = info_span!("zone").entered();
@@ -197,7 +191,7 @@ impl Compositor {
         let world_from_view: Vec<Affine3A> =
             views.iter().map(|v| v.t_world_view.to_affine()).collect();
         let albedo: Vec<Vec3> = self.objects.iter().map(|o| o.albedo).collect();
-        let n = self.config.n_directions as f32;
+        let n = self.config.transfer.n_directions as f32;
         // The sources of the bounce light: on real pixels the virtual objects alone (their
         // layers), on virtual pixels everything in G′.
         let sources = light
@@ -211,7 +205,7 @@ impl Compositor {
                 color,
                 toward_light: d,
                 intensity: i,
-                reference_albedo: self.config.reference_albedo,
+                reference_albedo: self.config.transfer.reference_albedo,
                 solid_angle: 4.0 * PI / n,
             });
         let real_px = shading::real_pixels(
@@ -350,7 +344,7 @@ impl Compositor {
                 rd_prime: &layers.rd_prime,
                 ri_prime: &layers.ri_prime,
                 albedo: &albedo,
-                reference_albedo: self.config.reference_albedo,
+                reference_albedo: self.config.transfer.reference_albedo,
             },
             &layers.tone,
         );

@@ -9,16 +9,10 @@
 //!       albedo: [0.8, 0.8, 0.8] # linear diffuse albedo, each in [0, 1]
 //!       t_world_object: { translation: [0.3, -0.25, 0.46], yaw_deg: 0.0 }  # or quaternion: [x, y, z, w]
 //!       scale: 1.0
-//!   n_directions: 64            # N of eqs 6–9 (the illumination section's default)
-//!   seed: 1
-//!   sample_radius: 0.25         # metres, largest |yj − x| (the illumination section's default)
-//!   bias: 0.03                  # metres (the illumination section's default)
-//!   visibility: continuous      # eq 8 (K/χ) | binary
 //!   mode: full                  # full | fast (OursFast: 4×4 grid, bicubic upsampling)
 //!   indirect: true              # one-bounce indirect light Ii (eqs 10–12, 14)
 //!   tone_map: differential      # Ic + ρ·(R′d − Rd) | reinhard (eq 13's T)
 //!   key: 0.18                   # Reinhard's key a (middle grey)
-//!   reference_albedo: 0.5       # the real scene's mean albedo A_r absorbed into l
 //!   shadows: directional        # sh (the paper's eq 13 path) | directional (shadow rays)
 //!   light_radius_deg: 7.0       # directional: the light's angular radius (penumbra)
 //!   shadow_rays: 16             # directional: rays per pixel over that disc
@@ -26,17 +20,18 @@
 //!   real_shadow_distance: 1.5   # metres of that march
 //! ```
 //!
-//! The paper's path exactly is `shadows: sh` with `tone_map: reinhard`.
+//! The paper's path exactly is `shadows: sh` with `tone_map: reinhard`. T's sampling and A_r are
+//! the top-level `transfer` section, the one the light was fitted with
+//! (`arlight_illumination::transfer_config`).
 //!
 //! Virtual albedo and l: the light fit returns A_r·l (the real albedo absorbed, module
 //! `arlight_illumination::estimator`), so T·l is the linear intensity of a real surface of
 //! albedo A_r. A virtual surface of albedo A_v under the same light has intensity
-//! (A_v/A_r)·T′·l; `reference_albedo` is that A_r (0.5: a grey room; the desk scene's floor is 0.5
+//! (A_v/A_r)·T′·l; `transfer.reference_albedo` is that A_r (0.5: a grey room; the desk scene's floor is 0.5
 //! and its table 0.6). A virtual object of albedo 0.5 then looks exactly as bright as a real
 //! surface of the same orientation.
 use arlight_core::config::{ConfigError, ConfigFile};
-use arlight_illumination::config::check_sampling;
-use arlight_illumination::{IlluminationConfig, TransferMode, VisibilityMode};
+use arlight_illumination::{TransferConfig, TransferMode};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -141,15 +136,8 @@ pub enum Shadows {
 #[serde(default, deny_unknown_fields)]
 pub struct CompositorConfig {
     pub objects: Vec<VirtualObject>,
-    /// N sampling directions (the illumination section's default).
-    pub n_directions: u32,
-    /// Seed of the directions and displacements (the illumination section's default).
-    pub seed: u64,
-    /// Largest displacement |yj − x| in metres (the illumination section's default).
-    pub sample_radius: f32,
-    /// Metres by which sj must be in front of yj to occlude (the illumination section's default).
-    pub bias: f32,
-    pub visibility: VisibilityMode,
+    /// The top-level `transfer` section (the file's, not a key of this section).
+    pub transfer: TransferConfig,
     /// `fast`: transfer and indirect light on the 4×4 grid, upsampled bicubically (OursFast).
     pub mode: TransferMode,
     /// Add the one-bounce indirect light Ii (eqs 10–12, 14).
@@ -157,8 +145,6 @@ pub struct CompositorConfig {
     pub tone_map: ToneMap,
     /// Reinhard's key a.
     pub key: f32,
-    /// The mean real albedo A_r absorbed into l (module docs).
-    pub reference_albedo: f32,
     pub shadows: Shadows,
     /// `directional`: angular radius of the light seen from the scene (the penumbra's size),
     /// degrees; 0 gives hard shadows from one ray. Default 7°: a 0.5 m lamp at 2 m.
@@ -177,19 +163,13 @@ pub struct CompositorConfig {
 
 impl Default for CompositorConfig {
     fn default() -> Self {
-        let ill = IlluminationConfig::default();
         Self {
             objects: vec![default_object()],
-            n_directions: ill.n_directions,
-            seed: ill.seed,
-            sample_radius: ill.sample_radius,
-            bias: ill.bias,
-            visibility: ill.visibility,
+            transfer: TransferConfig::default(),
             mode: TransferMode::Full,
             indirect: true,
             tone_map: ToneMap::Differential,
             key: 0.18,
-            reference_albedo: 0.5,
             shadows: Shadows::Directional,
             light_radius_deg: 7.0,
             shadow_rays: 16,
@@ -240,18 +220,12 @@ impl CompositorConfig {
     /// error names the object in the value). Whether a mesh file loads is checked by
     /// [`crate::Compositor::new`].
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        check_sampling(SECTION, self.n_directions, self.sample_radius, self.bias)?;
+        self.transfer.validate()?;
         check(
             positive(self.key),
             "key",
             self.key,
             "Reinhard's key, finite and positive (0.18 = middle grey)",
-        )?;
-        check(
-            positive(self.reference_albedo) && self.reference_albedo <= 1.0,
-            "reference_albedo",
-            self.reference_albedo,
-            "an albedo in (0, 1]",
         )?;
         check(
             self.light_radius_deg.is_finite() && (0.0..=45.0).contains(&self.light_radius_deg),
@@ -350,16 +324,21 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_valid_and_follow_the_illumination_section() {
+    fn defaults_are_valid_and_the_transfer_section_is_read() {
         let c = CompositorConfig::default();
         assert_eq!(c.validate(), Ok(()));
-        let ill = IlluminationConfig::default();
-        assert_eq!(
-            (c.n_directions, c.sample_radius, c.bias, c.seed),
-            (ill.n_directions, ill.sample_radius, ill.bias, ill.seed)
-        );
+        assert_eq!(c.transfer, TransferConfig::default());
         assert_eq!(parse("fusion: {}\n").unwrap(), c);
         assert_eq!(c.objects.len(), 1);
+        let c = parse("transfer:\n  n_directions: 32\n  reference_albedo: 0.6\n").unwrap();
+        assert_eq!(
+            (c.transfer.n_directions, c.transfer.reference_albedo),
+            (32, 0.6)
+        );
+        let err = parse("transfer:\n  n_directions: 4\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`transfer.n_directions` = 4"), "{err}");
     }
 
     #[test]
@@ -396,12 +375,8 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut CompositorConfig);
-        let cases: [(&str, Spoil); 13] = [
-            ("n_directions", |c| c.n_directions = 4),
-            ("sample_radius", |c| c.sample_radius = 0.0),
-            ("bias", |c| c.bias = -1.0),
+        let cases: [(&str, Spoil); 9] = [
             ("key", |c| c.key = f32::NAN),
-            ("reference_albedo", |c| c.reference_albedo = 1.5),
             ("light_radius_deg", |c| c.light_radius_deg = -1.0),
             ("shadow_rays", |c| c.shadow_rays = 0),
             ("real_shadow_distance", |c| c.real_shadow_distance = 0.0),
@@ -429,11 +404,9 @@ mod tests {
 
     #[test]
     fn file_errors_name_file_and_full_key() {
-        let err = parse("compositor:\n  sample_radius: -1\n")
-            .unwrap_err()
-            .to_string();
+        let err = parse("compositor:\n  key: -1\n").unwrap_err().to_string();
         assert!(
-            err.contains("cfg.yaml") && err.contains("`compositor.sample_radius`"),
+            err.contains("cfg.yaml") && err.contains("`compositor.key`"),
             "{err}"
         );
         let err = parse("compositor:\n  tone_map: aces\n")

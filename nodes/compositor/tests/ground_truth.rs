@@ -7,7 +7,7 @@
 mod common;
 use arlight_compositor::{Compositor, CompositorConfig, CompositorInput, Shadows, ToneMap};
 use arlight_core::{Image, Intrinsics};
-use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator};
+use arlight_illumination::{IlluminationConfig, IlluminationInput, LightEstimator, TransferConfig};
 use arlight_synth::gbuffer::true_gbuffer;
 use arlight_synth::geometry::Primitive;
 use arlight_synth::scene::Object;
@@ -291,7 +291,10 @@ fn sweep_directional_parameters() {
                     &case,
                     CompositorConfig {
                         shadows,
-                        reference_albedo,
+                        transfer: TransferConfig {
+                            reference_albedo,
+                            ..TransferConfig::default()
+                        },
                         ..CompositorConfig::default()
                     },
                 );

@@ -54,7 +54,7 @@ fn pixels_the_object_cannot_reach_are_the_camera_image() {
             let mut c = config(vec![sphere("ball", BALL.0, BALL.1, [0.8; 3])]);
             c.shadows = shadows;
             c.mode = mode;
-            let reach = c.sample_radius;
+            let reach = c.transfer.sample_radius;
             let out = arlight_compositor::Compositor::new(c)
                 .unwrap()
                 .composite(&input)

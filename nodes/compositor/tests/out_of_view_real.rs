@@ -135,7 +135,7 @@ fn case_1(shadows: Shadows) -> Case1 {
     let layers = c.layers(&with).unwrap();
     let g = &layers.g_prime;
     let world_from_view = g.t_world_view.to_affine();
-    let (distance, bias) = (c.config().real_shadow_distance, c.config().bias);
+    let (distance, bias) = (c.config().real_shadow_distance, c.config().transfer.bias);
     let (w, h) = g.projection.size();
     let (mut shadowed, mut clear) = (Vec::new(), Vec::new());
     // The sphere's pixels off its outline (those beside it take some of the floor's colour,
@@ -159,7 +159,7 @@ fn case_1(shadows: Shadows) -> Case1 {
             }
         }
     }
-    let radius = c.config().sample_radius;
+    let radius = c.config().transfer.sample_radius;
     let far: Vec<(u32, u32)> = clear
         .iter()
         .copied()

@@ -1,5 +1,6 @@
 //! Parameter files (`config/*.yaml`): one file per setup, one top-level section per stage
-//! (`sensor`, `fusion`, `depth_filter`, `illumination`, `compositor`). Each stage library defines
+//! (`sensor`, `fusion`, `depth_filter`, `illumination`, `compositor`), and `transfer`, the sampling
+//! of the radiance transfer that illumination and compositor share. Each stage library defines
 //! its section as a serde struct whose `Default` holds the paper's values, so a missing key means
 //! "the paper's value" and a misspelt key is an error that names it (`deny_unknown_fields`).
 use serde::de::DeserializeOwned;
@@ -69,13 +70,19 @@ impl InvalidParameter {
 /// The sections a parameter file may hold, in pipeline order (Fig. 2b). Any other top-level key
 /// is an error wherever a file is read (nodes, `run`, `eval`, `bench`, `config check`) and in a
 /// `--set` override: a misspelt section would otherwise leave its stage on the defaults, silently.
-pub const SECTIONS: [&str; 5] = [
+pub const SECTIONS: [&str; 6] = [
     "sensor",
     "fusion",
     "depth_filter",
+    "transfer",
     "illumination",
     "compositor",
 ];
+
+/// Sections that several stages read, each as its own key of the same name: the radiance
+/// transfer's sampling must be one for the light fit and for the rendering of Rd and R′d, so it
+/// is written once (`transfer:`), never per stage.
+pub const SHARED_SECTIONS: [(&str, &[&str]); 1] = [("transfer", &["illumination", "compositor"])];
 
 /// A loaded parameter file.
 #[derive(Debug, Clone)]
@@ -204,25 +211,67 @@ impl ConfigFile {
         Ok(())
     }
 
-    /// Deserializes section `name` (the stage's defaults when the section is absent); errors name
-    /// the full key path, e.g. `depth_filter.merge.lambda_d`.
+    /// Deserializes section `name` (the stage's defaults when the section is absent), with the
+    /// [`SHARED_SECTIONS`] it reads put in as its keys; errors name the full key path, e.g.
+    /// `depth_filter.merge.lambda_d` (or `transfer.bias` for a shared section's key).
     pub fn section<T: DeserializeOwned + Default>(&self, name: &str) -> Result<T, ConfigError> {
-        match self.root.get(name) {
-            None | Some(serde_yaml::Value::Null) => Ok(T::default()),
-            Some(v) => serde_path_to_error::deserialize(v.clone()).map_err(|e| {
-                let inner = e.path().to_string();
-                let key = if inner == "." {
-                    name.to_owned()
-                } else {
-                    format!("{name}.{inner}")
-                };
-                ConfigError::Key {
-                    path: self.path.clone(),
-                    key,
-                    message: e.inner().to_string(),
-                }
-            }),
+        let shared: Vec<&str> = SHARED_SECTIONS
+            .iter()
+            .filter(|(_, readers)| readers.contains(&name))
+            .map(|(shared, _)| *shared)
+            .collect();
+        let Some(value) = self.with_shared(name, &shared)? else {
+            return Ok(T::default());
+        };
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let inner = e.path().to_string();
+            let head = inner.split('.').next().unwrap_or_default();
+            let key = if inner == "." {
+                name.to_owned()
+            } else if shared.contains(&head) {
+                inner
+            } else {
+                format!("{name}.{inner}")
+            };
+            ConfigError::Key {
+                path: self.path.clone(),
+                key,
+                message: e.inner().to_string(),
+            }
+        })
+    }
+
+    /// Section `name`'s own mapping with each of the `shared` sections the file has put in as
+    /// its key (`None`: neither is there). A section that sets such a key itself is refused,
+    /// since the stages reading it would disagree.
+    fn with_shared(
+        &self,
+        name: &str,
+        shared: &[&str],
+    ) -> Result<Option<serde_yaml::Value>, ConfigError> {
+        let present = |key: &str| self.root.get(key).filter(|v| !v.is_null());
+        let mut map = match present(name) {
+            None => serde_yaml::Mapping::new(),
+            Some(serde_yaml::Value::Mapping(m)) => m.clone(),
+            // Not a mapping: serde names the type error at the section.
+            Some(other) => return Ok(Some(other.clone())),
+        };
+        if let Some(key) = shared.iter().find(|key| map.contains_key(**key)) {
+            return Err(ConfigError::Key {
+                path: self.path.clone(),
+                key: format!("{name}.{key}"),
+                message: format!(
+                    "`{key}` is a top-level section, shared by the stages that read it; \
+                     move these keys to `{key}:` at the top of the file"
+                ),
+            });
         }
+        for key in shared {
+            if let Some(v) = present(key) {
+                map.insert((*key).into(), v.clone());
+            }
+        }
+        Ok((present(name).is_some() || !map.is_empty()).then(|| map.into()))
     }
 
     /// Deserializes section `name` and runs the stage's `validate`, so an impossible value is an
@@ -385,6 +434,45 @@ mod tests {
         f.set("fusion.kk", "1").unwrap();
         let e = f.section::<Merge>("fusion").unwrap_err().to_string();
         assert!(e.contains("fusion.kk") || e.contains("kk"), "{e}");
+    }
+
+    #[derive(Debug, Deserialize, PartialEq, Default)]
+    #[serde(default, deny_unknown_fields)]
+    struct Reader {
+        transfer: Merge,
+        other: u32,
+    }
+
+    #[test]
+    fn shared_sections_reach_every_reader_and_only_them() {
+        let f = parse("transfer:\n  k: 7\ncompositor:\n  other: 2\n");
+        let ill: Reader = f.section("illumination").unwrap();
+        let comp: Reader = f.section("compositor").unwrap();
+        assert_eq!((ill.transfer.k, ill.other), (7, 0));
+        assert_eq!((comp.transfer.k, comp.other), (7, 2));
+        let filter: Filter = f.section("depth_filter").unwrap();
+        assert_eq!(filter, Filter::default(), "depth_filter does not read it");
+        let e = parse("transfer:\n  kk: 1\n")
+            .section::<Reader>("illumination")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`transfer.kk`"), "{e}");
+        let e = parse("compositor:\n  transfer:\n    k: 1\n")
+            .section::<Reader>("compositor")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`compositor.transfer`") && e.contains("top-level section"),
+            "{e}"
+        );
+        let e = parse("compositor:\n  othr: 1\ntransfer: {k: 3}\n")
+            .section::<Reader>("compositor")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`compositor.othr`") || e.contains("`compositor`"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -69,7 +69,7 @@ fn transfer(c: &mut Criterion) {
                 frame.gr.normals.clone(),
                 &raw.intrinsics,
                 &bounds,
-                config.seed,
+                config.transfer.seed,
             )
         })
     });

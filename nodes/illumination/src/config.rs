@@ -3,17 +3,15 @@
 //! rather than the paper's band-1 direction (`readout: band1`), which the higher bands of a single
 //! view alias (module `readout`); and, where the paper gives no value, the setting the evaluation
 //! suite measured best (docs/results.md, `arlight eval --suite default`). A missing key means the
-//! default, a misspelt one is an error naming it.
+//! default, a misspelt one is an error naming it. The sampling of T (N, radius, bias, visibility)
+//! and A_r are the top-level `transfer` section, shared with the compositor
+//! ([`crate::transfer_config`]).
 //!
 //! ```yaml
 //! illumination:
-//!   n_directions: 64          # N of eqs 6–9
-//!   sample_radius: 0.25       # metres, largest |yj − x|
-//!   visibility: continuous    # eq 8 (K/χ) | binary
 //!   mode: full                # full | fast (4×4 subsampling, OursFast)
 //!   use_aux: true             # test yj against the auxiliary buffers too
 //!   max_samples: 2000         # M rows of T per frame
-//!   bias: 0.03                # metres; sj must be this far in front of yj to occlude
 //!   max_edge: 0.005           # relative second difference of 1/z that marks a depth edge
 //!   normal_radius: 0.01       # metres, baseline of normals and edge test (0 = Gr's normals)
 //!   plane_distance: 0.01      # metres at 1 m: pixels on a dominant plane take its normal (0 = off)
@@ -23,7 +21,6 @@
 //!   static_weight: 4.0        # a Static (fused) row counts 4 Dynamic ones
 //!   readout: directional_ambient   # band1 (the paper's) | directional_ambient
 //!   shadow_distance: 1.5      # metres of the dominant light's shadow march in its strength fit
-//!   reference_albedo: 0.5     # A_r of the bounce light between real surfaces in that fit
 //!   time_constant: 5.0        # seconds, forgetting of the fit
 //!   restart_share: 0.2        # mispredicted share of a frame's Ic energy that restarts the filter (0 = never)
 //!   backend: cpu              # cpu (Rust + rayon, the reference) | wgpu (the WGSL twin of T, shaders/illumination/transfer.wgsl)
@@ -31,7 +28,7 @@
 use crate::planes::PlaneBounds;
 use crate::readout::Readout;
 use crate::transfer::TransferMode;
-use crate::visibility::VisibilityMode;
+use crate::transfer_config::TransferConfig;
 use arlight_core::config::{ConfigError, ConfigFile};
 use serde::{Deserialize, Serialize};
 
@@ -42,17 +39,8 @@ pub const SECTION: &str = "illumination";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IlluminationConfig {
-    /// N sampling directions over the sphere (about half face any normal).
-    pub n_directions: u32,
-    /// Seed of the jittered directions and the per-block displacements.
-    pub seed: u64,
-    /// Largest displacement |yj − x| in metres.
-    pub sample_radius: f32,
-    /// Metres by which sj must be in front of yj to occlude in the depth test of eqs 7–8. It
-    /// covers depth noise and quantisation: below the noise of Gr's filtered Kinect depth, a
-    /// plane occludes itself and the fit reads the false shadow as light from elsewhere.
-    pub bias: f32,
-    pub visibility: VisibilityMode,
+    /// The top-level `transfer` section (the file's, not a key of this section).
+    pub transfer: TransferConfig,
     pub mode: TransferMode,
     /// Test sample points against the auxiliary buffers of the input as well as Gr.
     pub use_aux: bool,
@@ -89,10 +77,6 @@ pub struct IlluminationConfig {
     /// Metres the dominant light's shadow march reaches when its strength and the ambient light
     /// are fitted (module `direct`); the compositor's `real_shadow_distance` for the same march.
     pub shadow_distance: f32,
-    /// A_r, the real surfaces' mean albedo: the share of the light a real surface receives that
-    /// it sends on as bounce light to the others (eq 10) in the strength fit (module `direct`).
-    /// The compositor's `reference_albedo`, which adds the same bounce to virtual surfaces.
-    pub reference_albedo: f32,
     /// τ of the temporal filter in seconds (0 = none; module `temporal`). Long, because the
     /// world-space history widens the normals the fit sees beyond one view, and `restart_share`
     /// restarts it at a lamp switch, so a long memory does not slow the switch down.
@@ -114,11 +98,7 @@ pub use arlight_gpu::Backend;
 impl Default for IlluminationConfig {
     fn default() -> Self {
         Self {
-            n_directions: 64,
-            seed: 1,
-            sample_radius: 0.25,
-            bias: 0.03,
-            visibility: VisibilityMode::Continuous,
+            transfer: TransferConfig::default(),
             mode: TransferMode::Full,
             use_aux: true,
             max_samples: 2000,
@@ -135,7 +115,6 @@ impl Default for IlluminationConfig {
             normal_radius: 0.01,
             readout: Readout::DirectionalAmbient,
             shadow_distance: 1.5,
-            reference_albedo: 0.5,
             time_constant: 5.0,
             restart_share: 0.2,
             regularization: 1e-3,
@@ -156,37 +135,6 @@ fn check(
     InvalidParameter::check(SECTION, ok, key, value, reason)
 }
 
-/// The radiance transfer's sampling keys (`n_directions`, `sample_radius`, `bias`) of `section`:
-/// the illumination stage and the compositor build the same [`crate::RadianceTransfer`] from them.
-pub fn check_sampling(
-    section: &'static str,
-    n_directions: u32,
-    sample_radius: f32,
-    bias: f32,
-) -> Result<(), InvalidParameter> {
-    InvalidParameter::check(
-        section,
-        (8..=4096).contains(&n_directions),
-        "n_directions",
-        n_directions,
-        "between 8 and 4096 directions",
-    )?;
-    InvalidParameter::check(
-        section,
-        sample_radius.is_finite() && sample_radius > 0.0,
-        "sample_radius",
-        sample_radius,
-        "a radius in metres, finite and positive",
-    )?;
-    InvalidParameter::check(
-        section,
-        bias.is_finite() && bias >= 0.0,
-        "bias",
-        bias,
-        "a depth in metres, finite and not negative",
-    )
-}
-
 impl IlluminationConfig {
     /// The bounds of module `planes`, or `None` with `plane_distance` 0 (no plane normals).
     pub fn plane_bounds(&self) -> Option<PlaneBounds> {
@@ -198,14 +146,14 @@ impl IlluminationConfig {
     }
 
     /// Reads the `illumination` section of `file` and validates it; errors name the file and
-    /// the full key, e.g. `illumination.sample_radius`.
+    /// the full key, e.g. `illumination.max_edge`.
     pub fn from_file(file: &ConfigFile) -> Result<Self, ConfigError> {
         file.validated_section(SECTION, Self::validate)
     }
 
     /// Rejects values the stage cannot work with, naming the first offending key.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        check_sampling(SECTION, self.n_directions, self.sample_radius, self.bias)?;
+        self.transfer.validate()?;
         check(
             self.min_samples >= 1,
             "min_samples",
@@ -273,12 +221,6 @@ impl IlluminationConfig {
             "metres, finite and positive",
         )?;
         check(
-            self.reference_albedo > 0.0 && self.reference_albedo <= 1.0,
-            "reference_albedo",
-            self.reference_albedo,
-            "an albedo in (0, 1]",
-        )?;
-        check(
             self.time_constant.is_finite() && self.time_constant >= 0.0,
             "time_constant",
             self.time_constant,
@@ -315,12 +257,14 @@ mod tests {
             parse("fusion: {}\n").unwrap(),
             IlluminationConfig::default()
         );
-        let c =
-            parse("illumination:\n  mode: fast\n  readout: band1\n  visibility: binary\n").unwrap();
+        let c = parse(
+            "illumination:\n  mode: fast\n  readout: band1\ntransfer:\n  visibility: binary\n",
+        )
+        .unwrap();
         assert_eq!(c.mode, TransferMode::Fast);
         assert_eq!(c.readout, Readout::Band1);
-        assert_eq!(c.visibility, VisibilityMode::Binary);
-        assert_eq!(c.n_directions, 64);
+        assert_eq!(c.transfer.visibility, crate::VisibilityMode::Binary);
+        assert_eq!(c.transfer.n_directions, 64);
         assert_eq!(c.backend, Backend::Cpu);
         let c = parse("illumination:\n  backend: wgpu\n").unwrap();
         assert_eq!(c.backend, Backend::Wgpu);
@@ -333,10 +277,7 @@ mod tests {
     #[test]
     fn impossible_values_are_rejected_naming_the_key() {
         type Spoil = fn(&mut IlluminationConfig);
-        let cases: [(&str, Spoil); 18] = [
-            ("n_directions", |c| c.n_directions = 3),
-            ("sample_radius", |c| c.sample_radius = 0.0),
-            ("bias", |c| c.bias = f32::NAN),
+        let cases: [(&str, Spoil); 14] = [
             ("min_samples", |c| c.min_samples = 0),
             ("max_samples", |c| c.max_samples = 5),
             ("black", |c| c.black = 255),
@@ -350,7 +291,6 @@ mod tests {
             ("time_constant", |c| c.time_constant = f64::INFINITY),
             ("restart_share", |c| c.restart_share = 1.5),
             ("shadow_distance", |c| c.shadow_distance = 0.0),
-            ("reference_albedo", |c| c.reference_albedo = 1.5),
             ("regularization", |c| c.regularization = -1e-3),
         ];
         for (key, spoil) in cases {
@@ -362,17 +302,28 @@ mod tests {
                 .to_string()
                 .starts_with(&format!("illumination.{key} = ")));
         }
+        let mut c = IlluminationConfig::default();
+        c.transfer.n_directions = 3;
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("transfer.n_directions = 3"));
     }
 
     #[test]
     fn file_errors_name_file_and_full_key() {
-        let err = parse("illumination:\n  sample_radius: -1\n")
+        let err = parse("transfer:\n  sample_radius: -1\n")
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains("cfg.yaml") && err.contains("`illumination.sample_radius`"),
+            err.contains("cfg.yaml") && err.contains("`transfer.sample_radius`"),
             "{err}"
         );
+        let err = parse("illumination:\n  sample_radius: 0.2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown field `sample_radius`"), "{err}");
         let err = parse("illumination:\n  readout: brightest\n")
             .unwrap_err()
             .to_string();

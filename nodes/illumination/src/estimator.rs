@@ -9,7 +9,6 @@
 use crate::bounce::RealBounce;
 use crate::config::{Backend, IlluminationConfig, SECTION};
 use crate::direct::{DirectEquations, Row};
-use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::gpu::GpuTransfer;
 use crate::normals::fit_normals;
@@ -62,24 +61,20 @@ impl LightEstimator {
     /// with `backend: wgpu` when no Vulkan device can be had or the kernels fail to build.
     pub fn new(config: IlluminationConfig) -> Result<Self, IlluminationError> {
         config.validate()?;
-        let pattern = SamplingPattern::new(config.n_directions as usize, config.seed)?;
+        let transfer = config.transfer.radiance_transfer()?;
+        let t = &config.transfer;
         let gpu = match config.backend {
             Backend::Cpu => None,
             Backend::Wgpu => Some(Arc::new(GpuTransfer::new(
-                &pattern,
-                config.sample_radius,
-                config.bias,
-                config.visibility,
+                transfer.pattern(),
+                t.sample_radius,
+                t.bias,
+                t.visibility,
             )?)),
         };
         Ok(Self {
             gpu,
-            transfer: RadianceTransfer::new(
-                pattern,
-                config.sample_radius,
-                config.bias,
-                config.visibility,
-            ),
+            transfer,
             search: fibonacci_sphere(SEARCH_DIRECTIONS),
             temporal: TemporalFilter::new(
                 config.time_constant,
@@ -144,7 +139,9 @@ impl LightEstimator {
             let _span = info_span!("fit_normals").entered();
             let normals = fit_normals(gr, &intrinsics, c.normal_radius);
             let normals = match planes {
-                Some(bounds) => snap_to_planes(&gr.depth, normals, &intrinsics, &bounds, c.seed),
+                Some(bounds) => {
+                    snap_to_planes(&gr.depth, normals, &intrinsics, &bounds, c.transfer.seed)
+                }
                 None => normals,
             };
             refit = GBuffer {
@@ -211,8 +208,12 @@ impl LightEstimator {
                 let aux = if self.config.use_aux { &aux[..] } else { &[] };
                 let march =
                     RealMarch::new(std::iter::once(&gr).chain(aux), self.config.shadow_distance);
-                let bounce =
-                    RealBounce::new(&self.transfer, &gr, aux, self.config.reference_albedo);
+                let bounce = RealBounce::new(
+                    &self.transfer,
+                    &gr,
+                    aux,
+                    self.config.transfer.reference_albedo,
+                );
                 DirectEquations::of_rows(&rows, d.direction, &march, Some(&bounce))
             }
             None => DirectEquations::default(),

@@ -19,7 +19,8 @@
 //! - [`bounce`]: first-bounce light between surfaces (eq 10) and the far march to its sources.
 //! - [`direct`]: the dominant light's strength and the ambient light, with that shadow traced.
 //! - [`temporal`]: exponential forgetting of the fit across frames.
-//! - [`config`]: the `illumination` parameter section.
+//! - [`config`]: the `illumination` parameter section; [`transfer_config`]: the `transfer`
+//!   section it shares with the compositor.
 //! - [`error`]: why a frame was rejected.
 //! - [`random`]: the deterministic jitter source.
 pub mod bounce;
@@ -41,6 +42,7 @@ pub mod temporal;
 #[cfg(test)]
 mod test_views;
 pub mod transfer;
+pub mod transfer_config;
 pub mod visibility;
 
 pub use config::{Backend, IlluminationConfig, InvalidParameter};
@@ -52,4 +54,5 @@ pub use gpu::MAX_VIEWS as MAX_GPU_VIEWS;
 pub use readout::{Dominant, Readout};
 pub use solve::{LightSolution, NormalEquations};
 pub use transfer::{RadianceTransfer, SampleVisit, Surface, TransferImage, TransferMode};
+pub use transfer_config::TransferConfig;
 pub use visibility::{k_eq8, Occluder, Occluders, OcclusionView, VisibilityMode};

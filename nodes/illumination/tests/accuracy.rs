@@ -2,7 +2,7 @@
 //! (`target/eval-cache/`, written by `arlight eval --suite default`), true poses and true depth
 //! (`depth_gt/`) at 320×240: the illumination stage alone, without fusion's or the filter's
 //! errors. `table` prints median / p90 per variant (release, `--ignored --nocapture`; more
-//! variants as `VARIANTS='time_constant: 0.1, restart_share: 0.0;sample_radius: 0.5'`),
+//! variants as `VARIANTS='time_constant: 0.1, restart_share: 0.0;max_edge: 0.01'`),
 //! `contradictions` the temporal filter's restart measure per frame (`SEQUENCES=a,b`); the one
 //! non-ignored test renders its own frames and asserts the gain of the long history.
 mod common;

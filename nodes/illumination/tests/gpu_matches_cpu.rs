@@ -25,7 +25,8 @@ use arlight_core::{GBuffer, Stage};
 use arlight_fusion::{Fusion, FusionConfig, FusionInput};
 use arlight_gpu::{GpuContext, GpuError};
 use arlight_illumination::{
-    Backend, IlluminationConfig, IlluminationInput, LightEstimator, TransferMode, VisibilityMode,
+    Backend, IlluminationConfig, IlluminationInput, LightEstimator, TransferConfig, TransferMode,
+    VisibilityMode,
 };
 use common::*;
 use std::time::Instant;
@@ -132,7 +133,7 @@ fn compare(
         within += usize::from(d <= 1e-4);
         worst = worst.max(d);
     }
-    let n = config.n_directions as f32;
+    let n = config.transfer.n_directions as f32;
     let flipped_sample = max_basis() * 4.0 * std::f32::consts::PI / n;
     let share = within as f64 / cells as f64;
     eprintln!(
@@ -167,8 +168,11 @@ fn transfer_image_matches_cpu_full_and_fast_with_aux_buffers() {
     compare("Fast, Gr + 4 aux", config, &gr, &aux, TransferMode::Fast);
     compare("Full, Gr alone", config, &gr, &[], TransferMode::Full);
     let binary = IlluminationConfig {
-        visibility: VisibilityMode::Binary,
-        n_directions: 32,
+        transfer: TransferConfig {
+            visibility: VisibilityMode::Binary,
+            n_directions: 32,
+            ..config.transfer
+        },
         ..config
     };
     compare(

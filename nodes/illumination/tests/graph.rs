@@ -26,7 +26,7 @@
 //! the sphere until module `planes` was Gr's floor normals (see the test below).
 mod common;
 
-use arlight_illumination::{IlluminationConfig, Readout};
+use arlight_illumination::{IlluminationConfig, Readout, TransferConfig};
 use arlight_synth::DepthNoise;
 use common::graph::{synthetic_frames, through_graph};
 use common::{mitsuba_dir, quantile, stage_errors, tum_frames, Frame};
@@ -51,7 +51,10 @@ fn variants() -> Vec<(&'static str, IlluminationConfig)> {
         ..normals
     };
     let bias = IlluminationConfig {
-        bias: 0.03,
+        transfer: TransferConfig {
+            bias: 0.03,
+            ..edges.transfer
+        },
         ..edges
     };
     vec![
@@ -92,7 +95,10 @@ fn before() -> IlluminationConfig {
         normal_radius: 0.0,
         plane_distance: 0.0,
         max_edge: 0.02,
-        bias: 0.01,
+        transfer: TransferConfig {
+            bias: 0.01,
+            ..TransferConfig::default()
+        },
         static_weight: 1.0,
         time_constant: 0.1,
         restart_share: 0.0,

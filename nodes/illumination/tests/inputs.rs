@@ -6,7 +6,8 @@ use arlight_core::sh::basis;
 use arlight_core::shading_input::ShadingInputError;
 use arlight_core::{GBuffer, Image, LightEstimate, PixelSource, Projection, Se3, Stage, Stamp};
 use arlight_illumination::{
-    IlluminationConfig, IlluminationError, IlluminationInput, LightEstimator, TransferMode,
+    IlluminationConfig, IlluminationError, IlluminationInput, LightEstimator, TransferConfig,
+    TransferMode,
 };
 use common::{angle_deg, mitsuba_frames};
 use glam::{Vec2, Vec3};
@@ -125,14 +126,14 @@ fn broken_buffers_are_errors_naming_the_part() {
         "{err}"
     );
     let bad = IlluminationConfig {
-        sample_radius: -1.0,
+        transfer: TransferConfig {
+            sample_radius: -1.0,
+            ..TransferConfig::default()
+        },
         ..Default::default()
     };
     let err = LightEstimator::new(bad).unwrap_err();
-    assert!(
-        err.to_string().contains("illumination.sample_radius"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("transfer.sample_radius"), "{err}");
 }
 
 #[test]

@@ -8,7 +8,8 @@ use arlight_core::Stage;
 use arlight_illumination::readout::dominant;
 use arlight_illumination::temporal::TemporalFilter;
 use arlight_illumination::{
-    IlluminationConfig, IlluminationInput, LightEstimator, Readout, TransferMode, VisibilityMode,
+    IlluminationConfig, IlluminationInput, LightEstimator, Readout, TransferConfig, TransferMode,
+    VisibilityMode,
 };
 use common::{angle_deg, mitsuba_frames, quantile, Frame};
 
@@ -85,7 +86,10 @@ fn dominant_direction_accuracy_per_readout() {
             "full, binary K, per frame",
             IlluminationConfig {
                 time_constant: 0.0,
-                visibility: VisibilityMode::Binary,
+                transfer: TransferConfig {
+                    visibility: VisibilityMode::Binary,
+                    ..base.transfer
+                },
                 ..base
             },
             // measured 53.7 / 64.6, 12.6 / 16.4

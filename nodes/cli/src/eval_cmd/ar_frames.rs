@@ -203,7 +203,7 @@ impl TrueLight {
 
     /// The AR frame of `r` under the true light of its stamp.
     fn composite(&self, r: &FrameResult) -> Result<Option<Composite>> {
-        let albedo = self.compositor.config().reference_albedo;
+        let albedo = self.compositor.config().transfer.reference_albedo;
         let Some(light) = self
             .lights
             .frame_at(r.frame.stamp)

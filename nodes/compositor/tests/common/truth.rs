@@ -89,7 +89,7 @@ pub fn case(lamp: &'static str, frame: usize, spp: u32) -> TruthCase {
         .expect("a valid frame");
     let lamp_now = renderer.schedule().active(frame).1;
     let to_lamp = lamp_now.center - centre;
-    let scale = config.reference_albedo / PI;
+    let scale = config.transfer.reference_albedo / PI;
     let sh = arlight_synth::truth::incident_sh(renderer.scene(), &lamp_now, glam::DQuat::IDENTITY);
     let mut true_light = estimate.clone();
     for (c, t) in true_light.sh_world.iter_mut().zip(&sh) {

@@ -28,10 +28,11 @@
 //! sample flips on the Mitsuba desk with 4 aux buffers: 7–18 % of the surface cells are
 //! bit-identical, and the largest difference of any coefficient is 2.4e-7 (Full and Fast,
 //! continuous and binary K) — the rounding of the sums, not a changed sample.
-use crate::config::{InvalidParameter, SECTION};
+use crate::config::InvalidParameter;
 use crate::directions::SamplingPattern;
 use crate::error::IlluminationError;
 use crate::transfer::{TransferImage, TransferMode};
+use crate::transfer_config::SECTION;
 use crate::visibility::VisibilityMode;
 use arlight_core::sh::{ShCoeffs, COEFFS};
 use arlight_core::{GBuffer, Image, Projection};

@@ -4,6 +4,7 @@
 //! range written there is the one the parameter services announce and enforce: one place per
 //! parameter, which the tests hold to the stage configs (every key a row, every row a key, every
 //! number a range that holds its default).
+use arlight_core::config::SHARED_SECTIONS;
 use std::fmt;
 
 /// docs/parameters.md, compiled in (the node answers from the docs of the build it is).
@@ -100,9 +101,24 @@ impl fmt::Display for Range {
     }
 }
 
-/// The rows of section `## {section}` of docs/parameters.md, in table order.
+/// The rows of section `## {section}` of docs/parameters.md, in table order, then those of each
+/// shared section the stage reads (`## transfer`), keyed as the stage's config has them
+/// (`transfer.n_directions`).
 pub fn section(section: &str) -> Result<Vec<ParamDoc>, String> {
-    parse_section(PARAMETERS_MD, section)
+    let mut rows = parse_section(PARAMETERS_MD, section)?;
+    for (shared, readers) in SHARED_SECTIONS {
+        if readers.contains(&section) {
+            rows.extend(
+                parse_section(PARAMETERS_MD, shared)?
+                    .into_iter()
+                    .map(|row| ParamDoc {
+                        key: format!("{shared}.{}", row.key),
+                        ..row
+                    }),
+            );
+        }
+    }
+    Ok(rows)
 }
 
 pub(super) fn parse_section(text: &str, section: &str) -> Result<Vec<ParamDoc>, String> {
@@ -262,6 +278,28 @@ mod tests {
                 flatten(&arlight_compositor::CompositorConfig::default()),
             ),
         ]
+    }
+
+    #[test]
+    fn readers_of_the_transfer_section_get_its_rows_under_its_name() {
+        let shared = parse_section(PARAMETERS_MD, "transfer").unwrap();
+        for stage in ["illumination", "compositor"] {
+            let rows = section(stage).unwrap();
+            let n = rows
+                .iter()
+                .filter(|r| r.key.starts_with("transfer."))
+                .count();
+            assert_eq!(n, shared.len(), "{stage}");
+            let row = rows
+                .iter()
+                .find(|r| r.key == "transfer.n_directions")
+                .unwrap();
+            assert_eq!(row.range.unwrap().to_string(), "[8, 4096]");
+        }
+        assert!(section("fusion")
+            .unwrap()
+            .iter()
+            .all(|r| !r.key.contains("transfer")));
     }
 
     #[test]
