@@ -79,7 +79,7 @@ fn case(lamp: &'static str) -> Case {
     let light = LightEstimator::new(IlluminationConfig::default())
         .unwrap()
         .estimate(IlluminationInput {
-            gr: gr.clone(),
+            gr: gr.clone().into(),
             aux: Default::default(),
             t_world_camera: camera.t_world_camera,
             stamp: camera.stamp,

@@ -32,8 +32,9 @@ const SEARCH_DIRECTIONS: usize = 2048;
 /// One frame for the illumination stage.
 #[derive(Debug, Clone)]
 pub struct IlluminationInput {
-    /// Gr from the depth filter: perspective, with color Ic and (ideally) the static mask.
-    pub gr: GBuffer,
+    /// Gr from the depth filter: perspective, with color Ic and (ideally) the static mask;
+    /// shared, as the compositor reads the same Gr.
+    pub gr: Arc<GBuffer>,
     /// Auxiliary buffers of the volume (left, right, top, light view), any projection; shared,
     /// as fusion raycasts them only every few frames and the compositor reads the same set.
     pub aux: Arc<Vec<GBuffer>>,
@@ -193,7 +194,9 @@ impl LightEstimator {
             t_world_camera,
             stamp,
         } = input;
-        gr.t_world_view = t_world_camera;
+        if gr.t_world_view != t_world_camera {
+            Arc::make_mut(&mut gr).t_world_view = t_world_camera;
+        }
         let (frame, rows) = self.frame_rows(&gr, &aux)?;
         let filtered = self.temporal.update(stamp, &frame).clone();
         let factor = self.temporal.last_factor();
@@ -206,8 +209,10 @@ impl LightEstimator {
             Some(d) => {
                 let _span = info_span!("direct_refit").entered();
                 let aux = if self.config.use_aux { &aux[..] } else { &[] };
-                let march =
-                    RealMarch::new(std::iter::once(&gr).chain(aux), self.config.shadow_distance);
+                let march = RealMarch::new(
+                    std::iter::once(&*gr).chain(aux),
+                    self.config.shadow_distance,
+                );
                 let bounce = RealBounce::new(
                     &self.transfer,
                     &gr,

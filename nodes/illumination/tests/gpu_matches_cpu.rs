@@ -205,7 +205,7 @@ fn light_estimate_on_wgpu_equals_cpu_within_a_tenth_of_a_degree() {
                     let f = f.perfect();
                     let input = IlluminationInput {
                         t_world_camera: f.gr.t_world_view,
-                        gr: f.gr,
+                        gr: f.gr.into(),
                         aux: aux.clone().into(),
                         stamp: f.stamp,
                     };

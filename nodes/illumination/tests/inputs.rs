@@ -15,7 +15,7 @@ use glam::{Vec2, Vec3};
 fn run(stage: &mut LightEstimator, gr: GBuffer, seconds: f64) -> LightEstimate {
     let input = IlluminationInput {
         t_world_camera: gr.t_world_view,
-        gr,
+        gr: gr.into(),
         aux: Default::default(),
         stamp: Stamp::from_secs_f64(seconds),
     };
@@ -89,7 +89,7 @@ fn broken_buffers_are_errors_naming_the_part() {
     no_color.color = None;
     let input = |gr: GBuffer, aux: Vec<GBuffer>| IlluminationInput {
         t_world_camera: Se3::IDENTITY,
-        gr,
+        gr: gr.into(),
         aux: aux.into(),
         stamp: Stamp::default(),
     };

@@ -153,7 +153,7 @@ fn default_stage_meets_the_desk_goal() {
         let pose = f.gr.t_world_view;
         let input = IlluminationInput {
             t_world_camera: pose,
-            gr: f.gr,
+            gr: f.gr.into(),
             aux: Default::default(),
             stamp: f.stamp,
         };

@@ -138,10 +138,13 @@ impl Shading {
     fn run(&mut self, r: Reconstructed) -> FrameResult {
         let t2 = Instant::now();
         let t_world_camera: Se3 = r.gr.t_world_view;
+        // Gr goes to the estimator shared and comes back whole (it keeps no reference, and the
+        // pose it sets is Gr's own), then into the compositor's input and out again: no copy.
+        let shared = Arc::new(r.gr);
         let light = self
             .estimator
             .estimate(IlluminationInput {
-                gr: r.gr.clone(),
+                gr: Arc::clone(&shared),
                 aux: Arc::clone(&r.aux),
                 t_world_camera,
                 stamp: r.frame.stamp,
@@ -152,23 +155,25 @@ impl Shading {
                 l
             })
             .map_err(|e| e.to_string());
+        let gr = Arc::unwrap_or_clone(shared);
         let t3 = Instant::now();
-        let composite = match (&self.compositor, &light) {
-            (Some(c), Ok(l)) => Some(
-                c.composite(&CompositorInput {
-                    gr: r.gr.clone(),
+        let (gr, composite) = match (&self.compositor, &light) {
+            (Some(c), Ok(l)) => {
+                let input = CompositorInput {
+                    gr,
                     aux: Arc::clone(&r.aux),
                     light: l.clone(),
-                })
-                .map_err(|e| e.to_string()),
-            ),
-            _ => None,
+                };
+                let composite = c.composite(&input).map_err(|e| e.to_string());
+                (input.gr, Some(composite))
+            }
+            _ => (gr, None),
         };
         let t4 = Instant::now();
         FrameResult {
             frame: r.frame,
             fusion: r.fusion,
-            gr: r.gr,
+            gr,
             aux: r.aux,
             light,
             composite,

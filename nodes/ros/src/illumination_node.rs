@@ -116,12 +116,11 @@ impl StageLoop for Illumination {
         estimator: &mut LightEstimator,
         frame: Frame,
     ) -> Result<(), NodeError> {
-        let gr = Arc::unwrap_or_clone(frame.gr);
         let time = time_from_stamp(frame.key);
         let stamp = convert::stamp_from_time(&time);
-        let t_world_camera = gr.t_world_view;
+        let t_world_camera = frame.gr.t_world_view;
         let input = IlluminationInput {
-            gr,
+            gr: frame.gr,
             aux: frame.aux,
             t_world_camera,
             stamp,

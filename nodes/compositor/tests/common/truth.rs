@@ -81,7 +81,7 @@ pub fn case(lamp: &'static str, frame: usize, spp: u32) -> TruthCase {
     let estimate = LightEstimator::new(IlluminationConfig::default())
         .expect("default config")
         .estimate(IlluminationInput {
-            gr: gr.clone(),
+            gr: gr.clone().into(),
             aux: Default::default(),
             t_world_camera: camera.t_world_camera,
             stamp: camera.stamp,

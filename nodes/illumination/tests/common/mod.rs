@@ -244,7 +244,7 @@ pub fn stage_errors(frames: &[Frame], config: IlluminationConfig) -> Vec<f32> {
         .iter()
         .map(|f| {
             let input = IlluminationInput {
-                gr: f.gr.clone(),
+                gr: f.gr.clone().into(),
                 aux: Default::default(),
                 t_world_camera: f.gr.t_world_view,
                 stamp: f.stamp,
