@@ -3,10 +3,16 @@
 use glam::Vec3;
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 
+/// Where row a of JᵀJ's upper triangle starts in [`NormalEquations::upper`].
+const ROW_START: [usize; 6] = [0, 6, 11, 15, 18, 20];
+
 /// The accumulated normal equations of one association pass.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct NormalEquations {
-    jtj: Matrix6<f64>,
+    /// JᵀJ's upper triangle, row by row ((0,0)…(0,5), (1,1)…(1,5), …): each row a contiguous
+    /// run, so a pair's update of a row is one vector operation, where a column-major 6×6
+    /// matrix puts a row's entries 6 apart.
+    upper: [f64; 21],
     pub(super) jtr: Vector6<f64>,
     pub(super) r2: f64,
     pub(super) pairs: usize,
@@ -15,7 +21,7 @@ pub(super) struct NormalEquations {
 impl NormalEquations {
     pub(super) fn zero() -> Self {
         Self {
-            jtj: Matrix6::zeros(),
+            upper: [0.0; 21],
             jtr: Vector6::zeros(),
             r2: 0.0,
             pairs: 0,
@@ -35,12 +41,12 @@ impl NormalEquations {
     /// Adds w·jjᵀ and w·j·r (neither the residual sum nor the pair count).
     #[inline]
     pub(super) fn add_row(&mut self, j: &[f64; 6], r: f64, w: f64) {
-        // Plain loops over the upper triangle: twice fewer products than the full outer
-        // product, and no generic matrix code in the per-pixel loop.
+        // The upper triangle only: twice fewer products than the full outer product.
         for a in 0..6 {
             let wa = w * j[a];
-            for (b, jb) in j.iter().enumerate().skip(a) {
-                self.jtj[(a, b)] += wa * jb;
+            let row = &mut self.upper[ROW_START[a]..ROW_START[a] + 6 - a];
+            for (entry, jb) in row.iter_mut().zip(&j[a..]) {
+                *entry += wa * jb;
             }
             self.jtr[a] += wa * r;
         }
@@ -48,13 +54,16 @@ impl NormalEquations {
 
     /// JᵀJ with its lower triangle filled from the upper one.
     fn symmetric(&self) -> Matrix6<f64> {
-        let mut m = self.jtj;
-        m.fill_lower_triangle_with_upper_triangle();
-        m
+        Matrix6::from_fn(|a, b| {
+            let (a, b) = (a.min(b), a.max(b));
+            self.upper[ROW_START[a] + b - a]
+        })
     }
 
     pub(super) fn merge(mut self, other: Self) -> Self {
-        self.jtj += other.jtj;
+        for (entry, o) in self.upper.iter_mut().zip(other.upper) {
+            *entry += o;
+        }
         self.jtr += other.jtr;
         self.r2 += other.r2;
         self.pairs += other.pairs;
