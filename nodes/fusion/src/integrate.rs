@@ -7,17 +7,19 @@
 //! **Only where it matters.** Sweeping all 16.7 M voxels of a 256³ volume per frame would spend
 //! most of the time on empty space and on voxels outside the frustum. As InfiniTAM's allocation
 //! pass does for its hash table, each pixel first marks the 8³ blocks its ray crosses within ±µ of
-//! the measured depth; only the marked blocks are then integrated, voxel by voxel, in parallel.
+//! the measured depth; only the marked blocks are then integrated, a column of 8 voxels at a time
+//! (one vector operation each: [`fuse_column`]), in parallel.
 //! A marked block's voxels in front of the band (η > µ) are updated to F = 1, which carves free
 //! space near surfaces; far free space stays unobserved.
 use crate::config::{DepthRange, BLOCK};
 use crate::round::round;
 use crate::volume::{TsdfVolume, VolumeGeometry};
 use arlight_core::{DepthImage, Intrinsics, Se3};
-use glam::{Affine3A, Vec3, Vec3A};
+use glam::{Affine3A, Vec3A};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tracing::info_span;
+use wide::{f32x8, CmpGe};
 
 /// Per-frame weight of a measurement (KinectFusion's uniform W_Rk = 1): the depth filter's
 /// `min_weight` counts frames on this scale.
@@ -30,13 +32,69 @@ pub fn projective_sdf(depth: f32, z: f32) -> f32 {
     depth - z
 }
 
+/// The arithmetic of [`fuse_voxel`], for one voxel (`f32`) and for a column of 8 at once
+/// (`f32x8`, lane by lane the same IEEE operations): one formula for both.
+pub trait Lanes:
+    Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Div<Output = Self>
+{
+    fn min(self, other: Self) -> Self;
+}
+
+impl Lanes for f32 {
+    #[inline]
+    fn min(self, other: Self) -> Self {
+        f32::min(self, other)
+    }
+}
+
+impl Lanes for f32x8 {
+    #[inline]
+    fn min(self, other: Self) -> Self {
+        f32x8::min(self, other)
+    }
+}
+
 /// Folds one truncated measurement `f` with weight `w` into a voxel's running average (F, W)
 /// (KinectFusion eqs 11–12), the weight capped at `max_weight`.
 #[inline]
-pub fn fuse_voxel(tsdf: &mut f32, weight: &mut f32, f: f32, w: f32, max_weight: f32) {
+pub fn fuse_voxel<T: Lanes>(tsdf: &mut T, weight: &mut T, f: T, w: T, max_weight: T) {
     let total = *weight + w;
     *tsdf = (*tsdf * *weight + f * w) / total;
     *weight = total.min(max_weight);
+}
+
+/// [`fuse_voxel`] on a column of 8 voxels at once, each with its projective SDF `eta`
+/// (NaN: no measurement): the voxels with η ≥ −µ take the truncated measurement min(η/µ, 1),
+/// the others keep their values. The same operations in the same order as [`fuse_voxel`], lane
+/// by lane, so the volume is bit for bit the same as voxel by voxel. Returns how many voxels were updated.
+#[inline]
+fn fuse_column(
+    tsdf: &mut [f32],
+    weight: &mut [f32],
+    eta: f32x8,
+    mu: f32,
+    w: f32,
+    max_weight: f32,
+) -> u32 {
+    let in_band = eta.cmp_ge(f32x8::splat(-mu));
+    let mask = in_band.move_mask();
+    if mask == 0 {
+        return 0;
+    }
+    let lanes = |s: &[f32]| f32x8::from(<[f32; 8]>::try_from(s).expect("a column of 8"));
+    let (f_old, w_old) = (lanes(tsdf), lanes(weight));
+    let (mut f_new, mut w_new) = (f_old, w_old);
+    let f = (eta / f32x8::splat(mu)).min(f32x8::ONE);
+    fuse_voxel(
+        &mut f_new,
+        &mut w_new,
+        f,
+        f32x8::splat(w),
+        f32x8::splat(max_weight),
+    );
+    tsdf.copy_from_slice(&in_band.blend(f_new, f_old).to_array());
+    weight.copy_from_slice(&in_band.blend(w_new, w_old).to_array());
+    mask.count_ones()
 }
 
 /// What one integration touched (for the log and the benchmark's "only where it matters").
@@ -66,6 +124,40 @@ impl ProjectiveIntegrator {
         z.is_finite() && z >= self.depth_range.min && z <= self.depth_range.max
     }
 
+    /// The usable measured depth at the pixel each of a column's voxel centres `p` (camera
+    /// frame, by coordinate) projects to, NaN where it projects behind the camera, outside the
+    /// image or onto no usable measurement: the division of the projection for the whole
+    /// column at once, the lookups lane by lane.
+    #[inline]
+    fn measured(
+        &self,
+        p: &[f32x8; 3],
+        depth: &DepthImage,
+        k: &Intrinsics,
+        width: f32,
+        height: f32,
+    ) -> f32x8 {
+        // Intrinsics::project, operation for operation: fx·x/z + cx.
+        let u = (f32x8::splat(k.fx) * p[0]) / p[2] + f32x8::splat(k.cx);
+        let v = (f32x8::splat(k.fy) * p[1]) / p[2] + f32x8::splat(k.cy);
+        let (u, v, z) = (u.to_array(), v.to_array(), p[2].to_array());
+        let mut measured = [f32::NAN; BLOCK as usize];
+        for l in 0..BLOCK as usize {
+            if z[l].is_nan() || z[l] <= 0.0 {
+                continue;
+            }
+            let (u, v) = (round(u[l]), round(v[l]));
+            if u < 0.0 || v < 0.0 || u >= width || v >= height {
+                continue;
+            }
+            let d = *depth.get(u as u32, v as u32);
+            if self.usable(d) {
+                measured[l] = d;
+            }
+        }
+        f32x8::from(measured)
+    }
+
     /// Integrates `depth` (metres, NaN = none), seen by `intrinsics` at `t_world_camera`, into
     /// `volume`. The depth image must have the intrinsics' size (the stage checks).
     pub fn integrate(
@@ -88,38 +180,18 @@ impl ProjectiveIntegrator {
                 *observed = true;
                 let mut updated = 0;
                 let first = g.block_voxel(b, 0);
-                let mut voxels = tsdf.iter_mut().zip(weight.iter_mut());
+                let mut columns = tsdf
+                    .chunks_exact_mut(BLOCK as usize)
+                    .zip(weight.chunks_exact_mut(BLOCK as usize));
                 for i in first.x..first.x + BLOCK {
                     for j in first.y..first.y + BLOCK {
                         let xy = axes.x[i as usize] + axes.y[j as usize];
-                        let column = voxels.by_ref().take(BLOCK as usize);
-                        for (k, (f_old, w_old)) in (first.z..).zip(column) {
-                            let p =
-                                Vec3::from(xy + axes.z[k as usize] + t_camera_world.translation);
-                            let Some(uv) = intrinsics.project(p) else {
-                                continue;
-                            };
-                            let (u, v) = (round(uv.x), round(uv.y));
-                            if u < 0.0 || v < 0.0 || u >= width || v >= height {
-                                continue;
-                            }
-                            let z = *depth.get(u as u32, v as u32);
-                            if !self.usable(z) {
-                                continue;
-                            }
-                            let eta = projective_sdf(z, p.z);
-                            if eta < -mu {
-                                continue;
-                            }
-                            fuse_voxel(
-                                f_old,
-                                w_old,
-                                (eta / mu).min(1.0),
-                                FRAME_WEIGHT,
-                                g.max_weight,
-                            );
-                            updated += 1;
-                        }
+                        let (f_old, w_old) = columns.next().expect("BLOCK² columns per block");
+                        let p = axes.column(xy, first.z as usize, t_camera_world.translation);
+                        let z = self.measured(&p, depth, intrinsics, width, height);
+                        updated +=
+                            fuse_column(f_old, w_old, z - p[2], mu, FRAME_WEIGHT, g.max_weight)
+                                as usize;
                     }
                 }
                 updated
@@ -180,7 +252,8 @@ impl ProjectiveIntegrator {
 struct VoxelAxes {
     x: Vec<Vec3A>,
     y: Vec<Vec3A>,
-    z: Vec<Vec3A>,
+    /// z's columns by coordinate, so a block column's 8 are one vector load each.
+    z: [Vec<f32>; 3],
 }
 
 impl VoxelAxes {
@@ -191,11 +264,22 @@ impl VoxelAxes {
                 .map(|i| axis * (origin + (i as f32 + 0.5) * g.voxel_size))
                 .collect()
         };
+        let z = column(m.z_axis, g.origin.z);
         Self {
             x: column(m.x_axis, g.origin.x),
             y: column(m.y_axis, g.origin.y),
-            z: column(m.z_axis, g.origin.z),
+            z: [0, 1, 2].map(|c| z.iter().map(|v| v[c]).collect()),
         }
+    }
+
+    /// The camera-frame centres of the 8 voxels from z index `k` on, at `xy` = x[i] + y[j],
+    /// by coordinate: (xy + z[k]) + t, as the affine transform adds them.
+    #[inline]
+    fn column(&self, xy: Vec3A, k: usize, t: Vec3A) -> [f32x8; 3] {
+        [0, 1, 2].map(|c| {
+            let z = <[f32; 8]>::try_from(&self.z[c][k..k + 8]).expect("a column of 8");
+            (f32x8::splat(xy[c]) + f32x8::from(z)) + f32x8::splat(t[c])
+        })
     }
 }
 
@@ -205,6 +289,7 @@ mod tests {
     use crate::config::VolumeConfig;
     use arlight_core::Image;
     use glam::UVec3;
+    use glam::Vec3;
 
     #[test]
     fn running_average_converges_and_caps_the_weight() {
@@ -239,13 +324,40 @@ mod tests {
         let axes = VoxelAxes::new(&g, &pose);
         for v in [UVec3::ZERO, UVec3::new(31, 7, 19), UVec3::new(3, 30, 12)] {
             let (i, j, k) = (v.x as usize, v.y as usize, v.z as usize);
-            let sum = Vec3::from(axes.x[i] + axes.y[j] + axes.z[k] + pose.translation);
+            let (start, lane) = (k - k % 8, k % 8);
+            let column = axes.column(axes.x[i] + axes.y[j], start, pose.translation);
+            let sum = Vec3::from(column.map(|c| c.to_array()[lane]));
             let exact = pose.transform_point3(g.voxel_centre(v));
             assert_eq!(
                 sum.to_array().map(f32::to_bits),
                 exact.to_array().map(f32::to_bits)
             );
         }
+    }
+
+    #[test]
+    fn a_column_fuses_as_each_voxel_does_bit_for_bit() {
+        let mu = 0.03;
+        let tsdf0 = [0.3, -0.2, 1.0, 0.0, -1.0, 0.7, 0.1, 0.5];
+        let weight0 = [0.0, 1.0, 7.0, 100.0, 3.0, 2.5, 99.5, 0.0];
+        // In the band, beyond +µ (truncated to 1), behind −µ and unmeasured lanes.
+        let eta = [0.01, -0.029, 0.2, -0.03, -0.031, f32::NAN, 1e-7, -0.5];
+        let (mut tsdf, mut weight) = (tsdf0, weight0);
+        let updated = fuse_column(&mut tsdf, &mut weight, eta.into(), mu, 1.0, 100.0);
+        let mut expected = 0;
+        for l in 0..8 {
+            let (mut f, mut w) = (tsdf0[l], weight0[l]);
+            if eta[l] >= -mu {
+                fuse_voxel(&mut f, &mut w, (eta[l] / mu).min(1.0), 1.0, 100.0);
+                expected += 1;
+            }
+            assert_eq!(
+                (tsdf[l].to_bits(), weight[l].to_bits()),
+                (f.to_bits(), w.to_bits())
+            );
+        }
+        assert_eq!((updated, expected), (5, 5));
+        assert_eq!(weight[3], 100.0, "capped at max_weight");
     }
 
     #[test]
