@@ -8,7 +8,7 @@
 //! most of the time on empty space and on voxels outside the frustum. As InfiniTAM's allocation
 //! pass does for its hash table, each pixel first marks the 8³ blocks its ray crosses within ±µ of
 //! the measured depth; only the marked blocks are then integrated, a column of 8 voxels at a time
-//! (one vector operation each: [`fuse_column`]), in parallel.
+//! (one vector operation each: `fuse_column`), in parallel.
 //! A marked block's voxels in front of the band (η > µ) are updated to F = 1, which carves free
 //! space near surfaces; far free space stays unobserved.
 use crate::config::{DepthRange, BLOCK};
