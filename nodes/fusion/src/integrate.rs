@@ -28,14 +28,18 @@ pub const FRAME_WEIGHT: f32 = 1.0;
 /// The projective signed distance η of a voxel at camera-frame depth `z` seen at measured depth
 /// `depth` (KinectFusion eq 6 with z-distance, as InfiniTAM): positive in front of the surface.
 #[inline]
-pub fn projective_sdf(depth: f32, z: f32) -> f32 {
+pub fn projective_sdf<T: Lanes>(depth: T, z: T) -> T {
     depth - z
 }
 
-/// The arithmetic of [`fuse_voxel`], for one voxel (`f32`) and for a column of 8 at once
-/// (`f32x8`, lane by lane the same IEEE operations): one formula for both.
+/// The arithmetic of [`projective_sdf`] and [`fuse_voxel`], for one voxel (`f32`) and for a
+/// column of 8 at once (`f32x8`, lane by lane the same IEEE operations): one formula for both.
 pub trait Lanes:
-    Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Div<Output = Self>
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
 {
     fn min(self, other: Self) -> Self;
 }
@@ -189,9 +193,14 @@ impl ProjectiveIntegrator {
                         let (f_old, w_old) = columns.next().expect("BLOCK² columns per block");
                         let p = axes.column(xy, first.z as usize, t_camera_world.translation);
                         let z = self.measured(&p, depth, intrinsics, width, height);
-                        updated +=
-                            fuse_column(f_old, w_old, z - p[2], mu, FRAME_WEIGHT, g.max_weight)
-                                as usize;
+                        updated += fuse_column(
+                            f_old,
+                            w_old,
+                            projective_sdf(z, p[2]),
+                            mu,
+                            FRAME_WEIGHT,
+                            g.max_weight,
+                        ) as usize;
                     }
                 }
                 updated
